@@ -1,0 +1,84 @@
+#pragma once
+// The controller's algorithm as one plain class: identification, PID, backstepping, and the
+// paper's adaptive loop (Section 5.1, Steps 1-4: identify, update the backstepping parameters,
+// compute u(k+1), repeat), with a safe start and a NaN guard. No I/O: the loop owns that.
+#include <array>
+#include <cstdint>
+
+#include "controller/backstepping.hpp"
+#include "controller/measurement.hpp"
+#include "controller/pid.hpp"
+#include "controller/reference.hpp"
+#include "controller/theta_identifier.hpp"
+#include "core/expected.hpp"
+
+namespace hil::control {
+
+/// What the controller does.
+enum class ControlMode : std::uint8_t {
+  kIdentify,      ///< open loop: u = excitation(t), RLS running
+  kPid,           ///< PID on the reference
+  kBackstepping,  ///< backstepping with theta fixed at identification.theta_initial
+  kAdaptive,      ///< RLS + backstepping with the live estimate, PID until trusted
+};
+
+/// Which law produced the output of a period.
+enum class Phase : std::uint8_t { kIdentify, kPid, kBackstepping, kSafe };
+
+/// Everything the law needs; validated once.
+struct ControlSettings {
+  ControlMode mode = ControlMode::kAdaptive;
+  double dt_s = 1e-3;
+  double u_limit_ma = 10.0;              ///< valve current saturation
+  PidGains pid{};
+  BacksteppingGains gains{160.0, 160.0, 320.0, 320.0};
+  IdentifierSettings identification{};
+  bool identify_in_backstepping = false;  ///< also run RLS (without using it) in kBackstepping
+  Signal reference{};                     ///< x_d(t), m
+  Signal excitation{};                    ///< u(t) in kIdentify, mA
+  Signal probe{};                         ///< added to PID's u during the adaptive safe start, mA
+  double load_rate_lambda_rad_s = 60.0;   ///< filter of the load-force derivative
+
+  /// @nonrt Rejects bad settings, naming the config key.
+  [[nodiscard]] Expected<void> validate() const;
+};
+
+/// Output of one period, also the telemetry of the law.
+struct ControlOutput {
+  double u_ma = 0.0;
+  Derivatives reference{};
+  double error_m = 0.0;         ///< x_d - measured x1
+  Phase phase = Phase::kSafe;
+  bool trusted = false;         ///< identifier's excitation monitor
+  Theta theta{};                ///< estimate in use
+  std::array<double, 3> condition{};
+  BacksteppingTerms terms{};
+};
+
+/// The law. @rt for update().
+class ControlLaw {
+ public:
+  /// @nonrt
+  static Expected<ControlLaw> create(const ControlSettings& s);
+  /// @rt One period at time t_s with measurement m; sensors_ok: no channel saturated or
+  /// flagged by the wire. Any non-finite input, or !sensors_ok, gives 0 mA and Phase::kSafe.
+  ControlOutput update(double t_s, const Measurement& m, bool sensors_ok) noexcept;
+  /// @rt The identifier (estimates, excitation monitor).
+  [[nodiscard]] const ThetaIdentifier& identifier() const noexcept { return identifier_; }
+  /// @rt The previous period's output.
+  [[nodiscard]] double last_u_ma() const noexcept { return u_prev_; }
+
+ private:
+  explicit ControlLaw(const ControlSettings& s);
+  ControlSettings s_;
+  ThetaIdentifier identifier_;
+  Pid pid_;
+  Backstepping backstepping_;
+  SvfCoefficients load_svf_;
+  StateVariableFilter load_filter_;
+  bool load_started_ = false;
+  bool handed_over_ = false;  // adaptive: backstepping has taken over
+  double u_prev_ = 0.0;
+};
+
+}  // namespace hil::control

@@ -1,0 +1,365 @@
+#include "controller/controller_loop.hpp"
+
+#include <atomic>
+#include <cinttypes>
+#include <cmath>
+#include <optional>
+#include <thread>
+
+#include "rig/recorder.hpp"
+
+namespace hil::control {
+namespace {
+
+using rig::Event;
+using rig::make_event;
+
+void format_record(std::FILE* f, const ControllerRecord& r) {
+  std::fprintf(f, "%" PRIu64 ",%.6f,%" PRId64 ",%" PRIu64 ",%.1f,%.9e,%.9e,%.9e,%.9e,%.6f,%.9e,%.9e,%.6f,%u,%u,%u",
+               r.k, r.t_s, r.stamp_ns, r.sensor_seq, r.sensor_age_us, r.meas[0], r.meas[1],
+               r.meas[2], r.meas[3], r.meas[4], r.x_d, r.error_m, r.u_ma,
+               static_cast<unsigned>(r.phase), static_cast<unsigned>(r.trusted),
+               static_cast<unsigned>(r.flags));
+  for (double v : r.theta) std::fprintf(f, ",%.9e", v);
+  std::fprintf(f, ",%.4e,%.4e,%.4e,%.2f,%.2f\n", r.condition[0], r.condition[1], r.condition[2],
+               r.latency_us, r.exec_us);
+}
+
+// Re-opens the wire when the plant restarts, off the real-time thread: opening maps memory and
+// allocates, which the loop may not do. The loop only swaps pointers.
+class Reattacher {
+ public:
+  Reattacher(const rig::ExperimentConfig& cfg) : cfg_(cfg) {}
+  ~Reattacher() {
+    stop_ = true;
+    if (thread_.joinable()) thread_.join();
+    delete ready_.exchange(nullptr);
+  }
+  /// @rt Ask for a new wire (idempotent).
+  void request(std::uint64_t old_generation) noexcept {
+    old_generation_.store(old_generation);
+    wanted_.store(true);
+  }
+  /// @rt A freshly opened wire, or nullptr.
+  daq::VirtualWire* take() noexcept { return ready_.exchange(nullptr); }
+  /// @rt Hand back a wire that the loop no longer uses.
+  void retire(std::unique_ptr<daq::AnalogIo> old) noexcept { retired_.store(old.release()); }
+  void start() {
+    thread_ = std::thread([this] {
+      while (!stop_) {
+        if (auto* r = retired_.exchange(nullptr)) delete r;
+        if (wanted_.load() && ready_.load() == nullptr) {
+          auto w = daq::VirtualWire::open(rig::wire_segment_name(cfg_), shm::Side::kController,
+                                          cfg_.wire.sensors, cfg_.wire.command, cfg_.seed);
+          if (w && (*w)->segment().header().fields.generation != old_generation_.load()) {
+            wanted_ = false;
+            ready_.store(w->release());
+          }
+        }
+        std::this_thread::sleep_for(std::chrono::milliseconds(5));
+      }
+      delete retired_.exchange(nullptr);
+    });
+  }
+
+ private:
+  const rig::ExperimentConfig& cfg_;
+  std::thread thread_;
+  std::atomic<bool> stop_{false}, wanted_{false};
+  std::atomic<std::uint64_t> old_generation_{0};
+  std::atomic<daq::VirtualWire*> ready_{nullptr};
+  std::atomic<daq::AnalogIo*> retired_{nullptr};
+};
+
+class ControllerLoop {
+ public:
+  ControllerLoop(const rig::ExperimentConfig& cfg, ControlLaw& law, rig::SideIo& io,
+                 rig::Recorder<ControllerRecord>& rec, Reattacher& re)
+      : cfg_(cfg), law_(law), io_(io), rec_(rec), re_(re),
+        period_ns_(static_cast<std::int64_t>(std::llround(cfg.period_s * 1e9))),
+        stall_ns_(period_ns_ * cfg.rig.watchdog_periods),
+        total_(static_cast<std::uint64_t>(std::llround(cfg.duration_s / cfg.period_s))) {
+    attach();
+  }
+
+  int run() {
+    rec_.event(make_event(Event::kInfo, 0.0, "controller loop started", static_cast<double>(total_)));
+    const int rc = cfg_.mode == rig::RunMode::kLockstep ? run_lockstep() : run_realtime();
+    rec_.event(make_event(Event::kInfo, t_last_, "controller loop stopped", static_cast<double>(k_)));
+    if (liveness_) liveness_->detach();
+    if (doorbell_plant_) doorbell_plant_->ring();
+    return rc;
+  }
+  const rig::TimingStats& stats() const { return stats_; }
+  std::uint64_t safe_events() const { return safe_events_; }
+  const daq::WireCounters& counters() const { return io_.io->counters(); }
+
+ private:
+  void attach() {
+    if (io_.wire == nullptr) return;
+    auto& h = io_.wire->segment().header();
+    liveness_.emplace(h, shm::Side::kController, stall_ns_);
+    doorbell_plant_.emplace(h, shm::Side::kPlant);
+    doorbell_self_.emplace(h, shm::Side::kController);
+    generation_ = h.fields.generation;
+  }
+
+  std::int64_t epoch() const {
+    return io_.wire ? io_.wire->segment().header().epoch_ns.load() : start_ns_;
+  }
+
+  // @rt One period at rig time t: read, law, write, beat, record.
+  void cycle(double t, std::int64_t deadline_ns, std::int64_t wake_ns) noexcept {
+    daq::InputFrame in;
+    const daq::IoStatus st = io_.io->read_inputs(in, t, wake_ns);
+    Measurement m{in.value[0], in.value[1], in.value[2], in.value[3], in.value[4]};
+    std::uint8_t flags = 0;
+    for (int i = 0; i < rig::kSensorCount; ++i) flags |= in.flags[i];
+    bool ok = st == daq::IoStatus::kOk && !(flags & (daq::kSaturated | daq::kNotANumber));
+    // Plant gone or stalled: 0 mA and wait (a stale held value is not a measurement).
+    const bool plant_lost = io_.wire != nullptr && st == daq::IoStatus::kOk && in.age_ns > stall_ns_;
+    ok = ok && !plant_lost;
+    // A channel that repeats one code for a long time is frozen (a dead sensor or ADC).
+    if (st == daq::IoStatus::kOk && in.fresh) {
+      frozen_run_ = (in.code[0] == last_code0_ && in.code[2] == last_code2_) ? frozen_run_ + 1 : 0;
+      last_code0_ = in.code[0];
+      last_code2_ = in.code[2];
+    }
+    const bool frozen = frozen_run_ > kFrozenSamples;
+    ok = ok && !frozen;
+    const ControlOutput out = law_.update(t, m, ok);
+    const bool safe = out.phase == Phase::kSafe;
+    if (safe != safe_) {
+      safe_ = safe;
+      if (safe) {
+        ++safe_events_;
+        const char* why = st == daq::IoStatus::kNoData ? "no sensor data yet: output 0 mA"
+                          : st == daq::IoStatus::kError ? "wire error: output 0 mA"
+                          : plant_lost                  ? "plant lost: output 0 mA and wait"
+                          : (flags & daq::kNotANumber)  ? "sensor NaN: safe output 0 mA, estimator frozen"
+                          : (flags & daq::kSaturated)   ? "sensor saturated: safe output 0 mA, estimator frozen"
+                          : frozen                      ? "sensor frozen: safe output 0 mA, estimator frozen"
+                                                        : "non-finite state: safe output 0 mA";
+        rec_.event(make_event(st == daq::IoStatus::kNoData ? Event::kInfo : Event::kWarn, t, why,
+                              static_cast<double>(flags)));
+      } else {
+        rec_.event(make_event(Event::kInfo, t, "valid sensor data: control resumed", 0.0));
+      }
+    }
+    if (out.trusted && !trusted_logged_) {
+      trusted_logged_ = true;
+      rec_.event(make_event(Event::kInfo, t, "identifier trusted by the excitation monitor",
+                            out.condition[1]));
+    }
+    if (out.phase == Phase::kBackstepping && !backstepping_logged_) {
+      backstepping_logged_ = true;
+      rec_.event(make_event(Event::kInfo, t, "backstepping in control", 0.0));
+    }
+    std::array<double, daq::kMaxChannels> cmd{};
+    cmd[0] = out.u_ma;
+    const std::int64_t now = monotonic_ns();
+    io_.io->write_outputs(cmd, now);
+    if (liveness_) liveness_->beat(k_, now);
+    const std::int64_t done = monotonic_ns();
+    stats_.record(wake_ns - deadline_ns, done - wake_ns, period_ns_);
+    if (k_ % static_cast<std::uint64_t>(cfg_.rig.telemetry_decimation) == 0) {
+      ControllerRecord r{k_, t, now, in.seq, static_cast<double>(in.age_ns) / 1e3,
+                         {m.position_m, m.velocity_m_s, m.load_pressure_pa, m.spool_position_m,
+                          m.load_force_n},
+                         out.reference[0], out.error_m, out.u_ma,
+                         static_cast<std::uint8_t>(out.phase), static_cast<std::uint8_t>(out.trusted),
+                         flags, out.theta, {out.condition[0], out.condition[1], out.condition[2]},
+                         static_cast<double>(wake_ns - deadline_ns) / 1e3,
+                         static_cast<double>(done - wake_ns) / 1e3};
+      if (cfg_.mode == rig::RunMode::kLockstep) {
+        while (!rec_.push(r)) std::this_thread::sleep_for(std::chrono::microseconds(200));
+      } else {
+        rec_.push(r);
+      }
+    }
+    t_last_ = t;
+    ++k_;
+  }
+
+  // Plant state from its heartbeat; on death, ask for a new wire and keep outputting 0 mA.
+  // Returns false when the plant finished cleanly (detached).
+  bool watch_plant(std::int64_t now) noexcept {
+    if (!liveness_) return true;
+    const shm::PeerState p = liveness_->peer(now);
+    if (p == shm::PeerState::kAbsent && seen_plant_) return false;
+    if (p == shm::PeerState::kAlive) seen_plant_ = true;
+    if (p == shm::PeerState::kDead) {
+      if (!plant_dead_) {
+        plant_dead_ = true;
+        rec_.event(make_event(Event::kWarn, t_last_, "plant process dead: waiting for a restart", 0.0));
+      }
+      re_.request(generation_);
+    }
+    if (auto* w = re_.take()) {
+      re_.retire(std::move(io_.io));
+      io_.io.reset(w);
+      io_.wire = w;
+      attach();
+      plant_dead_ = false;
+      rec_.event(make_event(Event::kInfo, t_last_, "re-attached to a restarted plant", 0.0));
+      return true;
+    }
+    return true;
+  }
+
+  int run_realtime() {
+    start_ns_ = monotonic_ns();
+    const double phase = cfg_.rig.controller_phase;
+    auto first_deadline = [&](std::int64_t ep) {
+      const std::int64_t now = monotonic_ns();
+      const std::int64_t off = static_cast<std::int64_t>(phase * static_cast<double>(period_ns_));
+      std::int64_t n = now > ep ? (now - ep) / period_ns_ + 1 : 0;
+      return ep + n * period_ns_ + off;
+    };
+    std::int64_t ep = epoch();
+    if (ep == 0) ep = start_ns_;
+    rig::PeriodicTimer timer(first_deadline(ep), period_ns_);
+    const std::int64_t end_ns = ep + static_cast<std::int64_t>(cfg_.duration_s * 1e9);
+    while (!rig::stop_requested()) {
+      const std::int64_t deadline = timer.wait(stats_);
+      const std::int64_t wake = monotonic_ns();
+      if (!watch_plant(wake)) break;
+      const std::int64_t cur_ep = epoch();
+      if (cur_ep != 0 && cur_ep != ep) {  // a restarted plant has a new time zero
+        ep = cur_ep;
+        timer = rig::PeriodicTimer(first_deadline(ep), period_ns_);
+        continue;
+      }
+      const double t = static_cast<double>(deadline - ep) / 1e9;
+      if (deadline >= end_ns + period_ns_ && !plant_dead_ && seen_plant_) break;
+      cycle(t, deadline, wake);
+    }
+    return 0;
+  }
+
+  int run_lockstep() {
+    std::uint64_t last = 0;
+    const std::int64_t slice = 10'000'000;
+    while (k_ < total_ && !rig::stop_requested()) {
+      const std::int64_t give_up =
+          monotonic_ns() + static_cast<std::int64_t>(cfg_.rig.attach_timeout_s * 1e9);
+      bool finished = false;
+      const bool got = doorbell_self_->wait(
+          [&] {
+            if (io_.wire->input_published() != last) return true;
+            finished = seen_plant_ && liveness_->peer(monotonic_ns()) == shm::PeerState::kAbsent;
+            if (liveness_->peer(monotonic_ns()) == shm::PeerState::kAlive) seen_plant_ = true;
+            return finished || rig::stop_requested();
+          },
+          2000, slice, give_up);
+      if (finished || rig::stop_requested()) break;
+      if (!got) {
+        rec_.event(make_event(Event::kError, t_last_, "lock-step: no sensor frame from the plant", 0.0));
+        return 3;
+      }
+      seen_plant_ = true;
+      last = io_.wire->input_published();
+      const std::int64_t now = monotonic_ns();
+      cycle(static_cast<double>(k_) * cfg_.period_s, now, now);
+      doorbell_plant_->ring();
+    }
+    return 0;
+  }
+
+  static constexpr int kFrozenSamples = 200;  // identical position and pressure codes in a row
+  const rig::ExperimentConfig& cfg_;
+  ControlLaw& law_;
+  rig::SideIo& io_;
+  rig::Recorder<ControllerRecord>& rec_;
+  Reattacher& re_;
+  std::int64_t period_ns_;
+  std::int64_t stall_ns_;
+  std::uint64_t total_;
+  std::optional<shm::Liveness> liveness_;
+  std::optional<shm::Doorbell> doorbell_plant_;
+  std::optional<shm::Doorbell> doorbell_self_;
+  std::uint64_t generation_ = 0;
+  rig::TimingStats stats_;
+  std::uint64_t k_ = 0;
+  std::int64_t start_ns_ = 0;
+  double t_last_ = 0.0;
+  bool safe_ = false, trusted_logged_ = false, backstepping_logged_ = false;
+  bool seen_plant_ = false, plant_dead_ = false;
+  std::uint32_t last_code0_ = 0, last_code2_ = 0;
+  int frozen_run_ = 0;
+  std::uint64_t safe_events_ = 0;
+};
+
+}  // namespace
+
+const char* controller_csv_header() {
+  return "k,t_s,stamp_ns,sensor_seq,sensor_age_us,x1_m,x2_m_s,x3_pa,x4_m,load_force_n,x_d_m,"
+         "error_m,u_ma,phase,trusted,flags,theta21,theta22,theta23,theta24,theta31,theta32,"
+         "theta33,theta41,theta42,cond2,cond3,cond4,latency_us,exec_us";
+}
+
+int run_controller(rig::ProcessContext& ctx) {
+  const auto& cfg = ctx.cfg;
+  auto& log = *ctx.log;
+  auto law = ControlLaw::create(cfg.control);
+  if (!law) {
+    log.error("{}", law.error().message);
+    return 2;
+  }
+  auto io = rig::open_side_io(cfg, shm::Side::kController);
+  if (!io) {
+    log.error("{}", io.error().message);
+    return 2;
+  }
+  auto rec = rig::Recorder<ControllerRecord>::open(ctx.out_dir + "/controller.csv",
+                                                   controller_csv_header(), format_record, ctx.log);
+  if (!rec) {
+    log.error("{}", rec.error().message);
+    return 2;
+  }
+  const bool lockstep = cfg.mode == rig::RunMode::kLockstep;
+  auto rt = rig::RtEnvironment::apply({cfg.rig.controller_core, cfg.rig.priority, cfg.rig.strict_rt, !lockstep});
+  if (!rt) {
+    log.error("{}", rt.error().message);
+    return 2;
+  }
+  for (const auto& w : rt->report().warnings) log.warn("real-time: {}", w);
+  Reattacher re(cfg);
+  if (io->wire != nullptr) re.start();
+  ControllerLoop loop(cfg, *law, *io, **rec, re);
+  const int rc = loop.run();
+  (*rec)->stop();
+
+  rig::Json j;
+  j.begin_object().value("role", "controller").value("experiment", cfg.name)
+      .value("mode", rig::mode_name(cfg.mode)).value("seed", static_cast<unsigned long long>(cfg.seed))
+      .value("exit_code", rc);
+  const Theta& th = law->identifier().theta();
+  j.begin_object("theta_estimate");
+  for (int i = 0; i < kThetaCount; ++i) j.value(kThetaNames[i], th[i]);
+  j.end_object();
+  const auto& c = law->identifier().condition();
+  j.begin_object("identification")
+      .value("updates", static_cast<long long>(law->identifier().updates()))
+      .value("trusted", law->identifier().trusted())
+      .value("cond2", c[0]).value("cond3", c[1]).value("cond4", c[2])
+      .end_object();
+  rig::json_timing(j, "timing", loop.stats());
+  rig::json_rt(j, "realtime", rt->report());
+  rig::json_wire(j, "wire", loop.counters(), cfg.wire.sensors);
+  j.value("safe_state_events", static_cast<unsigned long long>(loop.safe_events()));
+  j.begin_object("telemetry")
+      .value("records", static_cast<unsigned long long>((*rec)->written_records()))
+      .value("lost", static_cast<unsigned long long>((*rec)->lost_records()))
+      .value("lost_events", static_cast<unsigned long long>((*rec)->lost_events()))
+      .end_object();
+  j.end_object();
+  if (auto ok = rig::write_file(ctx.out_dir + "/controller_summary.json", j.str() + "\n"); !ok) {
+    log.error("{}", ok.error().message);
+    return 2;
+  }
+  log.info("controller done");
+  return rc;
+}
+
+}  // namespace hil::control

@@ -1,0 +1,135 @@
+#include "controller/theta_identifier.hpp"
+
+#include <cmath>
+#include <string>
+
+namespace hil::control {
+
+Expected<void> IdentifierSettings::validate() const {
+  for (int i = 0; i < kThetaCount; ++i) {
+    if (!std::isfinite(theta_initial[i]) || theta_initial[i] == 0.0) {
+      return fail(std::string("controller.theta_initial.") + kThetaNames[i] +
+                  " must be finite and non-zero (it also scales the estimator)");
+    }
+  }
+  if (!(rls.forgetting > 0.0 && rls.forgetting <= 1.0)) {
+    return fail("controller.identification.forgetting must be in (0, 1]");
+  }
+  if (!(rls.initial_covariance > 0.0) || !(rls.max_trace >= rls.initial_covariance)) {
+    return fail("controller.identification: initial_covariance > 0 and max_trace >= it");
+  }
+  if (!(svf_lambda_rad_s > 0.0) || svf_lambda_rad_s * dt_s > 1.0) {
+    return fail("controller.identification.svf_lambda_rad_s must be in (0, 1/period]");
+  }
+  if (monitor_every < 1) return fail("controller.identification.monitor_every must be >= 1");
+  return {};
+}
+
+ThetaIdentifier::ThetaIdentifier(const IdentifierSettings& s)
+    : s_(s), svf_(SvfCoefficients::make(s.svf_lambda_rad_s, s.dt_s)) {
+  reset(s.theta_initial);
+}
+
+void ThetaIdentifier::reset(const Theta& t0) noexcept {
+  const auto& t = t0;
+  const auto& sc = s_.theta_initial;
+  row2_.reset({t[kT21], t[kT22], t[kT23], t[kT24]},
+              Eigen::Vector4d(sc[kT21], sc[kT22], sc[kT23], sc[kT24]).cwiseAbs(), s_.rls);
+  row3_.reset({t[kT31], t[kT32], t[kT33]},
+              Eigen::Vector3d(sc[kT31], sc[kT32], sc[kT33]).cwiseAbs(), s_.rls);
+  row4_.reset({t[kT41], t[kT42]}, Eigen::Vector2d(sc[kT41], sc[kT42]).cwiseAbs(), s_.rls);
+  theta_ = t0;
+  cond_ = {INFINITY, INFINITY, INFINITY};
+  started_ = false;
+  count_ = 0;
+}
+
+void ThetaIdentifier::restart_filters(const Measurement& m, double u_ma) noexcept {
+  const double root = s_.valve.orifice_root(m.load_pressure_pa, m.spool_position_m);
+  const std::array<double, kSignals> v = {m.position_m,       m.velocity_m_s, m.load_pressure_pa,
+                                          m.spool_position_m, m.load_force_n, u_ma,
+                                          root * m.spool_position_m};
+  for (int i = 0; i < kSignals; ++i) filter_[i].reset(v[i]);
+  // Five time constants of the double pole: the start-up transient is then below 1e-2.
+  warmup_ = s_.method == DerivativeMethod::kStateVariableFilter
+                ? static_cast<int>(std::ceil(8.0 / (s_.svf_lambda_rad_s * s_.dt_s)))
+                : 1;
+}
+
+void ThetaIdentifier::update(const Measurement& m, double u_prev_ma) noexcept {
+  if (!m.finite() || !std::isfinite(u_prev_ma)) {
+    frozen_ = true;
+    started_ = false;  // the filters restart from the next valid sample
+    return;
+  }
+  frozen_ = false;
+  if (!started_) {
+    restart_filters(m, u_prev_ma);
+    prev_ = m;
+    u_prev2_ = u_prev_ma;
+    started_ = true;
+    return;
+  }
+  const ValveConstants& vc = s_.valve;
+  Eigen::Vector4d phi2;
+  Eigen::Vector3d phi3;
+  Eigen::Vector2d phi4;
+  double y2, y3, y4;
+  if (s_.method == DerivativeMethod::kStateVariableFilter) {
+    // Inputs held over [t_k-1, t_k): samples at t_k-1 (a staircase lags h/2), and the mean of
+    // the two last valve currents (the same h/2 lag), so both sides of Eq. 13 see one delay.
+    const double root = vc.orifice_root(prev_.load_pressure_pa, prev_.spool_position_m);
+    const std::array<double, kSignals> v = {
+        prev_.position_m,       prev_.velocity_m_s,  prev_.load_pressure_pa,
+        prev_.spool_position_m, prev_.load_force_n,  0.5 * (u_prev_ma + u_prev2_),
+        root * prev_.spool_position_m};
+    for (int i = 0; i < kSignals; ++i) filter_[i].update(svf_, v[i]);
+    const auto f = [&](Signal sig) { return filter_[sig].value(); };
+    phi2 << -f(kX1), -f(kX2), -f(kF), f(kX3);
+    phi3 << -f(kX2), -f(kX3), f(kRoot);
+    phi4 << -f(kX4), f(kU);
+    y2 = filter_[kX2].derivative();
+    y3 = filter_[kX3].derivative();
+    y4 = filter_[kX4].derivative();
+  } else {
+    // The paper's way: backward differences against the newest sample's regressor.
+    const double h = s_.dt_s;
+    y2 = (m.velocity_m_s - prev_.velocity_m_s) / h;
+    y3 = (m.load_pressure_pa - prev_.load_pressure_pa) / h;
+    y4 = (m.spool_position_m - prev_.spool_position_m) / h;
+    const double root = vc.orifice_root(m.load_pressure_pa, m.spool_position_m);
+    phi2 << -m.position_m, -m.velocity_m_s, -m.load_force_n, m.load_pressure_pa;
+    phi3 << -m.velocity_m_s, -m.load_pressure_pa, root * m.spool_position_m;
+    phi4 << -m.spool_position_m, u_prev_ma;
+  }
+  prev_ = m;
+  u_prev2_ = u_prev_ma;
+  if (warmup_ > 0) {
+    --warmup_;
+    return;
+  }
+  row2_.update(phi2, y2);
+  row3_.update(phi3, y3);
+  row4_.update(phi4, y4);
+  if (++count_ % s_.monitor_every == 0) {
+    cond_ = {row2_.condition_number(), row3_.condition_number(), row4_.condition_number()};
+  }
+  publish();
+}
+
+void ThetaIdentifier::publish() noexcept {
+  const Eigen::Vector4d a = row2_.theta();
+  const Eigen::Vector3d b = row3_.theta();
+  const Eigen::Vector2d c = row4_.theta();
+  theta_ = {a[0], a[1], a[2], a[3], b[0], b[1], b[2], c[0], c[1]};
+}
+
+bool ThetaIdentifier::trusted() const noexcept {
+  if (count_ < s_.trusted_min_samples) return false;
+  for (double c : cond_) {
+    if (!(c <= s_.trusted_condition)) return false;
+  }
+  return true;
+}
+
+}  // namespace hil::control

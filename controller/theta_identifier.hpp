@@ -1,0 +1,83 @@
+#pragma once
+// Online identification of theta (paper Eq. 10, 13): one RLS estimator per state equation,
+// over the block structure of Psi:
+//   y2 = x2' = [-x1, -x2, -F_L, x3]                       . [th21, th22, th23, th24]
+//   y3 = x3' = [-x2, -x3, sqrt(|p_s - tanh(k_a x4) x3|) x4] . [th31, th32, th33]
+//   y4 = x4' = [-x4, u]                                    . [th41, th42]
+// The derivatives y come from a state-variable filter applied to both sides (default) or from
+// the paper's backward difference (kept because it reproduces the paper's bias).
+#include <array>
+
+#include "controller/measurement.hpp"
+#include "controller/rls.hpp"
+#include "controller/state_variable_filter.hpp"
+#include "core/expected.hpp"
+#include "core/theta.hpp"
+
+namespace hil::control {
+
+/// How y = [x2', x3', x4'] is obtained from sampled signals.
+enum class DerivativeMethod { kStateVariableFilter, kBackwardDifference };
+
+/// Settings of the identifier.
+struct IdentifierSettings {
+  Theta theta_initial{};       ///< starting estimate; its magnitudes also scale the estimator
+  RlsSettings rls{};
+  DerivativeMethod method = DerivativeMethod::kStateVariableFilter;
+  double svf_lambda_rad_s = 60.0;  ///< corner of the state-variable filter
+  double dt_s = 1e-3;
+  ValveConstants valve{};
+  int monitor_every = 50;          ///< samples between condition-number evaluations
+  double trusted_condition = 1e9;  ///< a row with a lower condition number is trustworthy
+  long trusted_min_samples = 2000; ///< ... once it has at least this many updates
+
+  /// @nonrt Rejects bad settings, naming the config key.
+  [[nodiscard]] Expected<void> validate() const;
+};
+
+/// The three row estimators and their excitation monitor. @rt for update().
+class ThetaIdentifier {
+ public:
+  static constexpr int kRows = 3;
+  /// @nonrt
+  explicit ThetaIdentifier(const IdentifierSettings& s);
+
+  /// @rt One sample: m measured at t_k, u_prev_ma the valve current held over [t_k-1, t_k).
+  /// Invalid data (NaN) freezes the estimates; the filters restart when data are valid again.
+  void update(const Measurement& m, double u_prev_ma) noexcept;
+  /// @nonrt Restart from a theta (e.g. after a detected change), keeping the settings.
+  void reset(const Theta& theta0) noexcept;
+
+  /// @rt Current estimate.
+  [[nodiscard]] const Theta& theta() const noexcept { return theta_; }
+  /// @rt Condition numbers of rows 2, 3, 4 at the last monitor evaluation.
+  [[nodiscard]] const std::array<double, kRows>& condition() const noexcept { return cond_; }
+  /// @rt True when every row passed the excitation monitor.
+  [[nodiscard]] bool trusted() const noexcept;
+  /// @rt RLS updates so far.
+  [[nodiscard]] long updates() const noexcept { return row2_.samples(); }
+  /// @rt True while frozen by invalid data.
+  [[nodiscard]] bool frozen() const noexcept { return frozen_; }
+
+ private:
+  enum Signal { kX1, kX2, kX3, kX4, kF, kU, kRoot, kSignals };
+  void restart_filters(const Measurement& m, double u_ma) noexcept;
+  void publish() noexcept;
+
+  IdentifierSettings s_;
+  SvfCoefficients svf_{};
+  std::array<StateVariableFilter, kSignals> filter_{};
+  Rls<4> row2_;
+  Rls<3> row3_;
+  Rls<2> row4_;
+  Theta theta_{};
+  std::array<double, kRows> cond_{INFINITY, INFINITY, INFINITY};
+  Measurement prev_{};
+  double u_prev2_ = 0.0;   // u held over [t_k-2, t_k-1)
+  bool started_ = false;
+  bool frozen_ = false;
+  int warmup_ = 0;         // samples to skip while the filters settle
+  long count_ = 0;
+};
+
+}  // namespace hil::control

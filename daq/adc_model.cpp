@@ -1,0 +1,64 @@
+#include "daq/adc_model.hpp"
+
+#include <cmath>
+#include <limits>
+
+#include "daq/analog_io.hpp"
+
+namespace hil::daq {
+
+AdcModel::AdcModel(const ChannelConfig& cfg, std::uint64_t seed)
+    : cfg_(cfg), scale_(cfg), rng_(seed) {}
+
+AdcSample AdcModel::sample(double held_physical, bool fresh, double t_s) noexcept {
+  const ChannelFaults& f = cfg_.faults;
+  AdcSample out;
+  // A dropped update: the card never saw the writer's new value, the old one is held.
+  if (!primed_ || !fresh || f.drop_probability <= 0.0 || uniform_(rng_) >= f.drop_probability) {
+    held_ = held_physical;
+  } else {
+    ++counts_.dropped;
+    out.flags |= kDropped;
+  }
+  // Transport delay: the value that was on the wire delay_samples reads ago.
+  if (!primed_) {
+    delay_.fill(held_);
+    primed_ = true;
+  }
+  delay_[delay_pos_] = held_;
+  const double delayed =
+      delay_[(delay_pos_ + kDelayLine - static_cast<std::size_t>(cfg_.delay_samples)) % kDelayLine];
+  delay_pos_ = (delay_pos_ + 1) % kDelayLine;
+
+  if (f.freeze_from_s >= 0.0 && t_s >= f.freeze_from_s) {
+    ++counts_.frozen;
+    out = last_;
+    out.flags |= kFrozen;
+    return out;
+  }
+  double lsb = cfg_.noise_lsb * gauss_(rng_);  // always drawn: same stream with or without faults
+  if (f.spike_probability > 0.0 && uniform_(rng_) < f.spike_probability) {
+    lsb += (uniform_(rng_) < 0.5 ? -1.0 : 1.0) * f.spike_lsb;
+    ++counts_.spikes;
+  }
+  const double offset_phys =
+      (f.offset + f.drift_per_s * t_s) / scale_.lsb_eng() * scale_.lsb_phys();
+  const double analog = delayed + offset_phys + lsb * scale_.lsb_phys();
+  std::uint32_t code = scale_.to_code(analog);
+  if (f.saturate_from_s >= 0.0 && t_s >= f.saturate_from_s) code = kMaxData16;
+  out.code = code;
+  if (code == 0 || code == kMaxData16) {
+    ++counts_.saturated;
+    out.flags |= kSaturated;
+  }
+  out.value = scale_.to_engineering(scale_.from_code(code));
+  if (f.nan_from_s >= 0.0 && t_s >= f.nan_from_s) {
+    out.value = std::numeric_limits<double>::quiet_NaN();
+    out.flags |= kNotANumber;
+    ++counts_.nans;
+  }
+  last_ = out;
+  return out;
+}
+
+}  // namespace hil::daq

@@ -1,0 +1,67 @@
+#pragma once
+// The one analog I/O interface both processes use, whatever is behind it: the virtual wire in
+// shared memory or a DAQ card through comedilib. Values are in engineering units.
+#include <array>
+#include <cstdint>
+
+#include "daq/analog_channel.hpp"
+
+namespace hil::daq {
+
+/// Outcome of an I/O call; loops branch on it.
+enum class IoStatus : std::uint8_t {
+  kOk,      ///< every channel converted
+  kNoData,  ///< the peer has not written anything yet (virtual wire)
+  kError,   ///< the backend failed (corrupt shared memory, driver error)
+};
+
+/// Bits of InputFrame::flags, per channel.
+enum ChannelFlag : std::uint8_t {
+  kSaturated = 1 << 0,  ///< the ADC returned an end code (comedilib: out of range)
+  kNotANumber = 1 << 1, ///< the conversion gave NaN
+  kFrozen = 1 << 2,     ///< a freeze fault is active
+  kDropped = 1 << 3,    ///< this sample's update was dropped (fault injection)
+};
+
+/// All input channels of one read.
+struct InputFrame {
+  std::array<double, kMaxChannels> value{};         ///< engineering units
+  std::array<std::uint32_t, kMaxChannels> code{};   ///< raw 16-bit codes
+  std::array<std::uint8_t, kMaxChannels> flags{};   ///< ChannelFlag bits
+  bool fresh = false;        ///< the peer wrote since the previous read
+  std::uint64_t seq = 0;     ///< the peer's frame sequence number (virtual wire)
+  std::int64_t age_ns = 0;   ///< age of the sampled value at read time
+};
+
+/// Counters for the run summary.
+struct WireCounters {
+  std::uint64_t frames_written = 0;  ///< output frames written
+  std::uint64_t reads = 0;           ///< input reads
+  std::uint64_t stale_reads = 0;     ///< reads that returned a held (not new) value
+  std::uint64_t lost_frames = 0;     ///< peer frames overwritten before we read them
+  std::uint64_t errors = 0;          ///< backend errors
+  std::array<std::uint64_t, kMaxChannels> saturated{};  ///< samples at an end code
+  std::array<std::uint64_t, kMaxChannels> dropped{};    ///< dropped updates (fault)
+  std::array<std::uint64_t, kMaxChannels> spikes{};     ///< spikes injected (fault)
+  std::array<std::uint64_t, kMaxChannels> frozen{};     ///< frozen samples (fault)
+  std::array<std::uint64_t, kMaxChannels> nans{};       ///< NaN conversions
+};
+
+/// Analog inputs and outputs of one side of the rig.
+class AnalogIo {
+ public:
+  virtual ~AnalogIo() = default;
+  /// @rt Samples every input channel; t_s is run time (for scheduled faults).
+  virtual IoStatus read_inputs(InputFrame& out, double t_s, std::int64_t now_ns) noexcept = 0;
+  /// @rt Writes every output channel; values beyond the range clamp at the end codes.
+  virtual IoStatus write_outputs(const std::array<double, kMaxChannels>& eng,
+                                 std::int64_t now_ns) noexcept = 0;
+  /// Number of input channels.
+  [[nodiscard]] virtual std::size_t input_count() const noexcept = 0;
+  /// Number of output channels.
+  [[nodiscard]] virtual std::size_t output_count() const noexcept = 0;
+  /// Counters so far.
+  [[nodiscard]] virtual const WireCounters& counters() const noexcept = 0;
+};
+
+}  // namespace hil::daq

@@ -1,0 +1,136 @@
+#include "daq/virtual_wire.hpp"
+
+#include <new>
+
+namespace hil::daq {
+namespace {
+
+WireSignal& input_of(WireLayout& w, shm::Side side) {
+  return side == shm::Side::kPlant ? w.command : w.sensors;
+}
+WireSignal& output_of(WireLayout& w, shm::Side side) {
+  return side == shm::Side::kPlant ? w.sensors : w.command;
+}
+
+Expected<void> check_channels(const std::vector<ChannelConfig>& chans, const char* what) {
+  if (chans.size() > kMaxChannels) {
+    return fail(std::string("wire: at most ") + std::to_string(kMaxChannels) + " " + what +
+                " channels");
+  }
+  for (const auto& c : chans) {
+    if (auto ok = c.validate(std::string("wire ") + what); !ok) return ok;
+  }
+  return {};
+}
+
+}  // namespace
+
+shm::LayoutInfo wire_layout_info() noexcept {
+  shm::LayoutInfo l;
+  l.layout_id = kWireLayoutId;
+  l.layout_version = kWireLayoutVersion;
+  l.payload_size = sizeof(WireLayout);
+  l.capacity = kWireDepth;
+  l.frame_size = sizeof(shm::Stamped<AnalogFrame>);
+  l.type_sizes = {sizeof(AnalogFrame), sizeof(WireSignal), sizeof(shm::AtomicSlot<AnalogFrame>),
+                  sizeof(shm::SegmentHeader), sizeof(shm::PeerSlot), 0, 0, 0};
+  return l;
+}
+
+std::uint64_t channel_seed(std::uint64_t run_seed, std::uint32_t side, std::uint32_t channel) {
+  // splitmix64 of the triple: independent streams per channel from one recorded seed.
+  std::uint64_t z = run_seed + 0x9E3779B97F4A7C15ULL * (1 + side * 16 + channel);
+  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ULL;
+  z = (z ^ (z >> 27)) * 0x94D049BB133111EBULL;
+  return z ^ (z >> 31);
+}
+
+VirtualWire::VirtualWire(shm::Segment segment, shm::Side side,
+                         const std::vector<ChannelConfig>& inputs,
+                         const std::vector<ChannelConfig>& outputs, std::uint64_t seed)
+    : segment_(std::move(segment)),
+      reader_(&input_of(*static_cast<WireLayout*>(segment_.payload()), side)),
+      writer_(&output_of(*static_cast<WireLayout*>(segment_.payload()), side)) {
+  for (std::size_t i = 0; i < inputs.size(); ++i) {
+    adcs_.emplace_back(inputs[i],
+                       channel_seed(seed, static_cast<std::uint32_t>(side),
+                                    static_cast<std::uint32_t>(i)));
+  }
+  for (const auto& c : outputs) dacs_.emplace_back(c);
+}
+
+Expected<std::unique_ptr<VirtualWire>> VirtualWire::create(
+    const std::string& name, shm::Side side, const std::vector<ChannelConfig>& inputs,
+    const std::vector<ChannelConfig>& outputs, std::uint64_t seed) {
+  if (auto ok = check_channels(inputs, "input"); !ok) return ok.error();
+  if (auto ok = check_channels(outputs, "output"); !ok) return ok.error();
+  auto seg = shm::Segment::create(name, wire_layout_info());
+  if (!seg) return seg.error();
+  new (seg->payload()) WireLayout{};
+  seg->mark_ready();
+  return std::unique_ptr<VirtualWire>(
+      new VirtualWire(std::move(*seg), side, inputs, outputs, seed));
+}
+
+Expected<std::unique_ptr<VirtualWire>> VirtualWire::open(
+    const std::string& name, shm::Side side, const std::vector<ChannelConfig>& inputs,
+    const std::vector<ChannelConfig>& outputs, std::uint64_t seed) {
+  if (auto ok = check_channels(inputs, "input"); !ok) return ok.error();
+  if (auto ok = check_channels(outputs, "output"); !ok) return ok.error();
+  auto seg = shm::Segment::open(name, wire_layout_info());
+  if (!seg) return seg.error();
+  return std::unique_ptr<VirtualWire>(
+      new VirtualWire(std::move(*seg), side, inputs, outputs, seed));
+}
+
+IoStatus VirtualWire::read_inputs(InputFrame& out, double t_s, std::int64_t now_ns) noexcept {
+  ++counters_.reads;
+  AnalogFrame frame{};
+  const shm::SampleInfo info = reader_.read(frame);
+  if (info.status == shm::ChannelStatus::kCorrupt) {
+    ++counters_.errors;
+    return IoStatus::kError;
+  }
+  if (info.status == shm::ChannelStatus::kOk) {
+    // A frame with an impossible channel count is corrupt memory, not data.
+    if (frame.count != adcs_.size()) {
+      ++counters_.errors;
+      return IoStatus::kError;
+    }
+    last_in_ = frame;
+    have_input_ = true;
+    counters_.lost_frames += info.skipped;
+    last_seq_ = info.seq;
+    last_stamp_ns_ = info.stamp_ns;
+  }
+  if (!have_input_) return IoStatus::kNoData;
+  out.seq = last_seq_;
+  out.age_ns = now_ns - last_stamp_ns_;  // a held value ages until the writer updates it
+  out.fresh = info.status == shm::ChannelStatus::kOk && info.fresh;
+  if (!out.fresh) ++counters_.stale_reads;
+  for (std::size_t i = 0; i < adcs_.size(); ++i) {
+    const AdcSample s = adcs_[i].sample(last_in_.physical[i], out.fresh, t_s);
+    out.value[i] = s.value;
+    out.code[i] = s.code;
+    out.flags[i] = s.flags;
+    const auto& c = adcs_[i].counts();
+    counters_.saturated[i] = c.saturated;
+    counters_.dropped[i] = c.dropped;
+    counters_.spikes[i] = c.spikes;
+    counters_.frozen[i] = c.frozen;
+    counters_.nans[i] = c.nans;
+  }
+  return IoStatus::kOk;
+}
+
+IoStatus VirtualWire::write_outputs(const std::array<double, kMaxChannels>& eng,
+                                    std::int64_t now_ns) noexcept {
+  AnalogFrame frame{};
+  frame.count = static_cast<std::uint32_t>(dacs_.size());
+  for (std::size_t i = 0; i < dacs_.size(); ++i) frame.physical[i] = dac_output(dacs_[i], eng[i]);
+  out_seq_ = writer_.write(frame, now_ns);
+  ++counters_.frames_written;
+  return IoStatus::kOk;
+}
+
+}  // namespace hil::daq

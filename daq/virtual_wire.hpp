@@ -1,0 +1,88 @@
+#pragma once
+// The virtual wire: both directions of the rig's analog signals in one shared-memory segment.
+// Each writer's DAC quantizes to 16 bits and holds the value (a latest-value channel); each
+// reader's ADC samples the newest held value on its own clock (AdcModel).
+#include <array>
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <vector>
+
+#include "core/expected.hpp"
+#include "daq/adc_model.hpp"
+#include "daq/analog_io.hpp"
+#include "shm/sampled_signal.hpp"
+#include "shm/segment.hpp"
+
+namespace hil::daq {
+
+/// What travels on the wire: the held physical value (V or mA) of every output channel.
+struct AnalogFrame {
+  std::array<double, kMaxChannels> physical;
+  std::uint32_t count;
+  std::uint32_t reserved;
+};
+
+inline constexpr std::size_t kWireDepth = 8;
+using WireSignal = shm::SampledSignalStorage<AnalogFrame, kWireDepth>;
+
+/// Payload of the wire segment: sensors (plant -> controller) and command (controller -> plant).
+struct WireLayout {
+  WireSignal sensors;
+  WireSignal command;
+};
+
+/// Header description of WireLayout; bump kWireLayoutVersion on any change.
+inline constexpr std::uint32_t kWireLayoutId = 0x57495245;  // "WIRE"
+inline constexpr std::uint32_t kWireLayoutVersion = 1;
+shm::LayoutInfo wire_layout_info() noexcept;
+
+/// One side's view of the wire. The plant creates the segment, the controller opens it.
+class VirtualWire final : public AnalogIo {
+ public:
+  /// @nonrt side: whose outputs this process writes; inputs/outputs: channel configs in order.
+  static Expected<std::unique_ptr<VirtualWire>> create(const std::string& segment_name,
+                                                       shm::Side side,
+                                                       const std::vector<ChannelConfig>& inputs,
+                                                       const std::vector<ChannelConfig>& outputs,
+                                                       std::uint64_t seed);
+  static Expected<std::unique_ptr<VirtualWire>> open(const std::string& segment_name,
+                                                     shm::Side side,
+                                                     const std::vector<ChannelConfig>& inputs,
+                                                     const std::vector<ChannelConfig>& outputs,
+                                                     std::uint64_t seed);
+
+  IoStatus read_inputs(InputFrame& out, double t_s, std::int64_t now_ns) noexcept override;
+  IoStatus write_outputs(const std::array<double, kMaxChannels>& eng,
+                         std::int64_t now_ns) noexcept override;
+  [[nodiscard]] std::size_t input_count() const noexcept override { return adcs_.size(); }
+  [[nodiscard]] std::size_t output_count() const noexcept override { return dacs_.size(); }
+  [[nodiscard]] const WireCounters& counters() const noexcept override { return counters_; }
+
+  /// The segment (liveness, doorbells for lock-step).
+  [[nodiscard]] shm::Segment& segment() noexcept { return segment_; }
+  /// @rt Sequence number of the newest frame the peer published on our input direction.
+  [[nodiscard]] std::uint64_t input_published() const noexcept { return reader_.published(); }
+  /// @rt Sequence number of our last output frame.
+  [[nodiscard]] std::uint64_t output_seq() const noexcept { return out_seq_; }
+
+ private:
+  VirtualWire(shm::Segment segment, shm::Side side, const std::vector<ChannelConfig>& inputs,
+              const std::vector<ChannelConfig>& outputs, std::uint64_t seed);
+  shm::Segment segment_;
+  shm::SampledSignalReader<AnalogFrame, kWireDepth> reader_;
+  shm::SampledSignalWriter<AnalogFrame, kWireDepth> writer_;
+  std::vector<AdcModel> adcs_;
+  std::vector<ChannelScale> dacs_;
+  AnalogFrame last_in_{};
+  bool have_input_ = false;
+  std::uint64_t last_seq_ = 0;
+  std::int64_t last_stamp_ns_ = 0;
+  std::uint64_t out_seq_ = 0;
+  WireCounters counters_{};
+};
+
+/// @nonrt Derives a channel's noise seed from the run seed, side and channel index.
+std::uint64_t channel_seed(std::uint64_t run_seed, std::uint32_t side, std::uint32_t channel);
+
+}  // namespace hil::daq

@@ -1,0 +1,60 @@
+#include "plant_sim/cylinder_params.hpp"
+
+#include <utility>
+#include <vector>
+
+namespace hil::plant {
+namespace {
+
+// One table of the parameters by config name, so validation and scaling cannot disagree.
+std::vector<std::pair<const char*, double CylinderParams::*>> fields() {
+  return {{"spring_stiffness_n_per_m", &CylinderParams::spring_stiffness_n_per_m},
+          {"damping_n_s_per_m", &CylinderParams::damping_n_s_per_m},
+          {"piston_diameter_m", &CylinderParams::piston_diameter_m},
+          {"rod_diameter_m", &CylinderParams::rod_diameter_m},
+          {"load_mass_kg", &CylinderParams::load_mass_kg},
+          {"bulk_modulus_pa", &CylinderParams::bulk_modulus_pa},
+          {"discharge_coefficient", &CylinderParams::discharge_coefficient},
+          {"spool_diameter_m", &CylinderParams::spool_diameter_m},
+          {"supply_pressure_pa", &CylinderParams::supply_pressure_pa},
+          {"tanh_gain", &CylinderParams::tanh_gain},
+          {"oil_density_kg_m3", &CylinderParams::oil_density_kg_m3},
+          {"valve_time_constant_s", &CylinderParams::valve_time_constant_s},
+          {"valve_gain_m_per_ma", &CylinderParams::valve_gain_m_per_ma},
+          {"leak_gap_width_m", &CylinderParams::leak_gap_width_m},
+          {"leak_gap_height_m", &CylinderParams::leak_gap_height_m},
+          {"oil_viscosity_pa_s", &CylinderParams::oil_viscosity_pa_s},
+          {"leak_length_m", &CylinderParams::leak_length_m},
+          {"total_volume_m3", &CylinderParams::total_volume_m3}};
+}
+
+}  // namespace
+
+Expected<void> CylinderParams::validate() const {
+  for (const auto& [name, member] : fields()) {
+    const double v = this->*member;
+    // Damping and spring stiffness may be zero (a free mass); everything else must be positive.
+    const bool may_be_zero = std::string(name) == "damping_n_s_per_m" ||
+                             std::string(name) == "spring_stiffness_n_per_m";
+    if (!std::isfinite(v) || v < 0.0 || (!may_be_zero && v == 0.0)) {
+      return fail(std::string("plant.") + name + " = " + std::to_string(v) + ": must be " +
+                  (may_be_zero ? ">= 0" : "> 0") + " and finite");
+    }
+  }
+  if (rod_diameter_m >= piston_diameter_m) {
+    return fail("plant.rod_diameter_m must be smaller than plant.piston_diameter_m");
+  }
+  return {};
+}
+
+Expected<void> CylinderParams::scale(const std::string& name, double factor) {
+  for (const auto& [field, member] : fields()) {
+    if (name == field) {
+      this->*member *= factor;
+      return validate();
+    }
+  }
+  return fail("unknown plant parameter '" + name + "'");
+}
+
+}  // namespace hil::plant

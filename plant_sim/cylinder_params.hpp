@@ -1,0 +1,72 @@
+#pragma once
+// Physical parameters of the valve-controlled symmetric cylinder (paper Table 1) and the nine
+// lumped parameters theta of Eq. 12 that they map to.
+#include <array>
+#include <cmath>
+#include <numbers>
+#include <string>
+
+#include "core/expected.hpp"
+#include "core/theta.hpp"
+
+namespace hil::plant {
+
+using hil::Theta;
+
+/// Table 1 in SI units, plus the total volume the paper leaves out.
+struct CylinderParams {
+  double spring_stiffness_n_per_m = 1e5;   ///< k_c
+  double damping_n_s_per_m = 10.0;         ///< b_c
+  double piston_diameter_m = 0.032;        ///< D
+  double rod_diameter_m = 0.020;           ///< d
+  double load_mass_kg = 100.0;             ///< m
+  double bulk_modulus_pa = 1.7e9;          ///< beta_e
+  double discharge_coefficient = 0.62;     ///< C_d
+  double spool_diameter_m = 0.01;          ///< d_v; area gradient w = pi d_v
+  double supply_pressure_pa = 2.1e7;       ///< p_s
+  double tanh_gain = 1000.0;               ///< k_a of Eq. 6, 1/m
+  double oil_density_kg_m3 = 890.0;        ///< rho
+  double valve_time_constant_s = 0.05;     ///< tau_v
+  double valve_gain_m_per_ma = 0.015e-3;   ///< k_v
+  double leak_gap_width_m = std::numbers::pi * 0.032;  ///< b (pi D reproduces Table 2)
+  double leak_gap_height_m = 1e-4;         ///< delta
+  double oil_viscosity_pa_s = 0.051;       ///< mu
+  double leak_length_m = 0.06;             ///< L
+  double total_volume_m3 = 5.0e-5;         ///< V_t (not in the paper; from Table 2's theta31)
+
+  /// Annulus area A_c = pi/4 (D^2 - d^2), m^2.
+  [[nodiscard]] double piston_area_m2() const noexcept {
+    return std::numbers::pi / 4.0 *
+           (piston_diameter_m * piston_diameter_m - rod_diameter_m * rod_diameter_m);
+  }
+  /// Internal leakage coefficient C_l = b delta^3 / (12 mu L), m^3/(s Pa).
+  [[nodiscard]] double leakage_coefficient() const noexcept {
+    return leak_gap_width_m * std::pow(leak_gap_height_m, 3) /
+           (12.0 * oil_viscosity_pa_s * leak_length_m);
+  }
+  /// Valve area gradient w = pi d_v, m.
+  [[nodiscard]] double area_gradient_m() const noexcept {
+    return std::numbers::pi * spool_diameter_m;
+  }
+  /// The lumped parameters of Eq. 12.
+  [[nodiscard]] Theta theta() const noexcept {
+    const double m = load_mass_kg;
+    const double a = piston_area_m2();
+    const double hyd = 4.0 * bulk_modulus_pa / total_volume_m3;
+    return {spring_stiffness_n_per_m / m,
+            damping_n_s_per_m / m,
+            1.0 / m,
+            a / m,
+            hyd * a,
+            hyd * leakage_coefficient(),
+            hyd * discharge_coefficient * area_gradient_m() / std::sqrt(oil_density_kg_m3),
+            1.0 / valve_time_constant_s,
+            valve_gain_m_per_ma / valve_time_constant_s};
+  }
+  /// @nonrt Rejects non-physical values, naming the parameter.
+  [[nodiscard]] Expected<void> validate() const;
+  /// @nonrt Multiplies the named parameter by factor (scheduled changes); error if unknown.
+  [[nodiscard]] Expected<void> scale(const std::string& name, double factor);
+};
+
+}  // namespace hil::plant

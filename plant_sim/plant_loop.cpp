@@ -1,0 +1,291 @@
+#include "plant_sim/plant_loop.hpp"
+
+#include <cinttypes>
+#include <cmath>
+#include <thread>
+
+namespace hil::plant {
+namespace {
+
+using rig::Event;
+using rig::make_event;
+
+void format_record(std::FILE* f, const PlantRecord& r) {
+  std::fprintf(f, "%" PRIu64 ",%.6f,%" PRId64 ",%.9e,%.9e,%.9e,%.9e,%.6f,%.6f,%.6f,%" PRIu64
+                  ",%.1f,%.2f,%.2f,%u",
+               r.k, r.t_s, r.stamp_ns, r.x[0], r.x[1], r.x[2], r.x[3], r.load_force_n,
+               r.u_command_ma, r.u_applied_ma, r.command_seq, r.command_age_us, r.latency_us,
+               r.exec_us, static_cast<unsigned>(r.safe));
+  for (double v : r.theta_true) std::fprintf(f, ",%.9e", v);
+  std::fputc('\n', f);
+}
+
+/// The loop proper; everything it touches was set up before.
+class PlantLoop {
+ public:
+  PlantLoop(rig::ProcessContext& ctx, PlantSimulator& sim, rig::SideIo& io,
+            rig::Recorder<PlantRecord>& rec)
+      : ctx_(ctx), cfg_(ctx.cfg), sim_(sim), io_(io), rec_(rec),
+        period_ns_(static_cast<std::int64_t>(std::llround(cfg_.period_s * 1e9))),
+        watchdog_ns_(period_ns_ * cfg_.rig.watchdog_periods),
+        total_(static_cast<std::uint64_t>(std::llround(cfg_.duration_s / cfg_.period_s))) {}
+
+  // @rt One period: read u, watchdog, integrate, write sensors, beat, record.
+  void cycle(std::uint64_t k, std::int64_t deadline_ns, std::int64_t wake_ns) noexcept {
+    const double t = sim_.time_s();
+    daq::InputFrame in;
+    const daq::IoStatus st = io_.io->read_inputs(in, t, wake_ns);
+    const bool have = st == daq::IoStatus::kOk && std::isfinite(in.value[0]);
+    // Watchdog: a command older than N periods (or none, or garbage) centres the valve.
+    const bool silent = !have || (io_.wire != nullptr && in.age_ns > watchdog_ns_);
+    if (silent != safe_) {
+      safe_ = silent;
+      if (safe_) {
+        ++safe_events_;
+        rec_.event(make_event(Event::kWarn, t,
+                              attached_ ? "controller silent: safe state, valve centred (u = 0)"
+                                        : "waiting for the controller: valve centred (u = 0)",
+                              static_cast<double>(in.age_ns) / 1e6));
+      } else {
+        attached_ = true;
+        rec_.event(make_event(Event::kInfo, t, "controller commands resumed", 0.0));
+      }
+    }
+    if (st == daq::IoStatus::kError && !io_error_logged_) {
+      io_error_logged_ = true;
+      rec_.event(make_event(Event::kError, t, "wire read error (corrupt frame or driver)", 0.0));
+    }
+    const double u = safe_ ? 0.0 : in.value[0];
+    const std::size_t changes_before = sim_.changes_applied();
+    const auto& x = sim_.step(u);
+    if (sim_.changes_applied() != changes_before) {
+      rec_.event(make_event(Event::kInfo, sim_.time_s(), "scheduled parameter change applied",
+                            static_cast<double>(sim_.changes_applied())));
+    }
+    std::array<double, daq::kMaxChannels> out{};
+    out[rig::kPosition] = x[0];
+    out[rig::kVelocity] = x[1];
+    out[rig::kLoadPressure] = x[2];
+    out[rig::kSpoolPosition] = x[3];
+    out[rig::kLoadForce] = sim_.load_force_n();
+    const std::int64_t now = monotonic_ns();
+    io_.io->write_outputs(out, now);
+    if (liveness_) liveness_->beat(k, now);
+    const std::int64_t done = monotonic_ns();
+    stats_.record(wake_ns - deadline_ns, done - wake_ns, period_ns_);
+    if (k % static_cast<std::uint64_t>(cfg_.rig.telemetry_decimation) == 0) {
+      PlantRecord r{k + 1, sim_.time_s(), now, {x[0], x[1], x[2], x[3]}, sim_.load_force_n(),
+                    have ? in.value[0] : NAN, u, in.seq, static_cast<double>(in.age_ns) / 1e3,
+                    static_cast<double>(wake_ns - deadline_ns) / 1e3,
+                    static_cast<double>(done - wake_ns) / 1e3, static_cast<std::uint8_t>(safe_),
+                    sim_.theta_true()};
+      rec_.push(r);
+    }
+  }
+
+  int run() {
+    if (io_.wire != nullptr) {
+      auto& h = io_.wire->segment().header();
+      liveness_.emplace(h, shm::Side::kPlant, watchdog_ns_);
+      doorbell_controller_.emplace(h, shm::Side::kController);
+      doorbell_plant_.emplace(h, shm::Side::kPlant);
+    }
+    // The initial state is published before the first period, so a controller sees it at once.
+    write_initial();
+    const std::int64_t epoch = monotonic_ns() + 20'000'000;
+    if (io_.wire != nullptr) io_.wire->segment().header().epoch_ns.store(epoch);
+    rec_.event(make_event(Event::kInfo, 0.0, "plant loop started", static_cast<double>(total_)));
+    const bool lockstep = cfg_.mode == rig::RunMode::kLockstep;
+    int rc = lockstep ? run_lockstep() : run_realtime(epoch);
+    rec_.event(make_event(Event::kInfo, sim_.time_s(), "plant loop stopped", static_cast<double>(cycles_)));
+    if (liveness_) liveness_->detach();
+    if (doorbell_controller_) doorbell_controller_->ring();
+    return rc;
+  }
+
+  const rig::TimingStats& stats() const { return stats_; }
+  std::uint64_t safe_events() const { return safe_events_; }
+  std::uint64_t cycles() const { return cycles_; }
+  bool timed_out() const { return timed_out_; }
+
+ private:
+  void write_initial() {
+    const auto& x = sim_.state();
+    std::array<double, daq::kMaxChannels> out{};
+    for (int i = 0; i < 4; ++i) out[i] = x[i];
+    out[rig::kLoadForce] = sim_.load_force_n();
+    if (cfg_.mode == rig::RunMode::kRealtime) io_.io->write_outputs(out, monotonic_ns());
+  }
+
+  int run_realtime(std::int64_t epoch) {
+    rig::PeriodicTimer timer(epoch, period_ns_);
+    std::uint64_t k = 0;
+    while (k < total_ && !rig::stop_requested()) {
+      const std::int64_t deadline = timer.wait(stats_);
+      const std::int64_t wake = monotonic_ns();
+      // Periods skipped by the timer are still integrated, so plant time tracks real time.
+      const auto due = static_cast<std::uint64_t>((deadline - epoch) / period_ns_) + 1;
+      while (k < due && k < total_) {
+        cycle(k, deadline, wake);
+        ++k;
+      }
+      cycles_ = k;
+    }
+    return 0;
+  }
+
+  // Plant leads: publish S_k, wake the controller, wait for its answer u_k, integrate.
+  int run_lockstep() {
+    const std::int64_t slice = 10'000'000;
+    std::uint64_t last_cmd = io_.wire->input_published();
+    for (std::uint64_t k = 0; k < total_ && !rig::stop_requested(); ++k) {
+      const auto& x = sim_.state();
+      std::array<double, daq::kMaxChannels> out{};
+      for (int i = 0; i < 4; ++i) out[i] = x[i];
+      out[rig::kLoadForce] = sim_.load_force_n();
+      io_.io->write_outputs(out, monotonic_ns());
+      doorbell_controller_->ring();
+      const std::int64_t give_up =
+          monotonic_ns() + static_cast<std::int64_t>(cfg_.rig.attach_timeout_s * 1e9);
+      const bool answered = doorbell_plant_->wait(
+          [&] { return io_.wire->input_published() != last_cmd || rig::stop_requested(); }, 2000,
+          slice, give_up);
+      if (rig::stop_requested()) break;
+      if (!answered) {
+        timed_out_ = true;
+        rec_.event(make_event(Event::kError, sim_.time_s(),
+                              "lock-step: no answer from the controller, giving up",
+                              cfg_.rig.attach_timeout_s));
+        return 3;
+      }
+      last_cmd = io_.wire->input_published();
+      const std::int64_t now = monotonic_ns();
+      cycle_lockstep(k, now);
+      cycles_ = k + 1;
+    }
+    return 0;
+  }
+
+  // In lock-step the sensors were written before waiting; the cycle integrates and records.
+  void cycle_lockstep(std::uint64_t k, std::int64_t now) noexcept {
+    const double t = sim_.time_s();
+    daq::InputFrame in;
+    const bool have = io_.io->read_inputs(in, t, now) == daq::IoStatus::kOk &&
+                      std::isfinite(in.value[0]);
+    const double u = have ? in.value[0] : 0.0;
+    const PlantRecord pre{k, t, now, {sim_.state()[0], sim_.state()[1], sim_.state()[2], sim_.state()[3]},
+                          sim_.load_force_n(), have ? in.value[0] : NAN, u, in.seq, 0.0, 0.0, 0.0,
+                          static_cast<std::uint8_t>(!have), sim_.theta_true()};
+    sim_.step(u);
+    if (liveness_) liveness_->beat(k, now);
+    stats_.record(0, monotonic_ns() - now, period_ns_);
+    if (k % static_cast<std::uint64_t>(cfg_.rig.telemetry_decimation) == 0) {
+      // Blocking push: a deterministic run must not lose a record when it outpaces the writer.
+      while (!rec_.push(pre)) std::this_thread::sleep_for(std::chrono::microseconds(200));
+    }
+  }
+
+  rig::ProcessContext& ctx_;
+  const rig::ExperimentConfig& cfg_;
+  PlantSimulator& sim_;
+  rig::SideIo& io_;
+  rig::Recorder<PlantRecord>& rec_;
+  std::int64_t period_ns_;
+  std::int64_t watchdog_ns_;
+  std::uint64_t total_;
+  std::optional<shm::Liveness> liveness_;
+  std::optional<shm::Doorbell> doorbell_controller_;
+  std::optional<shm::Doorbell> doorbell_plant_;
+  rig::TimingStats stats_;
+  bool safe_ = false;
+  bool attached_ = false;
+  bool io_error_logged_ = false;
+  bool timed_out_ = false;
+  std::uint64_t safe_events_ = 0;
+  std::uint64_t cycles_ = 0;
+};
+
+}  // namespace
+
+const char* plant_csv_header() {
+  return "k,t_s,stamp_ns,x1_m,x2_m_s,x3_pa,x4_m,load_force_n,u_command_ma,u_applied_ma,"
+         "command_seq,command_age_us,latency_us,exec_us,safe,theta21,theta22,theta23,theta24,"
+         "theta31,theta32,theta33,theta41,theta42";
+}
+
+int run_plant(rig::ProcessContext& ctx) {
+  const auto& cfg = ctx.cfg;
+  auto& log = *ctx.log;
+  auto sim = PlantSimulator::create(cfg.plant.params, cfg.plant.limits, cfg.plant.load,
+                                    cfg.plant.changes, cfg.period_s, cfg.plant.substeps);
+  if (!sim) {
+    log.error("{}", sim.error().message);
+    return 2;
+  }
+  if (cfg.plant.initial_position_m) {
+    sim->set_state(sim->model().held_equilibrium(*cfg.plant.initial_position_m,
+                                                 cfg.plant.load.force_n(0.0), nullptr));
+  }
+  auto io = rig::open_side_io(cfg, shm::Side::kPlant);
+  if (!io) {
+    log.error("{}", io.error().message);
+    return 2;
+  }
+  auto rec = rig::Recorder<PlantRecord>::open(ctx.out_dir + "/plant.csv", plant_csv_header(),
+                                              format_record, ctx.log);
+  if (!rec) {
+    log.error("{}", rec.error().message);
+    return 2;
+  }
+  const bool lockstep = cfg.mode == rig::RunMode::kLockstep;
+  auto rt = rig::RtEnvironment::apply({cfg.rig.plant_core, cfg.rig.priority, cfg.rig.strict_rt, !lockstep});
+  if (!rt) {
+    log.error("{}", rt.error().message);
+    return 2;
+  }
+  for (const auto& w : rt->report().warnings) log.warn("real-time: {}", w);
+  log.info("experiment '{}' mode {} period {} s duration {} s seed {}; wire {}", cfg.name,
+           rig::mode_name(cfg.mode), cfg.period_s, cfg.duration_s, cfg.seed,
+           io->wire ? io->wire->segment().name() : cfg.wire.device);
+
+  PlantLoop loop(ctx, *sim, *io, **rec);
+  const int rc = loop.run();
+  (*rec)->stop();
+
+  const auto& v = sim->validity();
+  rig::Json j;
+  j.begin_object().value("role", "plant").value("experiment", cfg.name)
+      .value("mode", rig::mode_name(cfg.mode)).value("seed", static_cast<unsigned long long>(cfg.seed))
+      .value("duration_s", sim->time_s()).value("period_s", cfg.period_s)
+      .value("exit_code", rc);
+  j.begin_object("theta_true");
+  for (int i = 0; i < kThetaCount; ++i) j.value(kThetaNames[i], sim->theta_true()[i]);
+  j.end_object();
+  rig::json_timing(j, "timing", loop.stats());
+  rig::json_rt(j, "realtime", rt->report());
+  rig::json_wire(j, "wire", io->io->counters(), cfg.wire.command);
+  j.begin_object("validity")
+      .value("samples", static_cast<unsigned long long>(v.samples))
+      .value("overpressure_samples", static_cast<unsigned long long>(v.overpressure_samples))
+      .value("overpressure_time_s", v.overpressure_time_s)
+      .value("first_overpressure_s", v.first_overpressure_s)
+      .value("peak_abs_position_m", v.peak_abs_position_m)
+      .value("peak_abs_load_pressure_pa", v.peak_abs_load_pressure_pa)
+      .value("supply_pressure_pa", sim->model().params().supply_pressure_pa)
+      .end_object();
+  j.value("safe_state_events", static_cast<unsigned long long>(loop.safe_events()));
+  j.begin_object("telemetry")
+      .value("records", static_cast<unsigned long long>((*rec)->written_records()))
+      .value("lost", static_cast<unsigned long long>((*rec)->lost_records()))
+      .value("lost_events", static_cast<unsigned long long>((*rec)->lost_events()))
+      .end_object();
+  j.end_object();
+  if (auto ok = rig::write_file(ctx.out_dir + "/plant_summary.json", j.str() + "\n"); !ok) {
+    log.error("{}", ok.error().message);
+    return 2;
+  }
+  log.info("plant done: {} cycles, safe-state events {}", loop.cycles(), loop.safe_events());
+  return rc;
+}
+
+}  // namespace hil::plant

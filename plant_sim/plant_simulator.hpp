@@ -1,0 +1,79 @@
+#pragma once
+#include <array>
+#include <cstddef>
+#include <string>
+#include <vector>
+
+#include "core/expected.hpp"
+#include "plant_sim/cylinder_model.hpp"
+#include "plant_sim/load_profile.hpp"
+
+namespace hil::plant {
+
+/// A scheduled change of one physical parameter: at time_s, parameter *= factor.
+struct ParameterChange {
+  double time_s = 0.0;
+  std::string parameter;  ///< a CylinderParams field name, e.g. "bulk_modulus_pa"
+  double factor = 1.0;
+};
+
+/// Validity of the paper's model along a run: how often |p_L| exceeded p_s, the peak stroke.
+struct ValidityReport {
+  std::size_t samples = 0;               ///< samples observed
+  std::size_t overpressure_samples = 0;  ///< samples with |p_L| > p_s
+  double overpressure_time_s = 0.0;      ///< time spent with |p_L| > p_s
+  double first_overpressure_s = -1.0;    ///< first time |p_L| > p_s, -1 if never
+  double peak_abs_position_m = 0.0;      ///< max |x1|
+  double peak_abs_load_pressure_pa = 0.0;  ///< max |p_L|
+};
+
+/// The plant as the simulator process runs it: the model, its state, the load profile and the
+/// schedule of parameter changes; one `step()` integrates one sample period with RK4 substeps,
+/// holding the valve current constant over the period (the DAC's zero-order hold).
+class PlantSimulator {
+ public:
+  static constexpr std::size_t kMaxChanges = 8;
+
+  /// @nonrt Builds every scheduled model up front so that step() never allocates.
+  static Expected<PlantSimulator> create(const CylinderParams& params, const PhysicalLimits& limits,
+                                         const LoadProfile& load,
+                                         const std::vector<ParameterChange>& changes,
+                                         double period_s, int substeps);
+
+  /// @rt Integrates one period with valve current u held; returns the new state.
+  const CylinderModel::State& step(double valve_current_ma) noexcept;
+
+  /// @rt Current state.
+  [[nodiscard]] const CylinderModel::State& state() const noexcept { return x_; }
+  /// @nonrt Overrides the state (tests, initial conditions).
+  void set_state(const CylinderModel::State& x) noexcept { x_ = x; }
+  /// @rt Simulated time, s.
+  [[nodiscard]] double time_s() const noexcept { return static_cast<double>(steps_) * period_s_; }
+  /// @rt Load force at the current time, N.
+  [[nodiscard]] double load_force_n() const noexcept { return load_.force_n(time_s()); }
+  /// @rt True theta of the model in force now (follows scheduled changes).
+  [[nodiscard]] const Theta& theta_true() const noexcept { return model().theta(); }
+  /// @rt Number of scheduled changes applied so far.
+  [[nodiscard]] std::size_t changes_applied() const noexcept { return active_; }
+  /// @rt Model in force now.
+  [[nodiscard]] const CylinderModel& model() const noexcept { return models_[active_]; }
+  /// @rt Validity monitor so far.
+  [[nodiscard]] const ValidityReport& validity() const noexcept { return validity_; }
+
+ private:
+  PlantSimulator(std::vector<CylinderModel> models, std::vector<double> change_times,
+                 const LoadProfile& load, double period_s, int substeps);
+  void observe() noexcept;
+
+  std::vector<CylinderModel> models_;   // models_[i] applies after change_times_[i-1]
+  std::vector<double> change_times_;
+  std::size_t active_ = 0;
+  LoadProfile load_;
+  double period_s_;
+  int substeps_;
+  long long steps_ = 0;
+  CylinderModel::State x_;
+  ValidityReport validity_;
+};
+
+}  // namespace hil::plant

@@ -1,0 +1,90 @@
+#pragma once
+// The experiment configuration: TOML files under config/, validated once at start-up. Every key
+// is typed and range-checked, unknown keys are errors, and each message names the file, line
+// and key. The resolved table (defaults filled in, --set overrides applied) is written into the
+// run folder so that a run can be repeated exactly.
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "controller/control_law.hpp"
+#include "core/expected.hpp"
+#include "daq/analog_channel.hpp"
+#include "plant_sim/plant_simulator.hpp"
+
+namespace hil::rig {
+
+/// How the two loops are clocked.
+enum class RunMode : std::uint8_t {
+  kRealtime,  ///< each loop on its own clock, asynchronous, like two computers
+  kLockstep,  ///< plant and controller alternate sample by sample, deterministic
+};
+
+/// Which analog I/O backend joins the processes.
+enum class WireKind : std::uint8_t { kVirtual, kComedi };
+
+/// Sensor channels, in wire order.
+enum SensorIndex : int { kPosition, kVelocity, kLoadPressure, kSpoolPosition, kLoadForce, kSensorCount };
+/// Config names of the sensor channels.
+inline constexpr const char* kSensorNames[kSensorCount] = {"position", "velocity", "load_pressure",
+                                                           "spool_position", "load_force"};
+
+/// Rig-level settings: instance, cores, priorities, watchdog.
+struct RigSettings {
+  std::string instance = "default";   ///< part of the shared-memory name
+  std::string shm_prefix = "ehs-hil";
+  int plant_core = 1;
+  int controller_core = 0;
+  int priority = 80;                  ///< SCHED_FIFO priority of both loops
+  bool strict_rt = false;             ///< a missing RT privilege is an error, not a warning
+  int watchdog_periods = 20;          ///< controller silent this long -> plant safe state
+  double attach_timeout_s = 10.0;     ///< how long a side waits for its peer
+  double controller_phase = 0.5;      ///< controller's sampling phase, fraction of a period
+  int telemetry_decimation = 1;       ///< write every n-th cycle to the CSV
+};
+
+/// Wire settings.
+struct WireSettings {
+  WireKind kind = WireKind::kVirtual;
+  std::string device = "/dev/comedi0";   ///< comedi device (plant side)
+  std::string controller_device = "/dev/comedi1";  ///< comedi device of the controller side
+  std::vector<daq::ChannelConfig> sensors;  ///< kSensorCount channels, plant -> controller
+  std::vector<daq::ChannelConfig> command;  ///< 1 channel (valve_current), controller -> plant
+};
+
+/// Plant settings.
+struct PlantSettings {
+  plant::CylinderParams params{};
+  plant::PhysicalLimits limits{};
+  plant::LoadProfile load{};
+  std::vector<plant::ParameterChange> changes;
+  int substeps = 1;
+  std::optional<double> initial_position_m;  ///< held static equilibrium here; else u = 0 rest
+};
+
+/// Everything an experiment file says.
+struct ExperimentConfig {
+  std::string name;
+  std::string description;
+  std::string source_file;        ///< the experiment file as given
+  double duration_s = 20.0;
+  double period_s = 1e-3;
+  RunMode mode = RunMode::kRealtime;
+  std::uint64_t seed = 1;
+  RigSettings rig{};
+  WireSettings wire{};
+  PlantSettings plant{};
+  control::ControlSettings control{};
+  std::string resolved_toml;      ///< the fully resolved configuration, as TOML text
+};
+
+/// @nonrt Loads an experiment file (and the plant file it names), applies --set overrides
+/// ("section.key=value", value in TOML syntax), validates everything.
+Expected<ExperimentConfig> load_experiment(const std::string& path,
+                                           const std::vector<std::string>& overrides);
+
+/// Config spelling of a mode.
+const char* mode_name(RunMode m) noexcept;
+
+}  // namespace hil::rig

@@ -1,0 +1,202 @@
+#include "rig/process.hpp"
+
+#include <spdlog/sinks/basic_file_sink.h>
+#include <spdlog/sinks/stdout_color_sinks.h>
+
+#include <CLI/CLI.hpp>
+#include <cerrno>
+#include <csignal>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <thread>
+
+#include "daq/comedi_io.hpp"
+
+namespace hil::rig {
+namespace {
+
+std::atomic<bool> g_stop{false};
+
+void on_signal(int) { g_stop.store(true, std::memory_order_relaxed); }
+
+}  // namespace
+
+int parse_command_line(int argc, char** argv, const char* role, const char* description,
+                       ProcessOptions& o) {
+  CLI::App app{description, role};
+  app.add_option("--config", o.config, "Experiment file (TOML), e.g. config/experiments/adaptive.toml")
+      ->required();
+  app.add_option("--set", o.sets,
+                 "Override a key after the file: section.key=value (TOML value; repeatable), "
+                 "e.g. --set controller.pid.kp=800");
+  app.add_option("--out", o.out, "Run folder for telemetry, log, summary and resolved config")
+      ->capture_default_str();
+  app.add_flag("--strict-rt", o.strict_rt,
+               "Fail instead of warning when SCHED_FIFO, affinity, mlockall or cpu_dma_latency "
+               "cannot be obtained");
+  app.add_flag("--lockstep", o.lockstep,
+               "Alternate with the peer sample by sample (deterministic, faster than real time)");
+  app.add_option("--duration", o.duration_s, "Run length in seconds (overrides experiment.duration_s)");
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  }
+  return -1;
+}
+
+Expected<void> write_file(const std::string& path, const std::string& text) {
+  std::ofstream f(path);
+  if (!f) return fail("cannot write " + path + ": " + std::strerror(errno));
+  f << text;
+  f.close();
+  if (!f) return fail("cannot write " + path + ": " + std::strerror(errno));
+  return {};
+}
+
+Expected<ProcessContext> start_process(const ProcessOptions& o, const std::string& role) {
+  std::vector<std::string> sets = o.sets;
+  if (o.lockstep) sets.push_back("experiment.mode=\"lockstep\"");
+  if (o.strict_rt) sets.push_back("rig.strict_rt=true");
+  if (o.duration_s >= 0.0) sets.push_back("experiment.duration_s=" + std::to_string(o.duration_s));
+  auto cfg = load_experiment(o.config, sets);
+  if (!cfg) return cfg.error();
+  std::error_code ec;
+  std::filesystem::create_directories(o.out, ec);
+  if (ec) return fail("run folder " + o.out + " cannot be created: " + ec.message());
+  const std::string probe = o.out + "/." + role + ".probe";
+  if (auto ok = write_file(probe, "ok\n"); !ok) {
+    return fail("run folder " + o.out + " is not writable: " + ok.error().message);
+  }
+  std::filesystem::remove(probe, ec);
+  if (auto ok = write_file(o.out + "/config." + role + ".toml", cfg->resolved_toml); !ok) {
+    return ok.error();
+  }
+  std::shared_ptr<spdlog::logger> log;
+  try {
+    auto file = std::make_shared<spdlog::sinks::basic_file_sink_mt>(o.out + "/" + role + ".log", true);
+    auto console = std::make_shared<spdlog::sinks::stderr_color_sink_mt>();
+    console->set_level(spdlog::level::warn);
+    log = std::make_shared<spdlog::logger>(role, spdlog::sinks_init_list{file, console});
+    log->set_pattern("%Y-%m-%dT%H:%M:%S.%f [%n] %l: %v");
+    log->flush_on(spdlog::level::warn);
+  } catch (const spdlog::spdlog_ex& e) {
+    return fail("cannot open the log in " + o.out + ": " + e.what());
+  }
+  return ProcessContext{std::move(*cfg), o.out, log};
+}
+
+void install_stop_handlers() {
+  struct sigaction sa {};
+  sa.sa_handler = on_signal;
+  sigemptyset(&sa.sa_mask);
+  sigaction(SIGINT, &sa, nullptr);
+  sigaction(SIGTERM, &sa, nullptr);
+}
+
+bool stop_requested() noexcept { return g_stop.load(std::memory_order_relaxed); }
+
+std::string wire_segment_name(const ExperimentConfig& cfg) {
+  return shm::segment_name(cfg.rig.shm_prefix, cfg.rig.instance, "wire");
+}
+
+Expected<SideIo> open_side_io(const ExperimentConfig& cfg, shm::Side side) {
+  const bool plant = side == shm::Side::kPlant;
+  const auto& inputs = plant ? cfg.wire.command : cfg.wire.sensors;
+  const auto& outputs = plant ? cfg.wire.sensors : cfg.wire.command;
+  SideIo out;
+  if (cfg.wire.kind == WireKind::kComedi) {
+    auto io = daq::ComediIo::open(plant ? cfg.wire.device : cfg.wire.controller_device, inputs,
+                                  outputs);
+    if (!io) return io.error();
+    out.io = std::move(*io);
+    return out;
+  }
+  const std::string name = wire_segment_name(cfg);
+  if (plant) {
+    auto w = daq::VirtualWire::create(name, side, inputs, outputs, cfg.seed);
+    if (!w) return w.error();
+    out.wire = w->get();
+    out.io = std::move(*w);
+    return out;
+  }
+  const std::int64_t give_up = monotonic_ns() + static_cast<std::int64_t>(cfg.rig.attach_timeout_s * 1e9);
+  for (;;) {
+    auto w = daq::VirtualWire::open(name, side, inputs, outputs, cfg.seed);
+    if (w) {
+      out.wire = w->get();
+      out.io = std::move(*w);
+      return out;
+    }
+    const bool absent = w.error().message.find("cannot open") != std::string::npos ||
+                        w.error().message.find("not ready") != std::string::npos;
+    if (!absent || monotonic_ns() > give_up || stop_requested()) {
+      return fail(w.error().message + (absent ? " (waited " + std::to_string(cfg.rig.attach_timeout_s) +
+                                                    " s for the plant)"
+                                              : ""));
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+}
+
+void json_timing(Json& j, const char* key, const TimingStats& t) {
+  j.begin_object(key);
+  j.begin_object("wakeup_latency_us")
+      .value("p50", t.latency_percentile_us(0.5))
+      .value("p99", t.latency_percentile_us(0.99))
+      .value("p999", t.latency_percentile_us(0.999))
+      .value("max", t.latency_max_us())
+      .end_object();
+  j.value("exec_mean_us", t.exec_mean_us()).value("exec_max_us", t.exec_max_us());
+  j.value("overruns", static_cast<unsigned long long>(t.overruns()))
+      .value("skipped", static_cast<unsigned long long>(t.skipped()))
+      .value("cycles", static_cast<unsigned long long>(t.cycles()));
+  j.begin_array("histogram_us");  // [bin_us, count] for non-empty bins
+  const auto& h = t.histogram();
+  for (std::size_t i = 0; i < h.size(); ++i) {
+    if (h[i] == 0) continue;
+    j.begin_array().value(nullptr, static_cast<unsigned long long>(i))
+        .value(nullptr, static_cast<unsigned long long>(h[i])).end_array();
+  }
+  j.end_array();
+  j.end_object();
+}
+
+void json_rt(Json& j, const char* key, const RtReport& r) {
+  j.begin_object(key)
+      .value("kernel", r.kernel)
+      .value("preemption", r.preemption)
+      .value("sched_fifo", r.sched_fifo)
+      .value("priority", r.priority)
+      .value("pinned", r.pinned)
+      .value("core", r.core)
+      .value("memory_locked", r.memory_locked)
+      .value("cpu_dma_latency_held", r.dma_latency_held);
+  j.begin_array("warnings");
+  for (const auto& w : r.warnings) j.value(nullptr, w);
+  j.end_array().end_object();
+}
+
+void json_wire(Json& j, const char* key, const daq::WireCounters& c,
+               const std::vector<daq::ChannelConfig>& inputs) {
+  j.begin_object(key)
+      .value("frames_written", static_cast<unsigned long long>(c.frames_written))
+      .value("reads", static_cast<unsigned long long>(c.reads))
+      .value("stale_reads", static_cast<unsigned long long>(c.stale_reads))
+      .value("lost_frames", static_cast<unsigned long long>(c.lost_frames))
+      .value("errors", static_cast<unsigned long long>(c.errors));
+  j.begin_object("channels");
+  for (std::size_t i = 0; i < inputs.size(); ++i) {
+    j.begin_object(inputs[i].name.c_str())
+        .value("saturated", static_cast<unsigned long long>(c.saturated[i]))
+        .value("dropped", static_cast<unsigned long long>(c.dropped[i]))
+        .value("spikes", static_cast<unsigned long long>(c.spikes[i]))
+        .value("frozen", static_cast<unsigned long long>(c.frozen[i]))
+        .value("nan", static_cast<unsigned long long>(c.nans[i]))
+        .end_object();
+  }
+  j.end_object().end_object();
+}
+
+}  // namespace hil::rig

@@ -1,0 +1,73 @@
+#pragma once
+// What both executables share around their loops: the command line, the run folder, the log,
+// the resolved configuration, stop signals, the analog I/O backend and summary sections.
+#include <spdlog/spdlog.h>
+
+#include <atomic>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "core/expected.hpp"
+#include "daq/analog_io.hpp"
+#include "daq/virtual_wire.hpp"
+#include "rig/config.hpp"
+#include "rig/json.hpp"
+#include "rig/realtime.hpp"
+
+namespace hil::rig {
+
+/// Options common to plant_sim and controller.
+struct ProcessOptions {
+  std::string config;                 ///< experiment TOML
+  std::vector<std::string> sets;      ///< --set key=value, in order
+  std::string out = "runs/manual";    ///< run folder
+  bool strict_rt = false;
+  bool lockstep = false;
+  double duration_s = -1.0;           ///< < 0: from the file
+};
+
+/// @nonrt Parses the command line; returns -1 to go on, or the exit code (--help, bad usage).
+int parse_command_line(int argc, char** argv, const char* role, const char* description,
+                       ProcessOptions& opts);
+
+/// A started process: its configuration, run folder and event log.
+struct ProcessContext {
+  ExperimentConfig cfg;
+  std::string out_dir;
+  std::shared_ptr<spdlog::logger> log;
+};
+
+/// @nonrt Loads and validates the configuration, prepares the run folder (an error if it
+/// cannot be written), opens <out>/<role>.log, writes <out>/config.<role>.toml.
+Expected<ProcessContext> start_process(const ProcessOptions& opts, const std::string& role);
+
+/// @nonrt Installs SIGINT/SIGTERM handlers that only set a flag.
+void install_stop_handlers();
+/// @rt True once SIGINT or SIGTERM arrived.
+bool stop_requested() noexcept;
+
+/// @nonrt Writes text to path; the error names the file.
+Expected<void> write_file(const std::string& path, const std::string& text);
+
+/// @nonrt The shared-memory name of this rig's wire.
+std::string wire_segment_name(const ExperimentConfig& cfg);
+
+/// The analog I/O of one side: the virtual wire (which also carries liveness and doorbells) or
+/// a comedi card.
+struct SideIo {
+  std::unique_ptr<daq::AnalogIo> io;
+  daq::VirtualWire* wire = nullptr;  ///< non-null for the virtual wire
+};
+
+/// @nonrt Opens this side's I/O. The plant creates the wire segment; the controller opens it,
+/// retrying until rig.attach_timeout_s.
+Expected<SideIo> open_side_io(const ExperimentConfig& cfg, shm::Side side);
+
+/// @nonrt Summary sections.
+void json_timing(Json& j, const char* key, const TimingStats& t);
+void json_rt(Json& j, const char* key, const RtReport& r);
+void json_wire(Json& j, const char* key, const daq::WireCounters& c,
+               const std::vector<daq::ChannelConfig>& inputs);
+
+}  // namespace hil::rig

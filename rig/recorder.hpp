@@ -1,0 +1,142 @@
+#pragma once
+// Telemetry and events leave the real-time loop through lock-free SPSC rings; a non-real-time
+// writer thread drains them, formats CSV rows and log lines (spdlog formats on the calling
+// thread, so it is only ever called here), and counts what was lost when a ring was full.
+#include <spdlog/spdlog.h>
+
+#include <atomic>
+#include <cstdint>
+#include <cstdio>
+#include <cstring>
+#include <functional>
+#include <memory>
+#include <string>
+#include <thread>
+
+#include "core/expected.hpp"
+#include "shm/spsc_ring.hpp"
+
+namespace hil::rig {
+
+/// An event from the loop: fixed-size, formatted later by the writer thread.
+struct Event {
+  enum Level : std::uint8_t { kInfo, kWarn, kError };
+  Level level = kInfo;
+  double t_s = 0.0;       ///< rig time
+  double value = 0.0;     ///< event-specific number
+  char text[96] = {};     ///< static description
+};
+
+/// @rt Builds an event without allocating (text truncated to fit).
+inline Event make_event(Event::Level level, double t_s, const char* text, double value = 0.0) noexcept {
+  Event e;
+  e.level = level;
+  e.t_s = t_s;
+  e.value = value;
+  std::strncpy(e.text, text, sizeof(e.text) - 1);
+  return e;
+}
+
+/// The set-up side of the recorder: opens the CSV and the log; owns the writer thread.
+template <typename Record>
+class Recorder {
+ public:
+  static constexpr std::size_t kRecordRing = 1 << 14;  // 16 s of 1 kHz records in flight
+  static constexpr std::size_t kEventRing = 256;
+  using Format = std::function<void(std::FILE*, const Record&)>;
+
+  /// @nonrt csv_path gets header then one line per record; events go to logger.
+  static Expected<std::unique_ptr<Recorder>> open(const std::string& csv_path,
+                                                  const std::string& header, Format format,
+                                                  std::shared_ptr<spdlog::logger> logger) {
+    std::FILE* f = std::fopen(csv_path.c_str(), "w");
+    if (f == nullptr) {
+      return fail("cannot write telemetry file " + csv_path + ": " + std::strerror(errno));
+    }
+    std::unique_ptr<Recorder> r(new Recorder(f, std::move(format), std::move(logger)));
+    std::fputs(header.c_str(), f);
+    std::fputc('\n', f);
+    r->thread_ = std::thread([p = r.get()] { p->run(); });
+    return r;
+  }
+  Recorder(const Recorder&) = delete;
+  Recorder& operator=(const Recorder&) = delete;
+  ~Recorder() { stop(); }
+
+  /// @rt Queues a record; false (and counted) if the ring is full.
+  bool push(const Record& rec) noexcept {
+    if (records_w_.try_push(rec) == shm::ChannelStatus::kOk) return true;
+    lost_records_.fetch_add(1, std::memory_order_relaxed);
+    return false;
+  }
+  /// @rt Queues an event; false (and counted) if the ring is full.
+  bool event(const Event& e) noexcept {
+    if (events_w_.try_push(e) == shm::ChannelStatus::kOk) return true;
+    lost_events_.fetch_add(1, std::memory_order_relaxed);
+    return false;
+  }
+  /// @nonrt Drains everything, flushes and closes; idempotent.
+  void stop() {
+    if (!thread_.joinable()) return;
+    stop_.store(true, std::memory_order_release);
+    thread_.join();
+    std::fclose(file_);
+    logger_->flush();
+  }
+  [[nodiscard]] std::uint64_t lost_records() const noexcept { return lost_records_.load(); }
+  [[nodiscard]] std::uint64_t lost_events() const noexcept { return lost_events_.load(); }
+  [[nodiscard]] std::uint64_t written_records() const noexcept { return written_.load(); }
+
+ private:
+  Recorder(std::FILE* f, Format format, std::shared_ptr<spdlog::logger> logger)
+      : file_(f),
+        format_(std::move(format)),
+        logger_(std::move(logger)),
+        records_(std::make_unique<RecordRing>()),
+        events_(std::make_unique<EventRing>()),
+        records_w_(records_.get(), shm::FullPolicy::kReject),
+        records_r_(records_.get()),
+        events_w_(events_.get(), shm::FullPolicy::kReject),
+        events_r_(events_.get()) {
+    std::setvbuf(file_, nullptr, _IOFBF, 1 << 20);
+  }
+  void run() {
+    for (;;) {
+      const bool last = stop_.load(std::memory_order_acquire);
+      drain();
+      if (last) break;
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    }
+    drain();
+  }
+  void drain() {
+    records_r_.drain([this](const auto& f) {
+      format_(file_, f.payload);
+      written_.fetch_add(1, std::memory_order_relaxed);
+    });
+    events_r_.drain([this](const auto& f) {
+      const Event& e = f.payload;
+      const auto lvl = e.level == Event::kError  ? spdlog::level::err
+                       : e.level == Event::kWarn ? spdlog::level::warn
+                                                 : spdlog::level::info;
+      logger_->log(lvl, "t={:.6f}s {} ({})", e.t_s, e.text, e.value);
+    });
+  }
+
+  using RecordRing = shm::SpscRingStorage<Record, kRecordRing>;
+  using EventRing = shm::SpscRingStorage<Event, kEventRing>;
+  std::FILE* file_;
+  Format format_;
+  std::shared_ptr<spdlog::logger> logger_;
+  std::unique_ptr<RecordRing> records_;
+  std::unique_ptr<EventRing> events_;
+  shm::RingWriter<Record, kRecordRing> records_w_;
+  shm::RingReader<Record, kRecordRing> records_r_;
+  shm::RingWriter<Event, kEventRing> events_w_;
+  shm::RingReader<Event, kEventRing> events_r_;
+  std::atomic<bool> stop_{false};
+  std::atomic<std::uint64_t> lost_records_{0}, lost_events_{0}, written_{0};
+  std::thread thread_;
+};
+
+}  // namespace hil::rig

@@ -1,0 +1,59 @@
+#pragma once
+// A frame stored as an array of 64-bit atomic words, so that a reader racing a writer gets a
+// possibly mixed copy (detected and discarded by the caller) but never a data race.
+#include <array>
+#include <atomic>
+#include <cstddef>
+#include <cstdint>
+#include <cstring>
+#include <type_traits>
+
+namespace hil::shm {
+
+inline constexpr std::size_t kCacheLine = 64;
+
+/// Every frame in shared memory carries its sequence number and a CLOCK_MONOTONIC stamp.
+template <typename T>
+struct Stamped {
+  std::uint64_t seq;      ///< 1-based count of frames written on the channel
+  std::int64_t stamp_ns;  ///< writer's CLOCK_MONOTONIC time of the write
+  T payload;
+};
+
+/// Storage for one Stamped<T> as relaxed atomic words plus a seqlock version.
+template <typename T>
+struct AtomicSlot {
+  static_assert(std::is_trivially_copyable_v<T>, "shared frames must be trivially copyable");
+  using Frame = Stamped<T>;
+  static constexpr std::size_t kWords = (sizeof(Frame) + 7) / 8;
+  static_assert(std::atomic<std::uint64_t>::is_always_lock_free);
+
+  std::atomic<std::uint64_t> version;
+  std::array<std::atomic<std::uint64_t>, kWords> words;
+
+  /// @rt Stores the frame word by word (relaxed: ordering is the caller's protocol).
+  void store_words(const Frame& f) noexcept {
+    std::array<std::uint64_t, kWords> raw{};
+    std::memcpy(raw.data(), static_cast<const void*>(&f), sizeof(Frame));
+    for (std::size_t i = 0; i < kWords; ++i) words[i].store(raw[i], std::memory_order_relaxed);
+  }
+  /// @rt Loads the frame word by word (relaxed: ordering is the caller's protocol).
+  [[nodiscard]] Frame load_words() const noexcept {
+    std::array<std::uint64_t, kWords> raw{};
+    for (std::size_t i = 0; i < kWords; ++i) raw[i] = words[i].load(std::memory_order_relaxed);
+    Frame f;
+    std::memcpy(static_cast<void*>(&f), raw.data(), sizeof(Frame));
+    return f;
+  }
+};
+
+/// Status of a channel operation; loops branch on it, nothing throws.
+enum class ChannelStatus : std::uint8_t {
+  kOk,       ///< a frame was moved
+  kEmpty,    ///< nothing to read
+  kFull,     ///< reject policy: the frame was not written
+  kBusy,     ///< the writer kept the slot busy; try again next period
+  kCorrupt,  ///< an index or sequence read from shared memory is impossible
+};
+
+}  // namespace hil::shm

@@ -1,0 +1,108 @@
+#pragma once
+// Latest-value channel for sampled signals, like a DAQ card's output register: the writer
+// overwrites, the reader takes the newest complete frame and learns whether it is new or stale.
+// Seqlock per slot over a small slot array, so a slow reader is never blocked by the writer.
+#include <atomic>
+#include <cstddef>
+#include <cstdint>
+
+#include "core/clock.hpp"
+#include "shm/atomic_slot.hpp"
+
+namespace hil::shm {
+
+/// The shared part: only atomics, no pointers.
+template <typename T, std::size_t Depth = 4>
+struct SampledSignalStorage {
+  static_assert(Depth >= 2 && (Depth & (Depth - 1)) == 0, "depth: a power of two");
+  static constexpr std::size_t kDepth = Depth;
+  alignas(kCacheLine) std::atomic<std::uint64_t> published{0};  ///< seq of the newest frame
+  alignas(kCacheLine) AtomicSlot<T> slots[Depth];
+};
+
+/// Writer handle. @rt for write.
+template <typename T, std::size_t Depth = 4>
+class SampledSignalWriter {
+ public:
+  using Storage = SampledSignalStorage<T, Depth>;
+  /// @nonrt A restarted writer continues the sequence found in memory.
+  explicit SampledSignalWriter(Storage* s) noexcept
+      : s_(s), seq_(s->published.load(std::memory_order_acquire)) {}
+
+  /// @rt Publishes a new value stamped now; returns its sequence number.
+  std::uint64_t write(const T& value, std::int64_t stamp_ns) noexcept {
+    const std::uint64_t n = ++seq_;
+    auto& slot = s_->slots[n & (Depth - 1)];
+    slot.version.store(2 * n - 1, std::memory_order_relaxed);  // odd: being written
+    std::atomic_thread_fence(std::memory_order_release);
+    slot.store_words(typename AtomicSlot<T>::Frame{n, stamp_ns, value});
+    slot.version.store(2 * n, std::memory_order_release);
+    s_->published.store(n, std::memory_order_release);
+    return n;
+  }
+  /// @rt Same, stamped with the current time.
+  std::uint64_t write(const T& value) noexcept { return write(value, monotonic_ns()); }
+
+ private:
+  Storage* s_;
+  std::uint64_t seq_;
+};
+
+/// Result of a latest-value read.
+struct SampleInfo {
+  ChannelStatus status = ChannelStatus::kEmpty;
+  bool fresh = false;          ///< a frame not returned by the previous read
+  std::uint64_t seq = 0;       ///< its sequence number
+  std::uint64_t skipped = 0;   ///< frames published since the previous read and never seen
+  std::int64_t stamp_ns = 0;   ///< writer's stamp
+};
+
+/// Reader handle. @rt for read.
+template <typename T, std::size_t Depth = 4>
+class SampledSignalReader {
+ public:
+  using Storage = SampledSignalStorage<T, Depth>;
+  /// @nonrt Attaches to storage.
+  explicit SampledSignalReader(Storage* s) noexcept : s_(s) {}
+
+  /// @rt Copies the newest complete frame's payload into out (untouched unless kOk).
+  SampleInfo read(T& out) noexcept {
+    SampleInfo info;
+    for (int attempt = 0; attempt < 8; ++attempt) {
+      const std::uint64_t n = s_->published.load(std::memory_order_acquire);
+      if (n == 0) return info;  // kEmpty: nothing published yet
+      const auto& slot = s_->slots[n & (Depth - 1)];
+      const std::uint64_t v1 = slot.version.load(std::memory_order_acquire);
+      const auto frame = slot.load_words();
+      std::atomic_thread_fence(std::memory_order_acquire);
+      const std::uint64_t v2 = slot.version.load(std::memory_order_relaxed);
+      if (v1 != v2 || v1 != 2 * n) continue;  // overwritten while copying, or not yet done
+      if (frame.seq != n) {
+        info.status = ChannelStatus::kCorrupt;
+        return info;
+      }
+      out = frame.payload;
+      info.status = ChannelStatus::kOk;
+      info.seq = n;
+      info.stamp_ns = frame.stamp_ns;
+      info.fresh = n != last_seq_;
+      // A restarted writer may begin below what we saw; never report a negative gap.
+      info.skipped = (n > last_seq_ + 1) ? n - last_seq_ - 1 : 0;
+      last_seq_ = n;
+      return info;
+    }
+    info.status = ChannelStatus::kBusy;
+    return info;
+  }
+
+  /// @rt Sequence of the newest frame published, without reading it (lock-step waits on it).
+  [[nodiscard]] std::uint64_t published() const noexcept {
+    return s_->published.load(std::memory_order_acquire);
+  }
+
+ private:
+  Storage* s_;
+  std::uint64_t last_seq_ = 0;
+};
+
+}  // namespace hil::shm

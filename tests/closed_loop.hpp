@@ -1,0 +1,82 @@
+#pragma once
+// In-process lock-step composition of the real parts - plant simulator, the wire's DAC and ADC
+// models, the control law - sample by sample, as the two processes run in lock-step mode but
+// without shared memory, for fast accuracy checks of the algorithms.
+#include <array>
+#include <cmath>
+#include <vector>
+
+#include "controller/control_law.hpp"
+#include "daq/adc_model.hpp"
+#include "plant_sim/plant_simulator.hpp"
+
+namespace hil::testing {
+
+/// The default channels of config/experiments (ranges chosen not to clip the paper's runs).
+inline std::vector<daq::ChannelConfig> default_sensors(double noise_lsb = 1.0) {
+  auto ch = [&](const char* n, const char* u, double span) {
+    daq::ChannelConfig c;
+    c.name = n;
+    c.unit = u;
+    c.eng_min = -span;
+    c.eng_max = span;
+    c.noise_lsb = noise_lsb;
+    return c;
+  };
+  return {ch("position", "m", 0.25), ch("velocity", "m/s", 2.0), ch("load_pressure", "Pa", 5e7),
+          ch("spool_position", "m", 3e-4), ch("load_force", "N", 5000.0)};
+}
+inline daq::ChannelConfig default_valve_channel(double noise_lsb = 1.0) {
+  daq::ChannelConfig c;
+  c.name = "valve_current";
+  c.unit = "mA";
+  c.eng_min = -12.0;
+  c.eng_max = 12.0;
+  c.noise_lsb = noise_lsb;
+  return c;
+}
+
+/// Per-sample record of a run.
+struct Sample {
+  double t, x1_true, x_d, u;
+  Theta theta;
+  control::Phase phase;
+};
+
+/// Runs plant and law for n samples of dt; returns the trace.
+inline std::vector<Sample> run_closed_loop(plant::PlantSimulator& plant, control::ControlLaw& law,
+                                           long n, double dt, std::uint64_t seed,
+                                           double noise_lsb = 1.0) {
+  const auto sensors = default_sensors(noise_lsb);
+  std::vector<daq::AdcModel> adc;
+  std::vector<daq::ChannelScale> dac;
+  for (std::size_t i = 0; i < sensors.size(); ++i) {
+    adc.emplace_back(sensors[i], seed * 31 + i);
+    dac.emplace_back(sensors[i]);
+  }
+  const auto valve = default_valve_channel(noise_lsb);
+  daq::AdcModel valve_adc(valve, seed * 31 + 17);
+  daq::ChannelScale valve_dac(valve);
+  std::vector<Sample> trace;
+  trace.reserve(static_cast<std::size_t>(n));
+  for (long k = 0; k < n; ++k) {
+    const double t = k * dt;
+    const auto& x = plant.state();
+    const std::array<double, 5> truth = {x[0], x[1], x[2], x[3], plant.load_force_n()};
+    std::array<double, 5> meas{};
+    bool ok = true;
+    for (std::size_t i = 0; i < 5; ++i) {
+      const auto s = adc[i].sample(daq::dac_output(dac[i], truth[i]), true, t);
+      meas[i] = s.value;
+      ok = ok && s.flags == 0;
+    }
+    const control::Measurement m{meas[0], meas[1], meas[2], meas[3], meas[4]};
+    const auto out = law.update(t, m, ok);
+    trace.push_back({t, x[0], out.reference[0], out.u_ma, out.theta, out.phase});
+    const double u_plant = valve_adc.sample(daq::dac_output(valve_dac, out.u_ma), true, t).value;
+    plant.step(u_plant);
+  }
+  return trace;
+}
+
+}  // namespace hil::testing
