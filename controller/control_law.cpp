@@ -5,6 +5,16 @@
 
 namespace hil::control {
 
+const char* control_mode_name(ControlMode m) noexcept {
+  switch (m) {
+    case ControlMode::kIdentify: return "identify";
+    case ControlMode::kPid: return "pid";
+    case ControlMode::kBackstepping: return "backstepping";
+    case ControlMode::kAdaptive: return "adaptive";
+  }
+  return "?";
+}
+
 Expected<void> ControlSettings::validate() const {
   if (!(dt_s > 0.0)) return fail("controller period must be > 0");
   if (!(u_limit_ma > 0.0)) return fail("controller.u_limit_ma must be > 0");

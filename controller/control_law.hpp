@@ -22,6 +22,9 @@ enum class ControlMode : std::uint8_t {
   kAdaptive,      ///< RLS + backstepping with the live estimate, PID until trusted
 };
 
+/// Config spelling of a mode: identify, pid, backstepping, adaptive.
+const char* control_mode_name(ControlMode m) noexcept;
+
 /// Which law produced the output of a period.
 enum class Phase : std::uint8_t { kIdentify, kPid, kBackstepping, kSafe };
 

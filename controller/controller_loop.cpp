@@ -333,7 +333,8 @@ int run_controller(rig::ProcessContext& ctx) {
   rig::Json j;
   j.begin_object().value("role", "controller").value("experiment", cfg.name)
       .value("mode", rig::mode_name(cfg.mode)).value("seed", static_cast<unsigned long long>(cfg.seed))
-      .value("exit_code", rc);
+      .value("exit_code", rc)
+      .value("controller_mode", control_mode_name(cfg.control.mode));
   const Theta& th = law->identifier().theta();
   j.begin_object("theta_estimate");
   for (int i = 0; i < kThetaCount; ++i) j.value(kThetaNames[i], th[i]);

@@ -1,0 +1,91 @@
+#!/usr/bin/env bash
+# Runs one HIL experiment: plant_sim and controller, each pinned to its own core (rig.plant_core,
+# rig.controller_core), joined by the virtual wire (or DAQ cards, wire.kind = "comedi").
+#
+#   scripts/run_hil.sh [EXPERIMENT|FILE.toml] [--lockstep] [--duration S] [--out DIR]
+#                      [--set key=value]... [--no-plots] [--no-build]
+#
+# EXPERIMENT is a name under config/experiments/ (default: adaptive, the paper's adaptive loop).
+# Writes runs/<time>-<experiment>/: config.toml, plant.csv, controller.csv, events.log,
+# summary.json and PNG plots. Ctrl-C stops both processes cleanly.
+set -euo pipefail
+root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+
+experiment="adaptive"
+args=()
+out=""
+plots=1
+build=1
+while (($#)); do
+  case "$1" in
+    --lockstep) args+=(--lockstep) ;;
+    --duration) args+=(--duration "$2"); shift ;;
+    --out) out="$2"; shift ;;
+    --set) args+=(--set "$2"); shift ;;
+    --no-plots) plots=0 ;;
+    --no-build) build=0 ;;
+    -h|--help) sed -n '2,12p' "$0"; exit 0 ;;
+    -*) echo "run_hil.sh: unknown option '$1'" >&2; exit 2 ;;
+    *) experiment="$1" ;;
+  esac
+  shift
+done
+
+if [[ "$experiment" == *.toml ]]; then
+  config="$experiment"
+else
+  config="$root/config/experiments/$experiment.toml"
+fi
+if [ ! -f "$config" ]; then
+  echo "run_hil.sh: no experiment '$experiment' ($config); available:" >&2
+  ls "$root/config/experiments" | sed 's/\.toml$//; s/^/  /' >&2
+  exit 2
+fi
+name="$(basename "$config" .toml)"
+[ -n "$out" ] || out="$root/runs/$(date +%Y%m%d-%H%M%S)-$name"
+mkdir -p "$out"
+
+if ((build)) || [ ! -x "$root/build/bin/plant_sim" ]; then
+  "$root/scripts/setup.sh" >/dev/null
+fi
+bin="$root/build/bin"
+# Debian's interpreter, which has the python3-numpy/matplotlib packages of setup.sh.
+py=/usr/bin/python3
+[ -x "$py" ] || py=python3
+
+plant_pid=""
+controller_pid=""
+stop_both() {
+  [ -n "$plant_pid" ] && kill -TERM "$plant_pid" 2>/dev/null || true
+  [ -n "$controller_pid" ] && kill -TERM "$controller_pid" 2>/dev/null || true
+}
+trap 'echo "run_hil.sh: stopping" >&2; stop_both' INT TERM
+
+"$bin/plant_sim" --config "$config" --out "$out" "${args[@]}" &
+plant_pid=$!
+"$bin/controller" --config "$config" --out "$out" "${args[@]}" &
+controller_pid=$!
+
+# Wait for the first to end; if it failed, stop the other.
+rc=0
+set +e
+wait -n "$plant_pid" "$controller_pid"
+first=$?
+if [ "$first" -ne 0 ]; then
+  # A signal interrupts wait with 128+n: that is ours to forward, not a process failure.
+  stop_both
+fi
+wait "$plant_pid"; plant_rc=$?
+wait "$controller_pid"; controller_rc=$?
+set -e
+if [ "$plant_rc" -ne 0 ] || [ "$controller_rc" -ne 0 ]; then
+  echo "run_hil.sh: plant_sim exited $plant_rc, controller exited $controller_rc (logs in $out)" >&2
+  rc=1
+fi
+
+if [ -f "$out/plant_summary.json" ] && [ -f "$out/controller_summary.json" ]; then
+  "$py" "$root/scripts/summarize.py" "$out" || rc=1
+  if ((plots)); then "$py" "$root/scripts/plot.py" "$out" || echo "run_hil.sh: plots failed" >&2; fi
+fi
+echo "run folder: $out"
+exit $rc
