@@ -203,13 +203,15 @@ class Section {
   std::set<std::string> used_;
 };
 
-void merge_into(toml::table& dst, const toml::table& src) {
+// Moves what dst lacks from src into dst (tables recursively); dst's own keys win. Nodes are
+// moved, not copied: a copy would lose the file and line that error messages quote.
+void fill_missing(toml::table& dst, toml::table& src) {
   for (auto&& [k, v] : src) {
     toml::node* existing = dst.get(k.str());
-    if (existing && existing->is_table() && v.is_table()) {
-      merge_into(*existing->as_table(), *v.as_table());
-    } else {
-      dst.insert_or_assign(k, v);
+    if (existing == nullptr) {
+      dst.insert(k, std::move(v));
+    } else if (existing->is_table() && v.is_table()) {
+      fill_missing(*existing->as_table(), *v.as_table());
     }
   }
 }
@@ -260,7 +262,7 @@ void apply_override(toml::table& root, const std::string& text) {
     if (!n->is_table()) throw ConfigError("--set '" + text + "': '" + parts[i] + "' is not a table");
     t = n->as_table();
   }
-  t->insert_or_assign(parts.back(), *parsed.get("v"));
+  t->insert_or_assign(parts.back(), std::move(*parsed.get("v")));
 }
 
 daq::ChannelConfig read_channel(Section s, const std::string& name, const std::string& unit,
@@ -543,8 +545,8 @@ Expected<ExperimentConfig> load_experiment(const std::string& path,
                           "' (a plant file holds only [plant])");
       }
     }
-    toml::table merged = plant_root;
-    merge_into(merged, root);
+    toml::table merged = std::move(root);
+    fill_missing(merged, plant_root);
     for (const auto& o : overrides) apply_override(merged, o);
 
     Section top(merged, "", path);

@@ -12,3 +12,4 @@ endfunction()
 
 hil_test(test_plant LABEL unit SOURCES test_plant.cpp LIBS hil::plant)
 hil_test(test_control LABEL unit SOURCES test_control.cpp LIBS hil::control)
+hil_test(test_config LABEL unit SOURCES test_config.cpp LIBS hil::rig)

@@ -1,0 +1,184 @@
+// Configuration loader: the shipped experiments load; every kind of bad input is rejected with
+// a message naming the file, line and key. Real files in a temporary folder.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <string>
+
+#include "rig/config.hpp"
+
+using namespace hil;
+using namespace hil::rig;
+namespace fs = std::filesystem;
+
+namespace {
+
+const std::string kSource = HIL_SOURCE_DIR;
+
+class ConfigTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() / ("hil_config_" + std::to_string(::getpid()));
+    fs::create_directories(dir_);
+    fs::copy_file(kSource + "/config/plant/table1.toml", dir_ / "plant.toml",
+                  fs::copy_options::overwrite_existing);
+    std::ifstream in(kSource + "/config/experiments/adaptive.toml");
+    base_ = std::string(std::istreambuf_iterator<char>(in), {});
+    const std::string from = "../plant/table1.toml";
+    base_.replace(base_.find(from), from.size(), "plant.toml");
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+
+  // Writes the adaptive experiment with `replace` substituted for `find` (or appended).
+  std::string write(const std::string& find = "", const std::string& replace = "") {
+    std::string text = base_;
+    if (!find.empty()) {
+      const auto pos = text.find(find);
+      EXPECT_NE(pos, std::string::npos) << find;
+      text.replace(pos, find.size(), replace);
+    } else {
+      text += replace;
+    }
+    const auto p = dir_ / "exp.toml";
+    std::ofstream(p) << text;
+    return p.string();
+  }
+  static std::string error_of(const Expected<ExperimentConfig>& r) {
+    EXPECT_FALSE(r.has_value());
+    return r ? "" : r.error().message;
+  }
+  fs::path dir_;
+  std::string base_;
+};
+
+}  // namespace
+
+TEST_F(ConfigTest, EveryShippedExperimentLoads) {
+  int n = 0;
+  for (const auto& e : fs::directory_iterator(kSource + "/config/experiments")) {
+    auto r = load_experiment(e.path().string(), {});
+    EXPECT_TRUE(r.has_value()) << e.path() << ": " << (r ? "" : r.error().message);
+    ++n;
+  }
+  EXPECT_GE(n, 7);
+}
+
+TEST_F(ConfigTest, ValidFileResolvesDefaultsAndPlantFile) {
+  auto r = load_experiment(write(), {});
+  ASSERT_TRUE(r.has_value()) << r.error().message;
+  EXPECT_EQ(r->name, "adaptive");
+  EXPECT_EQ(r->control.mode, control::ControlMode::kAdaptive);
+  EXPECT_DOUBLE_EQ(r->plant.params.bulk_modulus_pa, 1.7e9);
+  EXPECT_EQ(r->wire.sensors.size(), 5u);
+  EXPECT_NEAR(r->wire.sensors[kLoadPressure].eng_max, 5e7, 1e-6);
+  // The resolved text holds defaults that the file did not state, and loads again.
+  EXPECT_NE(r->resolved_toml.find("telemetry_decimation"), std::string::npos);
+  const auto p = dir_ / "resolved.toml";
+  std::ofstream(p) << r->resolved_toml;
+  auto again = load_experiment(p.string(), {});
+  ASSERT_TRUE(again.has_value()) << again.error().message;
+  EXPECT_EQ(again->resolved_toml.substr(again->resolved_toml.find('\n')),
+            r->resolved_toml.substr(r->resolved_toml.find('\n')));
+}
+
+TEST_F(ConfigTest, DefaultPlantThetaEqualsTable2) {
+  auto r = load_experiment(write(), {});
+  ASSERT_TRUE(r.has_value());
+  const Theta th = r->plant.params.theta();
+  for (int i = 0; i < kThetaCount; ++i) {
+    EXPECT_NEAR(th[i] / kTable2SetValues[i], 1.0, 1e-4) << kThetaNames[i];
+  }
+}
+
+TEST_F(ConfigTest, MissingRequiredKey) {
+  const auto msg = error_of(load_experiment(write("theta33 = 6.2156e10", ""), {}));
+  EXPECT_NE(msg.find("controller.theta_initial.theta33"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("missing"), std::string::npos) << msg;
+}
+
+TEST_F(ConfigTest, WrongTypeNamesFileLineAndKey) {
+  const auto path = write("duration_s = 20", "duration_s = \"long\"");
+  const auto msg = error_of(load_experiment(path, {}));
+  EXPECT_NE(msg.find(path + ":"), std::string::npos) << msg;
+  EXPECT_NE(msg.find(":6:"), std::string::npos) << msg;  // the line of duration_s
+  EXPECT_NE(msg.find("experiment.duration_s"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("expected a number"), std::string::npos) << msg;
+}
+
+TEST_F(ConfigTest, OutOfRangeValue) {
+  const auto msg = error_of(load_experiment(write("period_s = 0.001", "period_s = 0.0"), {}));
+  EXPECT_NE(msg.find("experiment.period_s"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("out of range"), std::string::npos) << msg;
+}
+
+TEST_F(ConfigTest, UnknownKey) {
+  const auto msg = error_of(load_experiment(write("[controller.identification]", "[controller.identification]\nkpp = 3"), {}));
+  EXPECT_NE(msg.find("unknown key 'controller.identification.kpp'"), std::string::npos) << msg;
+}
+
+TEST_F(ConfigTest, ImpossiblePhysics) {
+  auto msg = error_of(load_experiment(write(), {"plant.load_mass_kg=-100"}));
+  EXPECT_NE(msg.find("plant.load_mass_kg"), std::string::npos) << msg;
+  msg = error_of(load_experiment(write(), {"plant.total_volume_m3=0"}));
+  EXPECT_NE(msg.find("plant.total_volume_m3"), std::string::npos) << msg;
+  msg = error_of(load_experiment(write(), {"plant.rod_diameter_m=0.05"}));
+  EXPECT_NE(msg.find("rod_diameter_m"), std::string::npos) << msg;
+}
+
+TEST_F(ConfigTest, SameCoreForBoth) {
+  const auto msg = error_of(load_experiment(write(), {"rig.controller_core=1"}));
+  EXPECT_NE(msg.find("rig.controller_core"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("different cores"), std::string::npos) << msg;
+}
+
+TEST_F(ConfigTest, SyntaxError) {
+  const auto path = write("[controller.identification]", "[controller.identification\n");
+  const auto msg = error_of(load_experiment(path, {}));
+  EXPECT_NE(msg.find("TOML syntax error"), std::string::npos) << msg;
+  EXPECT_NE(msg.find(path), std::string::npos) << msg;
+}
+
+TEST_F(ConfigTest, SetOverridesAreAppliedAndValidated) {
+  auto r = load_experiment(write(), {"controller.pid.kp=800", "controller.mode=pid",
+                                     "experiment.seed=7", "wire.sensors.position.noise_lsb=2.5"});
+  ASSERT_TRUE(r.has_value()) << r.error().message;
+  EXPECT_DOUBLE_EQ(r->control.pid.kp, 800.0);
+  EXPECT_EQ(r->control.mode, control::ControlMode::kPid);
+  EXPECT_EQ(r->seed, 7u);
+  EXPECT_DOUBLE_EQ(r->wire.sensors[kPosition].noise_lsb, 2.5);
+  EXPECT_NE(r->resolved_toml.find("kp = 800"), std::string::npos);
+}
+
+TEST_F(ConfigTest, BadSetIsRejected) {
+  auto msg = error_of(load_experiment(write(), {"controller.pid.kp"}));
+  EXPECT_NE(msg.find("--set 'controller.pid.kp': expected section.key=value"), std::string::npos) << msg;
+  msg = error_of(load_experiment(write(), {"controller.pid.kp=fast"}));
+  EXPECT_NE(msg.find("--set controller.pid.kp"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("expected a number"), std::string::npos) << msg;
+  msg = error_of(load_experiment(write(), {"controller.pid.kpx=1"}));
+  EXPECT_NE(msg.find("unknown key 'controller.pid.kpx'"), std::string::npos) << msg;
+  msg = error_of(load_experiment(write(), {"controller.mode=fuzzy"}));
+  EXPECT_NE(msg.find("'fuzzy' is not one of"), std::string::npos) << msg;
+}
+
+TEST_F(ConfigTest, MoreMalformedInputs) {
+  const std::vector<std::pair<std::vector<std::string>, std::string>> cases = {
+      {{"experiment.mode=\"sometimes\""}, "experiment.mode"},
+      {{"rig.priority=120"}, "rig.priority"},
+      {{"wire.kind=\"comedi\"", "experiment.mode=\"lockstep\""}, "wire.kind"},
+      {{"wire.sensors.position.eng_max=-1.0"}, "wire.sensors.position.eng_max"},
+      {{"wire.sensors.torque.eng_max=1.0"}, "unknown key 'wire.sensors.torque'"},
+      {{"controller.backstepping.k=[1.0, 2.0]"}, "controller.backstepping.k"},
+      {{"controller.identification.forgetting=1.5"}, "controller.identification.forgetting"},
+      {{"plant.changes=[{time_s=1.0, parameter=\"nothing\", factor=2.0}]"}, "unknown plant parameter"},
+      {{"rig.instance=\"a b\""}, "rig.instance"},
+      {{"experiment.plant_file=\"missing.toml\""}, "does not exist"},
+  };
+  for (const auto& [sets, expect] : cases) {
+    const auto msg = error_of(load_experiment(write(), sets));
+    EXPECT_NE(msg.find(expect), std::string::npos) << sets[0] << " -> " << msg;
+  }
+  EXPECT_NE(error_of(load_experiment((dir_ / "nope.toml").string(), {})).find("no such"),
+            std::string::npos);
+}
