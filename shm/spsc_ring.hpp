@@ -96,9 +96,10 @@ class RingReader {
     for (int attempt = 0; attempt < 64; ++attempt) {
       if (t >= cached_head_) {
         cached_head_ = s_->head.load(std::memory_order_acquire);
-        if (t > cached_head_ || cached_head_ - t > Capacity) return ChannelStatus::kCorrupt;
         if (t == cached_head_) return ChannelStatus::kEmpty;
       }
+      // Indices come from shared memory: more unread frames than slots is corruption.
+      if (t > cached_head_ || cached_head_ - t > Capacity) return ChannelStatus::kCorrupt;
       const Frame f = s_->slots[t & (Capacity - 1)].load_words();
       // The CAS fails if the producer discarded this frame meanwhile: the copy may be torn.
       if (s_->tail.compare_exchange_strong(t, t + 1, std::memory_order_acq_rel,

@@ -13,3 +13,17 @@ endfunction()
 hil_test(test_plant LABEL unit SOURCES test_plant.cpp LIBS hil::plant)
 hil_test(test_control LABEL unit SOURCES test_control.cpp LIBS hil::control)
 hil_test(test_config LABEL unit SOURCES test_config.cpp LIBS hil::rig)
+
+add_executable(shm_peer shm_peer.cpp)
+target_link_libraries(shm_peer PRIVATE hil::shm)
+hil_test(test_shm LABEL unit SOURCES test_shm.cpp LIBS hil::shm)
+add_dependencies(test_shm shm_peer)
+
+# The ring under ThreadSanitizer, whatever the main build's flags (header-only code).
+add_executable(test_ring_tsan test_ring_tsan.cpp)
+target_include_directories(test_ring_tsan PRIVATE ${PROJECT_SOURCE_DIR})
+target_compile_options(test_ring_tsan PRIVATE -fsanitize=thread -O1 -g)
+target_link_options(test_ring_tsan PRIVATE -fsanitize=thread)
+add_test(NAME ring_under_tsan COMMAND test_ring_tsan)
+set_tests_properties(ring_under_tsan PROPERTIES LABELS unit
+                     ENVIRONMENT "TSAN_OPTIONS=halt_on_error=1 exitcode=66")
