@@ -195,7 +195,8 @@ TEST(Segment, GarbageIndicesGiveAnErrorStatusNotACrash) {
   EXPECT_EQ(r.try_pop(f), ChannelStatus::kCorrupt);
   t.layout->ring.head.store(5000);  // impossible: more than capacity unread
   t.layout->ring.tail.store(0);
-  EXPECT_EQ(RingReader<TestFrame, kTestRing>(&t.layout->ring).try_pop(f), ChannelStatus::kCorrupt);
+  RingReader<TestFrame, kTestRing> fresh_reader(&t.layout->ring);
+  EXPECT_EQ(fresh_reader.try_pop(f), ChannelStatus::kCorrupt);
   // A slot whose frame sequence does not match its index.
   t.layout->ring.head.store(1);
   t.layout->ring.tail.store(0);
