@@ -27,3 +27,4 @@ target_link_options(test_ring_tsan PRIVATE -fsanitize=thread)
 add_test(NAME ring_under_tsan COMMAND test_ring_tsan)
 set_tests_properties(ring_under_tsan PROPERTIES LABELS unit
                      ENVIRONMENT "TSAN_OPTIONS=halt_on_error=1 exitcode=66")
+hil_test(test_daq LABEL unit SOURCES test_daq.cpp LIBS hil::daq)

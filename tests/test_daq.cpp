@@ -1,0 +1,267 @@
+// hil::daq: the 16-bit ADC/DAC model, fault injection counts, the virtual wire's zero-order
+// hold and staleness across two real processes, and the comedi conversions through comedilib.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <filesystem>
+#include <thread>
+
+#include "core/clock.hpp"
+#include "daq/adc_model.hpp"
+#include "daq/comedi_io.hpp"
+#include "daq/virtual_wire.hpp"
+
+using namespace hil;
+using namespace hil::daq;
+
+namespace {
+
+ChannelConfig channel(double noise_lsb, double span = 10.0) {
+  ChannelConfig c;
+  c.name = "test";
+  c.unit = "V";
+  c.eng_min = -span;
+  c.eng_max = span;
+  c.noise_lsb = noise_lsb;
+  return c;
+}
+
+// Statistics of (code error) at many input levels, in LSB.
+struct Stats {
+  double mean = 0.0, rms = 0.0;
+};
+Stats code_error(double noise_lsb, std::uint64_t seed) {
+  AdcModel adc(channel(noise_lsb), seed);
+  const ChannelScale s(channel(noise_lsb));
+  double sum = 0.0, sum2 = 0.0;
+  const int n = 200000;
+  for (int i = 0; i < n; ++i) {
+    const double v = -9.0 + 18.0 * (i % 1000) / 1000.0 + 1e-4 * i / n;  // spread over codes
+    const auto smp = adc.sample(v, true, 0.0);
+    const double err = (s.from_code(smp.code) - v) / s.lsb_phys();
+    sum += err;
+    sum2 += err * err;
+  }
+  return {sum / n, std::sqrt(sum2 / n)};
+}
+
+}  // namespace
+
+TEST(AdcModel, QuantizationMeanErrorBelowHalfLsb) {
+  const Stats s = code_error(0.0, 1);
+  EXPECT_LT(std::abs(s.mean), 0.5);
+  EXPECT_NEAR(s.rms, std::sqrt(1.0 / 12.0), 0.02);  // uniform quantization error
+}
+
+TEST(AdcModel, NoiseRmsEqualsTheConfiguredValue) {
+  for (double sigma : {1.0, 3.0}) {
+    const Stats s = code_error(sigma, 2);
+    // Measured rms = sqrt(sigma^2 + 1/12): the noise plus the quantization of it.
+    const double noise = std::sqrt(std::max(0.0, s.rms * s.rms - 1.0 / 12.0));
+    EXPECT_NEAR(noise / sigma, 1.0, 0.05) << sigma;
+    EXPECT_LT(std::abs(s.mean), 0.5);
+  }
+}
+
+TEST(AdcModel, EndCodesClampAndFlag) {
+  AdcModel adc(channel(0.0), 3);
+  auto hi = adc.sample(12.0, true, 0.0);
+  EXPECT_EQ(hi.code, kMaxData16);
+  EXPECT_TRUE(hi.flags & kSaturated);
+  EXPECT_NEAR(hi.value, 10.0, 1e-9);
+  auto lo = adc.sample(-50.0, true, 0.0);
+  EXPECT_EQ(lo.code, 0u);
+  EXPECT_TRUE(lo.flags & kSaturated);
+  auto mid = adc.sample(0.0, true, 0.0);
+  EXPECT_FALSE(mid.flags & kSaturated);
+  EXPECT_EQ(adc.counts().saturated, 2u);
+}
+
+TEST(AdcModel, SameSeedSameCodesOtherSeedOtherCodes) {
+  AdcModel a(channel(1.0), 42), b(channel(1.0), 42), c(channel(1.0), 43);
+  int differ = 0;
+  for (int i = 0; i < 1000; ++i) {
+    const double v = std::sin(i * 0.01);
+    const auto ca = a.sample(v, true, 0.0).code, cb = b.sample(v, true, 0.0).code;
+    ASSERT_EQ(ca, cb);
+    differ += ca != c.sample(v, true, 0.0).code;
+  }
+  EXPECT_GT(differ, 100);
+}
+
+TEST(AdcModel, DacHoldsTheQuantizedValue) {
+  const ChannelScale s(channel(0.0, 0.25));
+  const double held = dac_output(s, 0.1234567);
+  EXPECT_NEAR(held, s.to_physical(0.1234567), s.lsb_phys() / 2 + 1e-12);
+  EXPECT_DOUBLE_EQ(s.from_code(s.to_code(held)), held);  // a code value round-trips exactly
+}
+
+TEST(Faults, CountsMatchWhatTheSamplesShow) {
+  ChannelConfig c = channel(1.0);
+  c.faults.drop_probability = 0.05;
+  c.faults.spike_probability = 0.01;
+  c.faults.spike_lsb = 500;
+  AdcModel adc(c, 9);
+  const int n = 100000;
+  std::uint64_t dropped_seen = 0;
+  for (int i = 0; i < n; ++i) {
+    const auto s = adc.sample(std::sin(i * 1e-3), true, i * 1e-3);
+    dropped_seen += (s.flags & kDropped) != 0;
+  }
+  EXPECT_EQ(adc.counts().dropped, dropped_seen);
+  const double p = static_cast<double>(dropped_seen) / (n - 1);
+  EXPECT_NEAR(p, 0.05, 4 * std::sqrt(0.05 * 0.95 / n));
+  EXPECT_NEAR(static_cast<double>(adc.counts().spikes) / n, 0.01, 4 * std::sqrt(0.01 / n));
+}
+
+TEST(Faults, ScheduledFaultsCountExactly) {
+  ChannelConfig c = channel(1.0);
+  c.faults.freeze_from_s = 2.0;
+  AdcModel frozen(c, 1);
+  std::uint32_t code_at_freeze = 0;
+  for (int i = 0; i < 5000; ++i) {
+    const auto s = frozen.sample(std::sin(i * 1e-2), true, i * 1e-3);
+    if (i == 1999) code_at_freeze = s.code;
+    if (i >= 2000) ASSERT_EQ(s.code, code_at_freeze);
+  }
+  EXPECT_EQ(frozen.counts().frozen, 3000u);
+  ChannelConfig n = channel(1.0);
+  n.faults.nan_from_s = 1.0;
+  n.faults.offset = 0.5;
+  AdcModel nan_adc(n, 1);
+  int nans = 0;
+  for (int i = 0; i < 3000; ++i) nans += std::isnan(nan_adc.sample(0.0, true, i * 1e-3).value);
+  EXPECT_EQ(nans, 2000);
+  EXPECT_EQ(nan_adc.counts().nans, 2000u);
+  ChannelConfig o = channel(0.0);
+  o.faults.offset = 0.5;
+  o.faults.drift_per_s = 0.1;
+  AdcModel off(o, 1);
+  EXPECT_NEAR(off.sample(1.0, true, 10.0).value, 2.5, 2 * ChannelScale(o).lsb_eng());
+}
+
+TEST(Faults, TransportDelayInSamples) {
+  ChannelConfig c = channel(0.0);
+  c.delay_samples = 3;
+  AdcModel adc(c, 1);
+  std::vector<double> got;
+  for (int i = 0; i < 10; ++i) got.push_back(adc.sample(i * 1.0, true, 0).value);
+  EXPECT_NEAR(got[9], 6.0, 1e-3);
+  EXPECT_NEAR(got[2], 0.0, 1e-3);
+}
+
+TEST(VirtualWire, ZeroOrderHoldAndStalenessAcrossTwoProcesses) {
+  const std::string name = "ehs-hil-test-" + std::to_string(getpid()) + "-wire";
+  ChannelConfig sensor = channel(0.0);
+  sensor.name = "position";
+  ChannelConfig valve = channel(0.0);
+  valve.name = "valve_current";
+  auto plant = VirtualWire::create(name, shm::Side::kPlant, {valve}, {sensor}, 1);
+  ASSERT_TRUE(plant.has_value()) << plant.error().message;
+  int pipefd[2];
+  ASSERT_EQ(pipe(pipefd), 0);
+  const pid_t child = fork();
+  if (child == 0) {
+    // Controller side: samples every 1 ms while the plant writes every 10 ms.
+    close(pipefd[0]);
+    auto ctl = VirtualWire::open(name, shm::Side::kController, {sensor}, {valve}, 2);
+    if (!ctl) _exit(3);
+    std::uint64_t fresh = 0, stale = 0, held_ok = 1, reads = 0;
+    double last = NAN, max_age_ms = 0;
+    InputFrame in;
+    for (int i = 0; i < 400; ++i) {
+      if ((*ctl)->read_inputs(in, i * 1e-3, monotonic_ns()) == IoStatus::kOk) {
+        ++reads;
+        if (in.fresh) {
+          ++fresh;
+        } else {
+          ++stale;
+          if (in.value[0] != last) held_ok = 0;  // a stale read must repeat the held value
+        }
+        last = in.value[0];
+        max_age_ms = std::max(max_age_ms, in.age_ns / 1e6);
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    }
+    const double out[5] = {static_cast<double>(fresh), static_cast<double>(stale),
+                           static_cast<double>(held_ok), static_cast<double>(reads), max_age_ms};
+    if (write(pipefd[1], out, sizeof(out)) != sizeof(out)) _exit(4);
+    _exit(0);
+  }
+  close(pipefd[1]);
+  std::array<double, kMaxChannels> v{};
+  for (int i = 0; i < 60; ++i) {
+    v[0] = std::sin(i * 0.3) * 5.0;
+    (*plant)->write_outputs(v, monotonic_ns());
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  double res[5] = {};
+  ASSERT_EQ(read(pipefd[0], res, sizeof(res)), static_cast<ssize_t>(sizeof(res)));
+  int status = 0;
+  waitpid(child, &status, 0);
+  ASSERT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0);
+  EXPECT_GT(res[3], 300);                 // reads with data
+  EXPECT_EQ(res[2], 1.0);                 // stale reads repeated the held value
+  EXPECT_GT(res[1], 5 * res[0]);          // ~10 reads per update: mostly stale
+  EXPECT_GT(res[0], 20);                  // but every update was seen
+  EXPECT_GT(res[4], 5.0);                 // a held sample ages towards the writer's period
+  EXPECT_LT(res[4], 200.0);
+}
+
+TEST(VirtualWire, CorruptChannelCountIsAnError) {
+  const std::string name = "ehs-hil-test-" + std::to_string(getpid()) + "-wire2";
+  ChannelConfig c = channel(0.0);
+  auto plant = VirtualWire::create(name, shm::Side::kPlant, {c}, {c}, 1);
+  ASSERT_TRUE(plant.has_value());
+  auto ctl = VirtualWire::open(name, shm::Side::kController, {c, c}, {c}, 1);  // expects 2 inputs
+  ASSERT_TRUE(ctl.has_value());
+  std::array<double, kMaxChannels> v{};
+  (*plant)->write_outputs(v, monotonic_ns());
+  InputFrame in;
+  EXPECT_EQ((*ctl)->read_inputs(in, 0, monotonic_ns()), IoStatus::kError);
+  EXPECT_EQ((*ctl)->counters().errors, 1u);
+}
+
+TEST(Comedi, ConversionsAgreeWithTheAdcModel) {
+  comedi_range r{-10.0, 10.0, UNIT_volt};
+  const lsampl_t maxdata = 65535;
+  const ChannelScale s(channel(0.0));
+  comedi_set_global_oor_behavior(COMEDI_OOR_NUMBER);
+  for (lsampl_t code : {1u, 100u, 32767u, 32768u, 40000u, 65534u}) {
+    EXPECT_NEAR(comedi_code_to_physical(code, r, maxdata), s.from_code(code), 1e-9) << code;
+  }
+  for (double v : {-9.99, -1.0, 0.0, 0.123, 7.5, 9.99}) {
+    const auto ours = static_cast<long>(s.to_code(v));
+    const auto theirs = static_cast<long>(comedi_physical_to_code(v, r, maxdata));
+    EXPECT_LE(std::abs(ours - theirs), 1) << v;
+  }
+  // Out of range codes convert to NaN, which the controller treats as a failed sensor.
+  comedi_set_global_oor_behavior(COMEDI_OOR_NAN);
+  EXPECT_TRUE(std::isnan(comedi_code_to_physical(0, r, maxdata)));
+  EXPECT_TRUE(std::isnan(comedi_code_to_physical(maxdata, r, maxdata)));
+  EXPECT_EQ(comedi_physical_to_code(NAN, r, maxdata), 0u);
+  EXPECT_EQ(comedi_physical_to_code(100.0, r, maxdata), maxdata);
+  // 4-20 mA.
+  comedi_range ma{4.0, 20.0, UNIT_mA};
+  EXPECT_NEAR(comedi_code_to_physical(32768, ma, maxdata), 12.0, 1e-3);
+}
+
+TEST(Comedi, OpenFailureNamesTheDevice) {
+  auto io = ComediIo::open("/dev/comedi-does-not-exist", {channel(0.0)}, {});
+  ASSERT_FALSE(io);
+  EXPECT_NE(io.error().message.find("/dev/comedi-does-not-exist"), std::string::npos)
+      << io.error().message;
+}
+
+TEST(Comedi, HardwareRoundTrip) {
+  if (!std::filesystem::exists("/dev/comedi0")) {
+    GTEST_SKIP() << "no /dev/comedi0 on this machine: the DAQ card path is not exercised";
+  }
+  ChannelConfig in = channel(0.0);
+  auto io = ComediIo::open("/dev/comedi0", {in}, {});
+  ASSERT_TRUE(io.has_value()) << io.error().message;
+  InputFrame f;
+  EXPECT_EQ((*io)->read_inputs(f, 0.0, monotonic_ns()), IoStatus::kOk);
+}
