@@ -24,7 +24,7 @@ struct IdentifierSettings {
   Theta theta_initial{};       ///< starting estimate; its magnitudes also scale the estimator
   RlsSettings rls{};
   DerivativeMethod method = DerivativeMethod::kStateVariableFilter;
-  double svf_lambda_rad_s = 60.0;  ///< corner of the state-variable filter
+  double svf_lambda_rad_s = 30.0;  ///< corner of the state-variable filter
   double dt_s = 1e-3;
   ValveConstants valve{};
   int monitor_every = 50;          ///< samples between condition-number evaluations

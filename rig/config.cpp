@@ -463,7 +463,7 @@ void read_controller(Section c, ExperimentConfig& cfg) {
     id.rls.initial_covariance = i.number("initial_covariance", 1e4, 0.0, 1e12, true);
     id.rls.max_trace = i.number("max_trace", 1e6, 0.0, 1e15, true);
     if (id.rls.max_trace < id.rls.initial_covariance) i.error("max_trace", "must be >= initial_covariance");
-    id.svf_lambda_rad_s = i.number("svf_lambda_rad_s", 60.0, 0.0, 0.5 / cfg.period_s, true);
+    id.svf_lambda_rad_s = i.number("svf_lambda_rad_s", 30.0, 0.0, 0.5 / cfg.period_s, true);
     id.monitor_every = static_cast<int>(i.integer("monitor_every", 50, 1, 1000000));
     id.trusted_condition = i.number("trusted_condition", 1e9, 1.0);
     id.trusted_min_samples = i.integer("trusted_min_samples", 2000, 0, 1LL << 40);

@@ -28,3 +28,4 @@ add_test(NAME ring_under_tsan COMMAND test_ring_tsan)
 set_tests_properties(ring_under_tsan PROPERTIES LABELS unit
                      ENVIRONMENT "TSAN_OPTIONS=halt_on_error=1 exitcode=66")
 hil_test(test_daq LABEL unit SOURCES test_daq.cpp LIBS hil::daq)
+hil_test(test_closed_loop LABEL unit SOURCES test_closed_loop.cpp LIBS hil::plant hil::control hil::daq)

@@ -1,0 +1,189 @@
+// Accuracy of the algorithms against the plant, in deterministic lock-step (in process, the
+// real plant, DAC/ADC models and control law sample by sample; 16-bit, 1 LSB rms noise, 1 ms).
+// The acceptance figures of the controller issue; the two-process lock-step runs are in
+// test_integration.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "tests/closed_loop.hpp"
+
+using namespace hil;
+using namespace hil::control;
+using namespace hil::testing;
+
+namespace {
+
+constexpr double kDt = 1e-3;
+
+Theta off_by(double fraction) {  // +-fraction alternately, as a poor prior
+  Theta t = kTable2SetValues;
+  for (int i = 0; i < kThetaCount; ++i) t[i] *= (i % 2 ? 1.0 + fraction : 1.0 - fraction);
+  return t;
+}
+
+Signal sine(double amplitude, double hz) {
+  Signal s;
+  s.kind = SignalKind::kMultiSine;
+  s.tone_count = 1;
+  s.tones[0] = {amplitude, hz, 0.0};
+  return s;
+}
+Signal two_tone() {
+  Signal s;
+  s.kind = SignalKind::kMultiSine;
+  s.tone_count = 2;
+  s.tones[0] = {4.0, 1.0, 0.0};
+  s.tones[1] = {3.0, 5.0, 0.0};
+  return s;
+}
+
+struct Run {
+  std::vector<Sample> trace;
+  Theta truth;
+};
+
+Run identify(const Signal& excitation, double load_amplitude_n, DerivativeMethod method,
+             double forgetting = 1.0, std::vector<plant::ParameterChange> changes = {},
+             long samples = 20000) {
+  plant::LoadProfile load;
+  load.amplitude_n = load_amplitude_n;
+  load.frequency_hz = 0.5;  // the paper's 1000 sin(pi t)
+  auto p = *plant::PlantSimulator::create(plant::CylinderParams{}, {}, load, changes, kDt, 1);
+  ControlSettings s;
+  s.mode = ControlMode::kIdentify;
+  s.identification.theta_initial = off_by(0.3);
+  s.identification.method = method;
+  s.identification.rls.forgetting = forgetting;
+  s.excitation = excitation;
+  auto law = *ControlLaw::create(s);
+  auto trace = run_closed_loop(p, law, samples, kDt, 42);
+  return {std::move(trace), p.theta_true()};
+}
+
+double rel(double est, double truth) { return est / truth - 1.0; }
+
+void expect_paper_accuracy(const Run& r) {
+  const Theta& e = r.trace.back().theta;
+  const Theta& t = r.truth;
+  for (int i : {kT21, kT23, kT24, kT41, kT42}) {
+    EXPECT_LE(std::abs(rel(e[i], t[i])), 0.005) << kThetaNames[i] << " " << rel(e[i], t[i]);
+  }
+  EXPECT_LE(std::abs(rel(e[kT22], t[kT22])), 0.02) << rel(e[kT22], t[kT22]);
+  EXPECT_LE(std::abs(rel(e[kT31] / e[kT33], t[kT31] / t[kT33])), 0.005);
+  EXPECT_LE(std::abs(rel(e[kT32] / e[kT33], t[kT32] / t[kT33])), 0.005);
+}
+
+struct Tracking {
+  double peak, steady_max, steady_rms;
+};
+Tracking tracking(const std::vector<Sample>& tr, double from_s, double to_s = 1e9) {
+  Tracking out{0, 0, 0};
+  double sum = 0;
+  long n = 0;
+  for (const auto& s : tr) {
+    const double e = std::abs(s.x_d - s.x1_true);
+    out.peak = std::max(out.peak, e);
+    if (s.t >= from_s && s.t < to_s) {
+      out.steady_max = std::max(out.steady_max, e);
+      sum += e * e;
+      ++n;
+    }
+  }
+  out.steady_rms = std::sqrt(sum / std::max(1L, n));
+  return out;
+}
+
+Tracking track(ControlMode mode, const BacksteppingGains& k, const Theta& theta0) {
+  auto p = *plant::PlantSimulator::create(plant::CylinderParams{}, {}, plant::LoadProfile{}, {},
+                                          kDt, 1);
+  p.set_state(p.model().held_equilibrium(0.0, 1000.0, nullptr));  // at rest on x_d(0) = 0
+  ControlSettings s;
+  s.mode = mode;
+  s.gains = k;
+  s.identification.theta_initial = theta0;
+  s.reference = sine(0.05, 0.5);  // x_d = 0.05 sin(pi t)
+  s.probe = two_tone();
+  s.probe.tones[0].amplitude = 2.0;
+  s.probe.tones[1].amplitude = 1.5;
+  auto law = *ControlLaw::create(s);
+  const auto tr = run_closed_loop(p, law, 20000, kDt, 42);
+  return mode == ControlMode::kAdaptive ? tracking(tr, 10.0) : tracking(tr, 4.0);
+}
+
+constexpr BacksteppingGains kTable4{80, 80, 160, 160};
+constexpr BacksteppingGains kTable5{160, 160, 320, 320};
+
+}  // namespace
+
+TEST(Identification, PaperInputConstantLoad) {
+  const auto r = identify(sine(10.0, 1.0), 0.0, DerivativeMethod::kStateVariableFilter);
+  expect_paper_accuracy(r);
+}
+
+TEST(Identification, PaperInputVaryingLoad) {
+  const auto r = identify(sine(10.0, 1.0), 1000.0, DerivativeMethod::kStateVariableFilter);
+  expect_paper_accuracy(r);
+}
+
+TEST(Identification, TwoToneRecoversRowThreeAbsolutely) {
+  const auto r = identify(two_tone(), 0.0, DerivativeMethod::kStateVariableFilter);
+  const Theta& e = r.trace.back().theta;
+  for (int i : {kT31, kT32, kT33}) {
+    EXPECT_LE(std::abs(rel(e[i], r.truth[i])), 0.03) << kThetaNames[i] << " " << rel(e[i], r.truth[i]);
+  }
+  // The single tone leaves the common scale of row 3 unidentified (collinear columns).
+  const auto single = identify(sine(10.0, 1.0), 0.0, DerivativeMethod::kStateVariableFilter);
+  EXPECT_GT(std::abs(rel(single.trace.back().theta[kT31], single.truth[kT31])), 0.05);
+}
+
+TEST(Identification, BackwardDifferenceReproducesThePapersBias) {
+  const auto r = identify(sine(10.0, 1.0), 0.0, DerivativeMethod::kBackwardDifference);
+  const double b22 = rel(r.trace.back().theta[kT22], r.truth[kT22]);
+  EXPECT_LT(b22, -0.10) << b22;  // paper: -15 %
+  EXPECT_GT(b22, -0.30) << b22;
+}
+
+TEST(Identification, ForgettingTracksABulkModulusDrop) {
+  const auto r = identify(two_tone(), 0.0, DerivativeMethod::kStateVariableFilter, 0.999,
+                          {{10.0, "bulk_modulus_pa", 0.8}}, 21000);
+  double settled_at = -1.0;
+  for (const auto& s : r.trace) {
+    if (s.t < 10.0) continue;
+    bool ok = true;
+    for (int i : {kT31, kT32, kT33}) ok = ok && std::abs(rel(s.theta[i], r.truth[i])) <= 0.05;
+    if (ok && settled_at < 0) settled_at = s.t;
+    if (!ok) settled_at = -1.0;
+  }
+  ASSERT_GT(settled_at, 0.0) << "row 3 never settled within 5 % of the new values";
+  EXPECT_LE(settled_at - 10.0, 10.0);
+  RecordProperty("seconds_to_track_bulk_modulus_change", std::to_string(settled_at - 10.0));
+}
+
+TEST(Tracking, BacksteppingTable5WithIdentifiedTheta) {
+  const auto id = identify(two_tone(), 0.0, DerivativeMethod::kStateVariableFilter);
+  const Tracking t = track(ControlMode::kBackstepping, kTable5, id.trace.back().theta);
+  EXPECT_LE(t.steady_max, 0.02e-3) << t.steady_max;
+  EXPECT_LE(t.steady_rms, 0.01e-3) << t.steady_rms;
+  EXPECT_LE(t.peak, 1.5e-3) << t.peak;
+  RecordProperty("steady_max_um", std::to_string(t.steady_max * 1e6));
+}
+
+TEST(Tracking, BacksteppingTable4WithIdentifiedTheta) {
+  const auto id = identify(two_tone(), 0.0, DerivativeMethod::kStateVariableFilter);
+  const Tracking t = track(ControlMode::kBackstepping, kTable4, id.trace.back().theta);
+  EXPECT_LE(t.steady_max, 0.05e-3) << t.steady_max;
+}
+
+TEST(Tracking, PidTable3IsInTheMillimetreClass) {
+  const Tracking t = track(ControlMode::kPid, kTable5, kTable2SetValues);
+  EXPECT_GT(t.steady_max, 0.2e-3);  // far behind backstepping, as in the paper
+  EXPECT_LT(t.steady_max, 10e-3);
+  RecordProperty("pid_steady_max_mm", std::to_string(t.steady_max * 1e3));
+}
+
+TEST(Tracking, AdaptiveFromThirtyPercentOffReachesTable5AccuracyWithinTenSeconds) {
+  const Tracking t = track(ControlMode::kAdaptive, kTable5, off_by(0.3));
+  EXPECT_LE(t.steady_max, 0.02e-3) << t.steady_max;
+  EXPECT_LE(t.steady_rms, 0.01e-3) << t.steady_rms;
+}
