@@ -119,13 +119,17 @@ class ControllerLoop {
     // Plant gone or stalled: 0 mA and wait (a stale held value is not a measurement).
     const bool plant_lost = io_.wire != nullptr && st == daq::IoStatus::kOk && in.age_ns > stall_ns_;
     ok = ok && !plant_lost;
-    // A channel that repeats one code for a long time is frozen (a dead sensor or ADC).
-    if (st == daq::IoStatus::kOk && in.fresh) {
-      frozen_run_ = (in.code[0] == last_code0_ && in.code[2] == last_code2_) ? frozen_run_ + 1 : 0;
-      last_code0_ = in.code[0];
-      last_code2_ = in.code[2];
+    // A noisy channel that repeats one code for long is frozen (a dead sensor or ADC); a
+    // channel without noise may legitimately hold still, so only noisy ones are watched.
+    bool frozen = false;
+    if (st == daq::IoStatus::kOk) {
+      for (int i = 0; i < rig::kSensorCount; ++i) {
+        if (!(cfg_.wire.sensors[i].noise_lsb > 0.0)) continue;
+        frozen_run_[i] = in.code[i] == last_code_[i] ? frozen_run_[i] + 1 : 0;
+        last_code_[i] = in.code[i];
+        frozen = frozen || frozen_run_[i] > kFrozenSamples;
+      }
     }
-    const bool frozen = frozen_run_ > kFrozenSamples;
     ok = ok && !frozen;
     const ControlOutput out = law_.update(t, m, ok);
     const bool safe = out.phase == Phase::kSafe;
@@ -172,6 +176,9 @@ class ControllerLoop {
                          static_cast<double>(wake_ns - deadline_ns) / 1e3,
                          static_cast<double>(done - wake_ns) / 1e3};
       if (cfg_.mode == rig::RunMode::kLockstep) {
+        // Lock-step telemetry is a pure function of the seed: no wall-clock columns.
+        r.stamp_ns = static_cast<std::int64_t>(k_) * period_ns_;
+        r.sensor_age_us = r.latency_us = r.exec_us = 0.0;
         while (!rec_.push(r)) std::this_thread::sleep_for(std::chrono::microseconds(200));
       } else {
         rec_.push(r);
@@ -201,6 +208,7 @@ class ControllerLoop {
       io_.wire = w;
       attach();
       plant_dead_ = false;
+      seen_plant_ = false;  // the new plant may not have claimed its slot yet
       rec_.event(make_event(Event::kInfo, t_last_, "re-attached to a restarted plant", 0.0));
       return true;
     }
@@ -219,7 +227,8 @@ class ControllerLoop {
     std::int64_t ep = epoch();
     if (ep == 0) ep = start_ns_;
     rig::PeriodicTimer timer(first_deadline(ep), period_ns_);
-    const std::int64_t end_ns = ep + static_cast<std::int64_t>(cfg_.duration_s * 1e9);
+    const auto run_ns = static_cast<std::int64_t>(cfg_.duration_s * 1e9);
+    std::int64_t end_ns = ep + run_ns;
     while (!rig::stop_requested()) {
       const std::int64_t deadline = timer.wait(stats_);
       const std::int64_t wake = monotonic_ns();
@@ -227,6 +236,7 @@ class ControllerLoop {
       const std::int64_t cur_ep = epoch();
       if (cur_ep != 0 && cur_ep != ep) {  // a restarted plant has a new time zero
         ep = cur_ep;
+        end_ns = ep + run_ns;
         timer = rig::PeriodicTimer(first_deadline(ep), period_ns_);
         continue;
       }
@@ -266,7 +276,7 @@ class ControllerLoop {
     return 0;
   }
 
-  static constexpr int kFrozenSamples = 200;  // identical position and pressure codes in a row
+  static constexpr int kFrozenSamples = 200;  // identical codes in a row on a noisy channel
   const rig::ExperimentConfig& cfg_;
   ControlLaw& law_;
   rig::SideIo& io_;
@@ -285,8 +295,8 @@ class ControllerLoop {
   double t_last_ = 0.0;
   bool safe_ = false, trusted_logged_ = false, backstepping_logged_ = false;
   bool seen_plant_ = false, plant_dead_ = false;
-  std::uint32_t last_code0_ = 0, last_code2_ = 0;
-  int frozen_run_ = 0;
+  std::array<std::uint32_t, rig::kSensorCount> last_code_{};
+  std::array<int, rig::kSensorCount> frozen_run_{};
   std::uint64_t safe_events_ = 0;
 };
 

@@ -173,7 +173,8 @@ class PlantLoop {
     const bool have = io_.io->read_inputs(in, t, now) == daq::IoStatus::kOk &&
                       std::isfinite(in.value[0]);
     const double u = have ? in.value[0] : 0.0;
-    const PlantRecord pre{k, t, now, {sim_.state()[0], sim_.state()[1], sim_.state()[2], sim_.state()[3]},
+    // Lock-step telemetry is a pure function of the seed: the stamp is sample time.
+    const PlantRecord pre{k, t, static_cast<std::int64_t>(k) * period_ns_, {sim_.state()[0], sim_.state()[1], sim_.state()[2], sim_.state()[3]},
                           sim_.load_force_n(), have ? in.value[0] : NAN, u, in.seq, 0.0, 0.0, 0.0,
                           static_cast<std::uint8_t>(!have), sim_.theta_true()};
     sim_.step(u);

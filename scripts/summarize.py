@@ -118,7 +118,9 @@ def main():
     t = summary["tracking"]
     line = f"{summary['experiment']} ({summary['mode']}, {ctrl_mode})"
     if t:
-        line += f": max |e| {t['max_abs_error_m']*1e3:.3f} mm, steady max {t['steady_max_abs_error_m']*1e3:.4f} mm, rms {t['steady_rms_error_m']*1e3:.4f} mm"
+        mm = lambda v, d: "n/a" if v is None else f"{v * 1e3:.{d}f} mm"  # noqa: E731
+        line += (f": max |e| {mm(t['max_abs_error_m'], 3)}, steady max "
+                 f"{mm(t['steady_max_abs_error_m'], 4)}, rms {mm(t['steady_rms_error_m'], 4)}")
     else:
         line += ": theta rel. error " + " ".join(f"{k[5:]}:{v*100:+.2f}%" for k, v in rel.items())
     print(line)

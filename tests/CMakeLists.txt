@@ -29,3 +29,18 @@ set_tests_properties(ring_under_tsan PROPERTIES LABELS unit
                      ENVIRONMENT "TSAN_OPTIONS=halt_on_error=1 exitcode=66")
 hil_test(test_daq LABEL unit SOURCES test_daq.cpp LIBS hil::daq)
 hil_test(test_closed_loop LABEL unit SOURCES test_closed_loop.cpp LIBS hil::plant hil::control hil::daq)
+
+# Integration and fault tests: the real executables over the real wire, driven by Python
+# (Debian's interpreter, which has numpy for the run summaries).
+find_program(HIL_PYTHON NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
+if(NOT HIL_PYTHON)
+  find_program(HIL_PYTHON NAMES python3 REQUIRED)
+endif()
+foreach(t IN ITEMS rig_runs:integration faults:fault bad_input:fault)
+  string(REPLACE ":" ";" parts ${t})
+  list(GET parts 0 name)
+  list(GET parts 1 label)
+  add_test(NAME ${name} COMMAND ${HIL_PYTHON} -W ignore ${CMAKE_CURRENT_SOURCE_DIR}/integration/test_${name}.py)
+  set_tests_properties(${name} PROPERTIES LABELS ${label} TIMEOUT 300 RUN_SERIAL TRUE
+    ENVIRONMENT "HIL_BIN_DIR=${CMAKE_RUNTIME_OUTPUT_DIRECTORY};HIL_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
+endforeach()

@@ -1,0 +1,86 @@
+"""Helpers for the integration tests: start the real plant_sim and controller processes over the
+real shared-memory wire, read what they wrote. Every test uses its own rig instance so that
+nothing collides with another run on the machine."""
+import csv
+import json
+import os
+import signal
+import subprocess
+import time
+
+ROOT = os.environ.get("HIL_SOURCE_DIR", os.path.abspath(os.path.join(os.path.dirname(__file__), "../..")))
+BIN = os.environ.get("HIL_BIN_DIR", os.path.join(ROOT, "build", "bin"))
+EXPERIMENTS = os.path.join(ROOT, "config", "experiments")
+PY = "/usr/bin/python3" if os.path.exists("/usr/bin/python3") else "python3"
+
+
+def experiment(name):
+    return os.path.join(EXPERIMENTS, name + ".toml")
+
+
+def instance(tag):
+    return f"itest-{tag}-{os.getpid()}"
+
+
+def segment_path(inst):
+    user = os.environ.get("USER") or __import__("pwd").getpwuid(os.getuid()).pw_name
+    return f"/dev/shm/ehs-hil-{user}-{inst}-wire"
+
+
+def start(role, exp, out, sets=(), extra=()):
+    """Starts plant_sim or controller; returns the Popen."""
+    exe = os.path.join(BIN, "plant_sim" if role == "plant" else "controller")
+    cmd = [exe, "--config", experiment(exp) if not exp.endswith(".toml") else exp, "--out", out]
+    for s in sets:
+        cmd += ["--set", s]
+    cmd += list(extra)
+    return subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+
+
+def run_hil(exp, out, sets=(), extra=(), timeout=120):
+    cmd = [os.path.join(ROOT, "scripts", "run_hil.sh"), exp, "--out", out, "--no-build", "--no-plots"]
+    for s in sets:
+        cmd += ["--set", s]
+    cmd += list(extra)
+    return subprocess.run(cmd, capture_output=True, text=True, timeout=timeout)
+
+
+def summarize(out):
+    subprocess.run([PY, os.path.join(ROOT, "scripts", "summarize.py"), out], check=True,
+                   capture_output=True)
+    return load_json(os.path.join(out, "summary.json"))
+
+
+def load_json(path):
+    with open(path) as f:
+        return json.load(f)
+
+
+def load_csv(path):
+    with open(path) as f:
+        return list(csv.DictReader(f))
+
+
+def log_lines(out, role):
+    with open(os.path.join(out, role + ".log")) as f:
+        return f.read().splitlines()
+
+
+def wait_for(pred, timeout, step=0.01):
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        if pred():
+            return True
+        time.sleep(step)
+    return False
+
+
+def stop(proc, sig=signal.SIGTERM, timeout=20):
+    if proc.poll() is None:
+        proc.send_signal(sig)
+    try:
+        proc.wait(timeout=timeout)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+        proc.wait()
+    return proc.returncode

@@ -1,0 +1,138 @@
+#!/usr/bin/python3
+"""Bad input: malformed configs, a foreign or corrupted segment with the rig's name, a segment
+of the wrong layout version, an unwritable run folder. Each gives a clear message naming the
+problem and a non-zero exit, and a running rig is not disturbed."""
+import os
+import struct
+import subprocess
+import sys
+import tempfile
+import time
+import unittest
+
+sys.path.insert(0, os.path.dirname(__file__))
+import hil_rig as rig  # noqa: E402
+
+MALFORMED = [
+    # (--set overrides, text the error must contain)
+    (["controller.pid.kp=\"high\""], "controller.pid.kp': expected a number"),
+    (["experiment.period_s=0"], "experiment.period_s': 0 is out of range"),
+    (["experiment.duration_s=-5"], "experiment.duration_s"),
+    (["controller.pid.kpp=1"], "unknown key 'controller.pid.kpp'"),
+    (["plant.load_mass_kg=-100"], "plant.load_mass_kg"),
+    (["plant.total_volume_m3=0"], "plant.total_volume_m3"),
+    (["rig.controller_core=1"], "different cores"),
+    (["controller.mode=\"fuzzy\""], "'fuzzy' is not one of"),
+    (["wire.kind=\"usb\""], "wire.kind"),
+    (["controller.backstepping.k=[80, 80]"], "controller.backstepping.k"),
+    (["controller.pid.kp"], "expected section.key=value"),
+    (["wire.sensors.position.eng_max=-1"], "eng_max"),
+]
+
+
+class BadInput(unittest.TestCase):
+    def setUp(self):
+        self.tmp = tempfile.TemporaryDirectory(prefix="hil_btest_")
+
+    def tearDown(self):
+        self.tmp.cleanup()
+
+    def run_exe(self, role, sets, exp="backstepping_table5", out=None):
+        exe = os.path.join(rig.BIN, "plant_sim" if role == "plant" else "controller")
+        cmd = [exe, "--config", rig.experiment(exp), "--out", out or os.path.join(self.tmp.name, "o")]
+        for s in sets:
+            cmd += ["--set", s]
+        return subprocess.run(cmd, capture_output=True, text=True, timeout=30)
+
+    def test_malformed_configs(self):
+        for sets, expect in MALFORMED:
+            for role in ("plant", "controller"):
+                r = self.run_exe(role, sets)
+                self.assertNotEqual(r.returncode, 0, sets)
+                self.assertLess(r.returncode, 128, f"crashed: {sets}")
+                self.assertIn(expect, r.stderr, sets)
+
+    def test_syntax_error_names_file_and_line(self):
+        bad = os.path.join(self.tmp.name, "bad.toml")
+        with open(rig.experiment("pid")) as f:
+            text = f.read().replace("[controller.pid]", "[controller.pid", 1)
+        with open(bad, "w") as f:
+            f.write(text.replace("../plant/table1.toml", os.path.join(rig.ROOT, "config/plant/table1.toml")))
+        r = subprocess.run([os.path.join(rig.BIN, "plant_sim"), "--config", bad, "--out", self.tmp.name],
+                           capture_output=True, text=True)
+        self.assertEqual(r.returncode, 2)
+        self.assertIn(bad + ":", r.stderr)
+        self.assertIn("TOML syntax error", r.stderr)
+
+    def test_unknown_option_and_missing_config(self):
+        r = subprocess.run([os.path.join(rig.BIN, "controller"), "--bogus"], capture_output=True, text=True)
+        self.assertNotEqual(r.returncode, 0)
+        r = subprocess.run([os.path.join(rig.BIN, "controller"), "--config", "/nonexistent.toml"],
+                           capture_output=True, text=True)
+        self.assertEqual(r.returncode, 2)
+        self.assertIn("no such experiment file", r.stderr)
+
+    def test_unwritable_run_folder(self):
+        r = self.run_exe("plant", [], out="/proc/ehs-hil-cannot-write-here")
+        self.assertEqual(r.returncode, 2)
+        self.assertIn("run folder /proc/ehs-hil-cannot-write-here", r.stderr)
+
+    def test_foreign_segment_with_the_rigs_name(self):
+        inst = rig.instance("foreign")
+        path = rig.segment_path(inst)
+        with open(path, "wb") as f:
+            f.write(b"somebody else's data" * 100)
+        try:
+            os.chmod(path, 0o600)
+            for role, expect in (("plant", "not an ehs-hil segment"), ("controller", "bad magic")):
+                r = self.run_exe(role, [f'rig.instance="{inst}"', "rig.attach_timeout_s=1"])
+                self.assertEqual(r.returncode, 2, role)
+                self.assertIn(expect, r.stderr + self.log(role), role)
+            self.assertTrue(os.path.exists(path), "a foreign segment must not be deleted")
+        finally:
+            os.unlink(path)
+
+    def log(self, role):
+        p = os.path.join(self.tmp.name, "o", role + ".log")
+        return open(p).read() if os.path.exists(p) else ""
+
+    def test_wrong_layout_version_and_live_rig_undisturbed(self):
+        inst = rig.instance("live")
+        sets = [f'rig.instance="{inst}"', "experiment.duration_s=6"]
+        out = os.path.join(self.tmp.name, "live")
+        plant = rig.start("plant", "backstepping_table5", out, sets)
+        ctrl = rig.start("controller", "backstepping_table5", out, sets)
+        path = rig.segment_path(inst)
+        self.assertTrue(rig.wait_for(lambda: os.path.exists(path), 10))
+        # A second rig with the same name is refused while the first one lives.
+        r = self.run_exe("plant", sets)
+        self.assertEqual(r.returncode, 2)
+        self.assertIn("in use by a live rig", r.stderr + self.log("plant"))
+        # Bad configs started beside it fail on their own.
+        for s, _ in MALFORMED[:3]:
+            self.assertEqual(self.run_exe("controller", sets + s).returncode, 2)
+        self.assertEqual(plant.wait(timeout=30), 0, plant.stderr.read())
+        self.assertEqual(ctrl.wait(timeout=30), 0, ctrl.stderr.read())
+        s = rig.summarize(out)
+        self.assertLess(s["tracking"]["steady_max_abs_error_m"], 1e-3)
+        self.assertEqual(s["safe_state_events"]["plant"], 1)  # only the initial wait
+
+        # A segment of another layout version: the opener refuses it.
+        inst2 = rig.instance("layout")
+        sets2 = [f'rig.instance="{inst2}"', "rig.attach_timeout_s=2"]
+        p2 = rig.start("plant", "backstepping_table5", os.path.join(self.tmp.name, "p2"),
+                       sets2 + ["experiment.mode=\"lockstep\""])
+        path2 = rig.segment_path(inst2)
+        self.assertTrue(rig.wait_for(lambda: os.path.exists(path2), 10))
+        with open(path2, "r+b") as f:  # LayoutInfo.layout_version sits at byte 36 of the header
+            f.seek(36)
+            f.write(struct.pack("<I", 99))
+        r = self.run_exe("controller", sets2)
+        self.assertEqual(r.returncode, 2)
+        self.assertIn("layout_version is 99", r.stderr + self.log("controller"))
+        rig.stop(p2)
+        self.assertFalse(os.path.exists(path2))
+
+
+if __name__ == "__main__":
+    unittest.main(verbosity=2)
