@@ -95,9 +95,9 @@ class Recorder {
         records_(std::make_unique<RecordRing>()),
         events_(std::make_unique<EventRing>()),
         records_w_(records_.get(), shm::FullPolicy::kReject),
-        records_r_(records_.get()),
+        records_r_(records_.get(), shm::FullPolicy::kReject),
         events_w_(events_.get(), shm::FullPolicy::kReject),
-        events_r_(events_.get()) {
+        events_r_(events_.get(), shm::FullPolicy::kReject) {
     std::setvbuf(file_, nullptr, _IOFBF, 1 << 20);
   }
   void run() {

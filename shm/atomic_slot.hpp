@@ -31,16 +31,18 @@ struct AtomicSlot {
   std::atomic<std::uint64_t> version;
   std::array<std::atomic<std::uint64_t>, kWords> words;
 
-  /// @rt Stores the frame word by word (relaxed: ordering is the caller's protocol).
-  void store_words(const Frame& f) noexcept {
+  /// @rt Stores the frame word by word; order is the caller's protocol (relaxed for the ring,
+  /// release for the seqlock, so no word moves before the odd version that precedes it).
+  void store_words(const Frame& f, std::memory_order order = std::memory_order_relaxed) noexcept {
     std::array<std::uint64_t, kWords> raw{};
     std::memcpy(raw.data(), static_cast<const void*>(&f), sizeof(Frame));
-    for (std::size_t i = 0; i < kWords; ++i) words[i].store(raw[i], std::memory_order_relaxed);
+    for (std::size_t i = 0; i < kWords; ++i) words[i].store(raw[i], order);
   }
-  /// @rt Loads the frame word by word (relaxed: ordering is the caller's protocol).
-  [[nodiscard]] Frame load_words() const noexcept {
+  /// @rt Loads the frame word by word; order as for store_words (acquire for the seqlock, so
+  /// the version re-read that follows cannot move before any word).
+  [[nodiscard]] Frame load_words(std::memory_order order = std::memory_order_relaxed) const noexcept {
     std::array<std::uint64_t, kWords> raw{};
-    for (std::size_t i = 0; i < kWords; ++i) raw[i] = words[i].load(std::memory_order_relaxed);
+    for (std::size_t i = 0; i < kWords; ++i) raw[i] = words[i].load(order);
     Frame f;
     std::memcpy(static_cast<void*>(&f), raw.data(), sizeof(Frame));
     return f;

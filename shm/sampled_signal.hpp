@@ -2,6 +2,8 @@
 // Latest-value channel for sampled signals, like a DAQ card's output register: the writer
 // overwrites, the reader takes the newest complete frame and learns whether it is new or stale.
 // Seqlock per slot over a small slot array, so a slow reader is never blocked by the writer.
+// The words are release-stored and acquire-loaded instead of using standalone fences: free on
+// x86, and visible to ThreadSanitizer, which does not model atomic_thread_fence.
 #include <atomic>
 #include <cstddef>
 #include <cstdint>
@@ -34,8 +36,7 @@ class SampledSignalWriter {
     const std::uint64_t n = ++seq_;
     auto& slot = s_->slots[n & (Depth - 1)];
     slot.version.store(2 * n - 1, std::memory_order_relaxed);  // odd: being written
-    std::atomic_thread_fence(std::memory_order_release);
-    slot.store_words(typename AtomicSlot<T>::Frame{n, stamp_ns, value});
+    slot.store_words(typename AtomicSlot<T>::Frame{n, stamp_ns, value}, std::memory_order_release);
     slot.version.store(2 * n, std::memory_order_release);
     s_->published.store(n, std::memory_order_release);
     return n;
@@ -73,8 +74,7 @@ class SampledSignalReader {
       if (n == 0) return info;  // kEmpty: nothing published yet
       const auto& slot = s_->slots[n & (Depth - 1)];
       const std::uint64_t v1 = slot.version.load(std::memory_order_acquire);
-      const auto frame = slot.load_words();
-      std::atomic_thread_fence(std::memory_order_acquire);
+      const auto frame = slot.load_words(std::memory_order_acquire);
       const std::uint64_t v2 = slot.version.load(std::memory_order_relaxed);
       if (v1 != v2 || v1 != 2 * n) continue;  // overwritten while copying, or not yet done
       if (frame.seq != n) {

@@ -43,7 +43,10 @@ class RingWriter {
   }
 
   /// @rt Writes one frame, stamping it with the next sequence number and the current time.
-  ChannelStatus try_push(const T& value) noexcept {
+  ChannelStatus try_push(const T& value) noexcept { return try_push(value, monotonic_ns()); }
+
+  /// @rt Same, with a CLOCK_MONOTONIC stamp the caller already took (saves a clock read).
+  ChannelStatus try_push(const T& value, std::int64_t stamp_ns) noexcept {
     if (head_ - cached_tail_ >= Capacity) {
       cached_tail_ = s_->tail.load(std::memory_order_acquire);
       if (cached_tail_ > head_ || head_ - cached_tail_ > Capacity) return ChannelStatus::kCorrupt;
@@ -66,7 +69,7 @@ class RingWriter {
       }
     }
     auto& slot = s_->slots[head_ & (Capacity - 1)];
-    slot.store_words(typename AtomicSlot<T>::Frame{head_ + 1, monotonic_ns(), value});
+    slot.store_words(typename AtomicSlot<T>::Frame{head_ + 1, stamp_ns, value});
     ++head_;
     s_->head.store(head_, std::memory_order_release);
     return ChannelStatus::kOk;
@@ -85,8 +88,10 @@ class RingReader {
  public:
   using Storage = SpscRingStorage<T, Capacity>;
   using Frame = Stamped<T>;
-  /// @nonrt Attaches to storage.
-  explicit RingReader(Storage* storage) noexcept : s_(storage) {
+  /// @nonrt Attaches to storage; policy must be the writer's. Under kReject only the reader
+  /// moves the tail, so a plain store replaces the compare-exchange.
+  explicit RingReader(Storage* storage, FullPolicy policy = FullPolicy::kOverwriteOldest) noexcept
+      : s_(storage), policy_(policy) {
     cached_head_ = s_->head.load(std::memory_order_acquire);
   }
 
@@ -101,6 +106,12 @@ class RingReader {
       // Indices come from shared memory: more unread frames than slots is corruption.
       if (t > cached_head_ || cached_head_ - t > Capacity) return ChannelStatus::kCorrupt;
       const Frame f = s_->slots[t & (Capacity - 1)].load_words();
+      if (policy_ == FullPolicy::kReject) {
+        if (f.seq != t + 1) return ChannelStatus::kCorrupt;
+        s_->tail.store(t + 1, std::memory_order_release);
+        out = f;
+        return ChannelStatus::kOk;
+      }
       // The CAS fails if the producer discarded this frame meanwhile: the copy may be torn.
       if (s_->tail.compare_exchange_strong(t, t + 1, std::memory_order_acq_rel,
                                            std::memory_order_acquire)) {
@@ -135,6 +146,7 @@ class RingReader {
 
  private:
   Storage* s_;
+  FullPolicy policy_;
   std::uint64_t cached_head_;
 };
 

@@ -124,7 +124,9 @@ TEST(Faults, ScheduledFaultsCountExactly) {
   for (int i = 0; i < 5000; ++i) {
     const auto s = frozen.sample(std::sin(i * 1e-2), true, i * 1e-3);
     if (i == 1999) code_at_freeze = s.code;
-    if (i >= 2000) ASSERT_EQ(s.code, code_at_freeze);
+    if (i >= 2000) {
+      ASSERT_EQ(s.code, code_at_freeze);
+    }
   }
   EXPECT_EQ(frozen.counts().frozen, 3000u);
   ChannelConfig n = channel(1.0);

@@ -22,7 +22,7 @@ int main() {
         if (w.try_push(make_frame(n)) == ChannelStatus::kOk) ++n;
       }
     });
-    RingReader<TestFrame, 64> r(s.get());
+    RingReader<TestFrame, 64> r(s.get(), policy);
     std::uint64_t last = 0;
     Stamped<TestFrame> f{};
     while (last < kCount) {

@@ -65,7 +65,7 @@ struct TestSegment {
 TEST(SpscRing, RejectPolicyRefusesWhenFullAndKeepsOrder) {
   auto storage = std::make_unique<SpscRingStorage<TestFrame, 8>>();
   RingWriter<TestFrame, 8> w(storage.get(), FullPolicy::kReject);
-  RingReader<TestFrame, 8> r(storage.get());
+  RingReader<TestFrame, 8> r(storage.get(), FullPolicy::kReject);
   Stamped<TestFrame> f{};
   EXPECT_EQ(r.try_pop(f), ChannelStatus::kEmpty);
   for (std::uint64_t n = 1; n <= 8; ++n) EXPECT_EQ(w.try_push(make_frame(n)), ChannelStatus::kOk);
@@ -213,7 +213,7 @@ TEST(TwoProcesses, TenMillionFramesNoTearNoReorder) {
   TestSegment t("ring");
   constexpr std::uint64_t kCount = 10'000'000;
   const pid_t writer = spawn({"ring", t.name, std::to_string(kCount), "reject"});
-  RingReader<TestFrame, kTestRing> r(&t.layout->ring);
+  RingReader<TestFrame, kTestRing> r(&t.layout->ring, FullPolicy::kReject);
   std::uint64_t expect = 1, bad = 0;
   Stamped<TestFrame> f{};
   const auto give_up = std::chrono::steady_clock::now() + std::chrono::seconds(120);

@@ -28,8 +28,10 @@ class RigRuns(unittest.TestCase):
         self.assertEqual(r.returncode, 0, r.stderr)
         s = rig.load_json(os.path.join(out, "summary.json"))
         self.assertEqual(s["mode"], "realtime")
-        # Generous: asynchronous sampling on a shared, non-RT kernel.
-        self.assertLess(s["tracking"]["steady_max_abs_error_m"], 1e-3)
+        # Generous: asynchronous sampling on a shared, non-RT kernel, where a wake-up can be
+        # milliseconds late (see docs/benchmarks.md); lock-step runs carry the tight bounds.
+        self.assertLess(s["tracking"]["steady_rms_error_m"], 0.3e-3)
+        self.assertLess(s["tracking"]["steady_max_abs_error_m"], 3e-3)
         self.assertLess(s["tracking"]["max_abs_error_m"], 5e-3)
         for role in ("plant", "controller"):
             t = s["timing"][role]

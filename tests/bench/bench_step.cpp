@@ -1,0 +1,62 @@
+// Google Benchmarks of the loop bodies: one RK4 step of the plant model, one controller step
+// (identification + backstepping, the adaptive loop's per-period work), one ADC sample.
+#include <benchmark/benchmark.h>
+
+#include <cmath>
+
+#include "controller/control_law.hpp"
+#include "daq/adc_model.hpp"
+#include "plant_sim/plant_simulator.hpp"
+
+using namespace hil;
+
+static void BM_PlantRk4Step(benchmark::State& state) {
+  auto sim = *plant::PlantSimulator::create(plant::CylinderParams{}, {}, plant::LoadProfile{}, {},
+                                            1e-3, static_cast<int>(state.range(0)));
+  double t = 0.0;
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(sim.step(10.0 * std::sin(t)));
+    t += 1e-3;
+    if (t > 100.0) {  // keep the state bounded over long runs
+      sim.set_state(sim.model().equilibrium(1000.0));
+      t = 0.0;
+    }
+  }
+}
+BENCHMARK(BM_PlantRk4Step)->Arg(1)->Arg(4);
+
+static void BM_ControllerStep(benchmark::State& state) {
+  control::ControlSettings s;
+  s.mode = control::ControlMode::kAdaptive;
+  s.identification.theta_initial = kTable2SetValues;
+  s.identification.trusted_min_samples = 0;
+  s.identification.trusted_condition = 1e300;  // backstepping from the first sample
+  s.reference.kind = control::SignalKind::kMultiSine;
+  s.reference.tone_count = 1;
+  s.reference.tones[0] = {0.05, 0.5, 0.0};
+  auto law = *control::ControlLaw::create(s);
+  double t = 0.0;
+  for (auto _ : state) {
+    const control::Measurement m{0.01 * std::sin(t), 0.03 * std::cos(t), 2e6 + 1e5 * std::sin(3 * t),
+                                 1e-5 * std::sin(2 * t), 1000.0};
+    benchmark::DoNotOptimize(law.update(t, m, true));
+    t += 1e-3;
+  }
+}
+BENCHMARK(BM_ControllerStep);
+
+static void BM_AdcSample(benchmark::State& state) {
+  daq::ChannelConfig c;
+  c.name = "position";
+  c.eng_min = -0.25;
+  c.eng_max = 0.25;
+  daq::AdcModel adc(c, 1);
+  double v = 0.0;
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(adc.sample(v, true, 0.0));
+    v += 1e-6;
+  }
+}
+BENCHMARK(BM_AdcSample);
+
+BENCHMARK_MAIN();

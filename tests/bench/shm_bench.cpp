@@ -1,0 +1,255 @@
+// shm_bench: latency of the rig's shared-memory channels between two processes pinned to
+// cores 0 and 1, beside baselines measured in the same run: one cache line (the hardware
+// floor), boost::lockfree::spsc_queue placed in a Boost.Interprocess segment, and a pipe.
+// Prints p50/p99/p99.9/max of the one-way latency (writer paced at 10 kHz) and of the ping-pong
+// round trip, as a table or as JSON (--json). Figures, not a test.
+#include <sched.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <atomic>
+#include <boost/interprocess/mapped_region.hpp>
+#include <boost/interprocess/shared_memory_object.hpp>
+#include <boost/lockfree/spsc_queue.hpp>
+#include <cstdio>
+#include <cstring>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "core/clock.hpp"
+#include "shm/sampled_signal.hpp"
+#include "shm/spsc_ring.hpp"
+
+using namespace hil;
+namespace bip = boost::interprocess;
+
+namespace {
+
+// 48 bytes of payload: with the ring's sequence number and stamp, a 64-byte frame.
+struct Payload {
+  std::int64_t sent_ns;
+  std::uint64_t n;
+  std::uint64_t pad[4];
+};
+static_assert(sizeof(shm::Stamped<Payload>) == 64);
+struct Frame64 {  // the same 64 bytes for the baselines
+  std::int64_t sent_ns;
+  std::uint64_t n;
+  std::uint64_t pad[6];
+};
+
+struct alignas(64) CacheLine {
+  std::atomic<std::uint64_t> seq{0};
+  std::atomic<std::int64_t> sent_ns{0};
+};
+
+constexpr std::size_t kCap = 1024;
+using BoostQueue = boost::lockfree::spsc_queue<Frame64, boost::lockfree::capacity<kCap>>;
+
+// Everything both processes share, in one Boost.Interprocess segment. Direction ab is written
+// only by the parent, ba only by the child (one-way runs on ba, ping-pong goes ab and back ba):
+// each ring and channel keeps a single writer process, as in the rig.
+struct Shared {
+  CacheLine line_ab, line_ba;
+  shm::SpscRingStorage<Payload, kCap> ring_ab, ring_ba;
+  shm::SampledSignalStorage<Payload, 4> sig_ab, sig_ba;
+  BoostQueue boost_ab, boost_ba;
+  alignas(64) std::atomic<int> phase{0};
+};
+
+void pin(int core) {
+  cpu_set_t s;
+  CPU_ZERO(&s);
+  CPU_SET(core, &s);
+  sched_setaffinity(0, sizeof(s), &s);
+}
+
+void cpu_pause() { __builtin_ia32_pause(); }
+
+// A transport: send and a non-blocking receive, per direction.
+struct Transport {
+  std::string name;
+  std::function<void(int dir, std::int64_t sent, std::uint64_t n)> send;
+  std::function<bool(int dir, std::int64_t& sent, std::uint64_t& n)> recv;  // true if a frame arrived
+};
+
+struct Stats {
+  double p50, p99, p999, max;
+};
+Stats stats(std::vector<double>& v) {
+  std::sort(v.begin(), v.end());
+  auto at = [&](double p) { return v[std::min(v.size() - 1, static_cast<std::size_t>(p * v.size()))]; };
+  return {at(0.5), at(0.99), at(0.999), v.back()};
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  bool json = false;
+  long oneway = 20000, pingpong = 100000;
+  for (int i = 1; i < argc; ++i) {
+    if (std::strcmp(argv[i], "--json") == 0) json = true;
+    else if (std::strcmp(argv[i], "--quick") == 0) oneway = 2000, pingpong = 10000;
+    else {
+      std::fprintf(stderr, "usage: shm_bench [--json] [--quick]\n");
+      return 2;
+    }
+  }
+  const std::string seg_name = "ehs-hil-bench-" + std::to_string(getpid());
+  bip::shared_memory_object::remove(seg_name.c_str());
+  bip::shared_memory_object obj(bip::create_only, seg_name.c_str(), bip::read_write, bip::permissions(0600));
+  obj.truncate(sizeof(Shared) + 4096);
+  bip::mapped_region region(obj, bip::read_write);
+  auto* sh = new (region.get_address()) Shared{};
+  int pipe_ab[2], pipe_ba[2];
+  if (pipe(pipe_ab) != 0 || pipe(pipe_ba) != 0) return 1;
+
+  // Per-process handles (cached indices live here, not in shared memory).
+  shm::RingWriter<Payload, kCap> rw_ab(&sh->ring_ab, shm::FullPolicy::kReject), rw_ba(&sh->ring_ba, shm::FullPolicy::kReject);
+  shm::RingReader<Payload, kCap> rr_ab(&sh->ring_ab, shm::FullPolicy::kReject),
+      rr_ba(&sh->ring_ba, shm::FullPolicy::kReject);
+  shm::SampledSignalWriter<Payload, 4> sw_ab(&sh->sig_ab), sw_ba(&sh->sig_ba);
+  shm::SampledSignalReader<Payload, 4> sr_ab(&sh->sig_ab), sr_ba(&sh->sig_ba);
+  std::uint64_t line_seen[2] = {0, 0};
+
+  std::vector<Transport> ts;
+  ts.push_back({"cache_line (floor)",
+                [&](int d, std::int64_t s, std::uint64_t n) {
+                  auto& l = d == 0 ? sh->line_ab : sh->line_ba;
+                  l.sent_ns.store(s, std::memory_order_relaxed);
+                  l.seq.store(n, std::memory_order_release);
+                },
+                [&](int d, std::int64_t& s, std::uint64_t& n) {
+                  auto& l = d == 0 ? sh->line_ab : sh->line_ba;
+                  n = l.seq.load(std::memory_order_acquire);
+                  if (n == line_seen[d]) return false;
+                  line_seen[d] = n;
+                  s = l.sent_ns.load(std::memory_order_relaxed);
+                  return true;
+                }});
+  ts.push_back({"hil::shm SPSC ring",
+                [&](int d, std::int64_t s, std::uint64_t n) {
+                  Payload p{s, n, {}};
+                  while ((d == 0 ? rw_ab : rw_ba).try_push(p, s) != shm::ChannelStatus::kOk) cpu_pause();
+                },
+                [&](int d, std::int64_t& s, std::uint64_t& n) {
+                  shm::Stamped<Payload> f;
+                  if ((d == 0 ? rr_ab : rr_ba).try_pop(f) != shm::ChannelStatus::kOk) return false;
+                  s = f.payload.sent_ns;
+                  n = f.payload.n;
+                  return true;
+                }});
+  ts.push_back({"hil::shm latest-value",
+                [&](int d, std::int64_t s, std::uint64_t n) {
+                  (d == 0 ? sw_ab : sw_ba).write(Payload{s, n, {}}, s);
+                },
+                [&](int d, std::int64_t& s, std::uint64_t& n) {
+                  Payload p;
+                  const auto i = (d == 0 ? sr_ab : sr_ba).read(p);
+                  if (i.status != shm::ChannelStatus::kOk || !i.fresh) return false;
+                  s = p.sent_ns;
+                  n = p.n;
+                  return true;
+                }});
+  ts.push_back({"boost::lockfree spsc (shm)",
+                [&](int d, std::int64_t s, std::uint64_t n) {
+                  Frame64 f{s, n, {}};
+                  while (!(d == 0 ? sh->boost_ab : sh->boost_ba).push(f)) cpu_pause();
+                },
+                [&](int d, std::int64_t& s, std::uint64_t& n) {
+                  Frame64 f;
+                  if (!(d == 0 ? sh->boost_ab : sh->boost_ba).pop(f)) return false;
+                  s = f.sent_ns;
+                  n = f.n;
+                  return true;
+                }});
+  ts.push_back({"pipe (blocking)",
+                [&](int d, std::int64_t s, std::uint64_t n) {
+                  Frame64 f{s, n, {}};
+                  if (write(d == 0 ? pipe_ab[1] : pipe_ba[1], &f, sizeof(f)) != sizeof(f)) _exit(5);
+                },
+                [&](int d, std::int64_t& s, std::uint64_t& n) {
+                  Frame64 f;
+                  if (read(d == 0 ? pipe_ab[0] : pipe_ba[0], &f, sizeof(f)) != sizeof(f)) return false;
+                  s = f.sent_ns;
+                  n = f.n;
+                  return true;
+                }});
+
+  // Child: core 1. For each transport: paced one-way writer, then ping-pong echo.
+  const pid_t child = fork();
+  if (child == 0) {
+    pin(1);
+    for (std::size_t t = 0; t < ts.size(); ++t) {
+      while (sh->phase.load() != static_cast<int>(2 * t + 1)) cpu_pause();
+      std::int64_t next = monotonic_ns();
+      for (long n = 1; n <= oneway; ++n) {
+        next += 100'000;  // 10 kHz
+        while (monotonic_ns() < next) cpu_pause();
+        ts[t].send(1, monotonic_ns(), static_cast<std::uint64_t>(n));
+      }
+      while (sh->phase.load() != static_cast<int>(2 * t + 2)) cpu_pause();
+      std::int64_t s;
+      std::uint64_t got = 0;
+      for (long n = 1; n <= pingpong; ++n) {
+        const auto want = static_cast<std::uint64_t>(oneway + n);
+        while (!ts[t].recv(0, s, got) || got != want) cpu_pause();
+        ts[t].send(1, s, got);
+      }
+    }
+    _exit(0);
+  }
+  pin(0);
+  std::vector<std::pair<Stats, Stats>> results;
+  for (std::size_t t = 0; t < ts.size(); ++t) {
+    std::vector<double> ow, rt;
+    ow.reserve(oneway);
+    rt.reserve(pingpong);
+    sh->phase.store(static_cast<int>(2 * t + 1));
+    std::int64_t s;
+    std::uint64_t got = 0;
+    // Latest-value transports may lose a frame when the reader is preempted: stop at the last.
+    while (got != static_cast<std::uint64_t>(oneway)) {
+      if (!ts[t].recv(1, s, got)) {
+        cpu_pause();
+        continue;
+      }
+      ow.push_back((monotonic_ns() - s) / 1e3);
+    }
+    sh->phase.store(static_cast<int>(2 * t + 2));
+    for (long n = 1; n <= pingpong; ++n) {
+      const auto id = static_cast<std::uint64_t>(oneway + n);
+      const std::int64_t t0 = monotonic_ns();
+      ts[t].send(0, t0, id);
+      while (!ts[t].recv(1, s, got) || got != id) cpu_pause();
+      rt.push_back((monotonic_ns() - t0) / 1e3);
+    }
+    results.push_back({stats(ow), stats(rt)});
+    if (!json) std::fprintf(stderr, "  %s done\n", ts[t].name.c_str());
+  }
+  waitpid(child, nullptr, 0);
+  bip::shared_memory_object::remove(seg_name.c_str());
+
+  if (json) {
+    std::printf("{\"frame_bytes\":64,\"cores\":[0,1],\"oneway_rate_hz\":10000,\"transports\":[");
+    for (std::size_t t = 0; t < ts.size(); ++t) {
+      const auto& [o, r] = results[t];
+      std::printf("%s{\"name\":\"%s\",\"oneway_us\":{\"p50\":%.3f,\"p99\":%.3f,\"p999\":%.3f,\"max\":%.3f},"
+                  "\"roundtrip_us\":{\"p50\":%.3f,\"p99\":%.3f,\"p999\":%.3f,\"max\":%.3f}}",
+                  t ? "," : "", ts[t].name.c_str(), o.p50, o.p99, o.p999, o.max, r.p50, r.p99, r.p999, r.max);
+    }
+    std::printf("]}\n");
+  } else {
+    std::printf("64-byte frames, processes pinned to cores 0 and 1; one-way paced at 10 kHz (%ld), "
+                "ping-pong (%ld)\n", oneway, pingpong);
+    std::printf("%-28s %38s   %38s\n", "", "one-way us: p50 p99 p99.9 max", "round trip us: p50 p99 p99.9 max");
+    for (std::size_t t = 0; t < ts.size(); ++t) {
+      const auto& [o, r] = results[t];
+      std::printf("%-28s %9.3f %9.3f %9.3f %9.1f   %9.3f %9.3f %9.3f %9.1f\n", ts[t].name.c_str(),
+                  o.p50, o.p99, o.p999, o.max, r.p50, r.p99, r.p999, r.max);
+    }
+  }
+  return 0;
+}
