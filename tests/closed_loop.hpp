@@ -14,17 +14,23 @@ namespace hil::testing {
 
 /// The default channels of config/experiments (ranges chosen not to clip the paper's runs).
 inline std::vector<daq::ChannelConfig> default_sensors(double noise_lsb = 1.0) {
-  auto ch = [&](const char* n, const char* u, double span) {
-    daq::ChannelConfig c;
-    c.name = n;
-    c.unit = u;
-    c.eng_min = -span;
-    c.eng_max = span;
-    c.noise_lsb = noise_lsb;
-    return c;
+  struct Spec {
+    const char* name;
+    const char* unit;
+    double span;
   };
-  return {ch("position", "m", 0.25), ch("velocity", "m/s", 2.0), ch("load_pressure", "Pa", 5e7),
-          ch("spool_position", "m", 3e-4), ch("load_force", "N", 5000.0)};
+  static constexpr Spec kSpecs[] = {{"position", "m", 0.25}, {"velocity", "m/s", 2.0},
+                                    {"load_pressure", "Pa", 5e7}, {"spool_position", "m", 3e-4},
+                                    {"load_force", "N", 5000.0}};
+  std::vector<daq::ChannelConfig> out(std::size(kSpecs));
+  for (std::size_t i = 0; i < out.size(); ++i) {
+    out[i].name = std::string(kSpecs[i].name);
+    out[i].unit = std::string(kSpecs[i].unit);
+    out[i].eng_min = -kSpecs[i].span;
+    out[i].eng_max = kSpecs[i].span;
+    out[i].noise_lsb = noise_lsb;
+  }
+  return out;
 }
 inline daq::ChannelConfig default_valve_channel(double noise_lsb = 1.0) {
   daq::ChannelConfig c;
