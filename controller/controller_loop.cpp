@@ -116,8 +116,10 @@ class ControllerLoop {
     std::uint8_t flags = 0;
     for (int i = 0; i < rig::kSensorCount; ++i) flags |= in.flags[i];
     bool ok = st == daq::IoStatus::kOk && !(flags & (daq::kSaturated | daq::kNotANumber));
-    // Plant gone or stalled: 0 mA and wait (a stale held value is not a measurement).
-    const bool plant_lost = io_.wire != nullptr && st == daq::IoStatus::kOk && in.age_ns > stall_ns_;
+    // Plant gone or stalled: 0 mA and wait (a stale held value is not a measurement). In
+    // lock-step the plant waits for us, so wall-clock age means nothing there.
+    const bool plant_lost = io_.wire != nullptr && cfg_.mode == rig::RunMode::kRealtime &&
+                            st == daq::IoStatus::kOk && in.age_ns > stall_ns_;
     ok = ok && !plant_lost;
     // A noisy channel that repeats one code for long is frozen (a dead sensor or ADC); a
     // channel without noise may legitimately hold still, so only noisy ones are watched.

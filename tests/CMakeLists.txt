@@ -44,3 +44,11 @@ foreach(t IN ITEMS rig_runs:integration faults:fault bad_input:fault)
   set_tests_properties(${name} PROPERTIES LABELS ${label} TIMEOUT 300 RUN_SERIAL TRUE
     ENVIRONMENT "HIL_BIN_DIR=${CMAKE_RUNTIME_OUTPUT_DIRECTORY};HIL_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
 endforeach()
+
+# A short, bounded libFuzzer pass over the config loader and the shared-memory header
+# validation (a clang build in build-fuzz/; scripts/fuzz.sh --runs 0 --time 600 for a long one).
+find_program(HIL_CLANGXX clang++)
+if(HIL_CLANGXX)
+  add_test(NAME fuzz_short COMMAND ${PROJECT_SOURCE_DIR}/scripts/fuzz.sh --runs 2000)
+  set_tests_properties(fuzz_short PROPERTIES LABELS fault TIMEOUT 900 RUN_SERIAL TRUE)
+endif()
