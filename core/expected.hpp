@@ -9,6 +9,7 @@ namespace hil {
 /// A set-up failure: a message that names the file, key, device or argument at fault.
 struct Error {
   std::string message;
+  bool transient = false;  ///< worth retrying (e.g. a peer still setting up)
 };
 
 /// Value or Error; a minimal stand-in for C++23 std::expected.
@@ -54,5 +55,7 @@ class [[nodiscard]] Expected<void> {
 
 /// Shorthand for returning an error: `return fail("key 'x': must be > 0");`
 inline Error fail(std::string message) { return Error{std::move(message)}; }
+/// Shorthand for an error that may clear up by itself.
+inline Error fail_transient(std::string message) { return Error{std::move(message), true}; }
 
 }  // namespace hil

@@ -129,12 +129,11 @@ Expected<SideIo> open_side_io(const ExperimentConfig& cfg, shm::Side side) {
       out.io = std::move(*w);
       return out;
     }
-    const bool absent = w.error().message.find("cannot open") != std::string::npos ||
-                        w.error().message.find("not ready") != std::string::npos;
-    if (!absent || monotonic_ns() > give_up || stop_requested()) {
-      return fail(w.error().message + (absent ? " (waited " + std::to_string(cfg.rig.attach_timeout_s) +
-                                                    " s for the plant)"
-                                              : ""));
+    const bool transient = w.error().transient;  // no segment yet, or one being set up
+    if (!transient || monotonic_ns() > give_up || stop_requested()) {
+      return fail(w.error().message +
+                  (transient ? " (waited " + std::to_string(cfg.rig.attach_timeout_s) + " s for the plant)"
+                             : ""));
     }
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
   }

@@ -40,13 +40,18 @@ Expected<Segment::Impl> map_existing(const std::string& name, bip::mode_t mode) 
     Segment::Impl impl{bip::shared_memory_object(bip::open_only, name.c_str(), mode), {}};
     bip::offset_t size = 0;
     if (!impl.object.get_size(size) || size < static_cast<bip::offset_t>(sizeof(SegmentHeader))) {
-      return fail(describe(name) + ": " + std::to_string(size) +
-                  " bytes, too small for an ehs-hil header (foreign or truncated)");
+      // Size 0 is also a creator between shm_open and ftruncate: worth a retry.
+      auto e = fail(describe(name) + ": " + std::to_string(size) +
+                    " bytes, too small for an ehs-hil header (foreign or truncated)");
+      e.transient = size == 0;
+      return e;
     }
     impl.region = bip::mapped_region(impl.object, mode);
     return impl;
   } catch (const bip::interprocess_exception& e) {
-    return fail(describe(name) + ": cannot open: " + e.what());
+    auto err = fail(describe(name) + ": cannot open: " + e.what());
+    err.transient = e.get_error_code() == bip::not_found_error;
+    return err;
   }
 }
 
@@ -182,12 +187,15 @@ Expected<Segment> Segment::open(const std::string& name, const LayoutInfo& layou
   auto impl = map_existing(name, bip::read_write);
   if (!impl) return impl.error();
   const HeaderFields h = snapshot(impl->region.get_address());
+  if (h.magic == 0) {  // zero-filled: the creator has not written the header yet
+    return fail_transient(describe(name) + ": header not written yet (magic 0)");
+  }
   if (auto ok = validate_header(h, impl->region.get_size(), layout); !ok) {
     return fail(describe(name) + ": " + ok.error().message);
   }
   auto seg = Segment(name, std::make_unique<Impl>(std::move(*impl)), false);
   if (seg.header().ready.load(std::memory_order_acquire) != 1) {
-    return fail(describe(name) + ": not ready (its creator is still setting it up)");
+    return fail_transient(describe(name) + ": not ready (its creator is still setting it up)");
   }
   return seg;
 }
