@@ -329,13 +329,11 @@ int run_controller(rig::ProcessContext& ctx) {
     log.error("{}", rec.error().message);
     return 2;
   }
-  const bool lockstep = cfg.mode == rig::RunMode::kLockstep;
-  auto rt = rig::RtEnvironment::apply({cfg.rig.controller_core, cfg.rig.priority, cfg.rig.strict_rt, !lockstep});
+  auto rt = rig::enter_realtime(ctx, cfg.rig.controller_core);
   if (!rt) {
     log.error("{}", rt.error().message);
     return 2;
   }
-  for (const auto& w : rt->report().warnings) log.warn("real-time: {}", w);
   Reattacher re(cfg);
   if (io->wire != nullptr) re.start();
   ControllerLoop loop(cfg, *law, *io, **rec, re);
@@ -343,10 +341,9 @@ int run_controller(rig::ProcessContext& ctx) {
   (*rec)->stop();
 
   rig::Json j;
-  j.begin_object().value("role", "controller").value("experiment", cfg.name)
-      .value("mode", rig::mode_name(cfg.mode)).value("seed", static_cast<unsigned long long>(cfg.seed))
-      .value("exit_code", rc)
-      .value("controller_mode", control_mode_name(cfg.control.mode));
+  j.begin_object();
+  rig::json_head(j, "controller", cfg, rc);
+  j.value("controller_mode", control_mode_name(cfg.control.mode));
   const Theta& th = law->identifier().theta();
   j.begin_object("theta_estimate");
   for (int i = 0; i < kThetaCount; ++i) j.value(kThetaNames[i], th[i]);
@@ -357,15 +354,9 @@ int run_controller(rig::ProcessContext& ctx) {
       .value("trusted", law->identifier().trusted())
       .value("cond2", c[0]).value("cond3", c[1]).value("cond4", c[2])
       .end_object();
-  rig::json_timing(j, "timing", loop.stats());
-  rig::json_rt(j, "realtime", rt->report());
-  rig::json_wire(j, "wire", loop.counters(), cfg.wire.sensors);
-  j.value("safe_state_events", static_cast<unsigned long long>(loop.safe_events()));
-  j.begin_object("telemetry")
-      .value("records", static_cast<unsigned long long>((*rec)->written_records()))
-      .value("lost", static_cast<unsigned long long>((*rec)->lost_records()))
-      .value("lost_events", static_cast<unsigned long long>((*rec)->lost_events()))
-      .end_object();
+  rig::json_process_sections(j, loop.stats(), rt->report(), loop.counters(), cfg.wire.sensors,
+                             loop.safe_events(),
+                             {(*rec)->written_records(), (*rec)->lost_records(), (*rec)->lost_events()});
   j.end_object();
   if (auto ok = rig::write_file(ctx.out_dir + "/controller_summary.json", j.str() + "\n"); !ok) {
     log.error("{}", ok.error().message);

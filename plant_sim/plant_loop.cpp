@@ -25,7 +25,7 @@ class PlantLoop {
  public:
   PlantLoop(rig::ProcessContext& ctx, PlantSimulator& sim, rig::SideIo& io,
             rig::Recorder<PlantRecord>& rec)
-      : ctx_(ctx), cfg_(ctx.cfg), sim_(sim), io_(io), rec_(rec),
+      : cfg_(ctx.cfg), sim_(sim), io_(io), rec_(rec),
         period_ns_(static_cast<std::int64_t>(std::llround(cfg_.period_s * 1e9))),
         watchdog_ns_(period_ns_ * cfg_.rig.watchdog_periods),
         total_(static_cast<std::uint64_t>(std::llround(cfg_.duration_s / cfg_.period_s))) {}
@@ -186,7 +186,6 @@ class PlantLoop {
     }
   }
 
-  rig::ProcessContext& ctx_;
   const rig::ExperimentConfig& cfg_;
   PlantSimulator& sim_;
   rig::SideIo& io_;
@@ -238,13 +237,11 @@ int run_plant(rig::ProcessContext& ctx) {
     log.error("{}", rec.error().message);
     return 2;
   }
-  const bool lockstep = cfg.mode == rig::RunMode::kLockstep;
-  auto rt = rig::RtEnvironment::apply({cfg.rig.plant_core, cfg.rig.priority, cfg.rig.strict_rt, !lockstep});
+  auto rt = rig::enter_realtime(ctx, cfg.rig.plant_core);
   if (!rt) {
     log.error("{}", rt.error().message);
     return 2;
   }
-  for (const auto& w : rt->report().warnings) log.warn("real-time: {}", w);
   log.info("experiment '{}' mode {} period {} s duration {} s seed {}; wire {}", cfg.name,
            rig::mode_name(cfg.mode), cfg.period_s, cfg.duration_s, cfg.seed,
            io->wire ? io->wire->segment().name() : cfg.wire.device);
@@ -255,16 +252,12 @@ int run_plant(rig::ProcessContext& ctx) {
 
   const auto& v = sim->validity();
   rig::Json j;
-  j.begin_object().value("role", "plant").value("experiment", cfg.name)
-      .value("mode", rig::mode_name(cfg.mode)).value("seed", static_cast<unsigned long long>(cfg.seed))
-      .value("duration_s", sim->time_s()).value("period_s", cfg.period_s)
-      .value("exit_code", rc);
+  j.begin_object();
+  rig::json_head(j, "plant", cfg, rc);
+  j.value("duration_s", sim->time_s()).value("period_s", cfg.period_s);
   j.begin_object("theta_true");
   for (int i = 0; i < kThetaCount; ++i) j.value(kThetaNames[i], sim->theta_true()[i]);
   j.end_object();
-  rig::json_timing(j, "timing", loop.stats());
-  rig::json_rt(j, "realtime", rt->report());
-  rig::json_wire(j, "wire", io->io->counters(), cfg.wire.command);
   j.begin_object("validity")
       .value("samples", static_cast<unsigned long long>(v.samples))
       .value("overpressure_samples", static_cast<unsigned long long>(v.overpressure_samples))
@@ -274,12 +267,9 @@ int run_plant(rig::ProcessContext& ctx) {
       .value("peak_abs_load_pressure_pa", v.peak_abs_load_pressure_pa)
       .value("supply_pressure_pa", sim->model().params().supply_pressure_pa)
       .end_object();
-  j.value("safe_state_events", static_cast<unsigned long long>(loop.safe_events()));
-  j.begin_object("telemetry")
-      .value("records", static_cast<unsigned long long>((*rec)->written_records()))
-      .value("lost", static_cast<unsigned long long>((*rec)->lost_records()))
-      .value("lost_events", static_cast<unsigned long long>((*rec)->lost_events()))
-      .end_object();
+  rig::json_process_sections(j, loop.stats(), rt->report(), io->io->counters(), cfg.wire.command,
+                             loop.safe_events(),
+                             {(*rec)->written_records(), (*rec)->lost_records(), (*rec)->lost_events()});
   j.end_object();
   if (auto ok = rig::write_file(ctx.out_dir + "/plant_summary.json", j.str() + "\n"); !ok) {
     log.error("{}", ok.error().message);

@@ -139,6 +139,39 @@ Expected<SideIo> open_side_io(const ExperimentConfig& cfg, shm::Side side) {
   }
 }
 
+Expected<RtEnvironment> enter_realtime(const ProcessContext& ctx, int core) {
+  const auto& cfg = ctx.cfg;
+  auto rt = RtEnvironment::apply(
+      {core, cfg.rig.priority, cfg.rig.strict_rt, cfg.mode == RunMode::kRealtime});
+  if (rt) {
+    for (const auto& w : rt->report().warnings) ctx.log->warn("real-time: {}", w);
+  }
+  return rt;
+}
+
+void json_head(Json& j, const char* role, const ExperimentConfig& cfg, int exit_code) {
+  j.value("role", role)
+      .value("experiment", cfg.name)
+      .value("mode", mode_name(cfg.mode))
+      .value("seed", static_cast<unsigned long long>(cfg.seed))
+      .value("exit_code", exit_code);
+}
+
+void json_process_sections(Json& j, const TimingStats& timing, const RtReport& rt,
+                           const daq::WireCounters& wire,
+                           const std::vector<daq::ChannelConfig>& inputs,
+                           unsigned long long safe_events, const TelemetryCounts& telemetry) {
+  json_timing(j, "timing", timing);
+  json_rt(j, "realtime", rt);
+  json_wire(j, "wire", wire, inputs);
+  j.value("safe_state_events", safe_events);
+  j.begin_object("telemetry")
+      .value("records", telemetry.records)
+      .value("lost", telemetry.lost)
+      .value("lost_events", telemetry.lost_events)
+      .end_object();
+}
+
 void json_timing(Json& j, const char* key, const TimingStats& t) {
   j.begin_object(key);
   j.begin_object("wakeup_latency_us")

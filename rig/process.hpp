@@ -64,6 +64,24 @@ struct SideIo {
 /// retrying until rig.attach_timeout_s.
 Expected<SideIo> open_side_io(const ExperimentConfig& cfg, shm::Side side);
 
+/// @nonrt Applies this process's real-time request (normal scheduling in lock-step, pinned
+/// and locked either way) and logs every warning; an error only under --strict-rt.
+Expected<RtEnvironment> enter_realtime(const ProcessContext& ctx, int core);
+
+/// Telemetry counts for the summary.
+struct TelemetryCounts {
+  unsigned long long records = 0, lost = 0, lost_events = 0;
+};
+
+/// @nonrt The summary head every process writes: role, experiment, mode, seed, exit code.
+void json_head(Json& j, const char* role, const ExperimentConfig& cfg, int exit_code);
+/// @nonrt The summary sections every process writes after its own: timing, real-time
+/// environment, wire counters of its inputs, safe-state events, telemetry.
+void json_process_sections(Json& j, const TimingStats& timing, const RtReport& rt,
+                           const daq::WireCounters& wire,
+                           const std::vector<daq::ChannelConfig>& inputs,
+                           unsigned long long safe_events, const TelemetryCounts& telemetry);
+
 /// @nonrt Summary sections.
 void json_timing(Json& j, const char* key, const TimingStats& t);
 void json_rt(Json& j, const char* key, const RtReport& r);
