@@ -1,21 +1,24 @@
 #!/usr/bin/env bash
 # Installs the Debian packages of scripts/packages.txt that are missing, then configures and
 # builds into build/. Idempotent: a second run installs nothing and rebuilds only what changed.
-# Options: --no-build (packages only), --bench (also the optional benchmark baselines).
+# Options: --no-build (packages only), --bench (also iceoryx, a baseline of shm_bench).
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$root"
 
 build=1
+bench=0
 for arg in "$@"; do
   case "$arg" in
     --no-build) build=0 ;;
-    --bench) ;;  # the baselines (boost::lockfree, pipes) need no extra package
+    --bench) bench=1 ;;
     *) echo "setup.sh: unknown option '$arg'" >&2; exit 2 ;;
   esac
 done
 
 mapfile -t wanted < <(grep -v '^\s*#' scripts/packages.txt | sed 's/\s//g' | grep -v '^$')
+# --bench: the iceoryx baseline of shm_bench (Debian's iceoryx 2.0 and its RouDi daemon).
+((bench)) && wanted+=(iceoryx libiceoryx-posh-dev libiceoryx-hoofs-dev)
 missing=()
 for p in "${wanted[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

@@ -1,6 +1,8 @@
 // shm_bench: latency of the rig's shared-memory channels between two processes pinned to
 // cores 0 and 1, beside baselines measured in the same run: one cache line (the hardware
-// floor), boost::lockfree::spsc_queue placed in a Boost.Interprocess segment, and a pipe.
+// floor), boost::lockfree::spsc_queue placed in a Boost.Interprocess segment, a pipe, and -
+// when built against Debian's iceoryx (scripts/setup.sh --bench) - an iceoryx 2 publisher and
+// subscriber with busy-polling take(), the benchmark starting `iox-roudi -m off` itself.
 // Prints p50/p99/p99.9/max of the one-way latency (writer paced at 10 kHz) and of the ping-pong
 // round trip, as a table or as JSON (--json). Figures, not a test.
 #include <sched.h>
@@ -21,6 +23,21 @@
 #include "core/clock.hpp"
 #include "shm/sampled_signal.hpp"
 #include "shm/spsc_ring.hpp"
+
+#ifdef HIL_HAVE_ICEORYX
+#include <fcntl.h>
+#include <grp.h>
+#include <spawn.h>
+#include <sys/mman.h>
+
+#include <csignal>
+#include <optional>
+
+#include "iceoryx_hoofs/log/logmanager.hpp"
+#include "iceoryx_posh/popo/publisher.hpp"
+#include "iceoryx_posh/popo/subscriber.hpp"
+#include "iceoryx_posh/runtime/posh_runtime.hpp"
+#endif
 
 using namespace hil;
 namespace bip = boost::interprocess;
@@ -57,6 +74,7 @@ struct Shared {
   shm::SampledSignalStorage<Payload, 4> sig_ab, sig_ba;
   BoostQueue boost_ab, boost_ba;
   alignas(64) std::atomic<int> phase{0};
+  std::atomic<int> child_ready{0};
 };
 
 void pin(int core) {
@@ -68,11 +86,13 @@ void pin(int core) {
 
 void cpu_pause() { __builtin_ia32_pause(); }
 
-// A transport: send and a non-blocking receive, per direction.
+// A transport: send and a non-blocking receive, per direction; prepare runs in each process
+// before the transport's turn (connection set-up that must happen after the fork).
 struct Transport {
   std::string name;
   std::function<void(int dir, std::int64_t sent, std::uint64_t n)> send;
   std::function<bool(int dir, std::int64_t& sent, std::uint64_t& n)> recv;  // true if a frame arrived
+  std::function<void(bool parent)> prepare = [](bool) {};
 };
 
 struct Stats {
@@ -178,12 +198,64 @@ int main(int argc, char** argv) {
                   return true;
                 }});
 
+#ifdef HIL_HAVE_ICEORYX
+  // iceoryx 2: RouDi started here, one publisher per direction, subscribers busy-polling take().
+  pid_t roudi = -1;
+  const bool iox_segments_before = access("/dev/shm/iceoryx_mgmt", F_OK) == 0;
+  {
+    const char* argv_roudi[] = {"iox-roudi", "-m", "off", "-l", "off", nullptr};
+    posix_spawn_file_actions_t quiet;
+    posix_spawn_file_actions_init(&quiet);
+    posix_spawn_file_actions_addopen(&quiet, 1, "/dev/null", O_WRONLY, 0);
+    posix_spawn_file_actions_addopen(&quiet, 2, "/dev/null", O_WRONLY, 0);
+    if (posix_spawnp(&roudi, "iox-roudi", &quiet, nullptr, const_cast<char* const*>(argv_roudi),
+                     environ) != 0) {
+      roudi = -1;
+    }
+    posix_spawn_file_actions_destroy(&quiet);
+  }
+  std::optional<iox::popo::Publisher<Frame64>> iox_pub;
+  std::optional<iox::popo::Subscriber<Frame64>> iox_sub;
+  if (roudi > 0) {
+    usleep(500'000);  // RouDi's start-up
+    ts.push_back({"iceoryx 2 pub/sub (take)",
+                  [&](int, std::int64_t s, std::uint64_t n) {
+                    while (iox_pub->publishCopyOf(Frame64{s, n, {}}).has_error()) cpu_pause();
+                  },
+                  [&](int, std::int64_t& s, std::uint64_t& n) {
+                    bool got = false;
+                    iox_sub->take().and_then([&](const auto& sample) {
+                      s = sample->sent_ns;
+                      n = sample->n;
+                      got = true;
+                    });
+                    return got;
+                  },
+                  [&](bool parent) {
+                    iox::log::LogManager::GetLogManager().SetDefaultLogLevel(iox::log::LogLevel::kWarn);
+                    const std::string app = parent ? "hil-bench-a" : "hil-bench-b";
+                    iox::runtime::PoshRuntime::initRuntime(
+                        iox::RuntimeName_t(iox::cxx::TruncateToCapacity, app.c_str(), app.size()));
+                    iox::popo::SubscriberOptions so;
+                    so.queueCapacity = 256;
+                    iox_pub.emplace(iox::capro::ServiceDescription{"hil", "bench", parent ? "ab" : "ba"});
+                    iox_sub.emplace(iox::capro::ServiceDescription{"hil", "bench", parent ? "ba" : "ab"}, so);
+                    while (!iox_pub->hasSubscribers() ||
+                           iox_sub->getSubscriptionState() != iox::SubscribeState::SUBSCRIBED) {
+                      usleep(1000);
+                    }
+                  }});
+  }
+#endif
+
   // Child: core 1. For each transport: paced one-way writer, then ping-pong echo.
   const pid_t child = fork();
   if (child == 0) {
     pin(1);
     for (std::size_t t = 0; t < ts.size(); ++t) {
       while (sh->phase.load() != static_cast<int>(2 * t + 1)) cpu_pause();
+      ts[t].prepare(false);
+      sh->child_ready.store(static_cast<int>(t + 1));
       std::int64_t next = monotonic_ns();
       for (long n = 1; n <= oneway; ++n) {
         next += 100'000;  // 10 kHz
@@ -199,7 +271,13 @@ int main(int argc, char** argv) {
         ts[t].send(1, s, got);
       }
     }
+#ifdef HIL_HAVE_ICEORYX
+    iox_sub.reset();
+    iox_pub.reset();
+    std::exit(0);  // static destructors deregister the iceoryx runtime from RouDi
+#else
     _exit(0);
+#endif
   }
   pin(0);
   std::vector<std::pair<Stats, Stats>> results;
@@ -208,6 +286,8 @@ int main(int argc, char** argv) {
     ow.reserve(oneway);
     rt.reserve(pingpong);
     sh->phase.store(static_cast<int>(2 * t + 1));
+    ts[t].prepare(true);
+    while (sh->child_ready.load() != static_cast<int>(t + 1)) cpu_pause();
     std::int64_t s;
     std::uint64_t got = 0;
     // Latest-value transports may lose a frame when the reader is preempted: stop at the last.
@@ -232,6 +312,7 @@ int main(int argc, char** argv) {
   waitpid(child, nullptr, 0);
   bip::shared_memory_object::remove(seg_name.c_str());
 
+
   if (json) {
     std::printf("{\"frame_bytes\":64,\"cores\":[0,1],\"oneway_rate_hz\":10000,\"transports\":[");
     for (std::size_t t = 0; t < ts.size(); ++t) {
@@ -251,5 +332,21 @@ int main(int argc, char** argv) {
                   o.p50, o.p99, o.p999, o.max, r.p50, r.p99, r.p999, r.max);
     }
   }
+#ifdef HIL_HAVE_ICEORYX
+  // Stopped by its pid with SIGKILL: a graceful RouDi shutdown would signal (and after a delay
+  // kill) every process still registered, this one included. Its segments (management, and
+  // payload named after the user's group) are removed if this run created them.
+  iox_sub.reset();
+  iox_pub.reset();
+  if (roudi > 0) {
+    std::fflush(stdout);
+    kill(roudi, SIGKILL);
+    waitpid(roudi, nullptr, 0);
+    if (!iox_segments_before) {
+      shm_unlink("/iceoryx_mgmt");
+      if (const group* g = getgrgid(getgid())) shm_unlink(("/" + std::string(g->gr_name)).c_str());
+    }
+  }
+#endif
   return 0;
 }
