@@ -65,7 +65,9 @@ class ControlLaw {
   static Expected<ControlLaw> create(const ControlSettings& s);
   /// @rt One period at time t_s with measurement m; sensors_ok: no channel saturated or
   /// flagged by the wire. Any non-finite input, or !sensors_ok, gives 0 mA and Phase::kSafe.
-  ControlOutput update(double t_s, const Measurement& m, bool sensors_ok) noexcept;
+  /// plant_samples: plant periods since the previous measurement (see ThetaIdentifier).
+  ControlOutput update(double t_s, const Measurement& m, bool sensors_ok,
+                       std::uint64_t plant_samples = 1) noexcept;
   /// @rt The identifier (estimates, excitation monitor).
   [[nodiscard]] const ThetaIdentifier& identifier() const noexcept { return identifier_; }
   /// @rt The previous period's output.

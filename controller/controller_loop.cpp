@@ -133,7 +133,13 @@ class ControllerLoop {
       }
     }
     ok = ok && !frozen;
-    const ControlOutput out = law_.update(t, m, ok);
+    // Plant samples since the last read, from the frames' sequence numbers (0: a stale read).
+    std::uint64_t plant_samples = 1;
+    if (io_.wire != nullptr && st == daq::IoStatus::kOk) {
+      plant_samples = last_sensor_seq_ == 0 || in.seq < last_sensor_seq_ ? 1 : in.seq - last_sensor_seq_;
+      last_sensor_seq_ = in.seq;
+    }
+    const ControlOutput out = law_.update(t, m, ok, plant_samples);
     const bool safe = out.phase == Phase::kSafe;
     if (safe != safe_) {
       safe_ = safe;
@@ -209,6 +215,7 @@ class ControllerLoop {
       io_.io.reset(w);
       io_.wire = w;
       attach();
+      last_sensor_seq_ = 0;  // a new plant numbers its frames from 1
       plant_dead_ = false;
       seen_plant_ = false;  // the new plant may not have claimed its slot yet
       rec_.event(make_event(Event::kInfo, t_last_, "re-attached to a restarted plant", 0.0));
@@ -291,6 +298,7 @@ class ControllerLoop {
   std::optional<shm::Doorbell> doorbell_plant_;
   std::optional<shm::Doorbell> doorbell_self_;
   std::uint64_t generation_ = 0;
+  std::uint64_t last_sensor_seq_ = 0;
   rig::TimingStats stats_;
   std::uint64_t k_ = 0;
   std::int64_t start_ns_ = 0;

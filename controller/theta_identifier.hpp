@@ -7,6 +7,7 @@
 // The derivatives y come from a state-variable filter applied to both sides (default) or from
 // the paper's backward difference (kept because it reproduces the paper's bias).
 #include <array>
+#include <cstdint>
 
 #include "controller/measurement.hpp"
 #include "controller/rls.hpp"
@@ -43,8 +44,13 @@ class ThetaIdentifier {
   explicit ThetaIdentifier(const IdentifierSettings& s);
 
   /// @rt One sample: m measured at t_k, u_prev_ma the valve current held over [t_k-1, t_k).
+  /// plant_samples: plant periods since the previous measurement (from the frames' sequence
+  /// numbers; in real time the two clocks drift): 0 is a repeated (stale) sample and is skipped,
+  /// up to kMaxGap the filters bridge the gap holding the last inputs, beyond that they restart.
   /// Invalid data (NaN) freezes the estimates; the filters restart when data are valid again.
-  void update(const Measurement& m, double u_prev_ma) noexcept;
+  void update(const Measurement& m, double u_prev_ma, std::uint64_t plant_samples = 1) noexcept;
+  /// Longest gap in plant samples that the filters bridge.
+  static constexpr std::uint64_t kMaxGap = 4;
   /// @nonrt Restart from a theta (e.g. after a detected change), keeping the settings.
   void reset(const Theta& theta0) noexcept;
 

@@ -144,7 +144,12 @@ Expected<RtEnvironment> enter_realtime(const ProcessContext& ctx, int core) {
   auto rt = RtEnvironment::apply(
       {core, cfg.rig.priority, cfg.rig.strict_rt, cfg.mode == RunMode::kRealtime});
   if (rt) {
-    for (const auto& w : rt->report().warnings) ctx.log->warn("real-time: {}", w);
+    const RtReport& r = rt->report();
+    ctx.log->info("real-time: kernel {} ({}), SCHED_FIFO {} priority {}, core {}, mlockall {}, "
+                  "cpu_dma_latency {}", r.kernel, r.preemption, r.sched_fifo, r.priority,
+                  r.pinned ? std::to_string(r.core) : std::string("not pinned"), r.memory_locked,
+                  r.dma_latency_held);
+    for (const auto& w : r.warnings) ctx.log->warn("real-time: {}", w);
   }
   return rt;
 }
