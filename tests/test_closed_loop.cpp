@@ -187,3 +187,32 @@ TEST(Tracking, AdaptiveFromThirtyPercentOffReachesTable5AccuracyWithinTenSeconds
   EXPECT_LE(t.steady_max, 0.02e-3) << t.steady_max;
   EXPECT_LE(t.steady_rms, 0.01e-3) << t.steady_rms;
 }
+
+TEST(Identification, StaleAndMissedSamplesAreBridged) {
+  // Real-time reads repeat a plant sample now and then and miss one now and then; the
+  // identifier learns which from the sequence numbers and must stay as accurate.
+  auto p = *plant::PlantSimulator::create(plant::CylinderParams{}, {}, plant::LoadProfile{}, {},
+                                          kDt, 1);
+  IdentifierSettings s;
+  s.theta_initial = off_by(0.3);
+  ThetaIdentifier id(s);
+  const Signal u = two_tone();
+  double u_prev = 0.0;
+  std::uint64_t last_fed = 0;
+  for (std::uint64_t k = 1; k <= 20000; ++k) {
+    const auto& x = p.state();
+    const Measurement m{x[0], x[1], x[2], x[3], p.load_force_n()};
+    if (k % 37 != 0) {  // every 37th sample is missed
+      id.update(m, u_prev, k - last_fed);
+      last_fed = k;
+      if (k % 53 == 0) id.update(m, u_prev, 0);  // and some are read twice
+    }
+    u_prev = u.evaluate(static_cast<double>(k) * kDt)[0];
+    p.step(u_prev);
+  }
+  const Theta& e = id.theta();
+  for (int i : {kT21, kT23, kT24, kT41, kT42}) {
+    EXPECT_LE(std::abs(rel(e[i], p.theta_true()[i])), 0.005) << kThetaNames[i] << " " << rel(e[i], p.theta_true()[i]);
+  }
+  EXPECT_LE(std::abs(rel(e[kT31] / e[kT33], p.theta_true()[kT31] / p.theta_true()[kT33])), 0.005);
+}
