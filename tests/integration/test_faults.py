@@ -28,19 +28,26 @@ class Faults(unittest.TestCase):
         os.makedirs(d, exist_ok=True)
         return d
 
-    def test_controller_killed_plant_goes_safe_and_restart_resumes(self):
-        inst = rig.instance("kc")
-        sets = [f'rig.instance="{inst}"', "experiment.duration_s=8"]
-        plant = rig.start("plant", "backstepping_table5", self.out("p"), sets)
-        ctrl = rig.start("controller", "backstepping_table5", self.out("c1"), sets)
-        time.sleep(2.5)
-        ctrl.send_signal(signal.SIGKILL)
-        ctrl.wait()
+    def kill_and_restart(self, tag, victim, duration_s, kill_after_s):
+        """Starts both processes, SIGKILLs `victim` after kill_after_s, restarts it a second later
+        and waits for both to finish. Run folders: <tag>/plant1, <tag>/controller1, <tag>/<victim>2."""
+        inst = rig.instance(tag)
+        sets = [f'rig.instance="{inst}"', f"experiment.duration_s={duration_s}"]
+        first = {role: rig.start(role, "backstepping_table5", self.out(f"{tag}/{role}1"), sets)
+                 for role in ("plant", "controller")}
+        time.sleep(kill_after_s)
+        first[victim].send_signal(signal.SIGKILL)
+        first[victim].wait()
         time.sleep(1.0)
-        ctrl2 = rig.start("controller", "backstepping_table5", self.out("c2"), sets)
-        self.assertEqual(plant.wait(timeout=30), 0, plant.stderr.read())
-        self.assertEqual(ctrl2.wait(timeout=30), 0, ctrl2.stderr.read())
-        log = rig.log_lines(self.out("p"), "plant")
+        second = rig.start(victim, "backstepping_table5", self.out(f"{tag}/{victim}2"), sets)
+        survivor = first["controller" if victim == "plant" else "plant"]
+        self.assertEqual(second.wait(timeout=30), 0, second.stderr.read())
+        self.assertEqual(survivor.wait(timeout=30), 0, survivor.stderr.read())
+        return inst
+
+    def test_controller_killed_plant_goes_safe_and_restart_resumes(self):
+        inst = self.kill_and_restart("kc", "controller", duration_s=8, kill_after_s=2.5)
+        log = rig.log_lines(self.out("kc/plant1"), "plant")
         silent = [l for l in log if "controller silent: safe state" in l]
         self.assertEqual(len(silent), 1, "\n".join(log))
         # The event carries the command age at the switch, ms: the watchdog of 20 periods.
@@ -48,39 +55,29 @@ class Faults(unittest.TestCase):
         self.assertLessEqual(age_ms, 22.0, silent[0])
         self.assertGreaterEqual(age_ms, 20.0, silent[0])
         self.assertTrue(any("controller commands resumed" in l for l in log[log.index(silent[0]):]))
-        rows = rig.load_csv(os.path.join(self.out("p"), "plant.csv"))
+        rows = rig.load_csv(os.path.join(self.out("kc/plant1"), "plant.csv"))
         safe = [r for r in rows if r["safe"] == "1" and float(r["t_s"]) > 1.0]
         self.assertGreater(len(safe), 500)  # the second the controller was away
         self.assertTrue(all(float(r["u_applied_ma"]) == 0.0 for r in safe))
         # Tracking resumed under the restarted controller.
-        c2 = rig.load_csv(os.path.join(self.out("c2"), "controller.csv"))
+        c2 = rig.load_csv(os.path.join(self.out("kc/controller2"), "controller.csv"))
         tail = [abs(float(r["error_m"])) for r in c2 if float(r["t_s"]) > 7.0]
         self.assertTrue(tail)
         self.assertLess(max(tail), 1e-3)
         self.assertFalse(os.path.exists(rig.segment_path(inst)))
 
     def test_plant_killed_controller_outputs_zero_and_reattaches(self):
-        inst = rig.instance("kp")
-        sets = [f'rig.instance="{inst}"', "experiment.duration_s=6"]
-        plant = rig.start("plant", "backstepping_table5", self.out("p1"), sets)
-        ctrl = rig.start("controller", "backstepping_table5", self.out("c"), sets)
-        time.sleep(2.0)
-        plant.send_signal(signal.SIGKILL)
-        plant.wait()
-        time.sleep(1.0)
-        plant2 = rig.start("plant", "backstepping_table5", self.out("p2"), sets)
-        self.assertEqual(plant2.wait(timeout=30), 0, plant2.stderr.read())
-        self.assertEqual(ctrl.wait(timeout=30), 0, ctrl.stderr.read())
-        log = "\n".join(rig.log_lines(self.out("c"), "controller"))
+        self.kill_and_restart("kp", "plant", duration_s=6, kill_after_s=2.0)
+        log = "\n".join(rig.log_lines(self.out("kp/controller1"), "controller"))
         for event in ("plant lost: output 0 mA and wait", "plant process dead",
                       "re-attached to a restarted plant", "valid sensor data: control resumed"):
             self.assertIn(event, log)
-        rows = rig.load_csv(os.path.join(self.out("c"), "controller.csv"))
+        rows = rig.load_csv(os.path.join(self.out("kp/controller1"), "controller.csv"))
         safe = [r for r in rows if r["phase"] == str(PHASE_SAFE)]
         self.assertGreater(len(safe), 500)
         self.assertTrue(all(float(r["u_ma"]) == 0.0 for r in safe))
         self.assertEqual(rows[-1]["phase"], str(PHASE_BACKSTEPPING))
-        p2 = rig.load_csv(os.path.join(self.out("p2"), "plant.csv"))
+        p2 = rig.load_csv(os.path.join(self.out("kp/plant2"), "plant.csv"))
         self.assertGreater(sum(1 for r in p2 if r["safe"] == "0"), 4000)
 
     def test_sigterm_to_launcher_stops_both_cleanly(self):
