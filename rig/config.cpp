@@ -606,6 +606,9 @@ Expected<ExperimentConfig> load_experiment(const std::string& path,
     }
     read_controller(top.sub("controller"), cfg);
     top.finish();
+    // The resolved file must load from wherever it is written (the run folder): point it at
+    // the plant file by absolute path. Its own [plant] holds every plant key anyway.
+    merged["experiment"].as_table()->insert_or_assign("plant_file", fs::absolute(pf).lexically_normal().string());
     std::ostringstream os;
     os << "# Resolved configuration of experiment '" << cfg.name << "' (from " << path << ")\n"
        << merged << "\n";

@@ -64,6 +64,13 @@ class RigRuns(unittest.TestCase):
         self.assertFalse(filecmp.cmp(os.path.join(runs[0], "controller.csv"),
                                      os.path.join(runs[2], "controller.csv"), shallow=False),
                          "a different seed must give different noise")
+        # The run folder's resolved configuration repeats the run exactly.
+        again = self.out("ls_again")
+        r = rig.run_hil(os.path.join(runs[0], "config.toml"), again,
+                        sets=[f"rig.instance=\"{rig.instance('lsagain')}\""])
+        self.assertEqual(r.returncode, 0, r.stderr)
+        for f in ("plant.csv", "controller.csv"):
+            self.assertTrue(filecmp.cmp(os.path.join(runs[0], f), os.path.join(again, f), shallow=False), f)
 
     def test_lockstep_identification_accuracy_and_speed(self):
         out = self.out("ident")
