@@ -136,7 +136,10 @@ class ControllerLoop {
     // Plant samples since the last read, from the frames' sequence numbers (0: a stale read).
     std::uint64_t plant_samples = 1;
     if (io_.wire != nullptr && st == daq::IoStatus::kOk) {
-      plant_samples = last_sensor_seq_ == 0 || in.seq < last_sensor_seq_ ? 1 : in.seq - last_sensor_seq_;
+      const std::uint64_t per = cfg_.plant_samples_per_period();
+      const std::uint64_t gap =
+          last_sensor_seq_ == 0 || in.seq < last_sensor_seq_ ? per : in.seq - last_sensor_seq_;
+      plant_samples = (gap + per / 2) / per;  // in controller periods
       last_sensor_seq_ = in.seq;
     }
     const ControlOutput out = law_.update(t, m, ok, plant_samples);

@@ -26,9 +26,11 @@ class PlantLoop {
   PlantLoop(rig::ProcessContext& ctx, PlantSimulator& sim, rig::SideIo& io,
             rig::Recorder<PlantRecord>& rec)
       : cfg_(ctx.cfg), sim_(sim), io_(io), rec_(rec),
-        period_ns_(static_cast<std::int64_t>(std::llround(cfg_.period_s * 1e9))),
-        watchdog_ns_(period_ns_ * cfg_.rig.watchdog_periods),
-        total_(static_cast<std::uint64_t>(std::llround(cfg_.duration_s / cfg_.period_s))) {}
+        period_ns_(static_cast<std::int64_t>(std::llround(cfg_.plant.period_s * 1e9))),
+        // The watchdog counts the controller's periods, whatever the plant's own period.
+        watchdog_ns_(static_cast<std::int64_t>(std::llround(cfg_.period_s * 1e9)) *
+                     cfg_.rig.watchdog_periods),
+        total_(static_cast<std::uint64_t>(std::llround(cfg_.duration_s / cfg_.plant.period_s))) {}
 
   // @rt One period: read u, watchdog, integrate, write sensors, beat, record.
   void cycle(std::uint64_t k, std::int64_t deadline_ns, std::int64_t wake_ns) noexcept {
@@ -217,7 +219,7 @@ int run_plant(rig::ProcessContext& ctx) {
   const auto& cfg = ctx.cfg;
   auto& log = *ctx.log;
   auto sim = PlantSimulator::create(cfg.plant.params, cfg.plant.limits, cfg.plant.load,
-                                    cfg.plant.changes, cfg.period_s, cfg.plant.substeps);
+                                    cfg.plant.changes, cfg.plant.period_s, cfg.plant.substeps);
   if (!sim) {
     log.error("{}", sim.error().message);
     return 2;
@@ -243,7 +245,7 @@ int run_plant(rig::ProcessContext& ctx) {
     return 2;
   }
   log.info("experiment '{}' mode {} period {} s duration {} s seed {}; wire {}", cfg.name,
-           rig::mode_name(cfg.mode), cfg.period_s, cfg.duration_s, cfg.seed,
+           rig::mode_name(cfg.mode), cfg.plant.period_s, cfg.duration_s, cfg.seed,
            io->wire ? io->wire->segment().name() : cfg.wire.device);
 
   PlantLoop loop(ctx, *sim, *io, **rec);
@@ -254,7 +256,7 @@ int run_plant(rig::ProcessContext& ctx) {
   rig::Json j;
   j.begin_object();
   rig::json_head(j, "plant", cfg, rc);
-  j.value("duration_s", sim->time_s()).value("period_s", cfg.period_s);
+  j.value("duration_s", sim->time_s()).value("period_s", cfg.plant.period_s);
   j.begin_object("theta_true");
   for (int i = 0; i < kThetaCount; ++i) j.value(kThetaNames[i], sim->theta_true()[i]);
   j.end_object();

@@ -355,7 +355,7 @@ control::Signal read_signal(Section s) {
   return g;
 }
 
-void read_plant(Section p, PlantSettings& out) {
+void read_plant(Section& p, PlantSettings& out) {
   auto& c = out.params;
   const double pos = 0.0;
   c.spring_stiffness_n_per_m = p.number("spring_stiffness_n_per_m", c.spring_stiffness_n_per_m, pos);
@@ -379,6 +379,7 @@ void read_plant(Section p, PlantSettings& out) {
   p.number("gravity_m_s2", 9.81, 0.0, 100.0);  // Table 1; F_L is given directly (Table 1: 1000 N)
   if (auto ok = c.validate(); !ok) p.error("rod_diameter_m", ok.error().message);
   out.substeps = static_cast<int>(p.integer("substeps", 1, 1, 1000));
+  out.period_s = p.number("period_s", out.period_s, 1e-5, 1.0);
   if (p.has("initial_position_m")) out.initial_position_m = p.number("initial_position_m", 0.0, -10, 10);
   {
     Section l = p.sub("limits");
@@ -593,7 +594,19 @@ Expected<ExperimentConfig> load_experiment(const std::string& path,
       Section w = top.sub("wire");
       w.error("kind", "lock-step needs the virtual wire (a DAQ card cannot pause between samples)");
     }
-    read_plant(top.sub("plant"), cfg.plant);
+    cfg.plant.period_s = cfg.period_s;  // the default: both sides on the experiment's period
+    {
+      Section p = top.sub("plant");
+      read_plant(p, cfg.plant);
+      // The plant may sample faster, by a whole number of samples per controller period.
+      const double ratio = cfg.period_s / cfg.plant.period_s;
+      if (cfg.plant.period_s > cfg.period_s * (1 + 1e-9) || std::abs(ratio - std::round(ratio)) > 1e-6) {
+        p.error("period_s", "must divide experiment.period_s a whole number of times");
+      }
+      if (cfg.mode == RunMode::kLockstep && std::round(ratio) != 1.0) {
+        p.error("period_s", "lock-step needs the plant and the controller on one period");
+      }
+    }
     {
       Section l = top.sub("load");
       auto& ld = cfg.plant.load;

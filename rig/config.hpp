@@ -3,6 +3,7 @@
 // is typed and range-checked, unknown keys are errors, and each message names the file, line
 // and key. The resolved table (defaults filled in, --set overrides applied) is written into the
 // run folder so that a run can be repeated exactly.
+#include <cmath>
 #include <cstdint>
 #include <optional>
 #include <string>
@@ -60,6 +61,7 @@ struct PlantSettings {
   plant::LoadProfile load{};
   std::vector<plant::ParameterChange> changes;
   int substeps = 1;
+  double period_s = 0.0;  ///< the plant's own sample period; resolved to the experiment's if unset
   std::optional<double> initial_position_m;  ///< held static equilibrium here; else u = 0 rest
 };
 
@@ -69,7 +71,7 @@ struct ExperimentConfig {
   std::string description;
   std::string source_file;        ///< the experiment file as given
   double duration_s = 20.0;
-  double period_s = 1e-3;
+  double period_s = 1e-3;         ///< the controller's sample period (and the plant's by default)
   RunMode mode = RunMode::kRealtime;
   std::uint64_t seed = 1;
   RigSettings rig{};
@@ -77,6 +79,11 @@ struct ExperimentConfig {
   PlantSettings plant{};
   control::ControlSettings control{};
   std::string resolved_toml;      ///< the fully resolved configuration, as TOML text
+
+  /// Plant samples per controller period (the plant may sample faster; an integer >= 1).
+  [[nodiscard]] std::uint64_t plant_samples_per_period() const noexcept {
+    return static_cast<std::uint64_t>(std::llround(period_s / plant.period_s));
+  }
 };
 
 /// @nonrt Loads an experiment file (and the plant file it names), applies --set overrides

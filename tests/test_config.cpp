@@ -162,6 +162,16 @@ TEST_F(ConfigTest, BadSetIsRejected) {
   EXPECT_NE(msg.find("'fuzzy' is not one of"), std::string::npos) << msg;
 }
 
+TEST_F(ConfigTest, PlantMaySampleFasterThanTheController) {
+  auto r = load_experiment(write(), {"plant.period_s=0.00025"});
+  ASSERT_TRUE(r.has_value()) << r.error().message;
+  EXPECT_EQ(r->plant_samples_per_period(), 4u);
+  auto d = load_experiment(write(), {});
+  ASSERT_TRUE(d.has_value());
+  EXPECT_DOUBLE_EQ(d->plant.period_s, d->period_s);
+  EXPECT_EQ(d->plant_samples_per_period(), 1u);
+}
+
 TEST_F(ConfigTest, MoreMalformedInputs) {
   const std::vector<std::pair<std::vector<std::string>, std::string>> cases = {
       {{"experiment.mode=\"sometimes\""}, "experiment.mode"},
@@ -174,6 +184,8 @@ TEST_F(ConfigTest, MoreMalformedInputs) {
       {{"plant.changes=[{time_s=1.0, parameter=\"nothing\", factor=2.0}]"}, "unknown plant parameter"},
       {{"rig.instance=\"a b\""}, "rig.instance"},
       {{"experiment.plant_file=\"missing.toml\""}, "does not exist"},
+      {{"plant.period_s=0.0003"}, "must divide experiment.period_s"},
+      {{"plant.period_s=0.0005", "experiment.mode=\"lockstep\""}, "lock-step needs the plant"},
   };
   for (const auto& [sets, expect] : cases) {
     const auto msg = error_of(load_experiment(write(), sets));
