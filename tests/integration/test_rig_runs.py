@@ -49,6 +49,16 @@ class RigRuns(unittest.TestCase):
         for f in ("config.toml", "plant.csv", "controller.csv", "events.log", "summary.json"):
             self.assertTrue(os.path.exists(os.path.join(out, f)), f)
 
+    def test_realtime_plant_faster_than_controller(self):
+        out = self.out("fast")
+        r = rig.run_hil("backstepping_table5", out, extra=["--duration", "5"],
+                        sets=[f"rig.instance=\"{rig.instance('fast')}\"", "plant.period_s=0.0005"])
+        self.assertEqual(r.returncode, 0, r.stderr)
+        s = rig.load_json(os.path.join(out, "summary.json"))
+        ratio = s["timing"]["plant"]["cycles"] / s["timing"]["controller"]["cycles"]
+        self.assertAlmostEqual(ratio, 2.0, delta=0.1)
+        self.assertLess(s["tracking"]["steady_rms_error_m"], 0.3e-3)
+
     def test_lockstep_is_deterministic(self):
         runs = []
         for tag, seed in (("a", 5), ("b", 5), ("c", 6)):
