@@ -16,9 +16,12 @@ for arg in "$@"; do
   esac
 done
 
-mapfile -t wanted < <(grep -v '^\s*#' scripts/packages.txt | sed 's/\s//g' | grep -v '^$')
-# --bench: the iceoryx baseline of shm_bench (Debian's iceoryx 2.0 and its RouDi daemon).
-((bench)) && wanted+=(iceoryx libiceoryx-posh-dev libiceoryx-hoofs-dev)
+# One package a line; "bench:" marks the packages of --bench.
+mapfile -t wanted < <(grep -v '^\s*#' scripts/packages.txt | grep -v '^bench:' | sed 's/\s//g' | grep -v '^$')
+if ((bench)); then
+  mapfile -t extra < <(grep '^bench:' scripts/packages.txt | sed 's/^bench://; s/\s//g')
+  wanted+=("${extra[@]}")
+fi
 missing=()
 for p in "${wanted[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
