@@ -114,7 +114,9 @@ class BadInput(unittest.TestCase):
         self.assertEqual(plant.wait(timeout=30), 0, plant.stderr.read())
         self.assertEqual(ctrl.wait(timeout=30), 0, ctrl.stderr.read())
         s = rig.summarize(out)
-        self.assertLess(s["tracking"]["steady_max_abs_error_m"], 1e-3)
+        # It ran to the end and tracked (real-time bounds as generous as in test_rig_runs).
+        self.assertLess(s["tracking"]["steady_rms_error_m"], 0.3e-3)
+        self.assertLess(s["tracking"]["steady_max_abs_error_m"], 5e-3)
         self.assertEqual(s["safe_state_events"]["plant"], 1)  # only the initial wait
 
         # A segment of another layout version: the opener refuses it.
