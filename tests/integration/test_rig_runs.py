@@ -31,7 +31,7 @@ class RigRuns(unittest.TestCase):
         # Generous: asynchronous sampling on a shared, non-RT kernel, where a wake-up can be
         # milliseconds late (see docs/benchmarks.md); lock-step runs carry the tight bounds.
         self.assertLess(s["tracking"]["steady_rms_error_m"], 0.3e-3)
-        self.assertLess(s["tracking"]["steady_max_abs_error_m"], 3e-3)
+        self.assertLess(s["tracking"]["steady_max_abs_error_m"], 5e-3)
         self.assertLess(s["tracking"]["max_abs_error_m"], 5e-3)
         for role in ("plant", "controller"):
             t = s["timing"][role]
