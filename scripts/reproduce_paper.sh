@@ -21,7 +21,7 @@ while (($#)); do
     --timing-duration) tdur="$2"; shift ;;
     --out) out="$2"; shift ;;
     --no-build) build=0 ;;
-    -h|--help) sed -n '2,15p' "$0"; exit 0 ;;
+    -h|--help) sed -n '2,/^set /p' "$0" | grep '^#' | sed 's/^# \{0,1\}//'; exit 0 ;;
     *) echo "reproduce_paper.sh: unknown option '$1'" >&2; exit 2 ;;
   esac
   shift

@@ -24,7 +24,7 @@ while (($#)); do
     --set) args+=(--set "$2"); shift ;;
     --no-plots) plots=0 ;;
     --no-build) build=0 ;;
-    -h|--help) sed -n '2,12p' "$0"; exit 0 ;;
+    -h|--help) sed -n '2,/^set /p' "$0" | grep '^#' | sed 's/^# \{0,1\}//'; exit 0 ;;
     -*) echo "run_hil.sh: unknown option '$1'" >&2; exit 2 ;;
     *) experiment="$1" ;;
   esac

@@ -18,7 +18,7 @@ while (($#)); do
     --core) core="$2"; shift ;;
     --out) out="$2"; shift ;;
     --no-build) build=0 ;;
-    -h|--help) sed -n '2,9p' "$0"; exit 0 ;;
+    -h|--help) sed -n '2,/^set /p' "$0" | grep '^#' | sed 's/^# \{0,1\}//'; exit 0 ;;
     *) echo "timing_test.sh: unknown option '$1'" >&2; exit 2 ;;
   esac
   shift
