@@ -19,7 +19,9 @@ target_link_libraries(shm_peer PRIVATE hil::shm)
 hil_test(test_shm LABEL unit SOURCES test_shm.cpp LIBS hil::shm)
 add_dependencies(test_shm shm_peer)
 
-# The ring under ThreadSanitizer, whatever the main build's flags (header-only code).
+# The ring under ThreadSanitizer, whatever the main build's flags (header-only code); an
+# AddressSanitizer build cannot link it (the two sanitizers exclude each other).
+if(NOT HIL_SANITIZE)
 add_executable(test_ring_tsan test_ring_tsan.cpp)
 target_include_directories(test_ring_tsan PRIVATE ${PROJECT_SOURCE_DIR})
 target_compile_options(test_ring_tsan PRIVATE -fsanitize=thread -O1 -g)
@@ -27,6 +29,7 @@ target_link_options(test_ring_tsan PRIVATE -fsanitize=thread)
 add_test(NAME ring_under_tsan COMMAND test_ring_tsan)
 set_tests_properties(ring_under_tsan PROPERTIES LABELS unit
                      ENVIRONMENT "TSAN_OPTIONS=halt_on_error=1 exitcode=66")
+endif()
 hil_test(test_daq LABEL unit SOURCES test_daq.cpp LIBS hil::daq)
 hil_test(test_closed_loop LABEL unit SOURCES test_closed_loop.cpp LIBS hil::plant hil::control hil::daq)
 
