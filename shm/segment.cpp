@@ -28,10 +28,14 @@ namespace {
 
 std::string describe(const std::string& name) { return "shared-memory segment '" + name + "'"; }
 
-// Copies the plain fields of a header out of untrusted memory before looking at them.
-HeaderFields snapshot(const void* base) {
+// Copies the plain fields of a header out of untrusted memory before looking at them; the
+// magic is read first (acquire), pairing with the creator's release store of it.
+HeaderFields snapshot(void* base) {
   HeaderFields h;
+  const std::uint64_t magic =
+      std::atomic_ref<std::uint64_t>(static_cast<HeaderFields*>(base)->magic).load(std::memory_order_acquire);
   std::memcpy(&h, base, sizeof(HeaderFields));
+  h.magic = magic;
   return h;
 }
 
@@ -151,7 +155,6 @@ Expected<Segment> Segment::create(const std::string& name, const LayoutInfo& lay
       std::memset(base, 0, total);
       auto* hdr = new (base) SegmentHeader{};
       HeaderFields* h = &hdr->fields;
-      h->magic = kSegmentMagic;
       h->header_version = kHeaderVersion;
       h->header_size = sizeof(SegmentHeader);
       h->total_size = total;
@@ -160,6 +163,8 @@ Expected<Segment> Segment::create(const std::string& name, const LayoutInfo& lay
       h->creator_pid = static_cast<std::int32_t>(getpid());
       h->generation = static_cast<std::uint64_t>(monotonic_ns()) ^
                       (static_cast<std::uint64_t>(getpid()) << 40);
+      // The magic goes in last: an opener that sees it sees every other field too.
+      std::atomic_ref<std::uint64_t>(h->magic).store(kSegmentMagic, std::memory_order_release);
       return Segment(name, std::move(impl), true);
     } catch (const bip::interprocess_exception& e) {
       if (e.get_error_code() != bip::already_exists_error) {
