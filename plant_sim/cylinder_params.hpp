@@ -11,8 +11,6 @@
 
 namespace hil::plant {
 
-using hil::Theta;
-
 /// Table 1 in SI units, plus the total volume the paper leaves out.
 struct CylinderParams {
   double spring_stiffness_n_per_m = 1e5;   ///< k_c
