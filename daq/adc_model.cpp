@@ -43,6 +43,7 @@ AdcSample AdcModel::sample(double held_physical, bool fresh, double t_s) noexcep
   }
   const double offset_phys =
       (f.offset + f.drift_per_s * t_s) / scale_.lsb_eng() * scale_.lsb_phys();
+  if (f.offset != 0.0 || f.drift_per_s != 0.0) ++counts_.offset;
   const double analog = delayed + offset_phys + lsb * scale_.lsb_phys();
   std::uint32_t code = scale_.to_code(analog);
   if (f.saturate_from_s >= 0.0 && t_s >= f.saturate_from_s) code = kMaxData16;

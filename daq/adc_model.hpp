@@ -30,6 +30,7 @@ class AdcModel {
   /// Fault and saturation counts so far.
   struct Counts {
     std::uint64_t saturated = 0, dropped = 0, spikes = 0, frozen = 0, nans = 0;
+    std::uint64_t offset = 0;  ///< samples carrying an offset or drift fault
   };
   [[nodiscard]] const Counts& counts() const noexcept { return counts_; }
   [[nodiscard]] const ChannelScale& scale() const noexcept { return scale_; }

@@ -45,6 +45,7 @@ struct WireCounters {
   std::array<std::uint64_t, kMaxChannels> spikes{};     ///< spikes injected (fault)
   std::array<std::uint64_t, kMaxChannels> frozen{};     ///< frozen samples (fault)
   std::array<std::uint64_t, kMaxChannels> nans{};       ///< NaN conversions
+  std::array<std::uint64_t, kMaxChannels> offset{};     ///< samples with an offset/drift fault
 };
 
 /// Analog inputs and outputs of one side of the rig.

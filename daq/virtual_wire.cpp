@@ -119,6 +119,7 @@ IoStatus VirtualWire::read_inputs(InputFrame& out, double t_s, std::int64_t now_
     counters_.spikes[i] = c.spikes;
     counters_.frozen[i] = c.frozen;
     counters_.nans[i] = c.nans;
+    counters_.offset[i] = c.offset;
   }
   return IoStatus::kOk;
 }

@@ -231,6 +231,7 @@ void json_wire(Json& j, const char* key, const daq::WireCounters& c,
         .value("spikes", static_cast<unsigned long long>(c.spikes[i]))
         .value("frozen", static_cast<unsigned long long>(c.frozen[i]))
         .value("nan", static_cast<unsigned long long>(c.nans[i]))
+        .value("offset_or_drift", static_cast<unsigned long long>(c.offset[i]))
         .end_object();
   }
   j.end_object().end_object();

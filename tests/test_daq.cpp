@@ -142,6 +142,8 @@ TEST(Faults, ScheduledFaultsCountExactly) {
   o.faults.drift_per_s = 0.1;
   AdcModel off(o, 1);
   EXPECT_NEAR(off.sample(1.0, true, 10.0).value, 2.5, 2 * ChannelScale(o).lsb_eng());
+  EXPECT_EQ(off.counts().offset, 1u);
+  EXPECT_EQ(frozen.counts().offset, 0u);
 }
 
 TEST(Faults, TransportDelayInSamples) {
