@@ -190,7 +190,7 @@ class ControllerLoop {
         // Lock-step telemetry is a pure function of the seed: no wall-clock columns.
         r.stamp_ns = static_cast<std::int64_t>(k_) * period_ns_;
         r.sensor_age_us = r.latency_us = r.exec_us = 0.0;
-        while (!rec_.push(r)) std::this_thread::sleep_for(std::chrono::microseconds(200));
+        rec_.push_waiting(r);
       } else {
         rec_.push(r);
       }

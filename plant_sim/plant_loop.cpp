@@ -2,7 +2,6 @@
 
 #include <cinttypes>
 #include <cmath>
-#include <thread>
 
 namespace hil::plant {
 namespace {
@@ -64,14 +63,7 @@ class PlantLoop {
       rec_.event(make_event(Event::kInfo, sim_.time_s(), "scheduled parameter change applied",
                             static_cast<double>(sim_.changes_applied())));
     }
-    std::array<double, daq::kMaxChannels> out{};
-    out[rig::kPosition] = x[0];
-    out[rig::kVelocity] = x[1];
-    out[rig::kLoadPressure] = x[2];
-    out[rig::kSpoolPosition] = x[3];
-    out[rig::kLoadForce] = sim_.load_force_n();
-    const std::int64_t now = monotonic_ns();
-    io_.io->write_outputs(out, now);
+    const std::int64_t now = write_sensors();
     if (liveness_) liveness_->beat(k, now);
     const std::int64_t done = monotonic_ns();
     stats_.record(wake_ns - deadline_ns, done - wake_ns, period_ns_);
@@ -111,12 +103,22 @@ class PlantLoop {
   bool timed_out() const { return timed_out_; }
 
  private:
-  void write_initial() {
+  // @rt The sensor signals of the current state onto the wire; returns the write time.
+  std::int64_t write_sensors() noexcept {
     const auto& x = sim_.state();
     std::array<double, daq::kMaxChannels> out{};
-    for (int i = 0; i < 4; ++i) out[i] = x[i];
+    out[rig::kPosition] = x[0];
+    out[rig::kVelocity] = x[1];
+    out[rig::kLoadPressure] = x[2];
+    out[rig::kSpoolPosition] = x[3];
     out[rig::kLoadForce] = sim_.load_force_n();
-    if (cfg_.mode == rig::RunMode::kRealtime) io_.io->write_outputs(out, monotonic_ns());
+    const std::int64_t now = monotonic_ns();
+    io_.io->write_outputs(out, now);
+    return now;
+  }
+
+  void write_initial() {
+    if (cfg_.mode == rig::RunMode::kRealtime) write_sensors();
   }
 
   int run_realtime(std::int64_t epoch) {
@@ -141,11 +143,7 @@ class PlantLoop {
     const std::int64_t slice = 10'000'000;
     std::uint64_t last_cmd = io_.wire->input_published();
     for (std::uint64_t k = 0; k < total_ && !rig::stop_requested(); ++k) {
-      const auto& x = sim_.state();
-      std::array<double, daq::kMaxChannels> out{};
-      for (int i = 0; i < 4; ++i) out[i] = x[i];
-      out[rig::kLoadForce] = sim_.load_force_n();
-      io_.io->write_outputs(out, monotonic_ns());
+      write_sensors();
       doorbell_controller_->ring();
       const std::int64_t give_up =
           monotonic_ns() + static_cast<std::int64_t>(cfg_.rig.attach_timeout_s * 1e9);
@@ -183,8 +181,7 @@ class PlantLoop {
     if (liveness_) liveness_->beat(k, now);
     stats_.record(0, monotonic_ns() - now, period_ns_);
     if (k % static_cast<std::uint64_t>(cfg_.rig.telemetry_decimation) == 0) {
-      // Blocking push: a deterministic run must not lose a record when it outpaces the writer.
-      while (!rec_.push(pre)) std::this_thread::sleep_for(std::chrono::microseconds(200));
+      rec_.push_waiting(pre);
     }
   }
 

@@ -69,6 +69,13 @@ class Recorder {
     lost_records_.fetch_add(1, std::memory_order_relaxed);
     return false;
   }
+  /// @nonrt Queues a record, waiting for room: lock-step runs, which outpace the writer and
+  /// must lose nothing to stay a pure function of the seed (never used in real time).
+  void push_waiting(const Record& rec) {
+    while (records_w_.try_push(rec) != shm::ChannelStatus::kOk) {
+      std::this_thread::sleep_for(std::chrono::microseconds(200));
+    }
+  }
   /// @rt Queues an event; false (and counted) if the ring is full.
   bool event(const Event& e) noexcept {
     if (events_w_.try_push(e) == shm::ChannelStatus::kOk) return true;
