@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "core/checks.hpp"
+
 namespace hil::control {
 
 const char* control_mode_name(ControlMode m) noexcept {
@@ -16,22 +18,18 @@ const char* control_mode_name(ControlMode m) noexcept {
 }
 
 Expected<void> ControlSettings::validate() const {
-  if (!(dt_s > 0.0)) return fail("controller period must be > 0");
-  if (!(u_limit_ma > 0.0)) return fail("controller.u_limit_ma must be > 0");
-  for (std::size_t i = 0; i < gains.size(); ++i) {
-    if (!(gains[i] > 0.0)) {
-      return fail("controller.backstepping.k" + std::to_string(i + 1) + " must be > 0");
-    }
-  }
-  if (!(pid.kp >= 0.0 && pid.ki >= 0.0 && pid.kd >= 0.0 && pid.derivative_filter_s > 0.0)) {
-    return fail("controller.pid: kp, ki, kd >= 0 and derivative_filter_s > 0");
-  }
-  if (auto ok = identification.validate(); !ok) return ok;
-  if (auto ok = reference.validate("controller.reference"); !ok) return ok;
-  if (auto ok = excitation.validate("controller.excitation"); !ok) return ok;
-  if (auto ok = probe.validate("controller.adaptive.probe"); !ok) return ok;
-  if (!(load_rate_lambda_rad_s > 0.0)) return fail("controller.load_rate_lambda_rad_s > 0");
-  return {};
+  Checks c("controller");
+  c.above("period", dt_s, 0.0)
+      .range_open_low("u_limit_ma", u_limit_ma, 0.0, 1e3)
+      .range_open_low("load_rate_lambda_rad_s", load_rate_lambda_rad_s, 0.0, 1e5);
+  for (double k : gains) c.above("backstepping.k", k, 0.0);
+  return c.nested(pid.validate())
+      .nested(identification.validate())
+      .nested(reference.validate("controller.reference"))
+      .nested(excitation.validate("controller.excitation"))
+      .nested(probe.validate("controller.adaptive.probe"))
+      .nested(guard.validate())
+      .result();
 }
 
 ControlLaw::ControlLaw(const ControlSettings& s)
@@ -50,19 +48,19 @@ Expected<ControlLaw> ControlLaw::create(const ControlSettings& s) {
   return ControlLaw(s);
 }
 
-ControlOutput ControlLaw::update(double t_s, const Measurement& m, bool sensors_ok,
+ControlOutput ControlLaw::update(double t_s, const Measurement& m, const SensorVerdict& verdict,
                                  std::uint64_t plant_samples) noexcept {
   ControlOutput out;
   out.reference = s_.reference.evaluate(t_s);
   out.error_m = out.reference[0] - m.position_m;
-  // Step 1: identify (frozen by invalid data inside the identifier).
+  // Step 1: identify (frozen while the guard finds the data unfit, or they are not finite).
   const bool identify = s_.mode == ControlMode::kIdentify || s_.mode == ControlMode::kAdaptive ||
                         (s_.mode == ControlMode::kBackstepping && s_.identify_in_backstepping);
-  if (identify) identifier_.update(m, u_prev_, plant_samples);
+  if (identify) identifier_.update(m, u_prev_, verdict.identify_ok, plant_samples);
   out.trusted = identifier_.trusted();
   out.condition = identifier_.condition();
 
-  if (!sensors_ok || !m.finite()) {
+  if (!verdict.control_ok || !m.finite()) {
     load_started_ = false;
     pid_.reset();
     out.phase = Phase::kSafe;

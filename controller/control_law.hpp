@@ -9,6 +9,7 @@
 #include "controller/measurement.hpp"
 #include "controller/pid.hpp"
 #include "controller/reference.hpp"
+#include "controller/sensor_guard.hpp"
 #include "controller/theta_identifier.hpp"
 #include "core/expected.hpp"
 
@@ -41,6 +42,7 @@ struct ControlSettings {
   Signal excitation{};                    ///< u(t) in kIdentify, mA
   Signal probe{};                         ///< added to PID's u during the adaptive safe start, mA
   double load_rate_lambda_rad_s = 60.0;   ///< filter of the load-force derivative
+  SensorGuardSettings guard{};            ///< when a sensor sample is unfit
 
   /// @nonrt Rejects bad settings, naming the config key.
   [[nodiscard]] Expected<void> validate() const;
@@ -63,10 +65,11 @@ class ControlLaw {
  public:
   /// @nonrt
   static Expected<ControlLaw> create(const ControlSettings& s);
-  /// @rt One period at time t_s with measurement m; sensors_ok: no channel saturated or
-  /// flagged by the wire. Any non-finite input, or !sensors_ok, gives 0 mA and Phase::kSafe.
+  /// @rt One period at time t_s with measurement m and the sensor guard's verdict on it.
+  /// A sample unfit to control with (or non-finite) gives 0 mA and Phase::kSafe; one unfit to
+  /// identify from freezes the estimator (see ThetaIdentifier::update).
   /// plant_samples: plant periods since the previous measurement (see ThetaIdentifier).
-  ControlOutput update(double t_s, const Measurement& m, bool sensors_ok,
+  ControlOutput update(double t_s, const Measurement& m, const SensorVerdict& verdict,
                        std::uint64_t plant_samples = 1) noexcept;
   /// @rt The identifier (estimates, excitation monitor).
   [[nodiscard]] const ThetaIdentifier& identifier() const noexcept { return identifier_; }

@@ -6,6 +6,7 @@
 #include <optional>
 #include <thread>
 
+#include "rig/process_skeleton.hpp"
 #include "rig/recorder.hpp"
 
 namespace hil::control {
@@ -71,18 +72,41 @@ class Reattacher {
   std::atomic<daq::AnalogIo*> retired_{nullptr};
 };
 
-class ControllerLoop {
+// Which sensor channels carry ADC noise (only those can be judged frozen).
+std::array<bool, kSensorChannels> noisy_channels(const rig::ExperimentConfig& cfg) {
+  std::array<bool, kSensorChannels> noisy{};
+  for (int i = 0; i < kSensorChannels; ++i) noisy[i] = cfg.wire.sensors[i].noise_lsb > 0.0;
+  return noisy;
+}
+
+// The sensor guard's view of one read: per channel its code and flags.
+SensorSample sensor_sample(daq::IoStatus st, const daq::InputFrame& in, bool plant_lost) noexcept {
+  SensorSample s;
+  s.status = st == daq::IoStatus::kOk       ? ReadStatus::kOk
+             : st == daq::IoStatus::kNoData ? ReadStatus::kNoData
+                                            : ReadStatus::kError;
+  s.plant_lost = plant_lost;
+  for (int i = 0; i < kSensorChannels; ++i) {
+    s.channel[i] = {in.code[i], (in.flags[i] & daq::kSaturated) != 0,
+                    (in.flags[i] & daq::kNotANumber) != 0, (in.flags[i] & daq::kDropped) != 0};
+  }
+  return s;
+}
+
+class ControllerLoop final : public rig::SideLoop {
  public:
   ControllerLoop(const rig::ExperimentConfig& cfg, ControlLaw& law, rig::SideIo& io,
-                 rig::Recorder<ControllerRecord>& rec, Reattacher& re)
-      : cfg_(cfg), law_(law), io_(io), rec_(rec), re_(re),
+                 rig::Recorder<ControllerRecord>& rec)
+      : cfg_(cfg), law_(law), io_(io), rec_(rec), re_(cfg),
+        guard_(cfg.control.guard, noisy_channels(cfg)),
         period_ns_(static_cast<std::int64_t>(std::llround(cfg.period_s * 1e9))),
         stall_ns_(period_ns_ * cfg.rig.watchdog_periods),
         total_(static_cast<std::uint64_t>(std::llround(cfg.duration_s / cfg.period_s))) {
     attach();
+    if (io_.wire != nullptr) re_.start();
   }
 
-  int run() {
+  int run() override {
     rec_.event(make_event(Event::kInfo, 0.0, "controller loop started", static_cast<double>(total_)));
     const int rc = cfg_.mode == rig::RunMode::kLockstep ? run_lockstep() : run_realtime();
     rec_.event(make_event(Event::kInfo, t_last_, "controller loop stopped", static_cast<double>(k_)));
@@ -90,9 +114,23 @@ class ControllerLoop {
     if (doorbell_plant_) doorbell_plant_->ring();
     return rc;
   }
-  const rig::TimingStats& stats() const { return stats_; }
-  std::uint64_t safe_events() const { return safe_events_; }
-  const daq::WireCounters& counters() const { return io_.io->counters(); }
+  const rig::TimingStats& stats() const override { return stats_; }
+  std::uint64_t safe_events() const override { return safe_events_; }
+
+  void summarize(rig::Json& j) const override {
+    j.value("controller_mode", control_mode_name(cfg_.control.mode));
+    const Theta& th = law_.identifier().theta();
+    j.begin_object("theta_estimate");
+    for (int i = 0; i < kThetaCount; ++i) j.value(kThetaNames[i], th[i]);
+    j.end_object();
+    const auto& c = law_.identifier().condition();
+    j.begin_object("identification")
+        .value("updates", static_cast<long long>(law_.identifier().updates()))
+        .value("trusted", law_.identifier().trusted())
+        .value("cond2", c[0]).value("cond3", c[1]).value("cond4", c[2])
+        .end_object();
+    j.value("write_errors", static_cast<unsigned long long>(write_errors_));
+  }
 
  private:
   void attach() {
@@ -115,24 +153,11 @@ class ControllerLoop {
     Measurement m{in.value[0], in.value[1], in.value[2], in.value[3], in.value[4]};
     std::uint8_t flags = 0;
     for (int i = 0; i < rig::kSensorCount; ++i) flags |= in.flags[i];
-    bool ok = st == daq::IoStatus::kOk && !(flags & (daq::kSaturated | daq::kNotANumber));
     // Plant gone or stalled: 0 mA and wait (a stale held value is not a measurement). In
     // lock-step the plant waits for us, so wall-clock age means nothing there.
     const bool plant_lost = io_.wire != nullptr && cfg_.mode == rig::RunMode::kRealtime &&
                             st == daq::IoStatus::kOk && in.age_ns > stall_ns_;
-    ok = ok && !plant_lost;
-    // A noisy channel that repeats one code for long is frozen (a dead sensor or ADC); a
-    // channel without noise may legitimately hold still, so only noisy ones are watched.
-    bool frozen = false;
-    if (st == daq::IoStatus::kOk) {
-      for (int i = 0; i < rig::kSensorCount; ++i) {
-        if (!(cfg_.wire.sensors[i].noise_lsb > 0.0)) continue;
-        frozen_run_[i] = in.code[i] == last_code_[i] ? frozen_run_[i] + 1 : 0;
-        last_code_[i] = in.code[i];
-        frozen = frozen || frozen_run_[i] > kFrozenSamples;
-      }
-    }
-    ok = ok && !frozen;
+    const SensorVerdict verdict = guard_.assess(sensor_sample(st, in, plant_lost));
     // Plant samples since the last read, from the frames' sequence numbers (0: a stale read).
     std::uint64_t plant_samples = 1;
     if (io_.wire != nullptr && st == daq::IoStatus::kOk) {
@@ -142,38 +167,14 @@ class ControllerLoop {
       plant_samples = (gap + per / 2) / per;  // in controller periods
       last_sensor_seq_ = in.seq;
     }
-    const ControlOutput out = law_.update(t, m, ok, plant_samples);
-    const bool safe = out.phase == Phase::kSafe;
-    if (safe != safe_) {
-      safe_ = safe;
-      if (safe) {
-        ++safe_events_;
-        const char* why = st == daq::IoStatus::kNoData ? "no sensor data yet: output 0 mA"
-                          : st == daq::IoStatus::kError ? "wire error: output 0 mA"
-                          : plant_lost                  ? "plant lost: output 0 mA and wait"
-                          : (flags & daq::kNotANumber)  ? "sensor NaN: safe output 0 mA, estimator frozen"
-                          : (flags & daq::kSaturated)   ? "sensor saturated: safe output 0 mA, estimator frozen"
-                          : frozen                      ? "sensor frozen: safe output 0 mA, estimator frozen"
-                                                        : "non-finite state: safe output 0 mA";
-        rec_.event(make_event(st == daq::IoStatus::kNoData ? Event::kInfo : Event::kWarn, t, why,
-                              static_cast<double>(flags)));
-      } else {
-        rec_.event(make_event(Event::kInfo, t, "valid sensor data: control resumed", 0.0));
-      }
-    }
-    if (out.trusted && !trusted_logged_) {
-      trusted_logged_ = true;
-      rec_.event(make_event(Event::kInfo, t, "identifier trusted by the excitation monitor",
-                            out.condition[1]));
-    }
-    if (out.phase == Phase::kBackstepping && !backstepping_logged_) {
-      backstepping_logged_ = true;
-      rec_.event(make_event(Event::kInfo, t, "backstepping in control", 0.0));
-    }
+    const ControlOutput out = law_.update(t, m, verdict, plant_samples);
+    record_transitions(t, out, verdict, flags);
     std::array<double, daq::kMaxChannels> cmd{};
     cmd[0] = out.u_ma;
     const std::int64_t now = monotonic_ns();
-    io_.io->write_outputs(cmd, now);
+    if (io_.io->write_outputs(cmd, now) != daq::IoStatus::kOk && write_errors_++ == 0) {
+      rec_.event(make_event(Event::kError, t, "wire write error (driver)", 0.0));
+    }
     if (liveness_) liveness_->beat(k_, now);
     const std::int64_t done = monotonic_ns();
     stats_.record(wake_ns - deadline_ns, done - wake_ns, period_ns_);
@@ -192,11 +193,55 @@ class ControllerLoop {
         r.sensor_age_us = r.latency_us = r.exec_us = 0.0;
         rec_.push_waiting(r);
       } else {
-        rec_.push(r);
+        rec_.try_push(r);
       }
     }
     t_last_ = t;
     ++k_;
+  }
+
+  // @rt Events for the changes of this period: safe state, trust, hand-over, estimator.
+  void record_transitions(double t, const ControlOutput& out, const SensorVerdict& v,
+                          std::uint8_t flags) noexcept {
+    const bool safe = out.phase == Phase::kSafe;
+    if (safe != safe_) {
+      safe_ = safe;
+      if (safe) {
+        ++safe_events_;
+        const char* why = v.fault == SensorFault::kNone ? "non-finite state: safe output 0 mA"
+                                                        : sensor_fault_text(v.fault);
+        rec_.event(make_event(v.fault == SensorFault::kNoData ? Event::kInfo : Event::kWarn, t,
+                              why, static_cast<double>(flags)));
+      } else {
+        rec_.event(make_event(Event::kInfo, t, "valid sensor data: control resumed", 0.0));
+      }
+    } else if (!safe && v.fault != SensorFault::kNone && v.fault != last_fault_) {
+      // Fit to control with, not to identify from (dropped updates).
+      rec_.event(make_event(Event::kWarn, t, sensor_fault_text(v.fault), static_cast<double>(flags)));
+    }
+    last_fault_ = v.fault;
+    const bool frozen = law_.identifier().frozen();
+    if (frozen != estimator_frozen_ && identifies()) {
+      estimator_frozen_ = frozen;
+      rec_.event(make_event(frozen ? Event::kWarn : Event::kInfo, t,
+                            frozen ? "estimator frozen" : "estimator resumed with restarted filters",
+                            static_cast<double>(law_.identifier().updates())));
+    }
+    if (out.trusted && !trusted_logged_) {
+      trusted_logged_ = true;
+      rec_.event(make_event(Event::kInfo, t, "identifier trusted by the excitation monitor",
+                            out.condition[1]));
+    }
+    if (out.phase == Phase::kBackstepping && !backstepping_logged_) {
+      backstepping_logged_ = true;
+      rec_.event(make_event(Event::kInfo, t, "backstepping in control", 0.0));
+    }
+  }
+
+  bool identifies() const noexcept {
+    const ControlMode m = cfg_.control.mode;
+    return m == ControlMode::kIdentify || m == ControlMode::kAdaptive ||
+           (m == ControlMode::kBackstepping && cfg_.control.identify_in_backstepping);
   }
 
   // Plant state from its heartbeat; on death, ask for a new wire and keep outputting 0 mA.
@@ -219,6 +264,7 @@ class ControllerLoop {
       io_.wire = w;
       attach();
       last_sensor_seq_ = 0;  // a new plant numbers its frames from 1
+      guard_.reset();
       plant_dead_ = false;
       seen_plant_ = false;  // the new plant may not have claimed its slot yet
       rec_.event(make_event(Event::kInfo, t_last_, "re-attached to a restarted plant", 0.0));
@@ -288,12 +334,12 @@ class ControllerLoop {
     return 0;
   }
 
-  static constexpr int kFrozenSamples = 200;  // identical codes in a row on a noisy channel
   const rig::ExperimentConfig& cfg_;
   ControlLaw& law_;
   rig::SideIo& io_;
   rig::Recorder<ControllerRecord>& rec_;
-  Reattacher& re_;
+  Reattacher re_;
+  SensorGuard guard_;
   std::int64_t period_ns_;
   std::int64_t stall_ns_;
   std::uint64_t total_;
@@ -308,9 +354,10 @@ class ControllerLoop {
   double t_last_ = 0.0;
   bool safe_ = false, trusted_logged_ = false, backstepping_logged_ = false;
   bool seen_plant_ = false, plant_dead_ = false;
-  std::array<std::uint32_t, rig::kSensorCount> last_code_{};
-  std::array<int, rig::kSensorCount> frozen_run_{};
+  bool estimator_frozen_ = false;
+  SensorFault last_fault_ = SensorFault::kNone;
   std::uint64_t safe_events_ = 0;
+  std::uint64_t write_errors_ = 0;
 };
 
 }  // namespace
@@ -323,57 +370,16 @@ const char* controller_csv_header() {
 
 int run_controller(rig::ProcessContext& ctx) {
   const auto& cfg = ctx.cfg;
-  auto& log = *ctx.log;
   auto law = ControlLaw::create(cfg.control);
-  if (!law) {
-    log.error("{}", law.error().message);
-    return 2;
-  }
-  auto io = rig::open_side_io(cfg, shm::Side::kController);
-  if (!io) {
-    log.error("{}", io.error().message);
-    return 2;
-  }
-  auto rec = rig::Recorder<ControllerRecord>::open(ctx.out_dir + "/controller.csv",
-                                                   controller_csv_header(), format_record, ctx.log);
-  if (!rec) {
-    log.error("{}", rec.error().message);
-    return 2;
-  }
-  auto rt = rig::enter_realtime(ctx, cfg.rig.controller_core);
-  if (!rt) {
-    log.error("{}", rt.error().message);
-    return 2;
-  }
-  Reattacher re(cfg);
-  if (io->wire != nullptr) re.start();
-  ControllerLoop loop(cfg, *law, *io, **rec, re);
-  const int rc = loop.run();
-  (*rec)->stop();
-
-  rig::Json j;
-  j.begin_object();
-  rig::json_head(j, "controller", cfg, rc);
-  j.value("controller_mode", control_mode_name(cfg.control.mode));
-  const Theta& th = law->identifier().theta();
-  j.begin_object("theta_estimate");
-  for (int i = 0; i < kThetaCount; ++i) j.value(kThetaNames[i], th[i]);
-  j.end_object();
-  const auto& c = law->identifier().condition();
-  j.begin_object("identification")
-      .value("updates", static_cast<long long>(law->identifier().updates()))
-      .value("trusted", law->identifier().trusted())
-      .value("cond2", c[0]).value("cond3", c[1]).value("cond4", c[2])
-      .end_object();
-  rig::json_process_sections(j, loop.stats(), rt->report(), loop.counters(), cfg.wire.sensors,
-                             loop.safe_events(),
-                             {(*rec)->written_records(), (*rec)->lost_records(), (*rec)->lost_events()});
-  j.end_object();
-  if (auto ok = rig::write_file(ctx.out_dir + "/controller_summary.json", j.str() + "\n"); !ok) {
-    log.error("{}", ok.error().message);
-    return 2;
-  }
-  log.info("controller done");
+  if (!law) return rig::fail_startup(ctx, law.error());
+  const rig::TelemetrySpec<ControllerRecord> telemetry{"controller.csv", controller_csv_header(),
+                                                       format_record};
+  const int rc = rig::run_side<ControllerRecord>(
+      ctx, shm::Side::kController, cfg.rig.controller_core, telemetry,
+      [&](rig::SideIo& io, rig::Recorder<ControllerRecord>& rec) -> std::unique_ptr<rig::SideLoop> {
+        return std::make_unique<ControllerLoop>(cfg, *law, io, rec);
+      });
+  ctx.log->info("controller done");
   return rc;
 }
 

@@ -1,5 +1,7 @@
 #include "controller/reference.hpp"
 
+#include "core/checks.hpp"
+
 #include <cmath>
 #include <numbers>
 #include <string>
@@ -38,34 +40,38 @@ Derivatives transition(double t, double t0, double duration, double h) noexcept 
 }  // namespace
 
 Expected<void> Signal::validate(const std::string& prefix) const {
-  auto positive = [&](double v, const char* key) -> Expected<void> {
-    if (!(v > 0.0) || !std::isfinite(v)) return fail(prefix + "." + key + " must be > 0");
-    return {};
-  };
+  Checks c(prefix);
+  c.finite("offset", offset);
   switch (kind) {
-    case SignalKind::kConstant: return {};
+    case SignalKind::kConstant: break;
     case SignalKind::kMultiSine:
-      if (tone_count == 0 || tone_count > kMaxTones) {
-        return fail(prefix + ".tones: between 1 and " + std::to_string(kMaxTones) + " tones");
+      c.that(tone_count >= 1 && tone_count <= kMaxTones, "tones",
+             "between 1 and " + std::to_string(kMaxTones) + " tones");
+      for (std::size_t i = 0; i < tone_count && i < kMaxTones; ++i) {
+        c.finite("tones", tones[i].amplitude)
+            .range("tones", tones[i].frequency_hz, 0.0, 1e4)
+            .finite("tones", tones[i].phase_rad);
       }
-      for (std::size_t i = 0; i < tone_count; ++i) {
-        if (!(tones[i].frequency_hz >= 0.0)) return fail(prefix + ".tones: frequency_hz >= 0");
-      }
-      return {};
+      break;
     case SignalKind::kSmoothTrapezoid:
-      if (auto ok = positive(ramp_s, "ramp_s"); !ok) return ok;
-      if (!(hold_s >= 0.0)) return fail(prefix + ".hold_s must be >= 0");
-      if (!(period_s >= 2 * (ramp_s + hold_s))) {
-        return fail(prefix + ".period_s must be >= 2 (ramp_s + hold_s)");
-      }
-      return {};
-    case SignalKind::kRateLimitedStep: return positive(max_rate, "max_rate");
+      c.finite("amplitude", amplitude)
+          .range_open_low("ramp_s", ramp_s, 0.0, 1e6)
+          .at_least("hold_s", hold_s, 0.0)
+          .that(period_s >= 2 * (ramp_s + hold_s), "period_s", "must be >= 2 (ramp_s + hold_s)");
+      break;
+    case SignalKind::kRateLimitedStep:
+      c.finite("amplitude", amplitude)
+          .at_least("start_s", start_s, 0.0)
+          .range_open_low("max_rate", max_rate, 0.0, 1e6);
+      break;
     case SignalKind::kChirp:
-      if (auto ok = positive(duration_s, "duration_s"); !ok) return ok;
-      if (!(f0_hz >= 0.0 && f1_hz >= 0.0)) return fail(prefix + ".f0_hz and f1_hz must be >= 0");
-      return {};
+      c.finite("amplitude", amplitude)
+          .range("f0_hz", f0_hz, 0.0, 1e3)
+          .range("f1_hz", f1_hz, 0.0, 1e3)
+          .range_open_low("duration_s", duration_s, 0.0, 1e6);
+      break;
   }
-  return {};
+  return c.result();
 }
 
 Derivatives Signal::evaluate(double t) const noexcept {

@@ -14,7 +14,7 @@ using Derivatives = std::array<double, 5>;
 /// One sinusoid component: amplitude sin(2 pi frequency t + phase).
 struct Tone {
   double amplitude = 0.0;
-  double frequency_hz = 0.0;
+  double frequency_hz = 1.0;
   double phase_rad = 0.0;
 };
 

@@ -3,30 +3,39 @@
 #include <cmath>
 #include <string>
 
+#include "core/checks.hpp"
+
 namespace hil::control {
 
 Expected<void> IdentifierSettings::validate() const {
+  Checks theta("controller.theta_initial");
   for (int i = 0; i < kThetaCount; ++i) {
-    if (!std::isfinite(theta_initial[i]) || theta_initial[i] == 0.0) {
-      return fail(std::string("controller.theta_initial.") + kThetaNames[i] +
-                  " must be finite and non-zero (it also scales the estimator)");
-    }
+    theta.finite(kThetaNames[i], theta_initial[i])
+        .that(theta_initial[i] != 0.0, kThetaNames[i],
+              "must be non-zero (it also scales the estimator)");
   }
-  if (!(rls.forgetting > 0.0 && rls.forgetting <= 1.0)) {
-    return fail("controller.identification.forgetting must be in (0, 1]");
-  }
-  if (!(rls.initial_covariance > 0.0) || !(rls.max_trace >= rls.initial_covariance)) {
-    return fail("controller.identification: initial_covariance > 0 and max_trace >= it");
-  }
-  if (!(svf_lambda_rad_s > 0.0) || svf_lambda_rad_s * dt_s > 1.0) {
-    return fail("controller.identification.svf_lambda_rad_s must be in (0, 1/period]");
-  }
-  if (monitor_every < 1) return fail("controller.identification.monitor_every must be >= 1");
-  return {};
+  Checks valve_checks("controller.valve");
+  valve_checks.above("supply_pressure_pa", valve.supply_pressure_pa, 0.0)
+      .above("tanh_gain", valve.tanh_gain, 0.0);
+  return Checks("controller.identification")
+      .nested(theta.result())
+      .nested(valve_checks.result())
+      .range_open_low("forgetting", rls.forgetting, 0.0, 1.0)
+      .range_open_low("initial_covariance", rls.initial_covariance, 0.0, 1e12)
+      .range_open_low("max_trace", rls.max_trace, 0.0, 1e15)
+      .that(rls.max_trace >= rls.initial_covariance, "max_trace", "must be >= initial_covariance")
+      .range_open_low("svf_lambda_rad_s", svf_lambda_rad_s, 0.0, 0.5 / dt_s)
+      .range("monitor_every", monitor_every, 1, 1e6)
+      .at_least("trusted_condition", trusted_condition, 1.0)
+      .range("trusted_min_samples", static_cast<double>(trusted_min_samples), 0.0, 1e12)
+      .range("resume_after_s", resume_after_s, 0.0, 3600.0)
+      .result();
 }
 
 ThetaIdentifier::ThetaIdentifier(const IdentifierSettings& s)
-    : s_(s), svf_(SvfCoefficients::make(s.svf_lambda_rad_s, s.dt_s)) {
+    : s_(s),
+      svf_(SvfCoefficients::make(s.svf_lambda_rad_s, s.dt_s)),
+      resume_samples_(std::lround(s.resume_after_s / s.dt_s)) {
   reset(s.theta_initial);
 }
 
@@ -50,20 +59,25 @@ void ThetaIdentifier::restart_filters(const Measurement& m, double u_ma) noexcep
                                           m.spool_position_m, m.load_force_n, u_ma,
                                           root * m.spool_position_m};
   for (int i = 0; i < kSignals; ++i) filter_[i].reset(v[i]);
-  // Five time constants of the double pole: the start-up transient is then below 1e-2.
+  // Eight time constants of the double pole: the start-up transient has then decayed to about
+  // (1 + 8) e^-8 ~ 3e-3 of the initial mismatch.
   warmup_ = s_.method == DerivativeMethod::kStateVariableFilter
                 ? static_cast<int>(std::ceil(8.0 / (s_.svf_lambda_rad_s * s_.dt_s)))
                 : 1;
 }
 
-void ThetaIdentifier::update(const Measurement& m, double u_prev_ma,
+void ThetaIdentifier::update(const Measurement& m, double u_prev_ma, bool valid,
                              std::uint64_t plant_samples) noexcept {
-  if (!m.finite() || !std::isfinite(u_prev_ma)) {
+  if (!valid || !m.finite() || !std::isfinite(u_prev_ma)) {
     frozen_ = true;
-    started_ = false;  // the filters restart from the next valid sample
+    started_ = false;  // the filters restart once the data are healthy again
+    healthy_run_ = 0;
     return;
   }
-  frozen_ = false;
+  if (frozen_) {
+    if (++healthy_run_ <= resume_samples_) return;
+    frozen_ = false;
+  }
   if (plant_samples == 0) return;  // the same plant sample again: nothing new to learn
   if (plant_samples > kMaxGap) started_ = false;
   if (!started_) {

@@ -31,6 +31,7 @@ struct IdentifierSettings {
   int monitor_every = 50;          ///< samples between condition-number evaluations
   double trusted_condition = 1e9;  ///< a row with a lower condition number is trustworthy
   long trusted_min_samples = 2000; ///< ... once it has at least this many updates
+  double resume_after_s = 0.1;     ///< healthy data this long after a fault before learning again
 
   /// @nonrt Rejects bad settings, naming the config key.
   [[nodiscard]] Expected<void> validate() const;
@@ -44,11 +45,14 @@ class ThetaIdentifier {
   explicit ThetaIdentifier(const IdentifierSettings& s);
 
   /// @rt One sample: m measured at t_k, u_prev_ma the valve current held over [t_k-1, t_k).
+  /// valid: the sensor guard found the sample fit to learn from. An invalid sample (or a
+  /// non-finite one) freezes the estimates; learning resumes, with restarted filters, once the
+  /// data have been valid for settings.resume_after_s.
   /// plant_samples: plant periods since the previous measurement (from the frames' sequence
   /// numbers; in real time the two clocks drift): 0 is a repeated (stale) sample and is skipped,
   /// up to kMaxGap the filters bridge the gap holding the last inputs, beyond that they restart.
-  /// Invalid data (NaN) freezes the estimates; the filters restart when data are valid again.
-  void update(const Measurement& m, double u_prev_ma, std::uint64_t plant_samples = 1) noexcept;
+  void update(const Measurement& m, double u_prev_ma, bool valid,
+              std::uint64_t plant_samples = 1) noexcept;
   /// Longest gap in plant samples that the filters bridge.
   static constexpr std::uint64_t kMaxGap = 4;
   /// @nonrt Restart from a theta (e.g. after a detected change), keeping the settings.
@@ -62,7 +66,7 @@ class ThetaIdentifier {
   [[nodiscard]] bool trusted() const noexcept;
   /// @rt RLS updates so far.
   [[nodiscard]] long updates() const noexcept { return row2_.samples(); }
-  /// @rt True while frozen by invalid data.
+  /// @rt True while frozen by invalid data (and until it has been valid for resume_after_s).
   [[nodiscard]] bool frozen() const noexcept { return frozen_; }
 
  private:
@@ -82,6 +86,8 @@ class ThetaIdentifier {
   double u_prev2_ = 0.0;   // u held over [t_k-2, t_k-1)
   bool started_ = false;
   bool frozen_ = false;
+  long healthy_run_ = 0;   // valid samples since the last invalid one, while frozen
+  long resume_samples_ = 0;
   int warmup_ = 0;         // samples to skip while the filters settle
   long count_ = 0;
 };

@@ -10,6 +10,7 @@ namespace hil {
 struct Error {
   std::string message;
   bool transient = false;  ///< worth retrying (e.g. a peer still setting up)
+  std::string key;         ///< the configuration key at fault, when there is one
 };
 
 /// Value or Error; a minimal stand-in for C++23 std::expected.
@@ -55,6 +56,10 @@ class [[nodiscard]] Expected<void> {
 
 /// Shorthand for returning an error: `return fail("key 'x': must be > 0");`
 inline Error fail(std::string message) { return Error{std::move(message)}; }
+/// An error about one configuration key: "key 'plant.load_mass_kg': must be > 0".
+inline Error fail_key(const std::string& key, const std::string& what) {
+  return Error{"key '" + key + "': " + what, false, key};
+}
 /// Shorthand for an error that may clear up by itself.
 inline Error fail_transient(std::string message) { return Error{std::move(message), true}; }
 

@@ -30,7 +30,7 @@ AdcSample AdcModel::sample(double held_physical, bool fresh, double t_s) noexcep
       delay_[(delay_pos_ + kDelayLine - static_cast<std::size_t>(cfg_.delay_samples)) % kDelayLine];
   delay_pos_ = (delay_pos_ + 1) % kDelayLine;
 
-  if (f.freeze_from_s >= 0.0 && t_s >= f.freeze_from_s) {
+  if (f.active(f.freeze_from_s, t_s)) {
     ++counts_.frozen;
     out = last_;
     out.flags |= kFrozen;
@@ -46,14 +46,14 @@ AdcSample AdcModel::sample(double held_physical, bool fresh, double t_s) noexcep
   if (f.offset != 0.0 || f.drift_per_s != 0.0) ++counts_.offset;
   const double analog = delayed + offset_phys + lsb * scale_.lsb_phys();
   std::uint32_t code = scale_.to_code(analog);
-  if (f.saturate_from_s >= 0.0 && t_s >= f.saturate_from_s) code = kMaxData16;
+  if (f.active(f.saturate_from_s, t_s)) code = kMaxData16;
   out.code = code;
   if (code == 0 || code == kMaxData16) {
     ++counts_.saturated;
     out.flags |= kSaturated;
   }
   out.value = scale_.to_engineering(scale_.from_code(code));
-  if (f.nan_from_s >= 0.0 && t_s >= f.nan_from_s) {
+  if (f.active(f.nan_from_s, t_s)) {
     out.value = std::numeric_limits<double>::quiet_NaN();
     out.flags |= kNotANumber;
     ++counts_.nans;

@@ -18,26 +18,32 @@ const char* range_name(SignalRange r) noexcept {
   return "?";
 }
 
-Expected<void> ChannelConfig::validate(const std::string& where) const {
-  const std::string at = where + " channel '" + name + "'";
-  if (name.empty()) return fail(where + ": a channel needs a name");
-  if (!std::isfinite(eng_min) || !std::isfinite(eng_max) || !(eng_max > eng_min)) {
-    return fail(at + ": eng_max must be greater than eng_min");
-  }
-  if (!(noise_lsb >= 0.0) || noise_lsb > 1e4) return fail(at + ": noise_lsb must be in [0, 1e4]");
-  if (delay_samples < 0 || delay_samples > 63) return fail(at + ": delay_samples must be in [0, 63]");
+Expected<void> ChannelConfig::validate(const std::string& key_prefix) const {
   const auto& f = faults;
-  if (!(f.drop_probability >= 0.0 && f.drop_probability <= 1.0) ||
-      !(f.spike_probability >= 0.0 && f.spike_probability <= 1.0)) {
-    return fail(at + ": fault probabilities must be in [0, 1]");
-  }
-  if (!std::isfinite(f.offset) || !std::isfinite(f.drift_per_s) || !std::isfinite(f.spike_lsb)) {
-    return fail(at + ": fault offset, drift and spike must be finite");
-  }
-  if (aref != "ground" && aref != "common" && aref != "diff" && aref != "other") {
-    return fail(at + ": aref must be ground, common, diff or other");
-  }
-  return {};
+  Checks faults_at(key_prefix + ".faults");
+  faults_at.range("drop_probability", f.drop_probability, 0.0, 1.0)
+      .range("spike_probability", f.spike_probability, 0.0, 1.0)
+      .range("spike_lsb", f.spike_lsb, 0.0, static_cast<double>(kMaxData16))
+      .finite("offset", f.offset)
+      .finite("drift_per_s", f.drift_per_s)
+      .range("freeze_from_s", f.freeze_from_s, -1.0, 1e9)
+      .range("nan_from_s", f.nan_from_s, -1.0, 1e9)
+      .range("saturate_from_s", f.saturate_from_s, -1.0, 1e9)
+      .range("until_s", f.until_s, -1.0, 1e9);
+  return Checks(key_prefix)
+      .that(!name.empty(), "name", "a channel needs a name")
+      .finite("eng_min", eng_min)
+      .finite("eng_max", eng_max)
+      .that(eng_max > eng_min, "eng_max", "must be greater than eng_min")
+      .range("noise_lsb", noise_lsb, 0.0, 1e4)
+      .range("delay_samples", delay_samples, 0, 63)
+      .range("subdevice", subdevice, -1, 255)
+      .range("channel", channel, 0, 255)
+      .range("range_index", range_index, 0, 255)
+      .that(aref == "ground" || aref == "common" || aref == "diff" || aref == "other", "aref",
+            "'" + aref + "' is not one of ground, common, diff, other")
+      .nested(faults_at.result())
+      .result();
 }
 
 }  // namespace hil::daq

@@ -8,6 +8,7 @@
 #include <cstdint>
 #include <string>
 
+#include "core/checks.hpp"
 #include "core/expected.hpp"
 
 namespace hil::daq {
@@ -47,6 +48,12 @@ struct ChannelFaults {
   double freeze_from_s = -1.0;    ///< from this time on, the channel repeats its last value
   double nan_from_s = -1.0;       ///< from this time on, conversion yields NaN (comedilib OOR)
   double saturate_from_s = -1.0;  ///< from this time on, the channel reads its top end code
+  double until_s = -1.0;          ///< the freeze, NaN and saturation faults end here (-1: never)
+
+  /// @rt True while a fault scheduled from from_s is active at t_s.
+  [[nodiscard]] bool active(double from_s, double t_s) const noexcept {
+    return from_s >= 0.0 && t_s >= from_s && (until_s < 0.0 || t_s < until_s);
+  }
 };
 
 /// One analog channel as configured.
@@ -65,8 +72,9 @@ struct ChannelConfig {
   int range_index = 0;        ///< comedi range index
   std::string aref = "ground";  ///< ground | common | diff | other
 
-  /// @nonrt Rejects empty spans and bad fault values, naming the channel.
-  [[nodiscard]] Expected<void> validate(const std::string& where) const;
+  /// @nonrt Rejects empty spans and bad fault values; key_prefix names the channel's section
+  /// (e.g. "wire.sensors.position"), so that an error names the key.
+  [[nodiscard]] Expected<void> validate(const std::string& key_prefix) const;
 };
 
 /// Linear map engineering value <-> physical signal <-> code for one channel. @rt throughout.

@@ -81,13 +81,13 @@ Expected<std::unique_ptr<ComediIo>> ComediIo::open(const std::string& device,
   comedi_set_global_oor_behavior(COMEDI_OOR_NAN);
   std::unique_ptr<ComediIo> io(new ComediIo(dev, device));
   for (const auto& c : inputs) {
-    if (auto ok = c.validate(device + " input"); !ok) return ok.error();
+    if (auto ok = c.validate(device + ".input." + c.name); !ok) return ok.error();
     auto r = resolve(dev, device, c, COMEDI_SUBD_AI);
     if (!r) return r.error();
     io->in_.push_back(*r);
   }
   for (const auto& c : outputs) {
-    if (auto ok = c.validate(device + " output"); !ok) return ok.error();
+    if (auto ok = c.validate(device + ".output." + c.name); !ok) return ok.error();
     auto r = resolve(dev, device, c, COMEDI_SUBD_AO);
     if (!r) return r.error();
     io->out_.push_back(*r);

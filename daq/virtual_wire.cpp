@@ -18,7 +18,7 @@ Expected<void> check_channels(const std::vector<ChannelConfig>& chans, const cha
                 " channels");
   }
   for (const auto& c : chans) {
-    if (auto ok = c.validate(std::string("wire ") + what); !ok) return ok;
+    if (auto ok = c.validate(std::string("wire.") + what + "." + c.name); !ok) return ok;
   }
   return {};
 }

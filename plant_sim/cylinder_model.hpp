@@ -1,6 +1,7 @@
 #pragma once
 #include <Eigen/Core>
 
+#include "core/checks.hpp"
 #include "core/expected.hpp"
 #include "plant_sim/cylinder_params.hpp"
 
@@ -19,6 +20,16 @@ struct PhysicalLimits {
   /// p_L grow to about twice p_s; off by default.
   bool pressure_limit = false;
   double sign_gain_per_m = 1e7;  ///< steepness of the sign in the physical orifice
+
+  /// @nonrt Rejects non-physical values, naming the key (plant.limits.*).
+  [[nodiscard]] Expected<void> validate() const {
+    return Checks("plant.limits")
+        .range_open_low("stroke_m", stroke_m, 0.0, 100.0)
+        .above("stop_stiffness_n_per_m", stop_stiffness_n_per_m, 0.0)
+        .at_least("stop_damping_n_s_per_m", stop_damping_n_s_per_m, 0.0)
+        .above("sign_gain_per_m", sign_gain_per_m, 0.0)
+        .result();
+  }
 };
 
 /// Valve-controlled symmetric cylinder, paper Eq. 7 (x4 equation with the missing x4 restored):

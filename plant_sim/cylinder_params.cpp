@@ -37,12 +37,15 @@ Expected<void> CylinderParams::validate() const {
     const bool may_be_zero = std::string(name) == "damping_n_s_per_m" ||
                              std::string(name) == "spring_stiffness_n_per_m";
     if (!std::isfinite(v) || v < 0.0 || (!may_be_zero && v == 0.0)) {
-      return fail(std::string("plant.") + name + " = " + std::to_string(v) + ": must be " +
-                  (may_be_zero ? ">= 0" : "> 0") + " and finite");
+      return fail_key(std::string("plant.") + name, std::to_string(v) + " is out of range: must be " +
+                                                        (may_be_zero ? ">= 0" : "> 0") + " and finite");
     }
   }
+  if (discharge_coefficient > 1.0) {
+    return fail_key("plant.discharge_coefficient", "must be <= 1");
+  }
   if (rod_diameter_m >= piston_diameter_m) {
-    return fail("plant.rod_diameter_m must be smaller than plant.piston_diameter_m");
+    return fail_key("plant.rod_diameter_m", "must be smaller than plant.piston_diameter_m");
   }
   return {};
 }

@@ -3,6 +3,8 @@
 #include <cmath>
 #include <numbers>
 
+#include "core/checks.hpp"
+
 namespace hil::plant {
 
 /// F_L(t) = base_n + amplitude_n sin(2 pi frequency_hz t) + (t >= step_time_s ? step_n : 0).
@@ -14,6 +16,16 @@ struct LoadProfile {
   double step_n = 0.0;           ///< step height
   double step_time_s = 0.0;      ///< step time
 
+  /// @nonrt Rejects non-finite values, naming the key ([load]).
+  [[nodiscard]] Expected<void> validate() const {
+    return Checks("load")
+        .finite("base_n", base_n)
+        .finite("amplitude_n", amplitude_n)
+        .range("frequency_hz", frequency_hz, 0.0, 1e3)
+        .finite("step_n", step_n)
+        .at_least("step_time_s", step_time_s, 0.0)
+        .result();
+  }
   /// @rt Load force at time t, N.
   [[nodiscard]] double force_n(double t_s) const noexcept {
     double f = base_n + amplitude_n * std::sin(2.0 * std::numbers::pi * frequency_hz * t_s);

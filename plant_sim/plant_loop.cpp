@@ -3,6 +3,9 @@
 #include <cinttypes>
 #include <cmath>
 
+#include "plant_sim/command_watchdog.hpp"
+#include "rig/process_skeleton.hpp"
+
 namespace hil::plant {
 namespace {
 
@@ -20,15 +23,15 @@ void format_record(std::FILE* f, const PlantRecord& r) {
 }
 
 /// The loop proper; everything it touches was set up before.
-class PlantLoop {
+class PlantLoop final : public rig::SideLoop {
  public:
-  PlantLoop(rig::ProcessContext& ctx, PlantSimulator& sim, rig::SideIo& io,
+  PlantLoop(const rig::ProcessContext& ctx, PlantSimulator& sim, rig::SideIo& io,
             rig::Recorder<PlantRecord>& rec)
-      : cfg_(ctx.cfg), sim_(sim), io_(io), rec_(rec),
+      : cfg_(ctx.cfg), log_(*ctx.log), sim_(sim), io_(io), rec_(rec),
         period_ns_(static_cast<std::int64_t>(std::llround(cfg_.plant.period_s * 1e9))),
         // The watchdog counts the controller's periods, whatever the plant's own period.
-        watchdog_ns_(static_cast<std::int64_t>(std::llround(cfg_.period_s * 1e9)) *
-                     cfg_.rig.watchdog_periods),
+        watchdog_(static_cast<std::int64_t>(std::llround(cfg_.period_s * 1e9)) *
+                  cfg_.rig.watchdog_periods),
         total_(static_cast<std::uint64_t>(std::llround(cfg_.duration_s / cfg_.plant.period_s))) {}
 
   // @rt One period: read u, watchdog, integrate, write sensors, beat, record.
@@ -37,26 +40,27 @@ class PlantLoop {
     daq::InputFrame in;
     const daq::IoStatus st = io_.io->read_inputs(in, t, wake_ns);
     const bool have = st == daq::IoStatus::kOk && std::isfinite(in.value[0]);
-    // Watchdog: a command older than N periods (or none, or garbage) centres the valve.
-    const bool silent = !have || (io_.wire != nullptr && in.age_ns > watchdog_ns_);
-    if (silent != safe_) {
-      safe_ = silent;
-      if (safe_) {
-        ++safe_events_;
-        rec_.event(make_event(Event::kWarn, t,
-                              attached_ ? "controller silent: safe state, valve centred (u = 0)"
-                                        : "waiting for the controller: valve centred (u = 0)",
+    // A command older than the watchdog (or none, or garbage) centres the valve.
+    const std::int64_t silent_ns = io_.wire != nullptr ? in.age_ns : 0;
+    switch (watchdog_.update(have, silent_ns)) {
+      case WatchdogTransition::kNone: break;
+      case WatchdogTransition::kWaiting:
+        rec_.event(make_event(Event::kWarn, t, "waiting for the controller: valve centred (u = 0)",
                               static_cast<double>(in.age_ns) / 1e6));
-      } else {
-        attached_ = true;
+        break;
+      case WatchdogTransition::kSilent:
+        rec_.event(make_event(Event::kWarn, t, "controller silent: safe state, valve centred (u = 0)",
+                              static_cast<double>(in.age_ns) / 1e6));
+        break;
+      case WatchdogTransition::kResumed:
         rec_.event(make_event(Event::kInfo, t, "controller commands resumed", 0.0));
-      }
+        break;
     }
     if (st == daq::IoStatus::kError && !io_error_logged_) {
       io_error_logged_ = true;
       rec_.event(make_event(Event::kError, t, "wire read error (corrupt frame or driver)", 0.0));
     }
-    const double u = safe_ ? 0.0 : in.value[0];
+    const double u = watchdog_.applied(in.value[0]);
     const std::size_t changes_before = sim_.changes_applied();
     const auto& x = sim_.step(u);
     if (sim_.changes_applied() != changes_before) {
@@ -71,16 +75,17 @@ class PlantLoop {
       PlantRecord r{k + 1, sim_.time_s(), now, {x[0], x[1], x[2], x[3]}, sim_.load_force_n(),
                     have ? in.value[0] : NAN, u, in.seq, static_cast<double>(in.age_ns) / 1e3,
                     static_cast<double>(wake_ns - deadline_ns) / 1e3,
-                    static_cast<double>(done - wake_ns) / 1e3, static_cast<std::uint8_t>(safe_),
-                    sim_.theta_true()};
-      rec_.push(r);
+                    static_cast<double>(done - wake_ns) / 1e3,
+                    static_cast<std::uint8_t>(watchdog_.safe()), sim_.theta_true()};
+      rec_.try_push(r);
     }
   }
 
-  int run() {
+  int run() override {
+    log_start();
     if (io_.wire != nullptr) {
       auto& h = io_.wire->segment().header();
-      liveness_.emplace(h, shm::Side::kPlant, watchdog_ns_);
+      liveness_.emplace(h, shm::Side::kPlant, watchdog_.timeout_ns());
       doorbell_controller_.emplace(h, shm::Side::kController);
       doorbell_plant_.emplace(h, shm::Side::kPlant);
     }
@@ -92,17 +97,40 @@ class PlantLoop {
     const bool lockstep = cfg_.mode == rig::RunMode::kLockstep;
     int rc = lockstep ? run_lockstep() : run_realtime(epoch);
     rec_.event(make_event(Event::kInfo, sim_.time_s(), "plant loop stopped", static_cast<double>(cycles_)));
+    log_.info("plant done: {} cycles, safe-state events {}", cycles_, watchdog_.safe_events());
     if (liveness_) liveness_->detach();
     if (doorbell_controller_) doorbell_controller_->ring();
     return rc;
   }
 
-  const rig::TimingStats& stats() const { return stats_; }
-  std::uint64_t safe_events() const { return safe_events_; }
-  std::uint64_t cycles() const { return cycles_; }
-  bool timed_out() const { return timed_out_; }
+  const rig::TimingStats& stats() const override { return stats_; }
+  std::uint64_t safe_events() const override { return watchdog_.safe_events(); }
+
+  void summarize(rig::Json& j) const override {
+    const auto& v = sim_.validity();
+    j.value("duration_s", sim_.time_s()).value("period_s", cfg_.plant.period_s);
+    j.begin_object("theta_true");
+    for (int i = 0; i < kThetaCount; ++i) j.value(kThetaNames[i], sim_.theta_true()[i]);
+    j.end_object();
+    j.begin_object("validity")
+        .value("samples", static_cast<unsigned long long>(v.samples))
+        .value("overpressure_samples", static_cast<unsigned long long>(v.overpressure_samples))
+        .value("overpressure_time_s", v.overpressure_time_s)
+        .value("first_overpressure_s", v.first_overpressure_s)
+        .value("peak_abs_position_m", v.peak_abs_position_m)
+        .value("peak_abs_load_pressure_pa", v.peak_abs_load_pressure_pa)
+        .value("supply_pressure_pa", sim_.model().params().supply_pressure_pa)
+        .end_object();
+    j.value("write_errors", static_cast<unsigned long long>(write_errors_));
+  }
 
  private:
+  void log_start() const {
+    log_.info("experiment '{}' mode {} period {} s duration {} s seed {}; wire {}", cfg_.name,
+                  rig::mode_name(cfg_.mode), cfg_.plant.period_s, cfg_.duration_s, cfg_.seed,
+                  io_.wire ? io_.wire->segment().name() : cfg_.wire.device);
+  }
+
   // @rt The sensor signals of the current state onto the wire; returns the write time.
   std::int64_t write_sensors() noexcept {
     const auto& x = sim_.state();
@@ -113,7 +141,9 @@ class PlantLoop {
     out[rig::kSpoolPosition] = x[3];
     out[rig::kLoadForce] = sim_.load_force_n();
     const std::int64_t now = monotonic_ns();
-    io_.io->write_outputs(out, now);
+    if (io_.io->write_outputs(out, now) != daq::IoStatus::kOk && write_errors_++ == 0) {
+      rec_.event(make_event(Event::kError, sim_.time_s(), "wire write error (driver)", 0.0));
+    }
     return now;
   }
 
@@ -152,7 +182,6 @@ class PlantLoop {
           slice, give_up);
       if (rig::stop_requested()) break;
       if (!answered) {
-        timed_out_ = true;
         rec_.event(make_event(Event::kError, sim_.time_s(),
                               "lock-step: no answer from the controller, giving up",
                               cfg_.rig.attach_timeout_s));
@@ -186,21 +215,19 @@ class PlantLoop {
   }
 
   const rig::ExperimentConfig& cfg_;
+  spdlog::logger& log_;
   PlantSimulator& sim_;
   rig::SideIo& io_;
   rig::Recorder<PlantRecord>& rec_;
   std::int64_t period_ns_;
-  std::int64_t watchdog_ns_;
+  CommandWatchdog watchdog_;
   std::uint64_t total_;
   std::optional<shm::Liveness> liveness_;
   std::optional<shm::Doorbell> doorbell_controller_;
   std::optional<shm::Doorbell> doorbell_plant_;
   rig::TimingStats stats_;
-  bool safe_ = false;
-  bool attached_ = false;
   bool io_error_logged_ = false;
-  bool timed_out_ = false;
-  std::uint64_t safe_events_ = 0;
+  std::uint64_t write_errors_ = 0;
   std::uint64_t cycles_ = 0;
 };
 
@@ -214,68 +241,19 @@ const char* plant_csv_header() {
 
 int run_plant(rig::ProcessContext& ctx) {
   const auto& cfg = ctx.cfg;
-  auto& log = *ctx.log;
   auto sim = PlantSimulator::create(cfg.plant.params, cfg.plant.limits, cfg.plant.load,
                                     cfg.plant.changes, cfg.plant.period_s, cfg.plant.substeps);
-  if (!sim) {
-    log.error("{}", sim.error().message);
-    return 2;
-  }
+  if (!sim) return rig::fail_startup(ctx, sim.error());
   if (cfg.plant.initial_position_m) {
     sim->set_state(sim->model().held_equilibrium(*cfg.plant.initial_position_m,
                                                  cfg.plant.load.force_n(0.0), nullptr));
   }
-  auto io = rig::open_side_io(cfg, shm::Side::kPlant);
-  if (!io) {
-    log.error("{}", io.error().message);
-    return 2;
-  }
-  auto rec = rig::Recorder<PlantRecord>::open(ctx.out_dir + "/plant.csv", plant_csv_header(),
-                                              format_record, ctx.log);
-  if (!rec) {
-    log.error("{}", rec.error().message);
-    return 2;
-  }
-  auto rt = rig::enter_realtime(ctx, cfg.rig.plant_core);
-  if (!rt) {
-    log.error("{}", rt.error().message);
-    return 2;
-  }
-  log.info("experiment '{}' mode {} period {} s duration {} s seed {}; wire {}", cfg.name,
-           rig::mode_name(cfg.mode), cfg.plant.period_s, cfg.duration_s, cfg.seed,
-           io->wire ? io->wire->segment().name() : cfg.wire.device);
-
-  PlantLoop loop(ctx, *sim, *io, **rec);
-  const int rc = loop.run();
-  (*rec)->stop();
-
-  const auto& v = sim->validity();
-  rig::Json j;
-  j.begin_object();
-  rig::json_head(j, "plant", cfg, rc);
-  j.value("duration_s", sim->time_s()).value("period_s", cfg.plant.period_s);
-  j.begin_object("theta_true");
-  for (int i = 0; i < kThetaCount; ++i) j.value(kThetaNames[i], sim->theta_true()[i]);
-  j.end_object();
-  j.begin_object("validity")
-      .value("samples", static_cast<unsigned long long>(v.samples))
-      .value("overpressure_samples", static_cast<unsigned long long>(v.overpressure_samples))
-      .value("overpressure_time_s", v.overpressure_time_s)
-      .value("first_overpressure_s", v.first_overpressure_s)
-      .value("peak_abs_position_m", v.peak_abs_position_m)
-      .value("peak_abs_load_pressure_pa", v.peak_abs_load_pressure_pa)
-      .value("supply_pressure_pa", sim->model().params().supply_pressure_pa)
-      .end_object();
-  rig::json_process_sections(j, loop.stats(), rt->report(), io->io->counters(), cfg.wire.command,
-                             loop.safe_events(),
-                             {(*rec)->written_records(), (*rec)->lost_records(), (*rec)->lost_events()});
-  j.end_object();
-  if (auto ok = rig::write_file(ctx.out_dir + "/plant_summary.json", j.str() + "\n"); !ok) {
-    log.error("{}", ok.error().message);
-    return 2;
-  }
-  log.info("plant done: {} cycles, safe-state events {}", loop.cycles(), loop.safe_events());
-  return rc;
+  const rig::TelemetrySpec<PlantRecord> telemetry{"plant.csv", plant_csv_header(), format_record};
+  return rig::run_side<PlantRecord>(
+      ctx, shm::Side::kPlant, cfg.rig.plant_core, telemetry,
+      [&](rig::SideIo& io, rig::Recorder<PlantRecord>& rec) -> std::unique_ptr<rig::SideLoop> {
+        return std::make_unique<PlantLoop>(ctx, *sim, io, rec);
+      });
 }
 
 }  // namespace hil::plant

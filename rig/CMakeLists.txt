@@ -1,6 +1,7 @@
 # hil::rig - what both processes share around their loops: configuration (toml++), command
 # line (CLI11), real-time set-up and timing, telemetry rings with their writer thread, summaries.
-add_library(hil_rig config.cpp realtime.cpp process.cpp)
+add_library(hil_rig toml_reader.cpp config.cpp config_wire.cpp config_plant.cpp config_controller.cpp
+                    realtime.cpp process.cpp process_skeleton.cpp)
 add_library(hil::rig ALIAS hil_rig)
 target_link_libraries(hil_rig PUBLIC hil::daq hil::plant hil::control tomlplusplus::tomlplusplus
                                      spdlog::spdlog CLI11::CLI11 Threads::Threads)

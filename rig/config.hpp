@@ -43,15 +43,29 @@ struct RigSettings {
   double attach_timeout_s = 10.0;     ///< how long a side waits for its peer
   double controller_phase = 0.5;      ///< controller's sampling phase, fraction of a period
   int telemetry_decimation = 1;       ///< write every n-th cycle to the CSV
+
+  /// @nonrt Rejects bad values, naming the key (rig.*); the cores must exist and be allowed
+  /// to this process (its CPU affinity mask).
+  [[nodiscard]] Expected<void> validate() const;
 };
+
+/// The default sensor channels (wire order, kSensorNames): 16-bit, +-10 V, 1 LSB noise, with
+/// engineering spans that do not clip the paper's runs.
+std::vector<daq::ChannelConfig> default_sensor_channels();
+/// The default command channel: valve_current, +-12 mA over +-10 V.
+std::vector<daq::ChannelConfig> default_command_channels();
 
 /// Wire settings.
 struct WireSettings {
   WireKind kind = WireKind::kVirtual;
   std::string device = "/dev/comedi0";   ///< comedi device (plant side)
   std::string controller_device = "/dev/comedi1";  ///< comedi device of the controller side
-  std::vector<daq::ChannelConfig> sensors;  ///< kSensorCount channels, plant -> controller
-  std::vector<daq::ChannelConfig> command;  ///< 1 channel (valve_current), controller -> plant
+  double noise_lsb = 1.0;                ///< every channel's default ADC noise, rms LSB
+  std::vector<daq::ChannelConfig> sensors = default_sensor_channels();  ///< plant -> controller
+  std::vector<daq::ChannelConfig> command = default_command_channels(); ///< controller -> plant
+
+  /// @nonrt Validates every channel, naming its key (wire.sensors.<name>.*).
+  [[nodiscard]] Expected<void> validate() const;
 };
 
 /// Plant settings.
@@ -63,6 +77,9 @@ struct PlantSettings {
   int substeps = 1;
   double period_s = 0.0;  ///< the plant's own sample period; resolved to the experiment's if unset
   std::optional<double> initial_position_m;  ///< held static equilibrium here; else u = 0 rest
+
+  /// @nonrt Rejects bad values, naming the key (plant.*, load.*).
+  [[nodiscard]] Expected<void> validate() const;
 };
 
 /// Everything an experiment file says.
@@ -80,6 +97,9 @@ struct ExperimentConfig {
   control::ControlSettings control{};
   std::string resolved_toml;      ///< the fully resolved configuration, as TOML text
 
+  /// @nonrt Checks the experiment's own keys and how the sections fit together.
+  [[nodiscard]] Expected<void> validate() const;
+
   /// Plant samples per controller period (the plant may sample faster; an integer >= 1).
   [[nodiscard]] std::uint64_t plant_samples_per_period() const noexcept {
     return static_cast<std::uint64_t>(std::llround(period_s / plant.period_s));
@@ -90,6 +110,9 @@ struct ExperimentConfig {
 /// ("section.key=value", value in TOML syntax), validates everything.
 Expected<ExperimentConfig> load_experiment(const std::string& path,
                                            const std::vector<std::string>& overrides);
+
+/// @nonrt The CPUs this process may run on (its affinity mask), as "0-1" or "0,2,3".
+std::string available_cores_text();
 
 /// Config spelling of a mode.
 const char* mode_name(RunMode m) noexcept;

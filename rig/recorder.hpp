@@ -64,7 +64,7 @@ class Recorder {
   ~Recorder() { stop(); }
 
   /// @rt Queues a record; false (and counted) if the ring is full.
-  bool push(const Record& rec) noexcept {
+  bool try_push(const Record& rec) noexcept {
     if (records_w_.try_push(rec) == shm::ChannelStatus::kOk) return true;
     lost_records_.fetch_add(1, std::memory_order_relaxed);
     return false;

@@ -8,6 +8,7 @@
 
 #include "controller/control_law.hpp"
 #include "daq/adc_model.hpp"
+#include "daq/analog_io.hpp"
 #include "plant_sim/plant_simulator.hpp"
 
 namespace hil::testing {
@@ -63,6 +64,9 @@ inline std::vector<Sample> run_closed_loop(plant::PlantSimulator& plant, control
   const auto valve = default_valve_channel(noise_lsb);
   daq::AdcModel valve_adc(valve, seed * 31 + 17);
   daq::ChannelScale valve_dac(valve);
+  std::array<bool, control::kSensorChannels> noisy{};
+  noisy.fill(noise_lsb > 0.0);
+  control::SensorGuard guard(control::SensorGuardSettings{}, noisy);
   std::vector<Sample> trace;
   trace.reserve(static_cast<std::size_t>(n));
   for (long k = 0; k < n; ++k) {
@@ -70,14 +74,15 @@ inline std::vector<Sample> run_closed_loop(plant::PlantSimulator& plant, control
     const auto& x = plant.state();
     const std::array<double, 5> truth = {x[0], x[1], x[2], x[3], plant.load_force_n()};
     std::array<double, 5> meas{};
-    bool ok = true;
+    control::SensorSample sample;
     for (std::size_t i = 0; i < 5; ++i) {
       const auto s = adc[i].sample(daq::dac_output(dac[i], truth[i]), true, t);
       meas[i] = s.value;
-      ok = ok && s.flags == 0;
+      sample.channel[i] = {s.code, (s.flags & daq::kSaturated) != 0,
+                           (s.flags & daq::kNotANumber) != 0, (s.flags & daq::kDropped) != 0};
     }
     const control::Measurement m{meas[0], meas[1], meas[2], meas[3], meas[4]};
-    const auto out = law.update(t, m, ok);
+    const auto out = law.update(t, m, guard.assess(sample));
     trace.push_back({t, x[0], out.reference[0], out.u_ma, out.theta, out.phase});
     const double u_plant = valve_adc.sample(daq::dac_output(valve_dac, out.u_ma), true, t).value;
     plant.step(u_plant);

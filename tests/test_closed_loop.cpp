@@ -203,9 +203,9 @@ TEST(Identification, StaleAndMissedSamplesAreBridged) {
     const auto& x = p.state();
     const Measurement m{x[0], x[1], x[2], x[3], p.load_force_n()};
     if (k % 37 != 0) {  // every 37th sample is missed
-      id.update(m, u_prev, k - last_fed);
+      id.update(m, u_prev, true, k - last_fed);
       last_fed = k;
-      if (k % 53 == 0) id.update(m, u_prev, 0);  // and some are read twice
+      if (k % 53 == 0) id.update(m, u_prev, true, 0);  // and some are read twice
     }
     u_prev = u.evaluate(static_cast<double>(k) * kDt)[0];
     p.step(u_prev);

@@ -158,15 +158,15 @@ TEST(ControlLaw, NonFiniteInputGivesSafeOutputAndFreezesTheEstimator) {
   s.reference.tones[0] = {0.05, 0.5, 0.0};
   auto law = *ControlLaw::create(s);
   Measurement m{0.0, 0.0, 0.0, 0.0, 1000.0};
-  for (int k = 0; k < 10; ++k) EXPECT_NE(law.update(k * 1e-3, m, true).phase, Phase::kSafe);
+  for (int k = 0; k < 10; ++k) EXPECT_NE(law.update(k * 1e-3, m, SensorVerdict::healthy()).phase, Phase::kSafe);
   m.load_pressure_pa = NAN;
-  const auto out = law.update(0.011, m, true);
+  const auto out = law.update(0.011, m, SensorVerdict::healthy());
   EXPECT_EQ(out.phase, Phase::kSafe);
   EXPECT_EQ(out.u_ma, 0.0);
   EXPECT_TRUE(law.identifier().frozen());
   m.load_pressure_pa = 0.0;
-  EXPECT_EQ(law.update(0.012, m, false).phase, Phase::kSafe);  // a flagged sensor
-  EXPECT_NE(law.update(0.013, m, true).phase, Phase::kSafe);
+  EXPECT_EQ(law.update(0.012, m, {SensorFault::kSaturated, false, false}).phase, Phase::kSafe);  // a flagged sensor
+  EXPECT_NE(law.update(0.013, m, SensorVerdict::healthy()).phase, Phase::kSafe);
 }
 
 TEST(ControlLaw, RejectsBadSettings) {

@@ -1,0 +1,86 @@
+#pragma once
+// The controller's judgement of one sample of its sensors: is it fit to control with, and fit
+// to identify from? A pure class (no I/O), so that every transition is unit-tested; the loop
+// turns its verdict into the safe state and events.
+#include <array>
+#include <cstdint>
+
+#include "core/expected.hpp"
+
+namespace hil::control {
+
+inline constexpr int kSensorChannels = 5;  ///< position, velocity, load pressure, spool, force
+
+/// One sensor channel as the ADC delivered it.
+struct ChannelReading {
+  std::uint32_t code = 0;     ///< raw ADC code
+  bool saturated = false;     ///< an end code (out of range)
+  bool not_a_number = false;  ///< the conversion gave NaN
+  bool dropped = false;       ///< the update was dropped: the card holds the old value
+};
+
+/// What the read of one period returned.
+enum class ReadStatus : std::uint8_t { kOk, kNoData, kError };
+
+/// One period's sample of every sensor channel.
+struct SensorSample {
+  ReadStatus status = ReadStatus::kOk;
+  bool plant_lost = false;  ///< the plant's liveness says it is gone or stalled
+  std::array<ChannelReading, kSensorChannels> channel{};
+};
+
+/// Why a sample is not fit for use, in order of precedence.
+enum class SensorFault : std::uint8_t {
+  kNone,
+  kNoData,      ///< nothing read yet
+  kWireError,   ///< the backend failed
+  kPlantLost,   ///< the plant is gone or stalled
+  kNotANumber,  ///< a channel converted to NaN
+  kSaturated,   ///< a channel at an end code
+  kFrozen,      ///< a noisy channel repeats one code for too long (dead sensor or ADC)
+  kDropped,     ///< too many dropped updates in a row
+};
+
+/// @rt The event text of a fault (static storage).
+const char* sensor_fault_text(SensorFault f) noexcept;
+
+/// The verdict on one sample.
+struct SensorVerdict {
+  SensorFault fault = SensorFault::kNone;
+  bool control_ok = true;   ///< the control law may use the sample
+  bool identify_ok = true;  ///< the identifier may learn from it
+  /// A healthy sample.
+  static constexpr SensorVerdict healthy() noexcept { return {}; }
+};
+
+/// Settings of the guard.
+struct SensorGuardSettings {
+  int frozen_samples = 200;  ///< identical codes in a row on a noisy channel that mean frozen
+  int max_dropped_run = 3;   ///< dropped updates in a row tolerated before the estimator freezes
+
+  /// @nonrt Rejects bad settings, naming the config key.
+  [[nodiscard]] Expected<void> validate() const;
+};
+
+/// Watches the sensor samples of one controller. @rt for assess().
+class SensorGuard {
+ public:
+  /// noisy: which channels carry ADC noise; only those can be judged frozen (a noiseless
+  /// channel may legitimately hold one code).
+  SensorGuard(const SensorGuardSettings& s, const std::array<bool, kSensorChannels>& noisy) noexcept
+      : s_(s), noisy_(noisy) {}
+
+  /// @rt Judges one period's sample.
+  SensorVerdict assess(const SensorSample& sample) noexcept;
+  /// @rt Forget the code history (after a re-attach: a new plant is a new signal).
+  void reset() noexcept;
+
+ private:
+  SensorGuardSettings s_;
+  std::array<bool, kSensorChannels> noisy_;
+  std::array<std::uint32_t, kSensorChannels> last_code_{};
+  std::array<int, kSensorChannels> same_run_{};
+  int dropped_run_ = 0;
+};
+
+}  // namespace hil::control

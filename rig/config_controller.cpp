@@ -1,0 +1,149 @@
+// [controller] and its signals (rig/config_sections.hpp).
+#include "rig/config_sections.hpp"
+
+namespace hil::rig {
+namespace {
+
+using control::SignalKind;
+
+void read_tones(Section& s, control::Signal& g) {
+  auto* arr = s.array("tones", "an array of tones");
+  if (arr == nullptr || arr->empty() || arr->size() > control::Signal::kMaxTones) {
+    s.error("tones", "expected 1 to 4 tones [amplitude, frequency_hz, phase_rad]");
+  }
+  g.tone_count = 0;
+  for (auto& e : *arr) {
+    auto* tone = e.as_array();
+    if (tone == nullptr || tone->size() < 2 || tone->size() > 3) {
+      s.error("tones", "each tone is [amplitude, frequency_hz] or [amplitude, frequency_hz, phase_rad]");
+    }
+    std::array<double, 3> v{0, 0, 0};
+    for (std::size_t i = 0; i < tone->size(); ++i) {
+      auto d = (*tone)[i].value<double>();
+      if (!d) s.error("tones", "tone entries must be numbers");
+      v[i] = *d;
+    }
+    g.tones[g.tone_count++] = {v[0], v[1], v[2]};
+  }
+}
+
+void read_identification(Section i, control::IdentifierSettings& id) {
+  i.get_choice("method", id.method,
+               {{"svf", control::DerivativeMethod::kStateVariableFilter},
+                {"backward_difference", control::DerivativeMethod::kBackwardDifference}});
+  i.get("forgetting", id.rls.forgetting);
+  i.get("initial_covariance", id.rls.initial_covariance);
+  i.get("max_trace", id.rls.max_trace);
+  i.get("svf_lambda_rad_s", id.svf_lambda_rad_s);
+  i.get("monitor_every", id.monitor_every);
+  i.get("trusted_condition", id.trusted_condition);
+  i.get("trusted_min_samples", id.trusted_min_samples);
+  i.get("resume_after_s", id.resume_after_s);
+  i.finish();
+}
+
+void read_theta(Section t, Theta& theta) {
+  for (int i = 0; i < kThetaCount; ++i) t.require(kThetaNames[i], theta[i]);
+  t.finish();
+}
+
+}  // namespace
+
+void read_signal(Section s, control::Signal& g) {
+  // "sine" is a multi-sine of one tone, spelled with its own keys.
+  enum class Kind { kConstant, kSine, kMultiSine, kTrapezoid, kStep, kChirp };
+  Kind kind = g.kind == SignalKind::kMultiSine         ? Kind::kMultiSine
+              : g.kind == SignalKind::kSmoothTrapezoid ? Kind::kTrapezoid
+              : g.kind == SignalKind::kRateLimitedStep ? Kind::kStep
+              : g.kind == SignalKind::kChirp           ? Kind::kChirp
+                                                       : Kind::kConstant;
+  s.get_choice("kind", kind,
+               {{"constant", Kind::kConstant}, {"sine", Kind::kSine}, {"multisine", Kind::kMultiSine},
+                {"trapezoid", Kind::kTrapezoid}, {"step", Kind::kStep}, {"chirp", Kind::kChirp}});
+  s.get("offset", g.offset);
+  switch (kind) {
+    case Kind::kConstant: g.kind = SignalKind::kConstant; break;
+    case Kind::kSine:
+      g.kind = SignalKind::kMultiSine;
+      g.tone_count = 1;
+      s.get("amplitude", g.tones[0].amplitude);
+      s.get("frequency_hz", g.tones[0].frequency_hz);
+      s.get("phase_rad", g.tones[0].phase_rad);
+      break;
+    case Kind::kMultiSine:
+      g.kind = SignalKind::kMultiSine;
+      read_tones(s, g);
+      break;
+    case Kind::kTrapezoid:
+      g.kind = SignalKind::kSmoothTrapezoid;
+      s.get("amplitude", g.amplitude);
+      s.get("ramp_s", g.ramp_s);
+      s.get("hold_s", g.hold_s);
+      s.get("period_s", g.period_s);
+      break;
+    case Kind::kStep:
+      g.kind = SignalKind::kRateLimitedStep;
+      s.get("amplitude", g.amplitude);
+      s.get("start_s", g.start_s);
+      s.get("max_rate", g.max_rate);
+      break;
+    case Kind::kChirp:
+      g.kind = SignalKind::kChirp;
+      s.get("amplitude", g.amplitude);
+      s.get("f0_hz", g.f0_hz);
+      s.get("f1_hz", g.f1_hz);
+      s.get("duration_s", g.duration_s);
+      break;
+  }
+  s.finish();
+}
+
+void read_controller(Section c, control::ControlSettings& s) {
+  c.get_choice("mode", s.mode,
+               {{"identify", control::ControlMode::kIdentify}, {"pid", control::ControlMode::kPid},
+                {"backstepping", control::ControlMode::kBackstepping},
+                {"adaptive", control::ControlMode::kAdaptive}});
+  c.get("u_limit_ma", s.u_limit_ma);
+  c.get("load_rate_lambda_rad_s", s.load_rate_lambda_rad_s);
+  if (!c.has("theta_initial")) {
+    c.error("theta_initial", "missing (required): the starting estimate theta21..theta42");
+  }
+  read_theta(c.sub("theta_initial"), s.identification.theta_initial);
+  {
+    Section v = c.sub("valve");
+    v.get("supply_pressure_pa", s.identification.valve.supply_pressure_pa);
+    v.get("tanh_gain", s.identification.valve.tanh_gain);
+    v.finish();
+  }
+  {
+    Section p = c.sub("pid");
+    p.get("kp", s.pid.kp);
+    p.get("ki", s.pid.ki);
+    p.get("kd", s.pid.kd);
+    p.get("derivative_filter_s", s.pid.derivative_filter_s);
+    p.finish();
+  }
+  {
+    Section b = c.sub("backstepping");
+    b.get("k", s.gains);
+    b.get("identify_online", s.identify_in_backstepping);
+    b.finish();
+  }
+  {
+    Section g = c.sub("guard");
+    g.get("frozen_samples", s.guard.frozen_samples);
+    g.get("max_dropped_run", s.guard.max_dropped_run);
+    g.finish();
+  }
+  read_identification(c.sub("identification"), s.identification);
+  read_signal(c.sub("reference"), s.reference);
+  read_signal(c.sub("excitation"), s.excitation);
+  {
+    Section a = c.sub("adaptive");
+    read_signal(a.sub("probe"), s.probe);
+    a.finish();
+  }
+  c.finish();
+}
+
+}  // namespace hil::rig

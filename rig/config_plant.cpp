@@ -1,0 +1,95 @@
+// [plant] and [load] (rig/config_sections.hpp).
+#include "rig/config_sections.hpp"
+
+namespace hil::rig {
+namespace {
+
+void read_params(Section& p, plant::CylinderParams& c) {
+  p.get("spring_stiffness_n_per_m", c.spring_stiffness_n_per_m);
+  p.get("damping_n_s_per_m", c.damping_n_s_per_m);
+  p.get("piston_diameter_m", c.piston_diameter_m);
+  p.get("rod_diameter_m", c.rod_diameter_m);
+  p.get("load_mass_kg", c.load_mass_kg);
+  p.get("bulk_modulus_pa", c.bulk_modulus_pa);
+  p.get("discharge_coefficient", c.discharge_coefficient);
+  p.get("spool_diameter_m", c.spool_diameter_m);
+  p.get("supply_pressure_pa", c.supply_pressure_pa);
+  p.get("tanh_gain", c.tanh_gain);
+  p.get("oil_density_kg_m3", c.oil_density_kg_m3);
+  p.get("valve_time_constant_s", c.valve_time_constant_s);
+  p.get("valve_gain_m_per_ma", c.valve_gain_m_per_ma);
+  p.get("leak_gap_width_m", c.leak_gap_width_m);
+  p.get("leak_gap_height_m", c.leak_gap_height_m);
+  p.get("oil_viscosity_pa_s", c.oil_viscosity_pa_s);
+  p.get("leak_length_m", c.leak_length_m);
+  p.get("total_volume_m3", c.total_volume_m3);
+}
+
+void read_limits(Section l, plant::PhysicalLimits& lim) {
+  l.get("end_stops", lim.end_stops);
+  l.get("stroke_m", lim.stroke_m);
+  l.get("stop_stiffness_n_per_m", lim.stop_stiffness_n_per_m);
+  l.get("stop_damping_n_s_per_m", lim.stop_damping_n_s_per_m);
+  l.get("pressure_limit", lim.pressure_limit);
+  l.get("sign_gain_per_m", lim.sign_gain_per_m);
+  l.finish();
+}
+
+void read_changes(Section& p, std::vector<plant::ParameterChange>& changes) {
+  auto* arr = p.array_of_tables("changes");
+  if (arr == nullptr) return;
+  for (auto& e : *arr) {
+    auto* t = e.as_table();
+    if (t == nullptr) p.error("changes", "expected [[plant.changes]] tables");
+    Section ch(*t, p.key_path("changes"), p.file());
+    plant::ParameterChange change;
+    ch.require("time_s", change.time_s);
+    ch.require("parameter", change.parameter);
+    ch.require("factor", change.factor);
+    ch.finish();
+    changes.push_back(change);
+  }
+}
+
+}  // namespace
+
+void read_plant(Section p, PlantSettings& plant) {
+  read_params(p, plant.params);
+  // Table 1 lists gravity; F_L is given directly (Table 1: 1000 N), so it is read and unused.
+  double gravity_m_s2 = 9.81;
+  p.get("gravity_m_s2", gravity_m_s2);
+  p.get("substeps", plant.substeps);
+  p.get("period_s", plant.period_s);
+  p.get("initial_position_m", plant.initial_position_m);
+  read_limits(p.sub("limits"), plant.limits);
+  read_changes(p, plant.changes);
+  p.finish();
+}
+
+void read_load(Section l, plant::LoadProfile& load) {
+  l.get("base_n", load.base_n);
+  l.get("amplitude_n", load.amplitude_n);
+  l.get("frequency_hz", load.frequency_hz);
+  l.get("step_n", load.step_n);
+  l.get("step_time_s", load.step_time_s);
+  l.finish();
+}
+
+Expected<void> PlantSettings::validate() const {
+  Checks c("plant");
+  c.nested(params.validate()).nested(limits.validate()).nested(load.validate());
+  c.range("substeps", substeps, 1, 1000).range("period_s", period_s, 1e-5, 1.0);
+  if (initial_position_m) c.range("initial_position_m", *initial_position_m, -10.0, 10.0);
+  c.that(changes.size() <= plant::PlantSimulator::kMaxChanges, "changes",
+         "at most " + std::to_string(plant::PlantSimulator::kMaxChanges) + " changes");
+  for (const auto& ch : changes) {
+    c.at_least("changes.time_s", ch.time_s, 0.0).range_open_low("changes.factor", ch.factor, 0.0, 1e6);
+    plant::CylinderParams probe;  // the change applied to Table 1 must give a valid plant
+    if (auto ok = probe.scale(ch.parameter, ch.factor); !ok) {
+      c.that(false, "changes.parameter", ok.error().message);
+    }
+  }
+  return c.result();
+}
+
+}  // namespace hil::rig

@@ -1,0 +1,18 @@
+#pragma once
+// The readers of the experiment file's sections, one per settings struct (internal to the
+// loader). Each fills its settings from a Section, with the struct's initializers as defaults,
+// and checks the keys' types; ranges are the settings' own validate().
+#include "rig/config.hpp"
+#include "rig/toml_reader.hpp"
+
+namespace hil::rig {
+
+void read_experiment(Section e, ExperimentConfig& cfg);
+void read_rig(Section r, RigSettings& rig);
+void read_wire(Section w, WireSettings& wire);
+void read_plant(Section p, PlantSettings& plant);
+void read_load(Section l, plant::LoadProfile& load);
+void read_controller(Section c, control::ControlSettings& s);
+void read_signal(Section s, control::Signal& g);
+
+}  // namespace hil::rig

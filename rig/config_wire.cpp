@@ -1,0 +1,56 @@
+// [wire]: the backend and the analog channels (rig/config_sections.hpp).
+#include "rig/config_sections.hpp"
+
+namespace hil::rig {
+namespace {
+
+void read_faults(Section f, daq::ChannelFaults& x) {
+  f.get("drop_probability", x.drop_probability);
+  f.get("spike_probability", x.spike_probability);
+  f.get("spike_lsb", x.spike_lsb);
+  f.get("offset", x.offset);
+  f.get("drift_per_s", x.drift_per_s);
+  f.get("freeze_from_s", x.freeze_from_s);
+  f.get("nan_from_s", x.nan_from_s);
+  f.get("saturate_from_s", x.saturate_from_s);
+  f.get("until_s", x.until_s);
+  f.finish();
+}
+
+void read_channel(Section s, daq::ChannelConfig& c) {
+  s.get("eng_min", c.eng_min);
+  s.get("eng_max", c.eng_max);
+  s.get_choice("range", c.range,
+               {{"pm10v", daq::SignalRange::kBipolar10V},
+                {"0-10v", daq::SignalRange::kUnipolar10V},
+                {"4-20ma", daq::SignalRange::kCurrent4to20mA}});
+  s.get("noise_lsb", c.noise_lsb);
+  s.get("delay_samples", c.delay_samples);
+  s.get("subdevice", c.subdevice);
+  s.get("channel", c.channel);
+  s.get("range_index", c.range_index);
+  s.get("aref", c.aref);
+  if (s.has("faults")) read_faults(s.sub("faults"), c.faults);
+  s.finish();
+}
+
+}  // namespace
+
+void read_wire(Section w, WireSettings& wire) {
+  w.get_choice("kind", wire.kind, {{"virtual", WireKind::kVirtual}, {"comedi", WireKind::kComedi}});
+  w.get("device", wire.device);
+  w.get("controller_device", wire.controller_device);
+  // The wire-wide noise is every channel's default; a channel's own noise_lsb wins.
+  w.get("noise_lsb", wire.noise_lsb);
+  for (auto& c : wire.sensors) c.noise_lsb = wire.noise_lsb;
+  for (auto& c : wire.command) c.noise_lsb = wire.noise_lsb;
+  Section sensors = w.sub("sensors");
+  for (auto& c : wire.sensors) read_channel(sensors.sub(c.name), c);
+  sensors.finish();
+  Section command = w.sub("command");
+  for (auto& c : wire.command) read_channel(command.sub(c.name), c);
+  command.finish();
+  w.finish();
+}
+
+}  // namespace hil::rig

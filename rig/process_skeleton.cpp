@@ -1,0 +1,44 @@
+#include "rig/process_skeleton.hpp"
+
+#include <exception>
+
+namespace hil::rig {
+
+int process_main(int argc, char** argv, const ProcessRole& role) {
+  try {
+    ProcessOptions opts;
+    const int rc = parse_command_line(argc, argv, role.exe, role.description, opts);
+    if (rc >= 0) return rc;
+    auto ctx = start_process(opts, role.role);
+    if (!ctx) {
+      std::fprintf(stderr, "%s: %s\n", role.exe, ctx.error().message.c_str());
+      return 2;
+    }
+    install_stop_handlers();
+    return role.run(*ctx);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "%s: fatal: %s\n", role.exe, e.what());
+    return 1;
+  }
+}
+
+int fail_startup(const ProcessContext& ctx, const Error& e) {
+  ctx.log->error("{}", e.message);
+  return 2;
+}
+
+int write_summary(const ProcessContext& ctx, const char* role, int rc, const SideLoop& loop,
+                  const RtReport& rt, const daq::WireCounters& wire,
+                  const std::vector<daq::ChannelConfig>& inputs, const TelemetryCounts& telemetry) {
+  Json j;
+  j.begin_object();
+  json_head(j, role, ctx.cfg, rc);
+  loop.summarize(j);
+  json_process_sections(j, loop.stats(), rt, wire, inputs, loop.safe_events(), telemetry);
+  j.end_object();
+  const std::string path = ctx.out_dir + "/" + role + "_summary.json";
+  if (auto ok = write_file(path, j.str() + "\n"); !ok) return fail_startup(ctx, ok.error());
+  return rc;
+}
+
+}  // namespace hil::rig

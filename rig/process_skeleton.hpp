@@ -1,0 +1,80 @@
+#pragma once
+// The one start-up and shut-down sequence of both executables: parse the command line, load
+// the configuration, open the side's I/O, open the recorder, enter real time, run the loop,
+// stop the recorder, write <role>_summary.json. Each failure is logged and maps to exit 2.
+// A process supplies only its loop (a SideLoop) and how to build it.
+#include <cstdio>
+#include <functional>
+#include <memory>
+#include <vector>
+
+#include "daq/analog_io.hpp"
+#include "rig/json.hpp"
+#include "rig/process.hpp"
+#include "rig/realtime.hpp"
+#include "rig/recorder.hpp"
+
+namespace hil::rig {
+
+/// What a process's loop offers the skeleton.
+class SideLoop {
+ public:
+  virtual ~SideLoop() = default;
+  /// The loop, until the run ends or a stop is requested; returns the exit code.
+  virtual int run() = 0;
+  /// @nonrt The process's own summary sections (after the common head).
+  virtual void summarize(Json& j) const = 0;
+  [[nodiscard]] virtual const TimingStats& stats() const = 0;
+  [[nodiscard]] virtual std::uint64_t safe_events() const = 0;
+};
+
+/// One executable: its name, help text and body.
+struct ProcessRole {
+  const char* exe;          ///< "plant_sim"
+  const char* role;         ///< "plant": names the log, the summary, the resolved config
+  const char* description;  ///< --help text
+  int (*run)(ProcessContext& ctx);
+};
+
+/// @nonrt main() of both executables: command line, configuration, stop handlers, then the
+/// role's body; the only top-level try.
+int process_main(int argc, char** argv, const ProcessRole& role);
+
+/// How a side records its telemetry.
+template <typename Record>
+struct TelemetrySpec {
+  const char* csv_name;  ///< "plant.csv"
+  const char* header;
+  void (*format)(std::FILE*, const Record&);
+};
+
+/// @nonrt Logs an error and returns exit code 2.
+int fail_startup(const ProcessContext& ctx, const Error& e);
+
+/// @nonrt Writes <role>_summary.json: the head, the loop's sections, then the sections every
+/// process writes. Returns rc, or 2 if the file cannot be written.
+int write_summary(const ProcessContext& ctx, const char* role, int rc, const SideLoop& loop,
+                  const RtReport& rt, const daq::WireCounters& wire,
+                  const std::vector<daq::ChannelConfig>& inputs, const TelemetryCounts& telemetry);
+
+/// @nonrt The common sequence around one side's loop. make_loop(io, recorder) builds the loop
+/// once the I/O and the recorder are open (and before real time is entered).
+template <typename Record>
+int run_side(ProcessContext& ctx, shm::Side side, int core, const TelemetrySpec<Record>& t,
+             const std::function<std::unique_ptr<SideLoop>(SideIo&, Recorder<Record>&)>& make_loop) {
+  const bool plant = side == shm::Side::kPlant;
+  auto io = open_side_io(ctx.cfg, side);
+  if (!io) return fail_startup(ctx, io.error());
+  auto rec = Recorder<Record>::open(ctx.out_dir + "/" + t.csv_name, t.header, t.format, ctx.log);
+  if (!rec) return fail_startup(ctx, rec.error());
+  auto loop = make_loop(*io, **rec);
+  auto rt = enter_realtime(ctx, core);
+  if (!rt) return fail_startup(ctx, rt.error());
+  const int rc = loop->run();
+  (*rec)->stop();
+  return write_summary(ctx, plant ? "plant" : "controller", rc, *loop, rt->report(),
+                       io->io->counters(), plant ? ctx.cfg.wire.command : ctx.cfg.wire.sensors,
+                       {(*rec)->written_records(), (*rec)->lost_records(), (*rec)->lost_events()});
+}
+
+}  // namespace hil::rig
