@@ -22,7 +22,13 @@ Expected<void> ControlSettings::validate() const {
   c.above("period", dt_s, 0.0)
       .range_open_low("u_limit_ma", u_limit_ma, 0.0, 1e3)
       .range_open_low("load_rate_lambda_rad_s", load_rate_lambda_rad_s, 0.0, 1e5);
-  for (double k : gains) c.above("backstepping.k", k, 0.0);
+  for (std::size_t i = 0; i < gains.size(); ++i) {
+    // Appended piece by piece: GCC 12 warns falsely (-Wrestrict) on "literal" + std::string.
+    std::string what = "k";
+    what += std::to_string(i + 1);
+    what += " must be > 0";
+    c.that(std::isfinite(gains[i]) && gains[i] > 0.0, "backstepping.k", what);
+  }
   return c.nested(pid.validate())
       .nested(identification.validate())
       .nested(reference.validate("controller.reference"))

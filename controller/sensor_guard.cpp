@@ -28,7 +28,7 @@ Expected<void> SensorGuardSettings::validate() const {
 void SensorGuard::reset() noexcept {
   last_code_ = {};
   same_run_ = {};
-  dropped_run_ = 0;
+  dropped_run_ = {};
 }
 
 SensorVerdict SensorGuard::assess(const SensorSample& in) noexcept {
@@ -41,19 +41,19 @@ SensorVerdict SensorGuard::assess(const SensorSample& in) noexcept {
     const ChannelReading& c = in.channel[i];
     nan = nan || c.not_a_number;
     saturated = saturated || c.saturated;
-    dropped = dropped || c.dropped;
+    dropped_run_[i] = c.dropped ? dropped_run_[i] + 1 : 0;
+    dropped = dropped || dropped_run_[i] > s_.max_dropped_run;
     if (!noisy_[i]) continue;
     same_run_[i] = c.code == last_code_[i] ? same_run_[i] + 1 : 0;
     last_code_[i] = c.code;
     frozen = frozen || same_run_[i] > s_.frozen_samples;
   }
-  dropped_run_ = dropped ? dropped_run_ + 1 : 0;
   if (in.plant_lost) return unfit(SensorFault::kPlantLost);
   if (nan) return unfit(SensorFault::kNotANumber);
   if (saturated) return unfit(SensorFault::kSaturated);
   if (frozen) return unfit(SensorFault::kFrozen);
   // A few held samples are still fit to control with; an estimator fed a staircase is not.
-  if (dropped_run_ > s_.max_dropped_run) return {SensorFault::kDropped, true, false};
+  if (dropped) return {SensorFault::kDropped, true, false};
   return SensorVerdict::healthy();
 }
 

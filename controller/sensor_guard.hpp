@@ -56,7 +56,7 @@ struct SensorVerdict {
 /// Settings of the guard.
 struct SensorGuardSettings {
   int frozen_samples = 200;  ///< identical codes in a row on a noisy channel that mean frozen
-  int max_dropped_run = 3;   ///< dropped updates in a row tolerated before the estimator freezes
+  int max_dropped_run = 3;   ///< dropped updates in a row on one channel before the estimator freezes
 
   /// @nonrt Rejects bad settings, naming the config key.
   [[nodiscard]] Expected<void> validate() const;
@@ -80,7 +80,7 @@ class SensorGuard {
   std::array<bool, kSensorChannels> noisy_;
   std::array<std::uint32_t, kSensorChannels> last_code_{};
   std::array<int, kSensorChannels> same_run_{};
-  int dropped_run_ = 0;
+  std::array<int, kSensorChannels> dropped_run_{};
 };
 
 }  // namespace hil::control

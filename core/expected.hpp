@@ -55,12 +55,12 @@ class [[nodiscard]] Expected<void> {
 };
 
 /// Shorthand for returning an error: `return fail("key 'x': must be > 0");`
-inline Error fail(std::string message) { return Error{std::move(message)}; }
+inline Error fail(std::string message) { return Error{std::move(message), false, {}}; }
 /// An error about one configuration key: "key 'plant.load_mass_kg': must be > 0".
 inline Error fail_key(const std::string& key, const std::string& what) {
   return Error{"key '" + key + "': " + what, false, key};
 }
 /// Shorthand for an error that may clear up by itself.
-inline Error fail_transient(std::string message) { return Error{std::move(message), true}; }
+inline Error fail_transient(std::string message) { return Error{std::move(message), true, {}}; }
 
 }  // namespace hil

@@ -151,19 +151,14 @@ class PlantLoop final : public rig::SideLoop {
     if (cfg_.mode == rig::RunMode::kRealtime) write_sensors();
   }
 
+  // Each period k is due at epoch + k h. After a stall the missed periods run back to back, so
+  // plant time keeps up with real time; each records its own lateness.
   int run_realtime(std::int64_t epoch) {
-    rig::PeriodicTimer timer(epoch, period_ns_);
-    std::uint64_t k = 0;
-    while (k < total_ && !rig::stop_requested()) {
-      const std::int64_t deadline = timer.wait(stats_);
-      const std::int64_t wake = monotonic_ns();
-      // Periods skipped by the timer are still integrated, so plant time tracks real time.
-      const auto due = static_cast<std::uint64_t>((deadline - epoch) / period_ns_) + 1;
-      while (k < due && k < total_) {
-        cycle(k, deadline, wake);
-        ++k;
-      }
-      cycles_ = k;
+    for (std::uint64_t k = 0; k < total_ && !rig::stop_requested(); ++k) {
+      const std::int64_t deadline = epoch + static_cast<std::int64_t>(k) * period_ns_;
+      rig::sleep_until(deadline);
+      cycle(k, deadline, monotonic_ns());
+      cycles_ = k + 1;
     }
     return 0;
   }

@@ -95,16 +95,16 @@ std::vector<daq::ChannelConfig> default_command_channels() {
 }
 
 std::string available_cores_text() {
-  std::string text;
+  std::ostringstream text;
   const auto cores = allowed_cores();
   for (std::size_t i = 0; i < cores.size(); ++i) {
-    std::size_t j = i;
+    std::size_t j = i;  // the end of a run of consecutive cores
     while (j + 1 < cores.size() && cores[j + 1] == cores[j] + 1) ++j;
-    text += (text.empty() ? "" : ",") + std::to_string(cores[i]);
-    if (j > i) text += "-" + std::to_string(cores[j]);
+    text << (i == 0 ? "" : ",") << cores[i];
+    if (j > i) text << "-" << cores[j];
     i = j;
   }
-  return text;
+  return text.str();
 }
 
 const char* mode_name(RunMode m) noexcept { return m == RunMode::kLockstep ? "lockstep" : "realtime"; }

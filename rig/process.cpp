@@ -188,7 +188,10 @@ void json_timing(Json& j, const char* key, const TimingStats& t) {
   j.value("exec_mean_us", t.exec_mean_us()).value("exec_max_us", t.exec_max_us());
   j.value("overruns", static_cast<unsigned long long>(t.overruns()))
       .value("skipped", static_cast<unsigned long long>(t.skipped()))
-      .value("cycles", static_cast<unsigned long long>(t.cycles()));
+      .value("cycles", static_cast<unsigned long long>(t.cycles()))
+      .value("stalls", static_cast<unsigned long long>(t.stalls()))
+      .value("late_over_100us", static_cast<unsigned long long>(t.late_over_100us()))
+      .value("late_over_1ms", static_cast<unsigned long long>(t.late_over_1ms()));
   j.begin_array("histogram_us");  // [bin_us, count] for non-empty bins
   const auto& h = t.histogram();
   for (std::size_t i = 0; i < h.size(); ++i) {

@@ -112,6 +112,12 @@ void TimingStats::record(std::int64_t latency_ns, std::int64_t exec_ns,
   max_exec_ns_ = std::max(max_exec_ns_, exec_ns);
   sum_exec_ns_ += static_cast<double>(exec_ns);
   if (lat + exec_ns > period_ns) ++overruns_;
+  if (lat > 100'000) ++late_100us_;
+  if (lat > 1'000'000) ++late_1ms_;
+  const bool stalled = lat > period_ns || skip_pending_;
+  if (stalled && !in_stall_) ++stalls_;
+  in_stall_ = stalled;
+  skip_pending_ = false;
 }
 
 double TimingStats::latency_percentile_us(double p) const noexcept {

@@ -58,8 +58,11 @@ class TimingStats {
   static constexpr std::size_t kBins = 5000;  ///< 0..4999 us, the last bin holds everything above
   /// @rt One cycle: latency = wake-up - deadline; exec = loop body time; both ns.
   void record(std::int64_t latency_ns, std::int64_t exec_ns, std::int64_t period_ns) noexcept;
-  /// @rt Periods skipped because the loop fell behind.
-  void add_skipped(std::uint64_t n) noexcept { skipped_ += n; }
+  /// @rt Periods skipped because the loop fell behind (the next record() is then a stall).
+  void add_skipped(std::uint64_t n) noexcept {
+    skipped_ += n;
+    skip_pending_ = true;
+  }
   /// Percentile (0..1) of the wake-up latency, us (bin upper edge).
   [[nodiscard]] double latency_percentile_us(double p) const noexcept;
   [[nodiscard]] double latency_max_us() const noexcept { return max_latency_ns_ / 1e3; }
@@ -70,11 +73,19 @@ class TimingStats {
   [[nodiscard]] std::uint64_t cycles() const noexcept { return cycles_; }
   [[nodiscard]] std::uint64_t overruns() const noexcept { return overruns_; }
   [[nodiscard]] std::uint64_t skipped() const noexcept { return skipped_; }
+  /// Stalls: runs of consecutive cycles that woke later than one period after their deadline
+  /// (or after skipped periods); one VM or scheduler stall counts once.
+  [[nodiscard]] std::uint64_t stalls() const noexcept { return stalls_; }
+  /// Wake-ups later than 100 us and than 1 ms.
+  [[nodiscard]] std::uint64_t late_over_100us() const noexcept { return late_100us_; }
+  [[nodiscard]] std::uint64_t late_over_1ms() const noexcept { return late_1ms_; }
   [[nodiscard]] const std::array<std::uint64_t, kBins>& histogram() const noexcept { return hist_; }
 
  private:
   std::array<std::uint64_t, kBins> hist_{};
   std::uint64_t cycles_ = 0, overruns_ = 0, skipped_ = 0;
+  std::uint64_t stalls_ = 0, late_100us_ = 0, late_1ms_ = 0;
+  bool in_stall_ = false, skip_pending_ = false;
   std::int64_t max_latency_ns_ = 0, max_exec_ns_ = 0;
   double sum_exec_ns_ = 0.0;
 };

@@ -1,6 +1,7 @@
 #!/usr/bin/python3
 """PNG plots of a run folder (after summarize.py): tracking, theta estimates against truth
-(as the paper's Fig. 9-10), valve current, load pressure and the timing histograms.
+(as the paper's Fig. 9-10), valve current, load pressure and the timing histograms. A run cut
+short by a crash is drawn up to the crash (what each side recorded).
 
 usage: plot.py RUN_DIR
 """
@@ -14,16 +15,21 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-THETA = ["theta21", "theta22", "theta23", "theta24", "theta31", "theta32", "theta33",
-         "theta41", "theta42"]
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from summarize import THETA, load_csv  # noqa: E402
 
 
 def main(run):
-    plant = np.atleast_1d(np.genfromtxt(os.path.join(run, "plant.csv"), delimiter=",", names=True))
-    ctrl = np.atleast_1d(np.genfromtxt(os.path.join(run, "controller.csv"), delimiter=",", names=True))
+    plant = load_csv(os.path.join(run, "plant.csv"))
+    ctrl = load_csv(os.path.join(run, "controller.csv"))
     with open(os.path.join(run, "summary.json")) as f:
         s = json.load(f)
+    if plant is None or ctrl is None:
+        print("plot.py: nothing to plot (a side recorded no telemetry)", file=sys.stderr)
+        return 1
     title = f"{s['experiment']} ({s['mode']}, {s['controller_mode']}, seed {s['seed']})"
+    if not s.get("complete", True):
+        title += " - INCOMPLETE"
 
     fig, ax = plt.subplots(2, 1, figsize=(9, 6), sharex=True)
     ax[0].plot(plant["t_s"], plant["x1_m"] * 1e3, label="x1 (plant, true)")
@@ -63,9 +69,10 @@ def main(run):
     ax[0].set_ylabel("valve current [mA]")
     ax[0].legend()
     ax[1].plot(plant["t_s"], plant["x3_pa"] / 1e6)
-    ps = s["validity"]["supply_pressure_pa"] / 1e6
-    ax[1].axhline(ps, color="r", ls=":", label="+-p_s")
-    ax[1].axhline(-ps, color="r", ls=":")
+    if s.get("validity"):
+        ps = s["validity"]["supply_pressure_pa"] / 1e6
+        ax[1].axhline(ps, color="r", ls=":", label="+-p_s")
+        ax[1].axhline(-ps, color="r", ls=":")
     ax[1].set_ylabel("load pressure [MPa]")
     ax[1].set_xlabel("t [s]")
     ax[1].legend()
@@ -75,6 +82,8 @@ def main(run):
 
     fig, ax = plt.subplots(figsize=(9, 4))
     for role in ("plant", "controller"):
+        if not s["timing"].get(role):
+            continue
         h = np.array(s["timing"][role]["histogram_us"]).reshape(-1, 2)
         if h.size:
             ax.step(h[:, 0], h[:, 1], where="post", label=role)

@@ -3,29 +3,99 @@
 
 The tracking error is e = x_d - x1 with x1 the plant's TRUE position (plant.csv), x_d the
 controller's reference (controller.csv), joined sample by sample in lock-step and by the
-CLOCK_MONOTONIC stamps (interpolating the plant) in real time.
+CLOCK_MONOTONIC stamps (interpolating the plant) in real time. Steady-state figures: RMS, the
+99th percentile of |e| and the maximum, from --steady-from on.
 
-usage: summarize.py RUN_DIR [--steady-from S]
+A process that crashed leaves no <role>_summary.json: the summary is then written from what
+exists (its CSV and log) with "complete": false, how each process ended (--plant-exit,
+--controller-exit: an exit code, or 128 + n for signal n as the shell reports it) and the time
+of the crash; the exit status is then 1.
+
+usage: summarize.py RUN_DIR [--steady-from S] [--plant-exit N] [--controller-exit N]
 """
 import argparse
 import json
 import os
 import shutil
+import signal
 import sys
+import tomllib
 
 import numpy as np
 
 THETA = ["theta21", "theta22", "theta23", "theta24", "theta31", "theta32", "theta33",
          "theta41", "theta42"]
+ROLES = ("plant", "controller")
 
 
 def load_csv(path):
-    data = np.genfromtxt(path, delimiter=",", names=True)
+    """The rows of a telemetry file; a last line cut short by a crash is dropped."""
+    if not os.path.exists(path):
+        return None
+    with open(path) as f:
+        lines = f.read().splitlines()
+    if len(lines) < 2:
+        return None
+    width = lines[0].count(",")
+    rows = [l for l in lines[1:] if l.count(",") == width and not l.endswith(",")]
+    if not rows:
+        return None
+    data = np.genfromtxt([lines[0]] + rows, delimiter=",", names=True, invalid_raise=False)
     return np.atleast_1d(data)
 
 
-def tracking(plant, ctrl, mode, steady_from):
-    if ctrl.size == 0 or plant.size == 0:
+def load_json(path):
+    if not os.path.exists(path):
+        return None
+    with open(path) as f:
+        return json.load(f)
+
+
+def ended(code):
+    """How a process ended, from the shell's exit status."""
+    if code is None:
+        return None
+    if code > 128:
+        try:
+            return {"signal": signal.Signals(code - 128).name}
+        except ValueError:
+            return {"exit_code": code}
+    return {"exit_code": code}
+
+
+STALL_WINDOW_S = 0.1  # tracking is also reported outside this long after each stall
+
+
+def stall_times(rows, period_s):
+    """Sample times (s) of a side's stalls: wake-ups later than one period, or periods that
+    the loop skipped (a gap in its sample times)."""
+    if rows is None or rows.size < 2 or "latency_us" not in rows.dtype.names:
+        return np.array([])
+    late = rows["latency_us"] > period_s * 1e6
+    gap = np.concatenate([[False], np.diff(rows["t_s"]) > 1.5 * period_s])
+    return rows["t_s"][late | gap]
+
+
+def outside_stalls(t, stalls):
+    """Mask of the times t not within STALL_WINDOW_S after a stall."""
+    keep = np.ones(t.shape, dtype=bool)
+    for ts in stalls:
+        keep &= ~((t >= ts) & (t < ts + STALL_WINDOW_S))
+    return keep
+
+
+def error_figures(abs_e, prefix):
+    if abs_e.size == 0:
+        return {f"{prefix}rms_error_m": None, f"{prefix}p50_abs_error_m": None,
+                f"{prefix}p99_abs_error_m": None, f"{prefix}max_abs_error_m": None}
+    return {f"{prefix}rms_error_m": float(np.sqrt(np.mean(abs_e ** 2))),
+            f"{prefix}p50_abs_error_m": float(np.percentile(abs_e, 50)),
+            f"{prefix}p99_abs_error_m": float(np.percentile(abs_e, 99)),
+            f"{prefix}max_abs_error_m": float(np.max(abs_e))}
+
+
+def tracking(plant, ctrl, mode, steady_from, period_s):
+    if ctrl is None or plant is None or ctrl.size == 0 or plant.size == 0:
         return None
     if mode == "lockstep":
         n = min(plant.size, ctrl.size)
@@ -40,19 +110,24 @@ def tracking(plant, ctrl, mode, steady_from):
         ok = (ctrl["stamp_ns"] >= plant["stamp_ns"][0]) & (ctrl["stamp_ns"] <= plant["stamp_ns"][-1])
         x1, xd, t = x1[ok], xd[ok], t[ok]
     e = xd - x1
-    steady = e[t >= steady_from]
-    return {
-        "max_abs_error_m": float(np.max(np.abs(e))) if e.size else None,
-        "steady_max_abs_error_m": float(np.max(np.abs(steady))) if steady.size else None,
-        "steady_rms_error_m": float(np.sqrt(np.mean(steady ** 2))) if steady.size else None,
-        "steady_from_s": steady_from,
-        "samples": int(e.size),
-    }
+    steady = t >= steady_from
+    out = {"max_abs_error_m": float(np.max(np.abs(e))) if e.size else None,
+           "steady_from_s": steady_from, "samples": int(e.size)}
+    out.update(error_figures(np.abs(e[steady]), "steady_"))
+    # What the rig does, beside what this machine let it do: outside the stall windows.
+    stalls = np.union1d(stall_times(plant, period_s), stall_times(ctrl, period_s))
+    stalls = stalls[stalls >= steady_from - STALL_WINDOW_S]
+    calm = steady & outside_stalls(t, stalls)
+    out.update(error_figures(np.abs(e[calm]), "steady_stall_free_"))
+    out["stall_window_s"] = STALL_WINDOW_S
+    out["steady_stalls"] = int(stalls.size)
+    out["steady_stall_free_fraction"] = float(calm.sum() / steady.sum()) if steady.sum() else None
+    return out
 
 
 def merge_logs(run):
     lines = []
-    for role in ("plant", "controller"):
+    for role in ROLES:
         path = os.path.join(run, role + ".log")
         if os.path.exists(path):
             with open(path) as f:
@@ -63,55 +138,103 @@ def merge_logs(run):
     return lines
 
 
+def safe_events_from_log(run, role):
+    """Safe-state transitions as the process logged them (all that is left after a crash)."""
+    path = os.path.join(run, role + ".log")
+    if not os.path.exists(path):
+        return []
+    keys = ("safe state", "output 0 mA", "valve centred")
+    with open(path) as f:
+        return [l.rstrip("\n") for l in f if any(k in l for k in keys)]
+
+
+def theta_from(ps, cs, plant, ctrl):
+    true = ps["theta_true"] if ps else (
+        {k: float(plant[k][-1]) for k in THETA} if plant is not None else None)
+    est = cs["theta_estimate"] if cs else (
+        {k: float(ctrl[k][-1]) for k in THETA} if ctrl is not None else None)
+    return true, est
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
     ap.add_argument("run")
     ap.add_argument("--steady-from", type=float, default=4.0)
+    ap.add_argument("--plant-exit", type=int)
+    ap.add_argument("--controller-exit", type=int)
     a = ap.parse_args()
     run = a.run
-    with open(os.path.join(run, "plant_summary.json")) as f:
-        ps = json.load(f)
-    with open(os.path.join(run, "controller_summary.json")) as f:
-        cs = json.load(f)
-    plant = load_csv(os.path.join(run, "plant.csv"))
-    ctrl = load_csv(os.path.join(run, "controller.csv"))
-    ctrl_mode = cs["controller_mode"]
-    shutil.copyfile(os.path.join(run, "config.plant.toml"), os.path.join(run, "config.toml"))
+    side = {r: load_json(os.path.join(run, r + "_summary.json")) for r in ROLES}
+    csv = {r: load_csv(os.path.join(run, r + ".csv")) for r in ROLES}
+    ps, cs = side["plant"], side["controller"]
+    plant, ctrl = csv["plant"], csv["controller"]
+    exits = {"plant": a.plant_exit, "controller": a.controller_exit}
+    for r in ROLES:
+        if exits[r] is None and side[r]:
+            exits[r] = side[r]["exit_code"]
+    complete = all(side[r] is not None for r in ROLES) and all(exits[r] == 0 for r in ROLES)
+    # The resolved configuration either process wrote (each writes it before it starts).
+    config = {}
+    for name in ("config.plant.toml", "config.controller.toml"):
+        if os.path.exists(os.path.join(run, name)):
+            shutil.copyfile(os.path.join(run, name), os.path.join(run, "config.toml"))
+            with open(os.path.join(run, name), "rb") as f:
+                config = tomllib.load(f)
+            break
+    experiment = config.get("experiment", {})
+    mode = experiment.get("mode", "realtime")
+    ctrl_mode = config.get("controller", {}).get("mode")
 
-    true = ps["theta_true"]
-    est = cs["theta_estimate"]
-    rel = {k: (est[k] / true[k] - 1.0) for k in THETA}
-    ratios = {
-        "theta31_over_theta33_rel_error": (est["theta31"] / est["theta33"]) / (true["theta31"] / true["theta33"]) - 1.0,
-        "theta32_over_theta33_rel_error": (est["theta32"] / est["theta33"]) / (true["theta32"] / true["theta33"]) - 1.0,
-    }
+    true, est = theta_from(ps, cs, plant, ctrl)
+    rel = {k: (est[k] / true[k] - 1.0) for k in THETA} if true and est else None
+    ratios = None
+    if true and est:
+        ratios = {
+            "theta31_over_theta33_rel_error": (est["theta31"] / est["theta33"]) / (true["theta31"] / true["theta33"]) - 1.0,
+            "theta32_over_theta33_rel_error": (est["theta32"] / est["theta33"]) / (true["theta32"] / true["theta33"]) - 1.0,
+        }
     summary = {
-        "experiment": ps["experiment"],
-        "mode": ps["mode"],
+        "experiment": experiment.get("name", os.path.basename(os.path.normpath(run))),
+        "mode": mode,
         "controller_mode": ctrl_mode,
-        "seed": ps["seed"],
-        "duration_s": ps["duration_s"],
-        "exit_codes": {"plant": ps["exit_code"], "controller": cs["exit_code"]},
+        "seed": experiment.get("seed"),
+        "complete": complete,
+        "duration_s": ps["duration_s"] if ps else (float(plant["t_s"][-1]) if plant is not None else None),
+        "exit_codes": {r: exits[r] for r in ROLES},
+        "ended": {r: ended(exits[r]) for r in ROLES},
         "theta_true": true,
         "theta_estimate": est,
         "theta_rel_error": rel,
         "theta_ratios": ratios,
-        "identification": cs["identification"],
-        "tracking": tracking(plant, ctrl, ps["mode"], a.steady_from) if ctrl_mode != "identify" else None,
-        "timing": {"plant": ps["timing"], "controller": cs["timing"]},
-        "realtime": {"plant": ps["realtime"], "controller": cs["realtime"]},
-        "wire": {
+        "identification": cs["identification"] if cs else None,
+        "tracking": tracking(plant, ctrl, mode, a.steady_from, experiment.get("period_s", 1e-3))
+        if ctrl_mode != "identify" else None,
+        "timing": {r: side[r]["timing"] if side[r] else None for r in ROLES},
+        "realtime": {r: side[r]["realtime"] if side[r] else None for r in ROLES},
+        "validity": ps["validity"] if ps else None,
+        "safe_state_events": {r: side[r]["safe_state_events"] if side[r] else len(safe_events_from_log(run, r))
+                              for r in ROLES},
+        "telemetry": {r: side[r]["telemetry"] if side[r] else None for r in ROLES},
+    }
+    if ps and cs:
+        summary["wire"] = {
             "frames_written": ps["wire"]["frames_written"] + cs["wire"]["frames_written"],
             "lost": ps["wire"]["lost_frames"] + cs["wire"]["lost_frames"],
             "stale_reads": ps["wire"]["stale_reads"] + cs["wire"]["stale_reads"],
             "errors": ps["wire"]["errors"] + cs["wire"]["errors"],
             "plant_side": ps["wire"],
             "controller_side": cs["wire"],
-        },
-        "validity": ps["validity"],
-        "safe_state_events": {"plant": ps["safe_state_events"], "controller": cs["safe_state_events"]},
-        "telemetry": {"plant": ps["telemetry"], "controller": cs["telemetry"]},
-    }
+        }
+    else:
+        summary["wire"] = {f"{r}_side": side[r]["wire"] for r in ROLES if side[r]}
+    summary["stalls"] = {r: side[r]["timing"]["stalls"] if side[r] else None for r in ROLES}
+    if not complete:
+        crashed = [r for r in ROLES if exits[r] not in (0, None) or side[r] is None]
+        summary["crash"] = {
+            r: {"ended": ended(exits[r]), "summary_written": side[r] is not None,
+                "last_sample_t_s": float(csv[r]["t_s"][-1]) if csv[r] is not None else None}
+            for r in crashed}
+        summary["safe_state_log"] = {r: safe_events_from_log(run, r) for r in ROLES}
     merge_logs(run)
     with open(os.path.join(run, "summary.json"), "w") as f:
         json.dump(summary, f, indent=2)
@@ -119,12 +242,23 @@ def main():
     line = f"{summary['experiment']} ({summary['mode']}, {ctrl_mode})"
     if t:
         mm = lambda v, d: "n/a" if v is None else f"{v * 1e3:.{d}f} mm"  # noqa: E731
-        line += (f": max |e| {mm(t['max_abs_error_m'], 3)}, steady max "
-                 f"{mm(t['steady_max_abs_error_m'], 4)}, rms {mm(t['steady_rms_error_m'], 4)}")
-    else:
+        line += (f": max |e| {mm(t['max_abs_error_m'], 3)}, steady rms {mm(t['steady_rms_error_m'], 4)}, "
+                 f"p99 {mm(t['steady_p99_abs_error_m'], 4)}, max {mm(t['steady_max_abs_error_m'], 4)}")
+        if mode == "realtime":
+            frac = t["steady_stall_free_fraction"]
+            line += (f"; outside stalls ({0 if frac is None else frac * 100:.0f} % of the steady window): "
+                     f"rms {mm(t['steady_stall_free_rms_error_m'], 4)}, "
+                     f"max {mm(t['steady_stall_free_max_abs_error_m'], 4)}")
+    elif rel:
         line += ": theta rel. error " + " ".join(f"{k[5:]}:{v*100:+.2f}%" for k, v in rel.items())
+    st = summary["stalls"]
+    if mode == "realtime" and all(v is not None for v in st.values()):
+        line += f"; stalls plant {st['plant']}, controller {st['controller']}"
+    if not complete:
+        line += "; INCOMPLETE: " + ", ".join(
+            f"{r} {json.dumps(c['ended'])} at t = {c['last_sample_t_s']}" for r, c in summary["crash"].items())
     print(line)
-    return 0
+    return 0 if complete else 1
 
 
 if __name__ == "__main__":

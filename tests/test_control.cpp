@@ -9,6 +9,7 @@
 #include "controller/control_law.hpp"
 #include "controller/reference.hpp"
 #include "controller/rls.hpp"
+#include "controller/sensor_guard.hpp"
 #include "controller/state_variable_filter.hpp"
 
 using namespace hil;
@@ -181,4 +182,129 @@ TEST(ControlLaw, RejectsBadSettings) {
   r = ControlLaw::create(s);
   ASSERT_FALSE(r);
   EXPECT_NE(r.error().message.find("theta33"), std::string::npos);
+}
+
+namespace {
+
+SensorSample healthy_sample(std::uint32_t base_code) {
+  SensorSample s;
+  for (int i = 0; i < kSensorChannels; ++i) s.channel[i].code = base_code + static_cast<std::uint32_t>(i);
+  return s;
+}
+
+SensorGuard all_noisy_guard(SensorGuardSettings st = {}) {
+  std::array<bool, kSensorChannels> noisy{};
+  noisy.fill(true);
+  return SensorGuard(st, noisy);
+}
+
+}  // namespace
+
+TEST(SensorGuard, HealthySamplesAreFitForBoth) {
+  SensorGuard g = all_noisy_guard();
+  for (std::uint32_t k = 0; k < 1000; ++k) {
+    const SensorVerdict v = g.assess(healthy_sample(k % 7));  // codes move: noise
+    EXPECT_EQ(v.fault, SensorFault::kNone);
+    EXPECT_TRUE(v.control_ok && v.identify_ok);
+  }
+}
+
+TEST(SensorGuard, EachFaultKindAndItsPrecedence) {
+  SensorGuard g = all_noisy_guard();
+  SensorSample s = healthy_sample(100);
+  s.status = ReadStatus::kNoData;
+  EXPECT_EQ(g.assess(s).fault, SensorFault::kNoData);
+  s.status = ReadStatus::kError;
+  EXPECT_EQ(g.assess(s).fault, SensorFault::kWireError);
+  s.status = ReadStatus::kOk;
+  s.plant_lost = true;
+  s.channel[2].not_a_number = true;  // plant lost comes first
+  EXPECT_EQ(g.assess(s).fault, SensorFault::kPlantLost);
+  s.plant_lost = false;
+  s.channel[1].saturated = true;     // NaN before saturation
+  EXPECT_EQ(g.assess(s).fault, SensorFault::kNotANumber);
+  s.channel[2].not_a_number = false;
+  const SensorVerdict sat = g.assess(s);
+  EXPECT_EQ(sat.fault, SensorFault::kSaturated);
+  EXPECT_FALSE(sat.control_ok);
+  EXPECT_FALSE(sat.identify_ok);
+  s.channel[1].saturated = false;
+  EXPECT_EQ(g.assess(healthy_sample(3)).fault, SensorFault::kNone);  // clears at once
+}
+
+TEST(SensorGuard, FrozenOnlyOnNoisyChannelsAfterTheConfiguredRun) {
+  SensorGuardSettings st;
+  st.frozen_samples = 20;
+  std::array<bool, kSensorChannels> noisy{};
+  noisy.fill(true);
+  noisy[4] = false;  // the load force channel carries no noise: it may hold one code
+  SensorGuard g(st, noisy);
+  SensorSample s = healthy_sample(0);
+  for (int k = 0; k < 100; ++k) {
+    s.channel[0].code = static_cast<std::uint32_t>(k);  // position moves
+    s.channel[1].code = static_cast<std::uint32_t>(k % 2);
+    s.channel[2].code = static_cast<std::uint32_t>(k % 3);
+    s.channel[3].code = static_cast<std::uint32_t>(k % 5);
+    EXPECT_EQ(g.assess(s).fault, SensorFault::kNone) << k;  // channel 4 holds, unwatched
+  }
+  auto others_move = [&] {
+    for (int i = 1; i < 4; ++i) s.channel[i].code ^= 1;
+  };
+  for (int k = 0; k < 20; ++k) {  // channel 0 sticks: 20 repeats are still allowed
+    others_move();
+    EXPECT_EQ(g.assess(s).fault, SensorFault::kNone) << k;
+  }
+  others_move();
+  EXPECT_EQ(g.assess(s).fault, SensorFault::kFrozen);
+  s.channel[0].code += 1;  // it moves again
+  EXPECT_EQ(g.assess(s).fault, SensorFault::kNone);
+}
+
+TEST(SensorGuard, DroppedRunFreezesTheEstimatorNotTheControl) {
+  SensorGuardSettings st;
+  st.max_dropped_run = 3;
+  SensorGuard g = all_noisy_guard(st);
+  for (std::uint32_t k = 0; k < 3; ++k) {
+    SensorSample s = healthy_sample(k);
+    s.channel[2].dropped = true;
+    s.channel[k].dropped = true;  // runs on other channels do not add up
+    EXPECT_EQ(g.assess(s).fault, SensorFault::kNone) << k;  // a few held samples are fine
+  }
+  SensorSample s = healthy_sample(9);
+  s.channel[2].dropped = true;
+  const SensorVerdict v = g.assess(s);
+  EXPECT_EQ(v.fault, SensorFault::kDropped);
+  EXPECT_TRUE(v.control_ok);
+  EXPECT_FALSE(v.identify_ok);
+  EXPECT_EQ(g.assess(healthy_sample(11)).fault, SensorFault::kNone);  // the run is broken
+}
+
+TEST(ThetaIdentifier, FrozenWhileInvalidResumesAfterTheHealthyTime) {
+  IdentifierSettings st;
+  st.theta_initial = kTable2SetValues;
+  st.resume_after_s = 0.05;  // 50 samples at 1 ms
+  ThetaIdentifier id(st);
+  auto sample = [](int k) {
+    const double t = k * 1e-3;
+    return Measurement{1e-3 * std::sin(3 * t), 3e-3 * std::cos(3 * t), 1e6 * std::sin(7 * t),
+                       1e-5 * std::sin(11 * t), 1000.0};
+  };
+  int k = 0;
+  for (; k < 600; ++k) id.update(sample(k), std::sin(0.01 * k), true);
+  const long learned = id.updates();
+  ASSERT_GT(learned, 0);
+  const Theta before = id.theta();
+  for (; k < 800; ++k) {
+    id.update(sample(k), std::sin(0.01 * k), false);
+    EXPECT_TRUE(id.frozen());
+  }
+  for (; k < 850; ++k) {  // healthy again, but not yet for resume_after_s
+    id.update(sample(k), std::sin(0.01 * k), true);
+    EXPECT_TRUE(id.frozen()) << k;
+  }
+  EXPECT_EQ(id.updates(), learned);
+  EXPECT_EQ(id.theta(), before);
+  for (; k < 1500; ++k) id.update(sample(k), std::sin(0.01 * k), true);
+  EXPECT_FALSE(id.frozen());
+  EXPECT_GT(id.updates(), learned);  // learning resumed (after the filters' warm-up)
 }

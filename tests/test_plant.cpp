@@ -6,6 +6,7 @@
 #include <cmath>
 #include <numbers>
 
+#include "plant_sim/command_watchdog.hpp"
 #include "plant_sim/cylinder_model.hpp"
 #include "plant_sim/plant_simulator.hpp"
 #include "plant_sim/rk4.hpp"
@@ -164,4 +165,22 @@ TEST(Load, SinusoidalAndStepProfiles) {
   EXPECT_NEAR(l.force_n(0.0), 1000.0, 1e-9);
   EXPECT_NEAR(l.force_n(0.5), 2000.0, 1e-9);  // 1000 sin(pi t) peaks at t = 0.5 s
   EXPECT_NEAR(l.force_n(3.0), 1000.0 + 200.0, 1e-9);
+}
+
+TEST(CommandWatchdog, EveryTransition) {
+  CommandWatchdog w(20'000'000);  // 20 ms
+  EXPECT_EQ(w.update(false, 0), WatchdogTransition::kWaiting);  // nothing yet
+  EXPECT_TRUE(w.safe());
+  EXPECT_EQ(w.applied(5.0), 0.0);
+  EXPECT_EQ(w.update(false, 0), WatchdogTransition::kNone);
+  EXPECT_EQ(w.update(true, 1'000'000), WatchdogTransition::kResumed);
+  EXPECT_FALSE(w.safe());
+  EXPECT_EQ(w.applied(5.0), 5.0);
+  EXPECT_EQ(w.update(true, 20'000'000), WatchdogTransition::kNone);  // at the limit: still fine
+  EXPECT_EQ(w.update(true, 20'000'001), WatchdogTransition::kSilent);
+  EXPECT_EQ(w.applied(5.0), 0.0);
+  EXPECT_EQ(w.update(true, 30'000'000), WatchdogTransition::kNone);
+  EXPECT_EQ(w.update(true, 1'000'000), WatchdogTransition::kResumed);
+  EXPECT_EQ(w.update(false, 0), WatchdogTransition::kSilent);  // garbage after commands
+  EXPECT_EQ(w.safe_events(), 3u);
 }

@@ -11,6 +11,8 @@ import time
 ROOT = os.environ.get("HIL_SOURCE_DIR", os.path.abspath(os.path.join(os.path.dirname(__file__), "../..")))
 BIN = os.environ.get("HIL_BIN_DIR", os.path.join(ROOT, "build", "bin"))
 EXPERIMENTS = os.path.join(ROOT, "config", "experiments")
+THETA = ["theta21", "theta22", "theta23", "theta24", "theta31", "theta32", "theta33",
+         "theta41", "theta42"]
 PY = "/usr/bin/python3" if os.path.exists("/usr/bin/python3") else "python3"
 
 
@@ -84,3 +86,18 @@ def stop(proc, sig=signal.SIGTERM, timeout=20):
         proc.kill()
         proc.wait()
     return proc.returncode
+
+
+def log_time_s(line):
+    """The wall-clock time of a log line, in seconds of the day."""
+    stamp = line.split(" ", 1)[0].split("T", 1)[1]
+    h, m, sec = stamp.split(":")
+    return int(h) * 3600 + int(m) * 60 + float(sec)
+
+
+def loop_wall_time_s(out, role):
+    """Wall time between a process's loop start and stop events."""
+    lines = log_lines(out, role)
+    start = next(l for l in lines if "loop started" in l)
+    stop = next(l for l in lines if "loop stopped" in l)
+    return log_time_s(stop) - log_time_s(start)

@@ -27,6 +27,10 @@ MALFORMED = [
     (["controller.backstepping.k=[80, 80]"], "controller.backstepping.k"),
     (["controller.pid.kp"], "expected section.key=value"),
     (["wire.sensors.position.eng_max=-1"], "eng_max"),
+    (["experiment.plant_file=/tmp"], "key 'experiment.plant_file': /tmp is not a regular file"),
+    (["rig.plant_core=7"], "key 'rig.plant_core': core 7 does not exist or is not available"),
+    (["rig.controller_core=4096"], "key 'rig.controller_core': core 4096"),
+    (["wire.sensors.position.faults.until_s=-3"], "wire.sensors.position.faults.until_s"),
 ]
 
 
@@ -51,6 +55,31 @@ class BadInput(unittest.TestCase):
                 self.assertNotEqual(r.returncode, 0, sets)
                 self.assertLess(r.returncode, 128, f"crashed: {sets}")
                 self.assertIn(expect, r.stderr, sets)
+
+    def test_unavailable_core_names_the_cores_available(self):
+        r = self.run_exe("plant", ["rig.plant_core=7"])
+        self.assertEqual(r.returncode, 2)
+        self.assertRegex(r.stderr, r"available: [0-9][0-9,\-]*; -1: not pinned")
+
+    def test_plant_file_must_hold_plant_and_a_quoted_absolute_path_stays_absolute(self):
+        empty = os.path.join(self.tmp.name, "empty.toml")
+        with open(empty, "w") as f:
+            f.write("# no [plant] here\n")
+        r = self.run_exe("plant", [f"experiment.plant_file={empty}"])
+        self.assertEqual(r.returncode, 2)
+        self.assertIn("no [plant] table", r.stderr)
+        plant = os.path.join(self.tmp.name, "p.toml")
+        with open(os.path.join(rig.ROOT, "config", "plant", "table1.toml")) as src, open(plant, "w") as f:
+            f.write(src.read().replace("load_mass_kg = 100.0", "load_mass_kg = 120.0"))
+        out = os.path.join(self.tmp.name, "quoted")
+        r = rig.run_hil("backstepping_table5", out, extra=["--lockstep", "--duration", "0.2"],
+                        sets=[f'experiment.plant_file="{plant}"', f'rig.instance="{rig.instance("quoted")}"'])
+        self.assertEqual(r.returncode, 0, r.stderr)
+        with open(os.path.join(out, "config.toml")) as f:
+            text = f.read()
+        self.assertIn(f"plant_file = '{plant}'", text)
+        # The experiment file's own [plant] keys win over the plant file; mass is not among them.
+        self.assertIn("load_mass_kg = 120.0", text)
 
     def test_syntax_error_names_file_and_line(self):
         bad = os.path.join(self.tmp.name, "bad.toml")
@@ -114,14 +143,22 @@ class BadInput(unittest.TestCase):
         self.assertEqual(plant.wait(timeout=30), 0, plant.stderr.read())
         self.assertEqual(ctrl.wait(timeout=30), 0, ctrl.stderr.read())
         s = rig.summarize(out)
-        # It ran to the end and tracked (real-time bounds as generous as in test_rig_runs).
-        self.assertLess(s["tracking"]["steady_rms_error_m"], 0.3e-3)
-        self.assertLess(s["tracking"]["steady_max_abs_error_m"], 5e-3)
-        # Besides the initial wait for the controller, the plant hardly left normal operation
-        # (a VM stall of more than 20 ms may trip the watchdog once; that is not a disturbance).
+        self.assertTrue(s["complete"])
+        # It ran to the end and tracked: outside stall windows as in test_rig_runs (measured
+        # 0.049-0.058 mm; bound 0.08 mm).
+        self.assertLess(s["tracking"]["steady_stall_free_rms_error_m"], 0.08e-3)
+        # Besides the initial wait for the controller, the plant left normal operation only
+        # when the controller stalled longer than the watchdog (a VM stall, not a disturbance):
+        # every safe plant row after the start follows a gap of >= 20 ms in the controller's
+        # samples.
         rows = rig.load_csv(os.path.join(out, "plant.csv"))
-        late_safe = sum(1 for r in rows if r["safe"] == "1" and float(r["t_s"]) > 0.5)
-        self.assertLess(late_safe, 0.01 * len(rows))
+        ctrl = [float(r["t_s"]) for r in rig.load_csv(os.path.join(out, "controller.csv"))]
+        gaps = [(a, b) for a, b in zip(ctrl, ctrl[1:]) if b - a >= 0.019]
+        late_safe = [float(r["t_s"]) for r in rows if r["safe"] == "1" and float(r["t_s"]) > 0.5]
+        unexplained = [t for t in late_safe if not any(a <= t <= b + 0.005 for a, b in gaps)]
+        print(f"live rig: {len(late_safe)} safe plant rows after the start, "
+              f"{len(gaps)} controller gaps >= 20 ms")
+        self.assertEqual(unexplained, [])
 
         # A segment of another layout version: the opener refuses it.
         inst2 = rig.instance("layout")

@@ -48,24 +48,35 @@ class Faults(unittest.TestCase):
     def test_controller_killed_plant_goes_safe_and_restart_resumes(self):
         inst = self.kill_and_restart("kc", "controller", duration_s=8, kill_after_s=2.5)
         log = rig.log_lines(self.out("kc/plant1"), "plant")
-        silent = [l for l in log if "controller silent: safe state" in l]
-        self.assertEqual(len(silent), 1, "\n".join(log))
-        # The event carries the command age at the switch, ms: the watchdog of 20 periods, plus
-        # at most a few periods of this VM's wake-up outliers.
-        age_ms = float(silent[0].rsplit("(", 1)[1].rstrip(")"))
-        self.assertLessEqual(age_ms, 25.0, silent[0])
-        self.assertGreaterEqual(age_ms, 20.0, silent[0])
-        self.assertTrue(any("controller commands resumed" in l for l in log[log.index(silent[0]):]))
         rows = rig.load_csv(os.path.join(self.out("kc/plant1"), "plant.csv"))
+        # The switch that followed the kill (a VM stall of the controller longer than the
+        # watchdog may have tripped it before; those are counted, not asserted).
+        silent = [l for l in log if "controller silent: safe state" in l]
+        at = [float(l.split("t=")[1].split("s ")[0]) for l in silent]
+        kill = [i for i, t in enumerate(at) if t > 2.0]
+        self.assertEqual(len(kill), 1, "\n".join(log))
+        event = silent[kill[0]]
+        print(f"plant safe-state switches: {len(silent)} (1 from the kill)")
+        # The event carries the command age at the switch, ms: the watchdog of 20 periods at
+        # least, and at most one plant period more than it plus that cycle's own lateness.
+        age_ms = float(event.rsplit("(", 1)[1].rstrip(")"))
+        row = min(rows, key=lambda r: abs(float(r["t_s"]) - at[kill[0]] - 1e-3))
+        late_ms = float(row["latency_us"]) / 1e3
+        print(f"command age at the switch {age_ms:.2f} ms (that cycle {late_ms:.3f} ms late)")
+        self.assertGreaterEqual(age_ms, 20.0, event)
+        self.assertLessEqual(age_ms, 20.0 + 1.0 + late_ms + 0.5, event)
+        self.assertTrue(any("controller commands resumed" in l for l in log[log.index(event):]))
         safe = [r for r in rows if r["safe"] == "1" and float(r["t_s"]) > 1.0]
         self.assertGreater(len(safe), 500)  # the second the controller was away
         self.assertTrue(all(float(r["u_applied_ma"]) == 0.0 for r in safe))
-        # Tracking resumed under the restarted controller.
+        # Tracking resumed under the restarted controller: the median of its measured |e| over
+        # the last second (robust to a VM stall; measured 0.007 mm; bound 0.02 mm).
         c2 = rig.load_csv(os.path.join(self.out("kc/controller2"), "controller.csv"))
-        tail = [abs(float(r["error_m"])) for r in c2 if float(r["t_s"]) > 7.0]
-        self.assertTrue(tail)
-        self.assertLess(max(tail), 3e-3)
-        self.assertLess((sum(e * e for e in tail) / len(tail)) ** 0.5, 0.3e-3)
+        tail = sorted(abs(float(r["error_m"])) for r in c2 if float(r["t_s"]) > 7.0)
+        self.assertGreater(len(tail), 500)
+        print(f"restarted controller, last second: median |e| {tail[len(tail) // 2] * 1e3:.4f} mm, "
+              f"max {tail[-1] * 1e3:.4f} mm")
+        self.assertLess(tail[len(tail) // 2], 0.02e-3)
         self.assertFalse(os.path.exists(rig.segment_path(inst)))
 
     def test_plant_killed_controller_outputs_zero_and_reattaches(self):
@@ -102,6 +113,40 @@ class Faults(unittest.TestCase):
             self.assertLess(len(rows), 19000, role)  # stopped early, not run to the end
         self.assertTrue(os.path.exists(os.path.join(out, "summary.json")))
 
+    def test_controller_crash_under_the_launcher_leaves_a_summary(self):
+        inst = rig.instance("crash")
+        out = self.out("crash")
+        cmd = [os.path.join(rig.ROOT, "scripts", "run_hil.sh"), "backstepping_table5", "--out", out,
+               "--no-build", "--duration", "6", "--set", f'rig.instance="{inst}"']
+        launcher = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        self.assertTrue(rig.wait_for(lambda: os.path.exists(rig.segment_path(inst)), 10))
+        time.sleep(2.0)
+        ctrl = subprocess.run(["pgrep", "-f", f"bin/controller .*{inst}"], capture_output=True, text=True)
+        pids = ctrl.stdout.split()
+        self.assertEqual(len(pids), 1, ctrl.stdout)
+        os.kill(int(pids[0]), signal.SIGKILL)
+        launcher.wait(timeout=30)
+        self.assertNotEqual(launcher.returncode, 0)
+        s = rig.load_json(os.path.join(out, "summary.json"))
+        self.assertFalse(s["complete"])
+        self.assertEqual(s["ended"]["controller"], {"signal": "SIGKILL"})
+        self.assertEqual(s["ended"]["plant"], {"exit_code": 0})
+        crash_t = s["crash"]["controller"]["last_sample_t_s"]
+        self.assertGreater(crash_t, 1.5)
+        self.assertLess(crash_t, 4.0)
+        # The surviving plant recorded its safe-state switch during the grace period.
+        silent = [l for l in s["safe_state_log"]["plant"] if "controller silent" in l]
+        self.assertEqual(len(silent), 1, s["safe_state_log"])
+        rows = rig.load_csv(os.path.join(out, "plant.csv"))
+        after = [r for r in rows if float(r["t_s"]) > crash_t + 0.05]
+        self.assertGreater(len(after), 300)  # grace 0.5 s at 1 kHz, less a VM stall or two
+        self.assertTrue(all(r["safe"] == "1" and float(r["u_applied_ma"]) == 0.0 for r in after))
+        for f in ("events.log", "config.toml", "tracking.png", "theta.png", "valve_pressure.png"):
+            self.assertTrue(os.path.exists(os.path.join(out, f)), f)
+        with open(os.path.join(out, "events.log")) as f:
+            self.assertIn("controller silent", f.read())
+        self.assertFalse(os.path.exists(rig.segment_path(inst)), "segment left behind")
+
     def run_lockstep_fault(self, tag, sets, duration=4):
         out = self.out(tag)
         r = rig.run_hil("backstepping_table5", out, extra=["--lockstep", "--duration", str(duration)],
@@ -109,28 +154,55 @@ class Faults(unittest.TestCase):
         self.assertEqual(r.returncode, 0, r.stderr)
         return out, rig.load_json(os.path.join(out, "summary.json"))
 
-    def assert_goes_safe(self, tag, sets, event):
-        out, s = self.run_lockstep_fault(tag, sets)
-        self.assertGreaterEqual(s["safe_state_events"]["controller"], 1)
+    def assert_safe_and_estimator_frozen(self, tag, channel, fault, event):
+        """Identification (open loop) with a sensor fault from 2.0 s until 3.5 s: the controller
+        goes safe (0 mA) and theta does not move while the fault lasts; afterwards control and
+        identification resume."""
+        sets = [f"wire.sensors.{channel}.faults.{fault}=2.0", f"wire.sensors.{channel}.faults.until_s=3.5"]
+        out = self.out(tag)
+        r = rig.run_hil("identification", out, extra=["--lockstep", "--duration", "6"],
+                        sets=[f'rig.instance="{rig.instance(tag)}"'] + sets)
+        self.assertEqual(r.returncode, 0, r.stderr)
+        s = rig.load_json(os.path.join(out, "summary.json"))
+        self.assertEqual(s["safe_state_events"]["controller"], 1)
         log = "\n".join(rig.log_lines(out, "controller"))
-        self.assertIn(event, log)
+        for text in (event, "estimator frozen", "estimator resumed", "valid sensor data: control resumed"):
+            self.assertIn(text, log)
         rows = rig.load_csv(os.path.join(out, "controller.csv"))
-        after = [r for r in rows if float(r["t_s"]) > 2.5]
-        self.assertTrue(all(r["phase"] == str(PHASE_SAFE) and float(r["u_ma"]) == 0.0 for r in after))
-        # The estimator is frozen: no update after the fault.
+        safe = [r for r in rows if r["phase"] == str(PHASE_SAFE)]
+        self.assertTrue(safe)
+        t_safe = [float(r["t_s"]) for r in safe]
+        # The whole window is safe (a frozen channel is recognised after frozen_samples = 200).
+        lag = 0.21 if fault == "freeze_from_s" else 0.0
+        self.assertGreaterEqual(min(t_safe), 2.0)
+        self.assertLessEqual(min(t_safe), 2.0 + lag + 0.002)
+        self.assertAlmostEqual(max(t_safe), 3.499, delta=0.002)
+        self.assertTrue(all(float(r["u_ma"]) == 0.0 for r in safe))
+        theta = [[r[k] for k in rig.THETA] for r in rows]
+        first = rows.index(safe[0])
+        last = rows.index(safe[-1])
+        frozen = theta[first]
+        # Unchanged (to the printed digit) while the fault lasts and until learning resumes:
+        # resume_after_s = 0.1 of healthy data, then the filters' warm-up of 8/30 s.
+        resume = next(i for i in range(last, len(rows)) if theta[i] != frozen)
+        self.assertTrue(all(theta[i] == frozen for i in range(first, resume)))
+        t_resume = float(rows[resume]["t_s"])
+        self.assertGreater(t_resume, 3.5 + 0.1 + 0.26, t_resume)
+        self.assertLess(t_resume, 3.5 + 0.1 + 0.28, t_resume)
+        self.assertNotEqual(theta[-1], frozen)  # identification goes on to the end
         return s
 
-    def test_sensor_nan_goes_safe(self):
-        s = self.assert_goes_safe("nan", ["wire.sensors.load_pressure.faults.nan_from_s=2.0"], "sensor NaN")
-        self.assertEqual(s["wire"]["controller_side"]["channels"]["load_pressure"]["nan"], 2000)
+    def test_sensor_nan_goes_safe_and_freezes_the_estimator(self):
+        s = self.assert_safe_and_estimator_frozen("nan", "load_pressure", "nan_from_s", "sensor NaN")
+        self.assertEqual(s["wire"]["controller_side"]["channels"]["load_pressure"]["nan"], 1500)
 
-    def test_sensor_frozen_goes_safe(self):
-        s = self.assert_goes_safe("frozen", ["wire.sensors.position.faults.freeze_from_s=2.0"], "sensor frozen")
-        self.assertEqual(s["wire"]["controller_side"]["channels"]["position"]["frozen"], 2000)
+    def test_sensor_frozen_goes_safe_and_freezes_the_estimator(self):
+        s = self.assert_safe_and_estimator_frozen("frozen", "position", "freeze_from_s", "sensor frozen")
+        self.assertEqual(s["wire"]["controller_side"]["channels"]["position"]["frozen"], 1500)
 
-    def test_sensor_saturated_goes_safe(self):
-        s = self.assert_goes_safe("sat", ["wire.sensors.velocity.faults.saturate_from_s=2.0"], "sensor saturated")
-        self.assertGreaterEqual(s["wire"]["controller_side"]["channels"]["velocity"]["saturated"], 2000)
+    def test_sensor_saturated_goes_safe_and_freezes_the_estimator(self):
+        s = self.assert_safe_and_estimator_frozen("sat", "velocity", "saturate_from_s", "sensor saturated")
+        self.assertGreaterEqual(s["wire"]["controller_side"]["channels"]["velocity"]["saturated"], 1500)
 
     def test_five_percent_dropped_updates_survived_and_counted(self):
         sets = [f"wire.sensors.{c}.faults.drop_probability=0.05"
@@ -141,7 +213,13 @@ class Faults(unittest.TestCase):
             self.assertGreater(ch[c]["dropped"], 0.04 * 6000, c)
             self.assertLess(ch[c]["dropped"], 0.06 * 6000, c)
         self.assertEqual(s["safe_state_events"]["controller"], 0)
-        self.assertLess(s["tracking"]["steady_max_abs_error_m"], 0.2e-3)
+        # Lock-step, seed 42: measured steady RMS 0.0083 mm (0.0017 mm without drops), steady
+        # max 0.036 mm; bounds 0.012 mm and 0.05 mm (about 1.4x).
+        t = s["tracking"]
+        print(f"5 % drops: steady rms {t['steady_rms_error_m'] * 1e3:.4f} mm, "
+              f"max {t['steady_max_abs_error_m'] * 1e3:.4f} mm")
+        self.assertLess(t["steady_rms_error_m"], 0.012e-3)
+        self.assertLess(t["steady_max_abs_error_m"], 0.05e-3)
 
 
 if __name__ == "__main__":

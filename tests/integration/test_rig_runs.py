@@ -20,22 +20,52 @@ class RigRuns(unittest.TestCase):
     def out(self, name):
         return os.path.join(self.tmp.name, name)
 
+    def assert_stall_free_tracking(self, s, rms_bound_m):
+        """The figures a VM stall does not move: RMS and p99 outside the stall windows; the
+        stalls themselves are counted (and recounted here from the telemetry); the maxima are
+        reported, not asserted."""
+        t = s["tracking"]
+        print(f"steady: rms {t['steady_rms_error_m'] * 1e3:.4f} mm, max {t['steady_max_abs_error_m'] * 1e3:.4f} mm; "
+              f"outside {t['steady_stalls']} stall windows ({t['steady_stall_free_fraction'] * 100:.0f} %): "
+              f"rms {t['steady_stall_free_rms_error_m'] * 1e3:.4f} mm, "
+              f"p99 {t['steady_stall_free_p99_abs_error_m'] * 1e3:.4f} mm, "
+              f"max {t['steady_stall_free_max_abs_error_m'] * 1e3:.4f} mm; "
+              f"stalls plant {s['stalls']['plant']}, controller {s['stalls']['controller']}")
+        self.assertGreater(t["steady_stall_free_fraction"], 0.2, "the machine stalled all the time")
+        self.assertLess(t["steady_stall_free_rms_error_m"], rms_bound_m)
+        self.assertLess(t["steady_stall_free_p99_abs_error_m"], 2.5 * rms_bound_m)
+
+    def assert_stalls_counted(self, out, s):
+        for role in ("plant", "controller"):
+            rows = rig.load_csv(os.path.join(out, role + ".csv"))
+            late = [float(r["latency_us"]) > 1000.0 for r in rows]
+            runs = sum(1 for i, l in enumerate(late) if l and (i == 0 or not late[i - 1]))
+            # The controller also counts a stall when its timer skips periods without a late
+            # wake-up being recorded: at least the late runs, at most those plus the skips.
+            if role == "plant":
+                self.assertEqual(s["stalls"][role], runs, role)
+            else:
+                self.assertGreaterEqual(s["stalls"][role], runs, role)
+                self.assertLessEqual(s["stalls"][role], runs + s["timing"][role]["skipped"], role)
+            self.assertEqual(s["timing"][role]["late_over_1ms"],
+                             sum(1 for r in rows if float(r["latency_us"]) > 1000.0), role)
+
     def test_realtime_backstepping(self):
         out = self.out("rt")
         inst = rig.instance("rt")
         r = rig.run_hil("backstepping_table5", out, sets=[f"rig.instance=\"{inst}\""],
-                        extra=["--duration", "5"])
+                        extra=["--duration", "6"])
         self.assertEqual(r.returncode, 0, r.stderr)
         s = rig.load_json(os.path.join(out, "summary.json"))
         self.assertEqual(s["mode"], "realtime")
-        # Generous: asynchronous sampling on a shared, non-RT kernel, where a wake-up can be
-        # milliseconds late (see docs/benchmarks.md); lock-step runs carry the tight bounds.
-        self.assertLess(s["tracking"]["steady_rms_error_m"], 0.3e-3)
-        self.assertLess(s["tracking"]["steady_max_abs_error_m"], 5e-3)
-        self.assertLess(s["tracking"]["max_abs_error_m"], 5e-3)
+        self.assertTrue(s["complete"])
+        # Measured outside stall windows: rms 0.049-0.055 mm (three runs); bound 0.08 mm. The
+        # half-period time-base error of two unsynchronised clocks dominates it.
+        self.assert_stall_free_tracking(s, 0.08e-3)
+        self.assert_stalls_counted(out, s)
         for role in ("plant", "controller"):
             t = s["timing"][role]
-            self.assertGreater(t["cycles"], 4500, role)
+            self.assertGreater(t["cycles"], 5400, role)
             lat = t["wakeup_latency_us"]
             self.assertGreater(lat["p50"], 0)
             self.assertLessEqual(lat["p50"], lat["p99"])
@@ -51,13 +81,15 @@ class RigRuns(unittest.TestCase):
 
     def test_realtime_plant_faster_than_controller(self):
         out = self.out("fast")
-        r = rig.run_hil("backstepping_table5", out, extra=["--duration", "5"],
+        r = rig.run_hil("backstepping_table5", out, extra=["--duration", "6"],
                         sets=[f"rig.instance=\"{rig.instance('fast')}\"", "plant.period_s=0.0005"])
         self.assertEqual(r.returncode, 0, r.stderr)
         s = rig.load_json(os.path.join(out, "summary.json"))
         ratio = s["timing"]["plant"]["cycles"] / s["timing"]["controller"]["cycles"]
         self.assertAlmostEqual(ratio, 2.0, delta=0.1)
-        self.assertLess(s["tracking"]["steady_rms_error_m"], 0.3e-3)
+        # Measured outside stall windows: rms 0.0063 mm (half a plant period of time-base
+        # error instead of half a controller period); bound 0.02 mm.
+        self.assert_stall_free_tracking(s, 0.02e-3)
 
     def test_lockstep_is_deterministic(self):
         runs = []
@@ -84,11 +116,8 @@ class RigRuns(unittest.TestCase):
 
     def test_lockstep_identification_accuracy_and_speed(self):
         out = self.out("ident")
-        import time
-        t0 = time.monotonic()
         r = rig.run_hil("identification", out, extra=["--lockstep"],
                         sets=[f"rig.instance=\"{rig.instance('ident')}\""])
-        wall = time.monotonic() - t0
         self.assertEqual(r.returncode, 0, r.stderr)
         s = rig.load_json(os.path.join(out, "summary.json"))
         e = s["theta_rel_error"]
@@ -97,7 +126,11 @@ class RigRuns(unittest.TestCase):
         self.assertLess(abs(e["theta22"]), 0.02)
         for k in ("theta31_over_theta33_rel_error", "theta32_over_theta33_rel_error"):
             self.assertLess(abs(s["theta_ratios"][k]), 0.005, k)
-        print(f"20 s lock-step identification took {wall:.2f} s wall (incl. summary)")
+        # Speed: 20 s of samples between the plant's loop start and stop events (measured
+        # about 150x real time; a generous floor of 20x).
+        loop_s = rig.loop_wall_time_s(out, "plant")
+        print(f"20 s lock-step identification: loop {loop_s:.3f} s wall, {20.0 / loop_s:.0f}x real time")
+        self.assertGreater(20.0 / loop_s, 20.0)
 
 
 if __name__ == "__main__":
