@@ -50,9 +50,11 @@ find_package(Threads REQUIRED)
 find_library(COMEDI_LIBRARY comedi REQUIRED)
 find_path(COMEDI_INCLUDE_DIR comedilib.h REQUIRED)
 
-# Dependencies point one way: core <- shm <- daq <- rig <- the executables plant_sim and
-# controller (defined in their folders); the algorithm libraries hil::plant and hil::control
-# depend on core and Eigen only, and never on each other.
+# Dependencies point one way: core <- shm <- daq <- rig; the algorithm libraries hil::plant and
+# hil::control depend on core and Eigen only, never on each other; hil::rig uses both (one
+# loader validates the whole experiment); the process libraries hil::plant_process and
+# hil::controller_process (the loops) sit on rig, and the executables plant_sim and controller
+# on them (all defined in their folders).
 add_subdirectory(core)
 add_subdirectory(shm)
 add_subdirectory(daq)

@@ -4,6 +4,10 @@ add_library(hil_control reference.cpp theta_identifier.cpp backstepping.cpp sens
 add_library(hil::control ALIAS hil_control)
 target_link_libraries(hil_control PUBLIC hil::core Eigen3::Eigen)
 
-# The controller process: the real-time loop around hil::control, on the wire of hil::daq.
-add_executable(controller main.cpp controller_loop.cpp)
-target_link_libraries(controller PRIVATE hil::control hil::rig)
+# hil::controller_process - the controller process's loop around hil::control on the wire of
+# hil::rig (a library of its own so that tests can run its cycles); controller is its main().
+add_library(hil_controller_process controller_loop.cpp)
+add_library(hil::controller_process ALIAS hil_controller_process)
+target_link_libraries(hil_controller_process PUBLIC hil::control hil::rig)
+add_executable(controller main.cpp)
+target_link_libraries(controller PRIVATE hil::controller_process)

@@ -1,8 +1,9 @@
 #pragma once
 // Recursive least squares, paper Eq. 10, with a forgetting factor, parameter and regressor
 // scaling and covariance bounds. Estimates theta of y = phi^T theta with theta = S theta_s,
-// S = diag(scale): the estimator works on theta_s ~ 1, and each sample is normalized by
-// m = max(1, |S phi|), so that P stays well conditioned whether theta is 1e-5 or 1e11.
+// S = diag(scale): the estimator works on theta_s ~ 1, and each sample (x = S phi, y) is
+// divided by m = max(|x|, 1e-3 of the largest |x| seen), so that P stays well conditioned
+// whether theta is 1e-5 or 1e11 and small samples are not blown up to unit size.
 #include <Eigen/Core>
 #include <Eigen/Eigenvalues>
 #include <cmath>

@@ -3,6 +3,10 @@ add_library(hil_plant cylinder_params.cpp cylinder_model.cpp plant_simulator.cpp
 add_library(hil::plant ALIAS hil_plant)
 target_link_libraries(hil_plant PUBLIC hil::core Eigen3::Eigen)
 
-# The plant-simulator process: the real-time loop around hil::plant, on the wire of hil::daq.
-add_executable(plant_sim main.cpp plant_loop.cpp)
-target_link_libraries(plant_sim PRIVATE hil::plant hil::rig)
+# hil::plant_process - the plant process's loop around hil::plant on the wire of hil::rig
+# (a library of its own so that tests can run its cycles); plant_sim is its main().
+add_library(hil_plant_process plant_loop.cpp)
+add_library(hil::plant_process ALIAS hil_plant_process)
+target_link_libraries(hil_plant_process PUBLIC hil::plant hil::rig)
+add_executable(plant_sim main.cpp)
+target_link_libraries(plant_sim PRIVATE hil::plant_process)

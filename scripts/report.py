@@ -56,7 +56,15 @@ def main(runs, report):
         for k in ("p50", "p99", "p999", "max"):
             paper = "max timing error 50" if k == "max" else ""
             L.append(f"| {k} | {paper} | {t['rig'][k]:.0f} | {t['cyclictest'][k]:.0f} | {t['rig'][k] / t['cyclictest'][k]:.2f} |")
-        L += ["", "![timing](figures/timing.png)", ""]
+        for k, label in (("over_100us", "wake-ups > 100 us"), ("over_1ms", "wake-ups > 1 ms"),
+                         ("samples", "samples")):
+            if k in t["rig"]:
+                L.append(f"| {label} | | {t['rig'][k]} | {t['cyclictest'][k]} | |")
+        L += ["", f"The two ran interleaved in {t.get('blocks', 1)} blocks on the same core, so that both saw "
+              "the same weather of this shared machine; percentiles are over all samples of each side "
+              "(samples past the 5 ms histograms counted at the top). The rig's loop runs every period it "
+              "missed after a stall, each recording its own lateness; cyclictest skips them.", "",
+              "![timing](figures/timing.png)", ""]
         shutil.copyfile(os.path.join(runs, "timing", "timing.png"), os.path.join(figs, "timing.png"))
 
     runs_t2 = [("ident_const", "constant load, SVF"), ("ident_varying", "varying load, SVF"),
@@ -93,7 +101,8 @@ def main(runs, report):
 
     L += ["## PID and backstepping (paper Sec. 5.4, Fig. 11-13) and the adaptive loop", "",
           "x_d = 0.05 sin(pi t) m from rest; steady state from t = 4 s.", "",
-          "| run | paper | max abs e [mm] | steady max [mm] | steady rms [mm] |", "|---|---|---|---|---|"]
+          "| run | paper | max abs e [mm] | steady max [mm] | steady rms [mm] | steady rms outside stalls [mm] |",
+          "|---|---|---|---|---|---|"]
     paper_track = {"pid": "max ~15 mm, then ~5 mm", "backstepping_table4": "within 20 mm",
                    "backstepping_table5": "7 mm initial, < 0.5 mm steady", "adaptive": "(Steps 1-4, no figure)",
                    "backstepping_table5_realtime": "7 mm initial, < 0.5 mm steady",
@@ -104,7 +113,9 @@ def main(runs, report):
             continue
         tr = s["tracking"]
         f = lambda v: "n/a" if v is None else f"{v * 1e3:.4f}"  # noqa: E731
-        L.append(f"| {n} ({s['mode']}) | {paper} | {f(tr['max_abs_error_m'])} | {f(tr['steady_max_abs_error_m'])} | {f(tr['steady_rms_error_m'])} |")
+        calm = f(tr.get("steady_stall_free_rms_error_m")) if s["mode"] == "realtime" else "(no stalls)"
+        L.append(f"| {n} ({s['mode']}) | {paper} | {f(tr['max_abs_error_m'])} | {f(tr['steady_max_abs_error_m'])} | "
+                 f"{f(tr['steady_rms_error_m'])} | {calm} |")
         src = os.path.join(runs, n, "tracking.png")
         if os.path.exists(src):
             shutil.copyfile(src, os.path.join(figs, f"{n}_tracking.png"))

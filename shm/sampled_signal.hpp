@@ -31,7 +31,7 @@ class SampledSignalWriter {
   explicit SampledSignalWriter(Storage* s) noexcept
       : s_(s), seq_(s->published.load(std::memory_order_acquire)) {}
 
-  /// @rt Publishes a new value stamped now; returns its sequence number.
+  /// @rt Publishes a new value with the given stamp; returns its sequence number.
   std::uint64_t write(const T& value, std::int64_t stamp_ns) noexcept {
     const std::uint64_t n = ++seq_;
     auto& slot = s_->slots[n & (Depth - 1)];

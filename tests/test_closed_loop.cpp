@@ -1,7 +1,7 @@
 // Accuracy of the algorithms against the plant, in deterministic lock-step (in process, the
 // real plant, DAC/ADC models and control law sample by sample; 16-bit, 1 LSB rms noise, 1 ms).
-// The acceptance figures of the controller issue; the two-process lock-step runs are in
-// test_integration.
+// The acceptance figures of the algorithms; the two-process lock-step runs are in
+// tests/integration/test_rig_runs.py.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -177,9 +177,10 @@ TEST(Tracking, BacksteppingTable4WithIdentifiedTheta) {
 
 TEST(Tracking, PidTable3IsInTheMillimetreClass) {
   const Tracking t = track(ControlMode::kPid, kTable5, kTable2SetValues);
-  EXPECT_GT(t.steady_max, 0.2e-3);  // far behind backstepping, as in the paper
-  EXPECT_LT(t.steady_max, 10e-3);
   RecordProperty("pid_steady_max_mm", std::to_string(t.steady_max * 1e3));
+  // Measured 1.97 mm (seed 42): far behind backstepping, as in the paper; bounds 1.5-2.5 mm.
+  EXPECT_GT(t.steady_max, 1.5e-3) << t.steady_max;
+  EXPECT_LT(t.steady_max, 2.5e-3) << t.steady_max;
 }
 
 TEST(Tracking, AdaptiveFromThirtyPercentOffReachesTable5AccuracyWithinTenSeconds) {
@@ -190,18 +191,28 @@ TEST(Tracking, AdaptiveFromThirtyPercentOffReachesTable5AccuracyWithinTenSeconds
 
 TEST(Identification, StaleAndMissedSamplesAreBridged) {
   // Real-time reads repeat a plant sample now and then and miss one now and then; the
-  // identifier learns which from the sequence numbers and must stay as accurate.
+  // identifier learns which from the sequence numbers and must stay as accurate. The sensors
+  // go through the 16-bit ADC model with 1 LSB of noise, as in the other closed-loop tests.
   auto p = *plant::PlantSimulator::create(plant::CylinderParams{}, {}, plant::LoadProfile{}, {},
                                           kDt, 1);
   IdentifierSettings s;
   s.theta_initial = off_by(0.3);
   ThetaIdentifier id(s);
   const Signal u = two_tone();
+  const auto sensors = default_sensors(1.0);
+  std::vector<daq::AdcModel> adc;
+  for (std::size_t i = 0; i < sensors.size(); ++i) adc.emplace_back(sensors[i], 42 * 31 + i);
   double u_prev = 0.0;
   std::uint64_t last_fed = 0;
   for (std::uint64_t k = 1; k <= 20000; ++k) {
     const auto& x = p.state();
-    const Measurement m{x[0], x[1], x[2], x[3], p.load_force_n()};
+    const std::array<double, 5> truth = {x[0], x[1], x[2], x[3], p.load_force_n()};
+    std::array<double, 5> v{};
+    for (std::size_t i = 0; i < 5; ++i) {
+      v[i] = adc[i].sample(daq::dac_output(daq::ChannelScale(sensors[i]), truth[i]), true,
+                           static_cast<double>(k) * kDt).value;
+    }
+    const Measurement m{v[0], v[1], v[2], v[3], v[4]};
     if (k % 37 != 0) {  // every 37th sample is missed
       id.update(m, u_prev, true, k - last_fed);
       last_fed = k;

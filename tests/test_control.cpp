@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <numbers>
 #include <random>
 
@@ -103,21 +104,28 @@ TEST(StateVariableFilter, DerivativeOfASineWithoutDifferentiation) {
 }
 
 TEST(Rls, RecoversParametersSpanningSixteenDecades) {
-  // y = phi . theta with theta like row 3 of the paper (1e10 .. 1e2) and noisy y.
-  Rls<3> rls;
-  const Eigen::Vector3d truth(6.6652e10, 372.3369, 8.8794e10);
+  // y = phi . theta with theta from theta24 (6.4e-6) to theta33 (8.9e10): 16.1 decades, as in
+  // the paper's theta; each regressor sized so that its term matters, y noisy.
+  Rls<4> rls;
+  const Eigen::Vector4d truth(6.371e-6, 372.3369, 6.6652e10, 8.8794e10);
+  EXPECT_GT(std::log10(truth.maxCoeff() / truth.minCoeff()), 16.0);
   rls.reset(truth * 0.7, truth * 0.7, RlsSettings{});
   std::mt19937_64 rng(7);
   std::normal_distribution<double> n(0.0, 1.0);
   for (int k = 0; k < 5000; ++k) {
     const double t = k * 1e-3;
-    Eigen::Vector3d phi(-0.8 * std::cos(6.28 * t), -4e7 * std::sin(6.28 * t + 0.3),
-                        0.7 * std::sin(31.4 * t));
+    Eigen::Vector4d phi(1e16 * std::sin(2.1 * t + 1.0), -4e7 * std::sin(6.28 * t + 0.3),
+                        -0.8 * std::cos(6.28 * t), 0.7 * std::sin(31.4 * t));
     rls.update(phi, phi.dot(truth) * (1.0 + 1e-6 * n(rng)));
   }
-  const Eigen::Vector3d est = rls.theta();
-  for (int i = 0; i < 3; ++i) EXPECT_NEAR(est[i] / truth[i], 1.0, 1e-3) << i;
-  EXPECT_TRUE(std::isfinite(rls.condition_number()));
+  const Eigen::Vector4d est = rls.theta();
+  for (int i = 0; i < 4; ++i) EXPECT_NEAR(est[i] / truth[i], 1.0, 1e-3) << i;
+  // The scaled problem stays well conditioned (measured 15; bound 50): unscaled, the
+  // regressors' magnitudes alone (1e16 down to 0.7) would put it near 1e32.
+  const double cond = rls.condition_number();
+  RecordProperty("condition_number", std::to_string(cond));
+  std::printf("condition number of the scaled information matrix: %.3g\n", cond);
+  EXPECT_LT(cond, 50.0) << cond;
 }
 
 TEST(Rls, ForgettingTracksAChange) {

@@ -5,6 +5,7 @@
 #include <unistd.h>
 
 #include <cmath>
+#include <cstdlib>
 #include <filesystem>
 #include <thread>
 
@@ -259,7 +260,7 @@ TEST(Comedi, OpenFailureNamesTheDevice) {
       << io.error().message;
 }
 
-TEST(Comedi, HardwareRoundTrip) {
+TEST(Comedi, HardwareOpensAndReadsOneInput) {
   if (!std::filesystem::exists("/dev/comedi0")) {
     GTEST_SKIP() << "no /dev/comedi0 on this machine: the DAQ card path is not exercised";
   }
@@ -268,4 +269,25 @@ TEST(Comedi, HardwareRoundTrip) {
   ASSERT_TRUE(io.has_value()) << io.error().message;
   InputFrame f;
   EXPECT_EQ((*io)->read_inputs(f, 0.0, monotonic_ns()), IoStatus::kOk);
+}
+
+// With a loopback cable from analog output 0 to analog input 0 of /dev/comedi0 (and
+// HIL_COMEDI_LOOPBACK=1 to say so), a sweep written to the output is read back on the input.
+TEST(Comedi, HardwareLoopbackRoundTrip) {
+  if (!std::filesystem::exists("/dev/comedi0") || std::getenv("HIL_COMEDI_LOOPBACK") == nullptr) {
+    GTEST_SKIP() << "needs /dev/comedi0 with AO0 wired to AI0 and HIL_COMEDI_LOOPBACK=1";
+  }
+  const ChannelConfig c = channel(0.0);
+  auto io = ComediIo::open("/dev/comedi0", {c}, {c});
+  ASSERT_TRUE(io.has_value()) << io.error().message;
+  for (double v = -8.0; v <= 8.0; v += 2.0) {
+    std::array<double, kMaxChannels> out{};
+    out[0] = v;
+    ASSERT_EQ((*io)->write_outputs(out, monotonic_ns()), IoStatus::kOk);
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));  // settling of the output stage
+    InputFrame f;
+    ASSERT_EQ((*io)->read_inputs(f, 0.0, monotonic_ns()), IoStatus::kOk);
+    // A card's gain and offset errors are typically below 0.1 % of the span; 1 % allowed.
+    EXPECT_NEAR(f.value[0], v, 0.2) << "written " << v << " V";
+  }
 }

@@ -1,26 +1,35 @@
-// The loop bodies allocate nothing: global operator new is counted while the real-time calls
-// run (plant step, control law in every mode, ADC sample, DAC, ring and channel operations).
+// The loop bodies allocate nothing: operator new is counted on the calling thread while the
+// real-time calls run (plant step, control law in every mode, ADC sample, DAC, ring and channel
+// operations, the virtual wire, the recorder, the timing statistics, and full cycles of both
+// processes' loops over a real wire). Other threads (the recorders' writers) may allocate.
 #include <gtest/gtest.h>
 
 #include <atomic>
 #include <cstdlib>
 #include <new>
 
+#include <spdlog/sinks/null_sink.h>
+
+#include <filesystem>
+#include <unistd.h>
+
 #include "controller/control_law.hpp"
+#include "controller/controller_loop.hpp"
 #include "daq/adc_model.hpp"
+#include "plant_sim/plant_loop.hpp"
 #include "plant_sim/plant_simulator.hpp"
 #include "shm/sampled_signal.hpp"
 #include "shm/spsc_ring.hpp"
 
 namespace {
 std::atomic<long> g_allocations{0};
-std::atomic<bool> g_counting{false};
+thread_local bool t_counting = false;
 }  // namespace
 
 // Every replaceable allocation function, so that new and delete always pair up.
 namespace {
 void* counted(std::size_t n, std::size_t align = 0) noexcept {
-  if (g_counting.load(std::memory_order_relaxed)) g_allocations.fetch_add(1);
+  if (t_counting) g_allocations.fetch_add(1);
   if (n == 0) n = 1;
   if (align == 0) return std::malloc(n);
   return std::aligned_alloc(align, (n + align - 1) / align * align);
@@ -63,9 +72,9 @@ namespace {
 template <typename F>
 long allocations_in(F&& fn) {
   g_allocations = 0;
-  g_counting = true;
+  t_counting = true;
   fn();
-  g_counting = false;
+  t_counting = false;
   return g_allocations.load();
 }
 
@@ -145,4 +154,91 @@ TEST(NoAllocation, TheCounterCounts) {
               delete p;
             }),
             0);
+}
+
+namespace {
+
+// A plant and a controller process's loops in this one process, over a real wire segment.
+struct BothLoops {
+  explicit BothLoops(const std::string& tag) {
+    dir = std::filesystem::temp_directory_path() / ("hil_noalloc_" + tag + std::to_string(getpid()));
+    std::filesystem::create_directories(dir);
+    auto cfg = rig::load_experiment(std::string(HIL_SOURCE_DIR) + "/config/experiments/adaptive.toml",
+                                    {"rig.instance=\"noalloc-" + tag + std::to_string(getpid()) + "\""});
+    EXPECT_TRUE(cfg) << cfg.error().message;
+    auto log = std::make_shared<spdlog::logger>("t", std::make_shared<spdlog::sinks::null_sink_mt>());
+    ctx = rig::ProcessContext{*cfg, dir.string(), log};
+    sim.emplace(*plant::PlantSimulator::create(ctx.cfg.plant.params, ctx.cfg.plant.limits,
+                                               ctx.cfg.plant.load, {}, ctx.cfg.period_s, 1));
+    law.emplace(*control::ControlLaw::create(ctx.cfg.control));
+    plant_io = std::move(*rig::open_side_io(ctx.cfg, shm::Side::kPlant));
+    ctrl_io = std::move(*rig::open_side_io(ctx.cfg, shm::Side::kController));
+    plant_rec = std::move(*rig::Recorder<plant::PlantRecord>::open(
+        (dir / "plant.csv").string(), plant::plant_csv_header(), plant::format_plant_record, log));
+    ctrl_rec = std::move(*rig::Recorder<control::ControllerRecord>::open(
+        (dir / "controller.csv").string(), control::controller_csv_header(),
+        control::format_controller_record, log));
+    plant_loop = std::make_unique<plant::PlantLoop>(ctx, *sim, plant_io, *plant_rec);
+    ctrl_loop = std::make_unique<control::ControllerLoop>(ctx.cfg, *law, ctrl_io, *ctrl_rec);
+  }
+  ~BothLoops() {
+    ctrl_loop.reset();
+    plant_loop.reset();
+    plant_rec->stop();
+    ctrl_rec->stop();
+    std::filesystem::remove_all(dir);
+  }
+  // One period of each process, the controller half a period after the plant.
+  void period(std::uint64_t k) {
+    const std::int64_t now = monotonic_ns();
+    plant_loop->cycle(k, now, now);
+    ctrl_loop->cycle(static_cast<double>(k) * 1e-3, now, monotonic_ns());
+  }
+  std::filesystem::path dir;
+  rig::ProcessContext ctx;
+  std::optional<plant::PlantSimulator> sim;
+  std::optional<control::ControlLaw> law;
+  rig::SideIo plant_io, ctrl_io;
+  std::unique_ptr<rig::Recorder<plant::PlantRecord>> plant_rec;
+  std::unique_ptr<rig::Recorder<control::ControllerRecord>> ctrl_rec;
+  std::unique_ptr<plant::PlantLoop> plant_loop;
+  std::unique_ptr<control::ControllerLoop> ctrl_loop;
+};
+
+}  // namespace
+
+TEST(NoAllocation, FullCyclesOfBothLoops) {
+  BothLoops rig_loops("cycles");
+  for (std::uint64_t k = 0; k < 10; ++k) rig_loops.period(k);  // first use of everything
+  EXPECT_EQ(allocations_in([&] {
+              for (std::uint64_t k = 10; k < 3000; ++k) rig_loops.period(k);
+            }),
+            0);
+  // The cycles ran for real: the controller identified and the plant moved.
+  EXPECT_GT(rig_loops.law->identifier().updates(), 0);
+  EXPECT_NE(rig_loops.sim->state()[0], 0.0);
+}
+
+TEST(NoAllocation, WireRecorderAndTiming) {
+  BothLoops rig_loops("parts");
+  daq::InputFrame in;
+  std::array<double, daq::kMaxChannels> out{};
+  rig::TimingStats stats;
+  plant::PlantRecord prec{};
+  (void)rig_loops.plant_io.io->write_outputs(out, monotonic_ns());
+  EXPECT_EQ(allocations_in([&] {
+              for (int k = 0; k < 1000; ++k) {
+                out[0] = 1e-3 * k;
+                const std::int64_t now = monotonic_ns();
+                (void)rig_loops.plant_io.io->write_outputs(out, now);
+                (void)rig_loops.ctrl_io.io->read_inputs(in, k * 1e-3, now);
+                (void)rig_loops.ctrl_io.io->write_outputs(out, now);
+                (void)rig_loops.plant_io.io->read_inputs(in, k * 1e-3, now);
+                rig_loops.plant_rec->try_push(prec);
+                rig_loops.plant_rec->event(rig::make_event(rig::Event::kInfo, 0.0, "x", 1.0));
+                stats.record(k * 1000, 2000, 1'000'000);
+              }
+            }),
+            0);
+  EXPECT_EQ(stats.cycles(), 1000u);
 }

@@ -267,13 +267,17 @@ TEST(TwoProcesses, LatestValueNeverTorn) {
   SampledSignalReader<TestFrame, 4> r(&t.layout->signal);
   TestFrame f{};
   std::uint64_t last = 0, bad = 0, reads = 0;
-  while (last < kCount) {
+  // A dead or stuck writer must fail the test, not hang it until ctest's timeout.
+  const auto give_up = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+  while (last < kCount && std::chrono::steady_clock::now() < give_up) {
     const auto i = r.read(f);
     if (i.status != ChannelStatus::kOk) continue;
     ++reads;
     if (checksum_of(f) != f.checksum || f.n != i.seq || i.seq < last) ++bad;
     last = i.seq;
   }
+  if (last < kCount) kill(writer, SIGKILL);
+  ASSERT_EQ(last, kCount) << "the writer stopped after frame " << last << " (60 s deadline)";
   EXPECT_EQ(wait_exit(writer), 0);
   EXPECT_EQ(bad, 0u);
   EXPECT_GT(reads, 100u);
@@ -294,7 +298,13 @@ TEST(TwoProcesses, KilledWriterIsReportedDeadAndARestartReattaches) {
   ASSERT_TRUE(until_state(PeerState::kAlive, 5000));
   SampledSignalReader<TestFrame, 4> r(&t.layout->signal);
   TestFrame f{};
-  while (r.read(f).status != ChannelStatus::kOk) {
+  const auto first_frame_by = std::chrono::steady_clock::now() + std::chrono::seconds(5);
+  while (r.read(f).status != ChannelStatus::kOk && std::chrono::steady_clock::now() < first_frame_by) {
+  }
+  if (r.read(f).status != ChannelStatus::kOk) {
+    kill(writer, SIGKILL);
+    waitpid(writer, nullptr, 0);
+    FAIL() << "the writer wrote no frame within 5 s";
   }
   kill(writer, SIGKILL);
   const auto killed = std::chrono::steady_clock::now();

@@ -87,9 +87,11 @@ class RigRuns(unittest.TestCase):
         s = rig.load_json(os.path.join(out, "summary.json"))
         ratio = s["timing"]["plant"]["cycles"] / s["timing"]["controller"]["cycles"]
         self.assertAlmostEqual(ratio, 2.0, delta=0.1)
-        # Measured outside stall windows: rms 0.0063 mm (half a plant period of time-base
-        # error instead of half a controller period); bound 0.02 mm.
-        self.assert_stall_free_tracking(s, 0.02e-3)
+        # Measured outside stall windows: rms 0.006 or 0.032 mm: the controller samples at
+        # half its period, right on a plant sample instant, and finds it written or not yet,
+        # so its time-base error is a quarter or three quarters of a millisecond; bound 0.08
+        # mm as at 1 kHz.
+        self.assert_stall_free_tracking(s, 0.08e-3)
 
     def test_lockstep_is_deterministic(self):
         runs = []
