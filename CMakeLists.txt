@@ -47,8 +47,28 @@ find_package(spdlog REQUIRED)
 find_package(tomlplusplus REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(Threads REQUIRED)
-find_library(COMEDI_LIBRARY comedi REQUIRED)
-find_path(COMEDI_INCLUDE_DIR comedilib.h REQUIRED)
+# Optional: without comedilib the build has no DAQ card backend (daq/CMakeLists.txt).
+find_library(COMEDI_LIBRARY comedi)
+find_path(COMEDI_INCLUDE_DIR comedilib.h)
+
+# Each library publishes only its own folder: build/include/<folder>/ holds one link,
+# <folder> -> the source folder, so "shm/segment.hpp" resolves only for targets that link
+# hil::shm (directly or through a dependency). A target can include only what it links.
+function(hil_folder_includes target folder)
+  set(dir ${CMAKE_BINARY_DIR}/include/${folder})
+  if(NOT EXISTS ${dir}/${folder})
+    file(MAKE_DIRECTORY ${dir})
+    file(CREATE_LINK ${PROJECT_SOURCE_DIR}/${folder} ${dir}/${folder} SYMBOLIC)
+  endif()
+  get_target_property(type ${target} TYPE)
+  if(type STREQUAL "INTERFACE_LIBRARY")
+    target_include_directories(${target} INTERFACE ${dir})
+  elseif(type STREQUAL "EXECUTABLE")
+    target_include_directories(${target} PRIVATE ${dir})
+  else()
+    target_include_directories(${target} PUBLIC ${dir})
+  endif()
+endfunction()
 
 # Dependencies point one way: core <- shm <- daq <- rig; the algorithm libraries hil::plant and
 # hil::control depend on core and Eigen only, never on each other; hil::rig uses both (one

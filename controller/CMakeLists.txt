@@ -3,6 +3,7 @@ add_library(hil_control reference.cpp theta_identifier.cpp backstepping.cpp sens
                         control_law.cpp)
 add_library(hil::control ALIAS hil_control)
 target_link_libraries(hil_control PUBLIC hil::core Eigen3::Eigen)
+hil_folder_includes(hil_control controller)
 
 # hil::controller_process - the controller process's loop around hil::control on the wire of
 # hil::rig (a library of its own so that tests can run its cycles); controller is its main().

@@ -7,10 +7,10 @@ namespace hil::control {
 
 double Backstepping::update(const Derivatives& r, const Measurement& m, const Theta& th,
                             double load_force_rate, double u_prev_ma) noexcept {
-  const double x1 = m.position_m, x2 = m.velocity_m_s, x3 = m.load_pressure_pa;
+  const double x1 = m.position_m, x2 = m.velocity_m_per_s, x3 = m.load_pressure_pa;
   const double x4 = m.spool_position_m, f = m.load_force_n, df = load_force_rate;
   const auto [k1, k2, k3, k4] = k_;
-  const double ps = valve_.supply_pressure_pa, ka = valve_.tanh_gain;
+  const double ps = valve_.supply_pressure_pa, ka = valve_.tanh_gain_per_m;
 
   // Model derivatives from the measured state and the estimate.
   const double tanh4 = std::tanh(ka * x4);

@@ -9,10 +9,14 @@ namespace hil::control {
 
 const char* control_mode_name(ControlMode m) noexcept {
   switch (m) {
-    case ControlMode::kIdentify: return "identify";
-    case ControlMode::kPid: return "pid";
-    case ControlMode::kBackstepping: return "backstepping";
-    case ControlMode::kAdaptive: return "adaptive";
+    case ControlMode::kIdentify:
+      return "identify";
+    case ControlMode::kPid:
+      return "pid";
+    case ControlMode::kBackstepping:
+      return "backstepping";
+    case ControlMode::kAdaptive:
+      return "adaptive";
   }
   return "?";
 }
@@ -21,7 +25,7 @@ Expected<void> ControlSettings::validate() const {
   Checks c("controller");
   c.above("period", dt_s, 0.0)
       .range_open_low("u_limit_ma", u_limit_ma, 0.0, 1e3)
-      .range_open_low("load_rate_lambda_rad_s", load_rate_lambda_rad_s, 0.0, 1e5);
+      .range_open_low("load_rate_lambda_rad_per_s", load_rate_lambda_rad_per_s, 0.0, 1e5);
   for (std::size_t i = 0; i < gains.size(); ++i) {
     // Appended piece by piece: GCC 12 warns falsely (-Wrestrict) on "literal" + std::string.
     std::string what = "k";
@@ -42,12 +46,12 @@ ControlLaw::ControlLaw(const ControlSettings& s)
     : s_(s),
       identifier_(s.identification),
       pid_([&] {
-        PidGains g = s.pid;
+        PidSettings g = s.pid;
         g.u_limit_ma = s.u_limit_ma;
         return g;
       }()),
       backstepping_(s.gains, s.identification.valve, s.u_limit_ma),
-      load_svf_(SvfCoefficients::make(s.load_rate_lambda_rad_s, s.dt_s)) {}
+      load_svf_(SvfCoefficients::make(s.load_rate_lambda_rad_per_s, s.dt_s)) {}
 
 Expected<ControlLaw> ControlLaw::create(const ControlSettings& s) {
   if (auto ok = s.validate(); !ok) return ok.error();

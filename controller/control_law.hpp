@@ -33,16 +33,16 @@ enum class Phase : std::uint8_t { kIdentify, kPid, kBackstepping, kSafe };
 struct ControlSettings {
   ControlMode mode = ControlMode::kAdaptive;
   double dt_s = 1e-3;
-  double u_limit_ma = 10.0;              ///< valve current saturation
-  PidGains pid{};
+  double u_limit_ma = 10.0;  ///< valve current saturation
+  PidSettings pid{};
   BacksteppingGains gains{160.0, 160.0, 320.0, 320.0};
   IdentifierSettings identification{};
   bool identify_in_backstepping = false;  ///< also run RLS (without using it) in kBackstepping
   Signal reference{};                     ///< x_d(t), m
   Signal excitation{};                    ///< u(t) in kIdentify, mA
   Signal probe{};                         ///< added to PID's u during the adaptive safe start, mA
-  double load_rate_lambda_rad_s = 60.0;   ///< filter of the load-force derivative
-  SensorGuardSettings guard{};            ///< when a sensor sample is unfit
+  double load_rate_lambda_rad_per_s = 60.0;  ///< filter of the load-force derivative
+  SensorGuardSettings guard{};               ///< when a sensor sample is unfit
 
   /// @nonrt Rejects bad settings, naming the config key.
   [[nodiscard]] Expected<void> validate() const;
@@ -52,10 +52,10 @@ struct ControlSettings {
 struct ControlOutput {
   double u_ma = 0.0;
   Derivatives reference{};
-  double error_m = 0.0;         ///< x_d - measured x1
+  double error_m = 0.0;  ///< x_d - measured x1
   Phase phase = Phase::kSafe;
-  bool trusted = false;         ///< identifier's excitation monitor
-  Theta theta{};                ///< estimate in use
+  bool trusted = false;  ///< identifier's excitation monitor
+  Theta theta{};         ///< estimate in use
   std::array<double, 3> condition{};
   BacksteppingTerms terms{};
 };

@@ -11,7 +11,9 @@
 
 namespace hil::control {
 void format_controller_record(std::FILE* f, const ControllerRecord& r) {
-  std::fprintf(f, "%" PRIu64 ",%.6f,%" PRId64 ",%" PRIu64 ",%.1f,%.9e,%.9e,%.9e,%.9e,%.6f,%.9e,%.9e,%.6f,%u,%u,%u",
+  std::fprintf(f,
+               "%" PRIu64 ",%.6f,%" PRId64 ",%" PRIu64
+               ",%.1f,%.9e,%.9e,%.9e,%.9e,%.6f,%.9e,%.9e,%.6f,%u,%u,%u",
                r.k, r.t_s, r.stamp_ns, r.sensor_seq, r.sensor_age_us, r.meas[0], r.meas[1],
                r.meas[2], r.meas[3], r.meas[4], r.x_d, r.error_m, r.u_ma,
                static_cast<unsigned>(r.phase), static_cast<unsigned>(r.trusted),
@@ -41,5 +43,11 @@ int run_controller(rig::ProcessContext& ctx) {
   ctx.log->info("controller done");
   return rc;
 }
+
+const rig::ProcessRole kRole{
+    "controller", "controller",
+    "Controller under test: reads the sensors from the wire each period, runs "
+    "identification / PID / backstepping / the adaptive loop, writes the valve current.",
+    run_controller};
 
 }  // namespace hil::control

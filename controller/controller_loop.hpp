@@ -2,15 +2,15 @@
 // The controller process's loop: each period read the sensors from the wire, run the control
 // law, write the valve current; plant liveness (0 mA and wait when the plant is gone, re-attach
 // when it returns); telemetry out through the recorder ring.
-#include <cstdint>
-
-#include "controller/control_law.hpp"
-#include "rig/process.hpp"
 #include <atomic>
 #include <cmath>
+#include <cstdint>
 #include <optional>
 #include <thread>
+
+#include "controller/control_law.hpp"
 #include "controller/sensor_guard.hpp"
+#include "rig/process.hpp"
 #include "rig/process_skeleton.hpp"
 #include "rig/recorder.hpp"
 
@@ -23,15 +23,15 @@ struct ControllerRecord {
   std::int64_t stamp_ns;
   std::uint64_t sensor_seq;
   double sensor_age_us;
-  double meas[5];        ///< position, velocity, load pressure, spool position, load force
-  double x_d;            ///< reference
-  double error_m;        ///< x_d - measured x1
+  std::array<double, 5> meas;  ///< position, velocity, load pressure, spool position, load force
+  double x_d;                  ///< reference
+  double error_m;              ///< x_d - measured x1
   double u_ma;
-  std::uint8_t phase;    ///< Phase
+  std::uint8_t phase;  ///< Phase
   std::uint8_t trusted;
-  std::uint8_t flags;    ///< OR of the sensor channels' ChannelFlag bits
+  std::uint8_t flags;  ///< OR of the sensor channels' ChannelFlag bits
   Theta theta;
-  double condition[3];
+  std::array<double, 3> condition;
   double latency_us;
   double exec_us;
 };
@@ -40,7 +40,7 @@ struct ControllerRecord {
 // allocates, which the loop may not do. The loop only swaps pointers.
 class Reattacher {
  public:
-  Reattacher(const rig::ExperimentConfig& cfg) : cfg_(cfg) {}
+  Reattacher(const rig::ExperimentSettings& cfg) : cfg_(cfg) {}
   ~Reattacher() {
     stop_ = true;
     if (thread_.joinable()) thread_.join();
@@ -74,7 +74,7 @@ class Reattacher {
   }
 
  private:
-  const rig::ExperimentConfig& cfg_;
+  const rig::ExperimentSettings& cfg_;
   std::thread thread_;
   std::atomic<bool> stop_{false}, wanted_{false};
   std::atomic<std::uint64_t> old_generation_{0};
@@ -83,14 +83,15 @@ class Reattacher {
 };
 
 // Which sensor channels carry ADC noise (only those can be judged frozen).
-inline std::array<bool, kSensorChannels> noisy_channels(const rig::ExperimentConfig& cfg) {
+inline std::array<bool, kSensorChannels> noisy_channels(const rig::ExperimentSettings& cfg) {
   std::array<bool, kSensorChannels> noisy{};
   for (int i = 0; i < kSensorChannels; ++i) noisy[i] = cfg.wire.sensors[i].noise_lsb > 0.0;
   return noisy;
 }
 
 // The sensor guard's view of one read: per channel its code and flags.
-inline SensorSample sensor_sample(daq::IoStatus st, const daq::InputFrame& in, bool plant_lost) noexcept {
+inline SensorSample sensor_sample(daq::IoStatus st, const daq::InputFrame& in,
+                                  bool plant_lost) noexcept {
   SensorSample s;
   s.status = st == daq::IoStatus::kOk       ? ReadStatus::kOk
              : st == daq::IoStatus::kNoData ? ReadStatus::kNoData
@@ -105,9 +106,13 @@ inline SensorSample sensor_sample(daq::IoStatus st, const daq::InputFrame& in, b
 
 class ControllerLoop final : public rig::SideLoop {
  public:
-  ControllerLoop(const rig::ExperimentConfig& cfg, ControlLaw& law, rig::SideIo& io,
+  ControllerLoop(const rig::ExperimentSettings& cfg, ControlLaw& law, rig::SideIo& io,
                  rig::Recorder<ControllerRecord>& rec)
-      : cfg_(cfg), law_(law), io_(io), rec_(rec), re_(cfg),
+      : cfg_(cfg),
+        law_(law),
+        io_(io),
+        rec_(rec),
+        re_(cfg),
         guard_(cfg.control.guard, noisy_channels(cfg)),
         period_ns_(static_cast<std::int64_t>(std::llround(cfg.period_s * 1e9))),
         stall_ns_(period_ns_ * cfg.rig.watchdog_periods),
@@ -117,9 +122,11 @@ class ControllerLoop final : public rig::SideLoop {
   }
 
   int run() override {
-    rec_.event(rig::make_event(rig::Event::kInfo, 0.0, "controller loop started", static_cast<double>(total_)));
+    rec_.event(rig::make_event(rig::Event::kInfo, 0.0, "controller loop started",
+                               static_cast<double>(total_)));
     const int rc = cfg_.mode == rig::RunMode::kLockstep ? run_lockstep() : run_realtime();
-    rec_.event(rig::make_event(rig::Event::kInfo, t_last_, "controller loop stopped", static_cast<double>(k_)));
+    rec_.event(rig::make_event(rig::Event::kInfo, t_last_, "controller loop stopped",
+                               static_cast<double>(k_)));
     if (liveness_) liveness_->detach();
     if (doorbell_plant_) doorbell_plant_->ring();
     return rc;
@@ -137,7 +144,9 @@ class ControllerLoop final : public rig::SideLoop {
     j.begin_object("identification")
         .value("updates", static_cast<long long>(law_.identifier().updates()))
         .value("trusted", law_.identifier().trusted())
-        .value("cond2", c[0]).value("cond3", c[1]).value("cond4", c[2])
+        .value("cond2", c[0])
+        .value("cond3", c[1])
+        .value("cond4", c[2])
         .end_object();
     j.value("write_errors", static_cast<unsigned long long>(write_errors_));
   }
@@ -190,12 +199,21 @@ class ControllerLoop final : public rig::SideLoop {
     const std::int64_t done = monotonic_ns();
     stats_.record(wake_ns - deadline_ns, done - wake_ns, period_ns_);
     if (k_ % static_cast<std::uint64_t>(cfg_.rig.telemetry_decimation) == 0) {
-      ControllerRecord r{k_, t, now, in.seq, static_cast<double>(in.age_ns) / 1e3,
-                         {m.position_m, m.velocity_m_s, m.load_pressure_pa, m.spool_position_m,
+      ControllerRecord r{k_,
+                         t,
+                         now,
+                         in.seq,
+                         static_cast<double>(in.age_ns) / 1e3,
+                         {m.position_m, m.velocity_m_per_s, m.load_pressure_pa, m.spool_position_m,
                           m.load_force_n},
-                         out.reference[0], out.error_m, out.u_ma,
-                         static_cast<std::uint8_t>(out.phase), static_cast<std::uint8_t>(out.trusted),
-                         flags, out.theta, {out.condition[0], out.condition[1], out.condition[2]},
+                         out.reference[0],
+                         out.error_m,
+                         out.u_ma,
+                         static_cast<std::uint8_t>(out.phase),
+                         static_cast<std::uint8_t>(out.trusted),
+                         flags,
+                         out.theta,
+                         {out.condition[0], out.condition[1], out.condition[2]},
                          static_cast<double>(wake_ns - deadline_ns) / 1e3,
                          static_cast<double>(done - wake_ns) / 1e3};
       if (cfg_.mode == rig::RunMode::kLockstep) {
@@ -222,27 +240,31 @@ class ControllerLoop final : public rig::SideLoop {
         ++safe_events_;
         const char* why = v.fault == SensorFault::kNone ? "non-finite state: safe output 0 mA"
                                                         : sensor_fault_text(v.fault);
-        rec_.event(rig::make_event(v.fault == SensorFault::kNoData ? rig::Event::kInfo : rig::Event::kWarn, t,
-                              why, static_cast<double>(flags)));
+        rec_.event(
+            rig::make_event(v.fault == SensorFault::kNoData ? rig::Event::kInfo : rig::Event::kWarn,
+                            t, why, static_cast<double>(flags)));
       } else {
-        rec_.event(rig::make_event(rig::Event::kInfo, t, "valid sensor data: control resumed", 0.0));
+        rec_.event(
+            rig::make_event(rig::Event::kInfo, t, "valid sensor data: control resumed", 0.0));
       }
     } else if (!safe && v.fault != SensorFault::kNone && v.fault != last_fault_) {
       // Fit to control with, not to identify from (dropped updates).
-      rec_.event(rig::make_event(rig::Event::kWarn, t, sensor_fault_text(v.fault), static_cast<double>(flags)));
+      rec_.event(rig::make_event(rig::Event::kWarn, t, sensor_fault_text(v.fault),
+                                 static_cast<double>(flags)));
     }
     last_fault_ = v.fault;
     const bool frozen = law_.identifier().frozen();
     if (frozen != estimator_frozen_ && identifies()) {
       estimator_frozen_ = frozen;
-      rec_.event(rig::make_event(frozen ? rig::Event::kWarn : rig::Event::kInfo, t,
-                            frozen ? "estimator frozen" : "estimator resumed with restarted filters",
-                            static_cast<double>(law_.identifier().updates())));
+      rec_.event(
+          rig::make_event(frozen ? rig::Event::kWarn : rig::Event::kInfo, t,
+                          frozen ? "estimator frozen" : "estimator resumed with restarted filters",
+                          static_cast<double>(law_.identifier().updates())));
     }
     if (out.trusted && !trusted_logged_) {
       trusted_logged_ = true;
-      rec_.event(rig::make_event(rig::Event::kInfo, t, "identifier trusted by the excitation monitor",
-                            out.condition[1]));
+      rec_.event(rig::make_event(rig::Event::kInfo, t,
+                                 "identifier trusted by the excitation monitor", out.condition[1]));
     }
     if (out.phase == Phase::kBackstepping && !backstepping_logged_) {
       backstepping_logged_ = true;
@@ -266,7 +288,8 @@ class ControllerLoop final : public rig::SideLoop {
     if (p == shm::PeerState::kDead) {
       if (!plant_dead_) {
         plant_dead_ = true;
-        rec_.event(rig::make_event(rig::Event::kWarn, t_last_, "plant process dead: waiting for a restart", 0.0));
+        rec_.event(rig::make_event(rig::Event::kWarn, t_last_,
+                                   "plant process dead: waiting for a restart", 0.0));
       }
       re_.request(generation_);
     }
@@ -279,7 +302,8 @@ class ControllerLoop final : public rig::SideLoop {
       guard_.reset();
       plant_dead_ = false;
       seen_plant_ = false;  // the new plant may not have claimed its slot yet
-      rec_.event(rig::make_event(rig::Event::kInfo, t_last_, "re-attached to a restarted plant", 0.0));
+      rec_.event(
+          rig::make_event(rig::Event::kInfo, t_last_, "re-attached to a restarted plant", 0.0));
       return true;
     }
     return true;
@@ -334,7 +358,8 @@ class ControllerLoop final : public rig::SideLoop {
           2000, slice, give_up);
       if (finished || rig::stop_requested()) break;
       if (!got) {
-        rec_.event(rig::make_event(rig::Event::kError, t_last_, "lock-step: no sensor frame from the plant", 0.0));
+        rec_.event(rig::make_event(rig::Event::kError, t_last_,
+                                   "lock-step: no sensor frame from the plant", 0.0));
         return 3;
       }
       seen_plant_ = true;
@@ -346,7 +371,7 @@ class ControllerLoop final : public rig::SideLoop {
     return 0;
   }
 
-  const rig::ExperimentConfig& cfg_;
+  const rig::ExperimentSettings& cfg_;
   ControlLaw& law_;
   rig::SideIo& io_;
   rig::Recorder<ControllerRecord>& rec_;
@@ -372,7 +397,6 @@ class ControllerLoop final : public rig::SideLoop {
   std::uint64_t write_errors_ = 0;
 };
 
-
 /// @nonrt One row of the CSV (on the recorder's writer thread).
 void format_controller_record(std::FILE* f, const ControllerRecord& r);
 
@@ -381,5 +405,8 @@ const char* controller_csv_header();
 
 /// @nonrt Runs the whole process after set-up; returns the exit code.
 int run_controller(rig::ProcessContext& ctx);
+
+/// The executable: its name, role and help text, and run_controller.
+extern const rig::ProcessRole kRole;
 
 }  // namespace hil::control

@@ -6,14 +6,14 @@ namespace hil::control {
 
 /// One sample of the sensors (the paper measures every state and the load force).
 struct Measurement {
-  double position_m = 0.0;         ///< x1
-  double velocity_m_s = 0.0;       ///< x2
-  double load_pressure_pa = 0.0;   ///< x3 = p_L
-  double spool_position_m = 0.0;   ///< x4
-  double load_force_n = 0.0;       ///< F_L
+  double position_m = 0.0;        ///< x1
+  double velocity_m_per_s = 0.0;  ///< x2
+  double load_pressure_pa = 0.0;  ///< x3 = p_L
+  double spool_position_m = 0.0;  ///< x4
+  double load_force_n = 0.0;      ///< F_L
   /// @rt True if every value is finite.
   [[nodiscard]] bool finite() const noexcept {
-    return std::isfinite(position_m) && std::isfinite(velocity_m_s) &&
+    return std::isfinite(position_m) && std::isfinite(velocity_m_per_s) &&
            std::isfinite(load_pressure_pa) && std::isfinite(spool_position_m) &&
            std::isfinite(load_force_n);
   }
@@ -23,10 +23,10 @@ struct Measurement {
 /// tanh gain of Eq. 6 enter the regressor of the pressure equation.
 struct ValveConstants {
   double supply_pressure_pa = 2.1e7;
-  double tanh_gain = 1000.0;
+  double tanh_gain_per_m = 1000.0;
   /// @rt sqrt(|p_s - tanh(k_a x4) x3|), the orifice term of Eq. 11.
   [[nodiscard]] double orifice_root(double x3, double x4) const noexcept {
-    return std::sqrt(std::abs(supply_pressure_pa - std::tanh(tanh_gain * x4) * x3));
+    return std::sqrt(std::abs(supply_pressure_pa - std::tanh(tanh_gain_per_m * x4) * x3));
   }
 };
 

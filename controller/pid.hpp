@@ -9,12 +9,12 @@
 namespace hil::control {
 
 /// Gains and limits.
-struct PidGains {
-  double kp = 1000.0;               ///< mA/m (Table 3)
-  double ki = 0.01;                 ///< mA/(m s) (Table 3)
-  double kd = 10.0;                 ///< mA s/m (Table 3)
+struct PidSettings {
+  double kp = 1000.0;                  ///< mA/m (Table 3)
+  double ki = 0.01;                    ///< mA/(m s) (Table 3)
+  double kd = 10.0;                    ///< mA s/m (Table 3)
   double derivative_filter_s = 0.002;  ///< time constant of the derivative filter
-  double u_limit_ma = 10.0;         ///< output saturation (the controller's u_limit_ma)
+  double u_limit_ma = 10.0;            ///< output saturation (the controller's u_limit_ma)
 
   /// @nonrt Rejects negative gains, naming the key (controller.pid.*).
   [[nodiscard]] Expected<void> validate() const {
@@ -30,7 +30,7 @@ struct PidGains {
 /// u = kp e + ki int e + kd s/(1 + Tf s) e, saturated. @rt for update().
 class Pid {
  public:
-  explicit Pid(const PidGains& g = {}) noexcept : g_(g) {}
+  explicit Pid(const PidSettings& g = {}) noexcept : g_(g) {}
   /// @rt error_m = x_d - x1.
   double update(double error_m, double dt_s) noexcept {
     if (!started_) {
@@ -54,7 +54,7 @@ class Pid {
   }
 
  private:
-  PidGains g_;
+  PidSettings g_;
   double integral_ = 0.0;
   double d_ = 0.0;
   double prev_error_ = 0.0;

@@ -1,10 +1,10 @@
 #include "controller/reference.hpp"
 
-#include "core/checks.hpp"
-
 #include <cmath>
 #include <numbers>
 #include <string>
+
+#include "core/checks.hpp"
 
 namespace hil::control {
 namespace {
@@ -43,7 +43,8 @@ Expected<void> Signal::validate(const std::string& prefix) const {
   Checks c(prefix);
   c.finite("offset", offset);
   switch (kind) {
-    case SignalKind::kConstant: break;
+    case SignalKind::kConstant:
+      break;
     case SignalKind::kMultiSine:
       c.that(tone_count >= 1 && tone_count <= kMaxTones, "tones",
              "between 1 and " + std::to_string(kMaxTones) + " tones");
@@ -77,7 +78,8 @@ Expected<void> Signal::validate(const std::string& prefix) const {
 Derivatives Signal::evaluate(double t) const noexcept {
   Derivatives d{};
   switch (kind) {
-    case SignalKind::kConstant: break;
+    case SignalKind::kConstant:
+      break;
     case SignalKind::kMultiSine:
       for (std::size_t i = 0; i < tone_count; ++i) {
         const double w = kTwoPi * tones[i].frequency_hz;

@@ -6,15 +6,16 @@
 // whether theta is 1e-5 or 1e11 and small samples are not blown up to unit size.
 #include <Eigen/Core>
 #include <Eigen/Eigenvalues>
+
 #include <cmath>
 
 namespace hil::control {
 
 /// Settings shared by every row.
 struct RlsSettings {
-  double forgetting = 1.0;       ///< lambda in (0, 1]; 1 reproduces the paper
+  double forgetting = 1.0;          ///< lambda in (0, 1]; 1 reproduces the paper
   double initial_covariance = 1e4;  ///< P0 = p0 I on the scaled parameters
-  double max_trace = 1e6;        ///< covariance bound (anti wind-up under forgetting)
+  double max_trace = 1e6;           ///< covariance bound (anti wind-up under forgetting)
 };
 
 /// One RLS estimator of N scaled parameters. @rt for update().

@@ -6,14 +6,22 @@ namespace hil::control {
 
 const char* sensor_fault_text(SensorFault f) noexcept {
   switch (f) {
-    case SensorFault::kNone: return "valid sensor data";
-    case SensorFault::kNoData: return "no sensor data yet: output 0 mA";
-    case SensorFault::kWireError: return "wire error: output 0 mA";
-    case SensorFault::kPlantLost: return "plant lost: output 0 mA and wait";
-    case SensorFault::kNotANumber: return "sensor NaN: safe output 0 mA, estimator frozen";
-    case SensorFault::kSaturated: return "sensor saturated: safe output 0 mA, estimator frozen";
-    case SensorFault::kFrozen: return "sensor frozen: safe output 0 mA, estimator frozen";
-    case SensorFault::kDropped: return "sensor updates dropped: estimator frozen";
+    case SensorFault::kNone:
+      return "valid sensor data";
+    case SensorFault::kNoData:
+      return "no sensor data yet: output 0 mA";
+    case SensorFault::kWireError:
+      return "wire error: output 0 mA";
+    case SensorFault::kPlantLost:
+      return "plant lost: output 0 mA and wait";
+    case SensorFault::kNotANumber:
+      return "sensor NaN: safe output 0 mA, estimator frozen";
+    case SensorFault::kSaturated:
+      return "sensor saturated: safe output 0 mA, estimator frozen";
+    case SensorFault::kFrozen:
+      return "sensor frozen: safe output 0 mA, estimator frozen";
+    case SensorFault::kDropped:
+      return "sensor updates dropped: estimator frozen";
   }
   return "?";
 }

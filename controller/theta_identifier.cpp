@@ -16,7 +16,7 @@ Expected<void> IdentifierSettings::validate() const {
   }
   Checks valve_checks("controller.valve");
   valve_checks.above("supply_pressure_pa", valve.supply_pressure_pa, 0.0)
-      .above("tanh_gain", valve.tanh_gain, 0.0);
+      .above("tanh_gain_per_m", valve.tanh_gain_per_m, 0.0);
   return Checks("controller.identification")
       .nested(theta.result())
       .nested(valve_checks.result())
@@ -24,7 +24,7 @@ Expected<void> IdentifierSettings::validate() const {
       .range_open_low("initial_covariance", rls.initial_covariance, 0.0, 1e12)
       .range_open_low("max_trace", rls.max_trace, 0.0, 1e15)
       .that(rls.max_trace >= rls.initial_covariance, "max_trace", "must be >= initial_covariance")
-      .range_open_low("svf_lambda_rad_s", svf_lambda_rad_s, 0.0, 0.5 / dt_s)
+      .range_open_low("svf_lambda_rad_per_s", svf_lambda_rad_per_s, 0.0, 0.5 / dt_s)
       .range("monitor_every", monitor_every, 1, 1e6)
       .at_least("trusted_condition", trusted_condition, 1.0)
       .range("trusted_min_samples", static_cast<double>(trusted_min_samples), 0.0, 1e12)
@@ -34,7 +34,7 @@ Expected<void> IdentifierSettings::validate() const {
 
 ThetaIdentifier::ThetaIdentifier(const IdentifierSettings& s)
     : s_(s),
-      svf_(SvfCoefficients::make(s.svf_lambda_rad_s, s.dt_s)),
+      svf_(SvfCoefficients::make(s.svf_lambda_rad_per_s, s.dt_s)),
       resume_samples_(std::lround(s.resume_after_s / s.dt_s)) {
   reset(s.theta_initial);
 }
@@ -44,8 +44,8 @@ void ThetaIdentifier::reset(const Theta& t0) noexcept {
   const auto& sc = s_.theta_initial;
   row2_.reset({t[kT21], t[kT22], t[kT23], t[kT24]},
               Eigen::Vector4d(sc[kT21], sc[kT22], sc[kT23], sc[kT24]).cwiseAbs(), s_.rls);
-  row3_.reset({t[kT31], t[kT32], t[kT33]},
-              Eigen::Vector3d(sc[kT31], sc[kT32], sc[kT33]).cwiseAbs(), s_.rls);
+  row3_.reset({t[kT31], t[kT32], t[kT33]}, Eigen::Vector3d(sc[kT31], sc[kT32], sc[kT33]).cwiseAbs(),
+              s_.rls);
   row4_.reset({t[kT41], t[kT42]}, Eigen::Vector2d(sc[kT41], sc[kT42]).cwiseAbs(), s_.rls);
   theta_ = t0;
   cond_ = {INFINITY, INFINITY, INFINITY};
@@ -55,14 +55,18 @@ void ThetaIdentifier::reset(const Theta& t0) noexcept {
 
 void ThetaIdentifier::restart_filters(const Measurement& m, double u_ma) noexcept {
   const double root = s_.valve.orifice_root(m.load_pressure_pa, m.spool_position_m);
-  const std::array<double, kSignals> v = {m.position_m,       m.velocity_m_s, m.load_pressure_pa,
-                                          m.spool_position_m, m.load_force_n, u_ma,
+  const std::array<double, kSignals> v = {m.position_m,
+                                          m.velocity_m_per_s,
+                                          m.load_pressure_pa,
+                                          m.spool_position_m,
+                                          m.load_force_n,
+                                          u_ma,
                                           root * m.spool_position_m};
   for (int i = 0; i < kSignals; ++i) filter_[i].reset(v[i]);
   // Eight time constants of the double pole: the start-up transient has then decayed to about
   // (1 + 8) e^-8 ~ 3e-3 of the initial mismatch.
   warmup_ = s_.method == DerivativeMethod::kStateVariableFilter
-                ? static_cast<int>(std::ceil(8.0 / (s_.svf_lambda_rad_s * s_.dt_s)))
+                ? static_cast<int>(std::ceil(8.0 / (s_.svf_lambda_rad_per_s * s_.dt_s)))
                 : 1;
 }
 
@@ -96,10 +100,13 @@ void ThetaIdentifier::update(const Measurement& m, double u_prev_ma, bool valid,
     // Inputs held over [t_k-1, t_k): samples at t_k-1 (a staircase lags h/2), and the mean of
     // the two last valve currents (the same h/2 lag), so both sides of Eq. 13 see one delay.
     const double root = vc.orifice_root(prev_.load_pressure_pa, prev_.spool_position_m);
-    const std::array<double, kSignals> v = {
-        prev_.position_m,       prev_.velocity_m_s,  prev_.load_pressure_pa,
-        prev_.spool_position_m, prev_.load_force_n,  0.5 * (u_prev_ma + u_prev2_),
-        root * prev_.spool_position_m};
+    const std::array<double, kSignals> v = {prev_.position_m,
+                                            prev_.velocity_m_per_s,
+                                            prev_.load_pressure_pa,
+                                            prev_.spool_position_m,
+                                            prev_.load_force_n,
+                                            0.5 * (u_prev_ma + u_prev2_),
+                                            root * prev_.spool_position_m};
     // Missed plant samples: hold the last inputs over them, as the staircase would have.
     for (std::uint64_t step = 0; step < plant_samples; ++step) {
       for (int i = 0; i < kSignals; ++i) filter_[i].update(svf_, v[i]);
@@ -114,12 +121,12 @@ void ThetaIdentifier::update(const Measurement& m, double u_prev_ma, bool valid,
   } else {
     // The paper's way: backward differences against the newest sample's regressor.
     const double h = s_.dt_s * static_cast<double>(plant_samples);
-    y2 = (m.velocity_m_s - prev_.velocity_m_s) / h;
+    y2 = (m.velocity_m_per_s - prev_.velocity_m_per_s) / h;
     y3 = (m.load_pressure_pa - prev_.load_pressure_pa) / h;
     y4 = (m.spool_position_m - prev_.spool_position_m) / h;
     const double root = vc.orifice_root(m.load_pressure_pa, m.spool_position_m);
-    phi2 << -m.position_m, -m.velocity_m_s, -m.load_force_n, m.load_pressure_pa;
-    phi3 << -m.velocity_m_s, -m.load_pressure_pa, root * m.spool_position_m;
+    phi2 << -m.position_m, -m.velocity_m_per_s, -m.load_force_n, m.load_pressure_pa;
+    phi3 << -m.velocity_m_per_s, -m.load_pressure_pa, root * m.spool_position_m;
     phi4 << -m.spool_position_m, u_prev_ma;
   }
   prev_ = m;

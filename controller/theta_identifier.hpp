@@ -22,16 +22,16 @@ enum class DerivativeMethod { kStateVariableFilter, kBackwardDifference };
 
 /// Settings of the identifier.
 struct IdentifierSettings {
-  Theta theta_initial{};       ///< starting estimate; its magnitudes also scale the estimator
+  Theta theta_initial{};  ///< starting estimate; its magnitudes also scale the estimator
   RlsSettings rls{};
   DerivativeMethod method = DerivativeMethod::kStateVariableFilter;
-  double svf_lambda_rad_s = 30.0;  ///< corner of the state-variable filter
+  double svf_lambda_rad_per_s = 30.0;  ///< corner of the state-variable filter
   double dt_s = 1e-3;
   ValveConstants valve{};
-  int monitor_every = 50;          ///< samples between condition-number evaluations
-  double trusted_condition = 1e9;  ///< a row with a lower condition number is trustworthy
-  long trusted_min_samples = 2000; ///< ... once it has at least this many updates
-  double resume_after_s = 0.1;     ///< healthy data this long after a fault before learning again
+  int monitor_every = 50;           ///< samples between condition-number evaluations
+  double trusted_condition = 1e9;   ///< a row with a lower condition number is trustworthy
+  long trusted_min_samples = 2000;  ///< ... once it has at least this many updates
+  double resume_after_s = 0.1;      ///< healthy data this long after a fault before learning again
 
   /// @nonrt Rejects bad settings, naming the config key.
   [[nodiscard]] Expected<void> validate() const;
@@ -83,12 +83,12 @@ class ThetaIdentifier {
   Theta theta_{};
   std::array<double, kRows> cond_{INFINITY, INFINITY, INFINITY};
   Measurement prev_{};
-  double u_prev2_ = 0.0;   // u held over [t_k-2, t_k-1)
+  double u_prev2_ = 0.0;  // u held over [t_k-2, t_k-1)
   bool started_ = false;
   bool frozen_ = false;
-  long healthy_run_ = 0;   // valid samples since the last invalid one, while frozen
+  long healthy_run_ = 0;  // valid samples since the last invalid one, while frozen
   long resume_samples_ = 0;
-  int warmup_ = 0;         // samples to skip while the filters settle
+  int warmup_ = 0;  // samples to skip while the filters settle
   long count_ = 0;
 };
 

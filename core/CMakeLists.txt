@@ -1,4 +1,4 @@
 # Header-only vocabulary shared by every library: Expected/Error and the monotonic clock.
 add_library(hil_core INTERFACE)
 add_library(hil::core ALIAS hil_core)
-target_include_directories(hil_core INTERFACE ${PROJECT_SOURCE_DIR})
+hil_folder_includes(hil_core core)

@@ -17,7 +17,7 @@ inline constexpr std::array<const char*, kThetaCount> kThetaNames = {
     "theta32", "theta33", "theta41", "theta42"};
 
 /// Table 2's "set values" (what the default plant must reproduce).
-inline constexpr Theta kTable2SetValues = {1000.0,    0.1,        0.01,      0.4901e-5, 6.6652e10,
-                                           372.3369,  8.8794e10,  20.0,      0.3e-3};
+inline constexpr Theta kTable2SetValues = {1000.0,   0.1,       0.01, 0.4901e-5, 6.6652e10,
+                                           372.3369, 8.8794e10, 20.0, 0.3e-3};
 
 }  // namespace hil

@@ -7,7 +7,7 @@
 
 namespace hil::daq {
 
-AdcModel::AdcModel(const ChannelConfig& cfg, std::uint64_t seed)
+AdcModel::AdcModel(const ChannelSettings& cfg, std::uint64_t seed)
     : cfg_(cfg), scale_(cfg), rng_(seed) {}
 
 AdcSample AdcModel::sample(double held_physical, bool fresh, double t_s) noexcept {

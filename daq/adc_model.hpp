@@ -12,9 +12,9 @@ namespace hil::daq {
 
 /// Result of converting one sample.
 struct AdcSample {
-  double value = 0.0;        ///< engineering units (NaN under a NaN fault)
-  std::uint32_t code = 0;    ///< 16-bit code
-  std::uint8_t flags = 0;    ///< ChannelFlag bits
+  double value = 0.0;      ///< engineering units (NaN under a NaN fault)
+  std::uint32_t code = 0;  ///< 16-bit code
+  std::uint8_t flags = 0;  ///< ChannelFlag bits
 };
 
 /// One ADC channel. @rt for sample().
@@ -22,7 +22,7 @@ class AdcModel {
  public:
   static constexpr std::size_t kDelayLine = 64;
   /// @nonrt seed: this channel's own seed (derived from the run seed by the caller).
-  AdcModel(const ChannelConfig& cfg, std::uint64_t seed);
+  AdcModel(const ChannelSettings& cfg, std::uint64_t seed);
 
   /// @rt Converts the held physical value; fresh: the writer updated it since the last sample.
   AdcSample sample(double held_physical, bool fresh, double t_s) noexcept;
@@ -36,7 +36,7 @@ class AdcModel {
   [[nodiscard]] const ChannelScale& scale() const noexcept { return scale_; }
 
  private:
-  ChannelConfig cfg_;
+  ChannelSettings cfg_;
   ChannelScale scale_;
   std::mt19937_64 rng_;
   std::normal_distribution<double> gauss_{0.0, 1.0};

@@ -11,14 +11,17 @@ Expected<SignalRange> parse_range(const std::string& text) {
 
 const char* range_name(SignalRange r) noexcept {
   switch (r) {
-    case SignalRange::kBipolar10V: return "pm10v";
-    case SignalRange::kUnipolar10V: return "0-10v";
-    case SignalRange::kCurrent4to20mA: return "4-20ma";
+    case SignalRange::kBipolar10V:
+      return "pm10v";
+    case SignalRange::kUnipolar10V:
+      return "0-10v";
+    case SignalRange::kCurrent4to20mA:
+      return "4-20ma";
   }
   return "?";
 }
 
-Expected<void> ChannelConfig::validate(const std::string& key_prefix) const {
+Expected<void> ChannelSettings::validate(const std::string& key_prefix) const {
   const auto& f = faults;
   Checks faults_at(key_prefix + ".faults");
   faults_at.range("drop_probability", f.drop_probability, 0.0, 1.0)

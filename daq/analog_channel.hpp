@@ -27,9 +27,12 @@ struct PhysicalSpan {
 /// Span of a range, in V or mA.
 inline PhysicalSpan span_of(SignalRange r) noexcept {
   switch (r) {
-    case SignalRange::kBipolar10V: return {-10.0, 10.0};
-    case SignalRange::kUnipolar10V: return {0.0, 10.0};
-    case SignalRange::kCurrent4to20mA: return {4.0, 20.0};
+    case SignalRange::kBipolar10V:
+      return {-10.0, 10.0};
+    case SignalRange::kUnipolar10V:
+      return {0.0, 10.0};
+    case SignalRange::kCurrent4to20mA:
+      return {4.0, 20.0};
   }
   return {-10.0, 10.0};
 }
@@ -40,15 +43,15 @@ const char* range_name(SignalRange r) noexcept;
 
 /// Scheduled or random faults of one input channel (all off by default).
 struct ChannelFaults {
-  double drop_probability = 0.0;  ///< a fresh update is ignored and the old value held
-  double spike_probability = 0.0; ///< a sample gets +-spike_lsb added
-  double spike_lsb = 0.0;         ///< spike height in LSB
-  double offset = 0.0;            ///< constant offset, engineering units
-  double drift_per_s = 0.0;       ///< offset growing with time, engineering units per second
-  double freeze_from_s = -1.0;    ///< from this time on, the channel repeats its last value
-  double nan_from_s = -1.0;       ///< from this time on, conversion yields NaN (comedilib OOR)
-  double saturate_from_s = -1.0;  ///< from this time on, the channel reads its top end code
-  double until_s = -1.0;          ///< the freeze, NaN and saturation faults end here (-1: never)
+  double drop_probability = 0.0;   ///< a fresh update is ignored and the old value held
+  double spike_probability = 0.0;  ///< a sample gets +-spike_lsb added
+  double spike_lsb = 0.0;          ///< spike height in LSB
+  double offset = 0.0;             ///< constant offset, engineering units
+  double drift_per_s = 0.0;        ///< offset growing with time, engineering units per second
+  double freeze_from_s = -1.0;     ///< from this time on, the channel repeats its last value
+  double nan_from_s = -1.0;        ///< from this time on, conversion yields NaN (comedilib OOR)
+  double saturate_from_s = -1.0;   ///< from this time on, the channel reads its top end code
+  double until_s = -1.0;           ///< the freeze, NaN and saturation faults end here (-1: never)
 
   /// @rt True while a fault scheduled from from_s is active at t_s.
   [[nodiscard]] bool active(double from_s, double t_s) const noexcept {
@@ -57,19 +60,19 @@ struct ChannelFaults {
 };
 
 /// One analog channel as configured.
-struct ChannelConfig {
-  std::string name;           ///< e.g. "position"
-  std::string unit;           ///< engineering unit, e.g. "m"
-  double eng_min = -1.0;      ///< engineering value at the low end of the physical range
-  double eng_max = 1.0;       ///< engineering value at the high end
+struct ChannelSettings {
+  std::string name;       ///< e.g. "position"
+  std::string unit;       ///< engineering unit, e.g. "m"
+  double eng_min = -1.0;  ///< engineering value at the low end of the physical range
+  double eng_max = 1.0;   ///< engineering value at the high end
   SignalRange range = SignalRange::kBipolar10V;
-  double noise_lsb = 1.0;     ///< ADC noise, rms in LSB (inputs only)
-  int delay_samples = 0;      ///< transport delay of the reader, samples
-  ChannelFaults faults;       ///< fault injection (inputs only)
+  double noise_lsb = 1.0;  ///< ADC noise, rms in LSB (inputs only)
+  int delay_samples = 0;   ///< transport delay of the reader, samples
+  ChannelFaults faults;    ///< fault injection (inputs only)
   // Hardware mapping for the comedi backend.
-  int subdevice = -1;         ///< -1: the first analog subdevice of the right kind
-  int channel = 0;            ///< channel number on the subdevice
-  int range_index = 0;        ///< comedi range index
+  int subdevice = -1;           ///< -1: the first analog subdevice of the right kind
+  int channel = 0;              ///< channel number on the subdevice
+  int range_index = 0;          ///< comedi range index
   std::string aref = "ground";  ///< ground | common | diff | other
 
   /// @nonrt Rejects empty spans and bad fault values; key_prefix names the channel's section
@@ -82,7 +85,7 @@ class ChannelScale {
  public:
   ChannelScale() = default;
   /// From a channel's engineering span and physical range.
-  explicit ChannelScale(const ChannelConfig& c) noexcept
+  explicit ChannelScale(const ChannelSettings& c) noexcept
       : eng_min_(c.eng_min), eng_max_(c.eng_max), phys_(span_of(c.range)) {}
 
   /// Engineering value to physical signal (V or mA).

@@ -9,28 +9,28 @@
 namespace hil::daq {
 
 /// Outcome of an I/O call; loops branch on it.
-enum class IoStatus : std::uint8_t {
-  kOk,      ///< every channel converted
-  kNoData,  ///< the peer has not written anything yet (virtual wire)
-  kError,   ///< the backend failed (corrupt shared memory, driver error)
+enum class [[nodiscard]] IoStatus : std::uint8_t{
+    kOk,      ///< every channel converted
+    kNoData,  ///< the peer has not written anything yet (virtual wire)
+    kError,   ///< the backend failed (corrupt shared memory, driver error)
 };
 
 /// Bits of InputFrame::flags, per channel.
 enum ChannelFlag : std::uint8_t {
-  kSaturated = 1 << 0,  ///< the ADC returned an end code (comedilib: out of range)
-  kNotANumber = 1 << 1, ///< the conversion gave NaN
-  kFrozen = 1 << 2,     ///< a freeze fault is active
-  kDropped = 1 << 3,    ///< this sample's update was dropped (fault injection)
+  kSaturated = 1 << 0,   ///< the ADC returned an end code (comedilib: out of range)
+  kNotANumber = 1 << 1,  ///< the conversion gave NaN
+  kFrozen = 1 << 2,      ///< a freeze fault is active
+  kDropped = 1 << 3,     ///< this sample's update was dropped (fault injection)
 };
 
 /// All input channels of one read.
 struct InputFrame {
-  std::array<double, kMaxChannels> value{};         ///< engineering units
-  std::array<std::uint32_t, kMaxChannels> code{};   ///< raw 16-bit codes
-  std::array<std::uint8_t, kMaxChannels> flags{};   ///< ChannelFlag bits
-  bool fresh = false;        ///< the peer wrote since the previous read
-  std::uint64_t seq = 0;     ///< the peer's frame sequence number (virtual wire)
-  std::int64_t age_ns = 0;   ///< age of the sampled value at read time
+  std::array<double, kMaxChannels> value{};        ///< engineering units
+  std::array<std::uint32_t, kMaxChannels> code{};  ///< raw 16-bit codes
+  std::array<std::uint8_t, kMaxChannels> flags{};  ///< ChannelFlag bits
+  bool fresh = false;                              ///< the peer wrote since the previous read
+  std::uint64_t seq = 0;    ///< the peer's frame sequence number (virtual wire)
+  std::int64_t age_ns = 0;  ///< age of the sampled value at read time
 };
 
 /// Counters for the run summary.

@@ -8,7 +8,7 @@ namespace {
 std::string reason() { return comedi_strerror(comedi_errno()); }
 
 Expected<ComediIo::Resolved> resolve(comedi_t* dev, const std::string& device,
-                                     const ChannelConfig& c, int subdevice_type) {
+                                     const ChannelSettings& c, int subdevice_type) {
   const std::string at = device + " channel '" + c.name + "'";
   int subd = c.subdevice;
   if (subd < 0) {
@@ -38,12 +38,18 @@ Expected<ComediIo::Resolved> resolve(comedi_t* dev, const std::string& device,
   const SignalRange want = c.range;
   const bool is_ma = want == SignalRange::kCurrent4to20mA;
   if ((is_ma && r->unit != UNIT_mA) || (!is_ma && r->unit != UNIT_volt)) {
-    return fail(at + ": comedi range " + std::to_string(c.range_index) + " is in the wrong unit "
-                "for '" + range_name(want) + "'");
+    return fail(at + ": comedi range " + std::to_string(c.range_index) +
+                " is in the wrong unit "
+                "for '" +
+                range_name(want) + "'");
   }
-  return ComediIo::Resolved{static_cast<unsigned>(subd), chan,
-                            static_cast<unsigned>(c.range_index), comedi_aref(c.aref), *r,
-                            maxdata, ChannelScale(c)};
+  return ComediIo::Resolved{static_cast<unsigned>(subd),
+                            chan,
+                            static_cast<unsigned>(c.range_index),
+                            comedi_aref(c.aref),
+                            *r,
+                            maxdata,
+                            ChannelScale(c)};
 }
 
 }  // namespace
@@ -70,8 +76,8 @@ unsigned comedi_aref(const std::string& name) noexcept {
 }
 
 Expected<std::unique_ptr<ComediIo>> ComediIo::open(const std::string& device,
-                                                   const std::vector<ChannelConfig>& inputs,
-                                                   const std::vector<ChannelConfig>& outputs) {
+                                                   const std::vector<ChannelSettings>& inputs,
+                                                   const std::vector<ChannelSettings>& outputs) {
   if (inputs.size() > kMaxChannels || outputs.size() > kMaxChannels) {
     return fail(device + ": at most " + std::to_string(kMaxChannels) + " channels per direction");
   }
@@ -130,8 +136,7 @@ IoStatus ComediIo::write_outputs(const std::array<double, kMaxChannels>& eng,
                                  std::int64_t /*now_ns*/) noexcept {
   for (std::size_t i = 0; i < out_.size(); ++i) {
     const Resolved& r = out_[i];
-    const lsampl_t code =
-        comedi_physical_to_code(r.scale.to_physical(eng[i]), r.range, r.maxdata);
+    const lsampl_t code = comedi_physical_to_code(r.scale.to_physical(eng[i]), r.range, r.maxdata);
     if (comedi_data_write(dev_, r.subdevice, r.channel, r.range_index, r.aref, code) < 0) {
       ++counters_.errors;
       return IoStatus::kError;

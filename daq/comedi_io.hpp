@@ -27,8 +27,8 @@ class ComediIo final : public AnalogIo {
   /// @nonrt Opens device, resolves every channel's subdevice, range and reference; each failure
   /// names the device, the channel and comedilib's reason.
   static Expected<std::unique_ptr<ComediIo>> open(const std::string& device,
-                                                  const std::vector<ChannelConfig>& inputs,
-                                                  const std::vector<ChannelConfig>& outputs);
+                                                  const std::vector<ChannelSettings>& inputs,
+                                                  const std::vector<ChannelSettings>& outputs);
   ~ComediIo() override;
   ComediIo(const ComediIo&) = delete;
   ComediIo& operator=(const ComediIo&) = delete;

@@ -12,7 +12,7 @@ WireSignal& output_of(WireLayout& w, shm::Side side) {
   return side == shm::Side::kPlant ? w.sensors : w.command;
 }
 
-Expected<void> check_channels(const std::vector<ChannelConfig>& chans, const char* what) {
+Expected<void> check_channels(const std::vector<ChannelSettings>& chans, const char* what) {
   if (chans.size() > kMaxChannels) {
     return fail(std::string("wire: at most ") + std::to_string(kMaxChannels) + " " + what +
                 " channels");
@@ -32,8 +32,14 @@ shm::LayoutInfo wire_layout_info() noexcept {
   l.payload_size = sizeof(WireLayout);
   l.capacity = kWireDepth;
   l.frame_size = sizeof(shm::Stamped<AnalogFrame>);
-  l.type_sizes = {sizeof(AnalogFrame), sizeof(WireSignal), sizeof(shm::AtomicSlot<AnalogFrame>),
-                  sizeof(shm::SegmentHeader), sizeof(shm::PeerSlot), 0, 0, 0};
+  l.type_sizes = {sizeof(AnalogFrame),
+                  sizeof(WireSignal),
+                  sizeof(shm::AtomicSlot<AnalogFrame>),
+                  sizeof(shm::SegmentHeader),
+                  sizeof(shm::PeerSlot),
+                  0,
+                  0,
+                  0};
   return l;
 }
 
@@ -46,22 +52,21 @@ std::uint64_t channel_seed(std::uint64_t run_seed, std::uint32_t side, std::uint
 }
 
 VirtualWire::VirtualWire(shm::Segment segment, shm::Side side,
-                         const std::vector<ChannelConfig>& inputs,
-                         const std::vector<ChannelConfig>& outputs, std::uint64_t seed)
+                         const std::vector<ChannelSettings>& inputs,
+                         const std::vector<ChannelSettings>& outputs, std::uint64_t seed)
     : segment_(std::move(segment)),
       reader_(&input_of(*static_cast<WireLayout*>(segment_.payload()), side)),
       writer_(&output_of(*static_cast<WireLayout*>(segment_.payload()), side)) {
   for (std::size_t i = 0; i < inputs.size(); ++i) {
-    adcs_.emplace_back(inputs[i],
-                       channel_seed(seed, static_cast<std::uint32_t>(side),
-                                    static_cast<std::uint32_t>(i)));
+    adcs_.emplace_back(inputs[i], channel_seed(seed, static_cast<std::uint32_t>(side),
+                                               static_cast<std::uint32_t>(i)));
   }
   for (const auto& c : outputs) dacs_.emplace_back(c);
 }
 
 Expected<std::unique_ptr<VirtualWire>> VirtualWire::create(
-    const std::string& name, shm::Side side, const std::vector<ChannelConfig>& inputs,
-    const std::vector<ChannelConfig>& outputs, std::uint64_t seed) {
+    const std::string& name, shm::Side side, const std::vector<ChannelSettings>& inputs,
+    const std::vector<ChannelSettings>& outputs, std::uint64_t seed) {
   if (auto ok = check_channels(inputs, "input"); !ok) return ok.error();
   if (auto ok = check_channels(outputs, "output"); !ok) return ok.error();
   auto seg = shm::Segment::create(name, wire_layout_info());
@@ -73,8 +78,8 @@ Expected<std::unique_ptr<VirtualWire>> VirtualWire::create(
 }
 
 Expected<std::unique_ptr<VirtualWire>> VirtualWire::open(
-    const std::string& name, shm::Side side, const std::vector<ChannelConfig>& inputs,
-    const std::vector<ChannelConfig>& outputs, std::uint64_t seed) {
+    const std::string& name, shm::Side side, const std::vector<ChannelSettings>& inputs,
+    const std::vector<ChannelSettings>& outputs, std::uint64_t seed) {
   if (auto ok = check_channels(inputs, "input"); !ok) return ok.error();
   if (auto ok = check_channels(outputs, "output"); !ok) return ok.error();
   auto seg = shm::Segment::open(name, wire_layout_info());

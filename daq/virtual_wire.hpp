@@ -43,13 +43,13 @@ class VirtualWire final : public AnalogIo {
   /// @nonrt side: whose outputs this process writes; inputs/outputs: channel configs in order.
   static Expected<std::unique_ptr<VirtualWire>> create(const std::string& segment_name,
                                                        shm::Side side,
-                                                       const std::vector<ChannelConfig>& inputs,
-                                                       const std::vector<ChannelConfig>& outputs,
+                                                       const std::vector<ChannelSettings>& inputs,
+                                                       const std::vector<ChannelSettings>& outputs,
                                                        std::uint64_t seed);
   static Expected<std::unique_ptr<VirtualWire>> open(const std::string& segment_name,
                                                      shm::Side side,
-                                                     const std::vector<ChannelConfig>& inputs,
-                                                     const std::vector<ChannelConfig>& outputs,
+                                                     const std::vector<ChannelSettings>& inputs,
+                                                     const std::vector<ChannelSettings>& outputs,
                                                      std::uint64_t seed);
 
   IoStatus read_inputs(InputFrame& out, double t_s, std::int64_t now_ns) noexcept override;
@@ -67,8 +67,8 @@ class VirtualWire final : public AnalogIo {
   [[nodiscard]] std::uint64_t output_seq() const noexcept { return out_seq_; }
 
  private:
-  VirtualWire(shm::Segment segment, shm::Side side, const std::vector<ChannelConfig>& inputs,
-              const std::vector<ChannelConfig>& outputs, std::uint64_t seed);
+  VirtualWire(shm::Segment segment, shm::Side side, const std::vector<ChannelSettings>& inputs,
+              const std::vector<ChannelSettings>& outputs, std::uint64_t seed);
   shm::Segment segment_;
   shm::SampledSignalReader<AnalogFrame, kWireDepth> reader_;
   shm::SampledSignalWriter<AnalogFrame, kWireDepth> writer_;

@@ -1,7 +1,8 @@
 # hil::plant - the cylinder model, its integrator and the simulator state (Eigen + std only).
-add_library(hil_plant cylinder_params.cpp cylinder_model.cpp plant_simulator.cpp)
+add_library(hil_plant cylinder_settings.cpp cylinder_model.cpp plant_simulator.cpp)
 add_library(hil::plant ALIAS hil_plant)
 target_link_libraries(hil_plant PUBLIC hil::core Eigen3::Eigen)
+hil_folder_includes(hil_plant plant_sim)
 
 # hil::plant_process - the plant process's loop around hil::plant on the wire of hil::rig
 # (a library of its own so that tests can run its cycles); plant_sim is its main().

@@ -33,7 +33,9 @@ class CommandWatchdog {
     return commanded_ ? WatchdogTransition::kSilent : WatchdogTransition::kWaiting;
   }
   /// The valve current to apply for a command.
-  [[nodiscard]] double applied(double command_ma) const noexcept { return safe_ ? 0.0 : command_ma; }
+  [[nodiscard]] double applied(double command_ma) const noexcept {
+    return safe_ ? 0.0 : command_ma;
+  }
   [[nodiscard]] bool safe() const noexcept { return safe_; }
   [[nodiscard]] std::uint64_t safe_events() const noexcept { return safe_events_; }
   [[nodiscard]] std::int64_t timeout_ns() const noexcept { return timeout_ns_; }

@@ -4,15 +4,15 @@
 
 namespace hil::plant {
 
-CylinderModel::CylinderModel(const CylinderParams& params, const PhysicalLimits& limits)
+CylinderModel::CylinderModel(const CylinderSettings& params, const LimitSettings& limits)
     : params_(params),
       limits_(limits),
       theta_(params.theta()),
       supply_pressure_pa_(params.supply_pressure_pa),
-      tanh_gain_(params.tanh_gain) {}
+      tanh_gain_(params.tanh_gain_per_m) {}
 
-Expected<CylinderModel> CylinderModel::create(const CylinderParams& params,
-                                              const PhysicalLimits& limits) {
+Expected<CylinderModel> CylinderModel::create(const CylinderSettings& params,
+                                              const LimitSettings& limits) {
   if (auto ok = params.validate(); !ok) return ok.error();
   if (limits.end_stops && !(limits.stroke_m > 0.0 && limits.stop_stiffness_n_per_m > 0.0 &&
                             limits.stop_damping_n_s_per_m >= 0.0)) {
@@ -29,8 +29,8 @@ CylinderModel::State CylinderModel::derivative(const State& x, double valve_curr
   const Theta& th = theta_;
   const double sign_gain = limits_.pressure_limit ? limits_.sign_gain_per_m : tanh_gain_;
   const double dp = supply_pressure_pa_ - std::tanh(sign_gain * x[3]) * x[2];
-  const double root = limits_.pressure_limit ? std::copysign(std::sqrt(std::abs(dp)), dp)
-                                             : std::sqrt(std::abs(dp));
+  const double root =
+      limits_.pressure_limit ? std::copysign(std::sqrt(std::abs(dp)), dp) : std::sqrt(std::abs(dp));
   double stop_accel = 0.0;
   if (limits_.end_stops) {
     const double half = 0.5 * limits_.stroke_m;
@@ -44,8 +44,8 @@ CylinderModel::State CylinderModel::derivative(const State& x, double valve_curr
   }
   State dx;
   dx[0] = x[1];
-  dx[1] = -th[kT21] * x[0] - th[kT22] * x[1] - th[kT23] * load_force_n + th[kT24] * x[2] +
-          stop_accel;
+  dx[1] =
+      -th[kT21] * x[0] - th[kT22] * x[1] - th[kT23] * load_force_n + th[kT24] * x[2] + stop_accel;
   dx[2] = -th[kT31] * x[1] - th[kT32] * x[2] + th[kT33] * root * x[3];
   dx[3] = -th[kT41] * x[3] + th[kT42] * valve_current_ma;
   return dx;

@@ -3,12 +3,12 @@
 
 #include "core/checks.hpp"
 #include "core/expected.hpp"
-#include "plant_sim/cylinder_params.hpp"
+#include "plant_sim/cylinder_settings.hpp"
 
 namespace hil::plant {
 
 /// Options beyond the paper's model; all off reproduces the paper exactly.
-struct PhysicalLimits {
+struct LimitSettings {
   /// End stops at +-stroke_m/2 (a stiff spring-damper contact); off by default.
   bool end_stops = false;
   double stroke_m = 0.4;                ///< full stroke, centred on x1 = 0
@@ -44,8 +44,8 @@ class CylinderModel {
   using State = Eigen::Vector4d;
 
   /// @nonrt Rejects non-physical parameters (non-positive mass, volume, bulk modulus ...).
-  static Expected<CylinderModel> create(const CylinderParams& params,
-                                        const PhysicalLimits& limits = {});
+  static Expected<CylinderModel> create(const CylinderSettings& params,
+                                        const LimitSettings& limits = {});
 
   /// @rt Pure: depends only on its arguments and the immutable parameters.
   [[nodiscard]] State derivative(const State& x, double valve_current_ma,
@@ -54,9 +54,9 @@ class CylinderModel {
   /// The true lumped parameters of this plant.
   [[nodiscard]] const Theta& theta() const noexcept { return theta_; }
   /// The physical parameters it was built from.
-  [[nodiscard]] const CylinderParams& params() const noexcept { return params_; }
+  [[nodiscard]] const CylinderSettings& params() const noexcept { return params_; }
   /// The optional limits in force.
-  [[nodiscard]] const PhysicalLimits& limits() const noexcept { return limits_; }
+  [[nodiscard]] const LimitSettings& limits() const noexcept { return limits_; }
   /// Equilibrium for u = 0 and constant F_L: x1 = -F_L/k_c, everything else 0.
   [[nodiscard]] State equilibrium(double load_force_n) const noexcept;
   /// Static equilibrium held at position x1 against F_L: p_L carries spring and load, the spool
@@ -65,9 +65,9 @@ class CylinderModel {
                                        double* holding_current_ma) const noexcept;
 
  private:
-  CylinderModel(const CylinderParams& params, const PhysicalLimits& limits);
-  CylinderParams params_;
-  PhysicalLimits limits_;
+  CylinderModel(const CylinderSettings& params, const LimitSettings& limits);
+  CylinderSettings params_;
+  LimitSettings limits_;
   Theta theta_;
   double supply_pressure_pa_;
   double tanh_gain_;

@@ -10,11 +10,11 @@ namespace hil::plant {
 /// F_L(t) = base_n + amplitude_n sin(2 pi frequency_hz t) + (t >= step_time_s ? step_n : 0).
 /// The paper's varying load F_L0 + 1000 sin(pi t) is amplitude 1000 N at 0.5 Hz.
 struct LoadProfile {
-  double base_n = 1000.0;        ///< F_L0 (Table 1)
-  double amplitude_n = 0.0;      ///< sinusoid amplitude
-  double frequency_hz = 0.5;     ///< sinusoid frequency
-  double step_n = 0.0;           ///< step height
-  double step_time_s = 0.0;      ///< step time
+  double base_n = 1000.0;     ///< F_L0 (Table 1)
+  double amplitude_n = 0.0;   ///< sinusoid amplitude
+  double frequency_hz = 0.5;  ///< sinusoid frequency
+  double step_n = 0.0;        ///< step height
+  double step_time_s = 0.0;   ///< step time
 
   /// @nonrt Rejects non-finite values, naming the key ([load]).
   [[nodiscard]] Expected<void> validate() const {

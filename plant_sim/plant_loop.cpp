@@ -8,8 +8,9 @@
 
 namespace hil::plant {
 void format_plant_record(std::FILE* f, const PlantRecord& r) {
-  std::fprintf(f, "%" PRIu64 ",%.6f,%" PRId64 ",%.9e,%.9e,%.9e,%.9e,%.6f,%.6f,%.6f,%" PRIu64
-                  ",%.1f,%.2f,%.2f,%u",
+  std::fprintf(f,
+               "%" PRIu64 ",%.6f,%" PRId64 ",%.9e,%.9e,%.9e,%.9e,%.6f,%.6f,%.6f,%" PRIu64
+               ",%.1f,%.2f,%.2f,%u",
                r.k, r.t_s, r.stamp_ns, r.x[0], r.x[1], r.x[2], r.x[3], r.load_force_n,
                r.u_command_ma, r.u_applied_ma, r.command_seq, r.command_age_us, r.latency_us,
                r.exec_us, static_cast<unsigned>(r.safe));
@@ -32,12 +33,19 @@ int run_plant(rig::ProcessContext& ctx) {
     sim->set_state(sim->model().held_equilibrium(*cfg.plant.initial_position_m,
                                                  cfg.plant.load.force_n(0.0), nullptr));
   }
-  const rig::TelemetrySpec<PlantRecord> telemetry{"plant.csv", plant_csv_header(), format_plant_record};
+  const rig::TelemetrySpec<PlantRecord> telemetry{"plant.csv", plant_csv_header(),
+                                                  format_plant_record};
   return rig::run_side<PlantRecord>(
       ctx, shm::Side::kPlant, cfg.rig.plant_core, telemetry,
       [&](rig::SideIo& io, rig::Recorder<PlantRecord>& rec) -> std::unique_ptr<rig::SideLoop> {
         return std::make_unique<PlantLoop>(ctx, *sim, io, rec);
       });
 }
+
+const rig::ProcessRole kRole{
+    "plant_sim", "plant",
+    "Real-time plant simulator: integrates the cylinder model (paper Eq. 1-7, Table 1) each "
+    "period, reads the valve current from the wire and writes the sensor signals.",
+    run_plant};
 
 }  // namespace hil::plant

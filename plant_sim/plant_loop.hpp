@@ -3,15 +3,15 @@
 // integrate one period, write the sensor signals; watchdog on the controller; telemetry out
 // through the recorder ring. Real-time mode keeps its own clock; lock-step alternates with the
 // controller over the wire's doorbells.
+#include <cmath>
 #include <cstdint>
+#include <optional>
 
+#include "plant_sim/command_watchdog.hpp"
 #include "plant_sim/plant_simulator.hpp"
 #include "rig/process.hpp"
-#include "rig/recorder.hpp"
-#include <cmath>
-#include <optional>
-#include "plant_sim/command_watchdog.hpp"
 #include "rig/process_skeleton.hpp"
+#include "rig/recorder.hpp"
 
 namespace hil::plant {
 
@@ -20,10 +20,10 @@ struct PlantRecord {
   std::uint64_t k;
   double t_s;
   std::int64_t stamp_ns;
-  double x[4];               ///< true state
+  std::array<double, 4> x;  ///< true state
   double load_force_n;
-  double u_command_ma;       ///< what the wire delivered
-  double u_applied_ma;       ///< what the plant used (0 in the safe state)
+  double u_command_ma;  ///< what the wire delivered
+  double u_applied_ma;  ///< what the plant used (0 in the safe state)
   std::uint64_t command_seq;
   double command_age_us;
   double latency_us;
@@ -37,7 +37,11 @@ class PlantLoop final : public rig::SideLoop {
  public:
   PlantLoop(const rig::ProcessContext& ctx, PlantSimulator& sim, rig::SideIo& io,
             rig::Recorder<PlantRecord>& rec)
-      : cfg_(ctx.cfg), log_(*ctx.log), sim_(sim), io_(io), rec_(rec),
+      : cfg_(ctx.cfg),
+        log_(*ctx.log),
+        sim_(sim),
+        io_(io),
+        rec_(rec),
         period_ns_(static_cast<std::int64_t>(std::llround(cfg_.plant.period_s * 1e9))),
         // The watchdog counts the controller's periods, whatever the plant's own period.
         watchdog_(static_cast<std::int64_t>(std::llround(cfg_.period_s * 1e9)) *
@@ -53,14 +57,17 @@ class PlantLoop final : public rig::SideLoop {
     // A command older than the watchdog (or none, or garbage) centres the valve.
     const std::int64_t silent_ns = io_.wire != nullptr ? in.age_ns : 0;
     switch (watchdog_.update(have, silent_ns)) {
-      case WatchdogTransition::kNone: break;
+      case WatchdogTransition::kNone:
+        break;
       case WatchdogTransition::kWaiting:
-        rec_.event(rig::make_event(rig::Event::kWarn, t, "waiting for the controller: valve centred (u = 0)",
-                              static_cast<double>(in.age_ns) / 1e6));
+        rec_.event(rig::make_event(rig::Event::kWarn, t,
+                                   "waiting for the controller: valve centred (u = 0)",
+                                   static_cast<double>(in.age_ns) / 1e6));
         break;
       case WatchdogTransition::kSilent:
-        rec_.event(rig::make_event(rig::Event::kWarn, t, "controller silent: safe state, valve centred (u = 0)",
-                              static_cast<double>(in.age_ns) / 1e6));
+        rec_.event(rig::make_event(rig::Event::kWarn, t,
+                                   "controller silent: safe state, valve centred (u = 0)",
+                                   static_cast<double>(in.age_ns) / 1e6));
         break;
       case WatchdogTransition::kResumed:
         rec_.event(rig::make_event(rig::Event::kInfo, t, "controller commands resumed", 0.0));
@@ -68,25 +75,35 @@ class PlantLoop final : public rig::SideLoop {
     }
     if (st == daq::IoStatus::kError && !io_error_logged_) {
       io_error_logged_ = true;
-      rec_.event(rig::make_event(rig::Event::kError, t, "wire read error (corrupt frame or driver)", 0.0));
+      rec_.event(
+          rig::make_event(rig::Event::kError, t, "wire read error (corrupt frame or driver)", 0.0));
     }
     const double u = watchdog_.applied(in.value[0]);
     const std::size_t changes_before = sim_.changes_applied();
     const auto& x = sim_.step(u);
     if (sim_.changes_applied() != changes_before) {
-      rec_.event(rig::make_event(rig::Event::kInfo, sim_.time_s(), "scheduled parameter change applied",
-                            static_cast<double>(sim_.changes_applied())));
+      rec_.event(rig::make_event(rig::Event::kInfo, sim_.time_s(),
+                                 "scheduled parameter change applied",
+                                 static_cast<double>(sim_.changes_applied())));
     }
     const std::int64_t now = write_sensors();
     if (liveness_) liveness_->beat(k, now);
     const std::int64_t done = monotonic_ns();
     stats_.record(wake_ns - deadline_ns, done - wake_ns, period_ns_);
     if (k % static_cast<std::uint64_t>(cfg_.rig.telemetry_decimation) == 0) {
-      PlantRecord r{k + 1, sim_.time_s(), now, {x[0], x[1], x[2], x[3]}, sim_.load_force_n(),
-                    have ? in.value[0] : NAN, u, in.seq, static_cast<double>(in.age_ns) / 1e3,
+      PlantRecord r{k + 1,
+                    sim_.time_s(),
+                    now,
+                    {x[0], x[1], x[2], x[3]},
+                    sim_.load_force_n(),
+                    have ? in.value[0] : NAN,
+                    u,
+                    in.seq,
+                    static_cast<double>(in.age_ns) / 1e3,
                     static_cast<double>(wake_ns - deadline_ns) / 1e3,
                     static_cast<double>(done - wake_ns) / 1e3,
-                    static_cast<std::uint8_t>(watchdog_.safe()), sim_.theta_true()};
+                    static_cast<std::uint8_t>(watchdog_.safe()),
+                    sim_.theta_true()};
       rec_.try_push(r);
     }
   }
@@ -103,10 +120,12 @@ class PlantLoop final : public rig::SideLoop {
     write_initial();
     const std::int64_t epoch = monotonic_ns() + 20'000'000;
     if (io_.wire != nullptr) io_.wire->segment().header().epoch_ns.store(epoch);
-    rec_.event(rig::make_event(rig::Event::kInfo, 0.0, "plant loop started", static_cast<double>(total_)));
+    rec_.event(
+        rig::make_event(rig::Event::kInfo, 0.0, "plant loop started", static_cast<double>(total_)));
     const bool lockstep = cfg_.mode == rig::RunMode::kLockstep;
     int rc = lockstep ? run_lockstep() : run_realtime(epoch);
-    rec_.event(rig::make_event(rig::Event::kInfo, sim_.time_s(), "plant loop stopped", static_cast<double>(cycles_)));
+    rec_.event(rig::make_event(rig::Event::kInfo, sim_.time_s(), "plant loop stopped",
+                               static_cast<double>(cycles_)));
     log_.info("plant done: {} cycles, safe-state events {}", cycles_, watchdog_.safe_events());
     if (liveness_) liveness_->detach();
     if (doorbell_controller_) doorbell_controller_->ring();
@@ -137,8 +156,8 @@ class PlantLoop final : public rig::SideLoop {
  private:
   void log_start() const {
     log_.info("experiment '{}' mode {} period {} s duration {} s seed {}; wire {}", cfg_.name,
-                  rig::mode_name(cfg_.mode), cfg_.plant.period_s, cfg_.duration_s, cfg_.seed,
-                  io_.wire ? io_.wire->segment().name() : cfg_.wire.device);
+              rig::mode_name(cfg_.mode), cfg_.plant.period_s, cfg_.duration_s, cfg_.seed,
+              io_.wire ? io_.wire->segment().name() : cfg_.wire.device);
   }
 
   // @rt The sensor signals of the current state onto the wire; returns the write time.
@@ -152,7 +171,8 @@ class PlantLoop final : public rig::SideLoop {
     out[rig::kLoadForce] = sim_.load_force_n();
     const std::int64_t now = monotonic_ns();
     if (io_.io->write_outputs(out, now) != daq::IoStatus::kOk && write_errors_++ == 0) {
-      rec_.event(rig::make_event(rig::Event::kError, sim_.time_s(), "wire write error (driver)", 0.0));
+      rec_.event(
+          rig::make_event(rig::Event::kError, sim_.time_s(), "wire write error (driver)", 0.0));
     }
     return now;
   }
@@ -188,8 +208,8 @@ class PlantLoop final : public rig::SideLoop {
       if (rig::stop_requested()) break;
       if (!answered) {
         rec_.event(rig::make_event(rig::Event::kError, sim_.time_s(),
-                              "lock-step: no answer from the controller, giving up",
-                              cfg_.rig.attach_timeout_s));
+                                   "lock-step: no answer from the controller, giving up",
+                                   cfg_.rig.attach_timeout_s));
         return 3;
       }
       last_cmd = io_.wire->input_published();
@@ -204,13 +224,23 @@ class PlantLoop final : public rig::SideLoop {
   void cycle_lockstep(std::uint64_t k, std::int64_t now) noexcept {
     const double t = sim_.time_s();
     daq::InputFrame in;
-    const bool have = io_.io->read_inputs(in, t, now) == daq::IoStatus::kOk &&
-                      std::isfinite(in.value[0]);
+    const bool have =
+        io_.io->read_inputs(in, t, now) == daq::IoStatus::kOk && std::isfinite(in.value[0]);
     const double u = have ? in.value[0] : 0.0;
     // Lock-step telemetry is a pure function of the seed: the stamp is sample time.
-    const PlantRecord pre{k, t, static_cast<std::int64_t>(k) * period_ns_, {sim_.state()[0], sim_.state()[1], sim_.state()[2], sim_.state()[3]},
-                          sim_.load_force_n(), have ? in.value[0] : NAN, u, in.seq, 0.0, 0.0, 0.0,
-                          static_cast<std::uint8_t>(!have), sim_.theta_true()};
+    const PlantRecord pre{k,
+                          t,
+                          static_cast<std::int64_t>(k) * period_ns_,
+                          {sim_.state()[0], sim_.state()[1], sim_.state()[2], sim_.state()[3]},
+                          sim_.load_force_n(),
+                          have ? in.value[0] : NAN,
+                          u,
+                          in.seq,
+                          0.0,
+                          0.0,
+                          0.0,
+                          static_cast<std::uint8_t>(!have),
+                          sim_.theta_true()};
     sim_.step(u);
     if (liveness_) liveness_->beat(k, now);
     stats_.record(0, monotonic_ns() - now, period_ns_);
@@ -219,7 +249,7 @@ class PlantLoop final : public rig::SideLoop {
     }
   }
 
-  const rig::ExperimentConfig& cfg_;
+  const rig::ExperimentSettings& cfg_;
   spdlog::logger& log_;
   PlantSimulator& sim_;
   rig::SideIo& io_;
@@ -236,7 +266,6 @@ class PlantLoop final : public rig::SideLoop {
   std::uint64_t cycles_ = 0;
 };
 
-
 /// @nonrt One row of the CSV (on the recorder's writer thread).
 void format_plant_record(std::FILE* f, const PlantRecord& r);
 
@@ -245,5 +274,8 @@ const char* plant_csv_header();
 
 /// @nonrt Runs the whole process after set-up; returns the exit code.
 int run_plant(rig::ProcessContext& ctx);
+
+/// The executable: its name, role and help text, and run_plant.
+extern const rig::ProcessRole kRole;
 
 }  // namespace hil::plant

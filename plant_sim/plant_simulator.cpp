@@ -16,8 +16,8 @@ PlantSimulator::PlantSimulator(std::vector<CylinderModel> models, std::vector<do
       substeps_(substeps),
       x_(models_.front().equilibrium(load.force_n(0.0))) {}
 
-Expected<PlantSimulator> PlantSimulator::create(const CylinderParams& params,
-                                                const PhysicalLimits& limits,
+Expected<PlantSimulator> PlantSimulator::create(const CylinderSettings& params,
+                                                const LimitSettings& limits,
                                                 const LoadProfile& load,
                                                 const std::vector<ParameterChange>& changes,
                                                 double period_s, int substeps) {
@@ -34,7 +34,7 @@ Expected<PlantSimulator> PlantSimulator::create(const CylinderParams& params,
   auto first = CylinderModel::create(params, limits);
   if (!first) return first.error();
   models.push_back(*first);
-  CylinderParams p = params;
+  CylinderSettings p = params;
   for (const auto& c : sorted) {
     if (!(c.time_s >= 0.0) || !(c.factor > 0.0)) {
       return fail("plant.changes: '" + c.parameter + "' needs time_s >= 0 and factor > 0");

@@ -13,17 +13,17 @@ namespace hil::plant {
 /// A scheduled change of one physical parameter: at time_s, parameter *= factor.
 struct ParameterChange {
   double time_s = 0.0;
-  std::string parameter;  ///< a CylinderParams field name, e.g. "bulk_modulus_pa"
+  std::string parameter;  ///< a CylinderSettings field name, e.g. "bulk_modulus_pa"
   double factor = 1.0;
 };
 
 /// Validity of the paper's model along a run: how often |p_L| exceeded p_s, the peak stroke.
 struct ValidityReport {
-  std::size_t samples = 0;               ///< samples observed
-  std::size_t overpressure_samples = 0;  ///< samples with |p_L| > p_s
-  double overpressure_time_s = 0.0;      ///< time spent with |p_L| > p_s
-  double first_overpressure_s = -1.0;    ///< first time |p_L| > p_s, -1 if never
-  double peak_abs_position_m = 0.0;      ///< max |x1|
+  std::size_t samples = 0;                 ///< samples observed
+  std::size_t overpressure_samples = 0;    ///< samples with |p_L| > p_s
+  double overpressure_time_s = 0.0;        ///< time spent with |p_L| > p_s
+  double first_overpressure_s = -1.0;      ///< first time |p_L| > p_s, -1 if never
+  double peak_abs_position_m = 0.0;        ///< max |x1|
   double peak_abs_load_pressure_pa = 0.0;  ///< max |p_L|
 };
 
@@ -35,8 +35,8 @@ class PlantSimulator {
   static constexpr std::size_t kMaxChanges = 8;
 
   /// @nonrt Builds every scheduled model up front so that step() never allocates.
-  static Expected<PlantSimulator> create(const CylinderParams& params, const PhysicalLimits& limits,
-                                         const LoadProfile& load,
+  static Expected<PlantSimulator> create(const CylinderSettings& params,
+                                         const LimitSettings& limits, const LoadProfile& load,
                                          const std::vector<ParameterChange>& changes,
                                          double period_s, int substeps);
 
@@ -65,7 +65,7 @@ class PlantSimulator {
                  const LoadProfile& load, double period_s, int substeps);
   void observe() noexcept;
 
-  std::vector<CylinderModel> models_;   // models_[i] applies after change_times_[i-1]
+  std::vector<CylinderModel> models_;  // models_[i] applies after change_times_[i-1]
   std::vector<double> change_times_;
   std::size_t active_ = 0;
   LoadProfile load_;

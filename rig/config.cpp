@@ -33,7 +33,8 @@ fs::path plant_file_path(toml::table& root, const std::string& experiment_path) 
   if (pf.is_relative()) pf = fs::path(experiment_path).parent_path() / pf;
   std::error_code ec;
   if (!fs::exists(pf, ec)) throw ConfigError(where + pf.string() + " does not exist");
-  if (!fs::is_regular_file(pf, ec)) throw ConfigError(where + pf.string() + " is not a regular file");
+  if (!fs::is_regular_file(pf, ec))
+    throw ConfigError(where + pf.string() + " is not a regular file");
   if (!std::ifstream(pf)) throw ConfigError(where + pf.string() + " cannot be read");
   return pf;
 }
@@ -47,7 +48,8 @@ toml::table parse_plant_file(const fs::path& pf) {
     }
   }
   if (!plant_root.get_as<toml::table>("plant")) {
-    throw ConfigError(pf.string() + ": no [plant] table (a plant file holds the plant's parameters)");
+    throw ConfigError(pf.string() +
+                      ": no [plant] table (a plant file holds the plant's parameters)");
   }
   return plant_root;
 }
@@ -65,16 +67,16 @@ std::vector<int> allowed_cores() {
 
 }  // namespace
 
-std::vector<daq::ChannelConfig> default_sensor_channels() {
+std::vector<daq::ChannelSettings> default_sensor_channels() {
   // Spans: the paper's identification run swings x1 to ~0.19 m (start-up), p_L to ~41 MPa, x2
   // to ~0.9 m/s, x4 to 1.5e-4 m; none of these clip.
   struct Spec {
     const char* unit;
     double span;
   };
-  constexpr Spec kSpecs[kSensorCount] = {{"m", 0.25}, {"m/s", 2.0}, {"Pa", 5e7}, {"m", 3e-4},
-                                         {"N", 5000.0}};
-  std::vector<daq::ChannelConfig> out(kSensorCount);
+  constexpr Spec kSpecs[kSensorCount] = {
+      {"m", 0.25}, {"m/s", 2.0}, {"Pa", 5e7}, {"m", 3e-4}, {"N", 5000.0}};
+  std::vector<daq::ChannelSettings> out(kSensorCount);
   for (int i = 0; i < kSensorCount; ++i) {
     out[i].name = kSensorNames[i];
     out[i].unit = kSpecs[i].unit;
@@ -85,8 +87,8 @@ std::vector<daq::ChannelConfig> default_sensor_channels() {
   return out;
 }
 
-std::vector<daq::ChannelConfig> default_command_channels() {
-  daq::ChannelConfig c;
+std::vector<daq::ChannelSettings> default_command_channels() {
+  daq::ChannelSettings c;
   c.name = "valve_current";
   c.unit = "mA";
   c.eng_min = -12.0;
@@ -107,16 +109,19 @@ std::string available_cores_text() {
   return text.str();
 }
 
-const char* mode_name(RunMode m) noexcept { return m == RunMode::kLockstep ? "lockstep" : "realtime"; }
+const char* mode_name(RunMode m) noexcept {
+  return m == RunMode::kLockstep ? "lockstep" : "realtime";
+}
 
-void read_experiment(Section e, ExperimentConfig& cfg) {
+void read_experiment(Section e, ExperimentSettings& cfg) {
   e.get("name", cfg.name);
   e.get("description", cfg.description);
   std::string plant_file;
   e.get("plant_file", plant_file);  // read before the sections; marked here
   e.get("duration_s", cfg.duration_s);
   e.get("period_s", cfg.period_s);
-  e.get_choice("mode", cfg.mode, {{"realtime", RunMode::kRealtime}, {"lockstep", RunMode::kLockstep}});
+  e.get_choice("mode", cfg.mode,
+               {{"realtime", RunMode::kRealtime}, {"lockstep", RunMode::kLockstep}});
   e.get("seed", cfg.seed);
   e.finish();
 }
@@ -143,14 +148,18 @@ Expected<void> RigSettings::validate() const {
   }
   c.that(name_ok, "instance", "1 to 64 letters, digits, '-' and '_'");
   const auto cores = allowed_cores();
-  for (const auto& [key, core] : {std::pair{"plant_core", plant_core}, {"controller_core", controller_core}}) {
+  for (const auto& [key, core] :
+       {std::pair{"plant_core", plant_core}, {"controller_core", controller_core}}) {
     const bool allowed = core == -1 || std::find(cores.begin(), cores.end(), core) != cores.end();
     c.that(allowed, key,
-           "core " + std::to_string(core) + " does not exist or is not available to this process "
-           "(available: " + available_cores_text() + "; -1: not pinned)");
+           "core " + std::to_string(core) +
+               " does not exist or is not available to this process "
+               "(available: " +
+               available_cores_text() + "; -1: not pinned)");
   }
-  c.that(plant_core < 0 || plant_core != controller_core, "controller_core",
-         "plant and controller must run on different cores (both " + std::to_string(plant_core) + ")");
+  c.that(
+      plant_core < 0 || plant_core != controller_core, "controller_core",
+      "plant and controller must run on different cores (both " + std::to_string(plant_core) + ")");
   return c.range("priority", priority, 1, 99)
       .range("watchdog_periods", watchdog_periods, 1, 1e6)
       .range_open_low("attach_timeout_s", attach_timeout_s, 0.0, 3600.0)
@@ -167,13 +176,16 @@ Expected<void> WireSettings::validate() const {
   return c.result();
 }
 
-Expected<void> ExperimentConfig::validate() const {
+Expected<void> ExperimentSettings::validate() const {
   Checks c("experiment");
   c.range_open_low("duration_s", duration_s, 0.0, 1e7)
       .range("period_s", period_s, 1e-5, 1.0)
       .that(seed <= static_cast<std::uint64_t>(std::numeric_limits<std::int64_t>::max()), "seed",
             "must fit a TOML integer");
-  c.nested(rig.validate()).nested(wire.validate()).nested(plant.validate()).nested(control.validate());
+  c.nested(rig.validate())
+      .nested(wire.validate())
+      .nested(plant.validate())
+      .nested(control.validate());
   if (!c.result()) return c.result();
   // How the sections fit together.
   const double ratio = period_s / plant.period_s;
@@ -187,8 +199,8 @@ Expected<void> ExperimentConfig::validate() const {
       .result();
 }
 
-Expected<ExperimentConfig> load_experiment(const std::string& path,
-                                           const std::vector<std::string>& overrides) {
+Expected<ExperimentSettings> load_experiment(const std::string& path,
+                                             const std::vector<std::string>& overrides) {
   try {
     std::error_code ec;
     if (!fs::exists(path, ec)) throw ConfigError(path + ": no such experiment file");
@@ -201,7 +213,7 @@ Expected<ExperimentConfig> load_experiment(const std::string& path,
     toml::table plant_root = parse_plant_file(pf);
     fill_missing(root, plant_root);
 
-    ExperimentConfig cfg;
+    ExperimentSettings cfg;
     cfg.source_file = path;
     cfg.name = fs::path(path).stem().string();
     Section top(root, "", path);

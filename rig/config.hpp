@@ -26,23 +26,30 @@ enum class RunMode : std::uint8_t {
 enum class WireKind : std::uint8_t { kVirtual, kComedi };
 
 /// Sensor channels, in wire order.
-enum SensorIndex : int { kPosition, kVelocity, kLoadPressure, kSpoolPosition, kLoadForce, kSensorCount };
+enum SensorIndex : int {
+  kPosition,
+  kVelocity,
+  kLoadPressure,
+  kSpoolPosition,
+  kLoadForce,
+  kSensorCount
+};
 /// Config names of the sensor channels.
 inline constexpr const char* kSensorNames[kSensorCount] = {"position", "velocity", "load_pressure",
                                                            "spool_position", "load_force"};
 
 /// Rig-level settings: instance, cores, priorities, watchdog.
 struct RigSettings {
-  std::string instance = "default";   ///< part of the shared-memory name
+  std::string instance = "default";  ///< part of the shared-memory name
   std::string shm_prefix = "ehs-hil";
   int plant_core = 1;
   int controller_core = 0;
-  int priority = 80;                  ///< SCHED_FIFO priority of both loops
-  bool strict_rt = false;             ///< a missing RT privilege is an error, not a warning
-  int watchdog_periods = 20;          ///< controller silent this long -> plant safe state
-  double attach_timeout_s = 10.0;     ///< how long a side waits for its peer
-  double controller_phase = 0.5;      ///< controller's sampling phase, fraction of a period
-  int telemetry_decimation = 1;       ///< write every n-th cycle to the CSV
+  int priority = 80;               ///< SCHED_FIFO priority of both loops
+  bool strict_rt = false;          ///< a missing RT privilege is an error, not a warning
+  int watchdog_periods = 20;       ///< controller silent this long -> plant safe state
+  double attach_timeout_s = 10.0;  ///< how long a side waits for its peer
+  double controller_phase = 0.5;   ///< controller's sampling phase, fraction of a period
+  int telemetry_decimation = 1;    ///< write every n-th cycle to the CSV
 
   /// @nonrt Rejects bad values, naming the key (rig.*); the cores must exist and be allowed
   /// to this process (its CPU affinity mask).
@@ -51,18 +58,18 @@ struct RigSettings {
 
 /// The default sensor channels (wire order, kSensorNames): 16-bit, +-10 V, 1 LSB noise, with
 /// engineering spans that do not clip the paper's runs.
-std::vector<daq::ChannelConfig> default_sensor_channels();
+std::vector<daq::ChannelSettings> default_sensor_channels();
 /// The default command channel: valve_current, +-12 mA over +-10 V.
-std::vector<daq::ChannelConfig> default_command_channels();
+std::vector<daq::ChannelSettings> default_command_channels();
 
 /// Wire settings.
 struct WireSettings {
   WireKind kind = WireKind::kVirtual;
-  std::string device = "/dev/comedi0";   ///< comedi device (plant side)
+  std::string device = "/dev/comedi0";             ///< comedi device (plant side)
   std::string controller_device = "/dev/comedi1";  ///< comedi device of the controller side
-  double noise_lsb = 1.0;                ///< every channel's default ADC noise, rms LSB
-  std::vector<daq::ChannelConfig> sensors = default_sensor_channels();  ///< plant -> controller
-  std::vector<daq::ChannelConfig> command = default_command_channels(); ///< controller -> plant
+  double noise_lsb = 1.0;                          ///< every channel's default ADC noise, rms LSB
+  std::vector<daq::ChannelSettings> sensors = default_sensor_channels();   ///< plant -> controller
+  std::vector<daq::ChannelSettings> command = default_command_channels();  ///< controller -> plant
 
   /// @nonrt Validates every channel, naming its key (wire.sensors.<name>.*).
   [[nodiscard]] Expected<void> validate() const;
@@ -70,8 +77,8 @@ struct WireSettings {
 
 /// Plant settings.
 struct PlantSettings {
-  plant::CylinderParams params{};
-  plant::PhysicalLimits limits{};
+  plant::CylinderSettings params{};
+  plant::LimitSettings limits{};
   plant::LoadProfile load{};
   std::vector<plant::ParameterChange> changes;
   int substeps = 1;
@@ -83,19 +90,19 @@ struct PlantSettings {
 };
 
 /// Everything an experiment file says.
-struct ExperimentConfig {
+struct ExperimentSettings {
   std::string name;
   std::string description;
-  std::string source_file;        ///< the experiment file as given
+  std::string source_file;  ///< the experiment file as given
   double duration_s = 20.0;
-  double period_s = 1e-3;         ///< the controller's sample period (and the plant's by default)
+  double period_s = 1e-3;  ///< the controller's sample period (and the plant's by default)
   RunMode mode = RunMode::kRealtime;
   std::uint64_t seed = 1;
   RigSettings rig{};
   WireSettings wire{};
   PlantSettings plant{};
   control::ControlSettings control{};
-  std::string resolved_toml;      ///< the fully resolved configuration, as TOML text
+  std::string resolved_toml;  ///< the fully resolved configuration, as TOML text
 
   /// @nonrt Checks the experiment's own keys and how the sections fit together.
   [[nodiscard]] Expected<void> validate() const;
@@ -108,8 +115,8 @@ struct ExperimentConfig {
 
 /// @nonrt Loads an experiment file (and the plant file it names), applies --set overrides
 /// ("section.key=value", value in TOML syntax), validates everything.
-Expected<ExperimentConfig> load_experiment(const std::string& path,
-                                           const std::vector<std::string>& overrides);
+Expected<ExperimentSettings> load_experiment(const std::string& path,
+                                             const std::vector<std::string>& overrides);
 
 /// @nonrt The CPUs this process may run on (its affinity mask), as "0-1" or "0,2,3".
 std::string available_cores_text();

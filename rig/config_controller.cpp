@@ -15,7 +15,8 @@ void read_tones(Section& s, control::Signal& g) {
   for (auto& e : *arr) {
     auto* tone = e.as_array();
     if (tone == nullptr || tone->size() < 2 || tone->size() > 3) {
-      s.error("tones", "each tone is [amplitude, frequency_hz] or [amplitude, frequency_hz, phase_rad]");
+      s.error("tones",
+              "each tone is [amplitude, frequency_hz] or [amplitude, frequency_hz, phase_rad]");
     }
     std::array<double, 3> v{0, 0, 0};
     for (std::size_t i = 0; i < tone->size(); ++i) {
@@ -34,7 +35,7 @@ void read_identification(Section i, control::IdentifierSettings& id) {
   i.get("forgetting", id.rls.forgetting);
   i.get("initial_covariance", id.rls.initial_covariance);
   i.get("max_trace", id.rls.max_trace);
-  i.get("svf_lambda_rad_s", id.svf_lambda_rad_s);
+  i.get("svf_lambda_rad_per_s", id.svf_lambda_rad_per_s);
   i.get("monitor_every", id.monitor_every);
   i.get("trusted_condition", id.trusted_condition);
   i.get("trusted_min_samples", id.trusted_min_samples);
@@ -58,11 +59,17 @@ void read_signal(Section s, control::Signal& g) {
               : g.kind == SignalKind::kChirp           ? Kind::kChirp
                                                        : Kind::kConstant;
   s.get_choice("kind", kind,
-               {{"constant", Kind::kConstant}, {"sine", Kind::kSine}, {"multisine", Kind::kMultiSine},
-                {"trapezoid", Kind::kTrapezoid}, {"step", Kind::kStep}, {"chirp", Kind::kChirp}});
+               {{"constant", Kind::kConstant},
+                {"sine", Kind::kSine},
+                {"multisine", Kind::kMultiSine},
+                {"trapezoid", Kind::kTrapezoid},
+                {"step", Kind::kStep},
+                {"chirp", Kind::kChirp}});
   s.get("offset", g.offset);
   switch (kind) {
-    case Kind::kConstant: g.kind = SignalKind::kConstant; break;
+    case Kind::kConstant:
+      g.kind = SignalKind::kConstant;
+      break;
     case Kind::kSine:
       g.kind = SignalKind::kMultiSine;
       g.tone_count = 1;
@@ -100,11 +107,12 @@ void read_signal(Section s, control::Signal& g) {
 
 void read_controller(Section c, control::ControlSettings& s) {
   c.get_choice("mode", s.mode,
-               {{"identify", control::ControlMode::kIdentify}, {"pid", control::ControlMode::kPid},
+               {{"identify", control::ControlMode::kIdentify},
+                {"pid", control::ControlMode::kPid},
                 {"backstepping", control::ControlMode::kBackstepping},
                 {"adaptive", control::ControlMode::kAdaptive}});
   c.get("u_limit_ma", s.u_limit_ma);
-  c.get("load_rate_lambda_rad_s", s.load_rate_lambda_rad_s);
+  c.get("load_rate_lambda_rad_per_s", s.load_rate_lambda_rad_per_s);
   if (!c.has("theta_initial")) {
     c.error("theta_initial", "missing (required): the starting estimate theta21..theta42");
   }
@@ -112,7 +120,7 @@ void read_controller(Section c, control::ControlSettings& s) {
   {
     Section v = c.sub("valve");
     v.get("supply_pressure_pa", s.identification.valve.supply_pressure_pa);
-    v.get("tanh_gain", s.identification.valve.tanh_gain);
+    v.get("tanh_gain_per_m", s.identification.valve.tanh_gain_per_m);
     v.finish();
   }
   {

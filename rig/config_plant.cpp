@@ -4,7 +4,7 @@
 namespace hil::rig {
 namespace {
 
-void read_params(Section& p, plant::CylinderParams& c) {
+void read_params(Section& p, plant::CylinderSettings& c) {
   p.get("spring_stiffness_n_per_m", c.spring_stiffness_n_per_m);
   p.get("damping_n_s_per_m", c.damping_n_s_per_m);
   p.get("piston_diameter_m", c.piston_diameter_m);
@@ -14,8 +14,8 @@ void read_params(Section& p, plant::CylinderParams& c) {
   p.get("discharge_coefficient", c.discharge_coefficient);
   p.get("spool_diameter_m", c.spool_diameter_m);
   p.get("supply_pressure_pa", c.supply_pressure_pa);
-  p.get("tanh_gain", c.tanh_gain);
-  p.get("oil_density_kg_m3", c.oil_density_kg_m3);
+  p.get("tanh_gain_per_m", c.tanh_gain_per_m);
+  p.get("oil_density_kg_per_m3", c.oil_density_kg_per_m3);
   p.get("valve_time_constant_s", c.valve_time_constant_s);
   p.get("valve_gain_m_per_ma", c.valve_gain_m_per_ma);
   p.get("leak_gap_width_m", c.leak_gap_width_m);
@@ -25,7 +25,7 @@ void read_params(Section& p, plant::CylinderParams& c) {
   p.get("total_volume_m3", c.total_volume_m3);
 }
 
-void read_limits(Section l, plant::PhysicalLimits& lim) {
+void read_limits(Section l, plant::LimitSettings& lim) {
   l.get("end_stops", lim.end_stops);
   l.get("stroke_m", lim.stroke_m);
   l.get("stop_stiffness_n_per_m", lim.stop_stiffness_n_per_m);
@@ -56,8 +56,8 @@ void read_changes(Section& p, std::vector<plant::ParameterChange>& changes) {
 void read_plant(Section p, PlantSettings& plant) {
   read_params(p, plant.params);
   // Table 1 lists gravity; F_L is given directly (Table 1: 1000 N), so it is read and unused.
-  double gravity_m_s2 = 9.81;
-  p.get("gravity_m_s2", gravity_m_s2);
+  double gravity_m_per_s2 = 9.81;
+  p.get("gravity_m_per_s2", gravity_m_per_s2);
   p.get("substeps", plant.substeps);
   p.get("period_s", plant.period_s);
   p.get("initial_position_m", plant.initial_position_m);
@@ -83,8 +83,9 @@ Expected<void> PlantSettings::validate() const {
   c.that(changes.size() <= plant::PlantSimulator::kMaxChanges, "changes",
          "at most " + std::to_string(plant::PlantSimulator::kMaxChanges) + " changes");
   for (const auto& ch : changes) {
-    c.at_least("changes.time_s", ch.time_s, 0.0).range_open_low("changes.factor", ch.factor, 0.0, 1e6);
-    plant::CylinderParams probe;  // the change applied to Table 1 must give a valid plant
+    c.at_least("changes.time_s", ch.time_s, 0.0)
+        .range_open_low("changes.factor", ch.factor, 0.0, 1e6);
+    plant::CylinderSettings probe;  // the change applied to Table 1 must give a valid plant
     if (auto ok = probe.scale(ch.parameter, ch.factor); !ok) {
       c.that(false, "changes.parameter", ok.error().message);
     }

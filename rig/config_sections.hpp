@@ -7,7 +7,7 @@
 
 namespace hil::rig {
 
-void read_experiment(Section e, ExperimentConfig& cfg);
+void read_experiment(Section e, ExperimentSettings& cfg);
 void read_rig(Section r, RigSettings& rig);
 void read_wire(Section w, WireSettings& wire);
 void read_plant(Section p, PlantSettings& plant);

@@ -17,7 +17,7 @@ void read_faults(Section f, daq::ChannelFaults& x) {
   f.finish();
 }
 
-void read_channel(Section s, daq::ChannelConfig& c) {
+void read_channel(Section s, daq::ChannelSettings& c) {
   s.get("eng_min", c.eng_min);
   s.get("eng_max", c.eng_max);
   s.get_choice("range", c.range,

@@ -36,7 +36,9 @@ class Json {
     return *this;
   }
   Json& value(const char* key, int v) { return value(key, static_cast<long long>(v)); }
-  Json& value(const char* key, unsigned long v) { return value(key, static_cast<unsigned long long>(v)); }
+  Json& value(const char* key, unsigned long v) {
+    return value(key, static_cast<unsigned long long>(v));
+  }
   Json& value(const char* key, bool v) {
     prefix(key);
     out_ += v ? "true" : "false";

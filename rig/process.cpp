@@ -1,9 +1,9 @@
 #include "rig/process.hpp"
 
+#include <CLI/CLI.hpp>
 #include <spdlog/sinks/basic_file_sink.h>
 #include <spdlog/sinks/stdout_color_sinks.h>
 
-#include <CLI/CLI.hpp>
 #include <cerrno>
 #include <csignal>
 #include <cstring>
@@ -11,7 +11,7 @@
 #include <fstream>
 #include <thread>
 
-#include "daq/comedi_io.hpp"
+#include "daq/comedi_backend.hpp"
 
 namespace hil::rig {
 namespace {
@@ -25,7 +25,8 @@ void on_signal(int) { g_stop.store(true, std::memory_order_relaxed); }
 int parse_command_line(int argc, char** argv, const char* role, const char* description,
                        ProcessOptions& o) {
   CLI::App app{description, role};
-  app.add_option("--config", o.config, "Experiment file (TOML), e.g. config/experiments/adaptive.toml")
+  app.add_option("--config", o.config,
+                 "Experiment file (TOML), e.g. config/experiments/adaptive.toml")
       ->required();
   app.add_option("--set", o.sets,
                  "Override a key after the file: section.key=value (TOML value; repeatable), "
@@ -37,7 +38,8 @@ int parse_command_line(int argc, char** argv, const char* role, const char* desc
                "cannot be obtained");
   app.add_flag("--lockstep", o.lockstep,
                "Alternate with the peer sample by sample (deterministic, faster than real time)");
-  app.add_option("--duration", o.duration_s, "Run length in seconds (overrides experiment.duration_s)");
+  app.add_option("--duration", o.duration_s,
+                 "Run length in seconds (overrides experiment.duration_s)");
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -75,7 +77,8 @@ Expected<ProcessContext> start_process(const ProcessOptions& o, const std::strin
   }
   std::shared_ptr<spdlog::logger> log;
   try {
-    auto file = std::make_shared<spdlog::sinks::basic_file_sink_mt>(o.out + "/" + role + ".log", true);
+    auto file =
+        std::make_shared<spdlog::sinks::basic_file_sink_mt>(o.out + "/" + role + ".log", true);
     auto console = std::make_shared<spdlog::sinks::stderr_color_sink_mt>();
     console->set_level(spdlog::level::warn);
     log = std::make_shared<spdlog::logger>(role, spdlog::sinks_init_list{file, console});
@@ -97,18 +100,18 @@ void install_stop_handlers() {
 
 bool stop_requested() noexcept { return g_stop.load(std::memory_order_relaxed); }
 
-std::string wire_segment_name(const ExperimentConfig& cfg) {
+std::string wire_segment_name(const ExperimentSettings& cfg) {
   return shm::segment_name(cfg.rig.shm_prefix, cfg.rig.instance, "wire");
 }
 
-Expected<SideIo> open_side_io(const ExperimentConfig& cfg, shm::Side side) {
+Expected<SideIo> open_side_io(const ExperimentSettings& cfg, shm::Side side) {
   const bool plant = side == shm::Side::kPlant;
   const auto& inputs = plant ? cfg.wire.command : cfg.wire.sensors;
   const auto& outputs = plant ? cfg.wire.sensors : cfg.wire.command;
   SideIo out;
   if (cfg.wire.kind == WireKind::kComedi) {
-    auto io = daq::ComediIo::open(plant ? cfg.wire.device : cfg.wire.controller_device, inputs,
-                                  outputs);
+    auto io =
+        daq::open_comedi(plant ? cfg.wire.device : cfg.wire.controller_device, inputs, outputs);
     if (!io) return io.error();
     out.io = std::move(*io);
     return out;
@@ -121,7 +124,8 @@ Expected<SideIo> open_side_io(const ExperimentConfig& cfg, shm::Side side) {
     out.io = std::move(*w);
     return out;
   }
-  const std::int64_t give_up = monotonic_ns() + static_cast<std::int64_t>(cfg.rig.attach_timeout_s * 1e9);
+  const std::int64_t give_up =
+      monotonic_ns() + static_cast<std::int64_t>(cfg.rig.attach_timeout_s * 1e9);
   for (;;) {
     auto w = daq::VirtualWire::open(name, side, inputs, outputs, cfg.seed);
     if (w) {
@@ -131,9 +135,10 @@ Expected<SideIo> open_side_io(const ExperimentConfig& cfg, shm::Side side) {
     }
     const bool transient = w.error().transient;  // no segment yet, or one being set up
     if (!transient || monotonic_ns() > give_up || stop_requested()) {
-      return fail(w.error().message +
-                  (transient ? " (waited " + std::to_string(cfg.rig.attach_timeout_s) + " s for the plant)"
-                             : ""));
+      return fail(
+          w.error().message +
+          (transient ? " (waited " + std::to_string(cfg.rig.attach_timeout_s) + " s for the plant)"
+                     : ""));
     }
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
   }
@@ -145,16 +150,18 @@ Expected<RtEnvironment> enter_realtime(const ProcessContext& ctx, int core) {
       {core, cfg.rig.priority, cfg.rig.strict_rt, cfg.mode == RunMode::kRealtime});
   if (rt) {
     const RtReport& r = rt->report();
-    ctx.log->info("real-time: kernel {} ({}), SCHED_FIFO {} priority {}, core {}, mlockall {}, "
-                  "cpu_dma_latency {}", r.kernel, r.preemption, r.sched_fifo, r.priority,
-                  r.pinned ? std::to_string(r.core) : std::string("not pinned"), r.memory_locked,
-                  r.dma_latency_held);
+    ctx.log->info(
+        "real-time: kernel {} ({}), SCHED_FIFO {} priority {}, core {}, mlockall {}, "
+        "cpu_dma_latency {}",
+        r.kernel, r.preemption, r.sched_fifo, r.priority,
+        r.pinned ? std::to_string(r.core) : std::string("not pinned"), r.memory_locked,
+        r.dma_latency_held);
     for (const auto& w : r.warnings) ctx.log->warn("real-time: {}", w);
   }
   return rt;
 }
 
-void json_head(Json& j, const char* role, const ExperimentConfig& cfg, int exit_code) {
+void json_head(Json& j, const char* role, const ExperimentSettings& cfg, int exit_code) {
   j.value("role", role)
       .value("experiment", cfg.name)
       .value("mode", mode_name(cfg.mode))
@@ -164,7 +171,7 @@ void json_head(Json& j, const char* role, const ExperimentConfig& cfg, int exit_
 
 void json_process_sections(Json& j, const TimingStats& timing, const RtReport& rt,
                            const daq::WireCounters& wire,
-                           const std::vector<daq::ChannelConfig>& inputs,
+                           const std::vector<daq::ChannelSettings>& inputs,
                            unsigned long long safe_events, const TelemetryCounts& telemetry) {
   json_timing(j, "timing", timing);
   json_rt(j, "realtime", rt);
@@ -196,8 +203,10 @@ void json_timing(Json& j, const char* key, const TimingStats& t) {
   const auto& h = t.histogram();
   for (std::size_t i = 0; i < h.size(); ++i) {
     if (h[i] == 0) continue;
-    j.begin_array().value(nullptr, static_cast<unsigned long long>(i))
-        .value(nullptr, static_cast<unsigned long long>(h[i])).end_array();
+    j.begin_array()
+        .value(nullptr, static_cast<unsigned long long>(i))
+        .value(nullptr, static_cast<unsigned long long>(h[i]))
+        .end_array();
   }
   j.end_array();
   j.end_object();
@@ -219,7 +228,7 @@ void json_rt(Json& j, const char* key, const RtReport& r) {
 }
 
 void json_wire(Json& j, const char* key, const daq::WireCounters& c,
-               const std::vector<daq::ChannelConfig>& inputs) {
+               const std::vector<daq::ChannelSettings>& inputs) {
   j.begin_object(key)
       .value("frames_written", static_cast<unsigned long long>(c.frames_written))
       .value("reads", static_cast<unsigned long long>(c.reads))

@@ -19,12 +19,12 @@ namespace hil::rig {
 
 /// Options common to plant_sim and controller.
 struct ProcessOptions {
-  std::string config;                 ///< experiment TOML
-  std::vector<std::string> sets;      ///< --set key=value, in order
-  std::string out = "runs/manual";    ///< run folder
+  std::string config;               ///< experiment TOML
+  std::vector<std::string> sets;    ///< --set key=value, in order
+  std::string out = "runs/manual";  ///< run folder
   bool strict_rt = false;
   bool lockstep = false;
-  double duration_s = -1.0;           ///< < 0: from the file
+  double duration_s = -1.0;  ///< < 0: from the file
 };
 
 /// @nonrt Parses the command line; returns -1 to go on, or the exit code (--help, bad usage).
@@ -33,7 +33,7 @@ int parse_command_line(int argc, char** argv, const char* role, const char* desc
 
 /// A started process: its configuration, run folder and event log.
 struct ProcessContext {
-  ExperimentConfig cfg;
+  ExperimentSettings cfg;
   std::string out_dir;
   std::shared_ptr<spdlog::logger> log;
 };
@@ -51,7 +51,7 @@ bool stop_requested() noexcept;
 Expected<void> write_file(const std::string& path, const std::string& text);
 
 /// @nonrt The shared-memory name of this rig's wire.
-std::string wire_segment_name(const ExperimentConfig& cfg);
+std::string wire_segment_name(const ExperimentSettings& cfg);
 
 /// The analog I/O of one side: the virtual wire (which also carries liveness and doorbells) or
 /// a comedi card.
@@ -62,7 +62,7 @@ struct SideIo {
 
 /// @nonrt Opens this side's I/O. The plant creates the wire segment; the controller opens it,
 /// retrying until rig.attach_timeout_s.
-Expected<SideIo> open_side_io(const ExperimentConfig& cfg, shm::Side side);
+Expected<SideIo> open_side_io(const ExperimentSettings& cfg, shm::Side side);
 
 /// @nonrt Applies this process's real-time request (normal scheduling in lock-step, pinned
 /// and locked either way) and logs every warning; an error only under --strict-rt.
@@ -74,18 +74,18 @@ struct TelemetryCounts {
 };
 
 /// @nonrt The summary head every process writes: role, experiment, mode, seed, exit code.
-void json_head(Json& j, const char* role, const ExperimentConfig& cfg, int exit_code);
+void json_head(Json& j, const char* role, const ExperimentSettings& cfg, int exit_code);
 /// @nonrt The summary sections every process writes after its own: timing, real-time
 /// environment, wire counters of its inputs, safe-state events, telemetry.
 void json_process_sections(Json& j, const TimingStats& timing, const RtReport& rt,
                            const daq::WireCounters& wire,
-                           const std::vector<daq::ChannelConfig>& inputs,
+                           const std::vector<daq::ChannelSettings>& inputs,
                            unsigned long long safe_events, const TelemetryCounts& telemetry);
 
 /// @nonrt Summary sections.
 void json_timing(Json& j, const char* key, const TimingStats& t);
 void json_rt(Json& j, const char* key, const RtReport& r);
 void json_wire(Json& j, const char* key, const daq::WireCounters& c,
-               const std::vector<daq::ChannelConfig>& inputs);
+               const std::vector<daq::ChannelSettings>& inputs);
 
 }  // namespace hil::rig

@@ -29,7 +29,8 @@ int fail_startup(const ProcessContext& ctx, const Error& e) {
 
 int write_summary(const ProcessContext& ctx, const char* role, int rc, const SideLoop& loop,
                   const RtReport& rt, const daq::WireCounters& wire,
-                  const std::vector<daq::ChannelConfig>& inputs, const TelemetryCounts& telemetry) {
+                  const std::vector<daq::ChannelSettings>& inputs,
+                  const TelemetryCounts& telemetry) {
   Json j;
   j.begin_object();
   json_head(j, role, ctx.cfg, rc);

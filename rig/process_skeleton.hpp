@@ -55,13 +55,15 @@ int fail_startup(const ProcessContext& ctx, const Error& e);
 /// process writes. Returns rc, or 2 if the file cannot be written.
 int write_summary(const ProcessContext& ctx, const char* role, int rc, const SideLoop& loop,
                   const RtReport& rt, const daq::WireCounters& wire,
-                  const std::vector<daq::ChannelConfig>& inputs, const TelemetryCounts& telemetry);
+                  const std::vector<daq::ChannelSettings>& inputs,
+                  const TelemetryCounts& telemetry);
 
 /// @nonrt The common sequence around one side's loop. make_loop(io, recorder) builds the loop
 /// once the I/O and the recorder are open (and before real time is entered).
 template <typename Record>
-int run_side(ProcessContext& ctx, shm::Side side, int core, const TelemetrySpec<Record>& t,
-             const std::function<std::unique_ptr<SideLoop>(SideIo&, Recorder<Record>&)>& make_loop) {
+int run_side(
+    ProcessContext& ctx, shm::Side side, int core, const TelemetrySpec<Record>& t,
+    const std::function<std::unique_ptr<SideLoop>(SideIo&, Recorder<Record>&)>& make_loop) {
   const bool plant = side == shm::Side::kPlant;
   auto io = open_side_io(ctx.cfg, side);
   if (!io) return fail_startup(ctx, io.error());

@@ -1,6 +1,5 @@
 #include "rig/realtime.hpp"
 
-#include <fcntl.h>
 #include <sched.h>
 #include <sys/mman.h>
 #include <sys/resource.h>
@@ -8,9 +7,10 @@
 #include <unistd.h>
 
 #include <algorithm>
-#include <cmath>
 #include <cerrno>
+#include <cmath>
 #include <cstring>
+#include <fcntl.h>
 
 namespace hil::rig {
 namespace {
@@ -34,7 +34,7 @@ Expected<RtEnvironment> RtEnvironment::apply(const RtRequest& req) {
   if (uname(&u) == 0) {
     r.kernel = u.release;
     const std::string v = u.version;
-    r.preemption = v.find("PREEMPT_RT") != std::string::npos      ? "PREEMPT_RT"
+    r.preemption = v.find("PREEMPT_RT") != std::string::npos        ? "PREEMPT_RT"
                    : v.find("PREEMPT_DYNAMIC") != std::string::npos ? "PREEMPT_DYNAMIC"
                    : v.find("PREEMPT") != std::string::npos         ? "PREEMPT"
                                                                     : "none";
@@ -65,7 +65,8 @@ Expected<RtEnvironment> RtEnvironment::apply(const RtRequest& req) {
       r.priority = req.priority;
     } else {
       r.warnings.push_back("SCHED_FIFO priority " + std::to_string(req.priority) + " refused (" +
-                           errno_text() + "): running with normal scheduling; grant CAP_SYS_NICE "
+                           errno_text() +
+                           "): running with normal scheduling; grant CAP_SYS_NICE "
                            "or an rtprio limit");
     }
     // Holding 0 in cpu_dma_latency keeps the CPU out of deep idle states while the file is open.

@@ -13,10 +13,10 @@ namespace hil::rig {
 
 /// What a loop asks for.
 struct RtRequest {
-  int core = -1;        ///< CPU to pin to, -1: no pinning
-  int priority = 80;    ///< SCHED_FIFO priority
-  bool strict = false;  ///< a missing privilege is an error
-  bool realtime = true; ///< false (lock-step): normal scheduling, still pinned and locked
+  int core = -1;         ///< CPU to pin to, -1: no pinning
+  int priority = 80;     ///< SCHED_FIFO priority
+  bool strict = false;   ///< a missing privilege is an error
+  bool realtime = true;  ///< false (lock-step): normal scheduling, still pinned and locked
 };
 
 /// What was obtained; every failed item has a warning that says why.
@@ -27,8 +27,8 @@ struct RtReport {
   int core = -1;
   bool memory_locked = false;
   bool dma_latency_held = false;
-  std::string kernel;            ///< uname -r
-  std::string preemption;        ///< PREEMPT_RT / PREEMPT / PREEMPT_DYNAMIC / none, from uname -v
+  std::string kernel;      ///< uname -r
+  std::string preemption;  ///< PREEMPT_RT / PREEMPT / PREEMPT_DYNAMIC / none, from uname -v
   std::vector<std::string> warnings;
 };
 

@@ -22,13 +22,14 @@ namespace hil::rig {
 struct Event {
   enum Level : std::uint8_t { kInfo, kWarn, kError };
   Level level = kInfo;
-  double t_s = 0.0;       ///< rig time
-  double value = 0.0;     ///< event-specific number
-  char text[96] = {};     ///< static description
+  double t_s = 0.0;    ///< rig time
+  double value = 0.0;  ///< event-specific number
+  char text[96] = {};  ///< static description
 };
 
 /// @rt Builds an event without allocating (text truncated to fit).
-inline Event make_event(Event::Level level, double t_s, const char* text, double value = 0.0) noexcept {
+inline Event make_event(Event::Level level, double t_s, const char* text,
+                        double value = 0.0) noexcept {
   Event e;
   e.level = level;
   e.t_s = t_s;
@@ -101,10 +102,10 @@ class Recorder {
         logger_(std::move(logger)),
         records_(std::make_unique<RecordRing>()),
         events_(std::make_unique<EventRing>()),
-        records_w_(records_.get(), shm::FullPolicy::kReject),
-        records_r_(records_.get(), shm::FullPolicy::kReject),
-        events_w_(events_.get(), shm::FullPolicy::kReject),
-        events_r_(events_.get(), shm::FullPolicy::kReject) {
+        records_w_(records_.get()),
+        records_r_(records_.get()),
+        events_w_(events_.get()),
+        events_r_(events_.get()) {
     std::setvbuf(file_, nullptr, _IOFBF, 1 << 20);
   }
   void run() {
@@ -130,17 +131,18 @@ class Recorder {
     });
   }
 
-  using RecordRing = shm::SpscRingStorage<Record, kRecordRing>;
-  using EventRing = shm::SpscRingStorage<Event, kEventRing>;
+  // Reject when full: a lost record is counted, never overwritten under the writer's feet.
+  using RecordRing = shm::SpscRingStorage<Record, kRecordRing, shm::FullPolicy::kReject>;
+  using EventRing = shm::SpscRingStorage<Event, kEventRing, shm::FullPolicy::kReject>;
   std::FILE* file_;
   Format format_;
   std::shared_ptr<spdlog::logger> logger_;
   std::unique_ptr<RecordRing> records_;
   std::unique_ptr<EventRing> events_;
-  shm::RingWriter<Record, kRecordRing> records_w_;
-  shm::RingReader<Record, kRecordRing> records_r_;
-  shm::RingWriter<Event, kEventRing> events_w_;
-  shm::RingReader<Event, kEventRing> events_r_;
+  shm::RingWriter<RecordRing> records_w_;
+  shm::RingReader<RecordRing> records_r_;
+  shm::RingWriter<EventRing> events_w_;
+  shm::RingReader<EventRing> events_r_;
   std::atomic<bool> stop_{false};
   std::atomic<std::uint64_t> lost_records_{0}, lost_events_{0}, written_{0};
   std::thread thread_;

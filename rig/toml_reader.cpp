@@ -8,13 +8,20 @@ namespace {
 
 const char* type_name(const toml::node& n) {
   switch (n.type()) {
-    case toml::node_type::string: return "a string";
-    case toml::node_type::integer: return "an integer";
-    case toml::node_type::floating_point: return "a number";
-    case toml::node_type::boolean: return "a boolean";
-    case toml::node_type::array: return "an array";
-    case toml::node_type::table: return "a table";
-    default: return "a date or time";
+    case toml::node_type::string:
+      return "a string";
+    case toml::node_type::integer:
+      return "an integer";
+    case toml::node_type::floating_point:
+      return "a number";
+    case toml::node_type::boolean:
+      return "a boolean";
+    case toml::node_type::array:
+      return "an array";
+    case toml::node_type::table:
+      return "a table";
+    default:
+      return "a date or time";
   }
 }
 
@@ -219,8 +226,8 @@ void apply_override(toml::table& root, const std::string& text) {
     try {
       parsed = toml::parse("v = \"" + value + "\"", std::string_view("--set " + key));
     } catch (const toml::parse_error& e) {
-      throw ConfigError("--set '" + text + "': value is not valid TOML: " +
-                        std::string(e.description()));
+      throw ConfigError("--set '" + text +
+                        "': value is not valid TOML: " + std::string(e.description()));
     }
   }
   const std::vector<std::string> parts = split_key(key);
@@ -233,7 +240,8 @@ void apply_override(toml::table& root, const std::string& text) {
       t->insert_or_assign(parts[i], toml::table{});
       n = t->get(parts[i]);
     }
-    if (!n->is_table()) throw ConfigError("--set '" + text + "': '" + parts[i] + "' is not a table");
+    if (!n->is_table())
+      throw ConfigError("--set '" + text + "': '" + parts[i] + "' is not a table");
     t = n->as_table();
   }
   if (key.back() == '.') throw ConfigError("--set '" + text + "': empty key component");

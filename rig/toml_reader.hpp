@@ -4,6 +4,8 @@
 // settings struct's initializer, its one home) written back, so that the resolved file shows
 // every default. Ranges are not checked here but in each settings struct's validate(); check()
 // turns such an error into one that names the file and line of the key.
+#include <toml++/toml.h>
+
 #include <array>
 #include <cstdint>
 #include <initializer_list>
@@ -13,7 +15,6 @@
 #include <string>
 #include <utility>
 #include <vector>
-#include <toml++/toml.h>
 
 #include "core/expected.hpp"
 
@@ -57,7 +58,8 @@ class Section {
   }
   /// A string key with a fixed set of spellings, each naming an enum value.
   template <typename E>
-  void get_choice(const std::string& k, E& v, std::initializer_list<std::pair<const char*, E>> names) {
+  void get_choice(const std::string& k, E& v,
+                  std::initializer_list<std::pair<const char*, E>> names) {
     std::string text;
     for (const auto& [n, e] : names) {
       if (e == v) text = n;

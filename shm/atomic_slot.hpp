@@ -40,7 +40,8 @@ struct AtomicSlot {
   }
   /// @rt Loads the frame word by word; order as for store_words (acquire for the seqlock, so
   /// the version re-read that follows cannot move before any word).
-  [[nodiscard]] Frame load_words(std::memory_order order = std::memory_order_relaxed) const noexcept {
+  [[nodiscard]] Frame load_words(
+      std::memory_order order = std::memory_order_relaxed) const noexcept {
     std::array<std::uint64_t, kWords> raw{};
     for (std::size_t i = 0; i < kWords; ++i) raw[i] = words[i].load(order);
     Frame f;
@@ -50,12 +51,12 @@ struct AtomicSlot {
 };
 
 /// Status of a channel operation; loops branch on it, nothing throws.
-enum class ChannelStatus : std::uint8_t {
-  kOk,       ///< a frame was moved
-  kEmpty,    ///< nothing to read
-  kFull,     ///< reject policy: the frame was not written
-  kBusy,     ///< the writer kept the slot busy; try again next period
-  kCorrupt,  ///< an index or sequence read from shared memory is impossible
+enum class [[nodiscard]] ChannelStatus : std::uint8_t{
+    kOk,       ///< a frame was moved
+    kEmpty,    ///< nothing to read
+    kFull,     ///< reject policy: the frame was not written
+    kBusy,     ///< the writer kept the slot busy; try again next period
+    kCorrupt,  ///< an index or sequence read from shared memory is impossible
 };
 
 }  // namespace hil::shm

@@ -52,10 +52,10 @@ class SampledSignalWriter {
 /// Result of a latest-value read.
 struct SampleInfo {
   ChannelStatus status = ChannelStatus::kEmpty;
-  bool fresh = false;          ///< a frame not returned by the previous read
-  std::uint64_t seq = 0;       ///< its sequence number
-  std::uint64_t skipped = 0;   ///< frames published since the previous read and never seen
-  std::int64_t stamp_ns = 0;   ///< writer's stamp
+  bool fresh = false;         ///< a frame not returned by the previous read
+  std::uint64_t seq = 0;      ///< its sequence number
+  std::uint64_t skipped = 0;  ///< frames published since the previous read and never seen
+  std::int64_t stamp_ns = 0;  ///< writer's stamp
 };
 
 /// Reader handle. @rt for read.

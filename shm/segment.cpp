@@ -1,16 +1,16 @@
 #include "shm/segment.hpp"
 
-#include <linux/futex.h>
-#include <pwd.h>
+#include <boost/interprocess/mapped_region.hpp>
+#include <boost/interprocess/shared_memory_object.hpp>
 #include <sys/syscall.h>
 #include <unistd.h>
 
-#include <boost/interprocess/mapped_region.hpp>
-#include <boost/interprocess/shared_memory_object.hpp>
 #include <cerrno>
 #include <csignal>
 #include <cstring>
+#include <linux/futex.h>
 #include <new>
+#include <pwd.h>
 #include <string>
 
 #include "core/clock.hpp"
@@ -33,7 +33,8 @@ std::string describe(const std::string& name) { return "shared-memory segment '"
 HeaderFields snapshot(void* base) {
   HeaderFields h;
   const std::uint64_t magic =
-      std::atomic_ref<std::uint64_t>(static_cast<HeaderFields*>(base)->magic).load(std::memory_order_acquire);
+      std::atomic_ref<std::uint64_t>(static_cast<HeaderFields*>(base)->magic)
+          .load(std::memory_order_acquire);
   std::memcpy(&h, base, sizeof(HeaderFields));
   h.magic = magic;
   return h;
@@ -146,9 +147,8 @@ Expected<Segment> Segment::create(const std::string& name, const LayoutInfo& lay
   for (int attempt = 0; attempt < 2; ++attempt) {
     try {
       bip::permissions perm(0600);
-      auto impl = std::make_unique<Impl>(
-          Impl{bip::shared_memory_object(bip::create_only, name.c_str(), bip::read_write, perm),
-               {}});
+      auto impl = std::make_unique<Impl>(Impl{
+          bip::shared_memory_object(bip::create_only, name.c_str(), bip::read_write, perm), {}});
       impl->object.truncate(static_cast<bip::offset_t>(total));
       impl->region = bip::mapped_region(impl->object, bip::read_write);
       void* base = impl->region.get_address();
@@ -161,8 +161,8 @@ Expected<Segment> Segment::create(const std::string& name, const LayoutInfo& lay
       h->payload_offset = kPayloadOffset;
       h->layout = layout;
       h->creator_pid = static_cast<std::int32_t>(getpid());
-      h->generation = static_cast<std::uint64_t>(monotonic_ns()) ^
-                      (static_cast<std::uint64_t>(getpid()) << 40);
+      h->generation =
+          static_cast<std::uint64_t>(monotonic_ns()) ^ (static_cast<std::uint64_t>(getpid()) << 40);
       // The magic goes in last: an opener that sees it sees every other field too.
       std::atomic_ref<std::uint64_t>(h->magic).store(kSegmentMagic, std::memory_order_release);
       return Segment(name, std::move(impl), true);
@@ -176,8 +176,10 @@ Expected<Segment> Segment::create(const std::string& name, const LayoutInfo& lay
     if (!existing) return fail(existing.error().message + "; refusing to replace it");
     const HeaderFields h = snapshot(existing->region.get_address());
     if (h.magic != kSegmentMagic) {
-      return fail(describe(name) + " exists and is not an ehs-hil segment (bad magic); "
-                  "refusing to replace it - remove /dev/shm/" + name + " if it is garbage");
+      return fail(describe(name) +
+                  " exists and is not an ehs-hil segment (bad magic); "
+                  "refusing to replace it - remove /dev/shm/" +
+                  name + " if it is garbage");
     }
     if (process_alive(h.creator_pid)) {
       return fail(describe(name) + " is in use by a live rig (creator pid " +

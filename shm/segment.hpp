@@ -60,7 +60,8 @@ static_assert(std::is_trivially_copyable_v<HeaderFields>);
 struct SegmentHeader {
   HeaderFields fields;
   std::atomic<std::uint32_t> ready;  ///< 1 once the creator has constructed the payload
-  std::atomic<std::int64_t> epoch_ns;  ///< the rig's time zero (CLOCK_MONOTONIC), set by the creator
+  std::atomic<std::int64_t>
+      epoch_ns;  ///< the rig's time zero (CLOCK_MONOTONIC), set by the creator
   alignas(kCacheLine) PeerSlot peers[kPeerSlots];
   alignas(kCacheLine) std::atomic<std::uint32_t> futex_word[kPeerSlots];  ///< lock-step wakeups
 };

@@ -19,25 +19,29 @@ enum class FullPolicy : std::uint8_t {
 };
 
 /// The shared part of the ring: only atomics, no pointers. Construct with placement new in the
-/// creator; any other process validates it through RingReader/RingWriter.
-template <typename T, std::size_t Capacity>
+/// creator; any other process validates it through RingReader/RingWriter. The full policy is
+/// part of the type, so that writer and reader cannot disagree about it.
+template <typename T, std::size_t Capacity, FullPolicy Policy>
 struct SpscRingStorage {
   static_assert(Capacity >= 2 && (Capacity & (Capacity - 1)) == 0, "capacity: a power of two");
+  using Value = T;
   static constexpr std::size_t kCapacity = Capacity;
-  alignas(kCacheLine) std::atomic<std::uint64_t> head{0};  ///< frames ever written
-  alignas(kCacheLine) std::atomic<std::uint64_t> tail{0};  ///< frames consumed or dropped
-  alignas(kCacheLine) std::atomic<std::uint64_t> dropped{0};   ///< overwritten unread
-  std::atomic<std::uint64_t> rejected{0};                       ///< refused when full
+  static constexpr FullPolicy kPolicy = Policy;
+  alignas(kCacheLine) std::atomic<std::uint64_t> head{0};     ///< frames ever written
+  alignas(kCacheLine) std::atomic<std::uint64_t> tail{0};     ///< frames consumed or dropped
+  alignas(kCacheLine) std::atomic<std::uint64_t> dropped{0};  ///< overwritten unread
+  std::atomic<std::uint64_t> rejected{0};                     ///< refused when full
   alignas(kCacheLine) AtomicSlot<T> slots[Capacity];
 };
 
 /// Producer handle (one per process). @rt for try_push.
-template <typename T, std::size_t Capacity>
+template <typename Storage>
 class RingWriter {
  public:
-  using Storage = SpscRingStorage<T, Capacity>;
+  using T = typename Storage::Value;
+  static constexpr std::size_t Capacity = Storage::kCapacity;
   /// @nonrt Attaches to storage; a restarted writer resumes from the shared head.
-  RingWriter(Storage* storage, FullPolicy policy) noexcept : s_(storage), policy_(policy) {
+  explicit RingWriter(Storage* storage) noexcept : s_(storage) {
     head_ = s_->head.load(std::memory_order_relaxed);
     cached_tail_ = s_->tail.load(std::memory_order_acquire);
   }
@@ -51,21 +55,22 @@ class RingWriter {
       cached_tail_ = s_->tail.load(std::memory_order_acquire);
       if (cached_tail_ > head_ || head_ - cached_tail_ > Capacity) return ChannelStatus::kCorrupt;
       if (head_ - cached_tail_ >= Capacity) {
-        if (policy_ == FullPolicy::kReject) {
+        if constexpr (Storage::kPolicy == FullPolicy::kReject) {
           s_->rejected.fetch_add(1, std::memory_order_relaxed);
           return ChannelStatus::kFull;
-        }
-        // Discard the oldest unless the consumer takes it first; either way the slot frees.
-        std::uint64_t t = cached_tail_;
-        while (head_ - t >= Capacity) {
-          if (t > head_) return ChannelStatus::kCorrupt;
-          if (s_->tail.compare_exchange_weak(t, t + 1, std::memory_order_acq_rel,
-                                             std::memory_order_acquire)) {
-            s_->dropped.fetch_add(1, std::memory_order_relaxed);
-            ++t;
+        } else {
+          // Discard the oldest unless the consumer takes it first; either way the slot frees.
+          std::uint64_t t = cached_tail_;
+          while (head_ - t >= Capacity) {
+            if (t > head_) return ChannelStatus::kCorrupt;
+            if (s_->tail.compare_exchange_weak(t, t + 1, std::memory_order_acq_rel,
+                                               std::memory_order_acquire)) {
+              s_->dropped.fetch_add(1, std::memory_order_relaxed);
+              ++t;
+            }
           }
+          cached_tail_ = t;
         }
-        cached_tail_ = t;
       }
     }
     auto& slot = s_->slots[head_ & (Capacity - 1)];
@@ -77,21 +82,20 @@ class RingWriter {
 
  private:
   Storage* s_;
-  FullPolicy policy_;
   std::uint64_t head_;
   std::uint64_t cached_tail_;
 };
 
 /// Consumer handle (one per process). @rt for try_pop and drain.
-template <typename T, std::size_t Capacity>
+template <typename Storage>
 class RingReader {
  public:
-  using Storage = SpscRingStorage<T, Capacity>;
+  using T = typename Storage::Value;
+  static constexpr std::size_t Capacity = Storage::kCapacity;
   using Frame = Stamped<T>;
-  /// @nonrt Attaches to storage; policy must be the writer's. Under kReject only the reader
-  /// moves the tail, so a plain store replaces the compare-exchange.
-  explicit RingReader(Storage* storage, FullPolicy policy = FullPolicy::kOverwriteOldest) noexcept
-      : s_(storage), policy_(policy) {
+  /// @nonrt Attaches to storage. Under kReject only the reader moves the tail, so a plain
+  /// store replaces the compare-exchange.
+  explicit RingReader(Storage* storage) noexcept : s_(storage) {
     cached_head_ = s_->head.load(std::memory_order_acquire);
   }
 
@@ -106,18 +110,19 @@ class RingReader {
       // Indices come from shared memory: more unread frames than slots is corruption.
       if (t > cached_head_ || cached_head_ - t > Capacity) return ChannelStatus::kCorrupt;
       const Frame f = s_->slots[t & (Capacity - 1)].load_words();
-      if (policy_ == FullPolicy::kReject) {
+      if constexpr (Storage::kPolicy == FullPolicy::kReject) {
         if (f.seq != t + 1) return ChannelStatus::kCorrupt;
         s_->tail.store(t + 1, std::memory_order_release);
         out = f;
         return ChannelStatus::kOk;
-      }
-      // The CAS fails if the producer discarded this frame meanwhile: the copy may be torn.
-      if (s_->tail.compare_exchange_strong(t, t + 1, std::memory_order_acq_rel,
-                                           std::memory_order_acquire)) {
-        if (f.seq != t + 1) return ChannelStatus::kCorrupt;
-        out = f;
-        return ChannelStatus::kOk;
+      } else {
+        // The CAS fails if the producer discarded this frame meanwhile: the copy may be torn.
+        if (s_->tail.compare_exchange_strong(t, t + 1, std::memory_order_acq_rel,
+                                             std::memory_order_acquire)) {
+          if (f.seq != t + 1) return ChannelStatus::kCorrupt;
+          out = f;
+          return ChannelStatus::kOk;
+        }
       }
     }
     return ChannelStatus::kBusy;
@@ -146,7 +151,6 @@ class RingReader {
 
  private:
   Storage* s_;
-  FullPolicy policy_;
   std::uint64_t cached_head_;
 };
 

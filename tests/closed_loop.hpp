@@ -14,16 +14,18 @@
 namespace hil::testing {
 
 /// The default channels of config/experiments (ranges chosen not to clip the paper's runs).
-inline std::vector<daq::ChannelConfig> default_sensors(double noise_lsb = 1.0) {
+inline std::vector<daq::ChannelSettings> default_sensors(double noise_lsb = 1.0) {
   struct Spec {
     const char* name;
     const char* unit;
     double span;
   };
-  static constexpr Spec kSpecs[] = {{"position", "m", 0.25}, {"velocity", "m/s", 2.0},
-                                    {"load_pressure", "Pa", 5e7}, {"spool_position", "m", 3e-4},
+  static constexpr Spec kSpecs[] = {{"position", "m", 0.25},
+                                    {"velocity", "m/s", 2.0},
+                                    {"load_pressure", "Pa", 5e7},
+                                    {"spool_position", "m", 3e-4},
                                     {"load_force", "N", 5000.0}};
-  std::vector<daq::ChannelConfig> out(std::size(kSpecs));
+  std::vector<daq::ChannelSettings> out(std::size(kSpecs));
   for (std::size_t i = 0; i < out.size(); ++i) {
     out[i].name = std::string(kSpecs[i].name);
     out[i].unit = std::string(kSpecs[i].unit);
@@ -33,8 +35,8 @@ inline std::vector<daq::ChannelConfig> default_sensors(double noise_lsb = 1.0) {
   }
   return out;
 }
-inline daq::ChannelConfig default_valve_channel(double noise_lsb = 1.0) {
-  daq::ChannelConfig c;
+inline daq::ChannelSettings default_valve_channel(double noise_lsb = 1.0) {
+  daq::ChannelSettings c;
   c.name = "valve_current";
   c.unit = "mA";
   c.eng_min = -12.0;

@@ -12,6 +12,25 @@
 using namespace hil;
 using namespace hil::testing;
 
+namespace {
+
+// Writes frames 1..count into the ring, retrying while it is full.
+template <typename Storage>
+int write_ring(Storage* ring, std::uint64_t count) {
+  shm::RingWriter<Storage> w(ring);
+  for (std::uint64_t n = 1; n <= count;) {
+    const auto st = w.try_push(make_frame(n));
+    if (st == shm::ChannelStatus::kOk) {
+      ++n;
+    } else if (st == shm::ChannelStatus::kCorrupt) {
+      return 4;
+    }
+  }
+  return 0;
+}
+
+}  // namespace
+
 int main(int argc, char** argv) {
   if (argc < 3) return 2;
   const std::string mode = argv[1];
@@ -23,18 +42,8 @@ int main(int argc, char** argv) {
   auto* layout = static_cast<TestLayout*>(seg->payload());
   if (mode == "ring" && argc == 5) {
     const auto count = std::strtoull(argv[3], nullptr, 10);
-    const auto policy = std::string(argv[4]) == "overwrite" ? shm::FullPolicy::kOverwriteOldest
-                                                            : shm::FullPolicy::kReject;
-    shm::RingWriter<TestFrame, kTestRing> w(&layout->ring, policy);
-    for (std::uint64_t n = 1; n <= count;) {
-      const auto st = w.try_push(make_frame(n));
-      if (st == shm::ChannelStatus::kOk) {
-        ++n;
-      } else if (st == shm::ChannelStatus::kCorrupt) {
-        return 4;
-      }
-    }
-    return 0;
+    return std::string(argv[4]) == "overwrite" ? write_ring(&layout->ring_overwrite, count)
+                                               : write_ring(&layout->ring_reject, count);
   }
   if (mode == "signal" && argc == 4) {
     const auto count = std::strtoull(argv[3], nullptr, 10);

@@ -29,8 +29,11 @@ inline TestFrame make_frame(std::uint64_t n) {
 }
 
 inline constexpr std::size_t kTestRing = 1024;
+using RejectRing = shm::SpscRingStorage<TestFrame, kTestRing, shm::FullPolicy::kReject>;
+using OverwriteRing = shm::SpscRingStorage<TestFrame, kTestRing, shm::FullPolicy::kOverwriteOldest>;
 struct TestLayout {
-  shm::SpscRingStorage<TestFrame, kTestRing> ring;
+  RejectRing ring_reject;
+  OverwriteRing ring_overwrite;
   shm::SampledSignalStorage<TestFrame, 4> signal;
 };
 

@@ -49,7 +49,7 @@ Run identify(const Signal& excitation, double load_amplitude_n, DerivativeMethod
   plant::LoadProfile load;
   load.amplitude_n = load_amplitude_n;
   load.frequency_hz = 0.5;  // the paper's 1000 sin(pi t)
-  auto p = *plant::PlantSimulator::create(plant::CylinderParams{}, {}, load, changes, kDt, 1);
+  auto p = *plant::PlantSimulator::create(plant::CylinderSettings{}, {}, load, changes, kDt, 1);
   ControlSettings s;
   s.mode = ControlMode::kIdentify;
   s.identification.theta_initial = off_by(0.3);
@@ -95,7 +95,7 @@ Tracking tracking(const std::vector<Sample>& tr, double from_s, double to_s = 1e
 }
 
 Tracking track(ControlMode mode, const BacksteppingGains& k, const Theta& theta0) {
-  auto p = *plant::PlantSimulator::create(plant::CylinderParams{}, {}, plant::LoadProfile{}, {},
+  auto p = *plant::PlantSimulator::create(plant::CylinderSettings{}, {}, plant::LoadProfile{}, {},
                                           kDt, 1);
   p.set_state(p.model().held_equilibrium(0.0, 1000.0, nullptr));  // at rest on x_d(0) = 0
   ControlSettings s;
@@ -130,7 +130,8 @@ TEST(Identification, TwoToneRecoversRowThreeAbsolutely) {
   const auto r = identify(two_tone(), 0.0, DerivativeMethod::kStateVariableFilter);
   const Theta& e = r.trace.back().theta;
   for (int i : {kT31, kT32, kT33}) {
-    EXPECT_LE(std::abs(rel(e[i], r.truth[i])), 0.03) << kThetaNames[i] << " " << rel(e[i], r.truth[i]);
+    EXPECT_LE(std::abs(rel(e[i], r.truth[i])), 0.03)
+        << kThetaNames[i] << " " << rel(e[i], r.truth[i]);
   }
   // The single tone leaves the common scale of row 3 unidentified (collinear columns).
   const auto single = identify(sine(10.0, 1.0), 0.0, DerivativeMethod::kStateVariableFilter);
@@ -193,7 +194,7 @@ TEST(Identification, StaleAndMissedSamplesAreBridged) {
   // Real-time reads repeat a plant sample now and then and miss one now and then; the
   // identifier learns which from the sequence numbers and must stay as accurate. The sensors
   // go through the 16-bit ADC model with 1 LSB of noise, as in the other closed-loop tests.
-  auto p = *plant::PlantSimulator::create(plant::CylinderParams{}, {}, plant::LoadProfile{}, {},
+  auto p = *plant::PlantSimulator::create(plant::CylinderSettings{}, {}, plant::LoadProfile{}, {},
                                           kDt, 1);
   IdentifierSettings s;
   s.theta_initial = off_by(0.3);
@@ -209,8 +210,10 @@ TEST(Identification, StaleAndMissedSamplesAreBridged) {
     const std::array<double, 5> truth = {x[0], x[1], x[2], x[3], p.load_force_n()};
     std::array<double, 5> v{};
     for (std::size_t i = 0; i < 5; ++i) {
-      v[i] = adc[i].sample(daq::dac_output(daq::ChannelScale(sensors[i]), truth[i]), true,
-                           static_cast<double>(k) * kDt).value;
+      v[i] = adc[i]
+                 .sample(daq::dac_output(daq::ChannelScale(sensors[i]), truth[i]), true,
+                         static_cast<double>(k) * kDt)
+                 .value;
     }
     const Measurement m{v[0], v[1], v[2], v[3], v[4]};
     if (k % 37 != 0) {  // every 37th sample is missed
@@ -223,7 +226,8 @@ TEST(Identification, StaleAndMissedSamplesAreBridged) {
   }
   const Theta& e = id.theta();
   for (int i : {kT21, kT23, kT24, kT41, kT42}) {
-    EXPECT_LE(std::abs(rel(e[i], p.theta_true()[i])), 0.005) << kThetaNames[i] << " " << rel(e[i], p.theta_true()[i]);
+    EXPECT_LE(std::abs(rel(e[i], p.theta_true()[i])), 0.005)
+        << kThetaNames[i] << " " << rel(e[i], p.theta_true()[i]);
   }
   EXPECT_LE(std::abs(rel(e[kT31] / e[kT33], p.theta_true()[kT31] / p.theta_true()[kT33])), 0.005);
 }

@@ -44,7 +44,7 @@ class ConfigTest : public ::testing::Test {
     std::ofstream(p) << text;
     return p.string();
   }
-  static std::string error_of(const Expected<ExperimentConfig>& r) {
+  static std::string error_of(const Expected<ExperimentSettings>& r) {
     EXPECT_FALSE(r.has_value());
     return r ? "" : r.error().message;
   }
@@ -113,7 +113,8 @@ TEST_F(ConfigTest, OutOfRangeValue) {
 }
 
 TEST_F(ConfigTest, UnknownKey) {
-  const auto msg = error_of(load_experiment(write("[controller.identification]", "[controller.identification]\nkpp = 3"), {}));
+  const auto msg = error_of(load_experiment(
+      write("[controller.identification]", "[controller.identification]\nkpp = 3"), {}));
   EXPECT_NE(msg.find("unknown key 'controller.identification.kpp'"), std::string::npos) << msg;
 }
 
@@ -152,7 +153,8 @@ TEST_F(ConfigTest, SetOverridesAreAppliedAndValidated) {
 
 TEST_F(ConfigTest, BadSetIsRejected) {
   auto msg = error_of(load_experiment(write(), {"controller.pid.kp"}));
-  EXPECT_NE(msg.find("--set 'controller.pid.kp': expected section.key=value"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("--set 'controller.pid.kp': expected section.key=value"), std::string::npos)
+      << msg;
   msg = error_of(load_experiment(write(), {"controller.pid.kp=fast"}));
   EXPECT_NE(msg.find("--set controller.pid.kp"), std::string::npos) << msg;
   EXPECT_NE(msg.find("expected a number"), std::string::npos) << msg;
@@ -181,7 +183,8 @@ TEST_F(ConfigTest, MoreMalformedInputs) {
       {{"wire.sensors.torque.eng_max=1.0"}, "unknown key 'wire.sensors.torque'"},
       {{"controller.backstepping.k=[1.0, 2.0]"}, "controller.backstepping.k"},
       {{"controller.identification.forgetting=1.5"}, "controller.identification.forgetting"},
-      {{"plant.changes=[{time_s=1.0, parameter=\"nothing\", factor=2.0}]"}, "unknown plant parameter"},
+      {{"plant.changes=[{time_s=1.0, parameter=\"nothing\", factor=2.0}]"},
+       "unknown plant parameter"},
       {{"rig.instance=\"a b\""}, "rig.instance"},
       {{"experiment.plant_file=\"missing.toml\""}, "does not exist"},
       {{"plant.period_s=0.0003"}, "must divide experiment.period_s"},

@@ -145,7 +145,7 @@ TEST(Rls, ForgettingTracksAChange) {
 }
 
 TEST(Pid, ProportionalActionSaturatesAndIntegratorDoesNotWindUp) {
-  PidGains g;
+  PidSettings g;
   g.ki = 100.0;
   Pid pid(g);
   double u = 0.0;
@@ -154,7 +154,7 @@ TEST(Pid, ProportionalActionSaturatesAndIntegratorDoesNotWindUp) {
   // After the error reverses, the output leaves saturation at once: no wound-up integral.
   u = pid.update(-0.001, 1e-3);
   EXPECT_LT(u, 0.0);
-  Pid p2{PidGains{}};
+  Pid p2{PidSettings{}};
   EXPECT_NEAR(p2.update(0.002, 1e-3), 2.0, 1e-7);  // kp e (+ tiny ki) at the first sample
 }
 
@@ -167,14 +167,16 @@ TEST(ControlLaw, NonFiniteInputGivesSafeOutputAndFreezesTheEstimator) {
   s.reference.tones[0] = {0.05, 0.5, 0.0};
   auto law = *ControlLaw::create(s);
   Measurement m{0.0, 0.0, 0.0, 0.0, 1000.0};
-  for (int k = 0; k < 10; ++k) EXPECT_NE(law.update(k * 1e-3, m, SensorVerdict::healthy()).phase, Phase::kSafe);
+  for (int k = 0; k < 10; ++k)
+    EXPECT_NE(law.update(k * 1e-3, m, SensorVerdict::healthy()).phase, Phase::kSafe);
   m.load_pressure_pa = NAN;
   const auto out = law.update(0.011, m, SensorVerdict::healthy());
   EXPECT_EQ(out.phase, Phase::kSafe);
   EXPECT_EQ(out.u_ma, 0.0);
   EXPECT_TRUE(law.identifier().frozen());
   m.load_pressure_pa = 0.0;
-  EXPECT_EQ(law.update(0.012, m, {SensorFault::kSaturated, false, false}).phase, Phase::kSafe);  // a flagged sensor
+  EXPECT_EQ(law.update(0.012, m, {SensorFault::kSaturated, false, false}).phase,
+            Phase::kSafe);  // a flagged sensor
   EXPECT_NE(law.update(0.013, m, SensorVerdict::healthy()).phase, Phase::kSafe);
 }
 
@@ -196,7 +198,8 @@ namespace {
 
 SensorSample healthy_sample(std::uint32_t base_code) {
   SensorSample s;
-  for (int i = 0; i < kSensorChannels; ++i) s.channel[i].code = base_code + static_cast<std::uint32_t>(i);
+  for (int i = 0; i < kSensorChannels; ++i)
+    s.channel[i].code = base_code + static_cast<std::uint32_t>(i);
   return s;
 }
 
@@ -229,7 +232,7 @@ TEST(SensorGuard, EachFaultKindAndItsPrecedence) {
   s.channel[2].not_a_number = true;  // plant lost comes first
   EXPECT_EQ(g.assess(s).fault, SensorFault::kPlantLost);
   s.plant_lost = false;
-  s.channel[1].saturated = true;     // NaN before saturation
+  s.channel[1].saturated = true;  // NaN before saturation
   EXPECT_EQ(g.assess(s).fault, SensorFault::kNotANumber);
   s.channel[2].not_a_number = false;
   const SensorVerdict sat = g.assess(s);
@@ -275,7 +278,7 @@ TEST(SensorGuard, DroppedRunFreezesTheEstimatorNotTheControl) {
   for (std::uint32_t k = 0; k < 3; ++k) {
     SensorSample s = healthy_sample(k);
     s.channel[2].dropped = true;
-    s.channel[k].dropped = true;  // runs on other channels do not add up
+    s.channel[k].dropped = true;                            // runs on other channels do not add up
     EXPECT_EQ(g.assess(s).fault, SensorFault::kNone) << k;  // a few held samples are fine
   }
   SensorSample s = healthy_sample(9);

@@ -11,7 +11,10 @@
 
 #include "core/clock.hpp"
 #include "daq/adc_model.hpp"
+#include "daq/comedi_backend.hpp"
+#if HIL_HAVE_COMEDI
 #include "daq/comedi_io.hpp"
+#endif
 #include "daq/virtual_wire.hpp"
 
 using namespace hil;
@@ -19,8 +22,8 @@ using namespace hil::daq;
 
 namespace {
 
-ChannelConfig channel(double noise_lsb, double span = 10.0) {
-  ChannelConfig c;
+ChannelSettings channel(double noise_lsb, double span = 10.0) {
+  ChannelSettings c;
   c.name = "test";
   c.unit = "V";
   c.eng_min = -span;
@@ -100,7 +103,7 @@ TEST(AdcModel, DacHoldsTheQuantizedValue) {
 }
 
 TEST(Faults, CountsMatchWhatTheSamplesShow) {
-  ChannelConfig c = channel(1.0);
+  ChannelSettings c = channel(1.0);
   c.faults.drop_probability = 0.05;
   c.faults.spike_probability = 0.01;
   c.faults.spike_lsb = 500;
@@ -118,7 +121,7 @@ TEST(Faults, CountsMatchWhatTheSamplesShow) {
 }
 
 TEST(Faults, ScheduledFaultsCountExactly) {
-  ChannelConfig c = channel(1.0);
+  ChannelSettings c = channel(1.0);
   c.faults.freeze_from_s = 2.0;
   AdcModel frozen(c, 1);
   std::uint32_t code_at_freeze = 0;
@@ -130,7 +133,7 @@ TEST(Faults, ScheduledFaultsCountExactly) {
     }
   }
   EXPECT_EQ(frozen.counts().frozen, 3000u);
-  ChannelConfig n = channel(1.0);
+  ChannelSettings n = channel(1.0);
   n.faults.nan_from_s = 1.0;
   n.faults.offset = 0.5;
   AdcModel nan_adc(n, 1);
@@ -138,7 +141,7 @@ TEST(Faults, ScheduledFaultsCountExactly) {
   for (int i = 0; i < 3000; ++i) nans += std::isnan(nan_adc.sample(0.0, true, i * 1e-3).value);
   EXPECT_EQ(nans, 2000);
   EXPECT_EQ(nan_adc.counts().nans, 2000u);
-  ChannelConfig o = channel(0.0);
+  ChannelSettings o = channel(0.0);
   o.faults.offset = 0.5;
   o.faults.drift_per_s = 0.1;
   AdcModel off(o, 1);
@@ -148,7 +151,7 @@ TEST(Faults, ScheduledFaultsCountExactly) {
 }
 
 TEST(Faults, TransportDelayInSamples) {
-  ChannelConfig c = channel(0.0);
+  ChannelSettings c = channel(0.0);
   c.delay_samples = 3;
   AdcModel adc(c, 1);
   std::vector<double> got;
@@ -159,9 +162,9 @@ TEST(Faults, TransportDelayInSamples) {
 
 TEST(VirtualWire, ZeroOrderHoldAndStalenessAcrossTwoProcesses) {
   const std::string name = "ehs-hil-test-" + std::to_string(getpid()) + "-wire";
-  ChannelConfig sensor = channel(0.0);
+  ChannelSettings sensor = channel(0.0);
   sensor.name = "position";
-  ChannelConfig valve = channel(0.0);
+  ChannelSettings valve = channel(0.0);
   valve.name = "valve_current";
   auto plant = VirtualWire::create(name, shm::Side::kPlant, {valve}, {sensor}, 1);
   ASSERT_TRUE(plant.has_value()) << plant.error().message;
@@ -199,7 +202,7 @@ TEST(VirtualWire, ZeroOrderHoldAndStalenessAcrossTwoProcesses) {
   std::array<double, kMaxChannels> v{};
   for (int i = 0; i < 60; ++i) {
     v[0] = std::sin(i * 0.3) * 5.0;
-    (*plant)->write_outputs(v, monotonic_ns());
+    ASSERT_EQ((*plant)->write_outputs(v, monotonic_ns()), IoStatus::kOk);
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
   }
   double res[5] = {};
@@ -207,28 +210,29 @@ TEST(VirtualWire, ZeroOrderHoldAndStalenessAcrossTwoProcesses) {
   int status = 0;
   waitpid(child, &status, 0);
   ASSERT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0);
-  EXPECT_GT(res[3], 300);                 // reads with data
-  EXPECT_EQ(res[2], 1.0);                 // stale reads repeated the held value
-  EXPECT_GT(res[1], 5 * res[0]);          // ~10 reads per update: mostly stale
-  EXPECT_GT(res[0], 20);                  // but every update was seen
-  EXPECT_GT(res[4], 5.0);                 // a held sample ages towards the writer's period
+  EXPECT_GT(res[3], 300);         // reads with data
+  EXPECT_EQ(res[2], 1.0);         // stale reads repeated the held value
+  EXPECT_GT(res[1], 5 * res[0]);  // ~10 reads per update: mostly stale
+  EXPECT_GT(res[0], 20);          // but every update was seen
+  EXPECT_GT(res[4], 5.0);         // a held sample ages towards the writer's period
   EXPECT_LT(res[4], 200.0);
 }
 
 TEST(VirtualWire, CorruptChannelCountIsAnError) {
   const std::string name = "ehs-hil-test-" + std::to_string(getpid()) + "-wire2";
-  ChannelConfig c = channel(0.0);
+  ChannelSettings c = channel(0.0);
   auto plant = VirtualWire::create(name, shm::Side::kPlant, {c}, {c}, 1);
   ASSERT_TRUE(plant.has_value());
   auto ctl = VirtualWire::open(name, shm::Side::kController, {c, c}, {c}, 1);  // expects 2 inputs
   ASSERT_TRUE(ctl.has_value());
   std::array<double, kMaxChannels> v{};
-  (*plant)->write_outputs(v, monotonic_ns());
+  ASSERT_EQ((*plant)->write_outputs(v, monotonic_ns()), IoStatus::kOk);
   InputFrame in;
   EXPECT_EQ((*ctl)->read_inputs(in, 0, monotonic_ns()), IoStatus::kError);
   EXPECT_EQ((*ctl)->counters().errors, 1u);
 }
 
+#if HIL_HAVE_COMEDI
 TEST(Comedi, ConversionsAgreeWithTheAdcModel) {
   comedi_range r{-10.0, 10.0, UNIT_volt};
   const lsampl_t maxdata = 65535;
@@ -264,7 +268,7 @@ TEST(Comedi, HardwareOpensAndReadsOneInput) {
   if (!std::filesystem::exists("/dev/comedi0")) {
     GTEST_SKIP() << "no /dev/comedi0 on this machine: the DAQ card path is not exercised";
   }
-  ChannelConfig in = channel(0.0);
+  ChannelSettings in = channel(0.0);
   auto io = ComediIo::open("/dev/comedi0", {in}, {});
   ASSERT_TRUE(io.has_value()) << io.error().message;
   InputFrame f;
@@ -277,7 +281,7 @@ TEST(Comedi, HardwareLoopbackRoundTrip) {
   if (!std::filesystem::exists("/dev/comedi0") || std::getenv("HIL_COMEDI_LOOPBACK") == nullptr) {
     GTEST_SKIP() << "needs /dev/comedi0 with AO0 wired to AI0 and HIL_COMEDI_LOOPBACK=1";
   }
-  const ChannelConfig c = channel(0.0);
+  const ChannelSettings c = channel(0.0);
   auto io = ComediIo::open("/dev/comedi0", {c}, {c});
   ASSERT_TRUE(io.has_value()) << io.error().message;
   for (double v = -8.0; v <= 8.0; v += 2.0) {
@@ -291,3 +295,10 @@ TEST(Comedi, HardwareLoopbackRoundTrip) {
     EXPECT_NEAR(f.value[0], v, 0.2) << "written " << v << " V";
   }
 }
+#else
+TEST(Comedi, WithoutComedilibACardIsRefusedNamingThePackage) {
+  auto io = open_comedi("/dev/comedi0", {channel(0.0)}, {});
+  ASSERT_FALSE(io.has_value());
+  EXPECT_NE(io.error().message.find("libcomedi-dev"), std::string::npos) << io.error().message;
+}
+#endif

@@ -3,15 +3,13 @@
 // operations, the virtual wire, the recorder, the timing statistics, and full cycles of both
 // processes' loops over a real wire). Other threads (the recorders' writers) may allocate.
 #include <gtest/gtest.h>
+#include <spdlog/sinks/null_sink.h>
+#include <unistd.h>
 
 #include <atomic>
 #include <cstdlib>
-#include <new>
-
-#include <spdlog/sinks/null_sink.h>
-
 #include <filesystem>
-#include <unistd.h>
+#include <new>
 
 #include "controller/control_law.hpp"
 #include "controller/controller_loop.hpp"
@@ -81,7 +79,7 @@ long allocations_in(F&& fn) {
 }  // namespace
 
 TEST(NoAllocation, PlantStep) {
-  auto sim = *plant::PlantSimulator::create(plant::CylinderParams{}, {}, plant::LoadProfile{},
+  auto sim = *plant::PlantSimulator::create(plant::CylinderSettings{}, {}, plant::LoadProfile{},
                                             {{0.5, "bulk_modulus_pa", 0.8}}, 1e-3, 2);
   EXPECT_EQ(allocations_in([&] {
               for (int k = 0; k < 1000; ++k) sim.step(5.0);
@@ -108,8 +106,8 @@ TEST(NoAllocation, ControlLawInEveryMode) {
                   const double t = k * 1e-3;
                   law.update(t, {0.001 * std::sin(t), 0.0, 1e6, 1e-6, 1000.0},
                              k % 100 != 50 ? control::SensorVerdict::healthy()
-                                           : control::SensorVerdict{control::SensorFault::kNotANumber,
-                                                                    false, false});
+                                           : control::SensorVerdict{
+                                                 control::SensorFault::kNotANumber, false, false});
                 }
               }),
               0)
@@ -118,7 +116,7 @@ TEST(NoAllocation, ControlLawInEveryMode) {
 }
 
 TEST(NoAllocation, WireModelsAndChannels) {
-  daq::ChannelConfig c;
+  daq::ChannelSettings c;
   c.name = "x";
   c.faults.drop_probability = 0.1;
   c.faults.spike_probability = 0.1;
@@ -126,9 +124,10 @@ TEST(NoAllocation, WireModelsAndChannels) {
   c.delay_samples = 3;
   daq::AdcModel adc(c, 1);
   const daq::ChannelScale scale(c);
-  auto ring = std::make_unique<shm::SpscRingStorage<double, 64>>();
-  shm::RingWriter<double, 64> w(ring.get(), shm::FullPolicy::kOverwriteOldest);
-  shm::RingReader<double, 64> r(ring.get());
+  using Ring = shm::SpscRingStorage<double, 64, shm::FullPolicy::kOverwriteOldest>;
+  auto ring = std::make_unique<Ring>();
+  shm::RingWriter<Ring> w(ring.get());
+  shm::RingReader<Ring> r(ring.get());
   auto sig = std::make_unique<shm::SampledSignalStorage<double, 4>>();
   shm::SampledSignalWriter<double, 4> sw(sig.get());
   shm::SampledSignalReader<double, 4> sr(sig.get());
@@ -137,8 +136,8 @@ TEST(NoAllocation, WireModelsAndChannels) {
               double v = 0.0;
               for (int k = 0; k < 1000; ++k) {
                 adc.sample(daq::dac_output(scale, 0.5), true, k * 1e-3);
-                w.try_push(k);
-                r.try_pop(f);
+                (void)w.try_push(k);
+                (void)r.try_pop(f);
                 sw.write(k);
                 sr.read(v);
               }
@@ -161,12 +160,15 @@ namespace {
 // A plant and a controller process's loops in this one process, over a real wire segment.
 struct BothLoops {
   explicit BothLoops(const std::string& tag) {
-    dir = std::filesystem::temp_directory_path() / ("hil_noalloc_" + tag + std::to_string(getpid()));
+    dir =
+        std::filesystem::temp_directory_path() / ("hil_noalloc_" + tag + std::to_string(getpid()));
     std::filesystem::create_directories(dir);
-    auto cfg = rig::load_experiment(std::string(HIL_SOURCE_DIR) + "/config/experiments/adaptive.toml",
-                                    {"rig.instance=\"noalloc-" + tag + std::to_string(getpid()) + "\""});
+    auto cfg =
+        rig::load_experiment(std::string(HIL_SOURCE_DIR) + "/config/experiments/adaptive.toml",
+                             {"rig.instance=\"noalloc-" + tag + std::to_string(getpid()) + "\""});
     EXPECT_TRUE(cfg) << cfg.error().message;
-    auto log = std::make_shared<spdlog::logger>("t", std::make_shared<spdlog::sinks::null_sink_mt>());
+    auto log =
+        std::make_shared<spdlog::logger>("t", std::make_shared<spdlog::sinks::null_sink_mt>());
     ctx = rig::ProcessContext{*cfg, dir.string(), log};
     sim.emplace(*plant::PlantSimulator::create(ctx.cfg.plant.params, ctx.cfg.plant.limits,
                                                ctx.cfg.plant.load, {}, ctx.cfg.period_s, 1));

@@ -1,8 +1,8 @@
 // hil::plant: Table 2 theta, closed-form invariants (equilibrium, natural frequency),
 // integrator order and accuracy, the validity monitor.
+#include <Eigen/Eigenvalues>
 #include <gtest/gtest.h>
 
-#include <Eigen/Eigenvalues>
 #include <cmath>
 #include <numbers>
 
@@ -18,13 +18,13 @@ namespace {
 
 constexpr double kPi = std::numbers::pi;
 
-CylinderModel default_model() { return *CylinderModel::create(CylinderParams{}); }
+CylinderModel default_model() { return *CylinderModel::create(CylinderSettings{}); }
 
 // Paper identification input, held over each 1 ms period as the DAC holds it.
 double paper_input(double t) { return 10.0 * std::sin(2.0 * kPi * t); }
 
 PlantSimulator run(int substeps, double period_s, double duration_s) {
-  auto sim = *PlantSimulator::create(CylinderParams{}, {}, LoadProfile{}, {}, period_s, substeps);
+  auto sim = *PlantSimulator::create(CylinderSettings{}, {}, LoadProfile{}, {}, period_s, substeps);
   const long n = std::lround(duration_s / period_s);
   for (long k = 0; k < n; ++k) sim.step(paper_input(k * period_s));
   return sim;
@@ -32,15 +32,15 @@ PlantSimulator run(int substeps, double period_s, double duration_s) {
 
 }  // namespace
 
-TEST(CylinderParams, DefaultThetaEqualsTable2SetValues) {
-  const Theta th = CylinderParams{}.theta();
+TEST(CylinderSettings, DefaultThetaEqualsTable2SetValues) {
+  const Theta th = CylinderSettings{}.theta();
   for (int i = 0; i < kThetaCount; ++i) {
     EXPECT_NEAR(th[i] / kTable2SetValues[i], 1.0, 1e-4) << kThetaNames[i];
   }
 }
 
-TEST(CylinderParams, RejectsNonPhysicalValues) {
-  CylinderParams p;
+TEST(CylinderSettings, RejectsNonPhysicalValues) {
+  CylinderSettings p;
   p.load_mass_kg = -1.0;
   auto r = CylinderModel::create(p);
   ASSERT_FALSE(r);
@@ -54,10 +54,10 @@ TEST(CylinderParams, RejectsNonPhysicalValues) {
 }
 
 TEST(CylinderModel, EquilibriumWithZeroCurrentAndConstantLoad) {
-  auto sim = *PlantSimulator::create(CylinderParams{}, {}, LoadProfile{}, {}, 1e-3, 1);
+  auto sim = *PlantSimulator::create(CylinderSettings{}, {}, LoadProfile{}, {}, 1e-3, 1);
   sim.set_state({0.02, 0.0, 1e6, 0.0});  // start away from it
   for (int k = 0; k < 20000; ++k) sim.step(0.0);
-  const double kc = CylinderParams{}.spring_stiffness_n_per_m;
+  const double kc = CylinderSettings{}.spring_stiffness_n_per_m;
   EXPECT_NEAR(sim.state()[0], -1000.0 / kc, 1e-9);
   EXPECT_NEAR(sim.state()[1], 0.0, 1e-9);
   EXPECT_NEAR(sim.state()[2], 0.0, 1e-3);
@@ -71,7 +71,7 @@ TEST(CylinderModel, HeldEquilibriumIsAFixedPoint) {
   const auto m = default_model();
   double u = 0.0;
   const auto x = m.held_equilibrium(0.0, 1000.0, &u);
-  EXPECT_NEAR(x[2], 1000.0 / CylinderParams{}.piston_area_m2(), 1e-6);
+  EXPECT_NEAR(x[2], 1000.0 / CylinderSettings{}.piston_area_m2(), 1e-6);
   EXPECT_GT(u, 0.0);
   const auto dx = m.derivative(x, u, 1000.0);
   EXPECT_LT(std::abs(dx[1]), 1e-9);
@@ -135,20 +135,20 @@ TEST(Validity, PaperInputExceedsSupplyPressure) {
 }
 
 TEST(Validity, PressureLimitKeepsLoadPressureBelowSupply) {
-  PhysicalLimits lim;
+  LimitSettings lim;
   lim.pressure_limit = true;
   lim.end_stops = true;
   lim.stroke_m = 0.2;
-  auto sim = *PlantSimulator::create(CylinderParams{}, lim, LoadProfile{}, {}, 1e-3, 4);
+  auto sim = *PlantSimulator::create(CylinderSettings{}, lim, LoadProfile{}, {}, 1e-3, 4);
   for (int k = 0; k < 10000; ++k) sim.step(paper_input(k * 1e-3));
   EXPECT_LE(sim.validity().peak_abs_load_pressure_pa, 2.1e7 * 1.001);
   EXPECT_LE(sim.validity().peak_abs_position_m, 0.1 + 0.01);
 }
 
 TEST(Schedule, TrueThetaFollowsAScheduledChange) {
-  auto sim = *PlantSimulator::create(CylinderParams{}, {}, LoadProfile{},
-                                     {{0.5, "bulk_modulus_pa", 0.8}, {0.2, "load_mass_kg", 1.5}},
-                                     1e-3, 1);
+  auto sim =
+      *PlantSimulator::create(CylinderSettings{}, {}, LoadProfile{},
+                              {{0.5, "bulk_modulus_pa", 0.8}, {0.2, "load_mass_kg", 1.5}}, 1e-3, 1);
   const Theta t0 = sim.theta_true();
   for (int k = 0; k < 300; ++k) sim.step(0.0);
   EXPECT_NEAR(sim.theta_true()[kT21], t0[kT21] / 1.5, 1e-9);
@@ -156,7 +156,7 @@ TEST(Schedule, TrueThetaFollowsAScheduledChange) {
   for (int k = 0; k < 300; ++k) sim.step(0.0);
   EXPECT_NEAR(sim.theta_true()[kT31] / t0[kT31], 0.8, 1e-12);
   EXPECT_EQ(sim.changes_applied(), 2u);
-  EXPECT_FALSE(PlantSimulator::create(CylinderParams{}, {}, LoadProfile{},
+  EXPECT_FALSE(PlantSimulator::create(CylinderSettings{}, {}, LoadProfile{},
                                       {{1.0, "no_such_parameter", 2.0}}, 1e-3, 1));
 }
 
@@ -168,7 +168,7 @@ TEST(Load, SinusoidalAndStepProfiles) {
 }
 
 TEST(CommandWatchdog, EveryTransition) {
-  CommandWatchdog w(20'000'000);  // 20 ms
+  CommandWatchdog w(20'000'000);                                // 20 ms
   EXPECT_EQ(w.update(false, 0), WatchdogTransition::kWaiting);  // nothing yet
   EXPECT_TRUE(w.safe());
   EXPECT_EQ(w.applied(5.0), 0.0);

@@ -11,27 +11,39 @@ using namespace hil;
 using namespace hil::shm;
 using namespace hil::testing;
 
-int main() {
-  constexpr std::uint64_t kCount = 200'000;
+namespace {
+
+constexpr std::uint64_t kCount = 200'000;
+
+// A producer thread and this thread as consumer on one ring of the given policy.
+template <FullPolicy Policy>
+int ring_failures() {
+  using Storage = SpscRingStorage<TestFrame, 64, Policy>;
   int failures = 0;
-  for (auto policy : {FullPolicy::kReject, FullPolicy::kOverwriteOldest}) {
-    auto s = std::make_unique<SpscRingStorage<TestFrame, 64>>();
-    std::thread producer([&] {
-      RingWriter<TestFrame, 64> w(s.get(), policy);
-      for (std::uint64_t n = 1; n <= kCount;) {
-        if (w.try_push(make_frame(n)) == ChannelStatus::kOk) ++n;
-      }
-    });
-    RingReader<TestFrame, 64> r(s.get(), policy);
-    std::uint64_t last = 0;
-    Stamped<TestFrame> f{};
-    while (last < kCount) {
-      if (r.try_pop(f) != ChannelStatus::kOk) continue;
-      if (checksum_of(f.payload) != f.payload.checksum || f.seq <= last) ++failures;
-      last = f.seq;
+  auto s = std::make_unique<Storage>();
+  std::thread producer([&] {
+    RingWriter<Storage> w(s.get());
+    for (std::uint64_t n = 1; n <= kCount;) {
+      if (w.try_push(make_frame(n)) == ChannelStatus::kOk) ++n;
     }
-    producer.join();
+  });
+  RingReader<Storage> r(s.get());
+  std::uint64_t last = 0;
+  Stamped<TestFrame> f{};
+  while (last < kCount) {
+    if (r.try_pop(f) != ChannelStatus::kOk) continue;
+    if (checksum_of(f.payload) != f.payload.checksum || f.seq <= last) ++failures;
+    last = f.seq;
   }
+  producer.join();
+  return failures;
+}
+
+}  // namespace
+
+int main() {
+  int failures =
+      ring_failures<FullPolicy::kReject>() + ring_failures<FullPolicy::kOverwriteOldest>();
   auto sig = std::make_unique<SampledSignalStorage<TestFrame, 4>>();
   std::thread writer([&] {
     SampledSignalWriter<TestFrame, 4> w(sig.get());

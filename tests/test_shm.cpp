@@ -1,9 +1,7 @@
 // hil::shm on real POSIX shared memory and real processes: channel semantics, 10^7 frames
 // across processes without a torn or reordered frame, exact drop counts, a writer killed with
 // SIGKILL, garbage in the header and indices, permissions, stale and live segments.
-#include <fcntl.h>
 #include <gtest/gtest.h>
-#include <signal.h>
 #include <sys/mman.h>
 #include <sys/stat.h>
 #include <sys/wait.h>
@@ -11,6 +9,8 @@
 
 #include <chrono>
 #include <cstring>
+#include <fcntl.h>
+#include <signal.h>
 #include <string>
 #include <thread>
 
@@ -63,9 +63,10 @@ struct TestSegment {
 }  // namespace
 
 TEST(SpscRing, RejectPolicyRefusesWhenFullAndKeepsOrder) {
-  auto storage = std::make_unique<SpscRingStorage<TestFrame, 8>>();
-  RingWriter<TestFrame, 8> w(storage.get(), FullPolicy::kReject);
-  RingReader<TestFrame, 8> r(storage.get(), FullPolicy::kReject);
+  using Ring = SpscRingStorage<TestFrame, 8, FullPolicy::kReject>;
+  auto storage = std::make_unique<Ring>();
+  RingWriter<Ring> w(storage.get());
+  RingReader<Ring> r(storage.get());
   Stamped<TestFrame> f{};
   EXPECT_EQ(r.try_pop(f), ChannelStatus::kEmpty);
   for (std::uint64_t n = 1; n <= 8; ++n) EXPECT_EQ(w.try_push(make_frame(n)), ChannelStatus::kOk);
@@ -81,9 +82,10 @@ TEST(SpscRing, RejectPolicyRefusesWhenFullAndKeepsOrder) {
 }
 
 TEST(SpscRing, OverwritePolicyDiscardsOldestAndCountsExactly) {
-  auto storage = std::make_unique<SpscRingStorage<TestFrame, 8>>();
-  RingWriter<TestFrame, 8> w(storage.get(), FullPolicy::kOverwriteOldest);
-  RingReader<TestFrame, 8> r(storage.get());
+  using Ring = SpscRingStorage<TestFrame, 8, FullPolicy::kOverwriteOldest>;
+  auto storage = std::make_unique<Ring>();
+  RingWriter<Ring> w(storage.get());
+  RingReader<Ring> r(storage.get());
   for (std::uint64_t n = 1; n <= 18; ++n) EXPECT_EQ(w.try_push(make_frame(n)), ChannelStatus::kOk);
   EXPECT_EQ(r.dropped(), 10u);
   std::vector<std::uint64_t> got;
@@ -159,7 +161,8 @@ TEST(Segment, ForeignOrCorruptedSegmentsAreRefused) {
   close(fd);
   auto c = Segment::create(name, test_layout_info());
   ASSERT_FALSE(c);
-  EXPECT_NE(c.error().message.find("not an ehs-hil segment"), std::string::npos) << c.error().message;
+  EXPECT_NE(c.error().message.find("not an ehs-hil segment"), std::string::npos)
+      << c.error().message;
   auto o = Segment::open(name, test_layout_info());
   ASSERT_FALSE(o);
   EXPECT_NE(o.error().message.find("bad magic"), std::string::npos) << o.error().message;
@@ -187,20 +190,21 @@ TEST(Segment, ForeignOrCorruptedSegmentsAreRefused) {
 
 TEST(Segment, GarbageIndicesGiveAnErrorStatusNotACrash) {
   TestSegment t("indices");
-  RingWriter<TestFrame, kTestRing> w(&t.layout->ring, FullPolicy::kOverwriteOldest);
-  RingReader<TestFrame, kTestRing> r(&t.layout->ring);
-  w.try_push(make_frame(1));
-  t.layout->ring.tail.store(1ULL << 50);  // impossible: tail beyond head
+  auto& ring = t.layout->ring_overwrite;
+  RingWriter<OverwriteRing> w(&ring);
+  RingReader<OverwriteRing> r(&ring);
+  ASSERT_EQ(w.try_push(make_frame(1)), ChannelStatus::kOk);
+  ring.tail.store(1ULL << 50);  // impossible: tail beyond head
   Stamped<TestFrame> f{};
   EXPECT_EQ(r.try_pop(f), ChannelStatus::kCorrupt);
-  t.layout->ring.head.store(5000);  // impossible: more than capacity unread
-  t.layout->ring.tail.store(0);
-  RingReader<TestFrame, kTestRing> fresh_reader(&t.layout->ring);
+  ring.head.store(5000);  // impossible: more than capacity unread
+  ring.tail.store(0);
+  RingReader<OverwriteRing> fresh_reader(&ring);
   EXPECT_EQ(fresh_reader.try_pop(f), ChannelStatus::kCorrupt);
   // A slot whose frame sequence does not match its index.
-  t.layout->ring.head.store(1);
-  t.layout->ring.tail.store(0);
-  t.layout->ring.slots[0].words[0].store(77);
+  ring.head.store(1);
+  ring.tail.store(0);
+  ring.slots[0].words[0].store(77);
   EXPECT_EQ(r.try_pop(f), ChannelStatus::kCorrupt);
   // Latest-value: a published sequence with no matching slot version is never returned.
   t.layout->signal.published.store(123456);
@@ -213,7 +217,7 @@ TEST(TwoProcesses, TenMillionFramesNoTearNoReorder) {
   TestSegment t("ring");
   constexpr std::uint64_t kCount = 10'000'000;
   const pid_t writer = spawn({"ring", t.name, std::to_string(kCount), "reject"});
-  RingReader<TestFrame, kTestRing> r(&t.layout->ring, FullPolicy::kReject);
+  RingReader<RejectRing> r(&t.layout->ring_reject);
   std::uint64_t expect = 1, bad = 0;
   Stamped<TestFrame> f{};
   const auto give_up = std::chrono::steady_clock::now() + std::chrono::seconds(120);
@@ -223,7 +227,8 @@ TEST(TwoProcesses, TenMillionFramesNoTearNoReorder) {
       ASSERT_NE(st, ChannelStatus::kCorrupt);
       continue;
     }
-    if (f.payload.n != expect || f.seq != expect || checksum_of(f.payload) != f.payload.checksum) ++bad;
+    if (f.payload.n != expect || f.seq != expect || checksum_of(f.payload) != f.payload.checksum)
+      ++bad;
     ++expect;
   }
   EXPECT_EQ(wait_exit(writer), 0);
@@ -235,11 +240,12 @@ TEST(TwoProcesses, OverwriteDropCountEqualsSequenceGaps) {
   TestSegment t("overwrite");
   constexpr std::uint64_t kCount = 10'000'000;
   const pid_t writer = spawn({"ring", t.name, std::to_string(kCount), "overwrite"});
-  RingReader<TestFrame, kTestRing> r(&t.layout->ring);
+  RingReader<OverwriteRing> r(&t.layout->ring_overwrite);
   std::uint64_t last = 0, gaps = 0, bad = 0, received = 0;
   Stamped<TestFrame> f{};
   auto consume = [&](const Stamped<TestFrame>& fr) {
-    if (checksum_of(fr.payload) != fr.payload.checksum || fr.payload.n != fr.seq || fr.seq <= last) ++bad;
+    if (checksum_of(fr.payload) != fr.payload.checksum || fr.payload.n != fr.seq || fr.seq <= last)
+      ++bad;
     gaps += fr.seq - last - 1;
     last = fr.seq;
     ++received;
@@ -299,7 +305,8 @@ TEST(TwoProcesses, KilledWriterIsReportedDeadAndARestartReattaches) {
   SampledSignalReader<TestFrame, 4> r(&t.layout->signal);
   TestFrame f{};
   const auto first_frame_by = std::chrono::steady_clock::now() + std::chrono::seconds(5);
-  while (r.read(f).status != ChannelStatus::kOk && std::chrono::steady_clock::now() < first_frame_by) {
+  while (r.read(f).status != ChannelStatus::kOk &&
+         std::chrono::steady_clock::now() < first_frame_by) {
   }
   if (r.read(f).status != ChannelStatus::kOk) {
     kill(writer, SIGKILL);
@@ -311,7 +318,8 @@ TEST(TwoProcesses, KilledWriterIsReportedDeadAndARestartReattaches) {
   waitpid(writer, nullptr, 0);  // the launcher reaps its children; so do we
   ASSERT_TRUE(until_state(PeerState::kDead, 1000));
   const auto ms = std::chrono::duration_cast<std::chrono::milliseconds>(
-                      std::chrono::steady_clock::now() - killed).count();
+                      std::chrono::steady_clock::now() - killed)
+                      .count();
   EXPECT_LE(ms, 100) << "peer death reported after " << ms << " ms";
   // The channel is still consistent, and a restarted writer continues where the old one was.
   const auto before = r.read(f);
@@ -340,6 +348,7 @@ TEST(Doorbell, SpinThenBlockWakesAcrossProcessesAndTimesOut) {
     flag = true;
     Doorbell(t.seg->header(), Side::kController).ring();
   });
-  EXPECT_TRUE(bell.wait([&] { return flag.load(); }, 100, 1'000'000'000, monotonic_ns() + 2'000'000'000));
+  EXPECT_TRUE(
+      bell.wait([&] { return flag.load(); }, 100, 1'000'000'000, monotonic_ns() + 2'000'000'000));
   ringer.join();
 }

@@ -11,7 +11,7 @@
 using namespace hil;
 
 static void BM_PlantRk4Step(benchmark::State& state) {
-  auto sim = *plant::PlantSimulator::create(plant::CylinderParams{}, {}, plant::LoadProfile{}, {},
+  auto sim = *plant::PlantSimulator::create(plant::CylinderSettings{}, {}, plant::LoadProfile{}, {},
                                             1e-3, static_cast<int>(state.range(0)));
   double t = 0.0;
   for (auto _ : state) {
@@ -37,8 +37,8 @@ static void BM_ControllerStep(benchmark::State& state) {
   auto law = *control::ControlLaw::create(s);
   double t = 0.0;
   for (auto _ : state) {
-    const control::Measurement m{0.01 * std::sin(t), 0.03 * std::cos(t), 2e6 + 1e5 * std::sin(3 * t),
-                                 1e-5 * std::sin(2 * t), 1000.0};
+    const control::Measurement m{0.01 * std::sin(t), 0.03 * std::cos(t),
+                                 2e6 + 1e5 * std::sin(3 * t), 1e-5 * std::sin(2 * t), 1000.0};
     benchmark::DoNotOptimize(law.update(t, m, control::SensorVerdict::healthy()));
     t += 1e-3;
   }
@@ -46,7 +46,7 @@ static void BM_ControllerStep(benchmark::State& state) {
 BENCHMARK(BM_ControllerStep);
 
 static void BM_AdcSample(benchmark::State& state) {
-  daq::ChannelConfig c;
+  daq::ChannelSettings c;
   c.name = "position";
   c.eng_min = -0.25;
   c.eng_max = 0.25;

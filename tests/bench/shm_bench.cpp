@@ -5,15 +5,15 @@
 // subscriber with busy-polling take(), the benchmark starting `iox-roudi -m off` itself.
 // Prints p50/p99/p99.9/max of the one-way latency (writer paced at 10 kHz) and of the ping-pong
 // round trip, as a table or as JSON (--json). Figures, not a test.
+#include <boost/interprocess/mapped_region.hpp>
+#include <boost/interprocess/shared_memory_object.hpp>
+#include <boost/lockfree/spsc_queue.hpp>
 #include <sched.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <algorithm>
 #include <atomic>
-#include <boost/interprocess/mapped_region.hpp>
-#include <boost/interprocess/shared_memory_object.hpp>
-#include <boost/lockfree/spsc_queue.hpp>
 #include <cstdio>
 #include <cstring>
 #include <functional>
@@ -25,13 +25,13 @@
 #include "shm/spsc_ring.hpp"
 
 #ifdef HIL_HAVE_ICEORYX
-#include <fcntl.h>
-#include <grp.h>
-#include <spawn.h>
 #include <sys/mman.h>
 
 #include <csignal>
+#include <fcntl.h>
+#include <grp.h>
 #include <optional>
+#include <spawn.h>
 
 #include "iceoryx_hoofs/log/logmanager.hpp"
 #include "iceoryx_posh/popo/publisher.hpp"
@@ -70,7 +70,8 @@ using BoostQueue = boost::lockfree::spsc_queue<Frame64, boost::lockfree::capacit
 // each ring and channel keeps a single writer process, as in the rig.
 struct Shared {
   CacheLine line_ab, line_ba;
-  shm::SpscRingStorage<Payload, kCap> ring_ab, ring_ba;
+  using Ring = shm::SpscRingStorage<Payload, kCap, shm::FullPolicy::kReject>;
+  Ring ring_ab, ring_ba;
   shm::SampledSignalStorage<Payload, 4> sig_ab, sig_ba;
   BoostQueue boost_ab, boost_ba;
   alignas(64) std::atomic<int> phase{0};
@@ -91,7 +92,8 @@ void cpu_pause() { __builtin_ia32_pause(); }
 struct Transport {
   std::string name;
   std::function<void(int dir, std::int64_t sent, std::uint64_t n)> send;
-  std::function<bool(int dir, std::int64_t& sent, std::uint64_t& n)> recv;  // true if a frame arrived
+  std::function<bool(int dir, std::int64_t& sent, std::uint64_t& n)>
+      recv;  // true if a frame arrived
   std::function<void(bool parent)> prepare = [](bool) {};
 };
 
@@ -100,7 +102,9 @@ struct Stats {
 };
 Stats stats(std::vector<double>& v) {
   std::sort(v.begin(), v.end());
-  auto at = [&](double p) { return v[std::min(v.size() - 1, static_cast<std::size_t>(p * v.size()))]; };
+  auto at = [&](double p) {
+    return v[std::min(v.size() - 1, static_cast<std::size_t>(p * v.size()))];
+  };
   return {at(0.5), at(0.99), at(0.999), v.back()};
 }
 
@@ -110,8 +114,10 @@ int main(int argc, char** argv) {
   bool json = false;
   long oneway = 20000, pingpong = 100000;
   for (int i = 1; i < argc; ++i) {
-    if (std::strcmp(argv[i], "--json") == 0) json = true;
-    else if (std::strcmp(argv[i], "--quick") == 0) oneway = 2000, pingpong = 10000;
+    if (std::strcmp(argv[i], "--json") == 0)
+      json = true;
+    else if (std::strcmp(argv[i], "--quick") == 0)
+      oneway = 2000, pingpong = 10000;
     else {
       std::fprintf(stderr, "usage: shm_bench [--json] [--quick]\n");
       return 2;
@@ -119,7 +125,8 @@ int main(int argc, char** argv) {
   }
   const std::string seg_name = "ehs-hil-bench-" + std::to_string(getpid());
   bip::shared_memory_object::remove(seg_name.c_str());
-  bip::shared_memory_object obj(bip::create_only, seg_name.c_str(), bip::read_write, bip::permissions(0600));
+  bip::shared_memory_object obj(bip::create_only, seg_name.c_str(), bip::read_write,
+                                bip::permissions(0600));
   obj.truncate(sizeof(Shared) + 4096);
   bip::mapped_region region(obj, bip::read_write);
   auto* sh = new (region.get_address()) Shared{};
@@ -127,9 +134,8 @@ int main(int argc, char** argv) {
   if (pipe(pipe_ab) != 0 || pipe(pipe_ba) != 0) return 1;
 
   // Per-process handles (cached indices live here, not in shared memory).
-  shm::RingWriter<Payload, kCap> rw_ab(&sh->ring_ab, shm::FullPolicy::kReject), rw_ba(&sh->ring_ba, shm::FullPolicy::kReject);
-  shm::RingReader<Payload, kCap> rr_ab(&sh->ring_ab, shm::FullPolicy::kReject),
-      rr_ba(&sh->ring_ba, shm::FullPolicy::kReject);
+  shm::RingWriter<Shared::Ring> rw_ab(&sh->ring_ab), rw_ba(&sh->ring_ba);
+  shm::RingReader<Shared::Ring> rr_ab(&sh->ring_ab), rr_ba(&sh->ring_ba);
   shm::SampledSignalWriter<Payload, 4> sw_ab(&sh->sig_ab), sw_ba(&sh->sig_ba);
   shm::SampledSignalReader<Payload, 4> sr_ab(&sh->sig_ab), sr_ba(&sh->sig_ba);
   std::uint64_t line_seen[2] = {0, 0};
@@ -152,7 +158,8 @@ int main(int argc, char** argv) {
   ts.push_back({"hil::shm SPSC ring",
                 [&](int d, std::int64_t s, std::uint64_t n) {
                   Payload p{s, n, {}};
-                  while ((d == 0 ? rw_ab : rw_ba).try_push(p, s) != shm::ChannelStatus::kOk) cpu_pause();
+                  while ((d == 0 ? rw_ab : rw_ba).try_push(p, s) != shm::ChannelStatus::kOk)
+                    cpu_pause();
                 },
                 [&](int d, std::int64_t& s, std::uint64_t& n) {
                   shm::Stamped<Payload> f;
@@ -192,7 +199,8 @@ int main(int argc, char** argv) {
                 },
                 [&](int d, std::int64_t& s, std::uint64_t& n) {
                   Frame64 f;
-                  if (read(d == 0 ? pipe_ab[0] : pipe_ba[0], &f, sizeof(f)) != sizeof(f)) return false;
+                  if (read(d == 0 ? pipe_ab[0] : pipe_ba[0], &f, sizeof(f)) != sizeof(f))
+                    return false;
                   s = f.sent_ns;
                   n = f.n;
                   return true;
@@ -218,33 +226,35 @@ int main(int argc, char** argv) {
   std::optional<iox::popo::Subscriber<Frame64>> iox_sub;
   if (roudi > 0) {
     usleep(500'000);  // RouDi's start-up
-    ts.push_back({"iceoryx 2 pub/sub (take)",
-                  [&](int, std::int64_t s, std::uint64_t n) {
-                    while (iox_pub->publishCopyOf(Frame64{s, n, {}}).has_error()) cpu_pause();
-                  },
-                  [&](int, std::int64_t& s, std::uint64_t& n) {
-                    bool got = false;
-                    iox_sub->take().and_then([&](const auto& sample) {
-                      s = sample->sent_ns;
-                      n = sample->n;
-                      got = true;
-                    });
-                    return got;
-                  },
-                  [&](bool parent) {
-                    iox::log::LogManager::GetLogManager().SetDefaultLogLevel(iox::log::LogLevel::kWarn);
-                    const std::string app = parent ? "hil-bench-a" : "hil-bench-b";
-                    iox::runtime::PoshRuntime::initRuntime(
-                        iox::RuntimeName_t(iox::cxx::TruncateToCapacity, app.c_str(), app.size()));
-                    iox::popo::SubscriberOptions so;
-                    so.queueCapacity = 256;
-                    iox_pub.emplace(iox::capro::ServiceDescription{"hil", "bench", parent ? "ab" : "ba"});
-                    iox_sub.emplace(iox::capro::ServiceDescription{"hil", "bench", parent ? "ba" : "ab"}, so);
-                    while (!iox_pub->hasSubscribers() ||
-                           iox_sub->getSubscriptionState() != iox::SubscribeState::SUBSCRIBED) {
-                      usleep(1000);
-                    }
-                  }});
+    ts.push_back(
+        {"iceoryx 2 pub/sub (take)",
+         [&](int, std::int64_t s, std::uint64_t n) {
+           while (iox_pub->publishCopyOf(Frame64{s, n, {}}).has_error()) cpu_pause();
+         },
+         [&](int, std::int64_t& s, std::uint64_t& n) {
+           bool got = false;
+           iox_sub->take().and_then([&](const auto& sample) {
+             s = sample->sent_ns;
+             n = sample->n;
+             got = true;
+           });
+           return got;
+         },
+         [&](bool parent) {
+           iox::log::LogManager::GetLogManager().SetDefaultLogLevel(iox::log::LogLevel::kWarn);
+           const std::string app = parent ? "hil-bench-a" : "hil-bench-b";
+           iox::runtime::PoshRuntime::initRuntime(
+               iox::RuntimeName_t(iox::cxx::TruncateToCapacity, app.c_str(), app.size()));
+           iox::popo::SubscriberOptions so;
+           so.queueCapacity = 256;
+           iox_pub.emplace(iox::capro::ServiceDescription{"hil", "bench", parent ? "ab" : "ba"});
+           iox_sub.emplace(iox::capro::ServiceDescription{"hil", "bench", parent ? "ba" : "ab"},
+                           so);
+           while (!iox_pub->hasSubscribers() ||
+                  iox_sub->getSubscriptionState() != iox::SubscribeState::SUBSCRIBED) {
+             usleep(1000);
+           }
+         }});
   }
 #endif
 
@@ -312,20 +322,24 @@ int main(int argc, char** argv) {
   waitpid(child, nullptr, 0);
   bip::shared_memory_object::remove(seg_name.c_str());
 
-
   if (json) {
     std::printf("{\"frame_bytes\":64,\"cores\":[0,1],\"oneway_rate_hz\":10000,\"transports\":[");
     for (std::size_t t = 0; t < ts.size(); ++t) {
       const auto& [o, r] = results[t];
-      std::printf("%s{\"name\":\"%s\",\"oneway_us\":{\"p50\":%.3f,\"p99\":%.3f,\"p999\":%.3f,\"max\":%.3f},"
-                  "\"roundtrip_us\":{\"p50\":%.3f,\"p99\":%.3f,\"p999\":%.3f,\"max\":%.3f}}",
-                  t ? "," : "", ts[t].name.c_str(), o.p50, o.p99, o.p999, o.max, r.p50, r.p99, r.p999, r.max);
+      std::printf(
+          "%s{\"name\":\"%s\",\"oneway_us\":{\"p50\":%.3f,\"p99\":%.3f,\"p999\":%.3f,\"max\":%.3f},"
+          "\"roundtrip_us\":{\"p50\":%.3f,\"p99\":%.3f,\"p999\":%.3f,\"max\":%.3f}}",
+          t ? "," : "", ts[t].name.c_str(), o.p50, o.p99, o.p999, o.max, r.p50, r.p99, r.p999,
+          r.max);
     }
     std::printf("]}\n");
   } else {
-    std::printf("64-byte frames, processes pinned to cores 0 and 1; one-way paced at 10 kHz (%ld), "
-                "ping-pong (%ld)\n", oneway, pingpong);
-    std::printf("%-28s %38s   %38s\n", "", "one-way us: p50 p99 p99.9 max", "round trip us: p50 p99 p99.9 max");
+    std::printf(
+        "64-byte frames, processes pinned to cores 0 and 1; one-way paced at 10 kHz (%ld), "
+        "ping-pong (%ld)\n",
+        oneway, pingpong);
+    std::printf("%-28s %38s   %38s\n", "", "one-way us: p50 p99 p99.9 max",
+                "round trip us: p50 p99 p99.9 max");
     for (std::size_t t = 0; t < ts.size(); ++t) {
       const auto& [o, r] = results[t];
       std::printf("%-28s %9.3f %9.3f %9.3f %9.1f   %9.3f %9.3f %9.3f %9.1f\n", ts[t].name.c_str(),

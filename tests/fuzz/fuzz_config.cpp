@@ -13,9 +13,11 @@
 namespace {
 std::string dir() {
   static const std::string d = [] {
-    const auto p = std::filesystem::temp_directory_path() / ("hil_fuzz_cfg_" + std::to_string(getpid()));
+    const auto p =
+        std::filesystem::temp_directory_path() / ("hil_fuzz_cfg_" + std::to_string(getpid()));
     std::filesystem::create_directories(p);
-    std::filesystem::copy_file(std::string(HIL_SOURCE_DIR) + "/config/plant/table1.toml", p / "table1.toml",
+    std::filesystem::copy_file(std::string(HIL_SOURCE_DIR) + "/config/plant/table1.toml",
+                               p / "table1.toml",
                                std::filesystem::copy_options::overwrite_existing);
     return p.string();
   }();

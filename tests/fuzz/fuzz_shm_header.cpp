@@ -1,13 +1,13 @@
 // libFuzzer target: a shared-memory segment with the wire's name holding arbitrary bytes.
 // open() must refuse or accept it, and an accepted segment must be readable without undefined
 // behaviour: validation of the header and of every index read from it.
-#include <fcntl.h>
 #include <sys/mman.h>
 #include <unistd.h>
 
-#include <cstdint>
 #include <array>
+#include <cstdint>
 #include <cstring>
+#include <fcntl.h>
 #include <string>
 
 #include "daq/virtual_wire.hpp"
@@ -20,7 +20,7 @@ const std::string& valid_image() {
   static const std::string image = [] {
     using namespace hil;
     const std::string name = "ehs-hil-fuzz-seed-" + std::to_string(getpid());
-    daq::ChannelConfig c;
+    daq::ChannelSettings c;
     c.name = "x";
     auto w = daq::VirtualWire::create(name, shm::Side::kPlant, {c}, {c, c, c, c, c}, 1);
     std::string bytes;
@@ -58,13 +58,14 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   const std::string name = "ehs-hil-fuzz-" + std::to_string(getpid());
   const int fd = shm_open(("/" + name).c_str(), O_CREAT | O_RDWR | O_TRUNC, 0600);
   if (fd < 0) return 0;
-  if (!bytes.empty() && write(fd, bytes.data(), bytes.size()) != static_cast<ssize_t>(bytes.size())) {
+  if (!bytes.empty() &&
+      write(fd, bytes.data(), bytes.size()) != static_cast<ssize_t>(bytes.size())) {
     close(fd);
     shm::Segment::remove(name);
     return 0;
   }
   close(fd);
-  daq::ChannelConfig c;
+  daq::ChannelSettings c;
   c.name = "x";
   auto wire = daq::VirtualWire::open(name, shm::Side::kController, {c, c, c, c, c}, {c}, 1);
   if (wire) {

@@ -12,25 +12,25 @@
 namespace hil::plant {
 
 /// Table 1 in SI units, plus the total volume the paper leaves out.
-struct CylinderParams {
-  double spring_stiffness_n_per_m = 1e5;   ///< k_c
-  double damping_n_s_per_m = 10.0;         ///< b_c
-  double piston_diameter_m = 0.032;        ///< D
-  double rod_diameter_m = 0.020;           ///< d
-  double load_mass_kg = 100.0;             ///< m
-  double bulk_modulus_pa = 1.7e9;          ///< beta_e
-  double discharge_coefficient = 0.62;     ///< C_d
-  double spool_diameter_m = 0.01;          ///< d_v; area gradient w = pi d_v
-  double supply_pressure_pa = 2.1e7;       ///< p_s
-  double tanh_gain = 1000.0;               ///< k_a of Eq. 6, 1/m
-  double oil_density_kg_m3 = 890.0;        ///< rho
-  double valve_time_constant_s = 0.05;     ///< tau_v
-  double valve_gain_m_per_ma = 0.015e-3;   ///< k_v
+struct CylinderSettings {
+  double spring_stiffness_n_per_m = 1e5;               ///< k_c
+  double damping_n_s_per_m = 10.0;                     ///< b_c
+  double piston_diameter_m = 0.032;                    ///< D
+  double rod_diameter_m = 0.020;                       ///< d
+  double load_mass_kg = 100.0;                         ///< m
+  double bulk_modulus_pa = 1.7e9;                      ///< beta_e
+  double discharge_coefficient = 0.62;                 ///< C_d
+  double spool_diameter_m = 0.01;                      ///< d_v; area gradient w = pi d_v
+  double supply_pressure_pa = 2.1e7;                   ///< p_s
+  double tanh_gain_per_m = 1000.0;                     ///< k_a of Eq. 6, 1/m
+  double oil_density_kg_per_m3 = 890.0;                ///< rho
+  double valve_time_constant_s = 0.05;                 ///< tau_v
+  double valve_gain_m_per_ma = 0.015e-3;               ///< k_v
   double leak_gap_width_m = std::numbers::pi * 0.032;  ///< b (pi D reproduces Table 2)
-  double leak_gap_height_m = 1e-4;         ///< delta
-  double oil_viscosity_pa_s = 0.051;       ///< mu
-  double leak_length_m = 0.06;             ///< L
-  double total_volume_m3 = 5.0e-5;         ///< V_t (not in the paper; from Table 2's theta31)
+  double leak_gap_height_m = 1e-4;                     ///< delta
+  double oil_viscosity_pa_s = 0.051;                   ///< mu
+  double leak_length_m = 0.06;                         ///< L
+  double total_volume_m3 = 5.0e-5;  ///< V_t (not in the paper; from Table 2's theta31)
 
   /// Annulus area A_c = pi/4 (D^2 - d^2), m^2.
   [[nodiscard]] double piston_area_m2() const noexcept {
@@ -57,7 +57,7 @@ struct CylinderParams {
             a / m,
             hyd * a,
             hyd * leakage_coefficient(),
-            hyd * discharge_coefficient * area_gradient_m() / std::sqrt(oil_density_kg_m3),
+            hyd * discharge_coefficient * area_gradient_m() / std::sqrt(oil_density_kg_per_m3),
             1.0 / valve_time_constant_s,
             valve_gain_m_per_ma / valve_time_constant_s};
   }
