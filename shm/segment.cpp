@@ -243,8 +243,15 @@ Doorbell::Doorbell(SegmentHeader& header, Side side) noexcept
     : word_(&header.futex_word[static_cast<std::size_t>(side)]) {}
 
 void Doorbell::ring() noexcept {
-  word_->fetch_add(1, std::memory_order_release);
-  syscall(SYS_futex, reinterpret_cast<std::uint32_t*>(word_), FUTEX_WAKE, 1, nullptr, nullptr, 0);
+  // Count the ring (low 31 bits) and clear the waiting bit in one step; the word is shared
+  // memory, so whatever it holds is only ever a counter and a flag.
+  std::uint32_t old = word_->load(std::memory_order_relaxed);
+  while (!word_->compare_exchange_weak(old, (old + 1) & ~kWaiting, std::memory_order_seq_cst,
+                                       std::memory_order_relaxed)) {
+  }
+  if (old & kWaiting) {
+    syscall(SYS_futex, reinterpret_cast<std::uint32_t*>(word_), FUTEX_WAKE, 1, nullptr, nullptr, 0);
+  }
 }
 
 void Doorbell::block(std::uint32_t seen, std::int64_t slice_ns) noexcept {

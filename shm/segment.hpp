@@ -152,7 +152,9 @@ class Doorbell {
   /// @rt Wakes the waiter of this doorbell.
   void ring() noexcept;
   /// @rt Waits until pred() is true: spins spin_iterations times, then blocks on the futex in
-  /// slices of slice_ns; returns false if deadline_ns passes first.
+  /// slices of slice_ns; returns false if deadline_ns passes first. Before blocking the waiter
+  /// sets the word's top bit, so that ring() makes the wake-up system call only when somebody
+  /// may be asleep (a hand-off inside the spin costs no system call at all).
   template <typename Pred>
   bool wait(Pred&& pred, int spin_iterations, std::int64_t slice_ns, std::int64_t deadline_ns) {
     for (int i = 0; i < spin_iterations; ++i) {
@@ -160,7 +162,7 @@ class Doorbell {
       cpu_relax();
     }
     for (;;) {
-      const std::uint32_t seen = word_->load(std::memory_order_acquire);
+      const std::uint32_t seen = word_->fetch_or(kWaiting, std::memory_order_seq_cst) | kWaiting;
       if (pred()) return true;
       if (now() >= deadline_ns) return false;
       block(seen, slice_ns);
@@ -171,6 +173,7 @@ class Doorbell {
   static void cpu_relax() noexcept;
   static std::int64_t now() noexcept;
   void block(std::uint32_t seen, std::int64_t slice_ns) noexcept;
+  static constexpr std::uint32_t kWaiting = 0x80000000u;  ///< a waiter may be blocked
   std::atomic<std::uint32_t>* word_;
 };
 
