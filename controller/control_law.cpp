@@ -58,15 +58,15 @@ Expected<ControlLaw> ControlLaw::create(const ControlSettings& s) {
   return ControlLaw(s);
 }
 
-ControlOutput ControlLaw::update(double t_s, const Measurement& m, const SensorVerdict& verdict,
-                                 std::uint64_t plant_samples) noexcept {
+ControlOutput ControlLaw::update(double t_s, const Measurement& m,
+                                 const SensorVerdict& verdict) noexcept {
   ControlOutput out;
   out.reference = s_.reference.evaluate(t_s);
   out.error_m = out.reference[0] - m.position_m;
   // Step 1: identify (frozen while the guard finds the data unfit, or they are not finite).
   const bool identify = s_.mode == ControlMode::kIdentify || s_.mode == ControlMode::kAdaptive ||
                         (s_.mode == ControlMode::kBackstepping && s_.identify_in_backstepping);
-  if (identify) identifier_.update(m, u_prev_, verdict.identify_ok, plant_samples);
+  if (identify) identifier_.update(m, u_prev_, verdict.identify_ok);
   out.trusted = identifier_.trusted();
   out.condition = identifier_.condition();
 

@@ -68,9 +68,7 @@ class ControlLaw {
   /// @rt One period at time t_s with measurement m and the sensor guard's verdict on it.
   /// A sample unfit to control with (or non-finite) gives 0 mA and Phase::kSafe; one unfit to
   /// identify from freezes the estimator (see ThetaIdentifier::update).
-  /// plant_samples: plant periods since the previous measurement (see ThetaIdentifier).
-  ControlOutput update(double t_s, const Measurement& m, const SensorVerdict& verdict,
-                       std::uint64_t plant_samples = 1) noexcept;
+  ControlOutput update(double t_s, const Measurement& m, const SensorVerdict& verdict) noexcept;
   /// @rt The identifier (estimates, excitation monitor).
   [[nodiscard]] const ThetaIdentifier& identifier() const noexcept { return identifier_; }
   /// @rt The previous period's output.

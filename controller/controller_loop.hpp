@@ -10,6 +10,8 @@
 
 #include "controller/control_law.hpp"
 #include "controller/sensor_guard.hpp"
+#include "daq/heartbeat.hpp"
+#include "daq/reattaching_wire.hpp"
 #include "rig/process.hpp"
 #include "rig/process_skeleton.hpp"
 #include "rig/recorder.hpp"
@@ -34,52 +36,6 @@ struct ControllerRecord {
   std::array<double, 3> condition;
   double latency_us;
   double exec_us;
-};
-
-// Re-opens the wire when the plant restarts, off the real-time thread: opening maps memory and
-// allocates, which the loop may not do. The loop only swaps pointers.
-class Reattacher {
- public:
-  Reattacher(const rig::ExperimentSettings& cfg) : cfg_(cfg) {}
-  ~Reattacher() {
-    stop_ = true;
-    if (thread_.joinable()) thread_.join();
-    delete ready_.exchange(nullptr);
-  }
-  /// @rt Ask for a new wire (idempotent).
-  void request(std::uint64_t old_generation) noexcept {
-    old_generation_.store(old_generation);
-    wanted_.store(true);
-  }
-  /// @rt A freshly opened wire, or nullptr.
-  daq::VirtualWire* take() noexcept { return ready_.exchange(nullptr); }
-  /// @rt Hand back a wire that the loop no longer uses.
-  void retire(std::unique_ptr<daq::AnalogIo> old) noexcept { retired_.store(old.release()); }
-  void start() {
-    thread_ = std::thread([this] {
-      while (!stop_) {
-        if (auto* r = retired_.exchange(nullptr)) delete r;
-        if (wanted_.load() && ready_.load() == nullptr) {
-          auto w = daq::VirtualWire::open(rig::wire_segment_name(cfg_), shm::Side::kController,
-                                          cfg_.wire.sensors, cfg_.wire.command, cfg_.seed);
-          if (w && (*w)->segment().header().fields.generation != old_generation_.load()) {
-            wanted_ = false;
-            ready_.store(w->release());
-          }
-        }
-        std::this_thread::sleep_for(std::chrono::milliseconds(5));
-      }
-      delete retired_.exchange(nullptr);
-    });
-  }
-
- private:
-  const rig::ExperimentSettings& cfg_;
-  std::thread thread_;
-  std::atomic<bool> stop_{false}, wanted_{false};
-  std::atomic<std::uint64_t> old_generation_{0};
-  std::atomic<daq::VirtualWire*> ready_{nullptr};
-  std::atomic<daq::AnalogIo*> retired_{nullptr};
 };
 
 // Which sensor channels carry ADC noise (only those can be judged frozen).
@@ -112,14 +68,13 @@ class ControllerLoop final : public rig::SideLoop {
         law_(law),
         io_(io),
         rec_(rec),
-        re_(cfg),
         guard_(cfg.control.guard, noisy_channels(cfg)),
         period_ns_(static_cast<std::int64_t>(std::llround(cfg.period_s * 1e9))),
+        // This computer's clock: the configured rate error against the plant's.
+        own_period_ns_(static_cast<std::int64_t>(
+            std::llround(cfg.period_s * 1e9 * (1.0 + cfg.wire.clock_error_ppm * 1e-6)))),
         stall_ns_(period_ns_ * cfg.rig.watchdog_periods),
-        total_(static_cast<std::uint64_t>(std::llround(cfg.duration_s / cfg.period_s))) {
-    attach();
-    if (io_.wire != nullptr) re_.start();
-  }
+        total_(static_cast<std::uint64_t>(std::llround(cfg.duration_s / cfg.period_s))) {}
 
   int run() override {
     rec_.event(rig::make_event(rig::Event::kInfo, 0.0, "controller loop started",
@@ -127,8 +82,6 @@ class ControllerLoop final : public rig::SideLoop {
     const int rc = cfg_.mode == rig::RunMode::kLockstep ? run_lockstep() : run_realtime();
     rec_.event(rig::make_event(rig::Event::kInfo, t_last_, "controller loop stopped",
                                static_cast<double>(k_)));
-    if (liveness_) liveness_->detach();
-    if (doorbell_plant_) doorbell_plant_->ring();
     return rc;
   }
   const rig::TimingStats& stats() const override { return stats_; }
@@ -148,54 +101,46 @@ class ControllerLoop final : public rig::SideLoop {
         .value("cond3", c[1])
         .value("cond4", c[2])
         .end_object();
-    j.value("write_errors", static_cast<unsigned long long>(write_errors_));
+    j.value("write_errors", static_cast<unsigned long long>(write_errors_))
+        .value("held_samples", static_cast<unsigned long long>(held_samples_))
+        .value("clock_error_ppm", cfg_.wire.clock_error_ppm);
   }
 
- private:
-  void attach() {
-    if (io_.wire == nullptr) return;
-    auto& h = io_.wire->segment().header();
-    liveness_.emplace(h, shm::Side::kController, stall_ns_);
-    doorbell_plant_.emplace(h, shm::Side::kPlant);
-    doorbell_self_.emplace(h, shm::Side::kController);
-    generation_ = h.fields.generation;
-  }
-
-  std::int64_t epoch() const {
-    return io_.wire ? io_.wire->segment().header().epoch_ns.load() : start_ns_;
-  }
-
- public:
-  // @rt One period at rig time t: read, law, write, beat, record.
+  // @rt One sample instant of this computer: read the sensors and the plant's heartbeat line,
+  // judge the sample, run the law (or hold the output on a sample the heartbeat says is not
+  // new), write the valve current and our heartbeat, record. t: own time; wake_ns: own clock.
   void cycle(double t, std::int64_t deadline_ns, std::int64_t wake_ns) noexcept {
     daq::InputFrame in;
     const daq::IoStatus st = io_.io->read_inputs(in, t, wake_ns);
     Measurement m{in.value[0], in.value[1], in.value[2], in.value[3], in.value[4]};
     std::uint8_t flags = 0;
     for (int i = 0; i < rig::kSensorCount; ++i) flags |= in.flags[i];
-    // Plant gone or stalled: 0 mA and wait (a stale held value is not a measurement). In
-    // lock-step the plant waits for us, so wall-clock age means nothing there.
-    const bool plant_lost = io_.wire != nullptr && cfg_.mode == rig::RunMode::kRealtime &&
-                            st == daq::IoStatus::kOk && in.age_ns > stall_ns_;
+    const bool toggled = st == daq::IoStatus::kOk && heartbeat_.sample(in.heartbeat, wake_ns);
+    const bool first = st == daq::IoStatus::kOk && !sampled_;
+    sampled_ = sampled_ || st == daq::IoStatus::kOk;
+    // Plant gone or stalled: its heartbeat stopped. 0 mA and wait.
+    const bool plant_lost = st == daq::IoStatus::kOk && heartbeat_.silent_ns(wake_ns) > stall_ns_;
     const SensorVerdict verdict = guard_.assess(sensor_sample(st, in, plant_lost));
-    // Plant samples since the last read, from the frames' sequence numbers (0: a stale read).
-    std::uint64_t plant_samples = 1;
-    if (io_.wire != nullptr && st == daq::IoStatus::kOk) {
-      const std::uint64_t per = cfg_.plant_samples_per_period();
-      const std::uint64_t gap =
-          last_sensor_seq_ == 0 || in.seq < last_sensor_seq_ ? per : in.seq - last_sensor_seq_;
-      plant_samples = (gap + per / 2) / per;  // in controller periods
-      last_sensor_seq_ = in.seq;
+    ControlOutput out;
+    if (toggled || first || !verdict.control_ok) {
+      out = law_.update(t, m, verdict);
+      last_out_ = out;
+    } else {
+      // No edge since the last read: the same plant sample again (the clocks slipped, or the
+      // plant stalled). Hold the output rather than act, or learn, twice on one sample.
+      out = last_out_;
+      out.reference = cfg_.control.reference.evaluate(t);
+      out.error_m = out.reference[0] - m.position_m;
+      ++held_samples_;
     }
-    const ControlOutput out = law_.update(t, m, verdict, plant_samples);
     record_transitions(t, out, verdict, flags);
     std::array<double, daq::kMaxChannels> cmd{};
     cmd[0] = out.u_ma;
     const std::int64_t now = monotonic_ns();
-    if (io_.io->write_outputs(cmd, now) != daq::IoStatus::kOk && write_errors_++ == 0) {
+    beat_ = !beat_;
+    if (io_.io->write_outputs(cmd, beat_, now) != daq::IoStatus::kOk && write_errors_++ == 0) {
       rec_.event(rig::make_event(rig::Event::kError, t, "wire write error (driver)", 0.0));
     }
-    if (liveness_) liveness_->beat(k_, now);
     const std::int64_t done = monotonic_ns();
     stats_.record(wake_ns - deadline_ns, done - wake_ns, period_ns_);
     if (k_ % static_cast<std::uint64_t>(cfg_.rig.telemetry_decimation) == 0) {
@@ -240,12 +185,11 @@ class ControllerLoop final : public rig::SideLoop {
         ++safe_events_;
         const char* why = v.fault == SensorFault::kNone ? "non-finite state: safe output 0 mA"
                                                         : sensor_fault_text(v.fault);
-        rec_.event(
-            rig::make_event(v.fault == SensorFault::kNoData ? rig::Event::kInfo : rig::Event::kWarn,
-                            t, why, static_cast<double>(flags)));
+        rec_.event(rig::make_event(v.fault == SensorFault::kNoData ? rig::Event::kInfo
+                                                                   : rig::Event::kWarn,
+                                   t, why, static_cast<double>(flags)));
       } else {
-        rec_.event(
-            rig::make_event(rig::Event::kInfo, t, "valid sensor data: control resumed", 0.0));
+        rec_.event(rig::make_event(rig::Event::kInfo, t, "valid sensor data: control resumed", 0.0));
       }
     } else if (!safe && v.fault != SensorFault::kNone && v.fault != last_fault_) {
       // Fit to control with, not to identify from (dropped updates).
@@ -256,15 +200,14 @@ class ControllerLoop final : public rig::SideLoop {
     const bool frozen = law_.identifier().frozen();
     if (frozen != estimator_frozen_ && identifies()) {
       estimator_frozen_ = frozen;
-      rec_.event(
-          rig::make_event(frozen ? rig::Event::kWarn : rig::Event::kInfo, t,
-                          frozen ? "estimator frozen" : "estimator resumed with restarted filters",
-                          static_cast<double>(law_.identifier().updates())));
+      rec_.event(rig::make_event(frozen ? rig::Event::kWarn : rig::Event::kInfo, t,
+                                 frozen ? "estimator frozen" : "estimator resumed with restarted filters",
+                                 static_cast<double>(law_.identifier().updates())));
     }
     if (out.trusted && !trusted_logged_) {
       trusted_logged_ = true;
-      rec_.event(rig::make_event(rig::Event::kInfo, t,
-                                 "identifier trusted by the excitation monitor", out.condition[1]));
+      rec_.event(rig::make_event(rig::Event::kInfo, t, "identifier trusted by the excitation monitor",
+                                 out.condition[1]));
     }
     if (out.phase == Phase::kBackstepping && !backstepping_logged_) {
       backstepping_logged_ = true;
@@ -278,95 +221,76 @@ class ControllerLoop final : public rig::SideLoop {
            (m == ControlMode::kBackstepping && cfg_.control.identify_in_backstepping);
   }
 
-  // Plant state from its heartbeat; on death, ask for a new wire and keep outputting 0 mA.
-  // Returns false when the plant finished cleanly (detached).
-  bool watch_plant(std::int64_t now) noexcept {
-    if (!liveness_) return true;
-    const shm::PeerState p = liveness_->peer(now);
-    if (p == shm::PeerState::kAbsent && seen_plant_) return false;
-    if (p == shm::PeerState::kAlive) seen_plant_ = true;
-    if (p == shm::PeerState::kDead) {
-      if (!plant_dead_) {
-        plant_dead_ = true;
-        rec_.event(rig::make_event(rig::Event::kWarn, t_last_,
-                                   "plant process dead: waiting for a restart", 0.0));
+  // Waits (before the loop) for an edge of the plant's heartbeat line, polling it every 50 us
+  // on our own clock; returns the edge's time, or 0 if none came within rig.attach_timeout_s.
+  std::int64_t await_plant_edge() noexcept {
+    daq::HeartbeatMonitor edge;
+    const std::int64_t give_up =
+        monotonic_ns() + static_cast<std::int64_t>(cfg_.rig.attach_timeout_s * 1e9);
+    for (std::int64_t now = monotonic_ns(); now < give_up && !rig::stop_requested();
+         now = monotonic_ns()) {
+      daq::InputFrame in;
+      if (io_.io->read_inputs(in, 0.0, now) == daq::IoStatus::kOk && edge.sample(in.heartbeat, now) &&
+          edge.toggles() > 0) {
+        return now;
       }
-      re_.request(generation_);
-    }
-    if (auto* w = re_.take()) {
-      re_.retire(std::move(io_.io));
-      io_.io.reset(w);
-      io_.wire = w;
-      attach();
-      last_sensor_seq_ = 0;  // a new plant numbers its frames from 1
-      guard_.reset();
-      plant_dead_ = false;
-      seen_plant_ = false;  // the new plant may not have claimed its slot yet
-      rec_.event(
-          rig::make_event(rig::Event::kInfo, t_last_, "re-attached to a restarted plant", 0.0));
-      return true;
-    }
-    return true;
-  }
-
-  int run_realtime() {
-    start_ns_ = monotonic_ns();
-    const double phase = cfg_.rig.controller_phase;
-    auto first_deadline = [&](std::int64_t ep) {
-      const std::int64_t now = monotonic_ns();
-      const std::int64_t off = static_cast<std::int64_t>(phase * static_cast<double>(period_ns_));
-      std::int64_t n = now > ep ? (now - ep) / period_ns_ + 1 : 0;
-      return ep + n * period_ns_ + off;
-    };
-    std::int64_t ep = epoch();
-    if (ep == 0) ep = start_ns_;
-    rig::PeriodicTimer timer(first_deadline(ep), period_ns_);
-    const auto run_ns = static_cast<std::int64_t>(cfg_.duration_s * 1e9);
-    std::int64_t end_ns = ep + run_ns;
-    while (!rig::stop_requested()) {
-      const std::int64_t deadline = timer.wait(stats_);
-      const std::int64_t wake = monotonic_ns();
-      if (!watch_plant(wake)) break;
-      const std::int64_t cur_ep = epoch();
-      if (cur_ep != 0 && cur_ep != ep) {  // a restarted plant has a new time zero
-        ep = cur_ep;
-        end_ns = ep + run_ns;
-        timer = rig::PeriodicTimer(first_deadline(ep), period_ns_);
-        continue;
-      }
-      const double t = static_cast<double>(deadline - ep) / 1e9;
-      if (deadline >= end_ns + period_ns_ && !plant_dead_ && seen_plant_) break;
-      cycle(t, deadline, wake);
+      rig::sleep_until(now + 50'000);
     }
     return 0;
   }
 
+  // Our own clock: start controller_phase of a period after an edge of the plant's heartbeat
+  // (as an operator starts the controller computer against a running plant), then every
+  // own_period_ns (the nominal period with this computer's rate error). Own time t = k h.
+  int run_realtime() {
+    const std::int64_t edge = await_plant_edge();
+    if (edge == 0) {
+      if (rig::stop_requested()) return 0;
+      rec_.event(rig::make_event(rig::Event::kError, 0.0, "no heartbeat from the plant", 0.0));
+      return 3;
+    }
+    const auto phase_ns =
+        static_cast<std::int64_t>(cfg_.rig.controller_phase * static_cast<double>(period_ns_));
+    const std::int64_t first = edge + phase_ns;
+    rig::PeriodicTimer timer(first, own_period_ns_);
+    while (!rig::stop_requested()) {
+      const std::int64_t deadline = timer.wait(stats_);
+      const std::int64_t wake = monotonic_ns();
+      const auto k = static_cast<std::uint64_t>((deadline - first) / own_period_ns_);
+      if (k >= total_) break;
+      k_ = k;  // skipped periods still pass on our clock
+      note_reattachment();
+      cycle(static_cast<double>(k) * cfg_.period_s, deadline, wake);
+    }
+    return 0;
+  }
+
+  // Telemetry only: the wire model says when it re-attached to a restarted plant's segment.
+  void note_reattachment() noexcept {
+    if (io_.reattaching == nullptr) return;
+    const std::uint64_t n = io_.reattaching->reattachments();
+    if (n == reattachments_) return;
+    reattachments_ = n;
+    rec_.event(rig::make_event(rig::Event::kInfo, t_last_,
+                               "wire re-attached to a restarted plant", static_cast<double>(n)));
+  }
+
+  // Alternate with the plant: its sample k, then ours, on the plant's sample clock k h.
   int run_lockstep() {
-    std::uint64_t last = 0;
-    const std::int64_t slice = 10'000'000;
+    daq::VirtualWire& wire = *io_.wire;
     while (k_ < total_ && !rig::stop_requested()) {
       const std::int64_t give_up =
           monotonic_ns() + static_cast<std::int64_t>(cfg_.rig.attach_timeout_s * 1e9);
-      bool finished = false;
-      const bool got = doorbell_self_->wait(
-          [&] {
-            if (io_.wire->input_published() != last) return true;
-            finished = seen_plant_ && liveness_->peer(monotonic_ns()) == shm::PeerState::kAbsent;
-            if (liveness_->peer(monotonic_ns()) == shm::PeerState::kAlive) seen_plant_ = true;
-            return finished || rig::stop_requested();
-          },
-          2000, slice, give_up);
-      if (finished || rig::stop_requested()) break;
+      const bool got = wire.await_input(give_up, [] { return rig::stop_requested(); });
+      if (rig::stop_requested()) break;
       if (!got) {
         rec_.event(rig::make_event(rig::Event::kError, t_last_,
                                    "lock-step: no sensor frame from the plant", 0.0));
         return 3;
       }
-      seen_plant_ = true;
-      last = io_.wire->input_published();
-      const std::int64_t now = monotonic_ns();
-      cycle(static_cast<double>(k_) * cfg_.period_s, now, now);
-      doorbell_plant_->ring();
+      const std::int64_t sample_ns = static_cast<std::int64_t>(k_) * period_ns_;
+      cycle(static_cast<double>(k_) * cfg_.period_s, sample_ns, sample_ns);
+      wire.notify_peer();
     }
     return 0;
   }
@@ -375,26 +299,24 @@ class ControllerLoop final : public rig::SideLoop {
   ControlLaw& law_;
   rig::SideIo& io_;
   rig::Recorder<ControllerRecord>& rec_;
-  Reattacher re_;
   SensorGuard guard_;
+  daq::HeartbeatMonitor heartbeat_;
   std::int64_t period_ns_;
+  std::int64_t own_period_ns_;
   std::int64_t stall_ns_;
   std::uint64_t total_;
-  std::optional<shm::Liveness> liveness_;
-  std::optional<shm::Doorbell> doorbell_plant_;
-  std::optional<shm::Doorbell> doorbell_self_;
-  std::uint64_t generation_ = 0;
-  std::uint64_t last_sensor_seq_ = 0;
   rig::TimingStats stats_;
   std::uint64_t k_ = 0;
-  std::int64_t start_ns_ = 0;
   double t_last_ = 0.0;
+  ControlOutput last_out_{};
+  bool beat_ = false, sampled_ = false;
   bool safe_ = false, trusted_logged_ = false, backstepping_logged_ = false;
-  bool seen_plant_ = false, plant_dead_ = false;
   bool estimator_frozen_ = false;
   SensorFault last_fault_ = SensorFault::kNone;
   std::uint64_t safe_events_ = 0;
   std::uint64_t write_errors_ = 0;
+  std::uint64_t held_samples_ = 0;
+  std::uint64_t reattachments_ = 0;
 };
 
 /// @nonrt One row of the CSV (on the recorder's writer thread).

@@ -70,8 +70,7 @@ void ThetaIdentifier::restart_filters(const Measurement& m, double u_ma) noexcep
                 : 1;
 }
 
-void ThetaIdentifier::update(const Measurement& m, double u_prev_ma, bool valid,
-                             std::uint64_t plant_samples) noexcept {
+void ThetaIdentifier::update(const Measurement& m, double u_prev_ma, bool valid) noexcept {
   if (!valid || !m.finite() || !std::isfinite(u_prev_ma)) {
     frozen_ = true;
     started_ = false;  // the filters restart once the data are healthy again
@@ -82,8 +81,6 @@ void ThetaIdentifier::update(const Measurement& m, double u_prev_ma, bool valid,
     if (++healthy_run_ <= resume_samples_) return;
     frozen_ = false;
   }
-  if (plant_samples == 0) return;  // the same plant sample again: nothing new to learn
-  if (plant_samples > kMaxGap) started_ = false;
   if (!started_) {
     restart_filters(m, u_prev_ma);
     prev_ = m;
@@ -107,10 +104,7 @@ void ThetaIdentifier::update(const Measurement& m, double u_prev_ma, bool valid,
                                             prev_.load_force_n,
                                             0.5 * (u_prev_ma + u_prev2_),
                                             root * prev_.spool_position_m};
-    // Missed plant samples: hold the last inputs over them, as the staircase would have.
-    for (std::uint64_t step = 0; step < plant_samples; ++step) {
-      for (int i = 0; i < kSignals; ++i) filter_[i].update(svf_, v[i]);
-    }
+    for (int i = 0; i < kSignals; ++i) filter_[i].update(svf_, v[i]);
     const auto f = [&](Signal sig) { return filter_[sig].value(); };
     phi2 << -f(kX1), -f(kX2), -f(kF), f(kX3);
     phi3 << -f(kX2), -f(kX3), f(kRoot);
@@ -120,7 +114,7 @@ void ThetaIdentifier::update(const Measurement& m, double u_prev_ma, bool valid,
     y4 = filter_[kX4].derivative();
   } else {
     // The paper's way: backward differences against the newest sample's regressor.
-    const double h = s_.dt_s * static_cast<double>(plant_samples);
+    const double h = s_.dt_s;
     y2 = (m.velocity_m_per_s - prev_.velocity_m_per_s) / h;
     y3 = (m.load_pressure_pa - prev_.load_pressure_pa) / h;
     y4 = (m.spool_position_m - prev_.spool_position_m) / h;

@@ -48,13 +48,9 @@ class ThetaIdentifier {
   /// valid: the sensor guard found the sample fit to learn from. An invalid sample (or a
   /// non-finite one) freezes the estimates; learning resumes, with restarted filters, once the
   /// data have been valid for settings.resume_after_s.
-  /// plant_samples: plant periods since the previous measurement (from the frames' sequence
-  /// numbers; in real time the two clocks drift): 0 is a repeated (stale) sample and is skipped,
-  /// up to kMaxGap the filters bridge the gap holding the last inputs, beyond that they restart.
-  void update(const Measurement& m, double u_prev_ma, bool valid,
-              std::uint64_t plant_samples = 1) noexcept;
-  /// Longest gap in plant samples that the filters bridge.
-  static constexpr std::uint64_t kMaxGap = 4;
+  /// Every call is one sample period: the identifier knows nothing of the plant's sample
+  /// numbers (the wire contract); the loop skips a sample the heartbeat says is not new.
+  void update(const Measurement& m, double u_prev_ma, bool valid) noexcept;
   /// @nonrt Restart from a theta (e.g. after a detected change), keeping the settings.
   void reset(const Theta& theta0) noexcept;
 

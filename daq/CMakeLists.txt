@@ -1,7 +1,8 @@
 # hil::daq - one analog I/O interface; the virtual wire over hil::shm and, when comedilib is
 # found (Debian libcomedi-dev), comedi cards. Without it, wire.kind = "comedi" is refused with a
 # message naming the package.
-add_library(hil_daq analog_channel.cpp adc_model.cpp virtual_wire.cpp comedi_backend.cpp)
+add_library(hil_daq analog_channel.cpp adc_model.cpp virtual_wire.cpp reattaching_wire.cpp
+                    comedi_backend.cpp)
 add_library(hil::daq ALIAS hil_daq)
 target_link_libraries(hil_daq PUBLIC hil::shm)
 hil_folder_includes(hil_daq daq)

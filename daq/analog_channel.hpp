@@ -80,6 +80,12 @@ struct ChannelSettings {
   [[nodiscard]] Expected<void> validate(const std::string& key_prefix) const;
 };
 
+/// A digital line of a DAQ card (the heartbeat): subdevice -1 is the card's first DIO subdevice.
+struct DigitalLine {
+  int subdevice = -1;
+  int channel = 0;
+};
+
 /// Linear map engineering value <-> physical signal <-> code for one channel. @rt throughout.
 class ChannelScale {
  public:

@@ -1,6 +1,15 @@
 #pragma once
 // The one analog I/O interface both processes use, whatever is behind it: the virtual wire in
 // shared memory or a DAQ card through comedilib. Values are in engineering units.
+//
+// The wire contract: across the wire go only what two computers joined by DAQ cards carry -
+// sampled analog channels (the five sensors one way, the valve current the other) and one
+// digital line each way, a heartbeat that the writer toggles every period (the watchdog line of
+// a real rig; on comedi a DIO line, `[wire.heartbeat]`). A process decides only from the values
+// its own ADC read at its own sample instants, the peer's heartbeat line, and its own clock.
+// The sequence numbers and stamps an implementation keeps (the virtual wire's hold, delay and
+// drop model) are for that model and for telemetry (InputFrame::seq, age_ns): no decision of a
+// loop, control law, identifier or safety logic reads them.
 #include <array>
 #include <cstdint>
 
@@ -28,6 +37,8 @@ struct InputFrame {
   std::array<double, kMaxChannels> value{};        ///< engineering units
   std::array<std::uint32_t, kMaxChannels> code{};  ///< raw 16-bit codes
   std::array<std::uint8_t, kMaxChannels> flags{};  ///< ChannelFlag bits
+  bool heartbeat = false;  ///< the peer's heartbeat line as sampled
+  // Telemetry only (the wire contract above): no decision reads fresh, seq or age_ns.
   bool fresh = false;                              ///< the peer wrote since the previous read
   std::uint64_t seq = 0;    ///< the peer's frame sequence number (virtual wire)
   std::int64_t age_ns = 0;  ///< age of the sampled value at read time
@@ -54,8 +65,9 @@ class AnalogIo {
   virtual ~AnalogIo() = default;
   /// @rt Samples every input channel; t_s is run time (for scheduled faults).
   virtual IoStatus read_inputs(InputFrame& out, double t_s, std::int64_t now_ns) noexcept = 0;
-  /// @rt Writes every output channel; values beyond the range clamp at the end codes.
-  virtual IoStatus write_outputs(const std::array<double, kMaxChannels>& eng,
+  /// @rt Writes every output channel (values beyond the range clamp at the end codes) and
+  /// sets the heartbeat line.
+  virtual IoStatus write_outputs(const std::array<double, kMaxChannels>& eng, bool heartbeat,
                                  std::int64_t now_ns) noexcept = 0;
   /// Number of input channels.
   [[nodiscard]] virtual std::size_t input_count() const noexcept = 0;

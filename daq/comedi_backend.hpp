@@ -17,6 +17,8 @@ bool comedi_available() noexcept;
 /// the missing package.
 Expected<std::unique_ptr<AnalogIo>> open_comedi(const std::string& device,
                                                 const std::vector<ChannelSettings>& inputs,
-                                                const std::vector<ChannelSettings>& outputs);
+                                                const std::vector<ChannelSettings>& outputs,
+                                                const DigitalLine& heartbeat_out,
+                                                const DigitalLine& heartbeat_in);
 
 }  // namespace hil::daq

@@ -1,6 +1,8 @@
 #include "daq/comedi_io.hpp"
 
 #include <cmath>
+#include <tuple>
+#include <utility>
 
 namespace hil::daq {
 namespace {
@@ -75,9 +77,31 @@ unsigned comedi_aref(const std::string& name) noexcept {
   return AREF_GROUND;
 }
 
+namespace {
+
+// A DIO line configured for one direction; subdevice -1 is the first DIO subdevice.
+Expected<std::pair<unsigned, unsigned>> dio_line(comedi_t* dev, const std::string& device,
+                                                 const DigitalLine& line, int direction,
+                                                 const char* what) {
+  int subd = line.subdevice;
+  if (subd < 0) subd = comedi_find_subdevice_by_type(dev, COMEDI_SUBD_DIO, 0);
+  if (subd < 0) return fail(device + ": no digital I/O subdevice for the " + what + ": " + reason());
+  const auto s = static_cast<unsigned>(subd);
+  const auto c = static_cast<unsigned>(line.channel);
+  if (comedi_dio_config(dev, s, c, direction) < 0) {
+    return fail(device + ": DIO subdevice " + std::to_string(subd) + " channel " +
+                std::to_string(line.channel) + " (" + what + "): " + reason());
+  }
+  return std::pair{s, c};
+}
+
+}  // namespace
+
 Expected<std::unique_ptr<ComediIo>> ComediIo::open(const std::string& device,
                                                    const std::vector<ChannelSettings>& inputs,
-                                                   const std::vector<ChannelSettings>& outputs) {
+                                                   const std::vector<ChannelSettings>& outputs,
+                                                   const DigitalLine& heartbeat_out,
+                                                   const DigitalLine& heartbeat_in) {
   if (inputs.size() > kMaxChannels || outputs.size() > kMaxChannels) {
     return fail(device + ": at most " + std::to_string(kMaxChannels) + " channels per direction");
   }
@@ -98,6 +122,12 @@ Expected<std::unique_ptr<ComediIo>> ComediIo::open(const std::string& device,
     if (!r) return r.error();
     io->out_.push_back(*r);
   }
+  auto out = dio_line(dev, device, heartbeat_out, COMEDI_OUTPUT, "heartbeat output");
+  if (!out) return out.error();
+  auto in = dio_line(dev, device, heartbeat_in, COMEDI_INPUT, "heartbeat input");
+  if (!in) return in.error();
+  std::tie(io->dio_subdevice_out_, io->dio_channel_out_) = *out;
+  std::tie(io->dio_subdevice_in_, io->dio_channel_in_) = *in;
   return io;
 }
 
@@ -129,10 +159,16 @@ IoStatus ComediIo::read_inputs(InputFrame& out, double /*t_s*/, std::int64_t /*n
     }
     out.value[i] = r.scale.to_engineering(phys);
   }
+  unsigned bit = 0;
+  if (comedi_dio_read(dev_, dio_subdevice_in_, dio_channel_in_, &bit) < 0) {
+    ++counters_.errors;
+    return IoStatus::kError;
+  }
+  out.heartbeat = bit != 0;
   return IoStatus::kOk;
 }
 
-IoStatus ComediIo::write_outputs(const std::array<double, kMaxChannels>& eng,
+IoStatus ComediIo::write_outputs(const std::array<double, kMaxChannels>& eng, bool heartbeat,
                                  std::int64_t /*now_ns*/) noexcept {
   for (std::size_t i = 0; i < out_.size(); ++i) {
     const Resolved& r = out_[i];
@@ -141,6 +177,10 @@ IoStatus ComediIo::write_outputs(const std::array<double, kMaxChannels>& eng,
       ++counters_.errors;
       return IoStatus::kError;
     }
+  }
+  if (comedi_dio_write(dev_, dio_subdevice_out_, dio_channel_out_, heartbeat ? 1u : 0u) < 0) {
+    ++counters_.errors;
+    return IoStatus::kError;
   }
   ++counters_.frames_written;
   return IoStatus::kOk;

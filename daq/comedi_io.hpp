@@ -26,15 +26,19 @@ class ComediIo final : public AnalogIo {
  public:
   /// @nonrt Opens device, resolves every channel's subdevice, range and reference; each failure
   /// names the device, the channel and comedilib's reason.
+  /// heartbeat_out / heartbeat_in: the DIO lines this computer toggles and reads (the rig's
+  /// watchdog lines, wired out-to-in between the two cards).
   static Expected<std::unique_ptr<ComediIo>> open(const std::string& device,
                                                   const std::vector<ChannelSettings>& inputs,
-                                                  const std::vector<ChannelSettings>& outputs);
+                                                  const std::vector<ChannelSettings>& outputs,
+                                                  const DigitalLine& heartbeat_out,
+                                                  const DigitalLine& heartbeat_in);
   ~ComediIo() override;
   ComediIo(const ComediIo&) = delete;
   ComediIo& operator=(const ComediIo&) = delete;
 
   IoStatus read_inputs(InputFrame& out, double t_s, std::int64_t now_ns) noexcept override;
-  IoStatus write_outputs(const std::array<double, kMaxChannels>& eng,
+  IoStatus write_outputs(const std::array<double, kMaxChannels>& eng, bool heartbeat,
                          std::int64_t now_ns) noexcept override;
   [[nodiscard]] std::size_t input_count() const noexcept override { return in_.size(); }
   [[nodiscard]] std::size_t output_count() const noexcept override { return out_.size(); }
@@ -57,6 +61,8 @@ class ComediIo final : public AnalogIo {
   std::string device_;
   std::vector<Resolved> in_;
   std::vector<Resolved> out_;
+  unsigned dio_subdevice_out_ = 0, dio_channel_out_ = 0;
+  unsigned dio_subdevice_in_ = 0, dio_channel_in_ = 0;
   WireCounters counters_{};
 };
 

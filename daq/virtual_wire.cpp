@@ -55,6 +55,12 @@ VirtualWire::VirtualWire(shm::Segment segment, shm::Side side,
                          const std::vector<ChannelSettings>& inputs,
                          const std::vector<ChannelSettings>& outputs, std::uint64_t seed)
     : segment_(std::move(segment)),
+      // The liveness slot tells a second rig that this name is in use, and the controller's
+      // wire that its plant died; the loops never read it.
+      liveness_(segment_.header(), side, 100'000'000),
+      doorbell_self_(segment_.header(), side),
+      doorbell_peer_(segment_.header(), side == shm::Side::kPlant ? shm::Side::kController
+                                                                  : shm::Side::kPlant),
       reader_(&input_of(*static_cast<WireLayout*>(segment_.payload()), side)),
       writer_(&output_of(*static_cast<WireLayout*>(segment_.payload()), side)) {
   for (std::size_t i = 0; i < inputs.size(); ++i) {
@@ -109,6 +115,7 @@ IoStatus VirtualWire::read_inputs(InputFrame& out, double t_s, std::int64_t now_
     last_stamp_ns_ = info.stamp_ns;
   }
   if (!have_input_) return IoStatus::kNoData;
+  out.heartbeat = (last_in_.digital & 1u) != 0;
   out.seq = last_seq_;
   out.age_ns = now_ns - last_stamp_ns_;  // a held value ages until the writer updates it
   out.fresh = info.status == shm::ChannelStatus::kOk && info.fresh;
@@ -129,12 +136,19 @@ IoStatus VirtualWire::read_inputs(InputFrame& out, double t_s, std::int64_t now_
   return IoStatus::kOk;
 }
 
-IoStatus VirtualWire::write_outputs(const std::array<double, kMaxChannels>& eng,
+VirtualWire::~VirtualWire() {
+  liveness_.detach();
+  notify_peer();  // a lock-step peer waiting for us sees the end at once
+}
+
+IoStatus VirtualWire::write_outputs(const std::array<double, kMaxChannels>& eng, bool heartbeat,
                                     std::int64_t now_ns) noexcept {
   AnalogFrame frame{};
   frame.count = static_cast<std::uint32_t>(dacs_.size());
+  frame.digital = heartbeat ? 1u : 0u;
   for (std::size_t i = 0; i < dacs_.size(); ++i) frame.physical[i] = dac_output(dacs_[i], eng[i]);
   out_seq_ = writer_.write(frame, now_ns);
+  liveness_.beat(out_seq_, monotonic_ns());
   ++counters_.frames_written;
   return IoStatus::kOk;
 }

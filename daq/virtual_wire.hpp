@@ -16,11 +16,12 @@
 
 namespace hil::daq {
 
-/// What travels on the wire: the held physical value (V or mA) of every output channel.
+/// What travels on the wire: the held physical value (V or mA) of every output channel and the
+/// writer's digital lines (bit 0: the heartbeat).
 struct AnalogFrame {
   std::array<double, kMaxChannels> physical;
   std::uint32_t count;
-  std::uint32_t reserved;
+  std::uint32_t digital;
 };
 
 inline constexpr std::size_t kWireDepth = 8;
@@ -34,7 +35,7 @@ struct WireLayout {
 
 /// Header description of WireLayout; bump kWireLayoutVersion on any change.
 inline constexpr std::uint32_t kWireLayoutId = 0x57495245;  // "WIRE"
-inline constexpr std::uint32_t kWireLayoutVersion = 1;
+inline constexpr std::uint32_t kWireLayoutVersion = 2;
 shm::LayoutInfo wire_layout_info() noexcept;
 
 /// One side's view of the wire. The plant creates the segment, the controller opens it.
@@ -52,24 +53,43 @@ class VirtualWire final : public AnalogIo {
                                                      const std::vector<ChannelSettings>& outputs,
                                                      std::uint64_t seed);
 
+  ~VirtualWire() override;
   IoStatus read_inputs(InputFrame& out, double t_s, std::int64_t now_ns) noexcept override;
-  IoStatus write_outputs(const std::array<double, kMaxChannels>& eng,
+  IoStatus write_outputs(const std::array<double, kMaxChannels>& eng, bool heartbeat,
                          std::int64_t now_ns) noexcept override;
   [[nodiscard]] std::size_t input_count() const noexcept override { return adcs_.size(); }
   [[nodiscard]] std::size_t output_count() const noexcept override { return dacs_.size(); }
   [[nodiscard]] const WireCounters& counters() const noexcept override { return counters_; }
 
-  /// The segment (liveness, doorbells for lock-step).
+  /// The segment (its name, header).
   [[nodiscard]] shm::Segment& segment() noexcept { return segment_; }
-  /// @rt Sequence number of the newest frame the peer published on our input direction.
-  [[nodiscard]] std::uint64_t input_published() const noexcept { return reader_.published(); }
-  /// @rt Sequence number of our last output frame.
-  [[nodiscard]] std::uint64_t output_seq() const noexcept { return out_seq_; }
+  /// @nonrt The other side's process state from the segment's liveness slots (the wire model's
+  /// own bookkeeping: re-attaching to a restarted plant; not for the loops' decisions).
+  [[nodiscard]] shm::PeerState peer_process(std::int64_t now_ns) const noexcept {
+    return liveness_.peer(now_ns);
+  }
+
+  // Lock-step hand-off: the two sides alternate over the segment's futex doorbells.
+  /// Wakes the peer after our output frame is written.
+  void notify_peer() noexcept { doorbell_peer_.ring(); }
+  /// Waits until the peer has published a frame we have not waited for yet, or stop() is true;
+  /// false on give_up_ns (CLOCK_MONOTONIC) first.
+  template <typename Stop>
+  bool await_input(std::int64_t give_up_ns, Stop&& stop) {
+    const bool got = doorbell_self_.wait(
+        [&] { return reader_.published() != awaited_ || stop(); }, 2000, 10'000'000, give_up_ns);
+    awaited_ = reader_.published();
+    return got;
+  }
 
  private:
   VirtualWire(shm::Segment segment, shm::Side side, const std::vector<ChannelSettings>& inputs,
               const std::vector<ChannelSettings>& outputs, std::uint64_t seed);
   shm::Segment segment_;
+  shm::Liveness liveness_;
+  shm::Doorbell doorbell_self_;
+  shm::Doorbell doorbell_peer_;
+  std::uint64_t awaited_ = 0;
   shm::SampledSignalReader<AnalogFrame, kWireDepth> reader_;
   shm::SampledSignalWriter<AnalogFrame, kWireDepth> writer_;
   std::vector<AdcModel> adcs_;

@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <optional>
 
+#include "daq/heartbeat.hpp"
 #include "plant_sim/command_watchdog.hpp"
 #include "plant_sim/plant_simulator.hpp"
 #include "rig/process.hpp"
@@ -46,28 +47,28 @@ class PlantLoop final : public rig::SideLoop {
         // The watchdog counts the controller's periods, whatever the plant's own period.
         watchdog_(static_cast<std::int64_t>(std::llround(cfg_.period_s * 1e9)) *
                   cfg_.rig.watchdog_periods),
-        total_(static_cast<std::uint64_t>(std::llround(cfg_.duration_s / cfg_.plant.period_s))) {}
+        total_(static_cast<std::uint64_t>(std::llround(cfg_.duration_s / cfg_.plant.period_s))),
+        per_beat_(cfg_.plant_samples_per_period()) {}
 
-  // @rt One period: read u, watchdog, integrate, write sensors, beat, record.
+  // @rt One sample instant t_k = k h: read the valve current held on the wire, watchdog on the
+  // controller's heartbeat, put the state x(t_k) on the wire, then integrate [t_k, t_k+1).
   void cycle(std::uint64_t k, std::int64_t deadline_ns, std::int64_t wake_ns) noexcept {
     const double t = sim_.time_s();
     daq::InputFrame in;
     const daq::IoStatus st = io_.io->read_inputs(in, t, wake_ns);
     const bool have = st == daq::IoStatus::kOk && std::isfinite(in.value[0]);
-    // A command older than the watchdog (or none, or garbage) centres the valve.
-    const std::int64_t silent_ns = io_.wire != nullptr ? in.age_ns : 0;
-    switch (watchdog_.update(have, silent_ns)) {
-      case WatchdogTransition::kNone:
-        break;
+    if (st == daq::IoStatus::kOk) heartbeat_.sample(in.heartbeat, wake_ns);
+    // No command, garbage, or a controller whose heartbeat stopped: the valve is centred.
+    switch (watchdog_.update(have, heartbeat_.silent_ns(wake_ns))) {
+      case WatchdogTransition::kNone: break;
       case WatchdogTransition::kWaiting:
         rec_.event(rig::make_event(rig::Event::kWarn, t,
-                                   "waiting for the controller: valve centred (u = 0)",
-                                   static_cast<double>(in.age_ns) / 1e6));
+                                   "waiting for the controller: valve centred (u = 0)", 0.0));
         break;
       case WatchdogTransition::kSilent:
         rec_.event(rig::make_event(rig::Event::kWarn, t,
                                    "controller silent: safe state, valve centred (u = 0)",
-                                   static_cast<double>(in.age_ns) / 1e6));
+                                   static_cast<double>(heartbeat_.silent_ns(wake_ns)) / 1e6));
         break;
       case WatchdogTransition::kResumed:
         rec_.event(rig::make_event(rig::Event::kInfo, t, "controller commands resumed", 0.0));
@@ -75,24 +76,23 @@ class PlantLoop final : public rig::SideLoop {
     }
     if (st == daq::IoStatus::kError && !io_error_logged_) {
       io_error_logged_ = true;
-      rec_.event(
-          rig::make_event(rig::Event::kError, t, "wire read error (corrupt frame or driver)", 0.0));
+      rec_.event(rig::make_event(rig::Event::kError, t, "wire read error (corrupt frame or driver)", 0.0));
     }
     const double u = watchdog_.applied(in.value[0]);
+    const std::int64_t now = write_sensors(k);
+    const auto x = sim_.state();
     const std::size_t changes_before = sim_.changes_applied();
-    const auto& x = sim_.step(u);
+    sim_.step(u);
     if (sim_.changes_applied() != changes_before) {
       rec_.event(rig::make_event(rig::Event::kInfo, sim_.time_s(),
                                  "scheduled parameter change applied",
                                  static_cast<double>(sim_.changes_applied())));
     }
-    const std::int64_t now = write_sensors();
-    if (liveness_) liveness_->beat(k, now);
     const std::int64_t done = monotonic_ns();
     stats_.record(wake_ns - deadline_ns, done - wake_ns, period_ns_);
     if (k % static_cast<std::uint64_t>(cfg_.rig.telemetry_decimation) == 0) {
-      PlantRecord r{k + 1,
-                    sim_.time_s(),
+      PlantRecord r{k,
+                    t,
                     now,
                     {x[0], x[1], x[2], x[3]},
                     sim_.load_force_n(),
@@ -110,25 +110,11 @@ class PlantLoop final : public rig::SideLoop {
 
   int run() override {
     log_start();
-    if (io_.wire != nullptr) {
-      auto& h = io_.wire->segment().header();
-      liveness_.emplace(h, shm::Side::kPlant, watchdog_.timeout_ns());
-      doorbell_controller_.emplace(h, shm::Side::kController);
-      doorbell_plant_.emplace(h, shm::Side::kPlant);
-    }
-    // The initial state is published before the first period, so a controller sees it at once.
-    write_initial();
-    const std::int64_t epoch = monotonic_ns() + 20'000'000;
-    if (io_.wire != nullptr) io_.wire->segment().header().epoch_ns.store(epoch);
-    rec_.event(
-        rig::make_event(rig::Event::kInfo, 0.0, "plant loop started", static_cast<double>(total_)));
-    const bool lockstep = cfg_.mode == rig::RunMode::kLockstep;
-    int rc = lockstep ? run_lockstep() : run_realtime(epoch);
+    rec_.event(rig::make_event(rig::Event::kInfo, 0.0, "plant loop started", static_cast<double>(total_)));
+    const int rc = cfg_.mode == rig::RunMode::kLockstep ? run_lockstep() : run_realtime();
     rec_.event(rig::make_event(rig::Event::kInfo, sim_.time_s(), "plant loop stopped",
                                static_cast<double>(cycles_)));
     log_.info("plant done: {} cycles, safe-state events {}", cycles_, watchdog_.safe_events());
-    if (liveness_) liveness_->detach();
-    if (doorbell_controller_) doorbell_controller_->ring();
     return rc;
   }
 
@@ -138,6 +124,7 @@ class PlantLoop final : public rig::SideLoop {
   void summarize(rig::Json& j) const override {
     const auto& v = sim_.validity();
     j.value("duration_s", sim_.time_s()).value("period_s", cfg_.plant.period_s);
+    j.value("tail_s", static_cast<double>(cycles_ > total_ ? cycles_ - total_ : 0) * cfg_.plant.period_s);
     j.begin_object("theta_true");
     for (int i = 0; i < kThetaCount; ++i) j.value(kThetaNames[i], sim_.theta_true()[i]);
     j.end_object();
@@ -160,8 +147,10 @@ class PlantLoop final : public rig::SideLoop {
               io_.wire ? io_.wire->segment().name() : cfg_.wire.device);
   }
 
-  // @rt The sensor signals of the current state onto the wire; returns the write time.
-  std::int64_t write_sensors() noexcept {
+  // @rt The sensor signals of the current state and the heartbeat line (toggling once per
+  // controller period, so that a controller sampling slower still sees every edge) onto the
+  // wire; returns the write time.
+  std::int64_t write_sensors(std::uint64_t k) noexcept {
     const auto& x = sim_.state();
     std::array<double, daq::kMaxChannels> out{};
     out[rig::kPosition] = x[0];
@@ -169,23 +158,24 @@ class PlantLoop final : public rig::SideLoop {
     out[rig::kLoadPressure] = x[2];
     out[rig::kSpoolPosition] = x[3];
     out[rig::kLoadForce] = sim_.load_force_n();
+    const bool beat = ((k / per_beat_) & 1u) != 0;
     const std::int64_t now = monotonic_ns();
-    if (io_.io->write_outputs(out, now) != daq::IoStatus::kOk && write_errors_++ == 0) {
-      rec_.event(
-          rig::make_event(rig::Event::kError, sim_.time_s(), "wire write error (driver)", 0.0));
+    if (io_.io->write_outputs(out, beat, now) != daq::IoStatus::kOk && write_errors_++ == 0) {
+      rec_.event(rig::make_event(rig::Event::kError, sim_.time_s(), "wire write error (driver)", 0.0));
     }
     return now;
   }
 
-  void write_initial() {
-    if (cfg_.mode == rig::RunMode::kRealtime) write_sensors();
-  }
-
-  // Each period k is due at epoch + k h. After a stall the missed periods run back to back, so
-  // plant time keeps up with real time; each records its own lateness.
-  int run_realtime(std::int64_t epoch) {
-    for (std::uint64_t k = 0; k < total_ && !rig::stop_requested(); ++k) {
-      const std::int64_t deadline = epoch + static_cast<std::int64_t>(k) * period_ns_;
+  // Each sample k is due at start + k h, on the plant's own clock. After a stall the missed
+  // samples run back to back, so plant time keeps up with real time; each records its own
+  // lateness. Past the experiment's duration the plant keeps running while the controller's
+  // heartbeat lives (it started later on its own clock), for at most rig.attach_timeout_s.
+  int run_realtime() {
+    const std::int64_t start = monotonic_ns() + 1'000'000;
+    const auto tail_max = static_cast<std::uint64_t>(cfg_.rig.attach_timeout_s / cfg_.plant.period_s);
+    for (std::uint64_t k = 0; !rig::stop_requested(); ++k) {
+      if (k >= total_ && (watchdog_.safe() || k >= total_ + tail_max)) break;
+      const std::int64_t deadline = start + static_cast<std::int64_t>(k) * period_ns_;
       rig::sleep_until(deadline);
       cycle(k, deadline, monotonic_ns());
       cycles_ = k + 1;
@@ -193,18 +183,17 @@ class PlantLoop final : public rig::SideLoop {
     return 0;
   }
 
-  // Plant leads: publish S_k, wake the controller, wait for its answer u_k, integrate.
+  // Plant leads: publish x_k, wake the controller, wait for its answer u_k, integrate. The
+  // sample instants are the plant's sample clock, k h, on both sides.
   int run_lockstep() {
-    const std::int64_t slice = 10'000'000;
-    std::uint64_t last_cmd = io_.wire->input_published();
+    daq::VirtualWire& wire = *io_.wire;
     for (std::uint64_t k = 0; k < total_ && !rig::stop_requested(); ++k) {
-      write_sensors();
-      doorbell_controller_->ring();
+      const auto sample_ns = static_cast<std::int64_t>(k) * period_ns_;
+      write_sensors(k);
+      wire.notify_peer();
       const std::int64_t give_up =
           monotonic_ns() + static_cast<std::int64_t>(cfg_.rig.attach_timeout_s * 1e9);
-      const bool answered = doorbell_plant_->wait(
-          [&] { return io_.wire->input_published() != last_cmd || rig::stop_requested(); }, 2000,
-          slice, give_up);
+      const bool answered = wire.await_input(give_up, [] { return rig::stop_requested(); });
       if (rig::stop_requested()) break;
       if (!answered) {
         rec_.event(rig::make_event(rig::Event::kError, sim_.time_s(),
@@ -212,25 +201,24 @@ class PlantLoop final : public rig::SideLoop {
                                    cfg_.rig.attach_timeout_s));
         return 3;
       }
-      last_cmd = io_.wire->input_published();
-      const std::int64_t now = monotonic_ns();
-      cycle_lockstep(k, now);
+      cycle_lockstep(k, sample_ns);
       cycles_ = k + 1;
     }
     return 0;
   }
 
   // In lock-step the sensors were written before waiting; the cycle integrates and records.
-  void cycle_lockstep(std::uint64_t k, std::int64_t now) noexcept {
+  void cycle_lockstep(std::uint64_t k, std::int64_t sample_ns) noexcept {
+    const std::int64_t wall = monotonic_ns();
     const double t = sim_.time_s();
     daq::InputFrame in;
-    const bool have =
-        io_.io->read_inputs(in, t, now) == daq::IoStatus::kOk && std::isfinite(in.value[0]);
+    const bool have = io_.io->read_inputs(in, t, sample_ns) == daq::IoStatus::kOk &&
+                      std::isfinite(in.value[0]);
     const double u = have ? in.value[0] : 0.0;
     // Lock-step telemetry is a pure function of the seed: the stamp is sample time.
     const PlantRecord pre{k,
                           t,
-                          static_cast<std::int64_t>(k) * period_ns_,
+                          sample_ns,
                           {sim_.state()[0], sim_.state()[1], sim_.state()[2], sim_.state()[3]},
                           sim_.load_force_n(),
                           have ? in.value[0] : NAN,
@@ -242,8 +230,7 @@ class PlantLoop final : public rig::SideLoop {
                           static_cast<std::uint8_t>(!have),
                           sim_.theta_true()};
     sim_.step(u);
-    if (liveness_) liveness_->beat(k, now);
-    stats_.record(0, monotonic_ns() - now, period_ns_);
+    stats_.record(0, monotonic_ns() - wall, period_ns_);
     if (k % static_cast<std::uint64_t>(cfg_.rig.telemetry_decimation) == 0) {
       rec_.push_waiting(pre);
     }
@@ -256,10 +243,9 @@ class PlantLoop final : public rig::SideLoop {
   rig::Recorder<PlantRecord>& rec_;
   std::int64_t period_ns_;
   CommandWatchdog watchdog_;
+  daq::HeartbeatMonitor heartbeat_;
   std::uint64_t total_;
-  std::optional<shm::Liveness> liveness_;
-  std::optional<shm::Doorbell> doorbell_controller_;
-  std::optional<shm::Doorbell> doorbell_plant_;
+  std::uint64_t per_beat_;  // plant samples per heartbeat edge
   rig::TimingStats stats_;
   bool io_error_logged_ = false;
   std::uint64_t write_errors_ = 0;

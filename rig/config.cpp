@@ -170,7 +170,11 @@ Expected<void> RigSettings::validate() const {
 
 Expected<void> WireSettings::validate() const {
   Checks c("wire");
-  c.range("noise_lsb", noise_lsb, 0.0, 1e4);
+  c.range("noise_lsb", noise_lsb, 0.0, 1e4).range("clock_error_ppm", clock_error_ppm, -1e4, 1e4);
+  c.range("heartbeat.out_subdevice", heartbeat_out.subdevice, -1, 255)
+      .range("heartbeat.out_channel", heartbeat_out.channel, 0, 255)
+      .range("heartbeat.in_subdevice", heartbeat_in.subdevice, -1, 255)
+      .range("heartbeat.in_channel", heartbeat_in.channel, 0, 255);
   for (const auto& ch : sensors) c.nested(ch.validate("wire.sensors." + ch.name));
   for (const auto& ch : command) c.nested(ch.validate("wire.command." + ch.name));
   return c.result();

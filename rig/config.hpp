@@ -68,6 +68,10 @@ struct WireSettings {
   std::string device = "/dev/comedi0";             ///< comedi device (plant side)
   std::string controller_device = "/dev/comedi1";  ///< comedi device of the controller side
   double noise_lsb = 1.0;                          ///< every channel's default ADC noise, rms LSB
+  /// The controller computer's clock rate error against the plant's, ppm (free clocks).
+  double clock_error_ppm = 0.0;
+  daq::DigitalLine heartbeat_out{};      ///< comedi: the DIO line this computer toggles
+  daq::DigitalLine heartbeat_in{-1, 1};  ///< comedi: the DIO line the peer toggles
   std::vector<daq::ChannelSettings> sensors = default_sensor_channels();   ///< plant -> controller
   std::vector<daq::ChannelSettings> command = default_command_channels();  ///< controller -> plant
 

@@ -42,6 +42,15 @@ void read_wire(Section w, WireSettings& wire) {
   w.get("controller_device", wire.controller_device);
   // The wire-wide noise is every channel's default; a channel's own noise_lsb wins.
   w.get("noise_lsb", wire.noise_lsb);
+  w.get("clock_error_ppm", wire.clock_error_ppm);
+  {
+    Section h = w.sub("heartbeat");
+    h.get("out_subdevice", wire.heartbeat_out.subdevice);
+    h.get("out_channel", wire.heartbeat_out.channel);
+    h.get("in_subdevice", wire.heartbeat_in.subdevice);
+    h.get("in_channel", wire.heartbeat_in.channel);
+    h.finish();
+  }
   for (auto& c : wire.sensors) c.noise_lsb = wire.noise_lsb;
   for (auto& c : wire.command) c.noise_lsb = wire.noise_lsb;
   Section sensors = w.sub("sensors");

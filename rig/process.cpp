@@ -111,7 +111,8 @@ Expected<SideIo> open_side_io(const ExperimentSettings& cfg, shm::Side side) {
   SideIo out;
   if (cfg.wire.kind == WireKind::kComedi) {
     auto io =
-        daq::open_comedi(plant ? cfg.wire.device : cfg.wire.controller_device, inputs, outputs);
+        daq::open_comedi(plant ? cfg.wire.device : cfg.wire.controller_device, inputs, outputs,
+                         cfg.wire.heartbeat_out, cfg.wire.heartbeat_in);
     if (!io) return io.error();
     out.io = std::move(*io);
     return out;
@@ -128,9 +129,15 @@ Expected<SideIo> open_side_io(const ExperimentSettings& cfg, shm::Side side) {
       monotonic_ns() + static_cast<std::int64_t>(cfg.rig.attach_timeout_s * 1e9);
   for (;;) {
     auto w = daq::VirtualWire::open(name, side, inputs, outputs, cfg.seed);
-    if (w) {
+    if (w && cfg.mode == RunMode::kLockstep) {
       out.wire = w->get();
       out.io = std::move(*w);
+      return out;
+    }
+    if (w) {  // real time: follow a restarted plant, as a card stays plugged in
+      auto r = std::make_unique<daq::ReattachingWire>(std::move(*w), name, inputs, outputs, cfg.seed);
+      out.reattaching = r.get();
+      out.io = std::move(r);
       return out;
     }
     const bool transient = w.error().transient;  // no segment yet, or one being set up

@@ -10,6 +10,7 @@
 
 #include "core/expected.hpp"
 #include "daq/analog_io.hpp"
+#include "daq/reattaching_wire.hpp"
 #include "daq/virtual_wire.hpp"
 #include "rig/config.hpp"
 #include "rig/json.hpp"
@@ -57,7 +58,8 @@ std::string wire_segment_name(const ExperimentSettings& cfg);
 /// a comedi card.
 struct SideIo {
   std::unique_ptr<daq::AnalogIo> io;
-  daq::VirtualWire* wire = nullptr;  ///< non-null for the virtual wire
+  daq::VirtualWire* wire = nullptr;  ///< the virtual wire, when io is one (lock-step, the plant)
+  daq::ReattachingWire* reattaching = nullptr;  ///< the real-time controller's virtual wire
 };
 
 /// @nonrt Opens this side's I/O. The plant creates the wire segment; the controller opens it,

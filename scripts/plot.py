@@ -35,7 +35,9 @@ def main(run):
     ax[0].plot(plant["t_s"], plant["x1_m"] * 1e3, label="x1 (plant, true)")
     if s["controller_mode"] != "identify":
         ax[0].plot(ctrl["t_s"], ctrl["x_d_m"] * 1e3, "--", label="x_d (reference)")
-        x1 = np.interp(ctrl["t_s"], plant["t_s"], plant["x1_m"])
+        # The true position at the controller's sample instants (by CLOCK_MONOTONIC stamp: the
+        # two processes count time from their own starts).
+        x1 = np.interp(ctrl["stamp_ns"], plant["stamp_ns"], plant["x1_m"])
         ax[1].plot(ctrl["t_s"], (ctrl["x_d_m"] - x1) * 1e3)
         ax[1].set_ylabel("e = x_d - x1 [mm]")
     else:

@@ -67,13 +67,14 @@ STALL_WINDOW_S = 0.1  # tracking is also reported outside this long after each s
 
 
 def stall_times(rows, period_s):
-    """Sample times (s) of a side's stalls: wake-ups later than one period, or periods that
-    the loop skipped (a gap in its sample times)."""
+    """CLOCK_MONOTONIC times (s) of a side's stalls: wake-ups later than one period, or
+    periods that the loop skipped (a gap in its sample times). The two processes count their
+    own time from their own starts, so stalls are placed by stamp."""
     if rows is None or rows.size < 2 or "latency_us" not in rows.dtype.names:
         return np.array([])
     late = rows["latency_us"] > period_s * 1e6
     gap = np.concatenate([[False], np.diff(rows["t_s"]) > 1.5 * period_s])
-    return rows["t_s"][late | gap]
+    return rows["stamp_ns"][late | gap] / 1e9
 
 
 def outside_stalls(t, stalls):
@@ -109,6 +110,7 @@ def tracking(plant, ctrl, mode, steady_from, period_s):
         t = ctrl["t_s"]
         ok = (ctrl["stamp_ns"] >= plant["stamp_ns"][0]) & (ctrl["stamp_ns"] <= plant["stamp_ns"][-1])
         x1, xd, t = x1[ok], xd[ok], t[ok]
+    stamp_s = (ctrl["stamp_ns"][:n] if mode == "lockstep" else ctrl["stamp_ns"][ok]) / 1e9
     e = xd - x1
     steady = t >= steady_from
     out = {"max_abs_error_m": float(np.max(np.abs(e))) if e.size else None,
@@ -116,8 +118,8 @@ def tracking(plant, ctrl, mode, steady_from, period_s):
     out.update(error_figures(np.abs(e[steady]), "steady_"))
     # What the rig does, beside what this machine let it do: outside the stall windows.
     stalls = np.union1d(stall_times(plant, period_s), stall_times(ctrl, period_s))
-    stalls = stalls[stalls >= steady_from - STALL_WINDOW_S]
-    calm = steady & outside_stalls(t, stalls)
+    calm = steady & outside_stalls(stamp_s, stalls)
+    stalls = stalls[(stalls >= stamp_s[steady][0] - STALL_WINDOW_S)] if steady.any() else stalls[:0]
     out.update(error_figures(np.abs(e[calm]), "steady_stall_free_"))
     out["stall_window_s"] = STALL_WINDOW_S
     out["steady_stalls"] = int(stalls.size)

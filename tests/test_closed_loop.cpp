@@ -190,10 +190,12 @@ TEST(Tracking, AdaptiveFromThirtyPercentOffReachesTable5AccuracyWithinTenSeconds
   EXPECT_LE(t.steady_rms, 0.01e-3) << t.steady_rms;
 }
 
-TEST(Identification, StaleAndMissedSamplesAreBridged) {
-  // Real-time reads repeat a plant sample now and then and miss one now and then; the
-  // identifier learns which from the sequence numbers and must stay as accurate. The sensors
-  // go through the 16-bit ADC model with 1 LSB of noise, as in the other closed-loop tests.
+TEST(Identification, MissedSamplesWithoutSampleNumbers) {
+  // On two free clocks a read now and then finds the same plant sample again (the loop holds
+  // it: the heartbeat did not toggle) or misses one; the identifier knows no sample numbers,
+  // so a missed sample is a period it never sees, and biases theta by the fraction missed.
+  // Here one in 997 is missed, ten times what 100 ppm of drift does. The sensors go through
+  // the 16-bit ADC model with 1 LSB of noise, as in the other closed-loop tests.
   auto p = *plant::PlantSimulator::create(plant::CylinderSettings{}, {}, plant::LoadProfile{}, {},
                                           kDt, 1);
   IdentifierSettings s;
@@ -204,7 +206,6 @@ TEST(Identification, StaleAndMissedSamplesAreBridged) {
   std::vector<daq::AdcModel> adc;
   for (std::size_t i = 0; i < sensors.size(); ++i) adc.emplace_back(sensors[i], 42 * 31 + i);
   double u_prev = 0.0;
-  std::uint64_t last_fed = 0;
   for (std::uint64_t k = 1; k <= 20000; ++k) {
     const auto& x = p.state();
     const std::array<double, 5> truth = {x[0], x[1], x[2], x[3], p.load_force_n()};
@@ -216,11 +217,7 @@ TEST(Identification, StaleAndMissedSamplesAreBridged) {
                  .value;
     }
     const Measurement m{v[0], v[1], v[2], v[3], v[4]};
-    if (k % 37 != 0) {  // every 37th sample is missed
-      id.update(m, u_prev, true, k - last_fed);
-      last_fed = k;
-      if (k % 53 == 0) id.update(m, u_prev, true, 0);  // and some are read twice
-    }
+    if (k % 997 != 0) id.update(m, u_prev, true);
     u_prev = u.evaluate(static_cast<double>(k) * kDt)[0];
     p.step(u_prev);
   }

@@ -12,6 +12,7 @@
 #include "core/clock.hpp"
 #include "daq/adc_model.hpp"
 #include "daq/comedi_backend.hpp"
+#include "daq/heartbeat.hpp"
 #if HIL_HAVE_COMEDI
 #include "daq/comedi_io.hpp"
 #endif
@@ -202,7 +203,7 @@ TEST(VirtualWire, ZeroOrderHoldAndStalenessAcrossTwoProcesses) {
   std::array<double, kMaxChannels> v{};
   for (int i = 0; i < 60; ++i) {
     v[0] = std::sin(i * 0.3) * 5.0;
-    ASSERT_EQ((*plant)->write_outputs(v, monotonic_ns()), IoStatus::kOk);
+    ASSERT_EQ((*plant)->write_outputs(v, false, monotonic_ns()), IoStatus::kOk);
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
   }
   double res[5] = {};
@@ -226,7 +227,7 @@ TEST(VirtualWire, CorruptChannelCountIsAnError) {
   auto ctl = VirtualWire::open(name, shm::Side::kController, {c, c}, {c}, 1);  // expects 2 inputs
   ASSERT_TRUE(ctl.has_value());
   std::array<double, kMaxChannels> v{};
-  ASSERT_EQ((*plant)->write_outputs(v, monotonic_ns()), IoStatus::kOk);
+  ASSERT_EQ((*plant)->write_outputs(v, false, monotonic_ns()), IoStatus::kOk);
   InputFrame in;
   EXPECT_EQ((*ctl)->read_inputs(in, 0, monotonic_ns()), IoStatus::kError);
   EXPECT_EQ((*ctl)->counters().errors, 1u);
@@ -258,7 +259,7 @@ TEST(Comedi, ConversionsAgreeWithTheAdcModel) {
 }
 
 TEST(Comedi, OpenFailureNamesTheDevice) {
-  auto io = ComediIo::open("/dev/comedi-does-not-exist", {channel(0.0)}, {});
+  auto io = ComediIo::open("/dev/comedi-does-not-exist", {channel(0.0)}, {}, {}, {-1, 1});
   ASSERT_FALSE(io);
   EXPECT_NE(io.error().message.find("/dev/comedi-does-not-exist"), std::string::npos)
       << io.error().message;
@@ -269,7 +270,7 @@ TEST(Comedi, HardwareOpensAndReadsOneInput) {
     GTEST_SKIP() << "no /dev/comedi0 on this machine: the DAQ card path is not exercised";
   }
   ChannelSettings in = channel(0.0);
-  auto io = ComediIo::open("/dev/comedi0", {in}, {});
+  auto io = ComediIo::open("/dev/comedi0", {in}, {}, {}, {-1, 1});
   ASSERT_TRUE(io.has_value()) << io.error().message;
   InputFrame f;
   EXPECT_EQ((*io)->read_inputs(f, 0.0, monotonic_ns()), IoStatus::kOk);
@@ -282,12 +283,12 @@ TEST(Comedi, HardwareLoopbackRoundTrip) {
     GTEST_SKIP() << "needs /dev/comedi0 with AO0 wired to AI0 and HIL_COMEDI_LOOPBACK=1";
   }
   const ChannelSettings c = channel(0.0);
-  auto io = ComediIo::open("/dev/comedi0", {c}, {c});
+  auto io = ComediIo::open("/dev/comedi0", {c}, {c}, {}, {-1, 1});
   ASSERT_TRUE(io.has_value()) << io.error().message;
   for (double v = -8.0; v <= 8.0; v += 2.0) {
     std::array<double, kMaxChannels> out{};
     out[0] = v;
-    ASSERT_EQ((*io)->write_outputs(out, monotonic_ns()), IoStatus::kOk);
+    ASSERT_EQ((*io)->write_outputs(out, false, monotonic_ns()), IoStatus::kOk);
     std::this_thread::sleep_for(std::chrono::milliseconds(5));  // settling of the output stage
     InputFrame f;
     ASSERT_EQ((*io)->read_inputs(f, 0.0, monotonic_ns()), IoStatus::kOk);
@@ -297,8 +298,45 @@ TEST(Comedi, HardwareLoopbackRoundTrip) {
 }
 #else
 TEST(Comedi, WithoutComedilibACardIsRefusedNamingThePackage) {
-  auto io = open_comedi("/dev/comedi0", {channel(0.0)}, {});
+  auto io = open_comedi("/dev/comedi0", {channel(0.0)}, {}, {}, {-1, 1});
   ASSERT_FALSE(io.has_value());
   EXPECT_NE(io.error().message.find("libcomedi-dev"), std::string::npos) << io.error().message;
 }
 #endif
+
+TEST(Heartbeat, MonitorTimesTheLineOnItsOwnClock) {
+  HeartbeatMonitor hb;
+  EXPECT_GT(hb.silent_ns(0), 1'000'000'000'000LL);  // never watched: silent forever
+  EXPECT_FALSE(hb.sample(false, 1'000));  // first sample: silence counts from here
+  EXPECT_EQ(hb.silent_ns(21'000), 20'000);
+  EXPECT_FALSE(hb.sample(false, 2'000));  // no edge
+  EXPECT_TRUE(hb.sample(true, 3'000));    // an edge
+  EXPECT_EQ(hb.toggles(), 1u);
+  EXPECT_EQ(hb.silent_ns(5'000), 2'000);
+  EXPECT_FALSE(hb.sample(true, 4'000));
+  EXPECT_TRUE(hb.sample(false, 5'000));
+  EXPECT_EQ(hb.toggles(), 2u);
+  hb.reset();
+  EXPECT_EQ(hb.toggles(), 0u);
+}
+
+TEST(Heartbeat, CrossesTheVirtualWireBesideTheAnalogChannels) {
+  const std::string name = "ehs-hil-test-" + std::to_string(getpid()) + "-beat";
+  const ChannelSettings c = channel(0.0);
+  auto plant = VirtualWire::create(name, shm::Side::kPlant, {c}, {c}, 1);
+  ASSERT_TRUE(plant.has_value()) << plant.error().message;
+  auto ctl = VirtualWire::open(name, shm::Side::kController, {c}, {c}, 1);
+  ASSERT_TRUE(ctl.has_value()) << ctl.error().message;
+  std::array<double, kMaxChannels> v{};
+  for (bool level : {true, false, true}) {
+    v[0] = level ? 2.0 : -2.0;
+    ASSERT_EQ((*plant)->write_outputs(v, level, monotonic_ns()), IoStatus::kOk);
+    InputFrame in;
+    ASSERT_EQ((*ctl)->read_inputs(in, 0.0, monotonic_ns()), IoStatus::kOk);
+    EXPECT_EQ(in.heartbeat, level);
+    EXPECT_NEAR(in.value[0], v[0], 1e-3);
+    ASSERT_EQ((*ctl)->write_outputs(v, !level, monotonic_ns()), IoStatus::kOk);
+    ASSERT_EQ((*plant)->read_inputs(in, 0.0, monotonic_ns()), IoStatus::kOk);
+    EXPECT_EQ(in.heartbeat, !level);
+  }
+}

@@ -227,14 +227,14 @@ TEST(NoAllocation, WireRecorderAndTiming) {
   std::array<double, daq::kMaxChannels> out{};
   rig::TimingStats stats;
   plant::PlantRecord prec{};
-  (void)rig_loops.plant_io.io->write_outputs(out, monotonic_ns());
+  (void)rig_loops.plant_io.io->write_outputs(out, false, monotonic_ns());
   EXPECT_EQ(allocations_in([&] {
               for (int k = 0; k < 1000; ++k) {
                 out[0] = 1e-3 * k;
                 const std::int64_t now = monotonic_ns();
-                (void)rig_loops.plant_io.io->write_outputs(out, now);
+                (void)rig_loops.plant_io.io->write_outputs(out, k % 2 == 0, now);
                 (void)rig_loops.ctrl_io.io->read_inputs(in, k * 1e-3, now);
-                (void)rig_loops.ctrl_io.io->write_outputs(out, now);
+                (void)rig_loops.ctrl_io.io->write_outputs(out, k % 2 == 0, now);
                 (void)rig_loops.plant_io.io->read_inputs(in, k * 1e-3, now);
                 rig_loops.plant_rec->try_push(prec);
                 rig_loops.plant_rec->event(rig::make_event(rig::Event::kInfo, 0.0, "x", 1.0));

@@ -145,16 +145,20 @@ class BadInput(unittest.TestCase):
         s = rig.summarize(out)
         self.assertTrue(s["complete"])
         # It ran to the end and tracked: outside stall windows as in test_rig_runs (measured
-        # 0.049-0.058 mm; bound 0.08 mm).
+        # 0.065-0.068 mm; bound 0.08 mm).
         self.assertLess(s["tracking"]["steady_stall_free_rms_error_m"], 0.08e-3)
         # Besides the initial wait for the controller, the plant left normal operation only
         # when the controller stalled longer than the watchdog (a VM stall, not a disturbance):
         # every safe plant row after the start follows a gap of >= 20 ms in the controller's
         # samples.
+        # Times on CLOCK_MONOTONIC (stamp_ns): the two processes count time from their own starts.
         rows = rig.load_csv(os.path.join(out, "plant.csv"))
-        ctrl = [float(r["t_s"]) for r in rig.load_csv(os.path.join(out, "controller.csv"))]
+        ctrl = [float(r["stamp_ns"]) / 1e9 for r in rig.load_csv(os.path.join(out, "controller.csv"))]
         gaps = [(a, b) for a, b in zip(ctrl, ctrl[1:]) if b - a >= 0.019]
-        late_safe = [float(r["t_s"]) for r in rows if r["safe"] == "1" and float(r["t_s"]) > 0.5]
+        # (the plant runs on past its duration until the controller, which started later on its
+        # own clock, has finished; its watchdog then ends the run in the safe state)
+        late_safe = [float(r["stamp_ns"]) / 1e9 for r in rows
+                     if r["safe"] == "1" and float(r["t_s"]) > 0.5 and float(r["stamp_ns"]) / 1e9 < ctrl[-1]]
         unexplained = [t for t in late_safe if not any(a <= t <= b + 0.005 for a, b in gaps)]
         print(f"live rig: {len(late_safe)} safe plant rows after the start, "
               f"{len(gaps)} controller gaps >= 20 ms")

@@ -53,7 +53,8 @@ class Faults(unittest.TestCase):
         # watchdog may have tripped it before; those are counted, not asserted).
         silent = [l for l in log if "controller silent: safe state" in l]
         at = [float(l.split("t=")[1].split("s ")[0]) for l in silent]
-        kill = [i for i, t in enumerate(at) if t > 2.0]
+        # (after the run the plant also records the restarted controller's end)
+        kill = [i for i, t in enumerate(at) if 2.0 < t < 5.0]
         self.assertEqual(len(kill), 1, "\n".join(log))
         event = silent[kill[0]]
         print(f"plant safe-state switches: {len(silent)} (1 from the kill)")
@@ -82,16 +83,20 @@ class Faults(unittest.TestCase):
     def test_plant_killed_controller_outputs_zero_and_reattaches(self):
         self.kill_and_restart("kp", "plant", duration_s=6, kill_after_s=2.0)
         log = "\n".join(rig.log_lines(self.out("kp/controller1"), "controller"))
-        for event in ("plant lost: output 0 mA and wait", "plant process dead",
-                      "re-attached to a restarted plant", "valid sensor data: control resumed"):
+        # The controller learns of the plant only from its heartbeat line; the re-attachment is
+        # the wire model's (a card would simply stay plugged in), logged for the record.
+        for event in ("plant lost: output 0 mA and wait", "wire re-attached to a restarted plant",
+                      "valid sensor data: control resumed"):
             self.assertIn(event, log)
         rows = rig.load_csv(os.path.join(self.out("kp/controller1"), "controller.csv"))
         safe = [r for r in rows if r["phase"] == str(PHASE_SAFE)]
         self.assertGreater(len(safe), 500)
         self.assertTrue(all(float(r["u_ma"]) == 0.0 for r in safe))
         self.assertEqual(rows[-1]["phase"], str(PHASE_BACKSTEPPING))
+        # The restarted plant was commanded from its start (3 s into the controller's run) to
+        # the controller's end at 6 s on its own clock: about 3000 samples.
         p2 = rig.load_csv(os.path.join(self.out("kp/plant2"), "plant.csv"))
-        self.assertGreater(sum(1 for r in p2 if r["safe"] == "0"), 4000)
+        self.assertGreater(sum(1 for r in p2 if r["safe"] == "0"), 2500)
 
     def test_sigterm_to_launcher_stops_both_cleanly(self):
         inst = rig.instance("term")

@@ -59,8 +59,9 @@ class RigRuns(unittest.TestCase):
         s = rig.load_json(os.path.join(out, "summary.json"))
         self.assertEqual(s["mode"], "realtime")
         self.assertTrue(s["complete"])
-        # Measured outside stall windows: rms 0.049-0.055 mm (three runs); bound 0.08 mm. The
-        # half-period time-base error of two unsynchronised clocks dominates it.
+        # Measured outside stall windows: rms 0.065-0.068 mm (three runs); bound 0.08 mm. The
+        # loop's timing dominates it: the plant puts out x(t_k) at t_k and applies the command
+        # from its next sample, a period more delay than lock-step (zero) models.
         self.assert_stall_free_tracking(s, 0.08e-3)
         self.assert_stalls_counted(out, s)
         for role in ("plant", "controller"):
@@ -91,6 +92,31 @@ class RigRuns(unittest.TestCase):
         # half its period, right on a plant sample instant, and finds it written or not yet,
         # so its time-base error is a quarter or three quarters of a millisecond; bound 0.08
         # mm as at 1 kHz.
+        self.assert_stall_free_tracking(s, 0.08e-3)
+
+    def test_realtime_free_clocks_with_drift(self):
+        # The controller's clock runs 1000 ppm slow against the plant's (ten times a cheap
+        # crystal): its sampling phase sweeps six periods in 6 s, so now and then it finds the
+        # same plant sample twice; the plant's heartbeat line says so and the controller holds
+        # its output on those samples instead of acting twice.
+        out = self.out("drift")
+        r = rig.run_hil("backstepping_table5", out, extra=["--duration", "6"],
+                        sets=[f"rig.instance=\"{rig.instance('drift')}\"", "wire.clock_error_ppm=1000"])
+        self.assertEqual(r.returncode, 0, r.stderr)
+        s = rig.load_json(os.path.join(out, "summary.json"))
+        c = rig.load_json(os.path.join(out, "controller_summary.json"))
+        held, cycles = c["held_samples"], c["timing"]["cycles"]
+        print(f"1000 ppm: {held} held samples in {cycles}")
+        # Measured 69 (six slips, each read a few times around the edge under wake-up jitter,
+        # plus the plant's catch-up after its stalls); bounds 1 and 3 % of the samples.
+        self.assertGreater(held, 0)
+        self.assertLess(held, 0.03 * cycles)
+        # The controller's own time ran 1000 ppm slow: its 6 s took 6.006 s of the plant's.
+        rows = rig.load_csv(os.path.join(out, "controller.csv"))
+        span_s = (float(rows[-1]["stamp_ns"]) - float(rows[0]["stamp_ns"])) / 1e9
+        own_s = float(rows[-1]["t_s"]) - float(rows[0]["t_s"])
+        self.assertAlmostEqual(span_s / own_s, 1.001, delta=2e-4)
+        # Tracking as without drift (measured 0.061-0.066 mm outside stalls; bound 0.08 mm).
         self.assert_stall_free_tracking(s, 0.08e-3)
 
     def test_lockstep_is_deterministic(self):
