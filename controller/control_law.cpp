@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "controller/state_predictor.hpp"
 #include "core/checks.hpp"
 
 namespace hil::control {
@@ -39,6 +40,7 @@ Expected<void> ControlSettings::validate() const {
       .nested(excitation.validate("controller.excitation"))
       .nested(probe.validate("controller.adaptive.probe"))
       .nested(guard.validate())
+      .nested(timing.validate())
       .result();
 }
 
@@ -58,15 +60,18 @@ Expected<ControlLaw> ControlLaw::create(const ControlSettings& s) {
   return ControlLaw(s);
 }
 
-ControlOutput ControlLaw::update(double t_s, const Measurement& m,
-                                 const SensorVerdict& verdict) noexcept {
+ControlOutput ControlLaw::update(double t_s, const Measurement& m, const SensorVerdict& verdict,
+                                 double late_s) noexcept {
   ControlOutput out;
   out.reference = s_.reference.evaluate(t_s);
   out.error_m = out.reference[0] - m.position_m;
   // Step 1: identify (frozen while the guard finds the data unfit, or they are not finite).
   const bool identify = s_.mode == ControlMode::kIdentify || s_.mode == ControlMode::kAdaptive ||
                         (s_.mode == ControlMode::kBackstepping && s_.identify_in_backstepping);
-  if (identify) identifier_.update(m, u_prev_, verdict.identify_ok);
+  // The current that acted over the period before this measurement: with the plant applying
+  // each command from its next sample, the one before the last.
+  const bool delayed = s_.timing.apply_after_s >= 0.5 * s_.dt_s;
+  if (identify) identifier_.update(m, delayed ? u_prev2_ : u_prev_, verdict.identify_ok);
   out.trusted = identifier_.trusted();
   out.condition = identifier_.condition();
 
@@ -76,6 +81,7 @@ ControlOutput ControlLaw::update(double t_s, const Measurement& m,
     out.phase = Phase::kSafe;
     out.u_ma = 0.0;
     out.theta = identifier_.theta();
+    u_prev2_ = u_prev_;
     u_prev_ = 0.0;
     return out;
   }
@@ -100,7 +106,7 @@ ControlOutput ControlLaw::update(double t_s, const Measurement& m,
     case ControlMode::kBackstepping:
       out.phase = Phase::kBackstepping;
       out.theta = s_.identification.theta_initial;
-      u = backstepping_.update(out.reference, m, out.theta, load_filter_.derivative(), u_prev_);
+      u = compensated_backstepping(t_s, late_s, m, out.theta);
       break;
     case ControlMode::kAdaptive:
       // Steps 2-3: once the estimate is trustworthy, backstepping uses it every period.
@@ -108,7 +114,7 @@ ControlOutput ControlLaw::update(double t_s, const Measurement& m,
       out.theta = identifier_.theta();
       if (handed_over_) {
         out.phase = Phase::kBackstepping;
-        u = backstepping_.update(out.reference, m, out.theta, load_filter_.derivative(), u_prev_);
+        u = compensated_backstepping(t_s, late_s, m, out.theta);
       } else {
         out.phase = Phase::kPid;
         u = pid_.update(out.error_m, s_.dt_s) + s_.probe.evaluate(t_s)[0];
@@ -122,8 +128,34 @@ ControlOutput ControlLaw::update(double t_s, const Measurement& m,
   }
   u = std::clamp(u, -s_.u_limit_ma, s_.u_limit_ma);
   out.u_ma = u;
+  u_prev2_ = u_prev_;
   u_prev_ = u;
   return out;
+}
+
+}  // namespace hil::control
+
+namespace hil::control {
+
+double ControlLaw::compensated_backstepping(double t_s, double late_s, const Measurement& m,
+                                            const Theta& theta) noexcept {
+  const LoopTiming& tm = s_.timing;
+  const double rate = load_filter_.derivative();
+  if (!tm.compensate || !(tm.apply_after_s > 0.0)) {
+    return backstepping_.update(s_.reference.evaluate(t_s), m, theta, rate, u_prev_);
+  }
+  // The newest plant sample at the read (late_s after t_s) is of the instant t_s + late_s - age,
+  // the plant sampling every apply_after_s; our command acts from the plant's next sample, one
+  // plant period after that instant, while the previous command (u_prev_) holds until then.
+  // Aim the reference at that instant and start the law from the state predicted there.
+  const double ahead_s = tm.apply_after_s;
+  // With the clocks' rate error the sampling phase, and the age with it, drifts by
+  // clock_error per second of our time.
+  double age_s = std::fmod(tm.sample_age_s + tm.clock_error * t_s + std::max(0.0, late_s), ahead_s);
+  if (age_s < 0.0) age_s += ahead_s;
+  const Measurement x = predict_state(m, theta, s_.identification.valve, u_prev_, rate, ahead_s);
+  const Derivatives r = s_.reference.evaluate(t_s + late_s - age_s + ahead_s);
+  return backstepping_.update(r, x, theta, rate, u_prev_);
 }
 
 }  // namespace hil::control

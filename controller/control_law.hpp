@@ -3,6 +3,7 @@
 // paper's adaptive loop (Section 5.1, Steps 1-4: identify, update the backstepping parameters,
 // compute u(k+1), repeat), with a safe start and a NaN guard. No I/O: the loop owns that.
 #include <array>
+#include <cmath>
 #include <cstdint>
 
 #include "controller/backstepping.hpp"
@@ -11,6 +12,7 @@
 #include "controller/reference.hpp"
 #include "controller/sensor_guard.hpp"
 #include "controller/theta_identifier.hpp"
+#include "core/checks.hpp"
 #include "core/expected.hpp"
 
 namespace hil::control {
@@ -29,6 +31,28 @@ const char* control_mode_name(ControlMode m) noexcept;
 /// Which law produced the output of a period.
 enum class Phase : std::uint8_t { kIdentify, kPid, kBackstepping, kSafe };
 
+/// The loop's timing as the controller knows it (the configured sync and phase): a measurement
+/// is sample_age_s old at the controller's sample instant, and the command acts on the plant
+/// from apply_after_s after the measurement's instant (its next sample; 0 models a plant that
+/// applies it at once). With compensate, the law predicts the state to that instant with the
+/// identified model and aims the reference there; the identifier pairs each measurement with
+/// the command that acted before it.
+struct LoopTiming {
+  double sample_age_s = 0.0;   ///< at the controller's first sample instant
+  double apply_after_s = 0.0;  ///< the plant's sample period (0: the command acts at once)
+  double clock_error = 0.0;    ///< the controller's clock rate error (ppm * 1e-6): the age drifts
+  bool compensate = true;
+
+  /// @nonrt Rejects bad values, naming the key.
+  [[nodiscard]] Expected<void> validate() const {
+    return Checks("controller.timing")
+        .range("sample_age_s", sample_age_s, 0.0, 1.0)
+        .range("apply_after_s", apply_after_s, 0.0, 1.0)
+        .range("clock_error", clock_error, -1e-2, 1e-2)
+        .result();
+  }
+};
+
 /// Everything the law needs; validated once.
 struct ControlSettings {
   ControlMode mode = ControlMode::kAdaptive;
@@ -43,6 +67,7 @@ struct ControlSettings {
   Signal probe{};                         ///< added to PID's u during the adaptive safe start, mA
   double load_rate_lambda_rad_per_s = 60.0;  ///< filter of the load-force derivative
   SensorGuardSettings guard{};               ///< when a sensor sample is unfit
+  LoopTiming timing{};                    ///< the loop's timing, for compensation
 
   /// @nonrt Rejects bad settings, naming the config key.
   [[nodiscard]] Expected<void> validate() const;
@@ -68,7 +93,16 @@ class ControlLaw {
   /// @rt One period at time t_s with measurement m and the sensor guard's verdict on it.
   /// A sample unfit to control with (or non-finite) gives 0 mA and Phase::kSafe; one unfit to
   /// identify from freezes the estimator (see ThetaIdentifier::update).
-  ControlOutput update(double t_s, const Measurement& m, const SensorVerdict& verdict) noexcept;
+  /// late_s: how late after its sample instant t_s this read happened (own clock); a late read
+  /// may see a newer plant sample, and the compensation accounts for it.
+  ControlOutput update(double t_s, const Measurement& m, const SensorVerdict& verdict,
+                       double late_s = 0.0) noexcept;
+  /// @rt A stall of either process disturbed the samples: hold the estimators while the
+  /// identifier's filters settle (three of their time constants).
+  void hold_learning() noexcept {
+    identifier_.hold_learning(static_cast<int>(
+        std::ceil(3.0 / (s_.identification.svf_lambda_rad_per_s * s_.dt_s))));
+  }
   /// @rt The identifier (estimates, excitation monitor).
   [[nodiscard]] const ThetaIdentifier& identifier() const noexcept { return identifier_; }
   /// @rt The previous period's output.
@@ -76,6 +110,9 @@ class ControlLaw {
 
  private:
   explicit ControlLaw(const ControlSettings& s);
+  // Backstepping with the loop's timing compensated (LoopTiming).
+  double compensated_backstepping(double t_s, double late_s, const Measurement& m,
+                                  const Theta& theta) noexcept;
   ControlSettings s_;
   ThetaIdentifier identifier_;
   Pid pid_;
@@ -85,6 +122,7 @@ class ControlLaw {
   bool load_started_ = false;
   bool handed_over_ = false;  // adaptive: backstepping has taken over
   double u_prev_ = 0.0;
+  double u_prev2_ = 0.0;  // the output before u_prev_
 };
 
 }  // namespace hil::control

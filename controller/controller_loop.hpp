@@ -74,6 +74,7 @@ class ControllerLoop final : public rig::SideLoop {
         own_period_ns_(static_cast<std::int64_t>(
             std::llround(cfg.period_s * 1e9 * (1.0 + cfg.wire.clock_error_ppm * 1e-6)))),
         stall_ns_(period_ns_ * cfg.rig.watchdog_periods),
+        phase_ns_(static_cast<std::int64_t>(std::llround(cfg.rig.controller_phase * cfg.period_s * 1e9))),
         total_(static_cast<std::uint64_t>(std::llround(cfg.duration_s / cfg.period_s))) {}
 
   int run() override {
@@ -121,9 +122,15 @@ class ControllerLoop final : public rig::SideLoop {
     // Plant gone or stalled: its heartbeat stopped. 0 mA and wait.
     const bool plant_lost = st == daq::IoStatus::kOk && heartbeat_.silent_ns(wake_ns) > stall_ns_;
     const SensorVerdict verdict = guard_.assess(sensor_sample(st, in, plant_lost));
+    // A stall of either process: our own wake-up half a period late or periods skipped, or a
+    // sample without a plant heartbeat edge (it stalled, or the clocks slipped). The samples
+    // around it carry a jump; the identifier holds until its filters have settled.
+    const bool own_stall = wake_ns - deadline_ns > period_ns_ / 2 || (k_ > 0 && k_ != last_k_ + 1);
+    if (!first && (own_stall || !toggled)) law_.hold_learning();
+    last_k_ = k_;
     ControlOutput out;
     if (toggled || first || !verdict.control_ok) {
-      out = law_.update(t, m, verdict);
+      out = law_.update(t, m, verdict, static_cast<double>(wake_ns - deadline_ns) * 1e-9);
       last_out_ = out;
     } else {
       // No edge since the last read: the same plant sample again (the clocks slipped, or the
@@ -163,7 +170,7 @@ class ControllerLoop final : public rig::SideLoop {
                          static_cast<double>(done - wake_ns) / 1e3};
       if (cfg_.mode == rig::RunMode::kLockstep) {
         // Lock-step telemetry is a pure function of the seed: no wall-clock columns.
-        r.stamp_ns = static_cast<std::int64_t>(k_) * period_ns_;
+        r.stamp_ns = deadline_ns;  // the sample instant on the plant's sample clock
         r.sensor_age_us = r.latency_us = r.exec_us = 0.0;
         rec_.push_waiting(r);
       } else {
@@ -221,8 +228,9 @@ class ControllerLoop final : public rig::SideLoop {
            (m == ControlMode::kBackstepping && cfg_.control.identify_in_backstepping);
   }
 
-  // Waits (before the loop) for an edge of the plant's heartbeat line, polling it every 50 us
-  // on our own clock; returns the edge's time, or 0 if none came within rig.attach_timeout_s.
+  // Waits (before the loop) for an edge of the plant's heartbeat line, sleeping between polls
+  // until the line has been seen once, then polling it without pause for the edge; returns the
+  // edge's time on our clock, or 0 if none came within rig.attach_timeout_s.
   std::int64_t await_plant_edge() noexcept {
     daq::HeartbeatMonitor edge;
     const std::int64_t give_up =
@@ -230,11 +238,9 @@ class ControllerLoop final : public rig::SideLoop {
     for (std::int64_t now = monotonic_ns(); now < give_up && !rig::stop_requested();
          now = monotonic_ns()) {
       daq::InputFrame in;
-      if (io_.io->read_inputs(in, 0.0, now) == daq::IoStatus::kOk && edge.sample(in.heartbeat, now) &&
-          edge.toggles() > 0) {
-        return now;
-      }
-      rig::sleep_until(now + 50'000);
+      const bool read = io_.io->read_inputs(in, 0.0, now) == daq::IoStatus::kOk;
+      if (read && edge.sample(in.heartbeat, now) && edge.toggles() > 0) return now;
+      if (!read) rig::sleep_until(now + 1'000'000);
     }
     return 0;
   }
@@ -249,10 +255,9 @@ class ControllerLoop final : public rig::SideLoop {
       rec_.event(rig::make_event(rig::Event::kError, 0.0, "no heartbeat from the plant", 0.0));
       return 3;
     }
-    const auto phase_ns =
-        static_cast<std::int64_t>(cfg_.rig.controller_phase * static_cast<double>(period_ns_));
-    const std::int64_t first = edge + phase_ns;
-    rig::PeriodicTimer timer(first, own_period_ns_);
+    const std::int64_t first = edge + phase_ns_;
+    rig::PeriodicTimer timer(first, own_period_ns_,
+                             static_cast<std::int64_t>(cfg_.rig.spin_us * 1e3));
     while (!rig::stop_requested()) {
       const std::int64_t deadline = timer.wait(stats_);
       const std::int64_t wake = monotonic_ns();
@@ -288,7 +293,8 @@ class ControllerLoop final : public rig::SideLoop {
                                    "lock-step: no sensor frame from the plant", 0.0));
         return 3;
       }
-      const std::int64_t sample_ns = static_cast<std::int64_t>(k_) * period_ns_;
+      // Our sample instant: controller_phase of a period after the plant's, on its clock.
+      const std::int64_t sample_ns = static_cast<std::int64_t>(k_) * period_ns_ + phase_ns_;
       cycle(static_cast<double>(k_) * cfg_.period_s, sample_ns, sample_ns);
       wire.notify_peer();
     }
@@ -304,9 +310,11 @@ class ControllerLoop final : public rig::SideLoop {
   std::int64_t period_ns_;
   std::int64_t own_period_ns_;
   std::int64_t stall_ns_;
+  std::int64_t phase_ns_;
   std::uint64_t total_;
   rig::TimingStats stats_;
   std::uint64_t k_ = 0;
+  std::uint64_t last_k_ = 0;
   double t_last_ = 0.0;
   ControlOutput last_out_{};
   bool beat_ = false, sampled_ = false;

@@ -129,6 +129,10 @@ void ThetaIdentifier::update(const Measurement& m, double u_prev_ma, bool valid)
     --warmup_;
     return;
   }
+  if (held_ > 0) {  // the filters settle after a disturbance; the estimators wait
+    --held_;
+    return;
+  }
   row2_.update(phi2, y2);
   row3_.update(phi3, y3);
   row4_.update(phi4, y4);

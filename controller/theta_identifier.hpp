@@ -6,6 +6,7 @@
 //   y4 = x4' = [-x4, u]                                    . [th41, th42]
 // The derivatives y come from a state-variable filter applied to both sides (default) or from
 // the paper's backward difference (kept because it reproduces the paper's bias).
+#include <algorithm>
 #include <array>
 #include <cstdint>
 
@@ -51,6 +52,10 @@ class ThetaIdentifier {
   /// Every call is one sample period: the identifier knows nothing of the plant's sample
   /// numbers (the wire contract); the loop skips a sample the heartbeat says is not new.
   void update(const Measurement& m, double u_prev_ma, bool valid) noexcept;
+  /// @rt Hold the estimators (the filters keep running) for the next `samples` samples: a
+  /// stall of either process puts a jump into the filters, which they settle within a few time
+  /// constants; learning from the transient would move theta.
+  void hold_learning(int samples) noexcept { held_ = std::max(held_, samples); }
   /// @nonrt Restart from a theta (e.g. after a detected change), keeping the settings.
   void reset(const Theta& theta0) noexcept;
 
@@ -85,6 +90,7 @@ class ThetaIdentifier {
   long healthy_run_ = 0;  // valid samples since the last invalid one, while frozen
   long resume_samples_ = 0;
   int warmup_ = 0;  // samples to skip while the filters settle
+  int held_ = 0;  // samples to skip after a disturbance (hold_learning)
   long count_ = 0;
 };
 

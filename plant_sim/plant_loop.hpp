@@ -48,7 +48,8 @@ class PlantLoop final : public rig::SideLoop {
         watchdog_(static_cast<std::int64_t>(std::llround(cfg_.period_s * 1e9)) *
                   cfg_.rig.watchdog_periods),
         total_(static_cast<std::uint64_t>(std::llround(cfg_.duration_s / cfg_.plant.period_s))),
-        per_beat_(cfg_.plant_samples_per_period()) {}
+        per_beat_(cfg_.plant_samples_per_period()),
+        spin_ns_(static_cast<std::int64_t>(cfg_.rig.spin_us * 1e3)) {}
 
   // @rt One sample instant t_k = k h: read the valve current held on the wire, watchdog on the
   // controller's heartbeat, put the state x(t_k) on the wire, then integrate [t_k, t_k+1).
@@ -176,21 +177,48 @@ class PlantLoop final : public rig::SideLoop {
     for (std::uint64_t k = 0; !rig::stop_requested(); ++k) {
       if (k >= total_ && (watchdog_.safe() || k >= total_ + tail_max)) break;
       const std::int64_t deadline = start + static_cast<std::int64_t>(k) * period_ns_;
-      rig::sleep_until(deadline);
+      rig::wait_until(deadline, spin_ns_);
       cycle(k, deadline, monotonic_ns());
       cycles_ = k + 1;
     }
     return 0;
   }
 
-  // Plant leads: publish x_k, wake the controller, wait for its answer u_k, integrate. The
-  // sample instants are the plant's sample clock, k h, on both sides.
+  // Lock-step keeps the two computers' timing, deterministically: at t_k = k h the plant reads
+  // the valve current on the wire (the controller's answer to x_k-1), puts x_k out, wakes the
+  // controller and integrates [t_k, t_k+1) while it computes; the answer to x_k is on the wire
+  // for t_k+1. Sample instants are the plant's sample clock on both sides.
   int run_lockstep() {
     daq::VirtualWire& wire = *io_.wire;
     for (std::uint64_t k = 0; k < total_ && !rig::stop_requested(); ++k) {
       const auto sample_ns = static_cast<std::int64_t>(k) * period_ns_;
+      const std::int64_t wall = monotonic_ns();
+      const double t = sim_.time_s();
+      daq::InputFrame in;
+      const bool have = io_.io->read_inputs(in, t, sample_ns) == daq::IoStatus::kOk &&
+                        std::isfinite(in.value[0]);
+      const double u = have ? in.value[0] : 0.0;
+      const PlantRecord pre{k,
+                            t,
+                            sample_ns,  // lock-step telemetry is a pure function of the seed
+                            {sim_.state()[0], sim_.state()[1], sim_.state()[2], sim_.state()[3]},
+                            sim_.load_force_n(),
+                            have ? in.value[0] : NAN,
+                            u,
+                            in.seq,
+                            0.0,
+                            0.0,
+                            0.0,
+                            static_cast<std::uint8_t>(!have),
+                            sim_.theta_true()};
       write_sensors(k);
       wire.notify_peer();
+      sim_.step(u);
+      stats_.record(0, monotonic_ns() - wall, period_ns_);
+      if (k % static_cast<std::uint64_t>(cfg_.rig.telemetry_decimation) == 0) {
+        rec_.push_waiting(pre);
+      }
+      cycles_ = k + 1;
       const std::int64_t give_up =
           monotonic_ns() + static_cast<std::int64_t>(cfg_.rig.attach_timeout_s * 1e9);
       const bool answered = wire.await_input(give_up, [] { return rig::stop_requested(); });
@@ -201,39 +229,8 @@ class PlantLoop final : public rig::SideLoop {
                                    cfg_.rig.attach_timeout_s));
         return 3;
       }
-      cycle_lockstep(k, sample_ns);
-      cycles_ = k + 1;
     }
     return 0;
-  }
-
-  // In lock-step the sensors were written before waiting; the cycle integrates and records.
-  void cycle_lockstep(std::uint64_t k, std::int64_t sample_ns) noexcept {
-    const std::int64_t wall = monotonic_ns();
-    const double t = sim_.time_s();
-    daq::InputFrame in;
-    const bool have = io_.io->read_inputs(in, t, sample_ns) == daq::IoStatus::kOk &&
-                      std::isfinite(in.value[0]);
-    const double u = have ? in.value[0] : 0.0;
-    // Lock-step telemetry is a pure function of the seed: the stamp is sample time.
-    const PlantRecord pre{k,
-                          t,
-                          sample_ns,
-                          {sim_.state()[0], sim_.state()[1], sim_.state()[2], sim_.state()[3]},
-                          sim_.load_force_n(),
-                          have ? in.value[0] : NAN,
-                          u,
-                          in.seq,
-                          0.0,
-                          0.0,
-                          0.0,
-                          static_cast<std::uint8_t>(!have),
-                          sim_.theta_true()};
-    sim_.step(u);
-    stats_.record(0, monotonic_ns() - wall, period_ns_);
-    if (k % static_cast<std::uint64_t>(cfg_.rig.telemetry_decimation) == 0) {
-      rec_.push_waiting(pre);
-    }
   }
 
   const rig::ExperimentSettings& cfg_;
@@ -246,6 +243,7 @@ class PlantLoop final : public rig::SideLoop {
   daq::HeartbeatMonitor heartbeat_;
   std::uint64_t total_;
   std::uint64_t per_beat_;  // plant samples per heartbeat edge
+  std::int64_t spin_ns_;
   rig::TimingStats stats_;
   bool io_error_logged_ = false;
   std::uint64_t write_errors_ = 0;

@@ -4,6 +4,7 @@
 
 #include <sched.h>
 
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <limits>
@@ -119,6 +120,7 @@ void read_experiment(Section e, ExperimentSettings& cfg) {
   std::string plant_file;
   e.get("plant_file", plant_file);  // read before the sections; marked here
   e.get("duration_s", cfg.duration_s);
+  e.get("steady_from_s", cfg.steady_from_s);
   e.get("period_s", cfg.period_s);
   e.get_choice("mode", cfg.mode,
                {{"realtime", RunMode::kRealtime}, {"lockstep", RunMode::kLockstep}});
@@ -137,6 +139,7 @@ void read_rig(Section r, RigSettings& g) {
   r.get("attach_timeout_s", g.attach_timeout_s);
   r.get("controller_phase", g.controller_phase);
   r.get("telemetry_decimation", g.telemetry_decimation);
+  r.get("spin_us", g.spin_us);
   r.finish();
 }
 
@@ -165,6 +168,7 @@ Expected<void> RigSettings::validate() const {
       .range_open_low("attach_timeout_s", attach_timeout_s, 0.0, 3600.0)
       .range("controller_phase", controller_phase, 0.0, 0.999)
       .range("telemetry_decimation", telemetry_decimation, 1, 1e6)
+      .range("spin_us", spin_us, 0.0, 1e4)
       .result();
 }
 
@@ -183,6 +187,7 @@ Expected<void> WireSettings::validate() const {
 Expected<void> ExperimentSettings::validate() const {
   Checks c("experiment");
   c.range_open_low("duration_s", duration_s, 0.0, 1e7)
+      .range("steady_from_s", steady_from_s, 0.0, 1e7)
       .range("period_s", period_s, 1e-5, 1.0)
       .that(seed <= static_cast<std::uint64_t>(std::numeric_limits<std::int64_t>::max()), "seed",
             "must fit a TOML integer");
@@ -231,6 +236,12 @@ Expected<ExperimentSettings> load_experiment(const std::string& path,
     cfg.control.identification.dt_s = cfg.period_s;
     read_controller(top.sub("controller"), cfg.control);
     top.finish();
+    // What the controller knows of the loop's timing: it samples controller_phase of a period
+    // after the plant's sample instant (the newest plant sample is that old, modulo the plant's
+    // period), and the plant applies its command from the plant's next sample.
+    cfg.control.timing.sample_age_s = std::fmod(cfg.rig.controller_phase * cfg.period_s, cfg.plant.period_s);
+    cfg.control.timing.apply_after_s = cfg.plant.period_s;
+    cfg.control.timing.clock_error = cfg.wire.clock_error_ppm * 1e-6;
     check(cfg.validate(), root, path);
     // The resolved file must load from wherever it is written (the run folder): point it at
     // the plant file by absolute path. Its own [plant] holds every plant key anyway.

@@ -50,6 +50,9 @@ struct RigSettings {
   double attach_timeout_s = 10.0;  ///< how long a side waits for its peer
   double controller_phase = 0.5;   ///< controller's sampling phase, fraction of a period
   int telemetry_decimation = 1;    ///< write every n-th cycle to the CSV
+  /// Each loop spins this long before its deadline instead of sleeping through it, so that it
+  /// samples on time rather than a wake-up latency late (0: sleep only).
+  double spin_us = 150.0;
 
   /// @nonrt Rejects bad values, naming the key (rig.*); the cores must exist and be allowed
   /// to this process (its CPU affinity mask).
@@ -99,6 +102,7 @@ struct ExperimentSettings {
   std::string description;
   std::string source_file;  ///< the experiment file as given
   double duration_s = 20.0;
+  double steady_from_s = 4.0;   ///< the summary's steady-state window starts here
   double period_s = 1e-3;  ///< the controller's sample period (and the plant's by default)
   RunMode mode = RunMode::kRealtime;
   std::uint64_t seed = 1;

@@ -138,6 +138,11 @@ void read_controller(Section c, control::ControlSettings& s) {
     b.finish();
   }
   {
+    Section t = c.sub("timing");  // the rest of the timing follows from [rig] and [plant]
+    t.get("compensate", s.timing.compensate);
+    t.finish();
+  }
+  {
     Section g = c.sub("guard");
     g.get("frozen_samples", s.guard.frozen_samples);
     g.get("max_dropped_run", s.guard.max_dropped_run);

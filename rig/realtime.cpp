@@ -138,6 +138,12 @@ void sleep_until(std::int64_t t_ns) noexcept {
   }
 }
 
+void wait_until(std::int64_t t_ns, std::int64_t spin_ns) noexcept {
+  if (spin_ns > 0) sleep_until(t_ns - spin_ns);
+  else sleep_until(t_ns);
+  while (monotonic_ns() < t_ns) __builtin_ia32_pause();
+}
+
 std::int64_t PeriodicTimer::wait(TimingStats& stats) noexcept {
   const std::int64_t now = monotonic_ns();
   if (now > next_ns_ + period_ns_) {
@@ -146,7 +152,7 @@ std::int64_t PeriodicTimer::wait(TimingStats& stats) noexcept {
     next_ns_ += behind * period_ns_;
     stats.add_skipped(static_cast<std::uint64_t>(behind));
   }
-  sleep_until(next_ns_);
+  wait_until(next_ns_, spin_ns_);
   const std::int64_t deadline = next_ns_;
   next_ns_ += period_ns_;
   return deadline;

@@ -93,8 +93,10 @@ class TimingStats {
 /// Absolute-deadline periodic timer on CLOCK_MONOTONIC. @rt for wait().
 class PeriodicTimer {
  public:
-  PeriodicTimer(std::int64_t start_ns, std::int64_t period_ns) noexcept
-      : next_ns_(start_ns), period_ns_(period_ns) {}
+  /// spin_ns: the last part of each wait is spent spinning on the clock instead of sleeping,
+  /// so that the wake-up lands on the deadline rather than a scheduler's latency after it.
+  PeriodicTimer(std::int64_t start_ns, std::int64_t period_ns, std::int64_t spin_ns = 0) noexcept
+      : next_ns_(start_ns), period_ns_(period_ns), spin_ns_(spin_ns) {}
   /// @rt Sleeps until the next deadline; returns it. If the loop fell behind by whole periods,
   /// they are skipped (counted) rather than run back to back.
   std::int64_t wait(TimingStats& stats) noexcept;
@@ -104,9 +106,13 @@ class PeriodicTimer {
  private:
   std::int64_t next_ns_;
   std::int64_t period_ns_;
+  std::int64_t spin_ns_;
 };
 
 /// @rt Sleep until an absolute CLOCK_MONOTONIC time.
 void sleep_until(std::int64_t t_ns) noexcept;
+/// @rt Sleep until spin_ns before t_ns, then spin on the clock until t_ns (a loop on its own
+/// core can afford it; the wake-up then no longer carries the scheduler's latency).
+void wait_until(std::int64_t t_ns, std::int64_t spin_ns) noexcept;
 
 }  // namespace hil::rig

@@ -2,8 +2,9 @@
 """Merges a run folder's plant and controller outputs into summary.json, events.log, config.toml.
 
 The tracking error is e = x_d - x1 with x1 the plant's TRUE position (plant.csv), x_d the
-controller's reference (controller.csv), joined sample by sample in lock-step and by the
-CLOCK_MONOTONIC stamps (interpolating the plant) in real time. Steady-state figures: RMS, the
+controller's reference (controller.csv), at the same physical time: the plant's samples are
+interpolated to the controller's sample instants by stamp (CLOCK_MONOTONIC in real time, the
+plant's sample clock in lock-step). Steady-state figures: RMS, the
 99th percentile of |e| and the maximum, from --steady-from on.
 
 A process that crashed leaves no <role>_summary.json: the summary is then written from what
@@ -74,7 +75,10 @@ def stall_times(rows, period_s):
         return np.array([])
     late = rows["latency_us"] > period_s * 1e6
     gap = np.concatenate([[False], np.diff(rows["t_s"]) > 1.5 * period_s])
-    return rows["stamp_ns"][late | gap] / 1e9
+    # A stall begins at the deadline the loop missed (its stamp less its lateness), and its
+    # effect reaches the peer's samples of the period before; the window opens a period early.
+    began = rows["stamp_ns"] - rows["latency_us"] * 1e3 - period_s * 1e9
+    return began[late | gap] / 1e9
 
 
 def outside_stalls(t, stalls):
@@ -98,19 +102,14 @@ def error_figures(abs_e, prefix):
 def tracking(plant, ctrl, mode, steady_from, period_s):
     if ctrl is None or plant is None or ctrl.size == 0 or plant.size == 0:
         return None
-    if mode == "lockstep":
-        n = min(plant.size, ctrl.size)
-        x1 = plant["x1_m"][:n]
-        xd = ctrl["x_d_m"][:n]
-        t = ctrl["t_s"][:n]
-    else:
-        # Controller samples at its own instants; the true position there, from the plant.
-        x1 = np.interp(ctrl["stamp_ns"], plant["stamp_ns"], plant["x1_m"])
-        xd = ctrl["x_d_m"]
-        t = ctrl["t_s"]
-        ok = (ctrl["stamp_ns"] >= plant["stamp_ns"][0]) & (ctrl["stamp_ns"] <= plant["stamp_ns"][-1])
-        x1, xd, t = x1[ok], xd[ok], t[ok]
-    stamp_s = (ctrl["stamp_ns"][:n] if mode == "lockstep" else ctrl["stamp_ns"][ok]) / 1e9
+    # The controller samples at its own instants; the true position there, from the plant's
+    # samples by stamp (CLOCK_MONOTONIC in real time; the plant's sample clock in lock-step).
+    x1 = np.interp(ctrl["stamp_ns"], plant["stamp_ns"], plant["x1_m"])
+    xd = ctrl["x_d_m"]
+    t = ctrl["t_s"]
+    ok = (ctrl["stamp_ns"] >= plant["stamp_ns"][0]) & (ctrl["stamp_ns"] <= plant["stamp_ns"][-1])
+    x1, xd, t = x1[ok], xd[ok], t[ok]
+    stamp_s = ctrl["stamp_ns"][ok] / 1e9
     e = xd - x1
     steady = t >= steady_from
     out = {"max_abs_error_m": float(np.max(np.abs(e))) if e.size else None,
@@ -161,7 +160,8 @@ def theta_from(ps, cs, plant, ctrl):
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
     ap.add_argument("run")
-    ap.add_argument("--steady-from", type=float, default=4.0)
+    ap.add_argument("--steady-from", type=float, help="start of the steady-state window, s "
+                    "(default: the experiment's steady_from_s)")
     ap.add_argument("--plant-exit", type=int)
     ap.add_argument("--controller-exit", type=int)
     a = ap.parse_args()
@@ -184,6 +184,7 @@ def main():
                 config = tomllib.load(f)
             break
     experiment = config.get("experiment", {})
+    steady_from = a.steady_from if a.steady_from is not None else experiment.get("steady_from_s", 4.0)
     mode = experiment.get("mode", "realtime")
     ctrl_mode = config.get("controller", {}).get("mode")
 
@@ -209,7 +210,7 @@ def main():
         "theta_rel_error": rel,
         "theta_ratios": ratios,
         "identification": cs["identification"] if cs else None,
-        "tracking": tracking(plant, ctrl, mode, a.steady_from, experiment.get("period_s", 1e-3))
+        "tracking": tracking(plant, ctrl, mode, steady_from, experiment.get("period_s", 1e-3))
         if ctrl_mode != "identify" else None,
         "timing": {r: side[r]["timing"] if side[r] else None for r in ROLES},
         "realtime": {r: side[r]["realtime"] if side[r] else None for r in ROLES},

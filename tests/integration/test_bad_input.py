@@ -145,8 +145,8 @@ class BadInput(unittest.TestCase):
         s = rig.summarize(out)
         self.assertTrue(s["complete"])
         # It ran to the end and tracked: outside stall windows as in test_rig_runs (measured
-        # 0.065-0.068 mm; bound 0.08 mm).
-        self.assertLess(s["tracking"]["steady_stall_free_rms_error_m"], 0.08e-3)
+        # 0.0016-0.0040 mm; bound 0.007 mm).
+        self.assertLess(s["tracking"]["steady_stall_free_rms_error_m"], 0.007e-3)
         # Besides the initial wait for the controller, the plant left normal operation only
         # when the controller stalled longer than the watchdog (a VM stall, not a disturbance):
         # every safe plant row after the start follows a gap of >= 20 ms in the controller's

@@ -1,6 +1,7 @@
 #!/usr/bin/python3
 """The rig under faults: processes killed and restarted, the launcher stopped, sensors that
 return NaN, freeze or saturate, dropped updates."""
+import bisect
 import os
 import signal
 import subprocess
@@ -70,14 +71,25 @@ class Faults(unittest.TestCase):
         safe = [r for r in rows if r["safe"] == "1" and float(r["t_s"]) > 1.0]
         self.assertGreater(len(safe), 500)  # the second the controller was away
         self.assertTrue(all(float(r["u_applied_ma"]) == 0.0 for r in safe))
-        # Tracking resumed under the restarted controller: the median of its measured |e| over
-        # the last second (robust to a VM stall; measured 0.007 mm; bound 0.02 mm).
+        # Tracking resumed under the restarted controller: the median over its last second of
+        # |x_d - x1| with the plant's true x1 at the controller's sample instants (by stamp;
+        # robust to a VM stall).
         c2 = rig.load_csv(os.path.join(self.out("kc/controller2"), "controller.csv"))
-        tail = sorted(abs(float(r["error_m"])) for r in c2 if float(r["t_s"]) > 7.0)
+        stamps = [float(r["stamp_ns"]) for r in rows]
+        x1 = [float(r["x1_m"]) for r in rows]
+        tail = []
+        for r in c2:
+            s = float(r["stamp_ns"])
+            i = bisect.bisect_left(stamps, s)
+            if float(r["t_s"]) > 7.0 and 0 < i < len(stamps):
+                w = (s - stamps[i - 1]) / (stamps[i] - stamps[i - 1])
+                tail.append(abs(float(r["x_d_m"]) - (x1[i - 1] + w * (x1[i] - x1[i - 1]))))
+        tail.sort()
         self.assertGreater(len(tail), 500)
         print(f"restarted controller, last second: median |e| {tail[len(tail) // 2] * 1e3:.4f} mm, "
               f"max {tail[-1] * 1e3:.4f} mm")
-        self.assertLess(tail[len(tail) // 2], 0.02e-3)
+        # Measured 0.0015 mm; bound 0.004 mm.
+        self.assertLess(tail[len(tail) // 2], 0.004e-3)
         self.assertFalse(os.path.exists(rig.segment_path(inst)))
 
     def test_plant_killed_controller_outputs_zero_and_reattaches(self):
@@ -219,7 +231,7 @@ class Faults(unittest.TestCase):
             self.assertLess(ch[c]["dropped"], 0.06 * 6000, c)
         self.assertEqual(s["safe_state_events"]["controller"], 0)
         # Lock-step, seed 42: measured steady RMS 0.0083 mm (0.0017 mm without drops), steady
-        # max 0.036 mm; bounds 0.012 mm and 0.05 mm (about 1.4x).
+        # max 0.039 mm; bounds 0.012 mm and 0.05 mm (about 1.4x).
         t = s["tracking"]
         print(f"5 % drops: steady rms {t['steady_rms_error_m'] * 1e3:.4f} mm, "
               f"max {t['steady_max_abs_error_m'] * 1e3:.4f} mm")

@@ -59,10 +59,10 @@ class RigRuns(unittest.TestCase):
         s = rig.load_json(os.path.join(out, "summary.json"))
         self.assertEqual(s["mode"], "realtime")
         self.assertTrue(s["complete"])
-        # Measured outside stall windows: rms 0.065-0.068 mm (three runs); bound 0.08 mm. The
-        # loop's timing dominates it: the plant puts out x(t_k) at t_k and applies the command
-        # from its next sample, a period more delay than lock-step (zero) models.
-        self.assert_stall_free_tracking(s, 0.08e-3)
+        # Measured outside stall windows: rms 0.0016 mm on a quiet machine (lock-step: 0.0017),
+        # 0.0040 mm in runs with 30-80 stalls; bound 0.007 mm. Without the controller's
+        # compensation of the loop's timing it was 0.065 mm.
+        self.assert_stall_free_tracking(s, 0.007e-3)
         self.assert_stalls_counted(out, s)
         for role in ("plant", "controller"):
             t = s["timing"][role]
@@ -88,11 +88,8 @@ class RigRuns(unittest.TestCase):
         s = rig.load_json(os.path.join(out, "summary.json"))
         ratio = s["timing"]["plant"]["cycles"] / s["timing"]["controller"]["cycles"]
         self.assertAlmostEqual(ratio, 2.0, delta=0.1)
-        # Measured outside stall windows: rms 0.006 or 0.032 mm: the controller samples at
-        # half its period, right on a plant sample instant, and finds it written or not yet,
-        # so its time-base error is a quarter or three quarters of a millisecond; bound 0.08
-        # mm as at 1 kHz.
-        self.assert_stall_free_tracking(s, 0.08e-3)
+        # Measured outside stall windows: rms 0.0024 mm; bound 0.007 mm as at 1 kHz.
+        self.assert_stall_free_tracking(s, 0.007e-3)
 
     def test_realtime_free_clocks_with_drift(self):
         # The controller's clock runs 1000 ppm slow against the plant's (ten times a cheap
@@ -116,8 +113,9 @@ class RigRuns(unittest.TestCase):
         span_s = (float(rows[-1]["stamp_ns"]) - float(rows[0]["stamp_ns"])) / 1e9
         own_s = float(rows[-1]["t_s"]) - float(rows[0]["t_s"])
         self.assertAlmostEqual(span_s / own_s, 1.001, delta=2e-4)
-        # Tracking as without drift (measured 0.061-0.066 mm outside stalls; bound 0.08 mm).
-        self.assert_stall_free_tracking(s, 0.08e-3)
+        # The controller knows its clock's rate error and tracks the drifting sampling phase:
+        # measured 0.0062 mm outside stalls (100 ppm: 0.0029 mm); bound 0.01 mm.
+        self.assert_stall_free_tracking(s, 0.01e-3)
 
     def test_lockstep_is_deterministic(self):
         runs = []
