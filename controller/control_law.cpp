@@ -148,11 +148,16 @@ double ControlLaw::compensated_backstepping(double t_s, double late_s, const Mea
   // the plant sampling every apply_after_s; our command acts from the plant's next sample, one
   // plant period after that instant, while the previous command (u_prev_) holds until then.
   // Aim the reference at that instant and start the law from the state predicted there.
-  const double ahead_s = tm.apply_after_s;
+  const double h = tm.apply_after_s;
   // With the clocks' rate error the sampling phase, and the age with it, drifts by
-  // clock_error per second of our time.
-  double age_s = std::fmod(tm.sample_age_s + tm.clock_error * t_s + std::max(0.0, late_s), ahead_s);
-  if (age_s < 0.0) age_s += ahead_s;
+  // clock_error per second of our time. A sample is at least the sensor delay old.
+  double phase_s = std::fmod(tm.sample_age_s + tm.clock_error * t_s + std::max(0.0, late_s) -
+                                 tm.sensor_delay_s, h);
+  if (phase_s < 0.0) phase_s += h;
+  const double age_s = tm.sensor_delay_s + phase_s;
+  // The plant reads our command at its first sample after it arrives: whole plant periods
+  // after the measured instant.
+  const double ahead_s = h * std::max(1.0, std::ceil((age_s + tm.command_delay_s) / h - 1e-9));
   const Measurement x = predict_state(m, theta, s_.identification.valve, u_prev_, rate, ahead_s);
   const Derivatives r = s_.reference.evaluate(t_s + late_s - age_s + ahead_s);
   return backstepping_.update(r, x, theta, rate, u_prev_);

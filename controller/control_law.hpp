@@ -41,6 +41,8 @@ struct LoopTiming {
   double sample_age_s = 0.0;   ///< at the controller's first sample instant
   double apply_after_s = 0.0;  ///< the plant's sample period (0: the command acts at once)
   double clock_error = 0.0;    ///< the controller's clock rate error (ppm * 1e-6): the age drifts
+  double sensor_delay_s = 0.0;   ///< a plant sample reaches our ADC this long after its instant
+  double command_delay_s = 0.0;  ///< our command reaches the plant's ADC this long after we write
   bool compensate = true;
 
   /// @nonrt Rejects bad values, naming the key.
@@ -49,6 +51,8 @@ struct LoopTiming {
         .range("sample_age_s", sample_age_s, 0.0, 1.0)
         .range("apply_after_s", apply_after_s, 0.0, 1.0)
         .range("clock_error", clock_error, -1e-2, 1e-2)
+        .range("sensor_delay_s", sensor_delay_s, 0.0, 0.1)
+        .range("command_delay_s", command_delay_s, 0.0, 0.1)
         .result();
   }
 };
@@ -98,10 +102,11 @@ class ControlLaw {
   ControlOutput update(double t_s, const Measurement& m, const SensorVerdict& verdict,
                        double late_s = 0.0) noexcept;
   /// @rt A stall of either process disturbed the samples: hold the estimators while the
-  /// identifier's filters settle (three of their time constants).
+  /// identifier's filters settle (six of their time constants: the double pole's transient is
+  /// then below 2 %).
   void hold_learning() noexcept {
     identifier_.hold_learning(static_cast<int>(
-        std::ceil(3.0 / (s_.identification.svf_lambda_rad_per_s * s_.dt_s))));
+        std::ceil(6.0 / (s_.identification.svf_lambda_rad_per_s * s_.dt_s))));
   }
   /// @rt The identifier (estimates, excitation monitor).
   [[nodiscard]] const ThetaIdentifier& identifier() const noexcept { return identifier_; }

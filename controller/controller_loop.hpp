@@ -143,7 +143,8 @@ class ControllerLoop final : public rig::SideLoop {
     record_transitions(t, out, verdict, flags);
     std::array<double, daq::kMaxChannels> cmd{};
     cmd[0] = out.u_ma;
-    const std::int64_t now = monotonic_ns();
+    // The write's stamp: our clock, or in lock-step the sample clock (a pure function of k).
+    const std::int64_t now = cfg_.mode == rig::RunMode::kLockstep ? deadline_ns : monotonic_ns();
     beat_ = !beat_;
     if (io_.io->write_outputs(cmd, beat_, now) != daq::IoStatus::kOk && write_errors_++ == 0) {
       rec_.event(rig::make_event(rig::Event::kError, t, "wire write error (driver)", 0.0));

@@ -42,6 +42,7 @@ struct InputFrame {
   bool fresh = false;                              ///< the peer wrote since the previous read
   std::uint64_t seq = 0;    ///< the peer's frame sequence number (virtual wire)
   std::int64_t age_ns = 0;  ///< age of the sampled value at read time
+  std::int64_t source_stamp_ns = 0;  ///< the peer's source sample's stamp (loop latency)
 };
 
 /// Counters for the run summary.

@@ -13,7 +13,8 @@ ReattachingWire::ReattachingWire(std::unique_ptr<VirtualWire> wire, std::string 
       outputs_(std::move(outputs)),
       seed_(seed),
       current_(wire_.get()),
-      generation_(wire_->segment().header().fields.generation) {
+      generation_(wire_->segment().header().fields.generation),
+      delay_ns_(wire_->input_delay_ns()) {
   helper_ = std::thread([this] { watch(); });
 }
 
@@ -53,6 +54,7 @@ void ReattachingWire::watch() {
     if (gone && ready_.load() == nullptr && retired_.load() == nullptr) {
       auto w = VirtualWire::open(name_, shm::Side::kController, inputs_, outputs_, seed_);
       if (w && (*w)->segment().header().fields.generation != generation_.load()) {
+        (*w)->set_input_delay_ns(delay_ns_);
         ready_.store(w->release());
       }
     }

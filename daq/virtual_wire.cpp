@@ -94,6 +94,14 @@ Expected<std::unique_ptr<VirtualWire>> VirtualWire::open(
       new VirtualWire(std::move(*seg), side, inputs, outputs, seed));
 }
 
+void VirtualWire::accept(const AnalogFrame& f, std::uint64_t seq, std::int64_t stamp_ns) noexcept {
+  if (have_input_ && seq > last_seq_ + 1) counters_.lost_frames += seq - last_seq_ - 1;
+  last_in_ = f;
+  have_input_ = true;
+  last_seq_ = seq;
+  last_stamp_ns_ = stamp_ns;
+}
+
 IoStatus VirtualWire::read_inputs(InputFrame& out, double t_s, std::int64_t now_ns) noexcept {
   ++counters_.reads;
   AnalogFrame frame{};
@@ -102,23 +110,37 @@ IoStatus VirtualWire::read_inputs(InputFrame& out, double t_s, std::int64_t now_
     ++counters_.errors;
     return IoStatus::kError;
   }
-  if (info.status == shm::ChannelStatus::kOk) {
-    // A frame with an impossible channel count is corrupt memory, not data.
-    if (frame.count != adcs_.size()) {
-      ++counters_.errors;
-      return IoStatus::kError;
+  // A frame with an impossible channel count is corrupt memory, not data.
+  if (info.status == shm::ChannelStatus::kOk && frame.count != adcs_.size()) {
+    ++counters_.errors;
+    return IoStatus::kError;
+  }
+  // The ADC sees the newest frame that has come through the delay; one that has not yet is
+  // kept (the newest stays readable in shared memory meanwhile).
+  const std::uint64_t before = last_seq_;
+  if (have_pending_ && pending_stamp_ns_ + delay_ns_ <= now_ns) {
+    accept(pending_, pending_seq_, pending_stamp_ns_);
+    have_pending_ = false;
+  }
+  const bool newer = info.status == shm::ChannelStatus::kOk &&
+                     (!have_input_ || info.seq != last_seq_) && !(have_pending_ && info.seq == pending_seq_);
+  if (newer) {
+    if (info.stamp_ns + delay_ns_ <= now_ns) {
+      accept(frame, info.seq, info.stamp_ns);
+      have_pending_ = false;
+    } else if (!have_pending_) {
+      pending_ = frame;
+      pending_seq_ = info.seq;
+      pending_stamp_ns_ = info.stamp_ns;
+      have_pending_ = true;
     }
-    last_in_ = frame;
-    have_input_ = true;
-    counters_.lost_frames += info.skipped;
-    last_seq_ = info.seq;
-    last_stamp_ns_ = info.stamp_ns;
   }
   if (!have_input_) return IoStatus::kNoData;
+  out.fresh = last_seq_ != before;
   out.heartbeat = (last_in_.digital & 1u) != 0;
   out.seq = last_seq_;
   out.age_ns = now_ns - last_stamp_ns_;  // a held value ages until the writer updates it
-  out.fresh = info.status == shm::ChannelStatus::kOk && info.fresh;
+  out.source_stamp_ns = last_in_.source_stamp_ns;
   if (!out.fresh) ++counters_.stale_reads;
   for (std::size_t i = 0; i < adcs_.size(); ++i) {
     const AdcSample s = adcs_[i].sample(last_in_.physical[i], out.fresh, t_s);
@@ -146,6 +168,7 @@ IoStatus VirtualWire::write_outputs(const std::array<double, kMaxChannels>& eng,
   AnalogFrame frame{};
   frame.count = static_cast<std::uint32_t>(dacs_.size());
   frame.digital = heartbeat ? 1u : 0u;
+  frame.source_stamp_ns = last_stamp_ns_;
   for (std::size_t i = 0; i < dacs_.size(); ++i) frame.physical[i] = dac_output(dacs_[i], eng[i]);
   out_seq_ = writer_.write(frame, now_ns);
   liveness_.beat(out_seq_, monotonic_ns());

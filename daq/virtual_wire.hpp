@@ -22,6 +22,9 @@ struct AnalogFrame {
   std::array<double, kMaxChannels> physical;
   std::uint32_t count;
   std::uint32_t digital;
+  /// Telemetry of the wire model: the stamp of the input frame the writer had read last (the
+  /// plant sample a command was computed from), for the loop latency; no decision reads it.
+  std::int64_t source_stamp_ns;
 };
 
 inline constexpr std::size_t kWireDepth = 8;
@@ -35,7 +38,7 @@ struct WireLayout {
 
 /// Header description of WireLayout; bump kWireLayoutVersion on any change.
 inline constexpr std::uint32_t kWireLayoutId = 0x57495245;  // "WIRE"
-inline constexpr std::uint32_t kWireLayoutVersion = 2;
+inline constexpr std::uint32_t kWireLayoutVersion = 3;
 shm::LayoutInfo wire_layout_info() noexcept;
 
 /// One side's view of the wire. The plant creates the segment, the controller opens it.
@@ -47,6 +50,10 @@ class VirtualWire final : public AnalogIo {
                                                        const std::vector<ChannelSettings>& inputs,
                                                        const std::vector<ChannelSettings>& outputs,
                                                        std::uint64_t seed);
+  /// @nonrt The one-way delay of this side's inputs (DAC settling, transport, ADC conversion):
+  /// a frame written at w is what the ADC sees from w + delay on (0 by default).
+  void set_input_delay_ns(std::int64_t delay_ns) noexcept { delay_ns_ = delay_ns; }
+  [[nodiscard]] std::int64_t input_delay_ns() const noexcept { return delay_ns_; }
   static Expected<std::unique_ptr<VirtualWire>> open(const std::string& segment_name,
                                                      shm::Side side,
                                                      const std::vector<ChannelSettings>& inputs,
@@ -94,8 +101,14 @@ class VirtualWire final : public AnalogIo {
   shm::SampledSignalWriter<AnalogFrame, kWireDepth> writer_;
   std::vector<AdcModel> adcs_;
   std::vector<ChannelScale> dacs_;
+  void accept(const AnalogFrame& f, std::uint64_t seq, std::int64_t stamp_ns) noexcept;
   AnalogFrame last_in_{};
   bool have_input_ = false;
+  std::int64_t delay_ns_ = 0;
+  AnalogFrame pending_{};  // newer than last_in_, not yet through the delay
+  std::uint64_t pending_seq_ = 0;
+  std::int64_t pending_stamp_ns_ = 0;
+  bool have_pending_ = false;
   std::uint64_t last_seq_ = 0;
   std::int64_t last_stamp_ns_ = 0;
   std::uint64_t out_seq_ = 0;

@@ -10,17 +10,17 @@ namespace hil::plant {
 void format_plant_record(std::FILE* f, const PlantRecord& r) {
   std::fprintf(f,
                "%" PRIu64 ",%.6f,%" PRId64 ",%.9e,%.9e,%.9e,%.9e,%.6f,%.6f,%.6f,%" PRIu64
-               ",%.1f,%.2f,%.2f,%u",
+               ",%.1f,%.2f,%.2f,%u,%.1f",
                r.k, r.t_s, r.stamp_ns, r.x[0], r.x[1], r.x[2], r.x[3], r.load_force_n,
                r.u_command_ma, r.u_applied_ma, r.command_seq, r.command_age_us, r.latency_us,
-               r.exec_us, static_cast<unsigned>(r.safe));
+               r.exec_us, static_cast<unsigned>(r.safe), r.loop_latency_us);
   for (double v : r.theta_true) std::fprintf(f, ",%.9e", v);
   std::fputc('\n', f);
 }
 
 const char* plant_csv_header() {
   return "k,t_s,stamp_ns,x1_m,x2_m_s,x3_pa,x4_m,load_force_n,u_command_ma,u_applied_ma,"
-         "command_seq,command_age_us,latency_us,exec_us,safe,theta21,theta22,theta23,theta24,"
+         "command_seq,command_age_us,latency_us,exec_us,safe,loop_latency_us,theta21,theta22,theta23,theta24,"
          "theta31,theta32,theta33,theta41,theta42";
 }
 

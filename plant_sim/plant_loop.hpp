@@ -30,6 +30,7 @@ struct PlantRecord {
   double latency_us;
   double exec_us;
   std::uint8_t safe;
+  double loop_latency_us;  ///< this sample instant - the plant sample the command came from
   Theta theta_true;
 };
 
@@ -80,7 +81,7 @@ class PlantLoop final : public rig::SideLoop {
       rec_.event(rig::make_event(rig::Event::kError, t, "wire read error (corrupt frame or driver)", 0.0));
     }
     const double u = watchdog_.applied(in.value[0]);
-    const std::int64_t now = write_sensors(k);
+    const std::int64_t now = write_sensors(k, monotonic_ns());
     const auto x = sim_.state();
     const std::size_t changes_before = sim_.changes_applied();
     sim_.step(u);
@@ -104,6 +105,7 @@ class PlantLoop final : public rig::SideLoop {
                     static_cast<double>(wake_ns - deadline_ns) / 1e3,
                     static_cast<double>(done - wake_ns) / 1e3,
                     static_cast<std::uint8_t>(watchdog_.safe()),
+                    have ? static_cast<double>(deadline_ns - in.source_stamp_ns) / 1e3 : NAN,
                     sim_.theta_true()};
       rec_.try_push(r);
     }
@@ -150,8 +152,8 @@ class PlantLoop final : public rig::SideLoop {
 
   // @rt The sensor signals of the current state and the heartbeat line (toggling once per
   // controller period, so that a controller sampling slower still sees every edge) onto the
-  // wire; returns the write time.
-  std::int64_t write_sensors(std::uint64_t k) noexcept {
+  // wire, stamped now (CLOCK_MONOTONIC; the sample clock in lock-step); returns now.
+  std::int64_t write_sensors(std::uint64_t k, std::int64_t now) noexcept {
     const auto& x = sim_.state();
     std::array<double, daq::kMaxChannels> out{};
     out[rig::kPosition] = x[0];
@@ -160,7 +162,6 @@ class PlantLoop final : public rig::SideLoop {
     out[rig::kSpoolPosition] = x[3];
     out[rig::kLoadForce] = sim_.load_force_n();
     const bool beat = ((k / per_beat_) & 1u) != 0;
-    const std::int64_t now = monotonic_ns();
     if (io_.io->write_outputs(out, beat, now) != daq::IoStatus::kOk && write_errors_++ == 0) {
       rec_.event(rig::make_event(rig::Event::kError, sim_.time_s(), "wire write error (driver)", 0.0));
     }
@@ -210,8 +211,9 @@ class PlantLoop final : public rig::SideLoop {
                             0.0,
                             0.0,
                             static_cast<std::uint8_t>(!have),
+                            have ? static_cast<double>(sample_ns - in.source_stamp_ns) / 1e3 : NAN,
                             sim_.theta_true()};
-      write_sensors(k);
+      write_sensors(k, sample_ns);
       wire.notify_peer();
       sim_.step(u);
       stats_.record(0, monotonic_ns() - wall, period_ns_);

@@ -175,6 +175,7 @@ Expected<void> RigSettings::validate() const {
 Expected<void> WireSettings::validate() const {
   Checks c("wire");
   c.range("noise_lsb", noise_lsb, 0.0, 1e4).range("clock_error_ppm", clock_error_ppm, -1e4, 1e4);
+  c.range("sensor_delay_us", sensor_delay_us, 0.0, 1e5).range("command_delay_us", command_delay_us, 0.0, 1e5);
   c.range("heartbeat.out_subdevice", heartbeat_out.subdevice, -1, 255)
       .range("heartbeat.out_channel", heartbeat_out.channel, 0, 255)
       .range("heartbeat.in_subdevice", heartbeat_in.subdevice, -1, 255)
@@ -242,6 +243,8 @@ Expected<ExperimentSettings> load_experiment(const std::string& path,
     cfg.control.timing.sample_age_s = std::fmod(cfg.rig.controller_phase * cfg.period_s, cfg.plant.period_s);
     cfg.control.timing.apply_after_s = cfg.plant.period_s;
     cfg.control.timing.clock_error = cfg.wire.clock_error_ppm * 1e-6;
+    cfg.control.timing.sensor_delay_s = cfg.wire.sensor_delay_us * 1e-6;
+    cfg.control.timing.command_delay_s = cfg.wire.command_delay_us * 1e-6;
     check(cfg.validate(), root, path);
     // The resolved file must load from wherever it is written (the run folder): point it at
     // the plant file by absolute path. Its own [plant] holds every plant key anyway.

@@ -73,6 +73,9 @@ struct WireSettings {
   double noise_lsb = 1.0;                          ///< every channel's default ADC noise, rms LSB
   /// The controller computer's clock rate error against the plant's, ppm (free clocks).
   double clock_error_ppm = 0.0;
+  /// One-way delays of each direction (DAC settling + transport + ADC conversion), us.
+  double sensor_delay_us = 0.0;
+  double command_delay_us = 0.0;
   daq::DigitalLine heartbeat_out{};      ///< comedi: the DIO line this computer toggles
   daq::DigitalLine heartbeat_in{-1, 1};  ///< comedi: the DIO line the peer toggles
   std::vector<daq::ChannelSettings> sensors = default_sensor_channels();   ///< plant -> controller

@@ -118,9 +118,12 @@ Expected<SideIo> open_side_io(const ExperimentSettings& cfg, shm::Side side) {
     return out;
   }
   const std::string name = wire_segment_name(cfg);
+  const auto delay_ns = static_cast<std::int64_t>(
+      (plant ? cfg.wire.command_delay_us : cfg.wire.sensor_delay_us) * 1e3);
   if (plant) {
     auto w = daq::VirtualWire::create(name, side, inputs, outputs, cfg.seed);
     if (!w) return w.error();
+    (*w)->set_input_delay_ns(delay_ns);
     out.wire = w->get();
     out.io = std::move(*w);
     return out;
@@ -129,6 +132,7 @@ Expected<SideIo> open_side_io(const ExperimentSettings& cfg, shm::Side side) {
       monotonic_ns() + static_cast<std::int64_t>(cfg.rig.attach_timeout_s * 1e9);
   for (;;) {
     auto w = daq::VirtualWire::open(name, side, inputs, outputs, cfg.seed);
+    if (w) (*w)->set_input_delay_ns(delay_ns);
     if (w && cfg.mode == RunMode::kLockstep) {
       out.wire = w->get();
       out.io = std::move(*w);
