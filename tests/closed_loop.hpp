@@ -52,10 +52,14 @@ struct Sample {
   control::Phase phase;
 };
 
-/// Runs plant and law for n samples of dt; returns the trace.
+/// Runs plant and law for n samples of dt; returns the trace. delayed: the plant applies each
+/// command from its next sample, as across the rig's wire (the law's LoopTiming should say so);
+/// otherwise at once. phase: the controller samples this fraction of a period after the plant
+/// (its time, and the reference's, is phase dt ahead of the sample it reads).
 inline std::vector<Sample> run_closed_loop(plant::PlantSimulator& plant, control::ControlLaw& law,
                                            long n, double dt, std::uint64_t seed,
-                                           double noise_lsb = 1.0) {
+                                           double noise_lsb = 1.0, bool delayed = false,
+                                           double phase = 0.0) {
   const auto sensors = default_sensors(noise_lsb);
   std::vector<daq::AdcModel> adc;
   std::vector<daq::ChannelScale> dac;
@@ -71,6 +75,7 @@ inline std::vector<Sample> run_closed_loop(plant::PlantSimulator& plant, control
   control::SensorGuard guard(control::SensorGuardSettings{}, noisy);
   std::vector<Sample> trace;
   trace.reserve(static_cast<std::size_t>(n));
+  double held_ma = 0.0;  // the command on the wire at the plant's sample instant
   for (long k = 0; k < n; ++k) {
     const double t = k * dt;
     const auto& x = plant.state();
@@ -84,9 +89,11 @@ inline std::vector<Sample> run_closed_loop(plant::PlantSimulator& plant, control
                            (s.flags & daq::kNotANumber) != 0, (s.flags & daq::kDropped) != 0};
     }
     const control::Measurement m{meas[0], meas[1], meas[2], meas[3], meas[4]};
-    const auto out = law.update(t, m, guard.assess(sample));
+    const auto out = law.update(t + phase * dt, m, guard.assess(sample));
     trace.push_back({t, x[0], out.reference[0], out.u_ma, out.theta, out.phase});
-    const double u_plant = valve_adc.sample(daq::dac_output(valve_dac, out.u_ma), true, t).value;
+    const double u_plant =
+        valve_adc.sample(daq::dac_output(valve_dac, delayed ? held_ma : out.u_ma), true, t).value;
+    held_ma = out.u_ma;
     plant.step(u_plant);
   }
   return trace;

@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 
 #include "tests/closed_loop.hpp"
 
@@ -77,12 +78,17 @@ void expect_paper_accuracy(const Run& r) {
 struct Tracking {
   double peak, steady_max, steady_rms;
 };
-Tracking tracking(const std::vector<Sample>& tr, double from_s, double to_s = 1e9) {
+// phase: the controller's instants lie this fraction of a period after the plant's samples;
+// x1 is interpolated there.
+Tracking tracking(const std::vector<Sample>& tr, double from_s, double to_s = 1e9,
+                  double phase = 0.0) {
   Tracking out{0, 0, 0};
   double sum = 0;
   long n = 0;
-  for (const auto& s : tr) {
-    const double e = std::abs(s.x_d - s.x1_true);
+  for (std::size_t i = 0; i + 1 < tr.size(); ++i) {
+    const auto& s = tr[i];
+    const double x1 = (1.0 - phase) * s.x1_true + phase * tr[i + 1].x1_true;
+    const double e = std::abs(s.x_d - x1);
     out.peak = std::max(out.peak, e);
     if (s.t >= from_s && s.t < to_s) {
       out.steady_max = std::max(out.steady_max, e);
@@ -94,7 +100,8 @@ Tracking tracking(const std::vector<Sample>& tr, double from_s, double to_s = 1e
   return out;
 }
 
-Tracking track(ControlMode mode, const BacksteppingGains& k, const Theta& theta0) {
+Tracking track(ControlMode mode, const BacksteppingGains& k, const Theta& theta0,
+               bool delayed = false, bool compensate = true, double phase = 0.0) {
   auto p = *plant::PlantSimulator::create(plant::CylinderSettings{}, {}, plant::LoadProfile{}, {},
                                           kDt, 1);
   p.set_state(p.model().held_equilibrium(0.0, 1000.0, nullptr));  // at rest on x_d(0) = 0
@@ -106,9 +113,15 @@ Tracking track(ControlMode mode, const BacksteppingGains& k, const Theta& theta0
   s.probe = two_tone();
   s.probe.tones[0].amplitude = 2.0;
   s.probe.tones[1].amplitude = 1.5;
+  if (delayed) {  // the rig's timing: the command acts from the plant's next sample
+    s.timing.apply_after_s = kDt;
+    s.timing.sample_age_s = phase * kDt;
+    s.timing.compensate = compensate;
+  }
   auto law = *ControlLaw::create(s);
-  const auto tr = run_closed_loop(p, law, 20000, kDt, 42);
-  return mode == ControlMode::kAdaptive ? tracking(tr, 10.0) : tracking(tr, 4.0);
+  const auto tr = run_closed_loop(p, law, 20000, kDt, 42, 1.0, delayed, phase);
+  return mode == ControlMode::kAdaptive ? tracking(tr, 10.0, 1e9, phase)
+                                        : tracking(tr, 4.0, 1e9, phase);
 }
 
 constexpr BacksteppingGains kTable4{80, 80, 160, 160};
@@ -227,4 +240,24 @@ TEST(Identification, MissedSamplesWithoutSampleNumbers) {
         << kThetaNames[i] << " " << rel(e[i], p.theta_true()[i]);
   }
   EXPECT_LE(std::abs(rel(e[kT31] / e[kT33], p.theta_true()[kT31] / p.theta_true()[kT33])), 0.005);
+}
+
+TEST(Tracking, CompensationOfTheLoopDelayRecoversZeroDelayAccuracy) {
+  // The rig's timing: the controller samples half a period after the plant, and the plant
+  // applies each command from its next sample. The law that knows it predicts the state to
+  // that instant and aims the reference there.
+  const Tracking ideal = track(ControlMode::kBackstepping, kTable5, kTable2SetValues);
+  const Tracking compensated =
+      track(ControlMode::kBackstepping, kTable5, kTable2SetValues, true, true, 0.5);
+  const Tracking naive =
+      track(ControlMode::kBackstepping, kTable5, kTable2SetValues, true, false, 0.5);
+  RecordProperty("ideal_rms_mm", std::to_string(ideal.steady_rms * 1e3));
+  RecordProperty("compensated_rms_mm", std::to_string(compensated.steady_rms * 1e3));
+  RecordProperty("naive_rms_mm", std::to_string(naive.steady_rms * 1e3));
+  std::printf("steady rms: no delay %.4f mm, delay compensated %.4f mm, not compensated %.4f mm\n",
+              ideal.steady_rms * 1e3, compensated.steady_rms * 1e3, naive.steady_rms * 1e3);
+  // Measured 0.0019 (no delay), 0.0018 (compensated), 0.055 mm (not): bounds 1.5x the ideal
+  // and 10x the compensated figure.
+  EXPECT_LT(compensated.steady_rms, 1.5 * ideal.steady_rms);
+  EXPECT_GT(naive.steady_rms, 10.0 * compensated.steady_rms);
 }
