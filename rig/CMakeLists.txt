@@ -7,3 +7,7 @@ add_library(hil::rig ALIAS hil_rig)
 target_link_libraries(hil_rig PUBLIC hil::daq hil::plant hil::control spdlog::spdlog Threads::Threads
                               PRIVATE tomlplusplus::tomlplusplus CLI11::CLI11)
 hil_folder_includes(hil_rig rig)
+
+# The DAQ loopback self-test (scripts/daq_selftest.sh).
+add_executable(daq_selftest daq_selftest.cpp)
+target_link_libraries(daq_selftest PRIVATE hil::rig CLI11::CLI11)
