@@ -33,6 +33,52 @@ def pct(x):
     return f"{x * 100:+.2f} %"
 
 
+def rows_2_4(s):
+    """Largest |relative error| of theta's rows 2 and 4."""
+    e = s["theta_rel_error"]
+    return max(abs(e[k]) for k in ("theta21", "theta22", "theta23", "theta24", "theta41", "theta42"))
+
+
+def realtime_against_lockstep(runs):
+    """The section that shows whether lock-step predicts real time, with the targets of the
+    timing work; also printed by reproduce_paper.sh."""
+    L = ["## Real time against lock-step", "",
+         "Lock-step models the two computers' timing deterministically (the controller samples half a "
+         "period after the plant, the plant applies each command from its next sample); the controller "
+         "compensates for that timing. Real-time figures are outside stall windows (a stall: a wake-up "
+         "later than one period; the window: the 100 ms after it); the overall figures are in the table "
+         "above.", "",
+         "| run | lock-step steady rms [mm] | real time, outside stalls [mm] | ratio | target | met |",
+         "|---|---|---|---|---|---|"]
+    checks = []
+    for ls, rt, target in (("backstepping_table5", "backstepping_table5_realtime", 0.005e-3),
+                           ("adaptive", "adaptive_realtime", 0.01e-3),
+                           ("backstepping_table5", "backstepping_table5_realtime_100ppm", 0.0075e-3)):
+        a, b = load(runs, ls), load(runs, rt)
+        if not a or not b or not a["tracking"] or not b["tracking"]:
+            continue
+        x = a["tracking"]["steady_rms_error_m"]
+        y = b["tracking"]["steady_stall_free_rms_error_m"]
+        met = y is not None and y <= target
+        checks.append((rt, met))
+        L.append(f"| {rt} | {x * 1e3:.4f} | {y * 1e3:.4f} | {y / x:.2f} | <= {target * 1e3:.4f} mm | {'yes' if met else 'no'} |")
+    L += ["", "| identification | lock-step rows 2, 4: max abs error | real time (100 ppm) | ratio | met (<= 2x) |",
+          "|---|---|---|---|---|"]
+    for ls, rt in (("ident_const", "ident_const_realtime"), ("ident_two_tone", "ident_two_tone_realtime"),
+                   ("adaptive", "adaptive_realtime")):
+        a, b = load(runs, ls), load(runs, rt)
+        if not a or not b:
+            continue
+        x, y = rows_2_4(a), rows_2_4(b)
+        met = y <= 2 * x
+        checks.append((rt + " theta", met))
+        L.append(f"| {rt} | {pct(x)} | {pct(y)} | {y / x:.1f} | {'yes' if met else 'no'} |")
+    L.append("")
+    for name, met in checks:
+        print(f"target {name}: {'met' if met else 'NOT met'}")
+    return L
+
+
 def main(runs, report):
     os.makedirs(report, exist_ok=True)
     figs = os.path.join(report, "figures")
@@ -124,6 +170,7 @@ def main(runs, report):
         if os.path.exists(os.path.join(figs, f"{n}_tracking.png")):
             L.append(f"![{n}](figures/{n}_tracking.png)")
     L.append("")
+    L += realtime_against_lockstep(runs)
     v = load(runs, "ident_const")
     if v:
         va = v["validity"]

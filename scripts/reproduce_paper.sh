@@ -7,8 +7,9 @@
 #   PID, backstepping Tables 4 and 5      tracking x_d = 0.05 sin(pi t) m with theta as identified
 #     (Sec. 5.4, Fig. 11-13)
 #   adaptive loop (Sec. 5.1, Steps 1-4)   from theta 30 % off
-# Accuracy runs are lock-step (deterministic, seed 42); backstepping and the adaptive loop are
-# also run in real time, both processes pinned.
+# Accuracy runs are lock-step (deterministic, seed 42); backstepping, the adaptive loop and
+# identification are also run in real time, both processes pinned, and set beside lock-step
+# (the section "Real time against lock-step"; its targets are printed at the end).
 #
 #   scripts/reproduce_paper.sh [--timing-duration S] [--out DIR] [--no-build]
 set -euo pipefail
@@ -57,7 +58,11 @@ run backstepping_table4 backstepping_table4 --lockstep "${theta_sets[@]}"
 run backstepping_table5 backstepping_table5 --lockstep "${theta_sets[@]}"
 run adaptive adaptive --lockstep
 run backstepping_table5_realtime backstepping_table5 "${theta_sets[@]}"
+run backstepping_table5_realtime_100ppm backstepping_table5 "${theta_sets[@]}" --set wire.clock_error_ppm=100
 run adaptive_realtime adaptive
+# Identification on free clocks with drift, against its lock-step runs above.
+run ident_const_realtime identification --set wire.clock_error_ppm=100
+run ident_two_tone_realtime identification_two_tone --set wire.clock_error_ppm=100
 
 "$py" "$root/scripts/report.py" "$out" "$root/report"
 echo "report: $root/report/paper_vs_rig.md"

@@ -231,6 +231,13 @@ def main():
     else:
         summary["wire"] = {f"{r}_side": side[r]["wire"] for r in ROLES if side[r]}
     summary["stalls"] = {r: side[r]["timing"]["stalls"] if side[r] else None for r in ROLES}
+    # End to end: plant sample -> controller read -> command on the wire -> plant read.
+    if plant is not None and "loop_latency_us" in plant.dtype.names:
+        lat = plant["loop_latency_us"][np.isfinite(plant["loop_latency_us"])]
+        if lat.size:
+            summary["loop_latency_us"] = {"p50": float(np.percentile(lat, 50)),
+                                          "p99": float(np.percentile(lat, 99)),
+                                          "max": float(np.max(lat)), "samples": int(lat.size)}
     if not complete:
         crashed = [r for r in ROLES if exits[r] not in (0, None) or side[r] is None]
         summary["crash"] = {
@@ -254,6 +261,9 @@ def main():
                      f"max {mm(t['steady_stall_free_max_abs_error_m'], 4)}")
     elif rel:
         line += ": theta rel. error " + " ".join(f"{k[5:]}:{v*100:+.2f}%" for k, v in rel.items())
+    if "loop_latency_us" in summary:
+        ll = summary["loop_latency_us"]
+        line += f"; loop latency p50 {ll['p50']:.0f} us, p99 {ll['p99']:.0f} us, max {ll['max']:.0f} us"
     st = summary["stalls"]
     if mode == "realtime" and all(v is not None for v in st.values()):
         line += f"; stalls plant {st['plant']}, controller {st['controller']}"
