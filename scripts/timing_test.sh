@@ -4,7 +4,8 @@
 # pinned, memory locked, cpu_dma_latency held - and, on the same core, cyclictest from rt-tests
 # with the same settings. The two run interleaved in blocks (rig, cyclictest, rig, ...) so that
 # both see the same weather of a shared machine; the pooled distributions are compared from all
-# samples (overflows past the 5 ms histograms counted, not dropped). Prints both side by side,
+# samples (overflows past the 5 ms histograms counted, not dropped). The rig sleeps through its
+# whole period here (rig.spin_us = 0), as cyclictest does. Prints both side by side,
 # writes timing.json and a histogram plot.
 #
 #   scripts/timing_test.sh [--duration S] [--block S] [--core N] [--out DIR] [--no-build]
@@ -38,7 +39,8 @@ for ((i = 1; i <= blocks; i++)); do
   # The plant alone: with no controller it holds the valve centred; its loop timing is the figure.
   "$root/build/bin/plant_sim" --config "$root/config/experiments/identification.toml" --out "$out/rig$i" \
     --set "experiment.duration_s=$block" --set "rig.plant_core=$core" \
-    --set "rig.controller_core=$other" --set "rig.instance=\"timing-$$\"" 2>/dev/null
+    --set "rig.controller_core=$other" --set "rig.instance=\"timing-$$\"" \
+    --set "rig.spin_us=0" 2>/dev/null
   cyclictest -m -q -p 80 -i 1000 -a "$core" -t 1 -D "$block" -h 5000 \
     --histfile="$out/cyclictest$i.hist" > "$out/cyclictest$i.txt" 2>&1 || {
     echo "timing_test.sh: cyclictest failed:"; cat "$out/cyclictest$i.txt"; exit 1; }
