@@ -151,8 +151,8 @@ double ControlLaw::compensated_backstepping(double t_s, double late_s, const Mea
   const double h = tm.apply_after_s;
   // With the clocks' rate error the sampling phase, and the age with it, drifts by
   // clock_error per second of our time. A sample is at least the sensor delay old.
-  double phase_s = std::fmod(tm.sample_age_s + tm.clock_error * t_s + std::max(0.0, late_s) -
-                                 tm.sensor_delay_s, h);
+  double phase_s = std::fmod(
+      tm.sample_age_s + tm.clock_error * t_s + std::max(0.0, late_s) - tm.sensor_delay_s, h);
   if (phase_s < 0.0) phase_s += h;
   const double age_s = tm.sensor_delay_s + phase_s;
   // The plant reads our command at its first sample after it arrives: whole plant periods

@@ -38,9 +38,9 @@ enum class Phase : std::uint8_t { kIdentify, kPid, kBackstepping, kSafe };
 /// identified model and aims the reference there; the identifier pairs each measurement with
 /// the command that acted before it.
 struct LoopTiming {
-  double sample_age_s = 0.0;   ///< at the controller's first sample instant
-  double apply_after_s = 0.0;  ///< the plant's sample period (0: the command acts at once)
-  double clock_error = 0.0;    ///< the controller's clock rate error (ppm * 1e-6): the age drifts
+  double sample_age_s = 0.0;     ///< at the controller's first sample instant
+  double apply_after_s = 0.0;    ///< the plant's sample period (0: the command acts at once)
+  double clock_error = 0.0;      ///< the controller's clock rate error (ppm * 1e-6): the age drifts
   double sensor_delay_s = 0.0;   ///< a plant sample reaches our ADC this long after its instant
   double command_delay_s = 0.0;  ///< our command reaches the plant's ADC this long after we write
   bool compensate = true;
@@ -71,7 +71,7 @@ struct ControlSettings {
   Signal probe{};                         ///< added to PID's u during the adaptive safe start, mA
   double load_rate_lambda_rad_per_s = 60.0;  ///< filter of the load-force derivative
   SensorGuardSettings guard{};               ///< when a sensor sample is unfit
-  LoopTiming timing{};                    ///< the loop's timing, for compensation
+  LoopTiming timing{};                       ///< the loop's timing, for compensation
 
   /// @nonrt Rejects bad settings, naming the config key.
   [[nodiscard]] Expected<void> validate() const;
@@ -105,8 +105,8 @@ class ControlLaw {
   /// identifier's filters settle (six of their time constants: the double pole's transient is
   /// then below 2 %).
   void hold_learning() noexcept {
-    identifier_.hold_learning(static_cast<int>(
-        std::ceil(6.0 / (s_.identification.svf_lambda_rad_per_s * s_.dt_s))));
+    identifier_.hold_learning(
+        static_cast<int>(std::ceil(6.0 / (s_.identification.svf_lambda_rad_per_s * s_.dt_s))));
   }
   /// @rt The identifier (estimates, excitation monitor).
   [[nodiscard]] const ThetaIdentifier& identifier() const noexcept { return identifier_; }

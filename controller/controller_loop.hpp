@@ -74,7 +74,8 @@ class ControllerLoop final : public rig::SideLoop {
         own_period_ns_(static_cast<std::int64_t>(
             std::llround(cfg.period_s * 1e9 * (1.0 + cfg.wire.clock_error_ppm * 1e-6)))),
         stall_ns_(period_ns_ * cfg.rig.watchdog_periods),
-        phase_ns_(static_cast<std::int64_t>(std::llround(cfg.rig.controller_phase * cfg.period_s * 1e9))),
+        phase_ns_(
+            static_cast<std::int64_t>(std::llround(cfg.rig.controller_phase * cfg.period_s * 1e9))),
         total_(static_cast<std::uint64_t>(std::llround(cfg.duration_s / cfg.period_s))) {}
 
   int run() override {
@@ -193,11 +194,12 @@ class ControllerLoop final : public rig::SideLoop {
         ++safe_events_;
         const char* why = v.fault == SensorFault::kNone ? "non-finite state: safe output 0 mA"
                                                         : sensor_fault_text(v.fault);
-        rec_.event(rig::make_event(v.fault == SensorFault::kNoData ? rig::Event::kInfo
-                                                                   : rig::Event::kWarn,
-                                   t, why, static_cast<double>(flags)));
+        rec_.event(
+            rig::make_event(v.fault == SensorFault::kNoData ? rig::Event::kInfo : rig::Event::kWarn,
+                            t, why, static_cast<double>(flags)));
       } else {
-        rec_.event(rig::make_event(rig::Event::kInfo, t, "valid sensor data: control resumed", 0.0));
+        rec_.event(
+            rig::make_event(rig::Event::kInfo, t, "valid sensor data: control resumed", 0.0));
       }
     } else if (!safe && v.fault != SensorFault::kNone && v.fault != last_fault_) {
       // Fit to control with, not to identify from (dropped updates).
@@ -208,14 +210,15 @@ class ControllerLoop final : public rig::SideLoop {
     const bool frozen = law_.identifier().frozen();
     if (frozen != estimator_frozen_ && identifies()) {
       estimator_frozen_ = frozen;
-      rec_.event(rig::make_event(frozen ? rig::Event::kWarn : rig::Event::kInfo, t,
-                                 frozen ? "estimator frozen" : "estimator resumed with restarted filters",
-                                 static_cast<double>(law_.identifier().updates())));
+      rec_.event(
+          rig::make_event(frozen ? rig::Event::kWarn : rig::Event::kInfo, t,
+                          frozen ? "estimator frozen" : "estimator resumed with restarted filters",
+                          static_cast<double>(law_.identifier().updates())));
     }
     if (out.trusted && !trusted_logged_) {
       trusted_logged_ = true;
-      rec_.event(rig::make_event(rig::Event::kInfo, t, "identifier trusted by the excitation monitor",
-                                 out.condition[1]));
+      rec_.event(rig::make_event(rig::Event::kInfo, t,
+                                 "identifier trusted by the excitation monitor", out.condition[1]));
     }
     if (out.phase == Phase::kBackstepping && !backstepping_logged_) {
       backstepping_logged_ = true;
@@ -277,8 +280,8 @@ class ControllerLoop final : public rig::SideLoop {
     const std::uint64_t n = io_.reattaching->reattachments();
     if (n == reattachments_) return;
     reattachments_ = n;
-    rec_.event(rig::make_event(rig::Event::kInfo, t_last_,
-                               "wire re-attached to a restarted plant", static_cast<double>(n)));
+    rec_.event(rig::make_event(rig::Event::kInfo, t_last_, "wire re-attached to a restarted plant",
+                               static_cast<double>(n)));
   }
 
   // Alternate with the plant: its sample k, then ours, on the plant's sample clock k h.

@@ -19,7 +19,8 @@ inline Measurement predict_state(const Measurement& m, const Theta& th, const Va
   if (!(horizon_s > 0.0)) return m;
   using State = std::array<double, 4>;
   const auto f = [&](const State& x, double force) {
-    const double g = std::sqrt(std::abs(v.supply_pressure_pa - std::tanh(v.tanh_gain_per_m * x[3]) * x[2]));
+    const double g =
+        std::sqrt(std::abs(v.supply_pressure_pa - std::tanh(v.tanh_gain_per_m * x[3]) * x[2]));
     return State{x[1], -th[kT21] * x[0] - th[kT22] * x[1] - th[kT23] * force + th[kT24] * x[2],
                  -th[kT31] * x[1] - th[kT32] * x[2] + th[kT33] * g * x[3],
                  -th[kT41] * x[3] + th[kT42] * u_ma};

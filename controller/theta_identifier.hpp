@@ -90,7 +90,7 @@ class ThetaIdentifier {
   long healthy_run_ = 0;  // valid samples since the last invalid one, while frozen
   long resume_samples_ = 0;
   int warmup_ = 0;  // samples to skip while the filters settle
-  int held_ = 0;  // samples to skip after a disturbance (hold_learning)
+  int held_ = 0;    // samples to skip after a disturbance (hold_learning)
   long count_ = 0;
 };
 

@@ -37,11 +37,11 @@ struct InputFrame {
   std::array<double, kMaxChannels> value{};        ///< engineering units
   std::array<std::uint32_t, kMaxChannels> code{};  ///< raw 16-bit codes
   std::array<std::uint8_t, kMaxChannels> flags{};  ///< ChannelFlag bits
-  bool heartbeat = false;  ///< the peer's heartbeat line as sampled
+  bool heartbeat = false;                          ///< the peer's heartbeat line as sampled
   // Telemetry only (the wire contract above): no decision reads fresh, seq or age_ns.
-  bool fresh = false;                              ///< the peer wrote since the previous read
-  std::uint64_t seq = 0;    ///< the peer's frame sequence number (virtual wire)
-  std::int64_t age_ns = 0;  ///< age of the sampled value at read time
+  bool fresh = false;                ///< the peer wrote since the previous read
+  std::uint64_t seq = 0;             ///< the peer's frame sequence number (virtual wire)
+  std::int64_t age_ns = 0;           ///< age of the sampled value at read time
   std::int64_t source_stamp_ns = 0;  ///< the peer's source sample's stamp (loop latency)
 };
 

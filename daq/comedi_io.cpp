@@ -85,7 +85,8 @@ Expected<std::pair<unsigned, unsigned>> dio_line(comedi_t* dev, const std::strin
                                                  const char* what) {
   int subd = line.subdevice;
   if (subd < 0) subd = comedi_find_subdevice_by_type(dev, COMEDI_SUBD_DIO, 0);
-  if (subd < 0) return fail(device + ": no digital I/O subdevice for the " + what + ": " + reason());
+  if (subd < 0)
+    return fail(device + ": no digital I/O subdevice for the " + what + ": " + reason());
   const auto s = static_cast<unsigned>(subd);
   const auto c = static_cast<unsigned>(line.channel);
   if (comedi_dio_config(dev, s, c, direction) < 0) {

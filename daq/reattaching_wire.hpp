@@ -29,9 +29,7 @@ class ReattachingWire final : public AnalogIo {
     return wire_->write_outputs(eng, heartbeat, now_ns);
   }
   [[nodiscard]] std::size_t input_count() const noexcept override { return wire_->input_count(); }
-  [[nodiscard]] std::size_t output_count() const noexcept override {
-    return wire_->output_count();
-  }
+  [[nodiscard]] std::size_t output_count() const noexcept override { return wire_->output_count(); }
   /// Counters of the wire in use (a re-attached wire counts from zero).
   [[nodiscard]] const WireCounters& counters() const noexcept override { return wire_->counters(); }
   /// @rt Re-attachments so far.
@@ -45,11 +43,11 @@ class ReattachingWire final : public AnalogIo {
   std::vector<ChannelSettings> inputs_, outputs_;
   std::uint64_t seed_;
   std::uint64_t reattached_ = 0;
-  std::atomic<VirtualWire*> current_;          // wire_ as the helper may look at it
-  std::atomic<std::uint64_t> generation_;      // of the segment in use
-  std::int64_t delay_ns_;                      // the wire's input delay, for a re-opened one
-  std::atomic<VirtualWire*> ready_{nullptr};   // opened by the helper, taken by the loop
-  std::atomic<VirtualWire*> retired_{nullptr}; // handed back by the loop, deleted by the helper
+  std::atomic<VirtualWire*> current_;           // wire_ as the helper may look at it
+  std::atomic<std::uint64_t> generation_;       // of the segment in use
+  std::int64_t delay_ns_;                       // the wire's input delay, for a re-opened one
+  std::atomic<VirtualWire*> ready_{nullptr};    // opened by the helper, taken by the loop
+  std::atomic<VirtualWire*> retired_{nullptr};  // handed back by the loop, deleted by the helper
   std::atomic<bool> stop_{false};
   std::thread helper_;
 };

@@ -59,8 +59,8 @@ VirtualWire::VirtualWire(shm::Segment segment, shm::Side side,
       // wire that its plant died; the loops never read it.
       liveness_(segment_.header(), side, 100'000'000),
       doorbell_self_(segment_.header(), side),
-      doorbell_peer_(segment_.header(), side == shm::Side::kPlant ? shm::Side::kController
-                                                                  : shm::Side::kPlant),
+      doorbell_peer_(segment_.header(),
+                     side == shm::Side::kPlant ? shm::Side::kController : shm::Side::kPlant),
       reader_(&input_of(*static_cast<WireLayout*>(segment_.payload()), side)),
       writer_(&output_of(*static_cast<WireLayout*>(segment_.payload()), side)) {
   for (std::size_t i = 0; i < inputs.size(); ++i) {
@@ -123,7 +123,8 @@ IoStatus VirtualWire::read_inputs(InputFrame& out, double t_s, std::int64_t now_
     have_pending_ = false;
   }
   const bool newer = info.status == shm::ChannelStatus::kOk &&
-                     (!have_input_ || info.seq != last_seq_) && !(have_pending_ && info.seq == pending_seq_);
+                     (!have_input_ || info.seq != last_seq_) &&
+                     !(have_pending_ && info.seq == pending_seq_);
   if (newer) {
     if (info.stamp_ns + delay_ns_ <= now_ns) {
       accept(frame, info.seq, info.stamp_ns);

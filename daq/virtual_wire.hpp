@@ -83,8 +83,8 @@ class VirtualWire final : public AnalogIo {
   /// false on give_up_ns (CLOCK_MONOTONIC) first.
   template <typename Stop>
   bool await_input(std::int64_t give_up_ns, Stop&& stop) {
-    const bool got = doorbell_self_.wait(
-        [&] { return reader_.published() != awaited_ || stop(); }, 2000, 10'000'000, give_up_ns);
+    const bool got = doorbell_self_.wait([&] { return reader_.published() != awaited_ || stop(); },
+                                         2000, 10'000'000, give_up_ns);
     awaited_ = reader_.published();
     return got;
   }

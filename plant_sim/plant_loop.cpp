@@ -20,7 +20,8 @@ void format_plant_record(std::FILE* f, const PlantRecord& r) {
 
 const char* plant_csv_header() {
   return "k,t_s,stamp_ns,x1_m,x2_m_s,x3_pa,x4_m,load_force_n,u_command_ma,u_applied_ma,"
-         "command_seq,command_age_us,latency_us,exec_us,safe,loop_latency_us,theta21,theta22,theta23,theta24,"
+         "command_seq,command_age_us,latency_us,exec_us,safe,loop_latency_us,theta21,theta22,"
+         "theta23,theta24,"
          "theta31,theta32,theta33,theta41,theta42";
 }
 

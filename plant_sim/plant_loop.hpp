@@ -62,7 +62,8 @@ class PlantLoop final : public rig::SideLoop {
     if (st == daq::IoStatus::kOk) heartbeat_.sample(in.heartbeat, wake_ns);
     // No command, garbage, or a controller whose heartbeat stopped: the valve is centred.
     switch (watchdog_.update(have, heartbeat_.silent_ns(wake_ns))) {
-      case WatchdogTransition::kNone: break;
+      case WatchdogTransition::kNone:
+        break;
       case WatchdogTransition::kWaiting:
         rec_.event(rig::make_event(rig::Event::kWarn, t,
                                    "waiting for the controller: valve centred (u = 0)", 0.0));
@@ -78,7 +79,8 @@ class PlantLoop final : public rig::SideLoop {
     }
     if (st == daq::IoStatus::kError && !io_error_logged_) {
       io_error_logged_ = true;
-      rec_.event(rig::make_event(rig::Event::kError, t, "wire read error (corrupt frame or driver)", 0.0));
+      rec_.event(
+          rig::make_event(rig::Event::kError, t, "wire read error (corrupt frame or driver)", 0.0));
     }
     const double u = watchdog_.applied(in.value[0]);
     const std::int64_t now = write_sensors(k, monotonic_ns());
@@ -113,7 +115,8 @@ class PlantLoop final : public rig::SideLoop {
 
   int run() override {
     log_start();
-    rec_.event(rig::make_event(rig::Event::kInfo, 0.0, "plant loop started", static_cast<double>(total_)));
+    rec_.event(
+        rig::make_event(rig::Event::kInfo, 0.0, "plant loop started", static_cast<double>(total_)));
     const int rc = cfg_.mode == rig::RunMode::kLockstep ? run_lockstep() : run_realtime();
     rec_.event(rig::make_event(rig::Event::kInfo, sim_.time_s(), "plant loop stopped",
                                static_cast<double>(cycles_)));
@@ -127,7 +130,8 @@ class PlantLoop final : public rig::SideLoop {
   void summarize(rig::Json& j) const override {
     const auto& v = sim_.validity();
     j.value("duration_s", sim_.time_s()).value("period_s", cfg_.plant.period_s);
-    j.value("tail_s", static_cast<double>(cycles_ > total_ ? cycles_ - total_ : 0) * cfg_.plant.period_s);
+    j.value("tail_s",
+            static_cast<double>(cycles_ > total_ ? cycles_ - total_ : 0) * cfg_.plant.period_s);
     j.begin_object("theta_true");
     for (int i = 0; i < kThetaCount; ++i) j.value(kThetaNames[i], sim_.theta_true()[i]);
     j.end_object();
@@ -163,7 +167,8 @@ class PlantLoop final : public rig::SideLoop {
     out[rig::kLoadForce] = sim_.load_force_n();
     const bool beat = ((k / per_beat_) & 1u) != 0;
     if (io_.io->write_outputs(out, beat, now) != daq::IoStatus::kOk && write_errors_++ == 0) {
-      rec_.event(rig::make_event(rig::Event::kError, sim_.time_s(), "wire write error (driver)", 0.0));
+      rec_.event(
+          rig::make_event(rig::Event::kError, sim_.time_s(), "wire write error (driver)", 0.0));
     }
     return now;
   }
@@ -174,7 +179,8 @@ class PlantLoop final : public rig::SideLoop {
   // heartbeat lives (it started later on its own clock), for at most rig.attach_timeout_s.
   int run_realtime() {
     const std::int64_t start = monotonic_ns() + 1'000'000;
-    const auto tail_max = static_cast<std::uint64_t>(cfg_.rig.attach_timeout_s / cfg_.plant.period_s);
+    const auto tail_max =
+        static_cast<std::uint64_t>(cfg_.rig.attach_timeout_s / cfg_.plant.period_s);
     for (std::uint64_t k = 0; !rig::stop_requested(); ++k) {
       if (k >= total_ && (watchdog_.safe() || k >= total_ + tail_max)) break;
       const std::int64_t deadline = start + static_cast<std::int64_t>(k) * period_ns_;
@@ -196,8 +202,8 @@ class PlantLoop final : public rig::SideLoop {
       const std::int64_t wall = monotonic_ns();
       const double t = sim_.time_s();
       daq::InputFrame in;
-      const bool have = io_.io->read_inputs(in, t, sample_ns) == daq::IoStatus::kOk &&
-                        std::isfinite(in.value[0]);
+      const bool have =
+          io_.io->read_inputs(in, t, sample_ns) == daq::IoStatus::kOk && std::isfinite(in.value[0]);
       const double u = have ? in.value[0] : 0.0;
       const PlantRecord pre{k,
                             t,

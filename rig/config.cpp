@@ -175,7 +175,8 @@ Expected<void> RigSettings::validate() const {
 Expected<void> WireSettings::validate() const {
   Checks c("wire");
   c.range("noise_lsb", noise_lsb, 0.0, 1e4).range("clock_error_ppm", clock_error_ppm, -1e4, 1e4);
-  c.range("sensor_delay_us", sensor_delay_us, 0.0, 1e5).range("command_delay_us", command_delay_us, 0.0, 1e5);
+  c.range("sensor_delay_us", sensor_delay_us, 0.0, 1e5)
+      .range("command_delay_us", command_delay_us, 0.0, 1e5);
   c.range("heartbeat.out_subdevice", heartbeat_out.subdevice, -1, 255)
       .range("heartbeat.out_channel", heartbeat_out.channel, 0, 255)
       .range("heartbeat.in_subdevice", heartbeat_in.subdevice, -1, 255)
@@ -240,7 +241,8 @@ Expected<ExperimentSettings> load_experiment(const std::string& path,
     // What the controller knows of the loop's timing: it samples controller_phase of a period
     // after the plant's sample instant (the newest plant sample is that old, modulo the plant's
     // period), and the plant applies its command from the plant's next sample.
-    cfg.control.timing.sample_age_s = std::fmod(cfg.rig.controller_phase * cfg.period_s, cfg.plant.period_s);
+    cfg.control.timing.sample_age_s =
+        std::fmod(cfg.rig.controller_phase * cfg.period_s, cfg.plant.period_s);
     cfg.control.timing.apply_after_s = cfg.plant.period_s;
     cfg.control.timing.clock_error = cfg.wire.clock_error_ppm * 1e-6;
     cfg.control.timing.sensor_delay_s = cfg.wire.sensor_delay_us * 1e-6;

@@ -105,8 +105,8 @@ struct ExperimentSettings {
   std::string description;
   std::string source_file;  ///< the experiment file as given
   double duration_s = 20.0;
-  double steady_from_s = 4.0;   ///< the summary's steady-state window starts here
-  double period_s = 1e-3;  ///< the controller's sample period (and the plant's by default)
+  double steady_from_s = 4.0;  ///< the summary's steady-state window starts here
+  double period_s = 1e-3;      ///< the controller's sample period (and the plant's by default)
   RunMode mode = RunMode::kRealtime;
   std::uint64_t seed = 1;
   RigSettings rig{};

@@ -4,9 +4,9 @@
 // comedi (wire.kind = "comedi") the card of --side is tested with a loopback cable from each
 // output k to input k. Exit 0 when every channel is within tolerance, 1 when one is not, 2 on
 // bad input.
+#include <CLI/CLI.hpp>
 #include <unistd.h>
 
-#include <CLI/CLI.hpp>
 #include <cmath>
 #include <cstdio>
 #include <string>
@@ -106,7 +106,8 @@ int main(int argc, char** argv) {
   int levels = 11, repeats = 200;
   CLI::App app{"DAQ loopback self-test: gain, offset, noise (LSB) and delay of every channel",
                "daq_selftest"};
-  app.add_option("--config", config, "Experiment file (TOML): the wire and its channels")->required();
+  app.add_option("--config", config, "Experiment file (TOML): the wire and its channels")
+      ->required();
   app.add_option("--set", sets, "Override a key: section.key=value (repeatable)");
   app.add_option("--side", side, "comedi: whose card (plant or controller)")
       ->check(CLI::IsMember({"plant", "controller"}));
@@ -134,8 +135,9 @@ int main(int argc, char** argv) {
       std::fprintf(stderr, "daq_selftest: %s\n", plant.error().message.c_str());
       return 2;
     }
-    auto ctl = hil::daq::VirtualWire::open(hil::rig::wire_segment_name(*cfg),
-                                           hil::shm::Side::kController, w.sensors, w.command, cfg->seed);
+    auto ctl =
+        hil::daq::VirtualWire::open(hil::rig::wire_segment_name(*cfg), hil::shm::Side::kController,
+                                    w.sensors, w.command, cfg->seed);
     if (!ctl) {
       std::fprintf(stderr, "daq_selftest: %s\n", ctl.error().message.c_str());
       return 2;
@@ -189,6 +191,7 @@ int main(int argc, char** argv) {
       return 2;
     }
   }
-  std::printf("tolerance: |gain - 1| < 0.5 %%, |offset| < 3 LSB, noise < 1.5 x configured + 0.5 LSB\n");
+  std::printf(
+      "tolerance: |gain - 1| < 0.5 %%, |offset| < 3 LSB, noise < 1.5 x configured + 0.5 LSB\n");
   return all ? 0 : 1;
 }

@@ -110,9 +110,8 @@ Expected<SideIo> open_side_io(const ExperimentSettings& cfg, shm::Side side) {
   const auto& outputs = plant ? cfg.wire.sensors : cfg.wire.command;
   SideIo out;
   if (cfg.wire.kind == WireKind::kComedi) {
-    auto io =
-        daq::open_comedi(plant ? cfg.wire.device : cfg.wire.controller_device, inputs, outputs,
-                         cfg.wire.heartbeat_out, cfg.wire.heartbeat_in);
+    auto io = daq::open_comedi(plant ? cfg.wire.device : cfg.wire.controller_device, inputs,
+                               outputs, cfg.wire.heartbeat_out, cfg.wire.heartbeat_in);
     if (!io) return io.error();
     out.io = std::move(*io);
     return out;
@@ -139,7 +138,8 @@ Expected<SideIo> open_side_io(const ExperimentSettings& cfg, shm::Side side) {
       return out;
     }
     if (w) {  // real time: follow a restarted plant, as a card stays plugged in
-      auto r = std::make_unique<daq::ReattachingWire>(std::move(*w), name, inputs, outputs, cfg.seed);
+      auto r =
+          std::make_unique<daq::ReattachingWire>(std::move(*w), name, inputs, outputs, cfg.seed);
       out.reattaching = r.get();
       out.io = std::move(r);
       return out;

@@ -139,8 +139,10 @@ void sleep_until(std::int64_t t_ns) noexcept {
 }
 
 void wait_until(std::int64_t t_ns, std::int64_t spin_ns) noexcept {
-  if (spin_ns > 0) sleep_until(t_ns - spin_ns);
-  else sleep_until(t_ns);
+  if (spin_ns > 0)
+    sleep_until(t_ns - spin_ns);
+  else
+    sleep_until(t_ns);
   while (monotonic_ns() < t_ns) __builtin_ia32_pause();
 }
 

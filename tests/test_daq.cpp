@@ -307,7 +307,7 @@ TEST(Comedi, WithoutComedilibACardIsRefusedNamingThePackage) {
 TEST(Heartbeat, MonitorTimesTheLineOnItsOwnClock) {
   HeartbeatMonitor hb;
   EXPECT_GT(hb.silent_ns(0), 1'000'000'000'000LL);  // never watched: silent forever
-  EXPECT_FALSE(hb.sample(false, 1'000));  // first sample: silence counts from here
+  EXPECT_FALSE(hb.sample(false, 1'000));            // first sample: silence counts from here
   EXPECT_EQ(hb.silent_ns(21'000), 20'000);
   EXPECT_FALSE(hb.sample(false, 2'000));  // no edge
   EXPECT_TRUE(hb.sample(true, 3'000));    // an edge
