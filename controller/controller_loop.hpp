@@ -74,14 +74,19 @@ class ControllerLoop final : public rig::SideLoop {
         own_period_ns_(static_cast<std::int64_t>(
             std::llround(cfg.period_s * 1e9 * (1.0 + cfg.wire.clock_error_ppm * 1e-6)))),
         stall_ns_(period_ns_ * cfg.rig.watchdog_periods),
-        phase_ns_(
-            static_cast<std::int64_t>(std::llround(cfg.rig.controller_phase * cfg.period_s * 1e9))),
+        // After the plant's sample instant: a phase of our own clock, or the trigger's delay.
+        phase_ns_(static_cast<std::int64_t>(
+            std::llround(cfg.wire.sync == rig::SyncMode::kTriggered
+                             ? cfg.wire.trigger_delay_us * 1e3
+                             : cfg.rig.controller_phase * cfg.period_s * 1e9))),
         total_(static_cast<std::uint64_t>(std::llround(cfg.duration_s / cfg.period_s))) {}
 
   int run() override {
     rec_.event(rig::make_event(rig::Event::kInfo, 0.0, "controller loop started",
                                static_cast<double>(total_)));
-    const int rc = cfg_.mode == rig::RunMode::kLockstep ? run_lockstep() : run_realtime();
+    const int rc = cfg_.mode == rig::RunMode::kLockstep          ? run_lockstep()
+                   : cfg_.wire.sync == rig::SyncMode::kTriggered ? run_triggered()
+                                                                 : run_realtime();
     rec_.event(rig::make_event(rig::Event::kInfo, t_last_, "controller loop stopped",
                                static_cast<double>(k_)));
     return rc;
@@ -270,6 +275,44 @@ class ControllerLoop final : public rig::SideLoop {
       k_ = k;  // skipped periods still pass on our clock
       note_reattachment();
       cycle(static_cast<double>(k) * cfg_.period_s, deadline, wake);
+    }
+    return 0;
+  }
+
+  // Like a card with an external trigger: each sample trigger_delay_us after an edge of the
+  // plant's heartbeat line (its sample pulse), which we watch by spinning on the digital input.
+  // Without an edge for the watchdog time the controller samples on its own period (and finds
+  // the plant lost). Own time t = k h, k counting samples.
+  int run_triggered() {
+    std::int64_t edge = await_plant_edge();
+    if (edge == 0) {
+      if (rig::stop_requested()) return 0;
+      rec_.event(rig::make_event(rig::Event::kError, 0.0, "no heartbeat from the plant", 0.0));
+      return 3;
+    }
+    bool level = false;
+    (void)io_.io->read_heartbeat(level);
+    for (std::uint64_t k = 0; k < total_ && !rig::stop_requested(); ++k) {
+      if (k > 0) {
+        // The next edge, or the period we would have waited for it.
+        const std::int64_t give_up = edge + period_ns_ + period_ns_ / 2;
+        std::int64_t next = 0;
+        for (std::int64_t now = monotonic_ns(); now < give_up; now = monotonic_ns()) {
+          bool l = level;
+          if (io_.io->read_heartbeat(l) == daq::IoStatus::kOk && l != level) {
+            level = l;
+            next = now;
+            break;
+          }
+          __builtin_ia32_pause();
+        }
+        edge = next != 0 ? next : edge + period_ns_;
+      }
+      const std::int64_t deadline = edge + phase_ns_;
+      rig::wait_until(deadline, static_cast<std::int64_t>(cfg_.rig.spin_us * 1e3));
+      k_ = k;
+      note_reattachment();
+      cycle(static_cast<double>(k) * cfg_.period_s, deadline, monotonic_ns());
     }
     return 0;
   }

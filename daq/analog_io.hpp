@@ -70,6 +70,9 @@ class AnalogIo {
   /// sets the heartbeat line.
   virtual IoStatus write_outputs(const std::array<double, kMaxChannels>& eng, bool heartbeat,
                                  std::int64_t now_ns) noexcept = 0;
+  /// @rt Samples only the peer's heartbeat line (a digital input: no conversion, no delay) -
+  /// for a controller triggered by the plant's sample pulse.
+  virtual IoStatus read_heartbeat(bool& level) noexcept = 0;
   /// Number of input channels.
   [[nodiscard]] virtual std::size_t input_count() const noexcept = 0;
   /// Number of output channels.

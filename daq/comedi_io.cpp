@@ -169,6 +169,16 @@ IoStatus ComediIo::read_inputs(InputFrame& out, double /*t_s*/, std::int64_t /*n
   return IoStatus::kOk;
 }
 
+IoStatus ComediIo::read_heartbeat(bool& level) noexcept {
+  unsigned bit = 0;
+  if (comedi_dio_read(dev_, dio_subdevice_in_, dio_channel_in_, &bit) < 0) {
+    ++counters_.errors;
+    return IoStatus::kError;
+  }
+  level = bit != 0;
+  return IoStatus::kOk;
+}
+
 IoStatus ComediIo::write_outputs(const std::array<double, kMaxChannels>& eng, bool heartbeat,
                                  std::int64_t /*now_ns*/) noexcept {
   for (std::size_t i = 0; i < out_.size(); ++i) {

@@ -40,6 +40,7 @@ class ComediIo final : public AnalogIo {
   IoStatus read_inputs(InputFrame& out, double t_s, std::int64_t now_ns) noexcept override;
   IoStatus write_outputs(const std::array<double, kMaxChannels>& eng, bool heartbeat,
                          std::int64_t now_ns) noexcept override;
+  IoStatus read_heartbeat(bool& level) noexcept override;
   [[nodiscard]] std::size_t input_count() const noexcept override { return in_.size(); }
   [[nodiscard]] std::size_t output_count() const noexcept override { return out_.size(); }
   [[nodiscard]] const WireCounters& counters() const noexcept override { return counters_; }

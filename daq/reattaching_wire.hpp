@@ -28,6 +28,7 @@ class ReattachingWire final : public AnalogIo {
                          std::int64_t now_ns) noexcept override {
     return wire_->write_outputs(eng, heartbeat, now_ns);
   }
+  IoStatus read_heartbeat(bool& level) noexcept override { return wire_->read_heartbeat(level); }
   [[nodiscard]] std::size_t input_count() const noexcept override { return wire_->input_count(); }
   [[nodiscard]] std::size_t output_count() const noexcept override { return wire_->output_count(); }
   /// Counters of the wire in use (a re-attached wire counts from zero).

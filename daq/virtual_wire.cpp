@@ -62,6 +62,7 @@ VirtualWire::VirtualWire(shm::Segment segment, shm::Side side,
       doorbell_peer_(segment_.header(),
                      side == shm::Side::kPlant ? shm::Side::kController : shm::Side::kPlant),
       reader_(&input_of(*static_cast<WireLayout*>(segment_.payload()), side)),
+      heartbeat_reader_(&input_of(*static_cast<WireLayout*>(segment_.payload()), side)),
       writer_(&output_of(*static_cast<WireLayout*>(segment_.payload()), side)) {
   for (std::size_t i = 0; i < inputs.size(); ++i) {
     adcs_.emplace_back(inputs[i], channel_seed(seed, static_cast<std::uint32_t>(side),
@@ -156,6 +157,15 @@ IoStatus VirtualWire::read_inputs(InputFrame& out, double t_s, std::int64_t now_
     counters_.nans[i] = c.nans;
     counters_.offset[i] = c.offset;
   }
+  return IoStatus::kOk;
+}
+
+IoStatus VirtualWire::read_heartbeat(bool& level) noexcept {
+  AnalogFrame frame{};
+  const shm::SampleInfo info = heartbeat_reader_.read(frame);
+  if (info.status == shm::ChannelStatus::kCorrupt) return IoStatus::kError;
+  if (info.status != shm::ChannelStatus::kOk) return IoStatus::kNoData;
+  level = (frame.digital & 1u) != 0;
   return IoStatus::kOk;
 }
 

@@ -64,6 +64,7 @@ class VirtualWire final : public AnalogIo {
   IoStatus read_inputs(InputFrame& out, double t_s, std::int64_t now_ns) noexcept override;
   IoStatus write_outputs(const std::array<double, kMaxChannels>& eng, bool heartbeat,
                          std::int64_t now_ns) noexcept override;
+  IoStatus read_heartbeat(bool& level) noexcept override;
   [[nodiscard]] std::size_t input_count() const noexcept override { return adcs_.size(); }
   [[nodiscard]] std::size_t output_count() const noexcept override { return dacs_.size(); }
   [[nodiscard]] const WireCounters& counters() const noexcept override { return counters_; }
@@ -98,6 +99,7 @@ class VirtualWire final : public AnalogIo {
   shm::Doorbell doorbell_peer_;
   std::uint64_t awaited_ = 0;
   shm::SampledSignalReader<AnalogFrame, kWireDepth> reader_;
+  shm::SampledSignalReader<AnalogFrame, kWireDepth> heartbeat_reader_;  // its own read state
   shm::SampledSignalWriter<AnalogFrame, kWireDepth> writer_;
   std::vector<AdcModel> adcs_;
   std::vector<ChannelScale> dacs_;

@@ -203,6 +203,8 @@ Expected<void> ExperimentSettings::validate() const {
   return Checks("")
       .that(!(wire.kind == WireKind::kComedi && mode == RunMode::kLockstep), "wire.kind",
             "lock-step needs the virtual wire (a DAQ card cannot pause between samples)")
+      .that(wire.sync != SyncMode::kTriggered || wire.trigger_delay_us < period_s * 1e6,
+            "wire.trigger_delay_us", "must be shorter than experiment.period_s")
       .that(plant.period_s <= period_s * (1 + 1e-9) && std::abs(ratio - std::round(ratio)) <= 1e-6,
             "plant.period_s", "must divide experiment.period_s a whole number of times")
       .that(mode != RunMode::kLockstep || std::round(ratio) == 1.0, "plant.period_s",
@@ -240,11 +242,14 @@ Expected<ExperimentSettings> load_experiment(const std::string& path,
     top.finish();
     // What the controller knows of the loop's timing: it samples controller_phase of a period
     // after the plant's sample instant (the newest plant sample is that old, modulo the plant's
-    // period), and the plant applies its command from the plant's next sample.
-    cfg.control.timing.sample_age_s =
-        std::fmod(cfg.rig.controller_phase * cfg.period_s, cfg.plant.period_s);
+    // period), or triggered, trigger_delay_us after it on the plant's clock; and the plant
+    // applies its command from the plant's next sample.
+    const bool triggered = cfg.wire.sync == SyncMode::kTriggered;
+    const double phase_s =
+        triggered ? cfg.wire.trigger_delay_us * 1e-6 : cfg.rig.controller_phase * cfg.period_s;
+    cfg.control.timing.sample_age_s = std::fmod(phase_s, cfg.plant.period_s);
     cfg.control.timing.apply_after_s = cfg.plant.period_s;
-    cfg.control.timing.clock_error = cfg.wire.clock_error_ppm * 1e-6;
+    cfg.control.timing.clock_error = triggered ? 0.0 : cfg.wire.clock_error_ppm * 1e-6;
     cfg.control.timing.sensor_delay_s = cfg.wire.sensor_delay_us * 1e-6;
     cfg.control.timing.command_delay_s = cfg.wire.command_delay_us * 1e-6;
     check(cfg.validate(), root, path);

@@ -22,6 +22,12 @@ enum class RunMode : std::uint8_t {
   kLockstep,  ///< plant and controller alternate sample by sample, deterministic
 };
 
+/// How the controller's sample instants are set.
+enum class SyncMode : std::uint8_t {
+  kFree,  ///< its own clock (a rate error of wire.clock_error_ppm), phase from a heartbeat edge
+  kTriggered,  ///< each sample on the plant's heartbeat edge plus wire.trigger_delay_us
+};
+
 /// Which analog I/O backend joins the processes.
 enum class WireKind : std::uint8_t { kVirtual, kComedi };
 
@@ -73,6 +79,8 @@ struct WireSettings {
   double noise_lsb = 1.0;                          ///< every channel's default ADC noise, rms LSB
   /// The controller computer's clock rate error against the plant's, ppm (free clocks).
   double clock_error_ppm = 0.0;
+  SyncMode sync = SyncMode::kFree;
+  double trigger_delay_us = 100.0;  ///< triggered: from the plant's edge to our sample
   /// One-way delays of each direction (DAC settling + transport + ADC conversion), us.
   double sensor_delay_us = 0.0;
   double command_delay_us = 0.0;

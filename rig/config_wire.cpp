@@ -43,6 +43,8 @@ void read_wire(Section w, WireSettings& wire) {
   // The wire-wide noise is every channel's default; a channel's own noise_lsb wins.
   w.get("noise_lsb", wire.noise_lsb);
   w.get("clock_error_ppm", wire.clock_error_ppm);
+  w.get_choice("sync", wire.sync, {{"free", SyncMode::kFree}, {"triggered", SyncMode::kTriggered}});
+  w.get("trigger_delay_us", wire.trigger_delay_us);
   w.get("sensor_delay_us", wire.sensor_delay_us);
   w.get("command_delay_us", wire.command_delay_us);
   {

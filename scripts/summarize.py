@@ -242,7 +242,8 @@ def main():
         crashed = [r for r in ROLES if exits[r] not in (0, None) or side[r] is None]
         summary["crash"] = {
             r: {"ended": ended(exits[r]), "summary_written": side[r] is not None,
-                "last_sample_t_s": float(csv[r]["t_s"][-1]) if csv[r] is not None else None}
+                "last_sample_t_s": float(csv[r]["t_s"][-1]) if csv[r] is not None else None,
+                "last_sample_stamp_ns": int(csv[r]["stamp_ns"][-1]) if csv[r] is not None else None}
             for r in crashed}
         summary["safe_state_log"] = {r: safe_events_from_log(run, r) for r in ROLES}
     merge_logs(run)

@@ -26,7 +26,7 @@ const std::string& valid_image() {
     std::string bytes;
     if (w) {
       std::array<double, daq::kMaxChannels> v{};
-      for (int i = 0; i < 5; ++i) (*w)->write_outputs(v, i);
+      for (int i = 0; i < 5; ++i) (void)(*w)->write_outputs(v, i % 2 == 0, i);
       const auto& f = (*w)->segment().header().fields;
       bytes.assign(static_cast<const char*>(static_cast<const void*>(&(*w)->segment().header())),
                    f.total_size);

@@ -144,9 +144,11 @@ class BadInput(unittest.TestCase):
         self.assertEqual(ctrl.wait(timeout=30), 0, ctrl.stderr.read())
         s = rig.summarize(out)
         self.assertTrue(s["complete"])
-        # It ran to the end and tracked: outside stall windows as in test_rig_runs (measured
-        # 0.0016-0.0040 mm; bound 0.007 mm).
-        self.assertLess(s["tracking"]["steady_stall_free_rms_error_m"], 0.007e-3)
+        # It ran to the end and tracked. The processes started beside it load both cores during
+        # its steady window (2 s) with wake-ups late by less than a period, which the stall
+        # windows do not exclude: measured 0.0087 mm outside stalls (0.0016-0.0040 mm in
+        # test_rig_runs without them); bound 0.02 mm.
+        self.assertLess(s["tracking"]["steady_stall_free_rms_error_m"], 0.02e-3)
         # Besides the initial wait for the controller, the plant left normal operation only
         # when the controller stalled longer than the watchdog (a VM stall, not a disturbance):
         # every safe plant row after the start follows a gap of >= 20 ms in the controller's

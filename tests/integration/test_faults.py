@@ -154,8 +154,10 @@ class Faults(unittest.TestCase):
         # The surviving plant recorded its safe-state switch during the grace period.
         silent = [l for l in s["safe_state_log"]["plant"] if "controller silent" in l]
         self.assertEqual(len(silent), 1, s["safe_state_log"])
+        # The processes count time from their own starts: compare on CLOCK_MONOTONIC.
+        crash_ns = s["crash"]["controller"]["last_sample_stamp_ns"]
         rows = rig.load_csv(os.path.join(out, "plant.csv"))
-        after = [r for r in rows if float(r["t_s"]) > crash_t + 0.05]
+        after = [r for r in rows if float(r["stamp_ns"]) > crash_ns + 50e6]
         self.assertGreater(len(after), 300)  # grace 0.5 s at 1 kHz, less a VM stall or two
         self.assertTrue(all(r["safe"] == "1" and float(r["u_applied_ma"]) == 0.0 for r in after))
         for f in ("events.log", "config.toml", "tracking.png", "theta.png", "valve_pressure.png"):

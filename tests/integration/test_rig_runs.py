@@ -82,8 +82,12 @@ class RigRuns(unittest.TestCase):
 
     def test_realtime_plant_faster_than_controller(self):
         out = self.out("fast")
+        # The controller samples a quarter period after the plant: at its default half period
+        # it would sample right on a 2 kHz plant's instants, sometimes just before the write
+        # and sometimes just after, and could not know the sample's age.
         r = rig.run_hil("backstepping_table5", out, extra=["--duration", "6"],
-                        sets=[f"rig.instance=\"{rig.instance('fast')}\"", "plant.period_s=0.0005"])
+                        sets=[f"rig.instance=\"{rig.instance('fast')}\"", "plant.period_s=0.0005",
+                              "rig.controller_phase=0.25"])
         self.assertEqual(r.returncode, 0, r.stderr)
         s = rig.load_json(os.path.join(out, "summary.json"))
         ratio = s["timing"]["plant"]["cycles"] / s["timing"]["controller"]["cycles"]
@@ -115,6 +119,30 @@ class RigRuns(unittest.TestCase):
         self.assertAlmostEqual(span_s / own_s, 1.001, delta=2e-4)
         # The controller knows its clock's rate error and tracks the drifting sampling phase:
         # measured 0.0062 mm outside stalls (100 ppm: 0.0029 mm); bound 0.01 mm.
+        self.assert_stall_free_tracking(s, 0.01e-3)
+
+    def test_realtime_triggered_by_the_plants_sample_pulse(self):
+        # wire.sync = "triggered": each controller sample 200 us after the plant's heartbeat
+        # edge, like a card with an external trigger; no rate error between the clocks.
+        out = self.out("trig")
+        r = rig.run_hil("backstepping_table5", out, extra=["--duration", "6"],
+                        sets=[f"rig.instance=\"{rig.instance('trig')}\"", 'wire.sync="triggered"',
+                              "wire.trigger_delay_us=200", "wire.clock_error_ppm=1000"])
+        self.assertEqual(r.returncode, 0, r.stderr)
+        s = rig.load_json(os.path.join(out, "summary.json"))
+        rows = rig.load_csv(os.path.join(out, "controller.csv"))
+        # On the plant's clock whatever its own rate error (a plant catching up after a stall
+        # triggers back to back, so the medians): a period apart, 200 us after each plant
+        # sample (the age of the sensor frame it read; measured 200.5 us).
+        steps = sorted(float(b["stamp_ns"]) - float(a["stamp_ns"]) for a, b in zip(rows, rows[1:]))
+        ages = sorted(float(r["sensor_age_us"]) for r in rows)
+        print(f"triggered: median interval {steps[len(steps) // 2] / 1e3:.1f} us, "
+              f"median sample age {ages[len(ages) // 2]:.1f} us")
+        self.assertAlmostEqual(steps[len(steps) // 2], 1e6, delta=2e3)
+        self.assertAlmostEqual(ages[len(ages) // 2], 200.0, delta=10.0)
+        # Measured outside stall windows: 0.0016-0.0018 mm with a few stalls, 0.0078 mm in a run
+        # with 28 plant stalls (a plant catching up triggers the controller back to back);
+        # bound 0.01 mm as on free clocks with drift.
         self.assert_stall_free_tracking(s, 0.01e-3)
 
     def test_lockstep_is_deterministic(self):
