@@ -72,7 +72,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     daq::InputFrame in;
     for (int i = 0; i < 3; ++i) (void)(*wire)->read_inputs(in, 0.0, 0);
     std::array<double, daq::kMaxChannels> v{};
-    (void)(*wire)->write_outputs(v, 0);
+    (void)(*wire)->write_outputs(v, false, 0);
   }
   (void)shm::Segment::create(name, daq::wire_layout_info());  // refuses, or replaces a stale one
   shm::Segment::remove(name);
