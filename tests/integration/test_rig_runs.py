@@ -37,17 +37,16 @@ class RigRuns(unittest.TestCase):
         self.assertLess(t["steady_stall_free_rms_error_m"], rms_bound_m)
 
     def assert_stalls_counted(self, out, s):
+        """The summary's stall counts equal the stalls recounted from the telemetry: runs of
+        cycles that woke later than one period or follow periods the timer skipped (a gap in
+        the sample times)."""
         for role in ("plant", "controller"):
             rows = rig.load_csv(os.path.join(out, role + ".csv"))
-            late = [float(r["latency_us"]) > 1000.0 for r in rows]
-            runs = sum(1 for i, l in enumerate(late) if l and (i == 0 or not late[i - 1]))
-            # The controller also counts a stall when its timer skips periods without a late
-            # wake-up being recorded: at least the late runs, at most those plus the skips.
-            if role == "plant":
-                self.assertEqual(s["stalls"][role], runs, role)
-            else:
-                self.assertGreaterEqual(s["stalls"][role], runs, role)
-                self.assertLessEqual(s["stalls"][role], runs + s["timing"][role]["skipped"], role)
+            t = [float(r["t_s"]) for r in rows]
+            stalled = [float(r["latency_us"]) > 1000.0 or (i > 0 and t[i] - t[i - 1] > 1.5e-3)
+                       for i, r in enumerate(rows)]
+            runs = sum(1 for i, x in enumerate(stalled) if x and (i == 0 or not stalled[i - 1]))
+            self.assertEqual(s["stalls"][role], runs, role)
             self.assertEqual(s["timing"][role]["late_over_1ms"],
                              sum(1 for r in rows if float(r["latency_us"]) > 1000.0), role)
 
