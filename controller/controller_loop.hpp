@@ -246,9 +246,10 @@ class ControllerLoop final : public rig::SideLoop {
         monotonic_ns() + static_cast<std::int64_t>(cfg_.rig.attach_timeout_s * 1e9);
     for (std::int64_t now = monotonic_ns(); now < give_up && !rig::stop_requested();
          now = monotonic_ns()) {
-      daq::InputFrame in;
-      const bool read = io_.io->read_inputs(in, 0.0, now) == daq::IoStatus::kOk;
-      if (read && edge.sample(in.heartbeat, now) && edge.toggles() > 0) return now;
+      // The digital line alone: no ADC conversion, no wire counters for a poll.
+      bool level = false;
+      const bool read = io_.io->read_heartbeat(level) == daq::IoStatus::kOk;
+      if (read && edge.sample(level, now) && edge.toggles() > 0) return now;
       if (!read) rig::sleep_until(now + 1'000'000);
     }
     return 0;

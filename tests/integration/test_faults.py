@@ -106,9 +106,12 @@ class Faults(unittest.TestCase):
         self.assertTrue(all(float(r["u_ma"]) == 0.0 for r in safe))
         self.assertEqual(rows[-1]["phase"], str(PHASE_BACKSTEPPING))
         # The restarted plant was commanded from its start (3 s into the controller's run) to
-        # the controller's end at 6 s on its own clock: about 3000 samples.
+        # the controller's end at 6 s on its own clock: measured 3023 samples; bound 2500 (the
+        # restart's own start-up, about 0.1 s, and a VM stall or two).
         p2 = rig.load_csv(os.path.join(self.out("kp/plant2"), "plant.csv"))
-        self.assertGreater(sum(1 for r in p2 if r["safe"] == "0"), 2500)
+        commanded = sum(1 for r in p2 if r["safe"] == "0")
+        print(f"restarted plant: {commanded} commanded samples")
+        self.assertGreater(commanded, 2500)
 
     def test_sigterm_to_launcher_stops_both_cleanly(self):
         inst = rig.instance("term")
@@ -212,6 +215,7 @@ class Faults(unittest.TestCase):
         return s
 
     def test_sensor_nan_goes_safe_and_freezes_the_estimator(self):
+        # The fault window is [2.0, 3.5) s: exactly 1500 samples at 1 kHz in lock-step.
         s = self.assert_safe_and_estimator_frozen("nan", "load_pressure", "nan_from_s", "sensor NaN")
         self.assertEqual(s["wire"]["controller_side"]["channels"]["load_pressure"]["nan"], 1500)
 
@@ -220,6 +224,7 @@ class Faults(unittest.TestCase):
         self.assertEqual(s["wire"]["controller_side"]["channels"]["position"]["frozen"], 1500)
 
     def test_sensor_saturated_goes_safe_and_freezes_the_estimator(self):
+        # 1500 forced end codes in the window, plus any the signal itself reaches.
         s = self.assert_safe_and_estimator_frozen("sat", "velocity", "saturate_from_s", "sensor saturated")
         self.assertGreaterEqual(s["wire"]["controller_side"]["channels"]["velocity"]["saturated"], 1500)
 
