@@ -50,12 +50,17 @@ class Faults(unittest.TestCase):
         inst = self.kill_and_restart("kc", "controller", duration_s=8, kill_after_s=2.5)
         log = rig.log_lines(self.out("kc/plant1"), "plant")
         rows = rig.load_csv(os.path.join(self.out("kc/plant1"), "plant.csv"))
-        # The switch that followed the kill (a VM stall of the controller longer than the
-        # watchdog may have tripped it before; those are counted, not asserted).
+        # The switch that followed the kill: the one after which the controller stayed away
+        # for about a second, until its restart. A VM stall of the controller longer than the
+        # watchdog also trips the watchdog, but commands resume within milliseconds; those are
+        # counted, not asserted. (After the run the plant also records the restarted
+        # controller's end, with no resumption after it.)
+        when = lambda l: float(l.split("t=")[1].split("s ")[0])  # noqa: E731
         silent = [l for l in log if "controller silent: safe state" in l]
-        at = [float(l.split("t=")[1].split("s ")[0]) for l in silent]
-        # (after the run the plant also records the restarted controller's end)
-        kill = [i for i, t in enumerate(at) if 2.0 < t < 5.0]
+        at = [when(l) for l in silent]
+        resumed = [when(l) for l in log if "controller commands resumed" in l]
+        away = [next((r for r in resumed if r > t), None) for t in at]
+        kill = [i for i, (t, r) in enumerate(zip(at, away)) if r is not None and r - t > 0.5]
         self.assertEqual(len(kill), 1, "\n".join(log))
         event = silent[kill[0]]
         print(f"plant safe-state switches: {len(silent)} (1 from the kill)")
