@@ -159,9 +159,15 @@ class Faults(unittest.TestCase):
         crash_t = s["crash"]["controller"]["last_sample_t_s"]
         self.assertGreater(crash_t, 1.5)
         self.assertLess(crash_t, 4.0)
-        # The surviving plant recorded its safe-state switch during the grace period.
+        # The surviving plant recorded its safe-state switch during the grace period: one
+        # switch with no resumption after it (a VM stall longer than the watchdog before the
+        # kill trips it too, but commands resume at once; those are not the crash's).
+        when = lambda l: float(l.split("t=")[1].split("s ")[0])  # noqa: E731
+        plant_log = rig.log_lines(out, "plant")
+        resumed = [when(l) for l in plant_log if "controller commands resumed" in l]
         silent = [l for l in s["safe_state_log"]["plant"] if "controller silent" in l]
-        self.assertEqual(len(silent), 1, s["safe_state_log"])
+        final = [l for l in silent if not any(r > when(l) for r in resumed)]
+        self.assertEqual(len(final), 1, s["safe_state_log"])
         # The processes count time from their own starts: compare on CLOCK_MONOTONIC.
         crash_ns = s["crash"]["controller"]["last_sample_stamp_ns"]
         rows = rig.load_csv(os.path.join(out, "plant.csv"))
