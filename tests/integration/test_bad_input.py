@@ -144,11 +144,18 @@ class BadInput(unittest.TestCase):
         self.assertEqual(ctrl.wait(timeout=30), 0, ctrl.stderr.read())
         s = rig.summarize(out)
         self.assertTrue(s["complete"])
-        # It ran to the end and tracked. The processes started beside it load both cores during
-        # its steady window (2 s) with wake-ups late by less than a period, which the stall
-        # windows do not exclude: measured 0.0087 mm outside stalls (0.0016-0.0040 mm in
-        # test_rig_runs without them); bound 0.02 mm.
-        self.assertLess(s["tracking"]["steady_stall_free_rms_error_m"], 0.02e-3)
+        # It ran to the end and tracked. The processes started beside it are done within the
+        # first 0.1 s; the steady window (4-6 s) holds only the VM's own noise, and in 2 s one
+        # burst of sub-period late wake-ups moves the RMS (measured 0.0022-0.0047 mm here, 0.024
+        # mm once on a loaded machine), so the check is on the median, which a burst does not
+        # move: measured 0.0011-0.0014 mm outside stalls; bound 0.005 mm (an untracked sine
+        # leaves 35 mm).
+        tr = s["tracking"]
+        print(f"live rig steady, outside stalls: rms {tr['steady_stall_free_rms_error_m'] * 1e3:.4f} mm, "
+              f"p50 {tr['steady_stall_free_p50_abs_error_m'] * 1e3:.4f} mm, "
+              f"max {tr['steady_stall_free_max_abs_error_m'] * 1e3:.4f} mm, "
+              f"{tr['steady_stalls']} stalls")
+        self.assertLess(tr["steady_stall_free_p50_abs_error_m"], 0.005e-3)
         # Besides the initial wait for the controller, the plant left normal operation only
         # when the controller stalled longer than the watchdog (a VM stall, not a disturbance):
         # every safe plant row after the start follows a gap of >= 20 ms in the controller's
