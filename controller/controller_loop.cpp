@@ -1,26 +1,27 @@
 #include "controller/controller_loop.hpp"
 
 #include <atomic>
-#include <cinttypes>
 #include <cmath>
 #include <optional>
 #include <thread>
 
+#include "rig/csv_row.hpp"
 #include "rig/process_skeleton.hpp"
 #include "rig/recorder.hpp"
 
 namespace hil::control {
 void format_controller_record(std::FILE* f, const ControllerRecord& r) {
-  std::fprintf(f,
-               "%" PRIu64 ",%.6f,%" PRId64 ",%" PRIu64
-               ",%.1f,%.9e,%.9e,%.9e,%.9e,%.6f,%.9e,%.9e,%.6f,%u,%u,%u",
-               r.k, r.t_s, r.stamp_ns, r.sensor_seq, r.sensor_age_us, r.meas[0], r.meas[1],
-               r.meas[2], r.meas[3], r.meas[4], r.x_d, r.error_m, r.u_ma,
-               static_cast<unsigned>(r.phase), static_cast<unsigned>(r.trusted),
-               static_cast<unsigned>(r.flags));
-  for (double v : r.theta) std::fprintf(f, ",%.9e", v);
-  std::fprintf(f, ",%.4e,%.4e,%.4e,%.2f,%.2f\n", r.condition[0], r.condition[1], r.condition[2],
-               r.latency_us, r.exec_us);
+  rig::CsvRow row;
+  row.integer(r.k).fixed(r.t_s, 6).integer(r.stamp_ns).integer(r.sensor_seq);
+  row.fixed(r.sensor_age_us, 1);
+  for (int i = 0; i < 4; ++i) row.sci(r.meas[i], 9);
+  row.fixed(r.meas[4], 6).sci(r.x_d, 9).sci(r.error_m, 9).fixed(r.u_ma, 6);
+  row.integer(static_cast<unsigned>(r.phase)).integer(static_cast<unsigned>(r.trusted));
+  row.integer(static_cast<unsigned>(r.flags));
+  for (double v : r.theta) row.sci(v, 9);
+  for (double v : r.condition) row.sci(v, 4);
+  row.fixed(r.latency_us, 2).fixed(r.exec_us, 2);
+  row.write(f);
 }
 
 const char* controller_csv_header() {

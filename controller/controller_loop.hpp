@@ -117,6 +117,7 @@ class ControllerLoop final : public rig::SideLoop {
   // judge the sample, run the law (or hold the output on a sample the heartbeat says is not
   // new), write the valve current and our heartbeat, record. t: own time; wake_ns: own clock.
   void cycle(double t, std::int64_t deadline_ns, std::int64_t wake_ns) noexcept {
+    const std::int64_t entered_ns = cfg_.mode == rig::RunMode::kLockstep ? monotonic_ns() : wake_ns;
     daq::InputFrame in;
     const daq::IoStatus st = io_.io->read_inputs(in, t, wake_ns);
     Measurement m{in.value[0], in.value[1], in.value[2], in.value[3], in.value[4]};
@@ -156,7 +157,8 @@ class ControllerLoop final : public rig::SideLoop {
       rec_.event(rig::make_event(rig::Event::kError, t, "wire write error (driver)", 0.0));
     }
     const std::int64_t done = monotonic_ns();
-    stats_.record(wake_ns - deadline_ns, done - wake_ns, period_ns_);
+    // Lock-step passes the sample clock as wake_ns: its execution time starts at entered_ns.
+    stats_.record(wake_ns - deadline_ns, done - entered_ns, period_ns_);
     if (k_ % static_cast<std::uint64_t>(cfg_.rig.telemetry_decimation) == 0) {
       ControllerRecord r{k_,
                          t,
@@ -331,10 +333,9 @@ class ControllerLoop final : public rig::SideLoop {
   // Alternate with the plant: its sample k, then ours, on the plant's sample clock k h.
   int run_lockstep() {
     daq::VirtualWire& wire = *io_.wire;
+    const auto timeout = static_cast<std::int64_t>(cfg_.rig.attach_timeout_s * 1e9);
     while (k_ < total_ && !rig::stop_requested()) {
-      const std::int64_t give_up =
-          monotonic_ns() + static_cast<std::int64_t>(cfg_.rig.attach_timeout_s * 1e9);
-      const bool got = wire.await_input(give_up, [] { return rig::stop_requested(); });
+      const bool got = wire.await_input(timeout, [] { return rig::stop_requested(); });
       if (rig::stop_requested()) break;
       if (!got) {
         rec_.event(rig::make_event(rig::Event::kError, t_last_,
@@ -343,8 +344,7 @@ class ControllerLoop final : public rig::SideLoop {
       }
       // Our sample instant: controller_phase of a period after the plant's, on its clock.
       const std::int64_t sample_ns = static_cast<std::int64_t>(k_) * period_ns_ + phase_ns_;
-      cycle(static_cast<double>(k_) * cfg_.period_s, sample_ns, sample_ns);
-      wire.notify_peer();
+      cycle(static_cast<double>(k_) * cfg_.period_s, sample_ns, sample_ns);  // wakes the plant
     }
     return 0;
   }

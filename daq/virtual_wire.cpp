@@ -106,8 +106,15 @@ void VirtualWire::accept(const AnalogFrame& f, std::uint64_t seq, std::int64_t s
 IoStatus VirtualWire::read_inputs(InputFrame& out, double t_s, std::int64_t now_ns) noexcept {
   ++counters_.reads;
   AnalogFrame frame{};
-  const shm::SampleInfo info = reader_.read(frame);
+  const shm::SampleInfo info =
+      lockstep_ && awaited_ > 0 ? reader_.read_at(awaited_, frame) : reader_.read(frame);
   if (info.status == shm::ChannelStatus::kCorrupt) {
+    ++counters_.errors;
+    return IoStatus::kError;
+  }
+  // In order (lock-step), the frame waited for is gone only if the writer ran a whole slot
+  // array ahead, which the hand-off does not allow: a broken wire, not data.
+  if (lockstep_ && awaited_ > 0 && info.status == shm::ChannelStatus::kBusy) {
     ++counters_.errors;
     return IoStatus::kError;
   }
@@ -182,7 +189,13 @@ IoStatus VirtualWire::write_outputs(const std::array<double, kMaxChannels>& eng,
   frame.source_stamp_ns = last_stamp_ns_;
   for (std::size_t i = 0; i < dacs_.size(); ++i) frame.physical[i] = dac_output(dacs_[i], eng[i]);
   out_seq_ = writer_.write(frame, now_ns);
-  liveness_.beat(out_seq_, monotonic_ns());
+  if (lockstep_) {
+    doorbell_peer_.ring();
+    // Thousands of frames a millisecond: the liveness slot needs only a beat now and then.
+    if ((out_seq_ & 63u) == 1u) liveness_.beat(out_seq_, monotonic_ns());
+  } else {
+    liveness_.beat(out_seq_, monotonic_ns());
+  }
   ++counters_.frames_written;
   return IoStatus::kOk;
 }

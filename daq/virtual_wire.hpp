@@ -77,16 +77,21 @@ class VirtualWire final : public AnalogIo {
     return liveness_.peer(now_ns);
   }
 
-  // Lock-step hand-off: the two sides alternate over the segment's futex doorbells.
-  /// Wakes the peer after our output frame is written.
+  // Lock-step: the two sides hand each frame over through the segment's futex doorbells, and
+  // each takes the other's frames in order: a writer may be a frame ahead of its reader (the
+  // plant puts x_k out before it reads the answer to x_k-1), so the newest would skip one.
+  /// @nonrt From now on every written frame wakes the peer, and reads take the frames awaited.
+  void set_lockstep() noexcept { lockstep_ = true; }
+  /// Wakes the peer (at the end, so that a peer waiting for us sees it at once).
   void notify_peer() noexcept { doorbell_peer_.ring(); }
-  /// Waits until the peer has published a frame we have not waited for yet, or stop() is true;
-  /// false on give_up_ns (CLOCK_MONOTONIC) first.
+  /// Waits until the peer has published the frame after the ones already waited for, or stop()
+  /// is true; false if timeout_ns passes first. The next read_inputs takes that frame.
   template <typename Stop>
-  bool await_input(std::int64_t give_up_ns, Stop&& stop) {
-    const bool got = doorbell_self_.wait([&] { return reader_.published() != awaited_ || stop(); },
-                                         2000, 10'000'000, give_up_ns);
-    awaited_ = reader_.published();
+  bool await_input(std::int64_t timeout_ns, Stop&& stop) {
+    const std::uint64_t next = awaited_ + 1;
+    const bool got = doorbell_self_.wait([&] { return reader_.published() >= next || stop(); },
+                                         2000, 1'000'000, timeout_ns);
+    if (reader_.published() >= next) awaited_ = next;
     return got;
   }
 
@@ -97,7 +102,8 @@ class VirtualWire final : public AnalogIo {
   shm::Liveness liveness_;
   shm::Doorbell doorbell_self_;
   shm::Doorbell doorbell_peer_;
-  std::uint64_t awaited_ = 0;
+  bool lockstep_ = false;
+  std::uint64_t awaited_ = 0;  // lock-step: the frame to read next (0: the newest)
   shm::SampledSignalReader<AnalogFrame, kWireDepth> reader_;
   shm::SampledSignalReader<AnalogFrame, kWireDepth> heartbeat_reader_;  // its own read state
   shm::SampledSignalWriter<AnalogFrame, kWireDepth> writer_;

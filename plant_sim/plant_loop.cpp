@@ -1,21 +1,21 @@
 #include "plant_sim/plant_loop.hpp"
 
-#include <cinttypes>
 #include <cmath>
 
 #include "plant_sim/command_watchdog.hpp"
+#include "rig/csv_row.hpp"
 #include "rig/process_skeleton.hpp"
 
 namespace hil::plant {
 void format_plant_record(std::FILE* f, const PlantRecord& r) {
-  std::fprintf(f,
-               "%" PRIu64 ",%.6f,%" PRId64 ",%.9e,%.9e,%.9e,%.9e,%.6f,%.6f,%.6f,%" PRIu64
-               ",%.1f,%.2f,%.2f,%u,%.1f",
-               r.k, r.t_s, r.stamp_ns, r.x[0], r.x[1], r.x[2], r.x[3], r.load_force_n,
-               r.u_command_ma, r.u_applied_ma, r.command_seq, r.command_age_us, r.latency_us,
-               r.exec_us, static_cast<unsigned>(r.safe), r.loop_latency_us);
-  for (double v : r.theta_true) std::fprintf(f, ",%.9e", v);
-  std::fputc('\n', f);
+  rig::CsvRow row;
+  row.integer(r.k).fixed(r.t_s, 6).integer(r.stamp_ns);
+  for (double v : r.x) row.sci(v, 9);
+  row.fixed(r.load_force_n, 6).fixed(r.u_command_ma, 6).fixed(r.u_applied_ma, 6);
+  row.integer(r.command_seq).fixed(r.command_age_us, 1).fixed(r.latency_us, 2);
+  row.fixed(r.exec_us, 2).integer(static_cast<unsigned>(r.safe)).fixed(r.loop_latency_us, 1);
+  for (double v : r.theta_true) row.sci(v, 9);
+  row.write(f);
 }
 
 const char* plant_csv_header() {

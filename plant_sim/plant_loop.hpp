@@ -191,52 +191,61 @@ class PlantLoop final : public rig::SideLoop {
     return 0;
   }
 
-  // Lock-step keeps the two computers' timing, deterministically: at t_k = k h the plant reads
-  // the valve current on the wire (the controller's answer to x_k-1), puts x_k out, wakes the
-  // controller and integrates [t_k, t_k+1) while it computes; the answer to x_k is on the wire
-  // for t_k+1. Sample instants are the plant's sample clock on both sides.
+  // Lock-step keeps the two computers' timing, deterministically: at t_k = k h the plant puts
+  // x_k out, reads the valve current on the wire (the controller's answer to x_k-1) and
+  // integrates [t_k, t_k+1) with it while the controller computes its answer to x_k, which is
+  // on the wire for t_k+1. Sample instants are the plant's sample clock on both sides. x_k
+  // goes out first (it depends only on the past) and the wire wakes the controller with it, so
+  // that the two processes overlap instead of taking turns; the bookkeeping of sample k-1
+  // (its record, its timing) is done while the controller computes.
   int run_lockstep() {
     daq::VirtualWire& wire = *io_.wire;
+    const auto timeout = static_cast<std::int64_t>(cfg_.rig.attach_timeout_s * 1e9);
+    const auto decimation = static_cast<std::uint64_t>(cfg_.rig.telemetry_decimation);
+    PlantRecord last{};
+    std::int64_t last_wall = 0;
     for (std::uint64_t k = 0; k < total_ && !rig::stop_requested(); ++k) {
       const auto sample_ns = static_cast<std::int64_t>(k) * period_ns_;
-      const std::int64_t wall = monotonic_ns();
       const double t = sim_.time_s();
-      daq::InputFrame in;
-      const bool have =
-          io_.io->read_inputs(in, t, sample_ns) == daq::IoStatus::kOk && std::isfinite(in.value[0]);
-      const double u = have ? in.value[0] : 0.0;
-      const PlantRecord pre{k,
-                            t,
-                            sample_ns,  // lock-step telemetry is a pure function of the seed
-                            {sim_.state()[0], sim_.state()[1], sim_.state()[2], sim_.state()[3]},
-                            sim_.load_force_n(),
-                            have ? in.value[0] : NAN,
-                            u,
-                            in.seq,
-                            0.0,
-                            0.0,
-                            0.0,
-                            static_cast<std::uint8_t>(!have),
-                            have ? static_cast<double>(sample_ns - in.source_stamp_ns) / 1e3 : NAN,
-                            sim_.theta_true()};
       write_sensors(k, sample_ns);
-      wire.notify_peer();
+      const std::int64_t wall = monotonic_ns();
+      if (k > 0) {
+        stats_.record(0, wall - last_wall, period_ns_);  // sample k-1, from x_k-1 out to x_k out
+        if ((k - 1) % decimation == 0) rec_.push_waiting(last);
+        if (!wire.await_input(timeout, [] { return rig::stop_requested(); })) {
+          rec_.event(rig::make_event(rig::Event::kError, t,
+                                     "lock-step: no answer from the controller, giving up",
+                                     cfg_.rig.attach_timeout_s));
+          return 3;
+        }
+        if (rig::stop_requested()) break;
+      }
+      last_wall = wall;
+      // At t_0 no answer exists yet (one that came in since x_0 went out belongs to t_1).
+      daq::InputFrame in;
+      const bool have = k > 0 && io_.io->read_inputs(in, t, sample_ns) == daq::IoStatus::kOk &&
+                        std::isfinite(in.value[0]);
+      const double u = have ? in.value[0] : 0.0;
+      last = {k,
+              t,
+              sample_ns,  // lock-step telemetry is a pure function of the seed
+              {sim_.state()[0], sim_.state()[1], sim_.state()[2], sim_.state()[3]},
+              sim_.load_force_n(),
+              have ? in.value[0] : NAN,
+              u,
+              in.seq,
+              0.0,
+              0.0,
+              0.0,
+              static_cast<std::uint8_t>(!have),
+              have ? static_cast<double>(sample_ns - in.source_stamp_ns) / 1e3 : NAN,
+              sim_.theta_true()};
       sim_.step(u);
-      stats_.record(0, monotonic_ns() - wall, period_ns_);
-      if (k % static_cast<std::uint64_t>(cfg_.rig.telemetry_decimation) == 0) {
-        rec_.push_waiting(pre);
-      }
       cycles_ = k + 1;
-      const std::int64_t give_up =
-          monotonic_ns() + static_cast<std::int64_t>(cfg_.rig.attach_timeout_s * 1e9);
-      const bool answered = wire.await_input(give_up, [] { return rig::stop_requested(); });
-      if (rig::stop_requested()) break;
-      if (!answered) {
-        rec_.event(rig::make_event(rig::Event::kError, sim_.time_s(),
-                                   "lock-step: no answer from the controller, giving up",
-                                   cfg_.rig.attach_timeout_s));
-        return 3;
-      }
+    }
+    if (cycles_ > 0) {
+      stats_.record(0, monotonic_ns() - last_wall, period_ns_);
+      if ((cycles_ - 1) % decimation == 0) rec_.push_waiting(last);
     }
     return 0;
   }

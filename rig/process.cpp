@@ -123,6 +123,7 @@ Expected<SideIo> open_side_io(const ExperimentSettings& cfg, shm::Side side) {
     auto w = daq::VirtualWire::create(name, side, inputs, outputs, cfg.seed);
     if (!w) return w.error();
     (*w)->set_input_delay_ns(delay_ns);
+    if (cfg.mode == RunMode::kLockstep) (*w)->set_lockstep();
     out.wire = w->get();
     out.io = std::move(*w);
     return out;
@@ -133,6 +134,7 @@ Expected<SideIo> open_side_io(const ExperimentSettings& cfg, shm::Side side) {
     auto w = daq::VirtualWire::open(name, side, inputs, outputs, cfg.seed);
     if (w) (*w)->set_input_delay_ns(delay_ns);
     if (w && cfg.mode == RunMode::kLockstep) {
+      (*w)->set_lockstep();
       out.wire = w->get();
       out.io = std::move(*w);
       return out;

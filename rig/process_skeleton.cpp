@@ -28,13 +28,14 @@ int fail_startup(const ProcessContext& ctx, const Error& e) {
 }
 
 int write_summary(const ProcessContext& ctx, const char* role, int rc, const SideLoop& loop,
-                  const RtReport& rt, const daq::WireCounters& wire,
+                  double loop_wall_s, const RtReport& rt, const daq::WireCounters& wire,
                   const std::vector<daq::ChannelSettings>& inputs,
                   const TelemetryCounts& telemetry) {
   Json j;
   j.begin_object();
   json_head(j, role, ctx.cfg, rc);
   loop.summarize(j);
+  j.value("loop_wall_s", loop_wall_s);
   json_process_sections(j, loop.stats(), rt, wire, inputs, loop.safe_events(), telemetry);
   j.end_object();
   const std::string path = ctx.out_dir + "/" + role + "_summary.json";

@@ -3,11 +3,13 @@
 // the configuration, open the side's I/O, open the recorder, enter real time, run the loop,
 // stop the recorder, write <role>_summary.json. Each failure is logged and maps to exit 2.
 // A process supplies only its loop (a SideLoop) and how to build it.
+#include <cmath>
 #include <cstdio>
 #include <functional>
 #include <memory>
 #include <vector>
 
+#include "core/clock.hpp"
 #include "daq/analog_io.hpp"
 #include "rig/json.hpp"
 #include "rig/process.hpp"
@@ -51,10 +53,10 @@ struct TelemetrySpec {
 /// @nonrt Logs an error and returns exit code 2.
 int fail_startup(const ProcessContext& ctx, const Error& e);
 
-/// @nonrt Writes <role>_summary.json: the head, the loop's sections, then the sections every
-/// process writes. Returns rc, or 2 if the file cannot be written.
+/// @nonrt Writes <role>_summary.json: the head, the loop's sections and its wall time, then the
+/// sections every process writes. Returns rc, or 2 if the file cannot be written.
 int write_summary(const ProcessContext& ctx, const char* role, int rc, const SideLoop& loop,
-                  const RtReport& rt, const daq::WireCounters& wire,
+                  double loop_wall_s, const RtReport& rt, const daq::WireCounters& wire,
                   const std::vector<daq::ChannelSettings>& inputs,
                   const TelemetryCounts& telemetry);
 
@@ -69,12 +71,23 @@ int run_side(
   if (!io) return fail_startup(ctx, io.error());
   auto rec = Recorder<Record>::open(ctx.out_dir + "/" + t.csv_name, t.header, t.format, ctx.log);
   if (!rec) return fail_startup(ctx, rec.error());
+  if (ctx.cfg.mode == RunMode::kLockstep) {
+    // Lock-step formats its telemetry after the loop (both periods are equal there).
+    const auto records = static_cast<std::size_t>(
+        std::llround(ctx.cfg.duration_s / ctx.cfg.period_s) / ctx.cfg.rig.telemetry_decimation + 2);
+    if (!(*rec)->reserve_batch(records)) {
+      ctx.log->info("telemetry of {} records formatted during the run (over the batch budget)",
+                    records);
+    }
+  }
   auto loop = make_loop(*io, **rec);
   auto rt = enter_realtime(ctx, core);
   if (!rt) return fail_startup(ctx, rt.error());
+  const std::int64_t started_ns = monotonic_ns();
   const int rc = loop->run();
+  const double loop_wall_s = static_cast<double>(monotonic_ns() - started_ns) * 1e-9;
   (*rec)->stop();
-  return write_summary(ctx, plant ? "plant" : "controller", rc, *loop, rt->report(),
+  return write_summary(ctx, plant ? "plant" : "controller", rc, *loop, loop_wall_s, rt->report(),
                        io->io->counters(), plant ? ctx.cfg.wire.command : ctx.cfg.wire.sensors,
                        {(*rec)->written_records(), (*rec)->lost_records(), (*rec)->lost_events()});
 }

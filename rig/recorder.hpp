@@ -12,6 +12,8 @@
 #include <memory>
 #include <string>
 #include <thread>
+#include <type_traits>
+#include <vector>
 
 #include "core/expected.hpp"
 #include "shm/spsc_ring.hpp"
@@ -44,6 +46,7 @@ class Recorder {
  public:
   static constexpr std::size_t kRecordRing = 1 << 14;  // 16 s of 1 kHz records in flight
   static constexpr std::size_t kEventRing = 256;
+  static constexpr std::size_t kBatchBudgetBytes = std::size_t{256} << 20;
   using Format = std::function<void(std::FILE*, const Record&)>;
 
   /// @nonrt csv_path gets header then one line per record; events go to logger.
@@ -70,9 +73,30 @@ class Recorder {
     lost_records_.fetch_add(1, std::memory_order_relaxed);
     return false;
   }
+  /// @nonrt Lock-step: the next `records` records go to a batch reserved now and are formatted
+  /// by stop(), after the loop, so that no formatting competes with the two loops for their
+  /// cores. False (the records then take the ring) if the batch would exceed kBatchBudgetBytes.
+  bool reserve_batch(std::size_t records) {
+    if (records > kBatchBudgetBytes / sizeof(Record)) return false;
+    batch_.reserve(records);
+    // Touch every page now: a page fault per 4 kB of telemetry would otherwise land in the loop.
+    static_assert(std::is_trivially_copyable_v<Record>);
+    std::memset(static_cast<void*>(batch_.data()), 0, records * sizeof(Record));
+    batching_ = true;
+    return true;
+  }
   /// @nonrt Queues a record, waiting for room: lock-step runs, which outpace the writer and
-  /// must lose nothing to stay a pure function of the seed (never used in real time).
+  /// must lose nothing to stay a pure function of the seed (never used in real time). In a
+  /// batch, the copy into reserved memory neither waits nor allocates.
   void push_waiting(const Record& rec) {
+    if (batching_) {
+      if (batch_.size() < batch_.capacity()) {
+        batch_.push_back(rec);
+      } else {
+        lost_records_.fetch_add(1, std::memory_order_relaxed);  // more than reserved
+      }
+      return;
+    }
     while (records_w_.try_push(rec) != shm::ChannelStatus::kOk) {
       std::this_thread::sleep_for(std::chrono::microseconds(200));
     }
@@ -88,6 +112,9 @@ class Recorder {
     if (!thread_.joinable()) return;
     stop_.store(true, std::memory_order_release);
     thread_.join();
+    for (const Record& r : batch_) format_(file_, r);
+    written_.fetch_add(batch_.size(), std::memory_order_relaxed);
+    batch_.clear();
     std::fclose(file_);
     logger_->flush();
   }
@@ -143,6 +170,8 @@ class Recorder {
   shm::RingReader<RecordRing> records_r_;
   shm::RingWriter<EventRing> events_w_;
   shm::RingReader<EventRing> events_r_;
+  std::vector<Record> batch_;  // lock-step: the loop thread fills it, stop() formats it
+  bool batching_ = false;
   std::atomic<bool> stop_{false};
   std::atomic<std::uint64_t> lost_records_{0}, lost_events_{0}, written_{0};
   std::thread thread_;

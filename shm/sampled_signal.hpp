@@ -68,31 +68,22 @@ class SampledSignalReader {
 
   /// @rt Copies the newest complete frame's payload into out (untouched unless kOk).
   SampleInfo read(T& out) noexcept {
-    SampleInfo info;
     for (int attempt = 0; attempt < 8; ++attempt) {
       const std::uint64_t n = s_->published.load(std::memory_order_acquire);
-      if (n == 0) return info;  // kEmpty: nothing published yet
-      const auto& slot = s_->slots[n & (Depth - 1)];
-      const std::uint64_t v1 = slot.version.load(std::memory_order_acquire);
-      const auto frame = slot.load_words(std::memory_order_acquire);
-      const std::uint64_t v2 = slot.version.load(std::memory_order_relaxed);
-      if (v1 != v2 || v1 != 2 * n) continue;  // overwritten while copying, or not yet done
-      if (frame.seq != n) {
-        info.status = ChannelStatus::kCorrupt;
-        return info;
-      }
-      out = frame.payload;
-      info.status = ChannelStatus::kOk;
-      info.seq = n;
-      info.stamp_ns = frame.stamp_ns;
-      info.fresh = n != last_seq_;
-      // A restarted writer may begin below what we saw; never report a negative gap.
-      info.skipped = (n > last_seq_ + 1) ? n - last_seq_ - 1 : 0;
-      last_seq_ = n;
-      return info;
+      if (n == 0) return {};  // kEmpty: nothing published yet
+      SampleInfo info = read_slot(n, out);
+      if (info.status != ChannelStatus::kBusy) return info;  // else overwritten while copying
     }
-    info.status = ChannelStatus::kBusy;
-    return info;
+    SampleInfo busy;
+    busy.status = ChannelStatus::kBusy;
+    return busy;
+  }
+
+  /// @rt Copies frame n, if it is published and still held (a lock-step reader takes the frames
+  /// in order, one behind the writer at most); kEmpty if not yet published, kBusy if gone.
+  SampleInfo read_at(std::uint64_t n, T& out) noexcept {
+    if (n == 0 || n > s_->published.load(std::memory_order_acquire)) return {};
+    return read_slot(n, out);
   }
 
   /// @rt Sequence of the newest frame published, without reading it (lock-step waits on it).
@@ -101,6 +92,30 @@ class SampledSignalReader {
   }
 
  private:
+  SampleInfo read_slot(std::uint64_t n, T& out) noexcept {
+    SampleInfo info;
+    const auto& slot = s_->slots[n & (Depth - 1)];
+    const std::uint64_t v1 = slot.version.load(std::memory_order_acquire);
+    const auto frame = slot.load_words(std::memory_order_acquire);
+    const std::uint64_t v2 = slot.version.load(std::memory_order_relaxed);
+    if (v1 != v2 || v1 != 2 * n) {  // being written, or already holds a later frame
+      info.status = ChannelStatus::kBusy;
+      return info;
+    }
+    if (frame.seq != n) {
+      info.status = ChannelStatus::kCorrupt;
+      return info;
+    }
+    out = frame.payload;
+    info.status = ChannelStatus::kOk;
+    info.seq = n;
+    info.stamp_ns = frame.stamp_ns;
+    info.fresh = n != last_seq_;
+    // A restarted writer may begin below what we saw; never report a negative gap.
+    info.skipped = (n > last_seq_ + 1) ? n - last_seq_ - 1 : 0;
+    last_seq_ = n;
+    return info;
+  }
   Storage* s_;
   std::uint64_t last_seq_ = 0;
 };

@@ -240,18 +240,21 @@ std::uint64_t Liveness::peer_cycle() const noexcept {
 }
 
 Doorbell::Doorbell(SegmentHeader& header, Side side) noexcept
-    : word_(&header.futex_word[static_cast<std::size_t>(side)]) {}
+    : word_(&header.futex_word[static_cast<std::size_t>(side)].word) {}
 
 void Doorbell::ring() noexcept {
+  // No locked instruction while nobody has said it may sleep: a lock-step side rings after
+  // every frame, and a locked instruction would wait for the frame's stores to drain before the
+  // side could go on. A waiter that set its bit in the instant before our frame became visible
+  // re-checks when its sleep slice ends (the slice bounds the cost of that rare race).
+  std::uint32_t old = word_->load(std::memory_order_relaxed);
+  if ((old & kWaiting) == 0) return;
   // Count the ring (low 31 bits) and clear the waiting bit in one step; the word is shared
   // memory, so whatever it holds is only ever a counter and a flag.
-  std::uint32_t old = word_->load(std::memory_order_relaxed);
   while (!word_->compare_exchange_weak(old, (old + 1) & ~kWaiting, std::memory_order_seq_cst,
                                        std::memory_order_relaxed)) {
   }
-  if (old & kWaiting) {
-    syscall(SYS_futex, reinterpret_cast<std::uint32_t*>(word_), FUTEX_WAKE, 1, nullptr, nullptr, 0);
-  }
+  syscall(SYS_futex, reinterpret_cast<std::uint32_t*>(word_), FUTEX_WAKE, 1, nullptr, nullptr, 0);
 }
 
 void Doorbell::block(std::uint32_t seen, std::int64_t slice_ns) noexcept {

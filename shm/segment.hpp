@@ -17,7 +17,7 @@
 namespace hil::shm {
 
 inline constexpr std::uint64_t kSegmentMagic = 0x4548532D48494C31ULL;  // "EHS-HIL1"
-inline constexpr std::uint32_t kHeaderVersion = 1;
+inline constexpr std::uint32_t kHeaderVersion = 2;
 inline constexpr std::size_t kMaxTypeSizes = 8;
 inline constexpr std::size_t kPeerSlots = 2;
 
@@ -35,7 +35,7 @@ struct LayoutInfo {
 };
 
 /// Heartbeat of one side, written from its own loop.
-struct PeerSlot {
+struct alignas(kCacheLine) PeerSlot {  // one line each: the two sides write their own
   std::atomic<std::int32_t> pid{0};        ///< attached process, 0 if none
   std::atomic<std::uint32_t> attaches{0};  ///< how many times a process attached
   std::atomic<std::uint64_t> cycle{0};     ///< loop cycle counter
@@ -63,7 +63,12 @@ struct SegmentHeader {
   std::atomic<std::int64_t>
       epoch_ns;  ///< the rig's time zero (CLOCK_MONOTONIC), set by the creator
   alignas(kCacheLine) PeerSlot peers[kPeerSlots];
-  alignas(kCacheLine) std::atomic<std::uint32_t> futex_word[kPeerSlots];  ///< lock-step wakeups
+  /// Lock-step wake-ups, one cache line each: a side rings its peer's word every sample, and a
+  /// line shared by both words would cross between the cores at every ring.
+  struct alignas(kCacheLine) FutexWord {
+    std::atomic<std::uint32_t> word;
+  };
+  FutexWord futex_word[kPeerSlots];
 };
 static_assert(std::atomic<std::int32_t>::is_always_lock_free);
 static_assert(std::atomic<std::int64_t>::is_always_lock_free);
@@ -152,15 +157,17 @@ class Doorbell {
   /// @rt Wakes the waiter of this doorbell.
   void ring() noexcept;
   /// @rt Waits until pred() is true: spins spin_iterations times, then blocks on the futex in
-  /// slices of slice_ns; returns false if deadline_ns passes first. Before blocking the waiter
-  /// sets the word's top bit, so that ring() makes the wake-up system call only when somebody
-  /// may be asleep (a hand-off inside the spin costs no system call at all).
+  /// slices of slice_ns; returns false if timeout_ns passes after the spin first (the clock is
+  /// read only then: a hand-off inside the spin costs no clock read). Before blocking the
+  /// waiter sets the word's top bit, so that ring() makes the wake-up system call only when
+  /// somebody may be asleep (a hand-off inside the spin costs no system call either).
   template <typename Pred>
-  bool wait(Pred&& pred, int spin_iterations, std::int64_t slice_ns, std::int64_t deadline_ns) {
+  bool wait(Pred&& pred, int spin_iterations, std::int64_t slice_ns, std::int64_t timeout_ns) {
     for (int i = 0; i < spin_iterations; ++i) {
       if (pred()) return true;
       cpu_relax();
     }
+    const std::int64_t deadline_ns = now() + timeout_ns;
     for (;;) {
       const std::uint32_t seen = word_->fetch_or(kWaiting, std::memory_order_seq_cst) | kWaiting;
       if (pred()) return true;

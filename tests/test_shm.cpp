@@ -117,6 +117,27 @@ TEST(SampledSignal, NewestValueFreshOrStaleWithSkipCount) {
   EXPECT_EQ(i.seq, 4u);
 }
 
+TEST(SampledSignal, InOrderReadsTakeEachHeldFrameAndReportOneThatIsGone) {
+  auto storage = std::make_unique<SampledSignalStorage<TestFrame, 4>>();
+  SampledSignalWriter<TestFrame, 4> w(storage.get());
+  SampledSignalReader<TestFrame, 4> r(storage.get());
+  TestFrame f{};
+  EXPECT_EQ(r.read_at(1, f).status, ChannelStatus::kEmpty);  // not yet published
+  for (std::uint64_t n = 1; n <= 3; ++n) w.write(make_frame(n));
+  for (std::uint64_t n = 1; n <= 3; ++n) {  // the writer two ahead: each frame still held
+    const auto i = r.read_at(n, f);
+    ASSERT_EQ(i.status, ChannelStatus::kOk);
+    EXPECT_EQ(f.n, n);
+    EXPECT_EQ(i.skipped, 0u);
+  }
+  EXPECT_EQ(r.read_at(4, f).status, ChannelStatus::kEmpty);
+  EXPECT_EQ(r.read_at(0, f).status, ChannelStatus::kEmpty);
+  for (std::uint64_t n = 4; n <= 8; ++n) w.write(make_frame(n));
+  EXPECT_EQ(r.read_at(4, f).status, ChannelStatus::kBusy);  // slot now holds frame 8
+  EXPECT_EQ(f.n, 3u);                                       // untouched
+  EXPECT_EQ(r.read_at(8, f).status, ChannelStatus::kOk);
+}
+
 TEST(Segment, OwnerOnlyPermissionsAndExclusiveCreate) {
   TestSegment t("perm");
   struct stat st {};
@@ -341,14 +362,13 @@ TEST(Doorbell, SpinThenBlockWakesAcrossProcessesAndTimesOut) {
   Doorbell bell(t.seg->header(), Side::kController);
   std::atomic<bool> flag{false};
   const std::int64_t t0 = monotonic_ns();
-  EXPECT_FALSE(bell.wait([&] { return flag.load(); }, 100, 2'000'000, t0 + 20'000'000));
+  EXPECT_FALSE(bell.wait([&] { return flag.load(); }, 100, 2'000'000, 20'000'000));
   EXPECT_GE(monotonic_ns() - t0, 20'000'000);
   std::thread ringer([&] {
     std::this_thread::sleep_for(std::chrono::milliseconds(5));
     flag = true;
     Doorbell(t.seg->header(), Side::kController).ring();
   });
-  EXPECT_TRUE(
-      bell.wait([&] { return flag.load(); }, 100, 1'000'000'000, monotonic_ns() + 2'000'000'000));
+  EXPECT_TRUE(bell.wait([&] { return flag.load(); }, 100, 1'000'000'000, 2'000'000'000));
   ringer.join();
 }

@@ -1,0 +1,54 @@
+#pragma once
+// One CSV row built in a fixed buffer with std::to_chars, then written with one fwrite.
+// to_chars gives the same characters as printf's %.Ne / %.Nf (both round exactly), about five
+// times faster: the two telemetry files of a lock-step run are formatted in a fraction of the
+// time the run takes.
+#include <array>
+#include <charconv>
+#include <cstdint>
+#include <cstdio>
+
+namespace hil::rig {
+
+class CsvRow {
+ public:
+  /// %.<digits>e
+  CsvRow& sci(double v, int digits) noexcept {
+    return put([&](char* b, char* e) {
+      return std::to_chars(b, e, v, std::chars_format::scientific, digits);
+    });
+  }
+  /// %.<digits>f
+  CsvRow& fixed(double v, int digits) noexcept {
+    return put(
+        [&](char* b, char* e) { return std::to_chars(b, e, v, std::chars_format::fixed, digits); });
+  }
+  /// %d, %u, %llu
+  template <typename Int>
+  CsvRow& integer(Int v) noexcept {
+    return put([&](char* b, char* e) { return std::to_chars(b, e, v); });
+  }
+  /// Ends the row and writes it; the builder is empty again.
+  void write(std::FILE* f) noexcept {
+    buf_[n_++] = '\n';
+    std::fwrite(buf_.data(), 1, n_, f);
+    n_ = 0;
+  }
+
+ private:
+  // A field never exceeds kField characters; a row that would overflow the buffer is cut
+  // (never written past its end) - rows here are a few hundred characters.
+  static constexpr std::size_t kField = 48;
+  template <typename Conv>
+  CsvRow& put(Conv&& conv) noexcept {
+    if (n_ + kField + 2 > buf_.size()) return *this;
+    if (n_ > 0) buf_[n_++] = ',';
+    const auto r = conv(buf_.data() + n_, buf_.data() + n_ + kField);
+    if (r.ec == std::errc()) n_ = static_cast<std::size_t>(r.ptr - buf_.data());
+    return *this;
+  }
+  std::array<char, 2048> buf_{};
+  std::size_t n_ = 0;
+};
+
+}  // namespace hil::rig
