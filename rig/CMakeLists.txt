@@ -11,3 +11,6 @@ hil_folder_includes(hil_rig rig)
 # The DAQ loopback self-test (scripts/daq_selftest.sh).
 add_executable(daq_selftest daq_selftest.cpp)
 target_link_libraries(daq_selftest PRIVATE hil::rig CLI11::CLI11)
+
+add_executable(plant_theta plant_theta.cpp)
+target_link_libraries(plant_theta PRIVATE hil::rig CLI11::CLI11)

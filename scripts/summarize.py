@@ -41,8 +41,22 @@ def load_csv(path):
     rows = [l for l in lines[1:] if l.count(",") == width and not l.endswith(",")]
     if not rows:
         return None
-    data = np.genfromtxt([lines[0]] + rows, delimiter=",", names=True, invalid_raise=False)
-    return np.atleast_1d(data)
+    # loadtxt's C parser: five times faster than genfromtxt, which a sweep of many runs feels.
+    names = lines[0].split(",")
+    try:
+        values = np.loadtxt(rows, delimiter=",", ndmin=2)
+    except ValueError:  # a damaged row: keep the ones that parse
+        values = np.array([r for r in (_parse_row(l) for l in rows) if r is not None])
+        if values.size == 0:
+            return None
+    return np.rec.fromarrays(values.T, names=names)
+
+
+def _parse_row(line):
+    try:
+        return [float(v) for v in line.split(",")]
+    except ValueError:
+        return None
 
 
 def load_json(path):
@@ -126,6 +140,22 @@ def tracking(plant, ctrl, mode, steady_from, period_s):
     return out
 
 
+PHASE_BACKSTEPPING = 2  # controller.csv "phase": 0 identify, 1 PID, 2 backstepping, 3 safe
+
+
+def command(ctrl, steady_from):
+    """The valve current the controller commanded, and when backstepping took over."""
+    if ctrl is None or ctrl.size == 0:
+        return None
+    u = np.abs(ctrl["u_ma"])
+    steady = ctrl["t_s"] >= steady_from
+    bs = np.nonzero(ctrl["phase"] == PHASE_BACKSTEPPING)[0]
+    return {"max_abs_ma": float(np.max(u)),
+            "steady_max_abs_ma": float(np.max(u[steady])) if steady.any() else None,
+            "steady_rms_ma": float(np.sqrt(np.mean(u[steady] ** 2))) if steady.any() else None,
+            "backstepping_from_s": float(ctrl["t_s"][bs[0]]) if bs.size else None}
+
+
 def merge_logs(run):
     lines = []
     for role in ROLES:
@@ -165,12 +195,18 @@ def main():
     ap.add_argument("--plant-exit", type=int)
     ap.add_argument("--controller-exit", type=int)
     a = ap.parse_args()
-    run = a.run
+    summary, line = summarize_run(a.run, a.steady_from, a.plant_exit, a.controller_exit)
+    print(line)
+    return 0 if summary["complete"] else 1
+
+
+def summarize_run(run, steady_from=None, plant_exit=None, controller_exit=None):
+    """Writes RUN/summary.json and events.log; returns the summary and its one-line digest."""
     side = {r: load_json(os.path.join(run, r + "_summary.json")) for r in ROLES}
     csv = {r: load_csv(os.path.join(run, r + ".csv")) for r in ROLES}
     ps, cs = side["plant"], side["controller"]
     plant, ctrl = csv["plant"], csv["controller"]
-    exits = {"plant": a.plant_exit, "controller": a.controller_exit}
+    exits = {"plant": plant_exit, "controller": controller_exit}
     for r in ROLES:
         if exits[r] is None and side[r]:
             exits[r] = side[r]["exit_code"]
@@ -184,7 +220,8 @@ def main():
                 config = tomllib.load(f)
             break
     experiment = config.get("experiment", {})
-    steady_from = a.steady_from if a.steady_from is not None else experiment.get("steady_from_s", 4.0)
+    if steady_from is None:
+        steady_from = experiment.get("steady_from_s", 4.0)
     mode = experiment.get("mode", "realtime")
     ctrl_mode = config.get("controller", {}).get("mode")
 
@@ -212,6 +249,7 @@ def main():
         "identification": cs["identification"] if cs else None,
         "tracking": tracking(plant, ctrl, mode, steady_from, experiment.get("period_s", 1e-3))
         if ctrl_mode != "identify" else None,
+        "command": command(ctrl, steady_from),
         "timing": {r: side[r]["timing"] if side[r] else None for r in ROLES},
         "realtime": {r: side[r]["realtime"] if side[r] else None for r in ROLES},
         "validity": ps["validity"] if ps else None,
@@ -271,8 +309,7 @@ def main():
     if not complete:
         line += "; INCOMPLETE: " + ", ".join(
             f"{r} {json.dumps(c['ended'])} at t = {c['last_sample_t_s']}" for r, c in summary["crash"].items())
-    print(line)
-    return 0 if complete else 1
+    return summary, line
 
 
 if __name__ == "__main__":

@@ -1,0 +1,49 @@
+#!/usr/bin/env bash
+# The lock-step speed figure: runs the identification experiment in lock-step RUNS times
+# (default 5, 60 s of 1 kHz each) and prints the wall time of the plant's loop (its summary's
+# loop_wall_s), the speed against real time and the time per sample: each run and the median.
+# Beside it, the per-step costs of the plant and the controller (bench_step).
+#
+#   scripts/lockstep_speed.sh [--runs N] [--duration S] [--no-bench]
+set -euo pipefail
+root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+runs=5
+duration=60
+bench=1
+while (($#)); do
+  case "$1" in
+    --runs) runs="$2"; shift ;;
+    --duration) duration="$2"; shift ;;
+    --no-bench) bench=0 ;;
+    -h|--help) sed -n '2,/^set /p' "$0" | grep '^#' | sed 's/^# \{0,1\}//'; exit 0 ;;
+    *) echo "lockstep_speed.sh: unknown option '$1'" >&2; exit 2 ;;
+  esac
+  shift
+done
+"$root/scripts/setup.sh" >/dev/null
+tmp="$(mktemp -d)"
+trap 'rm -rf "$tmp"' EXIT
+for i in $(seq "$runs"); do
+  "$root/scripts/run_hil.sh" identification --lockstep --duration "$duration" --no-build \
+    --no-plots --out "$tmp/run$i" --set "rig.instance=\"speed-$$\"" >/dev/null
+done
+/usr/bin/python3 - "$tmp" "$runs" "$duration" <<'PY'
+import json, os, statistics, sys
+tmp, runs, duration = sys.argv[1], int(sys.argv[2]), float(sys.argv[3])
+walls = []
+for i in range(1, runs + 1):
+    p = json.load(open(os.path.join(tmp, f"run{i}", "plant_summary.json")))
+    c = json.load(open(os.path.join(tmp, f"run{i}", "controller_summary.json")))
+    w = p["loop_wall_s"]
+    walls.append(w)
+    print(f"run {i}: {duration:g} s of 1 kHz in {w:.4f} s: {duration / w:6.0f}x real time, "
+          f"{w / (duration * 1000) * 1e6:.2f} us per sample (plant cycle {p['timing']['exec_mean_us']:.2f} us, "
+          f"controller cycle {c['timing']['exec_mean_us']:.2f} us)")
+m = statistics.median(walls)
+print(f"lock-step speed: median {duration / m:.0f}x real time, {m / (duration * 1000) * 1e6:.2f} us "
+      f"per sample ({runs} runs of {duration:g} s, identification)")
+PY
+if ((bench)); then
+  "$root/build/bin/bench_step" --benchmark_min_time=0.2 2>/dev/null | grep -E "^BM_" |
+    sed 's/^/per-step cost: /'
+fi
