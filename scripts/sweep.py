@@ -268,6 +268,8 @@ def run_case(case, folder, slot, cores, name, figures, diverged_if, keep):
     errs = [p.communicate()[1] for p in procs]
     codes = [p.returncode for p in procs]
     summary, _ = summarize.summarize_run(out, plant_exit=codes[0], controller_exit=codes[1])
+    if STOP.is_set() or any(c < 0 for c in codes) or cut_short(out, summary):
+        return None  # stopped by Ctrl-C or a signal: not a result, run again on resume
     figs = {k: figure(summary, k) for k in figures}
     status, why = "ok", ""
     if any(codes):
@@ -292,6 +294,20 @@ def run_case(case, folder, slot, cores, name, figures, diverged_if, keep):
     with open(os.path.join(out, "case.json"), "w") as f:
         json.dump(result, f, indent=1)
     return result
+
+
+STOP = threading.Event()  # Ctrl-C: the cases running now are not recorded
+
+
+def cut_short(out, summary):
+    """A run that ended early without an error (its processes were asked to stop)."""
+    try:
+        with open(os.path.join(out, "config.toml"), "rb") as f:
+            exp = tomllib.load(f)["experiment"]
+    except (OSError, KeyError, tomllib.TOMLDecodeError):
+        return False
+    d = summary.get("duration_s")
+    return summary.get("complete") and d is not None and d + exp.get("period_s", 1e-3) < exp["duration_s"]
 
 
 def done_before(folder, case):
@@ -556,9 +572,12 @@ def main():
         try:
             for fut in cf.as_completed(futures):
                 r = fut.result()
+                if r is None:
+                    continue
                 results[r["case"]] = r
                 progress.step(r["status"] == "ok")
         except KeyboardInterrupt:
+            STOP.set()
             interrupted = True
             for fu in futures:
                 fu.cancel()
