@@ -203,6 +203,7 @@ class PlantLoop final : public rig::SideLoop {
     const auto timeout = static_cast<std::int64_t>(cfg_.rig.attach_timeout_s * 1e9);
     const auto decimation = static_cast<std::uint64_t>(cfg_.rig.telemetry_decimation);
     PlantRecord last{};
+    bool last_pending = false;  // built, not yet queued
     std::int64_t last_wall = 0;
     for (std::uint64_t k = 0; k < total_ && !rig::stop_requested(); ++k) {
       const auto sample_ns = static_cast<std::int64_t>(k) * period_ns_;
@@ -212,6 +213,7 @@ class PlantLoop final : public rig::SideLoop {
       if (k > 0) {
         stats_.record(0, wall - last_wall, period_ns_);  // sample k-1, from x_k-1 out to x_k out
         if ((k - 1) % decimation == 0) rec_.push_waiting(last);
+        last_pending = false;
         if (!wire.await_input(timeout, [] { return rig::stop_requested(); })) {
           rec_.event(rig::make_event(rig::Event::kError, t,
                                      "lock-step: no answer from the controller, giving up",
@@ -240,12 +242,13 @@ class PlantLoop final : public rig::SideLoop {
               static_cast<std::uint8_t>(!have),
               have ? static_cast<double>(sample_ns - in.source_stamp_ns) / 1e3 : NAN,
               sim_.theta_true()};
+      last_pending = true;
       sim_.step(u);
       cycles_ = k + 1;
     }
-    if (cycles_ > 0) {
+    if (last_pending) {  // the last sample's bookkeeping (a stop may have come before it)
       stats_.record(0, monotonic_ns() - last_wall, period_ns_);
-      if ((cycles_ - 1) % decimation == 0) rec_.push_waiting(last);
+      if (last.k % decimation == 0) rec_.push_waiting(last);
     }
     return 0;
   }
