@@ -542,13 +542,13 @@ def main():
     os.makedirs(os.path.join(folder, "cases"), exist_ok=True)
     shutil.copyfile(a.sweep, os.path.join(folder, "sweep.toml"))
     results = {}
-    todo = []
+    pending = []
     for c in cases:
         r = done_before(folder, c)
         if r is not None and r.get("figures", {}).keys() == set(figures):
             results[c["case"]] = r
         else:
-            todo.append(c)
+            pending.append(c)
     print(f"sweep {sw['name']}: {len(cases)} cases ({len(results)} done before), "
           f"{len(pairs)} at once on cores {pairs}", file=sys.stderr)
     t0 = time.monotonic()
@@ -568,7 +568,7 @@ def main():
 
     interrupted = False
     with cf.ThreadPoolExecutor(max_workers=len(pairs)) as pool:
-        futures = [pool.submit(work, c) for c in todo]
+        futures = [pool.submit(work, c) for c in pending]
         try:
             for fut in cf.as_completed(futures):
                 r = fut.result()
@@ -598,11 +598,11 @@ def main():
     if not a.no_plots:
         write_plots(folder, keys, kinds, figures, ordered)
     with open(os.path.join(folder, "sweep.json"), "w") as f:
-        json.dump({"name": sw["name"], "cases": len(cases), "run_now": len(todo),
+        json.dump({"name": sw["name"], "cases": len(cases), "run_now": len(pending),
                    "jobs": len(pairs), "wall_s": wall,
                    "failed": sum(r["status"] != "ok" for r in ordered)}, f, indent=1)
     nfail = sum(r["status"] != "ok" for r in ordered)
-    print(f"sweep {sw['name']}: {len(todo)} cases run in {wall:.1f} s ({len(cases)} in all, "
+    print(f"sweep {sw['name']}: {len(pending)} cases run in {wall:.1f} s ({len(cases)} in all, "
           f"{nfail} failed or diverged): {folder}")
     return 0
 

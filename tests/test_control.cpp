@@ -119,6 +119,7 @@ TEST(Rls, RecoversParametersSpanningSixteenDecades) {
     rls.update(phi, phi.dot(truth) * (1.0 + 1e-6 * n(rng)));
   }
   const Eigen::Vector4d est = rls.theta();
+  // All four within 0.1 % (the test had three, over 8.4 decades, not the 16 of its name).
   for (int i = 0; i < 4; ++i) EXPECT_NEAR(est[i] / truth[i], 1.0, 1e-3) << i;
   // The scaled problem stays well conditioned (measured 15; bound 50): unscaled, the
   // regressors' magnitudes alone (1e16 down to 0.7) would put it near 1e32.

@@ -226,11 +226,13 @@ class Faults(unittest.TestCase):
         return s
 
     def test_sensor_nan_goes_safe_and_freezes_the_estimator(self):
-        # The fault window is [2.0, 3.5) s: exactly 1500 samples at 1 kHz in lock-step.
+        # The fault window is [2.0, 3.5) s: exactly 1500 samples at 1 kHz in lock-step (it
+        # used to run to the end of the 4 s run, 2000; it ends now so that resumption is seen).
         s = self.assert_safe_and_estimator_frozen("nan", "load_pressure", "nan_from_s", "sensor NaN")
         self.assertEqual(s["wire"]["controller_side"]["channels"]["load_pressure"]["nan"], 1500)
 
     def test_sensor_frozen_goes_safe_and_freezes_the_estimator(self):
+        # Exactly the 1500 samples of the window, as for NaN.
         s = self.assert_safe_and_estimator_frozen("frozen", "position", "freeze_from_s", "sensor frozen")
         self.assertEqual(s["wire"]["controller_side"]["channels"]["position"]["frozen"], 1500)
 

@@ -77,6 +77,8 @@ class RigRuns(unittest.TestCase):
         self.assert_stalls_counted(out, s)
         for role in ("plant", "controller"):
             t = s["timing"][role]
+            # 6 s at 1 kHz: 6000 samples, measured 5982-5999 in these runs (periods a stall
+            # skipped); bound 5400, 10 % below (raised from 4500, which allowed a quarter lost).
             self.assertGreater(t["cycles"], 5400, role)
             lat = t["wakeup_latency_us"]
             self.assertGreater(lat["p50"], 0)
