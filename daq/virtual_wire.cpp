@@ -178,7 +178,7 @@ IoStatus VirtualWire::read_heartbeat(bool& level) noexcept {
 
 VirtualWire::~VirtualWire() {
   liveness_.detach();
-  notify_peer();  // a lock-step peer waiting for us sees the end at once
+  doorbell_peer_.ring();  // a lock-step peer waiting for us sees the end at once
 }
 
 IoStatus VirtualWire::write_outputs(const std::array<double, kMaxChannels>& eng, bool heartbeat,

@@ -82,8 +82,6 @@ class VirtualWire final : public AnalogIo {
   // plant puts x_k out before it reads the answer to x_k-1), so the newest would skip one.
   /// @nonrt From now on every written frame wakes the peer, and reads take the frames awaited.
   void set_lockstep() noexcept { lockstep_ = true; }
-  /// Wakes the peer (at the end, so that a peer waiting for us sees it at once).
-  void notify_peer() noexcept { doorbell_peer_.ring(); }
   /// Waits until the peer has published the frame after the ones already waited for, or stop()
   /// is true; false if timeout_ns passes first. The next read_inputs takes that frame.
   template <typename Stop>

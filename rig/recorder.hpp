@@ -12,8 +12,6 @@
 #include <memory>
 #include <string>
 #include <thread>
-#include <type_traits>
-#include <vector>
 
 #include "core/expected.hpp"
 #include "shm/spsc_ring.hpp"
@@ -78,20 +76,19 @@ class Recorder {
   /// cores. False (the records then take the ring) if the batch would exceed kBatchBudgetBytes.
   bool reserve_batch(std::size_t records) {
     if (records > kBatchBudgetBytes / sizeof(Record)) return false;
-    batch_.reserve(records);
-    // Touch every page now: a page fault per 4 kB of telemetry would otherwise land in the loop.
-    static_assert(std::is_trivially_copyable_v<Record>);
-    std::memset(static_cast<void*>(batch_.data()), 0, records * sizeof(Record));
-    batching_ = true;
+    // Value-initialized: every page is touched now, not by a page fault per 4 kB in the loop.
+    batch_.reset(new Record[records]());
+    batch_capacity_ = records;
+    batch_size_ = 0;
     return true;
   }
   /// @nonrt Queues a record, waiting for room: lock-step runs, which outpace the writer and
   /// must lose nothing to stay a pure function of the seed (never used in real time). In a
   /// batch, the copy into reserved memory neither waits nor allocates.
   void push_waiting(const Record& rec) {
-    if (batching_) {
-      if (batch_.size() < batch_.capacity()) {
-        batch_.push_back(rec);
+    if (batch_) {
+      if (batch_size_ < batch_capacity_) {
+        batch_[batch_size_++] = rec;
       } else {
         lost_records_.fetch_add(1, std::memory_order_relaxed);  // more than reserved
       }
@@ -112,9 +109,10 @@ class Recorder {
     if (!thread_.joinable()) return;
     stop_.store(true, std::memory_order_release);
     thread_.join();
-    for (const Record& r : batch_) format_(file_, r);
-    written_.fetch_add(batch_.size(), std::memory_order_relaxed);
-    batch_.clear();
+    for (std::size_t i = 0; i < batch_size_; ++i) format_(file_, batch_[i]);
+    written_.fetch_add(batch_size_, std::memory_order_relaxed);
+    batch_.reset();
+    batch_size_ = batch_capacity_ = 0;
     std::fclose(file_);
     logger_->flush();
   }
@@ -170,8 +168,8 @@ class Recorder {
   shm::RingReader<RecordRing> records_r_;
   shm::RingWriter<EventRing> events_w_;
   shm::RingReader<EventRing> events_r_;
-  std::vector<Record> batch_;  // lock-step: the loop thread fills it, stop() formats it
-  bool batching_ = false;
+  std::unique_ptr<Record[]> batch_;  // lock-step: the loop thread fills it, stop() formats it
+  std::size_t batch_size_ = 0, batch_capacity_ = 0;
   std::atomic<bool> stop_{false};
   std::atomic<std::uint64_t> lost_records_{0}, lost_events_{0}, written_{0};
   std::thread thread_;
