@@ -2,6 +2,8 @@
 // The controller process's loop: each period read the sensors from the wire, run the control
 // law, write the valve current; plant liveness (0 mA and wait when the plant is gone, re-attach
 // when it returns); telemetry out through the recorder ring.
+#include <algorithm>
+#include <array>
 #include <atomic>
 #include <cmath>
 #include <cstdint>
@@ -110,7 +112,9 @@ class ControllerLoop final : public rig::SideLoop {
         .end_object();
     j.value("write_errors", static_cast<unsigned long long>(write_errors_))
         .value("held_samples", static_cast<unsigned long long>(held_samples_))
-        .value("clock_error_ppm", cfg_.wire.clock_error_ppm);
+        .value("clock_error_ppm", cfg_.wire.clock_error_ppm)
+        .value("phase_lock_spread_us", static_cast<double>(lock_spread_ns_) * 1e-3)
+        .value("phase_lock_attempts", lock_attempts_);
   }
 
   // @rt One sample instant of this computer: read the sensors and the plant's heartbeat line,
@@ -257,11 +261,54 @@ class ControllerLoop final : public rig::SideLoop {
     return 0;
   }
 
+  // The time of the plant's latest heartbeat edge, from kLockEdges edges. An edge is seen late
+  // (a poll delayed, a plant sample written late), and after a plant stall its catch-up edges
+  // come back to back at any phase: so each edge's phase against the first, wrapped into one
+  // period, and the earliest of the densest cluster (within kLockClusterNs) of them, which
+  // must hold half the edges (else it locks again). One edge alone, seen late or a catch-up
+  // edge, kept its phase error for a whole run (median |e| 0.008-0.03 mm instead of 0.0011).
+  // 0 if no edge came.
+  std::int64_t lock_to_plant_edges() noexcept {
+    for (int attempt = 0; attempt < 5 && !rig::stop_requested(); ++attempt) {
+      const std::int64_t first = await_plant_edge();
+      if (first == 0) return 0;
+      std::array<std::int64_t, kLockEdges> phase{};
+      std::int64_t last = first;
+      int n = 1;
+      for (; n < kLockEdges; ++n) {
+        last = await_plant_edge();
+        if (last == 0) return 0;
+        std::int64_t d = (last - first) % period_ns_;
+        if (d > period_ns_ / 2) d -= period_ns_;
+        phase[static_cast<std::size_t>(n)] = d;
+      }
+      std::sort(phase.begin(), phase.end());
+      std::size_t best = 0, best_count = 0;
+      for (std::size_t i = 0, j = 0; i < phase.size(); ++i) {
+        j = std::max(j, i);
+        while (j + 1 < phase.size() && phase[j + 1] - phase[i] <= kLockClusterNs) ++j;
+        if (j - i + 1 > best_count) {
+          best_count = j - i + 1;
+          best = i;
+        }
+      }
+      lock_spread_ns_ = phase.back() - phase.front();
+      lock_attempts_ = attempt + 1;
+      if (best_count * 2 < phase.size()) continue;  // no majority on one phase: again
+      // The latest edge on the locked phase: the one at or before `last`.
+      std::int64_t d = (last - (first + phase[best])) % period_ns_;
+      return last - d;
+    }
+    return 0;
+  }
+  static constexpr int kLockEdges = 20;
+  static constexpr std::int64_t kLockClusterNs = 20'000;  // poll and wake-up jitter here
+
   // Our own clock: start controller_phase of a period after an edge of the plant's heartbeat
   // (as an operator starts the controller computer against a running plant), then every
   // own_period_ns (the nominal period with this computer's rate error). Own time t = k h.
   int run_realtime() {
-    const std::int64_t edge = await_plant_edge();
+    const std::int64_t edge = lock_to_plant_edges();
     if (edge == 0) {
       if (rig::stop_requested()) return 0;
       rec_.event(rig::make_event(rig::Event::kError, 0.0, "no heartbeat from the plant", 0.0));
@@ -373,6 +420,8 @@ class ControllerLoop final : public rig::SideLoop {
   std::uint64_t write_errors_ = 0;
   std::uint64_t held_samples_ = 0;
   std::uint64_t reattachments_ = 0;
+  std::int64_t lock_spread_ns_ = 0;  // telemetry: the spread of the lock's edge phases
+  int lock_attempts_ = 0;
 };
 
 /// @nonrt One row of the CSV (on the recorder's writer thread).

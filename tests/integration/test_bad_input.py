@@ -7,7 +7,6 @@ import struct
 import subprocess
 import sys
 import tempfile
-import time
 import unittest
 
 sys.path.insert(0, os.path.dirname(__file__))
@@ -133,11 +132,8 @@ class BadInput(unittest.TestCase):
         ctrl = rig.start("controller", "backstepping_table5", out, sets)
         path = rig.segment_path(inst)
         self.assertTrue(rig.wait_for(lambda: os.path.exists(path), 10))
-        # Running: the controller has taken its sampling phase from the plant's first heartbeat
-        # edges (within some 50 ms). Started in that instant, the processes below delayed the
-        # edge it saw by ~70 us in one run and the whole run kept that phase error (p50 0.008
-        # mm): the phase lock at start is not yet robust to load, so they start after it.
-        time.sleep(1.0)
+        # Started while the controller locks its sampling phase to the plant's heartbeat edges
+        # (in its first 20-50 ms): the lock must hold under this load.
         # A second rig with the same name is refused while the first one lives.
         r = self.run_exe("plant", sets)
         self.assertEqual(r.returncode, 2)
@@ -149,8 +145,8 @@ class BadInput(unittest.TestCase):
         self.assertEqual(ctrl.wait(timeout=30), 0, ctrl.stderr.read())
         s = rig.summarize(out)
         self.assertTrue(s["complete"])
-        # It ran to the end and tracked. The processes started beside it are done within
-        # 1.1 s; the steady window (4-6 s) holds only the VM's own noise, and in 2 s one
+        # It ran to the end and tracked. The processes started beside it are done within the
+        # first 0.1 s; the steady window (4-6 s) holds only the VM's own noise, and in 2 s one
         # burst of sub-period late wake-ups moves the RMS (measured 0.0022-0.0047 mm here, 0.024
         # mm once on a loaded machine), so the check is on the median, which a burst does not
         # move: measured 0.0011-0.0014 mm outside stalls; bound 0.005 mm (an untracked sine
@@ -162,20 +158,33 @@ class BadInput(unittest.TestCase):
               f"{tr['steady_stalls']} stalls")
         self.assertLess(tr["steady_stall_free_p50_abs_error_m"], 0.005e-3)
         # Besides the initial wait for the controller, the plant left normal operation only
-        # when the controller stalled longer than the watchdog (a VM stall, not a disturbance):
-        # every safe plant row after the start follows a gap of >= 20 ms in the controller's
-        # samples.
+        # when it saw no heartbeat edge for the watchdog's 20 ms because of the VM, not because
+        # of the processes beside it: every safe plant row after the start follows 19 ms or
+        # more, within the 25 ms before it, in which the controller wrote nothing (a gap
+        # between its samples) or the plant read nothing (a gap between its wake-ups: after a
+        # stall of the plant the line may show the level it showed before it).
         # Times on CLOCK_MONOTONIC (stamp_ns): the two processes count time from their own starts.
         rows = rig.load_csv(os.path.join(out, "plant.csv"))
         ctrl = [float(r["stamp_ns"]) / 1e9 for r in rig.load_csv(os.path.join(out, "controller.csv"))]
-        gaps = [(a, b) for a, b in zip(ctrl, ctrl[1:]) if b - a >= 0.019]
+        plant_t = [float(r["stamp_ns"]) / 1e9 for r in rows]
+        blind = [(a, b) for side in (ctrl, plant_t) for a, b in zip(side, side[1:]) if b - a >= 0.002]
+
+        def blind_before(t):
+            cut = sorted((max(a, t - 0.025), min(b, t)) for a, b in blind if b > t - 0.025 and a < t)
+            total, end = 0.0, t - 0.025
+            for a, b in cut:  # length of the union
+                if b > end:
+                    total += b - max(a, end)
+                    end = b
+            return total
+
         # (the plant runs on past its duration until the controller, which started later on its
         # own clock, has finished; its watchdog then ends the run in the safe state)
         late_safe = [float(r["stamp_ns"]) / 1e9 for r in rows
                      if r["safe"] == "1" and float(r["t_s"]) > 0.5 and float(r["stamp_ns"]) / 1e9 < ctrl[-1]]
-        unexplained = [t for t in late_safe if not any(a <= t <= b + 0.005 for a, b in gaps)]
+        unexplained = [t for t in late_safe if blind_before(t) < 0.019]
         print(f"live rig: {len(late_safe)} safe plant rows after the start, "
-              f"{len(gaps)} controller gaps >= 20 ms")
+              f"{len(blind)} gaps >= 2 ms of either side")
         self.assertEqual(unexplained, [])
 
         # A segment of another layout version: the opener refuses it.
