@@ -81,6 +81,7 @@ add_subdirectory(daq)
 add_subdirectory(plant_sim)
 add_subdirectory(controller)
 add_subdirectory(rig)
+add_subdirectory(scope)
 
 if(HIL_FUZZ)
   add_subdirectory(tests/fuzz)

@@ -8,10 +8,13 @@
 #include "rig/csv_row.hpp"
 #include "rig/process_skeleton.hpp"
 #include "rig/recorder.hpp"
+#include "rig/scope_tap.hpp"
 
 namespace hil::control {
-void format_controller_record(std::FILE* f, const ControllerRecord& r) {
-  rig::CsvRow row;
+namespace {
+// The fields of a controller.csv row, for a CSV row or the scope's numbers.
+template <typename Row>
+void controller_fields(Row& row, const ControllerRecord& r) {
   row.integer(r.k).fixed(r.t_s, 6).integer(r.stamp_ns).integer(r.sensor_seq);
   row.fixed(r.sensor_age_us, 1);
   for (int i = 0; i < 4; ++i) row.sci(r.meas[i], 9);
@@ -21,7 +24,18 @@ void format_controller_record(std::FILE* f, const ControllerRecord& r) {
   for (double v : r.theta) row.sci(v, 9);
   for (double v : r.condition) row.sci(v, 4);
   row.fixed(r.latency_us, 2).fixed(r.exec_us, 2);
+}
+}  // namespace
+
+void format_controller_record(std::FILE* f, const ControllerRecord& r) {
+  rig::CsvRow row;
+  controller_fields(row, r);
   row.write(f);
+}
+
+void controller_scope_values(rig::ScopeFrame& f, const ControllerRecord& r) {
+  rig::ValueRow row(f);
+  controller_fields(row, r);
 }
 
 const char* controller_csv_header() {
@@ -34,8 +48,8 @@ int run_controller(rig::ProcessContext& ctx) {
   const auto& cfg = ctx.cfg;
   auto law = ControlLaw::create(cfg.control);
   if (!law) return rig::fail_startup(ctx, law.error());
-  const rig::TelemetrySpec<ControllerRecord> telemetry{"controller.csv", controller_csv_header(),
-                                                       format_controller_record};
+  const rig::TelemetrySpec<ControllerRecord> telemetry{
+      "controller.csv", controller_csv_header(), format_controller_record, controller_scope_values};
   const int rc = rig::run_side<ControllerRecord>(
       ctx, shm::Side::kController, cfg.rig.controller_core, telemetry,
       [&](rig::SideIo& io, rig::Recorder<ControllerRecord>& rec) -> std::unique_ptr<rig::SideLoop> {

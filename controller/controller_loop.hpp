@@ -426,6 +426,8 @@ class ControllerLoop final : public rig::SideLoop {
 
 /// @nonrt One row of the CSV (on the recorder's writer thread).
 void format_controller_record(std::FILE* f, const ControllerRecord& r);
+/// @nonrt The same fields as numbers, for the live scope's tap.
+void controller_scope_values(rig::ScopeFrame& f, const ControllerRecord& r);
 
 /// CSV header of controller.csv (documented in docs/telemetry.md).
 const char* controller_csv_header();

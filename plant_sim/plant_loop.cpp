@@ -5,17 +5,31 @@
 #include "plant_sim/command_watchdog.hpp"
 #include "rig/csv_row.hpp"
 #include "rig/process_skeleton.hpp"
+#include "rig/scope_tap.hpp"
 
 namespace hil::plant {
-void format_plant_record(std::FILE* f, const PlantRecord& r) {
-  rig::CsvRow row;
+namespace {
+// The fields of a plant.csv row, for a CSV row or the scope's numbers.
+template <typename Row>
+void plant_fields(Row& row, const PlantRecord& r) {
   row.integer(r.k).fixed(r.t_s, 6).integer(r.stamp_ns);
   for (double v : r.x) row.sci(v, 9);
   row.fixed(r.load_force_n, 6).fixed(r.u_command_ma, 6).fixed(r.u_applied_ma, 6);
   row.integer(r.command_seq).fixed(r.command_age_us, 1).fixed(r.latency_us, 2);
   row.fixed(r.exec_us, 2).integer(static_cast<unsigned>(r.safe)).fixed(r.loop_latency_us, 1);
   for (double v : r.theta_true) row.sci(v, 9);
+}
+}  // namespace
+
+void format_plant_record(std::FILE* f, const PlantRecord& r) {
+  rig::CsvRow row;
+  plant_fields(row, r);
   row.write(f);
+}
+
+void plant_scope_values(rig::ScopeFrame& f, const PlantRecord& r) {
+  rig::ValueRow row(f);
+  plant_fields(row, r);
 }
 
 const char* plant_csv_header() {
@@ -35,7 +49,7 @@ int run_plant(rig::ProcessContext& ctx) {
                                                  cfg.plant.load.force_n(0.0), nullptr));
   }
   const rig::TelemetrySpec<PlantRecord> telemetry{"plant.csv", plant_csv_header(),
-                                                  format_plant_record};
+                                                  format_plant_record, plant_scope_values};
   return rig::run_side<PlantRecord>(
       ctx, shm::Side::kPlant, cfg.rig.plant_core, telemetry,
       [&](rig::SideIo& io, rig::Recorder<PlantRecord>& rec) -> std::unique_ptr<rig::SideLoop> {

@@ -272,6 +272,8 @@ class PlantLoop final : public rig::SideLoop {
 
 /// @nonrt One row of the CSV (on the recorder's writer thread).
 void format_plant_record(std::FILE* f, const PlantRecord& r);
+/// @nonrt The same fields as numbers, for the live scope's tap.
+void plant_scope_values(rig::ScopeFrame& f, const PlantRecord& r);
 
 /// CSV header of plant.csv (documented in docs/telemetry.md).
 const char* plant_csv_header();

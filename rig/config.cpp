@@ -139,6 +139,7 @@ void read_rig(Section r, RigSettings& g) {
   r.get("attach_timeout_s", g.attach_timeout_s);
   r.get("controller_phase", g.controller_phase);
   r.get("telemetry_decimation", g.telemetry_decimation);
+  r.get("scope_decimation", g.scope_decimation);
   r.get("spin_us", g.spin_us);
   r.finish();
 }
@@ -168,6 +169,7 @@ Expected<void> RigSettings::validate() const {
       .range_open_low("attach_timeout_s", attach_timeout_s, 0.0, 3600.0)
       .range("controller_phase", controller_phase, 0.0, 0.999)
       .range("telemetry_decimation", telemetry_decimation, 1, 1e6)
+      .range("scope_decimation", scope_decimation, 0, 1e6)
       .range("spin_us", spin_us, 0.0, 1e4)
       .result();
 }

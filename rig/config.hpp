@@ -56,6 +56,9 @@ struct RigSettings {
   double attach_timeout_s = 10.0;  ///< how long a side waits for its peer
   double controller_phase = 0.5;   ///< controller's sampling phase, fraction of a period
   int telemetry_decimation = 1;    ///< write every n-th cycle to the CSV
+  /// Every n-th telemetry record also goes to the live scope's tap (shared memory, overwrite
+  /// oldest; real time only): 10 = 100 samples a second at 1 kHz; 0: no tap.
+  int scope_decimation = 10;
   /// Each loop spins this long before its deadline instead of sleeping through it, so that it
   /// samples on time rather than a wake-up latency late (0: sleep only).
   double spin_us = 150.0;

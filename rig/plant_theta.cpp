@@ -2,6 +2,7 @@
 // as JSON. A sweep over the prior's error starts the estimator from the true theta scaled, and
 // an engineer checks what a plant file implies before a run; the physics stays in hil::plant.
 #include <CLI/CLI.hpp>
+
 #include <cstdio>
 #include <string>
 #include <vector>

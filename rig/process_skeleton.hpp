@@ -48,6 +48,7 @@ struct TelemetrySpec {
   const char* csv_name;  ///< "plant.csv"
   const char* header;
   void (*format)(std::FILE*, const Record&);
+  void (*values)(ScopeFrame&, const Record&);  ///< the same fields as numbers, for the scope
 };
 
 /// @nonrt Logs an error and returns exit code 2.
@@ -69,7 +70,17 @@ int run_side(
   const bool plant = side == shm::Side::kPlant;
   auto io = open_side_io(ctx.cfg, side);
   if (!io) return fail_startup(ctx, io.error());
-  auto rec = Recorder<Record>::open(ctx.out_dir + "/" + t.csv_name, t.header, t.format, ctx.log);
+  // The live scope's tap, in real time (lock-step formats its telemetry after the loop).
+  typename Recorder<Record>::Tap tap;
+  if (ctx.cfg.mode == RunMode::kRealtime && ctx.cfg.rig.scope_decimation > 0) {
+    auto s = ScopeTap::create(scope_segment_name(ctx.cfg.rig.shm_prefix, ctx.cfg.rig.instance,
+                                                 plant ? "plant" : "controller"),
+                              t.header);
+    if (!s) return fail_startup(ctx, s.error());
+    tap = {std::move(*s), t.values, static_cast<std::uint64_t>(ctx.cfg.rig.scope_decimation)};
+  }
+  auto rec = Recorder<Record>::open(ctx.out_dir + "/" + t.csv_name, t.header, t.format, ctx.log,
+                                    std::move(tap));
   if (!rec) return fail_startup(ctx, rec.error());
   if (ctx.cfg.mode == RunMode::kLockstep) {
     // Lock-step formats its telemetry after the loop (both periods are equal there).

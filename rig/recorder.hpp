@@ -1,7 +1,8 @@
 #pragma once
 // Telemetry and events leave the real-time loop through lock-free SPSC rings; a non-real-time
-// writer thread drains them, formats CSV rows and log lines (spdlog formats on the calling
-// thread, so it is only ever called here), and counts what was lost when a ring was full.
+// writer thread drains them, formats CSV rows and log lines, feeds the live scope's tap (spdlog
+// formats on the calling thread, so it is only ever called here), and counts what was lost when a
+// ring was full.
 #include <spdlog/spdlog.h>
 
 #include <atomic>
@@ -14,6 +15,7 @@
 #include <thread>
 
 #include "core/expected.hpp"
+#include "rig/scope_tap.hpp"
 #include "shm/spsc_ring.hpp"
 
 namespace hil::rig {
@@ -46,16 +48,26 @@ class Recorder {
   static constexpr std::size_t kEventRing = 256;
   static constexpr std::size_t kBatchBudgetBytes = std::size_t{256} << 20;
   using Format = std::function<void(std::FILE*, const Record&)>;
+  using Values = void (*)(ScopeFrame&, const Record&);
+
+  /// The live scope's tap: every `every`-th record written also goes there, as numbers.
+  struct Tap {
+    std::unique_ptr<ScopeTap> tap;  ///< null: no tap
+    Values values = nullptr;
+    std::uint64_t every = 10;
+  };
 
   /// @nonrt csv_path gets header then one line per record; events go to logger.
   static Expected<std::unique_ptr<Recorder>> open(const std::string& csv_path,
                                                   const std::string& header, Format format,
-                                                  std::shared_ptr<spdlog::logger> logger) {
+                                                  std::shared_ptr<spdlog::logger> logger,
+                                                  Tap tap = {}) {
     std::FILE* f = std::fopen(csv_path.c_str(), "w");
     if (f == nullptr) {
       return fail("cannot write telemetry file " + csv_path + ": " + std::strerror(errno));
     }
     std::unique_ptr<Recorder> r(new Recorder(f, std::move(format), std::move(logger)));
+    r->tap_ = std::move(tap);
     std::fputs(header.c_str(), f);
     std::fputc('\n', f);
     r->thread_ = std::thread([p = r.get()] { p->run(); });
@@ -145,6 +157,11 @@ class Recorder {
   void drain() {
     records_r_.drain([this](const auto& f) {
       format_(file_, f.payload);
+      if (tap_.tap && written_.load(std::memory_order_relaxed) % tap_.every == 0) {
+        ScopeFrame s;
+        tap_.values(s, f.payload);
+        tap_.tap->push(s);
+      }
       written_.fetch_add(1, std::memory_order_relaxed);
     });
     events_r_.drain([this](const auto& f) {
@@ -168,6 +185,7 @@ class Recorder {
   shm::RingReader<RecordRing> records_r_;
   shm::RingWriter<EventRing> events_w_;
   shm::RingReader<EventRing> events_r_;
+  Tap tap_;
   std::unique_ptr<Record[]> batch_;  // lock-step: the loop thread fills it, stop() formats it
   std::size_t batch_size_ = 0, batch_capacity_ = 0;
   std::atomic<bool> stop_{false};

@@ -43,7 +43,7 @@ if(NOT HIL_PYTHON)
   find_program(HIL_PYTHON NAMES python3 REQUIRED)
 endif()
 foreach(t IN ITEMS rig_runs:integration faults:fault bad_input:fault daq_selftest:integration
-                sweep:integration)
+                sweep:integration scope:integration)
   string(REPLACE ":" ";" parts ${t})
   list(GET parts 0 name)
   list(GET parts 1 label)
@@ -51,6 +51,7 @@ foreach(t IN ITEMS rig_runs:integration faults:fault bad_input:fault daq_selftes
   set_tests_properties(${name} PROPERTIES LABELS ${label} TIMEOUT 300 RUN_SERIAL TRUE
     ENVIRONMENT "HIL_BIN_DIR=${CMAKE_RUNTIME_OUTPUT_DIRECTORY};HIL_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
 endforeach()
+set_tests_properties(scope PROPERTIES SKIP_RETURN_CODE 77)  # no Chromium: skipped, not passed
 
 # A short, bounded libFuzzer pass over the config loader and the shared-memory header
 # validation (a clang build in build-fuzz/; scripts/fuzz.sh --runs 0 --time 600 for a long one).

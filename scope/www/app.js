@@ -1,0 +1,274 @@
+// The scope page: live strip charts of a running rig (WebSocket /live), or a finished run
+// folder's charts (its CSV files). Charts by dygraphs; time is CLOCK_MONOTONIC (stamp_ns) from
+// the first sample shown, so that both processes' samples share one axis.
+"use strict";
+
+const THETA = ["theta21", "theta22", "theta23", "theta24", "theta31", "theta32", "theta33",
+               "theta41", "theta42"];
+const PHASES = ["identify", "PID", "backstepping", "safe"];
+
+// Each chart: its series, each from one side's column, scaled.
+const CHARTS = [
+  {id: "position", title: "position and reference (mm)", series: [
+    ["x1 (plant, true)", "plant", "x1_m", 1e3], ["x_d (controller)", "controller", "x_d_m", 1e3]]},
+  {id: "error", title: "tracking error x_d - x1 measured (um)", series: [
+    ["e (controller)", "controller", "error_m", 1e6]]},
+  {id: "pressure", title: "load pressure (MPa)", series: [
+    ["p_L (plant, true)", "plant", "x3_pa", 1e-6], ["p_L (controller, measured)", "controller", "x3_pa", 1e-6]]},
+  {id: "current", title: "valve current (mA)", series: [
+    ["commanded (controller)", "controller", "u_ma", 1], ["received (plant)", "plant", "u_command_ma", 1],
+    ["applied (plant)", "plant", "u_applied_ma", 1]]},
+  {id: "theta", title: "theta estimate, relative error against the plant's true theta (%)",
+   series: THETA.map(t => [t, "controller", t, 100])},
+  {id: "latency", title: "wake-up latency (us)", series: [
+    ["plant", "plant", "latency_us", 1], ["controller", "controller", "latency_us", 1]]},
+  {id: "histogram", title: "wake-up latency histogram (samples shown; us)", histogram: true},
+  {id: "phase", title: "controller phase (0 identify, 1 PID, 2 backstepping, 3 safe), plant safe state",
+   series: [["phase", "controller", "phase", 1], ["plant safe", "plant", "safe", 1]]},
+];
+
+const state = {
+  columns: {plant: [], controller: []},
+  rows: {plant: [], controller: []},
+  base: null, paused: false, windowS: 10, live: true, dirty: false, attached: {},
+  thetaTrue: null, counts: {plant: 0, controller: 0},
+};
+const charts = {};
+
+function col(side, name) { return state.columns[side].indexOf(name); }
+
+function build() {
+  const main = document.getElementById("charts");
+  for (const c of CHARTS) {
+    const panel = document.createElement("div");
+    panel.className = "panel";
+    panel.innerHTML = `<h2>${c.title}</h2><div class="chart" id="c-${c.id}"></div><div class="pick"></div>`;
+    main.appendChild(panel);
+    const labels = c.histogram ? ["latency_us", "plant", "controller"] : ["t_s"].concat(c.series.map(s => s[0]));
+    const g = new Dygraph(panel.querySelector(".chart"), [[0].concat(labels.slice(1).map(() => null))], {
+      labels, connectSeparatedPoints: true, legend: "always", labelsSeparateLines: false,
+      stepPlot: !!c.histogram, logscale: !!c.histogram, strokeWidth: 1.5, drawPoints: false,
+      xlabel: c.histogram ? "latency (us)" : "time (s)", animatedZooms: false,
+    });
+    charts[c.id] = g;
+    // Pick signals: a box per series.
+    const pick = panel.querySelector(".pick");
+    labels.slice(1).forEach((name, i) => {
+      const l = document.createElement("label");
+      l.innerHTML = `<input type="checkbox" checked> ${name}`;
+      l.querySelector("input").onchange = e => g.setVisibility(i, e.target.checked);
+      pick.appendChild(l);
+    });
+  }
+}
+
+function timeOf(side, row) {
+  const s = col(side, "stamp_ns");
+  return row[s] / 1e9;
+}
+
+// Rows of one chart: each side's samples at their own times, nulls for the other series.
+function chartRows(c, t0, t1) {
+  const out = [];
+  c.series.forEach(([, side, name, scale], k) => {
+    const i = col(side, name);
+    if (i < 0) return;
+    for (const r of state.rows[side]) {
+      const t = timeOf(side, r) - state.base;
+      if (t < t0 || t > t1) continue;
+      let v = r[i];
+      if (c.id === "theta") {
+        if (!state.thetaTrue) continue;
+        v = (v / state.thetaTrue[k] - 1.0);
+      }
+      const row = new Array(c.series.length + 1).fill(null);
+      row[0] = t;
+      row[k + 1] = v === null ? null : v * scale;
+      out.push(row);
+    }
+  });
+  out.sort((a, b) => a[0] - b[0]);
+  return out;
+}
+
+function histogramRows() {
+  const bins = 50, width = 20;  // 0..1000 us in 20 us bins, the last holds all later
+  const h = {plant: new Array(bins).fill(0), controller: new Array(bins).fill(0)};
+  for (const side of ["plant", "controller"]) {
+    const i = col(side, "latency_us");
+    if (i < 0) continue;
+    for (const r of state.rows[side]) h[side][Math.min(bins - 1, Math.max(0, Math.floor(r[i] / width)))]++;
+  }
+  return h.plant.map((n, b) => [b * width, n || null, h.controller[b] || null]);
+}
+
+function updateThetaTrue() {
+  const rows = state.rows.plant;
+  if (!rows.length) return;
+  const last = rows[rows.length - 1];
+  const idx = THETA.map(t => col("plant", t));
+  if (idx.every(i => i >= 0)) state.thetaTrue = idx.map(i => last[i]);
+}
+
+function status() {
+  const s = [];
+  s.push(`source <b>${state.live ? "live rig" : "run " + document.getElementById("run").value}</b>`);
+  for (const side of ["plant", "controller"]) {
+    const rows = state.rows[side];
+    const att = state.live ? (state.attached[side] ? "attached" : "<span class=bad>not attached</span>") : "";
+    const lat = col(side, "latency_us");
+    const exec = col(side, "exec_us");
+    let stalls = 0, overruns = 0;
+    for (const r of rows) {
+      if (r[lat] > 1000) stalls++;
+      if (r[lat] + r[exec] > 1000) overruns++;
+    }
+    s.push(`${side} ${att} <b>${state.counts[side]}</b> samples, late > 1 period <b>${stalls}</b>, ` +
+           `overruns <b>${overruns}</b> (of ${rows.length} shown)`);
+  }
+  const c = state.rows.controller;
+  if (c.length) {
+    const last = c[c.length - 1];
+    s.push(`controller phase <b>${PHASES[last[col("controller", "phase")]] || "?"}</b>`);
+    s.push(`sensor age <b>${last[col("controller", "sensor_age_us")].toFixed(0)} us</b>`);
+  }
+  const p = state.rows.plant;
+  if (p.length) {
+    const last = p[p.length - 1];
+    s.push(`plant <b>${last[col("plant", "safe")] ? "<span class=bad>safe state</span>" : "in operation"}</b>`);
+    s.push(`loop latency <b>${(last[col("plant", "loop_latency_us")] || 0).toFixed(0)} us</b>`);
+  }
+  document.getElementById("status").innerHTML = s.map(x => `<span>${x}</span>`).join("");
+}
+
+function redraw() {
+  state.dirty = false;
+  if (state.base === null) return;
+  let tmax = -Infinity;
+  for (const side of ["plant", "controller"]) {
+    const r = state.rows[side];
+    if (r.length) tmax = Math.max(tmax, timeOf(side, r[r.length - 1]) - state.base);
+  }
+  if (!isFinite(tmax)) return;
+  const t0 = state.live ? tmax - state.windowS : -Infinity;
+  updateThetaTrue();
+  for (const c of CHARTS) {
+    const rows = c.histogram ? histogramRows() : chartRows(c, t0, tmax);
+    if (rows.length) charts[c.id].updateOptions({file: rows});
+  }
+  status();
+}
+
+function schedule() {
+  if (!state.dirty && !state.paused) {
+    state.dirty = true;
+    requestAnimationFrame(redraw);
+  }
+}
+
+function keep(side) {
+  // Live: the last 20 s of each side.
+  const rows = state.rows[side];
+  if (rows.length > 2000) rows.splice(0, rows.length - 2000);
+}
+
+function onMessage(m) {
+  if (!state.live) return;
+  if (m.type === "hello") {
+    for (const side of ["plant", "controller"]) {
+      state.columns[side] = m[side].columns;
+      state.rows[side] = m[side].rows;
+      state.attached[side] = m[side].attached;
+      state.counts[side] = m[side].rows.length;
+    }
+    state.base = null;
+  } else if (m.type === "data") {
+    for (const side of ["plant", "controller"]) {
+      for (const r of m[side]) state.rows[side].push(r);
+      state.counts[side] += m[side].length;
+      keep(side);
+    }
+  }
+  if (state.base === null) {
+    for (const side of ["plant", "controller"]) {
+      if (state.rows[side].length && col(side, "stamp_ns") >= 0) {
+        const t = timeOf(side, state.rows[side][0]);
+        state.base = state.base === null ? t : Math.min(state.base, t);
+      }
+    }
+  }
+  if (m.type === "hello") document.getElementById("source").textContent = `rig instance ${m.instance}`;
+  schedule();
+}
+
+function connect() {
+  const ws = new WebSocket(`ws://${location.host}/live`);
+  ws.onmessage = e => onMessage(JSON.parse(e.data));
+  ws.onclose = () => {
+    document.getElementById("source").innerHTML = "<span class=bad>scope server gone, retrying</span>";
+    setTimeout(connect, 1000);
+  };
+}
+
+function parseCsv(text) {
+  const lines = text.trim().split("\n");
+  const columns = lines[0].split(",");
+  const rows = lines.slice(1).map(l => l.split(",").map(v => (v === "nan" || v === "-nan") ? null : Number(v)));
+  return {columns, rows};
+}
+
+async function showRun(name) {
+  state.live = !name;
+  if (state.live) {
+    state.rows = {plant: [], controller: []};
+    state.base = null;
+    return;
+  }
+  for (const side of ["plant", "controller"]) {
+    const r = await fetch(`api/run/${encodeURIComponent(name)}/${side}.csv`);
+    const csv = r.ok ? parseCsv(await r.text()) : {columns: [], rows: []};
+    state.columns[side] = csv.columns;
+    state.rows[side] = csv.rows;
+    state.counts[side] = csv.rows.length;
+  }
+  state.base = null;
+  for (const side of ["plant", "controller"]) {
+    if (state.rows[side].length) {
+      const t = timeOf(side, state.rows[side][0]);
+      state.base = state.base === null ? t : Math.min(state.base, t);
+    }
+  }
+  redraw();
+}
+
+async function listRuns(select) {
+  const r = await fetch("api/runs");
+  if (!r.ok) return;
+  const {runs} = await r.json();
+  const sel = document.getElementById("run");
+  for (const n of runs) {
+    const o = document.createElement("option");
+    o.value = n;
+    o.textContent = n;
+    sel.appendChild(o);
+  }
+  if (select) {
+    sel.value = select;
+    showRun(select);
+  }
+}
+
+build();
+document.getElementById("pause").onclick = e => {
+  state.paused = !state.paused;
+  e.target.textContent = state.paused ? "resume" : "pause";
+  if (!state.paused) schedule();
+};
+document.getElementById("autoscale").onclick = () => {
+  for (const g of Object.values(charts)) g.updateOptions({dateWindow: null, valueRange: null});
+};
+document.getElementById("window").onchange = e => { state.windowS = Number(e.target.value); schedule(); };
+document.getElementById("run").onchange = e => showRun(e.target.value);
+const wanted = new URLSearchParams(location.search).get("run");
+listRuns(wanted);
+connect();
