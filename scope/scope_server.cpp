@@ -65,7 +65,10 @@ std::string rows_json(const std::vector<std::vector<double>>& rows) {
   std::string o = "[";
   for (std::size_t i = 0; i < rows.size(); ++i) {
     o += i ? ",[" : "[";
-    for (std::size_t j = 0; j < rows[i].size(); ++j) o += (j ? "," : "") + number(rows[i][j]);
+    for (std::size_t j = 0; j < rows[i].size(); ++j) {
+      if (j) o += ',';
+      o += number(rows[i][j]);
+    }
     o += "]";
   }
   return o + "]";
@@ -190,7 +193,10 @@ class Hub {
            ",\"columns\":[";
       if (s.reader) {
         const auto& c = s.reader->columns();
-        for (std::size_t i = 0; i < c.size(); ++i) o += (i ? "," : "") + json_string(c[i]);
+        for (std::size_t i = 0; i < c.size(); ++i) {
+          if (i) o += ',';
+          o += json_string(c[i]);
+        }
       }
       o += "],\"rows\":" + rows_json({s.history.begin(), s.history.end()}) + "}";
     }
@@ -259,7 +265,10 @@ std::string runs_json(const Options& o) {
   }
   std::sort(names.rbegin(), names.rend());  // newest first (names begin with the time)
   std::string j = "{\"runs\":[";
-  for (std::size_t i = 0; i < names.size(); ++i) j += (i ? "," : "") + json_string(names[i]);
+  for (std::size_t i = 0; i < names.size(); ++i) {
+    if (i) j += ',';
+    j += json_string(names[i]);
+  }
   return j + "]}";
 }
 
