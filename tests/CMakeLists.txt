@@ -51,7 +51,9 @@ foreach(t IN ITEMS rig_runs:integration faults:fault bad_input:fault daq_selftes
   set_tests_properties(${name} PROPERTIES LABELS ${label} TIMEOUT 300 RUN_SERIAL TRUE
     ENVIRONMENT "HIL_BIN_DIR=${CMAKE_RUNTIME_OUTPUT_DIRECTORY};HIL_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
 endforeach()
-set_tests_properties(scope PROPERTIES SKIP_RETURN_CODE 77)  # no Chromium: skipped, not passed
+# Skipped, not passed: the scope's page without Chromium, a real-time run on a machine that
+# stalled all the time.
+set_tests_properties(scope rig_runs PROPERTIES SKIP_RETURN_CODE 77)
 
 # A short, bounded libFuzzer pass over the config loader and the shared-memory header
 # validation (a clang build in build-fuzz/; scripts/fuzz.sh --runs 0 --time 600 for a long one).

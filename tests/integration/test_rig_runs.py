@@ -25,6 +25,25 @@ class RigRuns(unittest.TestCase):
     def out(self, name):
         return os.path.join(self.tmp.name, name)
 
+    def run_realtime(self, tag, sets, duration=6):
+        """A 6 s real-time backstepping_table5 run; returns (out, summary). A run in which the
+        machine left the rig less than 20 % of the steady window outside stall windows (once
+        in CI: 260 plant stalls in 6 s) measures the machine, not the rig: it is run again, at
+        most twice, and the test is skipped, saying so, if the machine stays that way."""
+        for attempt in range(3):
+            out = self.out(f"{tag}{attempt}")
+            r = rig.run_hil("backstepping_table5", out, extra=["--duration", str(duration)],
+                            sets=[f'rig.instance="{rig.instance(tag)}"'] + list(sets))
+            self.assertEqual(r.returncode, 0, r.stderr)
+            s = rig.load_json(os.path.join(out, "summary.json"))
+            frac = s["tracking"]["steady_stall_free_fraction"] or 0.0
+            if frac >= 0.2:
+                return out, s
+            print(f"{tag}: only {frac * 100:.0f} % of the steady window outside stall windows "
+                  f"(stalls plant {s['stalls']['plant']}, controller {s['stalls']['controller']}): "
+                  f"run again")
+        self.skipTest(f"{tag}: the machine stalled all the time in three runs; rig not measured")
+
     def assert_stall_free_tracking(self, s, p50_bound_m, rms_bound_m=0.03e-3):
         """The figures a VM stall does not move: RMS and p99 outside the stall windows; the
         stalls themselves are counted (and recounted here from the telemetry); the maxima are
@@ -62,12 +81,7 @@ class RigRuns(unittest.TestCase):
                              sum(1 for r in rows if float(r["latency_us"]) > 1000.0), role)
 
     def test_realtime_backstepping(self):
-        out = self.out("rt")
-        inst = rig.instance("rt")
-        r = rig.run_hil("backstepping_table5", out, sets=[f"rig.instance=\"{inst}\""],
-                        extra=["--duration", "6"])
-        self.assertEqual(r.returncode, 0, r.stderr)
-        s = rig.load_json(os.path.join(out, "summary.json"))
+        out, s = self.run_realtime("rt", [])
         self.assertEqual(s["mode"], "realtime")
         self.assertTrue(s["complete"])
         # Measured outside stall windows: p50 0.0011-0.0014 mm (lock-step: 0.0011), rms
@@ -89,20 +103,18 @@ class RigRuns(unittest.TestCase):
             self.assertTrue(s["realtime"][role]["pinned"], role)
         self.assertEqual(s["realtime"]["plant"]["core"], 1)
         self.assertEqual(s["realtime"]["controller"]["core"], 0)
-        self.assertFalse(os.path.exists(rig.segment_path(inst)))
+        self.assertFalse(os.path.exists(rig.segment_path(rig.instance("rt"))))
+        for role in ("plant", "controller"):  # the live scope's taps go with their processes
+            self.assertFalse(os.path.exists(rig.segment_path(rig.instance("rt"))[:-len("wire")] +
+                                            "scope-" + role))
         for f in ("config.toml", "plant.csv", "controller.csv", "events.log", "summary.json"):
             self.assertTrue(os.path.exists(os.path.join(out, f)), f)
 
     def test_realtime_plant_faster_than_controller(self):
-        out = self.out("fast")
         # The controller samples a quarter period after the plant: at its default half period
         # it would sample right on a 2 kHz plant's instants, sometimes just before the write
         # and sometimes just after, and could not know the sample's age.
-        r = rig.run_hil("backstepping_table5", out, extra=["--duration", "6"],
-                        sets=[f"rig.instance=\"{rig.instance('fast')}\"", "plant.period_s=0.0005",
-                              "rig.controller_phase=0.25"])
-        self.assertEqual(r.returncode, 0, r.stderr)
-        s = rig.load_json(os.path.join(out, "summary.json"))
+        out, s = self.run_realtime("fast", ["plant.period_s=0.0005", "rig.controller_phase=0.25"])
         ratio = s["timing"]["plant"]["cycles"] / s["timing"]["controller"]["cycles"]
         self.assertAlmostEqual(ratio, 2.0, delta=0.1)
         # Measured outside stall windows: p50 0.0011-0.0013 mm; rms 0.0019-0.0024 mm, 0.0063 mm
@@ -114,11 +126,7 @@ class RigRuns(unittest.TestCase):
         # crystal): its sampling phase sweeps six periods in 6 s, so now and then it finds the
         # same plant sample twice; the plant's heartbeat line says so and the controller holds
         # its output on those samples instead of acting twice.
-        out = self.out("drift")
-        r = rig.run_hil("backstepping_table5", out, extra=["--duration", "6"],
-                        sets=[f"rig.instance=\"{rig.instance('drift')}\"", "wire.clock_error_ppm=1000"])
-        self.assertEqual(r.returncode, 0, r.stderr)
-        s = rig.load_json(os.path.join(out, "summary.json"))
+        out, s = self.run_realtime("drift", ["wire.clock_error_ppm=1000"])
         c = rig.load_json(os.path.join(out, "controller_summary.json"))
         held, cycles = c["held_samples"], c["timing"]["cycles"]
         # A stall of either side makes the controller read one plant sample again and again
@@ -152,12 +160,8 @@ class RigRuns(unittest.TestCase):
     def test_realtime_triggered_by_the_plants_sample_pulse(self):
         # wire.sync = "triggered": each controller sample 200 us after the plant's heartbeat
         # edge, like a card with an external trigger; no rate error between the clocks.
-        out = self.out("trig")
-        r = rig.run_hil("backstepping_table5", out, extra=["--duration", "6"],
-                        sets=[f"rig.instance=\"{rig.instance('trig')}\"", 'wire.sync="triggered"',
-                              "wire.trigger_delay_us=200", "wire.clock_error_ppm=1000"])
-        self.assertEqual(r.returncode, 0, r.stderr)
-        s = rig.load_json(os.path.join(out, "summary.json"))
+        out, s = self.run_realtime("trig", ['wire.sync="triggered"', "wire.trigger_delay_us=200",
+                                            "wire.clock_error_ppm=1000"])
         rows = rig.load_csv(os.path.join(out, "controller.csv"))
         # On the plant's clock whatever its own rate error (a plant catching up after a stall
         # triggers back to back, so the medians): a period apart, 200 us after each plant
@@ -222,4 +226,6 @@ class RigRuns(unittest.TestCase):
 
 
 if __name__ == "__main__":
-    unittest.main(verbosity=2)
+    # ctest reports a skip as a skip (SKIP_RETURN_CODE 77), not as a pass.
+    result = unittest.main(verbosity=2, exit=False).result
+    sys.exit(1 if not result.wasSuccessful() else 77 if result.skipped else 0)
