@@ -412,7 +412,10 @@ int main(int argc, char** argv) {
   std::signal(SIGINT, [](int) { g_stop = true; });
   std::signal(SIGTERM, [](int) { g_stop = true; });
   std::signal(SIGPIPE, SIG_IGN);
-  Hub hub(o.prefix, o.instance);
+  // The clients' threads are detached and may outlive main's scope: what they use lives until
+  // the process ends.
+  auto& hub = *new Hub(o.prefix, o.instance);
+  const auto& opts = *new Options(o);
   std::thread hub_thread([&] { hub.run(g_stop); });
   std::printf("scope: http://%s:%u/ (rig instance '%s', runs in %s); read-only\n", o.listen.c_str(),
               acceptor.local_endpoint().port(), o.instance.c_str(), o.runs.c_str());
@@ -428,7 +431,9 @@ int main(int argc, char** argv) {
     }
     if (ec) continue;
     s.non_blocking(false);
-    std::thread([s = std::move(s), &o, &hub]() mutable { serve(std::move(s), o, hub); }).detach();
+    std::thread([s = std::move(s), &opts, &hub]() mutable {
+      serve(std::move(s), opts, hub);
+    }).detach();
   }
   hub_thread.join();
   return 0;
