@@ -38,6 +38,9 @@ struct ControllerRecord {
   std::array<double, 3> condition;
   double latency_us;
   double exec_us;
+  // The wire's counters so far (telemetry, for the scope): held reads, frames overwritten
+  // unread, backend errors.
+  std::uint64_t wire_stale_reads = 0, wire_lost_frames = 0, wire_errors = 0;
 };
 
 // Which sensor channels carry ADC noise (only those can be judged frozen).
@@ -181,6 +184,10 @@ class ControllerLoop final : public rig::SideLoop {
                          {out.condition[0], out.condition[1], out.condition[2]},
                          static_cast<double>(wake_ns - deadline_ns) / 1e3,
                          static_cast<double>(done - wake_ns) / 1e3};
+      const daq::WireCounters& wc = io_.io->counters();
+      r.wire_stale_reads = wc.stale_reads;
+      r.wire_lost_frames = wc.lost_frames;
+      r.wire_errors = wc.errors;
       if (cfg_.mode == rig::RunMode::kLockstep) {
         // Lock-step telemetry is a pure function of the seed: no wall-clock columns.
         r.stamp_ns = deadline_ns;  // the sample instant on the plant's sample clock

@@ -32,6 +32,9 @@ struct PlantRecord {
   std::uint8_t safe;
   double loop_latency_us;  ///< this sample instant - the plant sample the command came from
   Theta theta_true;
+  // The wire's counters so far (telemetry, for the scope): held reads, frames overwritten
+  // unread, backend errors.
+  std::uint64_t wire_stale_reads = 0, wire_lost_frames = 0, wire_errors = 0;
 };
 
 /// The loop proper; everything it touches was set up before.
@@ -109,6 +112,7 @@ class PlantLoop final : public rig::SideLoop {
                     static_cast<std::uint8_t>(watchdog_.safe()),
                     have ? static_cast<double>(deadline_ns - in.source_stamp_ns) / 1e3 : NAN,
                     sim_.theta_true()};
+      set_wire_counters(r);
       rec_.try_push(r);
     }
   }
@@ -152,6 +156,13 @@ class PlantLoop final : public rig::SideLoop {
     log_.info("experiment '{}' mode {} period {} s duration {} s seed {}; wire {}", cfg_.name,
               rig::mode_name(cfg_.mode), cfg_.plant.period_s, cfg_.duration_s, cfg_.seed,
               io_.wire ? io_.wire->segment().name() : cfg_.wire.device);
+  }
+
+  void set_wire_counters(PlantRecord& r) const noexcept {
+    const daq::WireCounters& wc = io_.io->counters();
+    r.wire_stale_reads = wc.stale_reads;
+    r.wire_lost_frames = wc.lost_frames;
+    r.wire_errors = wc.errors;
   }
 
   // @rt The sensor signals of the current state and the heartbeat line (toggling once per
@@ -242,6 +253,7 @@ class PlantLoop final : public rig::SideLoop {
               static_cast<std::uint8_t>(!have),
               have ? static_cast<double>(sample_ns - in.source_stamp_ns) / 1e3 : NAN,
               sim_.theta_true()};
+      set_wire_counters(last);
       last_pending = true;
       sim_.step(u);
       cycles_ = k + 1;

@@ -125,6 +125,12 @@ function status() {
     }
     s.push(`${side} ${att} <b>${state.counts[side]}</b> samples, late > 1 period <b>${stalls}</b>, ` +
            `overruns <b>${overruns}</b> (of ${rows.length} shown)`);
+    if (rows.length && col(side, "wire_stale_reads") >= 0) {
+      const last = rows[rows.length - 1];
+      s.push(`${side}'s wire: held reads <b>${last[col(side, "wire_stale_reads")]}</b>, ` +
+             `frames lost <b>${last[col(side, "wire_lost_frames")]}</b>, ` +
+             `errors <b>${last[col(side, "wire_errors")]}</b>`);
+    }
   }
   const c = state.rows.controller;
   if (c.length) {
