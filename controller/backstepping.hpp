@@ -37,6 +37,8 @@ class Backstepping {
   /// load_force_rate: dF_L/dt estimate; u_prev_ma: the output of the previous period.
   double update(const Derivatives& r, const Measurement& x, const Theta& theta,
                 double load_force_rate, double u_prev_ma) noexcept;
+  /// @rt New gains from the next update on (a live change).
+  void set_gains(const BacksteppingGains& k) noexcept { k_ = k; }
   /// Terms of the last update.
   [[nodiscard]] const BacksteppingTerms& terms() const noexcept { return terms_; }
 

@@ -108,6 +108,20 @@ class ControlLaw {
     identifier_.hold_learning(
         static_cast<int>(std::ceil(6.0 / (s_.identification.svf_lambda_rad_per_s * s_.dt_s))));
   }
+  /// @rt A live change at a sample boundary: the reference, and the PID and backstepping gains
+  /// from the next update on (the filters, the integral and the estimates carry over).
+  void retune(const Signal& reference, const PidSettings& pid,
+              const BacksteppingGains& gains) noexcept {
+    s_.reference = reference;
+    s_.pid.kp = pid.kp;
+    s_.pid.ki = pid.ki;
+    s_.pid.kd = pid.kd;
+    s_.gains = gains;
+    pid_.set_gains(pid.kp, pid.ki, pid.kd);
+    backstepping_.set_gains(gains);
+  }
+  /// @rt The reference in force.
+  [[nodiscard]] const Signal& reference() const noexcept { return s_.reference; }
   /// @rt The identifier (estimates, excitation monitor).
   [[nodiscard]] const ThetaIdentifier& identifier() const noexcept { return identifier_; }
   /// @rt The previous period's output.

@@ -41,6 +41,7 @@ struct ControllerRecord {
   // The wire's counters so far (telemetry, for the scope): held reads, frames overwritten
   // unread, backend errors.
   std::uint64_t wire_stale_reads = 0, wire_lost_frames = 0, wire_errors = 0;
+  std::uint64_t changes = 0;  ///< scheduled and live changes applied so far
 };
 
 // Which sensor channels carry ADC noise (only those can be judged frozen).
@@ -84,7 +85,9 @@ class ControllerLoop final : public rig::SideLoop {
             std::llround(cfg.wire.sync == rig::SyncMode::kTriggered
                              ? cfg.wire.trigger_delay_us * 1e3
                              : cfg.rig.controller_phase * cfg.period_s * 1e9))),
-        total_(static_cast<std::uint64_t>(std::llround(cfg.duration_s / cfg.period_s))) {}
+        total_(static_cast<std::uint64_t>(std::llround(cfg.duration_s / cfg.period_s))),
+        inbox_(cfg.schedule),
+        adc_(rig::live_settings_of(cfg).sensors) {}
 
   int run() override {
     rec_.event(rig::make_event(rig::Event::kInfo, 0.0, "controller loop started",
@@ -98,6 +101,7 @@ class ControllerLoop final : public rig::SideLoop {
   }
   const rig::TimingStats& stats() const override { return stats_; }
   std::uint64_t safe_events() const override { return safe_events_; }
+  rig::LiveInbox& inbox() override { return inbox_; }
 
   void summarize(rig::Json& j) const override {
     j.value("controller_mode", control_mode_name(cfg_.control.mode));
@@ -125,6 +129,7 @@ class ControllerLoop final : public rig::SideLoop {
   // new), write the valve current and our heartbeat, record. t: own time; wake_ns: own clock.
   void cycle(double t, std::int64_t deadline_ns, std::int64_t wake_ns) noexcept {
     const std::int64_t entered_ns = cfg_.mode == rig::RunMode::kLockstep ? monotonic_ns() : wake_ns;
+    apply_changes(t);
     daq::InputFrame in;
     const daq::IoStatus st = io_.io->read_inputs(in, t, wake_ns);
     Measurement m{in.value[0], in.value[1], in.value[2], in.value[3], in.value[4]};
@@ -150,7 +155,7 @@ class ControllerLoop final : public rig::SideLoop {
       // No edge since the last read: the same plant sample again (the clocks slipped, or the
       // plant stalled). Hold the output rather than act, or learn, twice on one sample.
       out = last_out_;
-      out.reference = cfg_.control.reference.evaluate(t);
+      out.reference = law_.reference().evaluate(t);
       out.error_m = out.reference[0] - m.position_m;
       ++held_samples_;
     }
@@ -188,6 +193,7 @@ class ControllerLoop final : public rig::SideLoop {
       r.wire_stale_reads = wc.stale_reads;
       r.wire_lost_frames = wc.lost_frames;
       r.wire_errors = wc.errors;
+      r.changes = inbox_.applied_count();
       if (cfg_.mode == rig::RunMode::kLockstep) {
         // Lock-step telemetry is a pure function of the seed: no wall-clock columns.
         r.stamp_ns = deadline_ns;  // the sample instant on the plant's sample clock
@@ -202,6 +208,25 @@ class ControllerLoop final : public rig::SideLoop {
   }
 
  private:
+  // @rt The changes due at this sample boundary (scheduled, or live from the console): the
+  // reference and the gains go to the law, the sensors' noise and faults to our ADC.
+  void apply_changes(double t) noexcept {
+    for (auto due = inbox_.take(t); due.settings != nullptr; due = inbox_.take(t)) {
+      const rig::LiveSettings& s = *due.settings;
+      law_.retune(s.reference, s.pid, s.gains);
+      if (!rig::retune_inputs(*io_.io, s.sensors, adc_)) {
+        rec_.event(rig::make_event(rig::Event::kWarn, t,
+                                   "ADC noise and faults cannot change on this backend", 0.0));
+      }
+      std::array<bool, kSensorChannels> noisy{};
+      for (int i = 0; i < kSensorChannels; ++i) noisy[i] = adc_.noise_lsb[i] > 0.0;
+      guard_.set_noisy(noisy);
+      rec_.event(rig::make_event(rig::Event::kInfo, t,
+                                 due.live ? "live change applied" : "scheduled change applied",
+                                 static_cast<double>(due.number)));
+    }
+  }
+
   // @rt Events for the changes of this period: safe state, trust, hand-over, estimator.
   void record_transitions(double t, const ControlOutput& out, const SensorVerdict& v,
                           std::uint8_t flags) noexcept {
@@ -414,6 +439,8 @@ class ControllerLoop final : public rig::SideLoop {
   std::int64_t stall_ns_;
   std::int64_t phase_ns_;
   std::uint64_t total_;
+  rig::LiveInbox inbox_;
+  rig::LiveSettings::Adc adc_;  // the sensors' noise and faults in force
   rig::TimingStats stats_;
   std::uint64_t k_ = 0;
   std::uint64_t last_k_ = 0;

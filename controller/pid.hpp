@@ -46,6 +46,13 @@ class Pid {
     if (u == unsat || (unsat > u) != (error_m > 0.0)) integral_ += error_m * dt_s;
     return u;
   }
+  /// @rt New gains from the next update on; the integral and the filtered derivative carry
+  /// over (a live gain change, not a restart). The output limit stays.
+  void set_gains(double kp, double ki, double kd) noexcept {
+    g_.kp = kp;
+    g_.ki = ki;
+    g_.kd = kd;
+  }
   /// @rt Restart from rest (bumpless restart is the caller's business).
   void reset() noexcept {
     integral_ = 0.0;

@@ -70,6 +70,8 @@ class SensorGuard {
   /// channel may legitimately hold one code).
   SensorGuard(const SensorGuardSettings& s, const std::array<bool, kSensorChannels>& noisy) noexcept
       : s_(s), noisy_(noisy) {}
+  /// @rt Which channels carry ADC noise now (a live change of the wire's noise).
+  void set_noisy(const std::array<bool, kSensorChannels>& noisy) noexcept { noisy_ = noisy; }
 
   /// @rt Judges one period's sample.
   SensorVerdict assess(const SensorSample& sample) noexcept;

@@ -27,6 +27,12 @@ class AdcModel {
   /// @rt Converts the held physical value; fresh: the writer updated it since the last sample.
   AdcSample sample(double held_physical, bool fresh, double t_s) noexcept;
 
+  /// @rt A live change of this channel's noise and faults, from the next sample on (the
+  /// random streams go on: the same seed gives the same run with the same changes).
+  void retune(double noise_lsb, const ChannelFaults& faults) noexcept {
+    cfg_.noise_lsb = noise_lsb;
+    cfg_.faults = faults;
+  }
   /// Fault and saturation counts so far.
   struct Counts {
     std::uint64_t saturated = 0, dropped = 0, spikes = 0, frozen = 0, nans = 0;

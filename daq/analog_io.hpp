@@ -73,6 +73,12 @@ class AnalogIo {
   /// @rt Samples only the peer's heartbeat line (a digital input: no conversion, no delay) -
   /// for a controller triggered by the plant's sample pulse.
   virtual IoStatus read_heartbeat(bool& level) noexcept = 0;
+  /// @rt Changes input channel i's ADC noise and faults (a live change); false where the
+  /// backend cannot: a card's noise is its own, and faults are the virtual wire's model.
+  virtual bool retune_input(std::size_t /*i*/, double /*noise_lsb*/,
+                            const ChannelFaults& /*faults*/) noexcept {
+    return false;
+  }
   /// Number of input channels.
   [[nodiscard]] virtual std::size_t input_count() const noexcept = 0;
   /// Number of output channels.

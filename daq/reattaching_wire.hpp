@@ -5,6 +5,7 @@
 // segment's liveness slots, opens the new segment when the old plant is gone, and the loop's
 // next read swaps to it. The loop sees only what a card would show: the heartbeat line stopping
 // and starting again.
+#include <array>
 #include <atomic>
 #include <memory>
 #include <string>
@@ -29,6 +30,13 @@ class ReattachingWire final : public AnalogIo {
     return wire_->write_outputs(eng, heartbeat, now_ns);
   }
   IoStatus read_heartbeat(bool& level) noexcept override { return wire_->read_heartbeat(level); }
+  /// Also kept for a re-opened wire (the change outlives a plant restart).
+  bool retune_input(std::size_t i, double noise_lsb,
+                    const ChannelFaults& faults) noexcept override {
+    if (i >= kMaxChannels || !wire_->retune_input(i, noise_lsb, faults)) return false;
+    retuned_[i] = {true, noise_lsb, faults};
+    return true;
+  }
   [[nodiscard]] std::size_t input_count() const noexcept override { return wire_->input_count(); }
   [[nodiscard]] std::size_t output_count() const noexcept override { return wire_->output_count(); }
   /// Counters of the wire in use (a re-attached wire counts from zero).
@@ -44,11 +52,17 @@ class ReattachingWire final : public AnalogIo {
   std::vector<ChannelSettings> inputs_, outputs_;
   std::uint64_t seed_;
   std::uint64_t reattached_ = 0;
-  std::atomic<VirtualWire*> current_;           // wire_ as the helper may look at it
-  std::atomic<std::uint64_t> generation_;       // of the segment in use
-  std::int64_t delay_ns_;                       // the wire's input delay, for a re-opened one
-  std::atomic<VirtualWire*> ready_{nullptr};    // opened by the helper, taken by the loop
-  std::atomic<VirtualWire*> retired_{nullptr};  // handed back by the loop, deleted by the helper
+  struct Retuned {
+    bool set = false;
+    double noise_lsb = 0.0;
+    ChannelFaults faults{};
+  };
+  std::array<Retuned, kMaxChannels> retuned_{};  // live changes, for a re-opened wire
+  std::atomic<VirtualWire*> current_;            // wire_ as the helper may look at it
+  std::atomic<std::uint64_t> generation_;        // of the segment in use
+  std::int64_t delay_ns_;                        // the wire's input delay, for a re-opened one
+  std::atomic<VirtualWire*> ready_{nullptr};     // opened by the helper, taken by the loop
+  std::atomic<VirtualWire*> retired_{nullptr};   // handed back by the loop, deleted by the helper
   std::atomic<bool> stop_{false};
   std::thread helper_;
 };

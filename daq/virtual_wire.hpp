@@ -65,6 +65,12 @@ class VirtualWire final : public AnalogIo {
   IoStatus write_outputs(const std::array<double, kMaxChannels>& eng, bool heartbeat,
                          std::int64_t now_ns) noexcept override;
   IoStatus read_heartbeat(bool& level) noexcept override;
+  bool retune_input(std::size_t i, double noise_lsb,
+                    const ChannelFaults& faults) noexcept override {
+    if (i >= adcs_.size()) return false;
+    adcs_[i].retune(noise_lsb, faults);
+    return true;
+  }
   [[nodiscard]] std::size_t input_count() const noexcept override { return adcs_.size(); }
   [[nodiscard]] std::size_t output_count() const noexcept override { return dacs_.size(); }
   [[nodiscard]] const WireCounters& counters() const noexcept override { return counters_; }

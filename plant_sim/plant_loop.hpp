@@ -35,6 +35,7 @@ struct PlantRecord {
   // The wire's counters so far (telemetry, for the scope): held reads, frames overwritten
   // unread, backend errors.
   std::uint64_t wire_stale_reads = 0, wire_lost_frames = 0, wire_errors = 0;
+  std::uint64_t changes = 0;  ///< scheduled and live changes applied so far
 };
 
 /// The loop proper; everything it touches was set up before.
@@ -53,12 +54,15 @@ class PlantLoop final : public rig::SideLoop {
                   cfg_.rig.watchdog_periods),
         total_(static_cast<std::uint64_t>(std::llround(cfg_.duration_s / cfg_.plant.period_s))),
         per_beat_(cfg_.plant_samples_per_period()),
-        spin_ns_(static_cast<std::int64_t>(cfg_.rig.spin_us * 1e3)) {}
+        spin_ns_(static_cast<std::int64_t>(cfg_.rig.spin_us * 1e3)),
+        inbox_(cfg_.schedule),
+        adc_(rig::live_settings_of(cfg_).command) {}
 
   // @rt One sample instant t_k = k h: read the valve current held on the wire, watchdog on the
   // controller's heartbeat, put the state x(t_k) on the wire, then integrate [t_k, t_k+1).
   void cycle(std::uint64_t k, std::int64_t deadline_ns, std::int64_t wake_ns) noexcept {
     const double t = sim_.time_s();
+    apply_changes(t);
     daq::InputFrame in;
     const daq::IoStatus st = io_.io->read_inputs(in, t, wake_ns);
     const bool have = st == daq::IoStatus::kOk && std::isfinite(in.value[0]);
@@ -113,6 +117,7 @@ class PlantLoop final : public rig::SideLoop {
                     have ? static_cast<double>(deadline_ns - in.source_stamp_ns) / 1e3 : NAN,
                     sim_.theta_true()};
       set_wire_counters(r);
+      r.changes = inbox_.applied_count();
       rec_.try_push(r);
     }
   }
@@ -130,6 +135,7 @@ class PlantLoop final : public rig::SideLoop {
 
   const rig::TimingStats& stats() const override { return stats_; }
   std::uint64_t safe_events() const override { return watchdog_.safe_events(); }
+  rig::LiveInbox& inbox() override { return inbox_; }
 
   void summarize(rig::Json& j) const override {
     const auto& v = sim_.validity();
@@ -156,6 +162,21 @@ class PlantLoop final : public rig::SideLoop {
     log_.info("experiment '{}' mode {} period {} s duration {} s seed {}; wire {}", cfg_.name,
               rig::mode_name(cfg_.mode), cfg_.plant.period_s, cfg_.duration_s, cfg_.seed,
               io_.wire ? io_.wire->segment().name() : cfg_.wire.device);
+  }
+
+  // @rt The changes due at this sample boundary (scheduled, or live from the console): the
+  // load profile to the model, the valve current's noise and faults to our ADC.
+  void apply_changes(double t) noexcept {
+    for (auto due = inbox_.take(t); due.settings != nullptr; due = inbox_.take(t)) {
+      sim_.set_load(due.settings->load);
+      if (!rig::retune_inputs(*io_.io, due.settings->command, adc_)) {
+        rec_.event(rig::make_event(rig::Event::kWarn, t,
+                                   "ADC noise and faults cannot change on this backend", 0.0));
+      }
+      rec_.event(rig::make_event(rig::Event::kInfo, t,
+                                 due.live ? "live change applied" : "scheduled change applied",
+                                 static_cast<double>(due.number)));
+    }
   }
 
   void set_wire_counters(PlantRecord& r) const noexcept {
@@ -219,6 +240,7 @@ class PlantLoop final : public rig::SideLoop {
     for (std::uint64_t k = 0; k < total_ && !rig::stop_requested(); ++k) {
       const auto sample_ns = static_cast<std::int64_t>(k) * period_ns_;
       const double t = sim_.time_s();
+      apply_changes(t);  // before x_k goes out, as in real time (the load force sensor)
       write_sensors(k, sample_ns);
       const std::int64_t wall = monotonic_ns();
       if (k > 0) {
@@ -254,6 +276,7 @@ class PlantLoop final : public rig::SideLoop {
               have ? static_cast<double>(sample_ns - in.source_stamp_ns) / 1e3 : NAN,
               sim_.theta_true()};
       set_wire_counters(last);
+      last.changes = inbox_.applied_count();
       last_pending = true;
       sim_.step(u);
       cycles_ = k + 1;
@@ -276,6 +299,8 @@ class PlantLoop final : public rig::SideLoop {
   std::uint64_t total_;
   std::uint64_t per_beat_;  // plant samples per heartbeat edge
   std::int64_t spin_ns_;
+  rig::LiveInbox inbox_;
+  rig::LiveSettings::Adc adc_;  // the valve current's ADC noise and faults in force
   rig::TimingStats stats_;
   bool io_error_logged_ = false;
   std::uint64_t write_errors_ = 0;

@@ -49,6 +49,8 @@ class PlantSimulator {
   void set_state(const CylinderModel::State& x) noexcept { x_ = x; }
   /// @rt Simulated time, s.
   [[nodiscard]] double time_s() const noexcept { return static_cast<double>(steps_) * period_s_; }
+  /// @rt A live change of the load profile, from the next step on.
+  void set_load(const LoadProfile& load) noexcept { load_ = load; }
   /// @rt Load force at the current time, N.
   [[nodiscard]] double load_force_n() const noexcept { return load_.force_n(time_s()); }
   /// @rt True theta of the model in force now (follows scheduled changes).

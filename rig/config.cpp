@@ -214,6 +214,83 @@ Expected<void> ExperimentSettings::validate() const {
       .result();
 }
 
+ExperimentSettings resolve_root(toml::table& root, const std::string& path) {
+  ExperimentSettings cfg;
+  cfg.source_file = path;
+  cfg.name = fs::path(path).stem().string();
+  Section top(root, "", path);
+  read_experiment(top.sub("experiment"), cfg);
+  read_rig(top.sub("rig"), cfg.rig);
+  read_wire(top.sub("wire"), cfg.wire);
+  cfg.plant.period_s = cfg.period_s;  // the default: both sides on the experiment's period
+  read_plant(top.sub("plant"), cfg.plant);
+  read_load(top.sub("load"), cfg.plant.load);
+  cfg.control.dt_s = cfg.period_s;
+  cfg.control.identification.dt_s = cfg.period_s;
+  read_controller(top.sub("controller"), cfg.control);
+  top.finish();
+  // What the controller knows of the loop's timing: it samples controller_phase of a period
+  // after the plant's sample instant (the newest plant sample is that old, modulo the plant's
+  // period), or triggered, trigger_delay_us after it on the plant's clock; and the plant
+  // applies its command from the plant's next sample.
+  const bool triggered = cfg.wire.sync == SyncMode::kTriggered;
+  const double phase_s =
+      triggered ? cfg.wire.trigger_delay_us * 1e-6 : cfg.rig.controller_phase * cfg.period_s;
+  cfg.control.timing.sample_age_s = std::fmod(phase_s, cfg.plant.period_s);
+  cfg.control.timing.apply_after_s = cfg.plant.period_s;
+  cfg.control.timing.clock_error = triggered ? 0.0 : cfg.wire.clock_error_ppm * 1e-6;
+  cfg.control.timing.sensor_delay_s = cfg.wire.sensor_delay_us * 1e-6;
+  cfg.control.timing.command_delay_s = cfg.wire.command_delay_us * 1e-6;
+  check(cfg.validate(), root, path);
+  return cfg;
+}
+
+namespace {
+
+// [[schedule]]: each entry's change is validated on top of the ones before it (in time order)
+// by the same resolution a live change goes through; the entries go back into the resolved
+// file sorted.
+void read_schedule(toml::array& entries, const std::string& path, ExperimentSettings& cfg,
+                   toml::table& root) {
+  struct Entry {
+    double time_s;
+    std::string set;
+  };
+  std::vector<Entry> list;
+  for (std::size_t i = 0; i < entries.size(); ++i) {
+    auto* t = entries[i].as_table();
+    const std::string key = "schedule[" + std::to_string(i) + "]";
+    if (t == nullptr)
+      throw ConfigError(location(entries[i]) + "key 'schedule': expected [[schedule]] tables");
+    Section s(*t, key, path);
+    Entry e{0.0, {}};
+    s.require("time_s", e.time_s);
+    s.require("set", e.set);
+    s.finish();
+    if (!(e.time_s >= 0.0 && e.time_s <= 1e7)) s.error("time_s", "must be in [0, 1e7] s");
+    list.push_back(std::move(e));
+  }
+  std::stable_sort(list.begin(), list.end(),
+                   [](const Entry& a, const Entry& b) { return a.time_s < b.time_s; });
+  auto live = LiveConfig::from(cfg);
+  if (!live) throw ConfigError(live.error().message);
+  toml::array sorted;
+  for (const auto& e : list) {
+    auto changed = live->check(e.set);
+    if (!changed) {
+      throw ConfigError(path + ": [[schedule]] at time_s = " + std::to_string(e.time_s) +
+                        ", set = '" + e.set + "': " + changed.error().message);
+    }
+    live->commit(e.set);
+    const std::string& set = live->changes().back();  // as the live path spells it
+    cfg.schedule.push_back({e.time_s, set, *changed});
+    sorted.push_back(toml::table{{"time_s", e.time_s}, {"set", set}});
+  }
+  if (!sorted.empty()) root.insert_or_assign("schedule", std::move(sorted));
+}
+
+}  // namespace
+
 Expected<ExperimentSettings> load_experiment(const std::string& path,
                                              const std::vector<std::string>& overrides) {
   try {
@@ -221,44 +298,29 @@ Expected<ExperimentSettings> load_experiment(const std::string& path,
     if (!fs::exists(path, ec)) throw ConfigError(path + ": no such experiment file");
     if (!fs::is_regular_file(path, ec)) throw ConfigError(path + ": not a regular file");
     toml::table root = parse_file(path);
+    // The schedule is resolved after the rest, on top of it.
+    toml::array schedule;
+    if (auto* s = root.get("schedule")) {
+      if (!s->is_array())
+        throw ConfigError(location(*s) + "key 'schedule': expected [[schedule]] tables");
+      schedule = *s->as_array();
+      root.erase("schedule");
+    }
     // --set goes on top of the file, so that it may name another plant file too; the plant
     // file then fills in only what the experiment (and --set) leave open.
     for (const auto& o : overrides) apply_override(root, o);
     const fs::path pf = plant_file_path(root, path);
     toml::table plant_root = parse_plant_file(pf);
     fill_missing(root, plant_root);
-
-    ExperimentSettings cfg;
-    cfg.source_file = path;
-    cfg.name = fs::path(path).stem().string();
-    Section top(root, "", path);
-    read_experiment(top.sub("experiment"), cfg);
-    read_rig(top.sub("rig"), cfg.rig);
-    read_wire(top.sub("wire"), cfg.wire);
-    cfg.plant.period_s = cfg.period_s;  // the default: both sides on the experiment's period
-    read_plant(top.sub("plant"), cfg.plant);
-    read_load(top.sub("load"), cfg.plant.load);
-    cfg.control.dt_s = cfg.period_s;
-    cfg.control.identification.dt_s = cfg.period_s;
-    read_controller(top.sub("controller"), cfg.control);
-    top.finish();
-    // What the controller knows of the loop's timing: it samples controller_phase of a period
-    // after the plant's sample instant (the newest plant sample is that old, modulo the plant's
-    // period), or triggered, trigger_delay_us after it on the plant's clock; and the plant
-    // applies its command from the plant's next sample.
-    const bool triggered = cfg.wire.sync == SyncMode::kTriggered;
-    const double phase_s =
-        triggered ? cfg.wire.trigger_delay_us * 1e-6 : cfg.rig.controller_phase * cfg.period_s;
-    cfg.control.timing.sample_age_s = std::fmod(phase_s, cfg.plant.period_s);
-    cfg.control.timing.apply_after_s = cfg.plant.period_s;
-    cfg.control.timing.clock_error = triggered ? 0.0 : cfg.wire.clock_error_ppm * 1e-6;
-    cfg.control.timing.sensor_delay_s = cfg.wire.sensor_delay_us * 1e-6;
-    cfg.control.timing.command_delay_s = cfg.wire.command_delay_us * 1e-6;
-    check(cfg.validate(), root, path);
+    ExperimentSettings cfg = resolve_root(root, path);
     // The resolved file must load from wherever it is written (the run folder): point it at
     // the plant file by absolute path. Its own [plant] holds every plant key anyway.
     root["experiment"].as_table()->insert_or_assign("plant_file",
                                                     fs::absolute(pf).lexically_normal().string());
+    std::ostringstream base;
+    base << root;
+    cfg.base_toml = base.str();
+    read_schedule(schedule, path, cfg, root);
     std::ostringstream os;
     os << "# Resolved configuration of experiment '" << cfg.name << "' (from " << path << ")\n"
        << root << "\n";

@@ -13,6 +13,7 @@
 #include "core/expected.hpp"
 #include "daq/analog_channel.hpp"
 #include "plant_sim/plant_simulator.hpp"
+#include "rig/live_settings.hpp"
 
 namespace hil::rig {
 
@@ -124,7 +125,10 @@ struct ExperimentSettings {
   WireSettings wire{};
   PlantSettings plant{};
   control::ControlSettings control{};
+  /// Changes at run times ([[schedule]]), sorted; each carries the live settings from then on.
+  std::vector<ScheduledChange> schedule;
   std::string resolved_toml;  ///< the fully resolved configuration, as TOML text
+  std::string base_toml;      ///< the same without the schedule (what live changes go on)
 
   /// @nonrt Checks the experiment's own keys and how the sections fit together.
   [[nodiscard]] Expected<void> validate() const;

@@ -15,4 +15,8 @@ void read_load(Section l, plant::LoadProfile& load);
 void read_controller(Section c, control::ControlSettings& s);
 void read_signal(Section s, control::Signal& g);
 
+/// Reads every section of root (overrides applied, the plant file filled in), derives the
+/// controller's view of the loop's timing and validates; throws a ConfigError.
+ExperimentSettings resolve_root(toml::table& root, const std::string& path);
+
 }  // namespace hil::rig

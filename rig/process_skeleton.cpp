@@ -27,7 +27,7 @@ int fail_startup(const ProcessContext& ctx, const Error& e) {
   return 2;
 }
 
-int write_summary(const ProcessContext& ctx, const char* role, int rc, const SideLoop& loop,
+int write_summary(const ProcessContext& ctx, const char* role, int rc, SideLoop& loop,
                   double loop_wall_s, const RtReport& rt, const daq::WireCounters& wire,
                   const std::vector<daq::ChannelSettings>& inputs,
                   const TelemetryCounts& telemetry) {
@@ -35,6 +35,7 @@ int write_summary(const ProcessContext& ctx, const char* role, int rc, const Sid
   j.begin_object();
   json_head(j, role, ctx.cfg, rc);
   loop.summarize(j);
+  loop.inbox().summarize(j);
   j.value("loop_wall_s", loop_wall_s);
   json_process_sections(j, loop.stats(), rt, wire, inputs, loop.safe_events(), telemetry);
   j.end_object();

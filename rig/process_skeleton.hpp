@@ -11,7 +11,9 @@
 
 #include "core/clock.hpp"
 #include "daq/analog_io.hpp"
+#include "rig/console.hpp"
 #include "rig/json.hpp"
+#include "rig/live_inbox.hpp"
 #include "rig/process.hpp"
 #include "rig/realtime.hpp"
 #include "rig/recorder.hpp"
@@ -28,6 +30,8 @@ class SideLoop {
   virtual void summarize(Json& j) const = 0;
   [[nodiscard]] virtual const TimingStats& stats() const = 0;
   [[nodiscard]] virtual std::uint64_t safe_events() const = 0;
+  /// Where the loop takes its scheduled and live changes from (the console feeds it).
+  virtual LiveInbox& inbox() = 0;
 };
 
 /// One executable: its name, help text and body.
@@ -56,7 +60,7 @@ int fail_startup(const ProcessContext& ctx, const Error& e);
 
 /// @nonrt Writes <role>_summary.json: the head, the loop's sections and its wall time, then the
 /// sections every process writes. Returns rc, or 2 if the file cannot be written.
-int write_summary(const ProcessContext& ctx, const char* role, int rc, const SideLoop& loop,
+int write_summary(const ProcessContext& ctx, const char* role, int rc, SideLoop& loop,
                   double loop_wall_s, const RtReport& rt, const daq::WireCounters& wire,
                   const std::vector<daq::ChannelSettings>& inputs,
                   const TelemetryCounts& telemetry);
@@ -92,11 +96,23 @@ int run_side(
     }
   }
   auto loop = make_loop(*io, **rec);
+  // The console: live changes from the scope, in real time (a lock-step run repeats them from
+  // its [[schedule]]). Without it the rig runs on; the scope then only watches.
+  std::unique_ptr<Console> console;
+  if (ctx.cfg.mode == RunMode::kRealtime) {
+    auto c = Console::start(ctx.cfg, plant ? "plant" : "controller", loop->inbox(), ctx.log);
+    if (c) {
+      console = std::move(*c);
+    } else {
+      ctx.log->warn("no console for live changes: {}", c.error().message);
+    }
+  }
   auto rt = enter_realtime(ctx, core);
   if (!rt) return fail_startup(ctx, rt.error());
   const std::int64_t started_ns = monotonic_ns();
   const int rc = loop->run();
   const double loop_wall_s = static_cast<double>(monotonic_ns() - started_ns) * 1e-9;
+  console.reset();
   (*rec)->stop();
   return write_summary(ctx, plant ? "plant" : "controller", rc, *loop, loop_wall_s, rt->report(),
                        io->io->counters(), plant ? ctx.cfg.wire.command : ctx.cfg.wire.sensors,

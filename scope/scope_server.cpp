@@ -4,7 +4,8 @@
 // Debian's dygraphs) with HTTP and a WebSocket that pushes new samples 20 times a second. It
 // attaches by instance name, follows the rig when it stops and starts again, and can come and go
 // at any time: the rig never waits for it. The same page shows a finished run folder from its
-// CSV files. Read-only: it changes nothing in the rig.
+// CSV files. Its console sends live changes to the processes' consoles (rig/console.hpp), which
+// validate and apply them; beyond localhost a change needs the token printed at start.
 #include <CLI/CLI.hpp>
 #include <boost/asio/ip/tcp.hpp>
 #include <boost/beast/core.hpp>
@@ -31,6 +32,7 @@
 #include <thread>
 #include <vector>
 
+#include "rig/console.hpp"
 #include "rig/scope_tap.hpp"
 
 namespace beast = boost::beast;
@@ -220,7 +222,60 @@ struct Options {
   std::string www;
   std::string dygraphs = "/usr/share/javascript/dygraphs";
   std::string runs = "runs";
+  std::string token;  ///< required of a change when listening beyond localhost ("": none)
 };
+
+// A change from the page: every running process of the rig checks it first (one that rejects
+// it rejects it for both); then both apply it at their next sample boundary. One at a time.
+std::mutex g_change_mutex;
+
+std::string console_name(const Options& o, const char* role) {
+  return hil::rig::console_socket_name(o.prefix, o.instance, role);
+}
+
+bool answer_ok(const std::string& a) { return a.rfind("{\"ok\":true", 0) == 0; }
+
+// -> {status, JSON body}
+std::pair<http::status, std::string> change(const Options& o, const std::string& set) {
+  std::lock_guard<std::mutex> l(g_change_mutex);
+  std::vector<const char*> live;
+  for (const char* role : kRoles) {
+    auto a = hil::rig::console_request(console_name(o, role), "check " + set, 2.0);
+    if (!a) continue;  // not running (or not in real time)
+    if (!answer_ok(*a)) {
+      return {http::status::bad_request,
+              "{\"ok\":false,\"role\":\"" + std::string(role) + "\",\"answer\":" + *a + "}"};
+    }
+    live.push_back(role);
+  }
+  if (live.empty()) {
+    return {http::status::service_unavailable,
+            "{\"ok\":false,\"answer\":{\"ok\":false,\"error\":" +
+                json_string("no rig of instance '" + o.instance + "' runs in real time") + "}}"};
+  }
+  std::string applied = "{";
+  for (const char* role : live) {
+    auto a = hil::rig::console_request(console_name(o, role), "set " + set, 4.0);
+    const std::string answer =
+        a ? *a : "{\"ok\":false,\"error\":" + json_string(a.error().message) + "}";
+    if (!answer_ok(answer)) {
+      return {http::status::internal_server_error,
+              "{\"ok\":false,\"role\":\"" + std::string(role) + "\",\"answer\":" + answer + "}"};
+    }
+    applied += std::string(applied.size() > 1 ? "," : "") + "\"" + role + "\":" + answer;
+  }
+  return {http::status::ok,
+          "{\"ok\":true,\"set\":" + json_string(set) + ",\"sides\":" + applied + "}}"};
+}
+
+std::string live_json(const Options& o) {
+  std::string j = "{\"token_required\":" + std::string(o.token.empty() ? "false" : "true");
+  for (const char* role : kRoles) {
+    auto a = hil::rig::console_request(console_name(o, role), "get", 1.0);
+    j += ",\"" + std::string(role) + "\":" + (a && answer_ok(*a) ? *a : "null");
+  }
+  return j + "}";
+}
 
 bool safe_name(const std::string& s) {
   if (s.empty() || s[0] == '.' || s.size() > 200) return false;
@@ -286,8 +341,29 @@ http::response<http::string_body> route(const http::request<http::string_body>& 
   };
   const std::string target(req.target());
   const std::string path = target.substr(0, target.find('?'));
+  if (req.method() == http::verb::post && path == "/api/change") {
+    // The custom header makes a browser ask first (CORS preflight, which this server does not
+    // grant), so that another site's page cannot post a change to a scope on localhost.
+    const auto tok = req.find("X-Scope-Token");
+    if (tok == req.end() || (!o.token.empty() && std::string(tok->value()) != o.token)) {
+      return reply(http::status::forbidden,
+                   "{\"ok\":false,\"answer\":{\"ok\":false,\"error\":\"a change needs the "
+                   "token the scope printed at start (header X-Scope-Token)\"}}",
+                   "application/json");
+    }
+    std::string set = req.body();
+    while (!set.empty() && (set.back() == '\n' || set.back() == '\r')) set.pop_back();
+    if (set.empty() || set.size() > 1000 || set.find('\n') != std::string::npos) {
+      return reply(http::status::bad_request,
+                   "{\"ok\":false,\"answer\":{\"ok\":false,\"error\":\"the body is one "
+                   "change, key=value\"}}",
+                   "application/json");
+    }
+    auto [st, body] = change(o, set);
+    return reply(st, body, "application/json");
+  }
   if (req.method() != http::verb::get) {
-    return reply(http::status::method_not_allowed, "read-only scope\n", "text/plain");
+    return reply(http::status::method_not_allowed, "GET, or POST /api/change\n", "text/plain");
   }
   std::string body;
   const std::string file = path == "/" ? "index.html" : path.substr(1);
@@ -298,6 +374,8 @@ http::response<http::string_body> route(const http::request<http::string_body>& 
       return reply(http::status::ok, body, mime(file));
   } else if (file == "api/status") {
     return reply(http::status::ok, hub.status(), "application/json");
+  } else if (file == "api/live") {
+    return reply(http::status::ok, live_json(o), "application/json");
   } else if (file == "api/runs") {
     return reply(http::status::ok, runs_json(o), "application/json");
   } else if (file.rfind("api/run/", 0) == 0) {
@@ -372,7 +450,7 @@ std::atomic<bool> g_stop{false};
 
 int main(int argc, char** argv) {
   Options o;
-  CLI::App app{"Live scope of a running rig in the browser (read-only)", "scope_server"};
+  CLI::App app{"Live scope and console of a running rig in the browser", "scope_server"};
   app.add_option("--instance", o.instance, "Rig instance (rig.instance)")->capture_default_str();
   app.add_option("--prefix", o.prefix, "Shared-memory prefix (rig.shm_prefix)")
       ->capture_default_str();
@@ -381,6 +459,9 @@ int main(int argc, char** argv) {
   app.add_option("--www", o.www, "The page's folder (scope/www)")->required();
   app.add_option("--dygraphs", o.dygraphs, "Debian's dygraphs folder")->capture_default_str();
   app.add_option("--runs", o.runs, "Run folders to browse")->capture_default_str();
+  std::string token;
+  app.add_option("--token", token,
+                 "The token a change needs beyond localhost (default: a random one, printed)");
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -396,10 +477,34 @@ int main(int argc, char** argv) {
                  o.dygraphs.c_str());
     return 2;
   }
+  // Beyond localhost a change needs a token: the one given, or 128 random bits.
+  beast::error_code addr_ec;
+  const auto addr = net::ip::make_address(o.listen, addr_ec);
+  if (addr_ec) {
+    std::fprintf(stderr, "scope_server: --listen %s: not an IP address\n", o.listen.c_str());
+    return 2;
+  }
+  if (!addr.is_loopback()) {
+    o.token = token;
+    if (o.token.empty()) {
+      std::ifstream urandom("/dev/urandom", std::ios::binary);
+      unsigned char bytes[16] = {};
+      urandom.read(reinterpret_cast<char*>(bytes), sizeof bytes);
+      if (!urandom) {
+        std::fprintf(stderr, "scope_server: cannot read /dev/urandom for the token\n");
+        return 2;
+      }
+      char hex[3];
+      for (unsigned char b : bytes) {
+        std::snprintf(hex, sizeof hex, "%02x", b);
+        o.token += hex;
+      }
+    }
+  }
   net::io_context ioc;
   tcp::acceptor acceptor(ioc);
   try {
-    const tcp::endpoint ep(net::ip::make_address(o.listen), o.port);
+    const tcp::endpoint ep(addr, o.port);
     acceptor.open(ep.protocol());
     acceptor.set_option(net::socket_base::reuse_address(true));
     acceptor.bind(ep);
@@ -417,8 +522,9 @@ int main(int argc, char** argv) {
   auto& hub = *new Hub(o.prefix, o.instance);
   const auto& opts = *new Options(o);
   std::thread hub_thread([&] { hub.run(g_stop); });
-  std::printf("scope: http://%s:%u/ (rig instance '%s', runs in %s); read-only\n", o.listen.c_str(),
+  std::printf("scope: http://%s:%u/ (rig instance '%s', runs in %s)\n", o.listen.c_str(),
               acceptor.local_endpoint().port(), o.instance.c_str(), o.runs.c_str());
+  if (!o.token.empty()) std::printf("scope: changes need the token %s\n", o.token.c_str());
   std::fflush(stdout);
   // Accept with a timeout so that a stop request is seen.
   acceptor.non_blocking(true);

@@ -179,6 +179,51 @@ def safe_events_from_log(run, role):
         return [l.rstrip("\n") for l in f if any(k in l for k in keys)]
 
 
+def change_owner(set_text):
+    """The process whose application time a live change is scheduled at in a repeat: the plant
+    for the load and the valve current's ADC, the controller for the rest."""
+    key = set_text.split("=", 1)[0].strip()
+    return "plant" if key == "load" or key.startswith(("load.", "wire.command.")) else "controller"
+
+
+def merge_changes(side):
+    """Every scheduled and live change, with when each process applied it."""
+    out = []
+    for source in ("schedule", "console"):
+        seen = {}
+        for role in ROLES:
+            if not side[role]:
+                continue
+            count = {}
+            for c in side[role].get("changes", []):
+                if c["source"] != source:
+                    continue
+                n = count[c["set"]] = count.get(c["set"], 0) + 1  # the n-th time this text came
+                key = (c["set"], n)
+                if key not in seen:
+                    seen[key] = {"source": source, "set": c["set"], "time_s": c.get("time_s"),
+                                 "applied_s": {}}
+                    out.append(seen[key])
+                seen[key]["applied_s"][role] = c["applied_s"]
+    for c in out:
+        if c["source"] == "console":
+            at = c["applied_s"]
+            c["time_s"] = at.get(change_owner(c["set"])) or next((v for v in at.values() if v is not None), None)
+    return out
+
+
+def schedule_live_changes(run, changes):
+    """Appends the live changes to RUN/config.toml as [[schedule]] entries, so that running it
+    repeats the run with them."""
+    live = [c for c in changes if c["source"] == "console" and c["time_s"] is not None]
+    if not live:
+        return
+    with open(os.path.join(run, "config.toml"), "a") as f:
+        f.write("\n# Live changes of this run (console), applied at these times\n")
+        for c in live:
+            f.write(f"\n[[schedule]]\ntime_s = {c['time_s']!r}\nset = {json.dumps(c['set'])}\n")
+
+
 def theta_from(ps, cs, plant, ctrl):
     true = ps["theta_true"] if ps else (
         {k: float(plant[k][-1]) for k in THETA} if plant is not None else None)
@@ -284,6 +329,9 @@ def summarize_run(run, steady_from=None, plant_exit=None, controller_exit=None):
                 "last_sample_stamp_ns": int(csv[r]["stamp_ns"][-1]) if csv[r] is not None else None}
             for r in crashed}
         summary["safe_state_log"] = {r: safe_events_from_log(run, r) for r in ROLES}
+    summary["changes"] = merge_changes(side)
+    if config:
+        schedule_live_changes(run, summary["changes"])
     merge_logs(run)
     with open(os.path.join(run, "summary.json"), "w") as f:
         json.dump(summary, f, indent=2)

@@ -197,3 +197,93 @@ TEST_F(ConfigTest, MoreMalformedInputs) {
   EXPECT_NE(error_of(load_experiment((dir_ / "nope.toml").string(), {})).find("no such"),
             std::string::npos);
 }
+
+// --- Live changes and the schedule: validated like the file, the error names the key.
+
+TEST_F(ConfigTest, ScheduleIsSortedAndCarriesTheLiveSettings) {
+  auto r = load_experiment(write("", R"(
+[[schedule]]
+time_s = 6.0
+set = "controller.pid.kp = 2500"
+
+[[schedule]]
+time_s = 3.0
+set = "load.base_n=1500"
+)"),
+                           {});
+  ASSERT_TRUE(r) << r.error().message;
+  ASSERT_EQ(r->schedule.size(), 2u);
+  EXPECT_EQ(r->schedule[0].time_s, 3.0);
+  EXPECT_EQ(r->schedule[0].set, "load.base_n=1500");
+  EXPECT_EQ(r->schedule[0].live.load.base_n, 1500.0);
+  EXPECT_EQ(r->schedule[0].live.pid.kp, r->control.pid.kp);  // not yet
+  // Each entry goes on top of the ones before it.
+  EXPECT_EQ(r->schedule[1].live.load.base_n, 1500.0);
+  EXPECT_EQ(r->schedule[1].live.pid.kp, 2500.0);
+  // The base configuration is unchanged; the resolved file repeats the schedule.
+  EXPECT_EQ(r->plant.load.base_n, 1000.0);
+  const auto p = dir_ / "resolved.toml";
+  std::ofstream(p) << r->resolved_toml;
+  auto again = load_experiment(p.string(), {});
+  ASSERT_TRUE(again) << again.error().message;
+  ASSERT_EQ(again->schedule.size(), 2u);
+  EXPECT_EQ(again->schedule[1].set, "controller.pid.kp=2500");
+  EXPECT_EQ(again->schedule[1].live.pid.kp, 2500.0);
+}
+
+TEST_F(ConfigTest, BadScheduleEntriesNameTheirKey) {
+  auto bad_value = load_experiment(
+      write("", "\n[[schedule]]\ntime_s = 1.0\nset = \"controller.pid.kp=-5\"\n"), {});
+  EXPECT_NE(error_of(bad_value).find("controller.pid.kp"), std::string::npos);
+  EXPECT_NE(error_of(bad_value).find("[[schedule]]"), std::string::npos);
+  auto not_live = load_experiment(
+      write("", "\n[[schedule]]\ntime_s = 1.0\nset = \"experiment.period_s=0.002\"\n"), {});
+  EXPECT_NE(error_of(not_live).find("cannot change during a run"), std::string::npos);
+  auto no_time = load_experiment(write("", "\n[[schedule]]\nset = \"controller.pid.kp=5\"\n"), {});
+  EXPECT_NE(error_of(no_time).find("schedule[0].time_s"), std::string::npos);
+  auto negative = load_experiment(
+      write("", "\n[[schedule]]\ntime_s = -1.0\nset = \"controller.pid.kp=5\"\n"), {});
+  EXPECT_NE(error_of(negative).find("time_s"), std::string::npos);
+  auto unknown = load_experiment(
+      write("", "\n[[schedule]]\ntime_s = 1.0\nset = \"load.base_n=5\"\nat = 2\n"), {});
+  EXPECT_NE(error_of(unknown).find("schedule[0].at"), std::string::npos);
+  auto not_tables = load_experiment(write("[experiment]", "schedule = 3\n[experiment]"), {});
+  EXPECT_NE(error_of(not_tables).find("[[schedule]]"), std::string::npos);
+}
+
+TEST_F(ConfigTest, LiveChangesAreCheckedOnTopOfTheOnesBefore) {
+  auto cfg = load_experiment(write(), {});
+  ASSERT_TRUE(cfg) << cfg.error().message;
+  auto live = LiveConfig::from(*cfg);
+  ASSERT_TRUE(live) << live.error().message;
+  // Rejected, naming the key; nothing is kept.
+  auto negative = live->check("controller.pid.kd=-1");
+  ASSERT_FALSE(negative);
+  EXPECT_NE(negative.error().message.find("controller.pid.kd"), std::string::npos);
+  EXPECT_FALSE(live->check("controller.mode=pid"));
+  EXPECT_FALSE(live->check("controller.pid.kp"));
+  EXPECT_FALSE(live->check("controller.backstepping.k=[1, 2, 3]"));
+  EXPECT_FALSE(live->check("controller.reference={kind=\"sine\", amplitude=0.1, colour=3}"));
+  EXPECT_TRUE(live->changes().empty());
+  // Accepted: the reference as a whole table, the gains, the wire's noise on every channel,
+  // a sensor fault.
+  auto ref =
+      live->check("controller.reference = {kind=\"sine\", amplitude=0.02, frequency_hz=1.0}");
+  ASSERT_TRUE(ref) << ref.error().message;
+  EXPECT_EQ(ref->reference.tones[0].amplitude, 0.02);
+  live->commit("controller.reference = {kind=\"sine\", amplitude=0.02, frequency_hz=1.0}");
+  auto noise = live->check("wire.noise_lsb=20");
+  ASSERT_TRUE(noise) << noise.error().message;
+  for (int i = 0; i < kSensorCount; ++i) EXPECT_EQ(noise->sensors.noise_lsb[i], 20.0);
+  EXPECT_EQ(noise->command.noise_lsb[0], 20.0);
+  EXPECT_EQ(noise->reference.tones[0].amplitude, 0.02);  // the change before stays
+  live->commit("wire.noise_lsb=20");
+  auto fault = live->check("wire.sensors.velocity.faults={nan_from_s=0.0}");
+  ASSERT_TRUE(fault) << fault.error().message;
+  EXPECT_EQ(fault->sensors.faults[kVelocity].nan_from_s, 0.0);
+  EXPECT_EQ(fault->sensors.noise_lsb[kVelocity], 20.0);
+  EXPECT_EQ(live->changes().back(), "wire.noise_lsb=20");
+  EXPECT_TRUE(is_live_key("wire.sensors.position.faults.freeze_from_s"));
+  EXPECT_FALSE(is_live_key("wire.sensors.position.eng_max"));
+  EXPECT_FALSE(is_live_key("load..base_n"));
+}

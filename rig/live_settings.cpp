@@ -1,0 +1,154 @@
+#include "rig/live_settings.hpp"
+
+#include <sstream>
+
+#include "rig/config.hpp"
+#include "rig/config_sections.hpp"
+
+namespace hil::rig {
+namespace {
+
+std::vector<std::string> split(const std::string& key) {
+  std::vector<std::string> parts;
+  std::string part;
+  std::istringstream in(key);
+  while (std::getline(in, part, '.')) parts.push_back(part);
+  if (!key.empty() && key.back() == '.') parts.emplace_back();
+  return parts;
+}
+
+LiveSettings::Adc adc_of(const std::vector<daq::ChannelSettings>& channels) {
+  LiveSettings::Adc a;
+  for (std::size_t i = 0; i < channels.size() && i < daq::kMaxChannels; ++i) {
+    a.noise_lsb[i] = channels[i].noise_lsb;
+    a.faults[i] = channels[i].faults;
+  }
+  return a;
+}
+
+std::string trim(const std::string& s) {
+  const auto b = s.find_first_not_of(" \t");
+  const auto e = s.find_last_not_of(" \t");
+  return b == std::string::npos ? std::string() : s.substr(b, e - b + 1);
+}
+
+// "key = value" as "key=value".
+std::string normalized(const std::string& set) {
+  const auto eq = set.find('=');
+  if (eq == std::string::npos) return trim(set);
+  return trim(set.substr(0, eq)) + "=" + trim(set.substr(eq + 1));
+}
+
+// Applies one change. wire.noise_lsb is every channel's noise: the resolved file spells each
+// channel's own, so the change sets those too (a channel's own noise_lsb set later still wins).
+void apply_change(toml::table& root, const std::string& set) {
+  apply_override(root, set);
+  const auto eq = set.find('=');
+  if (set.substr(0, eq) != "wire.noise_lsb") return;
+  for (const char* dir : {"sensors", "command"}) {
+    auto* channels = root["wire"][dir].as_table();
+    if (channels == nullptr) continue;
+    for (auto&& [name, ch] : *channels) {
+      if (ch.is_table()) {
+        apply_override(root, std::string("wire.") + dir + "." + std::string(name.str()) +
+                                 ".noise_lsb=" + set.substr(eq + 1));
+      }
+    }
+  }
+}
+
+}  // namespace
+
+LiveSettings live_settings_of(const ExperimentSettings& cfg) {
+  LiveSettings s;
+  s.reference = cfg.control.reference;
+  s.pid = cfg.control.pid;
+  s.gains = cfg.control.gains;
+  s.load = cfg.plant.load;
+  s.sensors = adc_of(cfg.wire.sensors);
+  s.command = adc_of(cfg.wire.command);
+  return s;
+}
+
+const std::vector<std::string>& live_key_patterns() {
+  // "*" stands for one key component.
+  static const std::vector<std::string> patterns = {"controller.reference",
+                                                    "controller.reference.*",
+                                                    "controller.pid.kp",
+                                                    "controller.pid.ki",
+                                                    "controller.pid.kd",
+                                                    "controller.backstepping.k",
+                                                    "load",
+                                                    "load.*",
+                                                    "wire.noise_lsb",
+                                                    "wire.sensors.*.noise_lsb",
+                                                    "wire.sensors.*.faults",
+                                                    "wire.sensors.*.faults.*",
+                                                    "wire.command.*.noise_lsb",
+                                                    "wire.command.*.faults",
+                                                    "wire.command.*.faults.*"};
+  return patterns;
+}
+
+bool is_live_key(const std::string& key) {
+  const auto parts = split(key);
+  for (const auto& pattern : live_key_patterns()) {
+    const auto want = split(pattern);
+    if (want.size() != parts.size()) continue;
+    bool match = true;
+    for (std::size_t i = 0; i < want.size() && match; ++i) {
+      match = !parts[i].empty() && (want[i] == "*" || want[i] == parts[i]);
+    }
+    if (match) return true;
+  }
+  return false;
+}
+
+struct LiveConfig::Base {
+  toml::table root;
+  std::string file;
+};
+
+LiveConfig::LiveConfig(std::unique_ptr<Base> base) : base_(std::move(base)) {}
+LiveConfig::LiveConfig(LiveConfig&&) noexcept = default;
+LiveConfig& LiveConfig::operator=(LiveConfig&&) noexcept = default;
+LiveConfig::~LiveConfig() = default;
+
+Expected<LiveConfig> LiveConfig::from(const ExperimentSettings& cfg) {
+  try {
+    auto base = std::make_unique<Base>();
+    base->root = toml::parse(cfg.base_toml, std::string_view(cfg.source_file));
+    base->file = cfg.source_file;
+    return LiveConfig(std::move(base));
+  } catch (const toml::parse_error& e) {
+    return fail(cfg.source_file +
+                ": the resolved configuration does not parse: " + std::string(e.description()));
+  }
+}
+
+Expected<LiveSettings> LiveConfig::check(const std::string& set) const {
+  const auto eq = set.find('=');
+  const std::string key = trim(eq == std::string::npos ? set : set.substr(0, eq));
+  if (eq == std::string::npos || key.empty()) {
+    return fail("change '" + set + "': expected key=value (e.g. controller.pid.kp=2000)");
+  }
+  if (!is_live_key(key)) {
+    std::string keys;
+    for (const auto& p : live_key_patterns()) keys += (keys.empty() ? "" : ", ") + p;
+    return fail("key '" + key + "' cannot change during a run (live keys: " + keys + ")");
+  }
+  try {
+    toml::table root = base_->root;
+    for (const auto& c : changes_) apply_change(root, c);
+    apply_change(root, normalized(set));
+    return live_settings_of(resolve_root(root, base_->file));
+  } catch (const ConfigError& e) {
+    return fail(e.what());
+  } catch (const std::exception& e) {
+    return fail("change '" + set + "': " + e.what());
+  }
+}
+
+void LiveConfig::commit(const std::string& set) { changes_.push_back(normalized(set)); }
+
+}  // namespace hil::rig
