@@ -221,6 +221,33 @@ TEST(NoAllocation, FullCyclesOfBothLoops) {
   EXPECT_NE(rig_loops.sim->state()[0], 0.0);
 }
 
+TEST(NoAllocation, LiveChangesAtASampleBoundary) {
+  BothLoops rig_loops("live");
+  for (std::uint64_t k = 0; k < 10; ++k) rig_loops.period(k);
+  // Validated and posted off the loop (the console thread's part), applied by the loops.
+  auto live = rig::LiveConfig::from(rig_loops.ctx.cfg);
+  ASSERT_TRUE(live) << live.error().message;
+  for (const char* set : {"wire.noise_lsb=20", "controller.pid.kp=2500",
+                          "wire.sensors.position.faults={spike_probability=0.5, spike_lsb=100.0}",
+                          "load.base_n=1500"}) {
+    auto s = live->check(set);
+    ASSERT_TRUE(s) << s.error().message;
+    live->commit(set);
+    ASSERT_GT(rig_loops.ctrl_loop->inbox().post(set, *s), 0u);
+    ASSERT_GT(rig_loops.plant_loop->inbox().post(set, *s), 0u);
+  }
+  EXPECT_EQ(allocations_in([&] {
+              for (std::uint64_t k = 10; k < 1000; ++k) rig_loops.period(k);
+            }),
+            0);
+  EXPECT_EQ(rig_loops.ctrl_loop->inbox().applied_count(), 4u);
+  EXPECT_EQ(rig_loops.plant_loop->inbox().applied_count(), 4u);
+  EXPECT_DOUBLE_EQ(rig_loops.ctrl_loop->inbox().applied_at(4), 10e-3);  // the next sample
+  // The ADC took the spikes (the wire counts them), the plant the load.
+  EXPECT_GT(rig_loops.ctrl_io.io->counters().spikes[0], 100u);
+  EXPECT_NEAR(rig_loops.sim->load_force_n(), 1500.0, 1e-9);
+}
+
 TEST(NoAllocation, WireRecorderAndTiming) {
   BothLoops rig_loops("parts");
   daq::InputFrame in;

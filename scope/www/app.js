@@ -31,7 +31,7 @@ const state = {
   columns: {plant: [], controller: []},
   rows: {plant: [], controller: []},
   base: null, paused: false, windowS: 10, live: true, dirty: false, attached: {},
-  thetaTrue: null, counts: {plant: 0, controller: 0},
+  thetaTrue: null, counts: {plant: 0, controller: 0}, changeTimes: [],
 };
 const charts = {};
 
@@ -49,6 +49,21 @@ function build() {
       labels, connectSeparatedPoints: true, legend: "always", labelsSeparateLines: false,
       stepPlot: !!c.histogram, logscale: !!c.histogram, strokeWidth: 1.5, drawPoints: false,
       xlabel: c.histogram ? "latency (us)" : "time (s)", animatedZooms: false,
+      // A dashed line where a live or scheduled change was applied (the controller's column).
+      underlayCallback: c.histogram ? undefined : (ctx, area, g) => {
+        ctx.save();
+        ctx.strokeStyle = "#c60";
+        ctx.setLineDash([4, 3]);
+        for (const t of state.changeTimes) {
+          const x = g.toDomXCoord(t);
+          if (x < area.x || x > area.x + area.w) continue;
+          ctx.beginPath();
+          ctx.moveTo(x, area.y);
+          ctx.lineTo(x, area.y + area.h);
+          ctx.stroke();
+        }
+        ctx.restore();
+      },
     });
     charts[c.id] = g;
     // Pick signals: a box per series.
@@ -137,6 +152,7 @@ function status() {
     const last = c[c.length - 1];
     s.push(`controller phase <b>${PHASES[last[col("controller", "phase")]] || "?"}</b>`);
     s.push(`sensor age <b>${last[col("controller", "sensor_age_us")].toFixed(0)} us</b>`);
+    if (col("controller", "changes") >= 0) s.push(`changes applied <b>${last[col("controller", "changes")]}</b>`);
   }
   const p = state.rows.plant;
   if (p.length) {
@@ -158,6 +174,15 @@ function redraw() {
   if (!isFinite(tmax)) return;
   const t0 = state.live ? tmax - state.windowS : -Infinity;
   updateThetaTrue();
+  state.changeTimes = [];
+  const ch = col("controller", "changes");
+  if (ch >= 0) {
+    let prev = null;
+    for (const r of state.rows.controller) {
+      if (prev !== null && r[ch] > prev) state.changeTimes.push(timeOf("controller", r) - state.base);
+      prev = r[ch];
+    }
+  }
   for (const c of CHARTS) {
     const rows = c.histogram ? histogramRows() : chartRows(c, t0, tmax);
     if (rows.length) charts[c.id].updateOptions({file: rows});

@@ -1,0 +1,189 @@
+#!/usr/bin/python3
+"""The console: live changes to a running rig. A [[schedule]] change is applied at its sample in
+lock-step and changes the run from there on, not before. Through the scope's page in headless
+Chromium, a gain change is applied and the controller's telemetry shows it from the time the page
+reported; a bad value is rejected on the page and changes nothing; the run folder's config.toml
+repeats the run with its live change. Listening beyond localhost, a client without the token
+changes nothing. Without Chromium the page test reports itself skipped."""
+import json
+import os
+import re
+import shutil
+import subprocess
+import sys
+import tempfile
+import unittest
+import urllib.error
+import urllib.request
+
+sys.path.insert(0, os.path.dirname(__file__))
+import browser  # noqa: E402
+import hil_rig as rig  # noqa: E402
+from test_scope import LINES_BOUND, colored_pixels  # noqa: E402
+
+
+def changes_column(out, role="controller"):
+    """(t_s, changes) of every row of a process's CSV."""
+    return [(float(r["t_s"]), int(r["changes"])) for r in rig.load_csv(os.path.join(out, role + ".csv"))]
+
+
+def first_with(rows, n):
+    return next((t for t, c in rows if c >= n), None)
+
+
+class Console(unittest.TestCase):
+    def setUp(self):
+        self.tmp = tempfile.mkdtemp(prefix="hil_console_")
+        self.inst = rig.instance("console")
+        self.procs = []
+
+    def tearDown(self):
+        for p in self.procs:
+            rig.stop(p)
+        shutil.rmtree(self.tmp, ignore_errors=True)
+
+    def experiment_file(self, extra=""):
+        """The PID experiment with its plant file by absolute path, plus `extra`."""
+        with open(rig.experiment("pid")) as f:
+            text = f.read().replace('"../plant/', '"' + os.path.join(rig.ROOT, "config", "plant") + "/")
+        path = os.path.join(self.tmp, "pid_console.toml")
+        with open(path, "w") as f:
+            f.write(text + extra)
+        return path
+
+    def start_rig(self, name, duration):
+        out = os.path.join(self.tmp, name)
+        cmd = [os.path.join(rig.ROOT, "scripts", "run_hil.sh"), self.experiment_file(), "--out", out,
+               "--no-build", "--no-plots", "--duration", str(duration),
+               "--set", f'rig.instance="{self.inst}"']
+        self.procs.append(subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True))
+        return out, self.procs[-1]
+
+    def start_scope(self, *extra):
+        p = subprocess.Popen([os.path.join(rig.BIN, "scope_server"), "--instance", self.inst,
+                              "--port", "0", "--runs", self.tmp,
+                              "--www", os.path.join(rig.ROOT, "scope", "www"), *extra],
+                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        self.procs.append(p)
+        line = p.stdout.readline()
+        self.assertIn("scope: http://", line, p.stderr.read() if p.poll() is not None else "")
+        port = re.search(r":(\d+)/", line).group(1)
+        return f"http://127.0.0.1:{port}/", p
+
+    def post(self, url, body, token=None):
+        headers = {"Content-Type": "text/plain"}
+        if token is not None:
+            headers["X-Scope-Token"] = token
+        req = urllib.request.Request(url + "api/change", data=body.encode(), method="POST", headers=headers)
+        try:
+            with urllib.request.urlopen(req, timeout=10) as r:
+                return r.status, json.loads(r.read())
+        except urllib.error.HTTPError as e:
+            return e.code, json.loads(e.read())
+
+    def live(self, url):
+        with urllib.request.urlopen(url + "api/live", timeout=10) as r:
+            return json.loads(r.read())
+
+    def test_schedule_changes_the_run_from_its_sample_on(self):
+        # The same seed in lock-step, with and without kp 1000 -> 3000 at 1.5 s.
+        runs = {}
+        for name, extra in (("plain", ""), ("scheduled", '\n[[schedule]]\ntime_s = 1.5\nset = "controller.pid.kp=3000"\n')):
+            out = os.path.join(self.tmp, name)
+            r = rig.run_hil(self.experiment_file(extra), out, extra=["--lockstep", "--duration", "3"])
+            self.assertEqual(r.returncode, 0, r.stderr[-2000:])
+            runs[name] = rig.load_csv(os.path.join(out, "controller.csv"))
+        rows = changes_column(os.path.join(self.tmp, "scheduled"))
+        self.assertEqual(first_with(rows, 1), 1.5)
+        self.assertEqual(max(c for _, c in rows), 1)
+        self.assertEqual(first_with(changes_column(os.path.join(self.tmp, "scheduled"), "plant"), 1), 1.5)
+        before = [(a["u_ma"], b["u_ma"]) for a, b in zip(runs["plain"], runs["scheduled"]) if float(a["t_s"]) < 1.5]
+        after = [(a["u_ma"], b["u_ma"]) for a, b in zip(runs["plain"], runs["scheduled"]) if float(a["t_s"]) >= 1.5]
+        self.assertEqual(len(before), 1500)
+        self.assertTrue(all(x == y for x, y in before), "the change acted before its time")
+        # Three times the proportional gain on a 0.5 mm error: the command moves at the next sample.
+        self.assertNotEqual(after[1][0], after[1][1])
+        summary = rig.load_json(os.path.join(self.tmp, "scheduled", "summary.json"))
+        self.assertEqual(summary["changes"], [{"source": "schedule", "set": "controller.pid.kp=3000",
+                                               "time_s": 1.5, "applied_s": {"plant": 1.5, "controller": 1.5}}])
+
+    def test_page_changes_a_gain_and_rejects_a_bad_value(self):
+        try:
+            page = browser.Browser()
+        except browser.BrowserError as e:
+            self.skipTest(f"chromium cannot start here: {e}")
+        self.addCleanup(page.close)
+        url, _ = self.start_scope()
+        page.open(url)
+        self.assertTrue(page.wait(lambda: "no rig" in page.text("console-msg"), 10), page.text("console-msg"))
+        blank = os.path.join(self.tmp, "blank.png")
+        page.screenshot(blank)
+        out, run = self.start_rig("live", 9)
+        # The page finds the rig, fills in its gains, and the charts fill.
+        self.assertTrue(page.wait(lambda: page.eval("document.getElementById('pid-kp').value") == "1000", 20))
+        status = lambda: json.loads(urllib.request.urlopen(url + "api/status", timeout=5).read())  # noqa: E731
+        self.assertTrue(rig.wait_for(lambda: status()["controller"]["samples"] > 300, 20))
+        page.type("pid-kp", "2500")
+        page.click("set-pid")
+        self.assertTrue(page.wait(lambda: "applied" in page.text("console-msg"), 10), page.text("console-msg"))
+        msg = page.text("console-msg")
+        applied_s = float(re.search(r"controller at t = ([0-9.]+) s", msg).group(1))
+        page.type("pid-kp", "-5")
+        page.click("set-pid")
+        self.assertTrue(page.wait(lambda: "rejected" in page.text("console-msg"), 10), page.text("console-msg"))
+        msg = page.text("console-msg")
+        self.assertIn("controller.pid.kp", msg)
+        self.assertIn("nothing changed", msg)
+        page.type("free-set", "experiment.period_s=0.002")
+        page.click("set-free")
+        self.assertTrue(page.wait(lambda: "cannot change during a run" in page.text("console-msg"), 10),
+                        page.text("console-msg"))
+        self.assertTrue(rig.wait_for(lambda: status()["controller"]["samples"] > 500, 20))
+        shot = os.path.join(self.tmp, "live.png")
+        page.screenshot(shot)
+        n, b = colored_pixels(shot), colored_pixels(blank)
+        print(f"console page: {n} coloured pixels, {b} without a rig; change applied at {applied_s} s")
+        # Measured +16800 with 6 s of PID on the charts; the bound is the scope test's.
+        self.assertGreater(n - b, LINES_BOUND)
+        self.assertEqual(run.wait(timeout=60), 0, run.stderr.read()[-2000:])
+        # The telemetry shows the one change from the time the page reported, and no other.
+        rows = changes_column(out)
+        self.assertAlmostEqual(first_with(rows, 1), applied_s, places=6)
+        self.assertEqual(max(c for _, c in rows), 1)
+        summary = rig.load_json(os.path.join(out, "summary.json"))
+        live = [c for c in summary["changes"] if c["source"] == "console"]
+        self.assertEqual(len(live), 1, summary["changes"])
+        self.assertEqual(live[0]["set"], "controller.pid.kp=2500")
+        self.assertAlmostEqual(live[0]["applied_s"]["controller"], applied_s, places=6)
+        with open(os.path.join(out, "events.log")) as f:
+            self.assertIn("live change #1 'controller.pid.kp=2500' applied", f.read())
+        # The run folder's config.toml repeats the run with its change (here in lock-step).
+        again = os.path.join(self.tmp, "again")
+        r = rig.run_hil(os.path.join(out, "config.toml"), again, extra=["--lockstep", "--duration", "9"])
+        self.assertEqual(r.returncode, 0, r.stderr[-2000:])
+        self.assertAlmostEqual(first_with(changes_column(again), 1), applied_s, places=6)
+        repeat = rig.load_json(os.path.join(again, "summary.json"))["changes"]
+        self.assertEqual([(c["source"], c["set"]) for c in repeat], [("schedule", "controller.pid.kp=2500")])
+
+    def test_beyond_localhost_a_change_needs_the_token(self):
+        url, scope = self.start_scope("--listen", "0.0.0.0")
+        token = re.search(r"changes need the token ([0-9a-f]{32})", scope.stdout.readline()).group(1)
+        out, run = self.start_rig("token", 5)
+        self.assertTrue(rig.wait_for(lambda: self.live(url)["controller"] is not None, 20))
+        self.assertTrue(self.live(url)["token_required"])
+        for bad in (None, "", "local", token[:-1] + ("0" if token[-1] != "0" else "1")):
+            status, answer = self.post(url, "controller.pid.kp=2500", bad)
+            self.assertEqual(status, 403, (bad, answer))
+            self.assertIn("token", answer["answer"]["error"])
+        self.assertEqual(self.live(url)["controller"]["changes"], [])
+        status, answer = self.post(url, "controller.pid.kp=2500", token)
+        self.assertEqual(status, 200, answer)
+        self.assertEqual(self.live(url)["controller"]["changes"], ["controller.pid.kp=2500"])
+        self.assertEqual(run.wait(timeout=60), 0, run.stderr.read()[-2000:])
+        self.assertEqual(max(c for _, c in changes_column(out)), 1)
+
+
+if __name__ == "__main__":
+    # ctest reports a skip as a skip (SKIP_RETURN_CODE 77), not as a pass.
+    result = unittest.main(verbosity=2, exit=False).result
+    sys.exit(1 if not result.wasSuccessful() else 77 if result.skipped else 0)
