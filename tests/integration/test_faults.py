@@ -76,9 +76,12 @@ class Faults(unittest.TestCase):
         safe = [r for r in rows if r["safe"] == "1" and float(r["t_s"]) > 1.0]
         self.assertGreater(len(safe), 500)  # the second the controller was away
         self.assertTrue(all(float(r["u_applied_ma"]) == 0.0 for r in safe))
-        # Tracking resumed under the restarted controller: the median over its last second of
-        # |x_d - x1| with the plant's true x1 at the controller's sample instants (by stamp;
-        # robust to a VM stall).
+        # Tracking resumed under the restarted controller: the median over the plant's last
+        # second of |x_d - x1| with the plant's true x1 at the controller's sample instants (by
+        # stamp; robust to a VM stall). The plant's last second of its own duration, not later:
+        # past it the plant stops at the first watchdog trip (a VM stall of the controller
+        # ended one CI run's plant before the restarted controller's t = 7 s).
+        plant_t = [float(r["t_s"]) for r in rows]
         c2 = rig.load_csv(os.path.join(self.out("kc/controller2"), "controller.csv"))
         stamps = [float(r["stamp_ns"]) for r in rows]
         x1 = [float(r["x1_m"]) for r in rows]
@@ -86,12 +89,12 @@ class Faults(unittest.TestCase):
         for r in c2:
             s = float(r["stamp_ns"])
             i = bisect.bisect_left(stamps, s)
-            if float(r["t_s"]) > 7.0 and 0 < i < len(stamps):
+            if 0 < i < len(stamps) and 7.0 < plant_t[i] <= 8.0:
                 w = (s - stamps[i - 1]) / (stamps[i] - stamps[i - 1])
                 tail.append(abs(float(r["x_d_m"]) - (x1[i - 1] + w * (x1[i] - x1[i - 1]))))
         tail.sort()
         self.assertGreater(len(tail), 500)
-        print(f"restarted controller, last second: median |e| {tail[len(tail) // 2] * 1e3:.4f} mm, "
+        print(f"restarted controller, the plant's last second: median |e| {tail[len(tail) // 2] * 1e3:.4f} mm, "
               f"max {tail[-1] * 1e3:.4f} mm")
         # Measured 0.0015 mm; bound 0.004 mm.
         self.assertLess(tail[len(tail) // 2], 0.004e-3)
