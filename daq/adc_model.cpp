@@ -62,4 +62,31 @@ AdcSample AdcModel::sample(double held_physical, bool fresh, double t_s) noexcep
   return out;
 }
 
+AdcSample AdcModel::pass(double eng, bool fresh, double t_s) noexcept {
+  const ChannelFaults& f = cfg_.faults;
+  AdcSample out;
+  if (!primed_ || !fresh || f.drop_probability <= 0.0 || uniform_(rng_) >= f.drop_probability) {
+    held_ = eng;
+  } else {
+    ++counts_.dropped;
+    out.flags |= kDropped;
+  }
+  primed_ = true;
+  if (f.active(f.freeze_from_s, t_s)) {
+    ++counts_.frozen;
+    out = last_;
+    out.flags |= kFrozen;
+    return out;
+  }
+  out.value = held_ + f.offset + f.drift_per_s * t_s;
+  if (f.offset != 0.0 || f.drift_per_s != 0.0) ++counts_.offset;
+  if (f.active(f.nan_from_s, t_s) || !std::isfinite(out.value)) {
+    out.value = std::numeric_limits<double>::quiet_NaN();
+    out.flags |= kNotANumber;
+    ++counts_.nans;
+  }
+  last_ = out;
+  return out;
+}
+
 }  // namespace hil::daq

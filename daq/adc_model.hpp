@@ -27,6 +27,9 @@ class AdcModel {
   /// @rt Converts the held physical value; fresh: the writer updated it since the last sample.
   AdcSample sample(double held_physical, bool fresh, double t_s) noexcept;
 
+  /// @rt No analog stage (wire.dds.quantize = false): the engineering value as sent, with the
+  /// configured faults (drop, freeze, NaN, offset) but no noise, quantization or clipping.
+  AdcSample pass(double eng, bool fresh, double t_s) noexcept;
   /// @rt A live change of this channel's noise and faults, from the next sample on (the
   /// random streams go on: the same seed gives the same run with the same changes).
   void retune(double noise_lsb, const ChannelFaults& faults) noexcept {

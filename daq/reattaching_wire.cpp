@@ -37,7 +37,8 @@ IoStatus ReattachingWire::read_inputs(InputFrame& out, double t_s, std::int64_t 
       generation_ = wire_->segment().header().fields.generation;
       ++reattached_;
       for (std::size_t i = 0; i < retuned_.size(); ++i) {
-        if (retuned_[i].set) (void)wire_->retune_input(i, retuned_[i].noise_lsb, retuned_[i].faults);
+        if (retuned_[i].set)
+          (void)wire_->retune_input(i, retuned_[i].noise_lsb, retuned_[i].faults);
       }
     } else {
       ready_.store(fresh);

@@ -152,7 +152,8 @@ IoStatus VirtualWire::read_inputs(InputFrame& out, double t_s, std::int64_t now_
   out.source_stamp_ns = last_in_.source_stamp_ns;
   if (!out.fresh) ++counters_.stale_reads;
   for (std::size_t i = 0; i < adcs_.size(); ++i) {
-    const AdcSample s = adcs_[i].sample(last_in_.physical[i], out.fresh, t_s);
+    const AdcSample s = analog_ ? adcs_[i].sample(last_in_.physical[i], out.fresh, t_s)
+                                : adcs_[i].pass(last_in_.physical[i], out.fresh, t_s);
     out.value[i] = s.value;
     out.code[i] = s.code;
     out.flags[i] = s.flags;
@@ -187,8 +188,11 @@ IoStatus VirtualWire::write_outputs(const std::array<double, kMaxChannels>& eng,
   frame.count = static_cast<std::uint32_t>(dacs_.size());
   frame.digital = heartbeat ? 1u : 0u;
   frame.source_stamp_ns = last_stamp_ns_;
-  for (std::size_t i = 0; i < dacs_.size(); ++i) frame.physical[i] = dac_output(dacs_[i], eng[i]);
+  for (std::size_t i = 0; i < dacs_.size(); ++i) {
+    frame.physical[i] = analog_ ? dac_output(dacs_[i], eng[i]) : eng[i];
+  }
   out_seq_ = writer_.write(frame, now_ns);
+  if (wake_peer_ && !lockstep_) doorbell_peer_.ring();
   if (lockstep_) {
     doorbell_peer_.ring();
     // Thousands of frames a millisecond: the liveness slot needs only a beat now and then.

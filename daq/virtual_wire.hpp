@@ -83,6 +83,28 @@ class VirtualWire final : public AnalogIo {
     return liveness_.peer(now_ns);
   }
 
+  // The raw port, for a bridge that plays the far side of a process's private wire (the DDS
+  // wire): frames as they are held on the wire, without the DAC/ADC model.
+  /// @nonrt Every written frame wakes the peer (as in lock-step), so that a bridge need not poll.
+  void set_wake_peer(bool on) noexcept { wake_peer_ = on; }
+  /// @nonrt false: engineering values cross unquantized and the reader adds no noise (a rig
+  /// without an analog stage); faults still apply.
+  void set_analog(bool on) noexcept { analog_ = on; }
+  /// Waits until the peer has written a frame after after_seq, or timeout_ns passes.
+  bool wait_peer_write(std::uint64_t after_seq, std::int64_t timeout_ns) {
+    return doorbell_self_.wait([&] { return reader_.published() > after_seq; }, 200, 1'000'000,
+                               timeout_ns);
+  }
+  /// The peer's newest frame as held on the wire.
+  shm::SampleInfo read_raw(AnalogFrame& f) noexcept { return reader_.read(f); }
+  /// Puts a frame on the wire as this side's output, stamped stamp_ns.
+  void write_raw(const AnalogFrame& f, std::int64_t stamp_ns) noexcept {
+    out_seq_ = writer_.write(f, stamp_ns);
+    liveness_.beat(out_seq_, monotonic_ns());
+    if (wake_peer_) doorbell_peer_.ring();
+    ++counters_.frames_written;
+  }
+
   // Lock-step: the two sides hand each frame over through the segment's futex doorbells, and
   // each takes the other's frames in order: a writer may be a frame ahead of its reader (the
   // plant puts x_k out before it reads the answer to x_k-1), so the newest would skip one.
@@ -107,6 +129,8 @@ class VirtualWire final : public AnalogIo {
   shm::Doorbell doorbell_self_;
   shm::Doorbell doorbell_peer_;
   bool lockstep_ = false;
+  bool wake_peer_ = false;
+  bool analog_ = true;
   std::uint64_t awaited_ = 0;  // lock-step: the frame to read next (0: the newest)
   shm::SampledSignalReader<AnalogFrame, kWireDepth> reader_;
   shm::SampledSignalReader<AnalogFrame, kWireDepth> heartbeat_reader_;  // its own read state

@@ -182,7 +182,8 @@ Expected<void> WireSettings::validate() const {
   c.range("heartbeat.out_subdevice", heartbeat_out.subdevice, -1, 255)
       .range("heartbeat.out_channel", heartbeat_out.channel, 0, 255)
       .range("heartbeat.in_subdevice", heartbeat_in.subdevice, -1, 255)
-      .range("heartbeat.in_channel", heartbeat_in.channel, 0, 255);
+      .range("heartbeat.in_channel", heartbeat_in.channel, 0, 255)
+      .nested(dds.validate());
   for (const auto& ch : sensors) c.nested(ch.validate("wire.sensors." + ch.name));
   for (const auto& ch : command) c.nested(ch.validate("wire.command." + ch.name));
   return c.result();
@@ -205,6 +206,8 @@ Expected<void> ExperimentSettings::validate() const {
   return Checks("")
       .that(!(wire.kind == WireKind::kComedi && mode == RunMode::kLockstep), "wire.kind",
             "lock-step needs the virtual wire (a DAQ card cannot pause between samples)")
+      .that(!(wire.kind == WireKind::kDds && mode == RunMode::kLockstep), "wire.kind",
+            "lock-step needs the virtual wire (a network does not pause between samples)")
       .that(wire.sync != SyncMode::kTriggered || wire.trigger_delay_us < period_s * 1e6,
             "wire.trigger_delay_us", "must be shorter than experiment.period_s")
       .that(plant.period_s <= period_s * (1 + 1e-9) && std::abs(ratio - std::round(ratio)) <= 1e-6,

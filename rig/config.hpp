@@ -12,6 +12,7 @@
 #include "controller/control_law.hpp"
 #include "core/expected.hpp"
 #include "daq/analog_channel.hpp"
+#include "daq/dds/dds_bridge.hpp"
 #include "plant_sim/plant_simulator.hpp"
 #include "rig/live_settings.hpp"
 
@@ -30,7 +31,7 @@ enum class SyncMode : std::uint8_t {
 };
 
 /// Which analog I/O backend joins the processes.
-enum class WireKind : std::uint8_t { kVirtual, kComedi };
+enum class WireKind : std::uint8_t { kVirtual, kComedi, kDds };
 
 /// Sensor channels, in wire order.
 enum SensorIndex : int {
@@ -90,6 +91,7 @@ struct WireSettings {
   double command_delay_us = 0.0;
   daq::DigitalLine heartbeat_out{};      ///< comedi: the DIO line this computer toggles
   daq::DigitalLine heartbeat_in{-1, 1};  ///< comedi: the DIO line the peer toggles
+  daq::DdsSettings dds{};                ///< wire.kind = "dds": [wire.dds]
   std::vector<daq::ChannelSettings> sensors = default_sensor_channels();   ///< plant -> controller
   std::vector<daq::ChannelSettings> command = default_command_channels();  ///< controller -> plant
 

@@ -37,7 +37,9 @@ void read_channel(Section s, daq::ChannelSettings& c) {
 }  // namespace
 
 void read_wire(Section w, WireSettings& wire) {
-  w.get_choice("kind", wire.kind, {{"virtual", WireKind::kVirtual}, {"comedi", WireKind::kComedi}});
+  w.get_choice(
+      "kind", wire.kind,
+      {{"virtual", WireKind::kVirtual}, {"comedi", WireKind::kComedi}, {"dds", WireKind::kDds}});
   w.get("device", wire.device);
   w.get("controller_device", wire.controller_device);
   // The wire-wide noise is every channel's default; a channel's own noise_lsb wins.
@@ -54,6 +56,15 @@ void read_wire(Section w, WireSettings& wire) {
     h.get("in_subdevice", wire.heartbeat_in.subdevice);
     h.get("in_channel", wire.heartbeat_in.channel);
     h.finish();
+  }
+  {
+    Section d = w.sub("dds");
+    d.get("domain_id", wire.dds.domain_id);
+    d.get("interface", wire.dds.interface);
+    d.get_strings("peers", wire.dds.peers);
+    d.get("topic_prefix", wire.dds.topic_prefix);
+    d.get("quantize", wire.dds.quantize);
+    d.finish();
   }
   for (auto& c : wire.sensors) c.noise_lsb = wire.noise_lsb;
   for (auto& c : wire.command) c.noise_lsb = wire.noise_lsb;

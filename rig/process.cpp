@@ -104,11 +104,42 @@ std::string wire_segment_name(const ExperimentSettings& cfg) {
   return shm::segment_name(cfg.rig.shm_prefix, cfg.rig.instance, "wire");
 }
 
-Expected<SideIo> open_side_io(const ExperimentSettings& cfg, shm::Side side) {
+Expected<SideIo> open_side_io(const ExperimentSettings& cfg, shm::Side side,
+                              const std::string& out_dir) {
   const bool plant = side == shm::Side::kPlant;
   const auto& inputs = plant ? cfg.wire.command : cfg.wire.sensors;
   const auto& outputs = plant ? cfg.wire.sensors : cfg.wire.command;
   SideIo out;
+  if (cfg.wire.kind == WireKind::kDds) {
+    // This process's own wire; the bridge plays the other side of it over the network.
+    const char* role = plant ? "plant" : "controller";
+    const std::string name =
+        shm::segment_name(cfg.rig.shm_prefix, cfg.rig.instance, std::string("dds-") + role);
+    const auto watchdog_ns =
+        static_cast<std::int64_t>(std::llround(cfg.period_s * 1e9 * cfg.rig.watchdog_periods));
+    const std::string csv = out_dir.empty() ? "" : out_dir + "/network_" + role + ".csv";
+    std::unique_ptr<daq::VirtualWire> wire;
+    if (plant) {
+      auto w = daq::VirtualWire::create(name, side, inputs, outputs, cfg.seed);
+      if (!w) return w.error();
+      wire = std::move(*w);
+    }
+    auto bridge = daq::DdsBridge::start(cfg.wire.dds, cfg.rig.instance, name, side, inputs, outputs,
+                                        watchdog_ns, csv);
+    if (!bridge) return bridge.error();
+    if (!plant) {
+      auto w = daq::VirtualWire::open(name, side, inputs, outputs, cfg.seed);
+      if (!w) return w.error();
+      wire = std::move(*w);
+    }
+    wire->set_input_delay_ns(static_cast<std::int64_t>(
+        (plant ? cfg.wire.command_delay_us : cfg.wire.sensor_delay_us) * 1e3));
+    wire->set_analog(cfg.wire.dds.quantize);
+    wire->set_wake_peer(true);  // the bridge's sender waits for each frame
+    out.bridge = std::move(*bridge);
+    out.io = std::move(wire);
+    return out;
+  }
   if (cfg.wire.kind == WireKind::kComedi) {
     auto io = daq::open_comedi(plant ? cfg.wire.device : cfg.wire.controller_device, inputs,
                                outputs, cfg.wire.heartbeat_out, cfg.wire.heartbeat_in);

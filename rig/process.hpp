@@ -60,11 +60,15 @@ struct SideIo {
   std::unique_ptr<daq::AnalogIo> io;
   daq::VirtualWire* wire = nullptr;  ///< the virtual wire, when io is one (lock-step, the plant)
   daq::ReattachingWire* reattaching = nullptr;  ///< the real-time controller's virtual wire
+  std::unique_ptr<daq::DdsBridge> bridge;       ///< wire.kind = "dds": the far side of io, on DDS
 };
 
 /// @nonrt Opens this side's I/O. The plant creates the wire segment; the controller opens it,
 /// retrying until rig.attach_timeout_s.
-Expected<SideIo> open_side_io(const ExperimentSettings& cfg, shm::Side side);
+/// On DDS the loop's wire is a private segment and a bridge carries it over the network; the
+/// bridge writes the network latency of every sample it receives to <out_dir>/network_<role>.csv.
+Expected<SideIo> open_side_io(const ExperimentSettings& cfg, shm::Side side,
+                              const std::string& out_dir = "");
 
 /// @nonrt Applies this process's real-time request (normal scheduling in lock-step, pinned
 /// and locked either way) and logs every warning; an error only under --strict-rt.

@@ -29,8 +29,8 @@ int fail_startup(const ProcessContext& ctx, const Error& e) {
 
 int write_summary(const ProcessContext& ctx, const char* role, int rc, SideLoop& loop,
                   double loop_wall_s, const RtReport& rt, const daq::WireCounters& wire,
-                  const std::vector<daq::ChannelSettings>& inputs,
-                  const TelemetryCounts& telemetry) {
+                  const std::vector<daq::ChannelSettings>& inputs, const TelemetryCounts& telemetry,
+                  const daq::DdsBridge* bridge) {
   Json j;
   j.begin_object();
   json_head(j, role, ctx.cfg, rc);
@@ -38,6 +38,24 @@ int write_summary(const ProcessContext& ctx, const char* role, int rc, SideLoop&
   loop.inbox().summarize(j);
   j.value("loop_wall_s", loop_wall_s);
   json_process_sections(j, loop.stats(), rt, wire, inputs, loop.safe_events(), telemetry);
+  if (bridge != nullptr) {
+    const daq::DdsCounters c = bridge->counters();
+    j.begin_object("dds")
+        .value("topics", bridge->describe())
+        .value("sent", static_cast<unsigned long long>(c.sent))
+        .value("received", static_cast<unsigned long long>(c.received))
+        .value("rejected", static_cast<unsigned long long>(c.rejected))
+        .value("deadline_missed", static_cast<unsigned long long>(c.deadline_missed))
+        .value("liveliness_lost", static_cast<unsigned long long>(c.liveliness_lost))
+        .value("inconsistent_topic", static_cast<unsigned long long>(c.inconsistent_topic));
+    j.begin_object("network_latency_us")
+        .value("p50", c.latency_p50_us)
+        .value("p99", c.latency_p99_us)
+        .value("max", c.latency_max_us)
+        .value("samples", static_cast<unsigned long long>(c.latency_samples))
+        .end_object()
+        .end_object();
+  }
   j.end_object();
   const std::string path = ctx.out_dir + "/" + role + "_summary.json";
   if (auto ok = write_file(path, j.str() + "\n"); !ok) return fail_startup(ctx, ok.error());

@@ -62,8 +62,8 @@ int fail_startup(const ProcessContext& ctx, const Error& e);
 /// sections every process writes. Returns rc, or 2 if the file cannot be written.
 int write_summary(const ProcessContext& ctx, const char* role, int rc, SideLoop& loop,
                   double loop_wall_s, const RtReport& rt, const daq::WireCounters& wire,
-                  const std::vector<daq::ChannelSettings>& inputs,
-                  const TelemetryCounts& telemetry);
+                  const std::vector<daq::ChannelSettings>& inputs, const TelemetryCounts& telemetry,
+                  const daq::DdsBridge* bridge = nullptr);
 
 /// @nonrt The common sequence around one side's loop. make_loop(io, recorder) builds the loop
 /// once the I/O and the recorder are open (and before real time is entered).
@@ -72,7 +72,8 @@ int run_side(
     ProcessContext& ctx, shm::Side side, int core, const TelemetrySpec<Record>& t,
     const std::function<std::unique_ptr<SideLoop>(SideIo&, Recorder<Record>&)>& make_loop) {
   const bool plant = side == shm::Side::kPlant;
-  auto io = open_side_io(ctx.cfg, side);
+  auto io = open_side_io(ctx.cfg, side, ctx.out_dir);
+  if (io && io->bridge) ctx.log->info("wire over DDS: {}", io->bridge->describe());
   if (!io) return fail_startup(ctx, io.error());
   // The live scope's tap, in real time (lock-step formats its telemetry after the loop).
   typename Recorder<Record>::Tap tap;
@@ -116,7 +117,8 @@ int run_side(
   (*rec)->stop();
   return write_summary(ctx, plant ? "plant" : "controller", rc, *loop, loop_wall_s, rt->report(),
                        io->io->counters(), plant ? ctx.cfg.wire.command : ctx.cfg.wire.sensors,
-                       {(*rec)->written_records(), (*rec)->lost_records(), (*rec)->lost_events()});
+                       {(*rec)->written_records(), (*rec)->lost_records(), (*rec)->lost_events()},
+                       io->bridge.get());
 }
 
 }  // namespace hil::rig

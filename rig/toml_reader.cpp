@@ -116,6 +116,24 @@ void Section::get(const std::string& k, std::string& v) {
   v = *s;
 }
 
+void Section::get_strings(const std::string& k, std::vector<std::string>& v) {
+  toml::node* n = mark(k);
+  if (n == nullptr) {
+    toml::array a;
+    for (const auto& s : v) a.push_back(s);
+    t_.insert_or_assign(k, a);
+    return;
+  }
+  auto* arr = n->as_array();
+  if (arr == nullptr) error(k, "expected an array of strings");
+  v.clear();
+  for (auto& e : *arr) {
+    auto s = e.value_exact<std::string>();
+    if (!s) error(k, "expected an array of strings");
+    v.push_back(*s);
+  }
+}
+
 void Section::get(const std::string& k, std::optional<double>& v) {
   if (!has(k) && !v) {
     used_.insert(k);

@@ -50,6 +50,7 @@ class Section {
   void get(const std::string& k, bool& v);
   void get(const std::string& k, std::string& v);
   void get(const std::string& k, std::optional<double>& v);
+  void get_strings(const std::string& k, std::vector<std::string>& v);
   template <std::size_t N>
   void get(const std::string& k, std::array<double, N>& v) {
     std::vector<double> d(v.begin(), v.end());

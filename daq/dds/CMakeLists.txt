@@ -1,0 +1,17 @@
+# hil::dds - the wire over the network on Eclipse Cyclone DDS (Debian cyclonedds-dev; types in
+# IDL compiled by its idlc at build time): a bridge that plays the far side of a process's
+# private virtual wire. A folder of its own because it is the one part that needs the DDS
+# engine; without cyclonedds-dev, wire.kind = "dds" is refused with a message naming it.
+add_library(hil_dds dds_bridge.cpp)
+add_library(hil::dds ALIAS hil_dds)
+target_link_libraries(hil_dds PUBLIC hil::daq Threads::Threads)
+hil_folder_includes(hil_dds daq/dds)
+find_package(CycloneDDS CONFIG QUIET)
+if(CycloneDDS_FOUND)
+  idlc_generate(TARGET hil_wire_idl FILES wire_sample.idl)
+  target_link_libraries(hil_dds PRIVATE hil_wire_idl CycloneDDS::ddsc)
+  target_compile_definitions(hil_dds PUBLIC HIL_HAVE_DDS=1)
+else()
+  message(WARNING "Cyclone DDS not found (Debian cyclonedds-dev): building without wire.kind = \"dds\"")
+  target_compile_definitions(hil_dds PUBLIC HIL_HAVE_DDS=0)
+endif()

@@ -1,0 +1,326 @@
+#include "daq/dds/dds_bridge.hpp"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstdio>
+#include <mutex>
+#include <thread>
+
+#include "core/checks.hpp"
+#include "core/clock.hpp"
+#include "daq/virtual_wire.hpp"
+
+#if HIL_HAVE_DDS
+#include <dds/dds.h>
+
+#include "wire_sample.h"
+#endif
+
+namespace hil::daq {
+
+Expected<void> DdsSettings::validate() const {
+  Checks c("wire.dds");
+  c.range("domain_id", domain_id, 0, 232);  // the RTPS port mapping allows 0..232
+  c.that(!topic_prefix.empty() && topic_prefix.front() != '/' && topic_prefix.back() != '/',
+         "topic_prefix", "a non-empty name without a leading or trailing '/'");
+  for (const auto& p : peers) c.that(!p.empty() && p.size() < 256, "peers", "empty peer address");
+  c.that(interface.size() < 64, "interface", "an interface name");
+  return c.result();
+}
+
+std::string dds_topic(const DdsSettings& dds, const std::string& instance, bool sensors) {
+  return dds.topic_prefix + "/" + instance + (sensors ? "/sensors" : "/command");
+}
+
+#if HIL_HAVE_DDS
+
+bool dds_available() noexcept { return true; }
+
+namespace {
+
+using Sample = ehs_hil_msg_dds__AnalogSample_;
+
+// The Cyclone configuration of our domain: the interface and the unicast peers.
+std::string domain_config(const DdsSettings& s) {
+  std::string x = "<CycloneDDS><Domain id=\"any\"><General>";
+  if (!s.interface.empty()) {
+    x += "<Interfaces><NetworkInterface name=\"" + s.interface + "\"/></Interfaces>";
+  }
+  x += "</General>";
+  if (!s.peers.empty()) {
+    x += "<Discovery><ParticipantIndex>auto</ParticipantIndex><Peers>";
+    for (const auto& p : s.peers) x += "<Peer address=\"" + p + "\"/>";
+    x += "</Peers></Discovery>";
+  }
+  return x + "</Domain></CycloneDDS>";
+}
+
+// The network latencies of received samples, for percentiles: 1 us bins up to 100 ms.
+class LatencyHistogram {
+ public:
+  void add(double us) {
+    const auto b = static_cast<std::size_t>(std::clamp(us, 0.0, double(kBins - 1)));
+    ++bins_[b];
+    ++n_;
+    max_ = std::max(max_, us);
+  }
+  [[nodiscard]] double percentile(double p) const {
+    if (n_ == 0) return 0.0;
+    const auto want = static_cast<std::uint64_t>(std::ceil(p * static_cast<double>(n_)));
+    std::uint64_t seen = 0;
+    for (std::size_t b = 0; b < kBins; ++b) {
+      seen += bins_[b];
+      if (seen >= want) return static_cast<double>(b) + 0.5;
+    }
+    return max_;
+  }
+  [[nodiscard]] double max() const { return max_; }
+  [[nodiscard]] std::uint64_t count() const { return n_; }
+
+ private:
+  static constexpr std::size_t kBins = 100000;
+  std::vector<std::uint64_t> bins_ = std::vector<std::uint64_t>(kBins, 0);
+  std::uint64_t n_ = 0;
+  double max_ = 0.0;
+};
+
+}  // namespace
+
+struct DdsBridge::Impl {
+  std::unique_ptr<VirtualWire> wire;     // the far side of the loop's private wire
+  std::vector<ChannelSettings> inbound;  // the channels of the samples we receive
+  bool quantize = true;
+  std::string out_topic, in_topic;
+  dds_entity_t domain = 0, participant = 0, writer = 0, reader = 0, waitset = 0;
+  dds_entity_t in_topic_entity = 0, out_topic_entity = 0;
+  std::atomic<bool> stop{false};
+  std::thread sender, receiver;
+  mutable std::mutex m;  // counters and histogram, between the receiver and counters()
+  DdsCounters counts;
+  LatencyHistogram latency;
+  std::FILE* csv = nullptr;
+  // The controller's commands name the plant sample they were computed from by its stamp on
+  // this process's wire (its arrival); the plant knows it by its own stamp. The receiver keeps
+  // the pairs, the sender translates.
+  struct StampPair {
+    std::atomic<std::int64_t> local{0}, remote{0};
+  };
+  std::array<StampPair, 64> stamps;
+  std::atomic<std::uint64_t> stamp_next{0};
+
+  ~Impl() {
+    stop = true;
+    if (sender.joinable()) sender.join();
+    if (receiver.joinable()) receiver.join();
+    if (participant > 0) dds_delete(participant);
+    if (domain > 0) dds_delete(domain);
+    if (csv != nullptr) std::fclose(csv);
+  }
+
+  bool valid(const Sample& s) const {
+    if (s.count != inbound.size() || (s.digital & ~1u) != 0) return false;
+    for (std::size_t i = 0; i < inbound.size(); ++i) {
+      const double v = s.physical[i];
+      if (!std::isfinite(v)) return false;
+      // Beyond what the peer's DAC can hold (a quantized wire) or its channel's span (not).
+      double lo = inbound[i].eng_min, hi = inbound[i].eng_max;
+      if (quantize) {
+        const PhysicalSpan p = span_of(inbound[i].range);
+        lo = p.min;
+        hi = p.max;
+      }
+      const double slack = 1e-9 * (hi - lo);
+      if (v < std::min(lo, hi) - slack || v > std::max(lo, hi) + slack) return false;
+    }
+    return true;
+  }
+
+  std::int64_t remote_stamp_of(std::int64_t local) const {
+    for (const auto& p : stamps) {
+      if (p.local.load(std::memory_order_acquire) == local) {
+        return p.remote.load(std::memory_order_relaxed);
+      }
+    }
+    return 0;
+  }
+
+  void send_loop() {
+    std::uint64_t last = 0;
+    while (!stop) {
+      if (!wire->wait_peer_write(last, 100'000'000)) continue;
+      AnalogFrame f{};
+      const shm::SampleInfo info = wire->read_raw(f);
+      if (info.status != shm::ChannelStatus::kOk || info.seq == last) continue;
+      last = info.seq;
+      Sample s{};
+      s.seq = info.seq;
+      s.stamp_ns = info.stamp_ns;
+      s.source_stamp_ns = f.source_stamp_ns != 0 ? remote_stamp_of(f.source_stamp_ns) : 0;
+      s.count = f.count;
+      s.digital = f.digital;
+      for (std::size_t i = 0; i < kMaxChannels; ++i) s.physical[i] = f.physical[i];
+      if (dds_write(writer, &s) == DDS_RETCODE_OK) {
+        std::lock_guard<std::mutex> l(m);
+        ++counts.sent;
+      }
+    }
+  }
+
+  void receive_loop() {
+    Sample sample{};
+    void* samples[1] = {&sample};
+    dds_sample_info_t info[1];
+    dds_attach_t triggered[4];
+    while (!stop) {
+      dds_waitset_wait(waitset, triggered, 4, DDS_MSECS(100));
+      // The engine's events: the peer missed its deadline, or its writer lost liveliness.
+      dds_requested_deadline_missed_status_t dl{};
+      dds_liveliness_changed_status_t lv{};
+      dds_inconsistent_topic_status_t it{};
+      dds_get_requested_deadline_missed_status(reader, &dl);
+      dds_get_liveliness_changed_status(reader, &lv);
+      dds_get_inconsistent_topic_status(in_topic_entity, &it);
+      {
+        std::lock_guard<std::mutex> l(m);
+        counts.deadline_missed += dl.total_count_change;
+        counts.liveliness_lost += lv.not_alive_count_change;
+        counts.inconsistent_topic += it.total_count_change;
+      }
+      for (;;) {
+        const dds_return_t n = dds_take(reader, samples, info, 1, 1);
+        if (n <= 0) break;
+        if (!info[0].valid_data) continue;
+        const std::int64_t arrived = monotonic_ns();
+        const double latency_us = static_cast<double>(dds_time() - info[0].source_timestamp) * 1e-3;
+        if (!valid(sample)) {
+          std::lock_guard<std::mutex> l(m);
+          ++counts.rejected;
+          continue;
+        }
+        AnalogFrame f{};
+        f.count = sample.count;
+        f.digital = sample.digital;
+        f.source_stamp_ns = sample.source_stamp_ns;
+        for (std::size_t i = 0; i < kMaxChannels; ++i) f.physical[i] = sample.physical[i];
+        // On this process's wire the sample appears at its arrival (its own clock).
+        auto& pair = stamps[stamp_next.fetch_add(1) % stamps.size()];
+        pair.remote.store(sample.stamp_ns, std::memory_order_relaxed);
+        pair.local.store(arrived, std::memory_order_release);
+        wire->write_raw(f, arrived);
+        std::lock_guard<std::mutex> l(m);
+        ++counts.received;
+        latency.add(latency_us);
+        if (csv != nullptr) {
+          std::fprintf(csv, "%llu,%lld,%.1f\n", static_cast<unsigned long long>(sample.seq),
+                       static_cast<long long>(arrived), latency_us);
+        }
+      }
+    }
+  }
+};
+
+DdsBridge::DdsBridge(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
+DdsBridge::~DdsBridge() = default;
+
+Expected<std::unique_ptr<DdsBridge>> DdsBridge::start(
+    const DdsSettings& dds, const std::string& instance, const std::string& local_segment,
+    shm::Side loop_side, const std::vector<ChannelSettings>& loop_inputs,
+    const std::vector<ChannelSettings>& loop_outputs, std::int64_t watchdog_ns,
+    const std::string& latency_csv) {
+  auto impl = std::make_unique<Impl>();
+  const bool loop_is_plant = loop_side == shm::Side::kPlant;
+  const shm::Side bridge_side = loop_is_plant ? shm::Side::kController : shm::Side::kPlant;
+  // The bridge's inputs are the loop's outputs and the other way round.
+  auto wire = loop_is_plant
+                  ? VirtualWire::open(local_segment, bridge_side, loop_outputs, loop_inputs, 0)
+                  : VirtualWire::create(local_segment, bridge_side, loop_outputs, loop_inputs, 0);
+  if (!wire) return wire.error();
+  impl->wire = std::move(*wire);
+  impl->inbound = loop_inputs;
+  impl->quantize = dds.quantize;
+  impl->out_topic = dds_topic(dds, instance, loop_is_plant);
+  impl->in_topic = dds_topic(dds, instance, !loop_is_plant);
+  if (!latency_csv.empty()) {
+    impl->csv = std::fopen(latency_csv.c_str(), "w");
+    if (impl->csv == nullptr) return fail("cannot write " + latency_csv);
+    std::fputs("seq,arrival_ns,network_latency_us\n", impl->csv);
+  }
+  auto dds_fail = [&](const char* what, dds_return_t rc) {
+    return fail(std::string("wire.dds: ") + what + ": " + dds_strretcode(rc));
+  };
+  impl->domain =
+      dds_create_domain(static_cast<dds_domainid_t>(dds.domain_id), domain_config(dds).c_str());
+  if (impl->domain < 0) return dds_fail("domain (interface, peers)", impl->domain);
+  impl->participant =
+      dds_create_participant(static_cast<dds_domainid_t>(dds.domain_id), nullptr, nullptr);
+  if (impl->participant < 0) return dds_fail("participant", impl->participant);
+  dds_qos_t* qos = dds_create_qos();
+  dds_qset_reliability(qos, DDS_RELIABILITY_BEST_EFFORT, 0);
+  dds_qset_history(qos, DDS_HISTORY_KEEP_LAST, 1);
+  dds_qset_deadline(qos, watchdog_ns);
+  dds_qset_liveliness(qos, DDS_LIVELINESS_AUTOMATIC, watchdog_ns);
+  impl->out_topic_entity = dds_create_topic(impl->participant, &ehs_hil_msg_dds__AnalogSample__desc,
+                                            impl->out_topic.c_str(), qos, nullptr);
+  impl->in_topic_entity = dds_create_topic(impl->participant, &ehs_hil_msg_dds__AnalogSample__desc,
+                                           impl->in_topic.c_str(), qos, nullptr);
+  if (impl->out_topic_entity < 0 || impl->in_topic_entity < 0) {
+    dds_delete_qos(qos);
+    return dds_fail("topic", std::min(impl->out_topic_entity, impl->in_topic_entity));
+  }
+  impl->writer = dds_create_writer(impl->participant, impl->out_topic_entity, qos, nullptr);
+  impl->reader = dds_create_reader(impl->participant, impl->in_topic_entity, qos, nullptr);
+  dds_delete_qos(qos);
+  if (impl->writer < 0) return dds_fail("writer", impl->writer);
+  if (impl->reader < 0) return dds_fail("reader", impl->reader);
+  impl->waitset = dds_create_waitset(impl->participant);
+  const dds_entity_t data = dds_create_readcondition(impl->reader, DDS_ANY_STATE);
+  dds_set_status_mask(impl->reader, DDS_DATA_AVAILABLE_STATUS |
+                                        DDS_REQUESTED_DEADLINE_MISSED_STATUS |
+                                        DDS_LIVELINESS_CHANGED_STATUS);
+  if (impl->waitset < 0 || data < 0 || dds_waitset_attach(impl->waitset, data, 0) < 0 ||
+      dds_waitset_attach(impl->waitset, impl->reader, 1) < 0) {
+    return fail("wire.dds: waitset");
+  }
+  impl->wire->set_wake_peer(true);
+  Impl* p = impl.get();
+  impl->sender = std::thread([p] { p->send_loop(); });
+  impl->receiver = std::thread([p] { p->receive_loop(); });
+  return std::unique_ptr<DdsBridge>(new DdsBridge(std::move(impl)));
+}
+
+DdsCounters DdsBridge::counters() const {
+  std::lock_guard<std::mutex> l(impl_->m);
+  DdsCounters c = impl_->counts;
+  c.latency_p50_us = impl_->latency.percentile(0.50);
+  c.latency_p99_us = impl_->latency.percentile(0.99);
+  c.latency_max_us = impl_->latency.max();
+  c.latency_samples = impl_->latency.count();
+  return c;
+}
+
+std::string DdsBridge::describe() const {
+  return "publishes " + impl_->out_topic + ", subscribes " + impl_->in_topic;
+}
+
+#else  // built without Cyclone DDS
+
+bool dds_available() noexcept { return false; }
+struct DdsBridge::Impl {};
+DdsBridge::DdsBridge(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
+DdsBridge::~DdsBridge() = default;
+Expected<std::unique_ptr<DdsBridge>> DdsBridge::start(const DdsSettings&, const std::string&,
+                                                      const std::string&, shm::Side,
+                                                      const std::vector<ChannelSettings>&,
+                                                      const std::vector<ChannelSettings>&,
+                                                      std::int64_t, const std::string&) {
+  return fail(
+      "wire.kind = \"dds\": this build has no Cyclone DDS (install Debian's cyclonedds-dev and "
+      "rebuild: scripts/setup.sh)");
+}
+DdsCounters DdsBridge::counters() const { return {}; }
+std::string DdsBridge::describe() const { return ""; }
+
+#endif
+
+}  // namespace hil::daq

@@ -1,0 +1,82 @@
+#pragma once
+// The wire over the network, on Eclipse Cyclone DDS (wire.kind = "dds"). Each process keeps its
+// loop on a virtual wire of its own (a private shared-memory segment: the same DAC/ADC model,
+// noise, faults, heartbeat line and no lock in the loop), and a bridge plays the far side of
+// that segment: one thread publishes each frame the loop writes as a DDS sample, another takes
+// the peer's samples and puts them on the local wire. DDS calls lock and allocate, so only the
+// bridge's threads make them.
+//
+// QoS of both topics: best effort, keep-last 1, a deadline and a liveliness lease equal to the
+// watchdog. A peer that stops publishing trips the engine's deadline-missed and liveliness-lost
+// events (counted for the summary); nothing new reaches the local wire meanwhile, so the peer's
+// heartbeat line stops and the plant's watchdog and the controller's plant-lost handling act as
+// on the virtual wire, within the same watchdog time.
+// A sample that is not what the peer can send (channel count, a non-finite value, a value
+// beyond the channel's range, digital lines beyond the heartbeat) is rejected and counted.
+#include <atomic>
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "core/expected.hpp"
+#include "daq/analog_channel.hpp"
+#include "shm/segment.hpp"
+
+namespace hil::daq {
+
+/// [wire.dds]
+struct DdsSettings {
+  int domain_id = 0;
+  std::string interface;                    ///< network interface ("": Cyclone's choice)
+  std::vector<std::string> peers;           ///< unicast peers, for networks without multicast
+  std::string topic_prefix = "rt/ehs_hil";  ///< topics: <prefix>/<instance>/sensors|command
+  bool quantize = true;  ///< false: engineering values, no DAC/ADC stage (no analog rig)
+
+  /// @nonrt Rejects bad values, naming the key (wire.dds.*).
+  [[nodiscard]] Expected<void> validate() const;
+};
+
+/// What the bridge counted; the network latency is the DDS source timestamp to the arrival
+/// (both CLOCK_REALTIME: exact on one host, across hosts as good as their clock sync).
+struct DdsCounters {
+  std::uint64_t sent = 0, received = 0, rejected = 0;
+  std::uint64_t deadline_missed = 0, liveliness_lost = 0, inconsistent_topic = 0;
+  double latency_p50_us = 0.0, latency_p99_us = 0.0, latency_max_us = 0.0;
+  std::uint64_t latency_samples = 0;
+};
+
+class DdsBridge {
+ public:
+  /// @nonrt local_segment: this process's private wire; loop_side: the side the loop plays
+  /// (the bridge plays the other). The plant's loop creates the segment before the bridge
+  /// starts; for the controller the bridge creates it. outputs/inputs: the loop's channels.
+  /// latency_csv: the network latency of every received sample goes there ("" : nowhere).
+  static Expected<std::unique_ptr<DdsBridge>> start(
+      const DdsSettings& dds, const std::string& instance, const std::string& local_segment,
+      shm::Side loop_side, const std::vector<ChannelSettings>& loop_inputs,
+      const std::vector<ChannelSettings>& loop_outputs, std::int64_t watchdog_ns,
+      const std::string& latency_csv);
+  DdsBridge(const DdsBridge&) = delete;
+  DdsBridge& operator=(const DdsBridge&) = delete;
+  ~DdsBridge();
+
+  /// @nonrt Counters so far (after stop: final).
+  [[nodiscard]] DdsCounters counters() const;
+  /// @nonrt The topic names, for the log.
+  [[nodiscard]] std::string describe() const;
+
+  struct Impl;
+
+ private:
+  explicit DdsBridge(std::unique_ptr<Impl> impl);
+  std::unique_ptr<Impl> impl_;
+};
+
+/// @nonrt The topic of one direction: <prefix>/<instance>/sensors or .../command.
+std::string dds_topic(const DdsSettings& dds, const std::string& instance, bool sensors);
+
+/// Whether this build has Cyclone DDS (Debian cyclonedds-dev).
+bool dds_available() noexcept;
+
+}  // namespace hil::daq
