@@ -95,6 +95,10 @@ class VirtualWire final : public AnalogIo {
     return doorbell_self_.wait([&] { return reader_.published() > after_seq; }, 200, 1'000'000,
                                timeout_ns);
   }
+  /// Whether the peer has written a frame after after_seq (no wait).
+  [[nodiscard]] bool peer_wrote(std::uint64_t after_seq) const noexcept {
+    return reader_.published() > after_seq;
+  }
   /// The peer's newest frame as held on the wire.
   shm::SampleInfo read_raw(AnalogFrame& f) noexcept { return reader_.read(f); }
   /// Puts a frame on the wire as this side's output, stamped stamp_ns.

@@ -237,8 +237,12 @@ ExperimentSettings resolve_root(toml::table& root, const std::string& path) {
   // period), or triggered, trigger_delay_us after it on the plant's clock; and the plant
   // applies its command from the plant's next sample.
   const bool triggered = cfg.wire.sync == SyncMode::kTriggered;
-  const double phase_s =
-      triggered ? cfg.wire.trigger_delay_us * 1e-6 : cfg.rig.controller_phase * cfg.period_s;
+  // Over DDS the heartbeat line arrives with the samples, the network's latency late (the
+  // configured wire.sensor_delay_us), so the controller's phase counts from there.
+  const double line_delay_s =
+      cfg.wire.kind == WireKind::kDds ? cfg.wire.sensor_delay_us * 1e-6 : 0.0;
+  const double phase_s = line_delay_s + (triggered ? cfg.wire.trigger_delay_us * 1e-6
+                                                   : cfg.rig.controller_phase * cfg.period_s);
   cfg.control.timing.sample_age_s = std::fmod(phase_s, cfg.plant.period_s);
   cfg.control.timing.apply_after_s = cfg.plant.period_s;
   cfg.control.timing.clock_error = triggered ? 0.0 : cfg.wire.clock_error_ppm * 1e-6;

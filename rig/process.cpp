@@ -124,16 +124,18 @@ Expected<SideIo> open_side_io(const ExperimentSettings& cfg, shm::Side side,
       if (!w) return w.error();
       wire = std::move(*w);
     }
+    const auto period_ns =
+        static_cast<std::int64_t>(std::llround((plant ? cfg.plant.period_s : cfg.period_s) * 1e9));
     auto bridge = daq::DdsBridge::start(cfg.wire.dds, cfg.rig.instance, name, side, inputs, outputs,
-                                        watchdog_ns, csv);
+                                        period_ns, watchdog_ns, csv);
     if (!bridge) return bridge.error();
     if (!plant) {
       auto w = daq::VirtualWire::open(name, side, inputs, outputs, cfg.seed);
       if (!w) return w.error();
       wire = std::move(*w);
     }
-    wire->set_input_delay_ns(static_cast<std::int64_t>(
-        (plant ? cfg.wire.command_delay_us : cfg.wire.sensor_delay_us) * 1e3));
+    // No delay of the wire's own: the network is the delay (wire.*_delay_us say how long it is
+    // expected to be, for the controller's compensation).
     wire->set_analog(cfg.wire.dds.quantize);
     wire->set_wake_peer(true);  // the bridge's sender waits for each frame
     out.bridge = std::move(*bridge);

@@ -4,6 +4,12 @@
 #
 #   scripts/run_hil.sh [EXPERIMENT|FILE.toml] [--lockstep] [--duration S] [--out DIR]
 #                      [--set key=value]... [--no-plots] [--no-build] [--grace S]
+#                      [--netns] [--role plant|controller]
+#
+# --netns: two network namespaces joined by a veth pair, plant_sim in one and controller in the
+# other, over DDS (wire.kind = "dds" on the veth interfaces); removed at the end, also after
+# Ctrl-C or a crash (needs root). --role: only that process, for a rig of two hosts (each runs
+# its own with the same experiment file; [wire.dds] names the interface and peers).
 #
 # EXPERIMENT is a name under config/experiments/ (default: adaptive, the paper's adaptive loop).
 # Writes runs/<time>-<experiment>/: config.toml, plant.csv, controller.csv, events.log,
@@ -20,6 +26,8 @@ out=""
 plots=1
 build=1
 grace=0.5
+netns=0
+role=""
 while (($#)); do
   case "$1" in
     --lockstep) args+=(--lockstep) ;;
@@ -29,6 +37,9 @@ while (($#)); do
     --no-plots) plots=0 ;;
     --no-build) build=0 ;;
     --grace) grace="$2"; shift ;;
+    --netns) netns=1 ;;
+    --role) role="$2"; shift
+            [[ "$role" == plant || "$role" == controller ]] || { echo "run_hil.sh: --role plant or controller" >&2; exit 2; } ;;
     -h|--help) sed -n '2,/^set /p' "$0" | grep '^#' | sed 's/^# \{0,1\}//'; exit 0 ;;
     -*) echo "run_hil.sh: unknown option '$1'" >&2; exit 2 ;;
     *) experiment="$1" ;;
@@ -58,6 +69,37 @@ bin="$root/build/bin"
 py=/usr/bin/python3
 [ -x "$py" ] || py=python3
 
+# Two namespaces joined by a veth pair; the addresses are private to the pair.
+plant_exec=()
+controller_exec=()
+plant_args=()
+controller_args=()
+if ((netns)); then
+  tag="hil$$"
+  ns_plant="${tag}p" ns_ctrl="${tag}c"
+  remove_netns() { ip netns del "$ns_plant" 2>/dev/null || true; ip netns del "$ns_ctrl" 2>/dev/null || true; }
+  trap remove_netns EXIT
+  if ! ip netns add "$ns_plant" 2>/dev/null || ! ip netns add "$ns_ctrl"; then
+    echo "run_hil.sh: --netns needs root (ip netns add failed)" >&2
+    exit 2
+  fi
+  ip link add "${tag}a" type veth peer name "${tag}b"
+  ip link set "${tag}a" netns "$ns_plant"
+  ip link set "${tag}b" netns "$ns_ctrl"
+  ip -n "$ns_plant" addr add 10.231.0.1/24 dev "${tag}a"
+  ip -n "$ns_ctrl" addr add 10.231.0.2/24 dev "${tag}b"
+  for ns in "$ns_plant" "$ns_ctrl"; do ip -n "$ns" link set lo up; done
+  ip -n "$ns_plant" link set "${tag}a" up
+  ip -n "$ns_ctrl" link set "${tag}b" up
+  plant_exec=(ip netns exec "$ns_plant")
+  controller_exec=(ip netns exec "$ns_ctrl")
+  # The one-way latency the controller compensates: the veth pair's p50 measured here with
+  # scripts/dds_bench.sh (docs/benchmarks.md); a --set of the caller's wins.
+  netns_args=(--set wire.kind=dds --set wire.sensor_delay_us=80 --set wire.command_delay_us=80)
+  plant_args=("${netns_args[@]}" --set "wire.dds.interface=\"${tag}a\"" --set 'wire.dds.peers=["10.231.0.2"]')
+  controller_args=("${netns_args[@]}" --set "wire.dds.interface=\"${tag}b\"" --set 'wire.dds.peers=["10.231.0.1"]')
+fi
+
 plant_pid=""
 controller_pid=""
 stop_both() {
@@ -66,10 +108,22 @@ stop_both() {
 }
 trap 'echo "run_hil.sh: stopping" >&2; stop_both' INT TERM
 
-"$bin/plant_sim" --config "$config" --out "$out" "${args[@]}" &
-plant_pid=$!
-"$bin/controller" --config "$config" --out "$out" "${args[@]}" &
-controller_pid=$!
+if [ "$role" != controller ]; then
+  "${plant_exec[@]}" "$bin/plant_sim" --config "$config" --out "$out" "${plant_args[@]}" "${args[@]}" &
+  plant_pid=$!
+fi
+if [ "$role" != plant ]; then
+  "${controller_exec[@]}" "$bin/controller" --config "$config" --out "$out" "${controller_args[@]}" "${args[@]}" &
+  controller_pid=$!
+fi
+if [ -n "$role" ]; then  # one host's half of a two-host rig: its process's record only
+  set +e
+  wait "${plant_pid}${controller_pid}"
+  rc=$?
+  set -e
+  echo "run folder: $out ($role only; its summary is ${role}_summary.json)"
+  exit $rc
+fi
 
 # Wait for the first to end. If it failed (an error or a signal), the other runs on for the
 # grace period, so that its record shows the safe state, and is then stopped.

@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <mutex>
 #include <thread>
+#include <time.h>
 
 #include "core/checks.hpp"
 #include "core/clock.hpp"
@@ -145,14 +146,43 @@ struct DdsBridge::Impl {
     return 0;
   }
 
+  // Waits for the loop's next frame without making the loop pay for a wake-up: a futex wake
+  // is a system call in the loop, and in a VM a cross-core wake-up costs tens of microseconds
+  // (measured: the plant's cycle went from 0.9 to 18.5 us). The loop writes once a period, so
+  // the sender sleeps until just before the next frame is due and polls it in; only a frame
+  // that does not come then (a stall, the start) is waited for on the doorbell.
+  bool await_frame(std::uint64_t last, std::int64_t& expected_ns) {
+    if (expected_ns > 0) {
+      const std::int64_t wake = expected_ns - kLeadNs;
+      timespec ts{static_cast<time_t>(wake / 1'000'000'000),
+                  static_cast<long>(wake % 1'000'000'000)};
+      if (wake > monotonic_ns()) clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr);
+      const std::int64_t give_up = expected_ns + kPollNs;
+      while (!wire->peer_wrote(last) && monotonic_ns() < give_up) {
+      }
+    }
+    if (!wire->peer_wrote(last) && !wire->wait_peer_write(last, 100'000'000)) {
+      expected_ns = 0;
+      return false;
+    }
+    return true;
+  }
+  static constexpr std::int64_t kLeadNs = 60'000;   // the loops' write jitter here, mostly
+  static constexpr std::int64_t kPollNs = 150'000;  // then the doorbell
+  std::int64_t period_ns = 1'000'000;
+
   void send_loop() {
     std::uint64_t last = 0;
+    std::int64_t expected_ns = 0;
     while (!stop) {
-      if (!wire->wait_peer_write(last, 100'000'000)) continue;
+      if (!await_frame(last, expected_ns)) continue;
       AnalogFrame f{};
       const shm::SampleInfo info = wire->read_raw(f);
       if (info.status != shm::ChannelStatus::kOk || info.seq == last) continue;
       last = info.seq;
+      // The next frame is due a period after this one was written (its stamp: the loop's
+      // clock, which is ours), not after we woke up to it.
+      expected_ns = info.stamp_ns + period_ns;
       Sample s{};
       s.seq = info.seq;
       s.stamp_ns = info.stamp_ns;
@@ -226,9 +256,10 @@ DdsBridge::~DdsBridge() = default;
 Expected<std::unique_ptr<DdsBridge>> DdsBridge::start(
     const DdsSettings& dds, const std::string& instance, const std::string& local_segment,
     shm::Side loop_side, const std::vector<ChannelSettings>& loop_inputs,
-    const std::vector<ChannelSettings>& loop_outputs, std::int64_t watchdog_ns,
-    const std::string& latency_csv) {
+    const std::vector<ChannelSettings>& loop_outputs, std::int64_t period_ns,
+    std::int64_t watchdog_ns, const std::string& latency_csv) {
   auto impl = std::make_unique<Impl>();
+  impl->period_ns = period_ns;
   const bool loop_is_plant = loop_side == shm::Side::kPlant;
   const shm::Side bridge_side = loop_is_plant ? shm::Side::kController : shm::Side::kPlant;
   // The bridge's inputs are the loop's outputs and the other way round.
@@ -313,7 +344,8 @@ Expected<std::unique_ptr<DdsBridge>> DdsBridge::start(const DdsSettings&, const 
                                                       const std::string&, shm::Side,
                                                       const std::vector<ChannelSettings>&,
                                                       const std::vector<ChannelSettings>&,
-                                                      std::int64_t, const std::string&) {
+                                                      std::int64_t, std::int64_t,
+                                                      const std::string&) {
   return fail(
       "wire.kind = \"dds\": this build has no Cyclone DDS (install Debian's cyclonedds-dev and "
       "rebuild: scripts/setup.sh)");

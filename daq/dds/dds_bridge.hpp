@@ -51,12 +51,13 @@ class DdsBridge {
   /// @nonrt local_segment: this process's private wire; loop_side: the side the loop plays
   /// (the bridge plays the other). The plant's loop creates the segment before the bridge
   /// starts; for the controller the bridge creates it. outputs/inputs: the loop's channels.
+  /// period_ns: how often the loop writes (the controller's period: the heartbeat's).
   /// latency_csv: the network latency of every received sample goes there ("" : nowhere).
   static Expected<std::unique_ptr<DdsBridge>> start(
       const DdsSettings& dds, const std::string& instance, const std::string& local_segment,
       shm::Side loop_side, const std::vector<ChannelSettings>& loop_inputs,
-      const std::vector<ChannelSettings>& loop_outputs, std::int64_t watchdog_ns,
-      const std::string& latency_csv);
+      const std::vector<ChannelSettings>& loop_outputs, std::int64_t period_ns,
+      std::int64_t watchdog_ns, const std::string& latency_csv);
   DdsBridge(const DdsBridge&) = delete;
   DdsBridge& operator=(const DdsBridge&) = delete;
   ~DdsBridge();
