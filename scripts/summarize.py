@@ -329,6 +329,11 @@ def summarize_run(run, steady_from=None, plant_exit=None, controller_exit=None):
                 "last_sample_stamp_ns": int(csv[r]["stamp_ns"][-1]) if csv[r] is not None else None}
             for r in crashed}
         summary["safe_state_log"] = {r: safe_events_from_log(run, r) for r in ROLES}
+    # Over DDS: what each side's bridge counted, and the network latency of what it received.
+    if any(side[r] and "dds" in side[r] for r in ROLES):
+        summary["dds"] = {r: side[r].get("dds") if side[r] else None for r in ROLES}
+        summary["network_latency_us"] = {r: side[r]["dds"]["network_latency_us"]
+                                         for r in ROLES if side[r] and "dds" in side[r]}
     summary["changes"] = merge_changes(side)
     if config:
         schedule_live_changes(run, summary["changes"])
@@ -351,6 +356,9 @@ def summarize_run(run, steady_from=None, plant_exit=None, controller_exit=None):
     if "loop_latency_us" in summary:
         ll = summary["loop_latency_us"]
         line += f"; loop latency p50 {ll['p50']:.0f} us, p99 {ll['p99']:.0f} us, max {ll['max']:.0f} us"
+    if "network_latency_us" in summary:
+        line += "; network latency p50/p99/max " + ", ".join(
+            f"{r} {v['p50']:.0f}/{v['p99']:.0f}/{v['max']:.0f} us" for r, v in summary["network_latency_us"].items())
     st = summary["stalls"]
     if mode == "realtime" and all(v is not None for v in st.values()):
         line += f"; stalls plant {st['plant']}, controller {st['controller']}"

@@ -43,7 +43,7 @@ if(NOT HIL_PYTHON)
   find_program(HIL_PYTHON NAMES python3 REQUIRED)
 endif()
 foreach(t IN ITEMS rig_runs:integration faults:fault bad_input:fault daq_selftest:integration
-                sweep:integration scope:integration console:integration)
+                sweep:integration scope:integration console:integration dds:integration)
   string(REPLACE ":" ";" parts ${t})
   list(GET parts 0 name)
   list(GET parts 1 label)
@@ -53,7 +53,7 @@ foreach(t IN ITEMS rig_runs:integration faults:fault bad_input:fault daq_selftes
 endforeach()
 # Skipped, not passed: the scope's page without Chromium, a real-time run on a machine that
 # stalled all the time.
-set_tests_properties(scope console rig_runs PROPERTIES SKIP_RETURN_CODE 77)
+set_tests_properties(scope console dds rig_runs PROPERTIES SKIP_RETURN_CODE 77)
 
 # A short, bounded libFuzzer pass over the config loader and the shared-memory header
 # validation (a clang build in build-fuzz/; scripts/fuzz.sh --runs 0 --time 600 for a long one).

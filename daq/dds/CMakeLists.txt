@@ -15,3 +15,8 @@ else()
   message(WARNING "Cyclone DDS not found (Debian cyclonedds-dev): building without wire.kind = \"dds\"")
   target_compile_definitions(hil_dds PUBLIC HIL_HAVE_DDS=0)
 endif()
+if(CycloneDDS_FOUND)
+  # A third participant for the tests: counts the rig's samples, or injects malformed ones.
+  add_executable(dds_probe dds_probe.cpp)
+  target_link_libraries(dds_probe PRIVATE hil::dds hil_wire_idl CycloneDDS::ddsc CLI11::CLI11)
+endif()

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <array>
+#include <cctype>
 #include <cmath>
 #include <cstdio>
 #include <mutex>
@@ -23,15 +24,22 @@ namespace hil::daq {
 Expected<void> DdsSettings::validate() const {
   Checks c("wire.dds");
   c.range("domain_id", domain_id, 0, 232);  // the RTPS port mapping allows 0..232
-  c.that(!topic_prefix.empty() && topic_prefix.front() != '/' && topic_prefix.back() != '/',
-         "topic_prefix", "a non-empty name without a leading or trailing '/'");
+  const bool chars_ok = std::all_of(topic_prefix.begin(), topic_prefix.end(), [](char ch) {
+    return std::isalnum(static_cast<unsigned char>(ch)) || ch == '_' || ch == '/';
+  });
+  c.that(chars_ok && !topic_prefix.empty() && topic_prefix.front() != '/' &&
+             topic_prefix.back() != '/',
+         "topic_prefix", "letters, digits, '_' and '/', without a leading or trailing '/'");
   for (const auto& p : peers) c.that(!p.empty() && p.size() < 256, "peers", "empty peer address");
   c.that(interface.size() < 64, "interface", "an interface name");
   return c.result();
 }
 
 std::string dds_topic(const DdsSettings& dds, const std::string& instance, bool sensors) {
-  return dds.topic_prefix + "/" + instance + (sensors ? "/sensors" : "/command");
+  // DDS (and ROS 2) names take letters, digits, '_' and '/': an instance's '-' becomes '_'.
+  std::string name = instance;
+  std::replace(name.begin(), name.end(), '-', '_');
+  return dds.topic_prefix + "/" + name + (sensors ? "/sensors" : "/command");
 }
 
 #if HIL_HAVE_DDS

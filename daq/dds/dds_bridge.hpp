@@ -74,7 +74,8 @@ class DdsBridge {
   std::unique_ptr<Impl> impl_;
 };
 
-/// @nonrt The topic of one direction: <prefix>/<instance>/sensors or .../command.
+/// @nonrt The topic of one direction: <prefix>/<instance>/sensors or .../command (a '-' of the
+/// instance name spelled '_').
 std::string dds_topic(const DdsSettings& dds, const std::string& instance, bool sensors);
 
 /// Whether this build has Cyclone DDS (Debian cyclonedds-dev).

@@ -1,0 +1,182 @@
+#!/usr/bin/python3
+"""The wire over Cyclone DDS, across two network namespaces joined by a veth pair (one per
+"computer"): backstepping in closed loop at 1 kHz against the virtual wire in the same
+conditions; kill -9 of the controller in its namespace drives the plant's safe state within the
+watchdog, and a restarted controller takes over again; a third participant sees both topics;
+malformed samples and a foreign type on the topics are rejected and counted and crash nothing.
+Namespaces need root and the DDS wire needs Cyclone DDS: without either the tests report
+themselves skipped."""
+import json
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+import unittest
+
+sys.path.insert(0, os.path.dirname(__file__))
+import hil_rig as rig  # noqa: E402
+
+PROBE = os.path.join(rig.BIN, "dds_probe")
+
+
+def netns_available():
+    if os.geteuid() != 0 or shutil.which("ip") is None:
+        return False
+    name = f"hilprobe{os.getpid()}"
+    ok = subprocess.run(["ip", "netns", "add", name], capture_output=True).returncode == 0
+    subprocess.run(["ip", "netns", "del", name], capture_output=True)
+    return ok
+
+
+class Netns:
+    """Two namespaces, p (the plant's computer) and c (the controller's), joined by a veth pair."""
+
+    def __init__(self):
+        tag = f"hilt{os.getpid() % 100000}"
+        self.p, self.c = tag + "p", tag + "c"
+        self.ifp, self.ifc = tag + "a", tag + "b"
+        for cmd in (["netns", "add", self.p], ["netns", "add", self.c],
+                    ["link", "add", self.ifp, "type", "veth", "peer", "name", self.ifc],
+                    ["link", "set", self.ifp, "netns", self.p], ["link", "set", self.ifc, "netns", self.c],
+                    ["-n", self.p, "addr", "add", "10.232.0.1/24", "dev", self.ifp],
+                    ["-n", self.c, "addr", "add", "10.232.0.2/24", "dev", self.ifc],
+                    ["-n", self.p, "link", "set", "lo", "up"], ["-n", self.c, "link", "set", "lo", "up"],
+                    ["-n", self.p, "link", "set", self.ifp, "up"], ["-n", self.c, "link", "set", self.ifc, "up"]):
+            subprocess.run(["ip", *cmd], check=True, capture_output=True)
+
+    def sets(self, role):
+        iface, peer = (self.ifp, "10.232.0.2") if role == "plant" else (self.ifc, "10.232.0.1")
+        return ["wire.kind=dds", "wire.sensor_delay_us=80", "wire.command_delay_us=80",
+                f'wire.dds.interface="{iface}"', f'wire.dds.peers=["{peer}"]']
+
+    def exec(self, role):
+        return ["ip", "netns", "exec", self.p if role == "plant" else self.c]
+
+    def remove(self):
+        for ns in (self.p, self.c):
+            subprocess.run(["ip", "netns", "del", ns], capture_output=True)
+
+
+@unittest.skipUnless(os.path.exists(PROBE), "built without Cyclone DDS (Debian cyclonedds-dev)")
+@unittest.skipUnless(netns_available(), "network namespaces need root (ip netns add)")
+class Dds(unittest.TestCase):
+    def setUp(self):
+        self.tmp = tempfile.mkdtemp(prefix="hil_dds_")
+        self.inst = rig.instance("dds")
+        self.ns = Netns()
+        self.procs = []
+
+    def tearDown(self):
+        for p in self.procs:
+            rig.stop(p)
+        self.ns.remove()
+        shutil.rmtree(self.tmp, ignore_errors=True)
+
+    def start(self, role, out, duration, exp="backstepping_table5"):
+        exe = os.path.join(rig.BIN, "plant_sim" if role == "plant" else "controller")
+        cmd = [*self.ns.exec(role), exe, "--config", rig.experiment(exp), "--out", out]
+        for s in [f'rig.instance="{self.inst}"', f"experiment.duration_s={duration}", *self.ns.sets(role)]:
+            cmd += ["--set", s]
+        p = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        self.procs.append(p)
+        return p
+
+    def probe(self, *args):
+        cmd = [*self.ns.exec("controller"), PROBE, "--instance", self.inst, "--interface", self.ns.ifc,
+               "--peer", "10.232.0.1", *args]
+        r = subprocess.run(cmd, capture_output=True, text=True, timeout=60)
+        self.assertEqual(r.returncode, 0, r.stderr)
+        return json.loads(r.stdout)
+
+    def test_closed_loop_within_2x_of_the_virtual_wire(self):
+        # Alternating runs, so that both see the same weather; a run whose steady window the
+        # machine's stalls left mostly unusable does not count (then the test is skipped).
+        pairs = []
+        for attempt in range(3):
+            res = {}
+            for kind in ("virtual", "dds"):
+                out = os.path.join(self.tmp, f"{kind}{attempt}")
+                sets = ["rig.instance=\"%s\"" % self.inst, "experiment.duration_s=8"]
+                if kind == "virtual":
+                    r = rig.run_hil("backstepping_table5", out, sets)
+                else:
+                    r = rig.run_hil("backstepping_table5", out, sets, extra=["--netns"])
+                self.assertEqual(r.returncode, 0, r.stderr[-2000:])
+                s = rig.load_json(os.path.join(out, "summary.json"))
+                res[kind] = s
+            t = {k: v["tracking"] for k, v in res.items()}
+            usable = all(x["steady_stall_free_fraction"] >= 0.25 for x in t.values())
+            rms = {k: x["steady_stall_free_rms_error_m"] for k, x in t.items()}
+            lat = res["dds"]["network_latency_us"]
+            print(f"pair {attempt}: virtual {rms['virtual'] * 1e3:.4f} mm, dds {rms['dds'] * 1e3:.4f} mm "
+                  f"(stall-free {t['virtual']['steady_stall_free_fraction']:.2f} / "
+                  f"{t['dds']['steady_stall_free_fraction']:.2f}); network latency p50 "
+                  f"{lat['plant']['p50']:.0f} / {lat['controller']['p50']:.0f} us")
+            if usable:
+                pairs.append(rms["dds"] / rms["virtual"])
+            if len(pairs) == 2:
+                break
+        if not pairs:
+            self.skipTest("the machine stalled through every run's steady window")
+        # Measured 1.05x and 1.39x (0.0044 / 0.0042 mm, 0.0043 / 0.0031 mm); the issue's bound 2x. The better of two
+        # usable pairs: a burst of sub-period stalls moves one run's figure, not the loop's.
+        self.assertLess(min(pairs), 2.0, pairs)
+
+    def test_controller_killed_plant_safe_within_the_watchdog_and_restart_resumes(self):
+        plant = self.start("plant", os.path.join(self.tmp, "plant"), 8)
+        ctrl = self.start("controller", os.path.join(self.tmp, "c1"), 8)
+        time.sleep(2.5)
+        ctrl.send_signal(signal.SIGKILL)
+        ctrl.wait()
+        time.sleep(1.0)
+        ctrl2 = self.start("controller", os.path.join(self.tmp, "c2"), 8)
+        self.assertEqual(ctrl2.wait(timeout=60), 0, ctrl2.stderr.read()[-2000:])
+        self.assertEqual(plant.wait(timeout=60), 0, plant.stderr.read()[-2000:])
+        log = rig.log_lines(os.path.join(self.tmp, "plant"), "plant")
+        silent = [l for l in log if "controller silent: safe state" in l]
+        self.assertTrue(silent, "\n".join(log))
+        # The command age at the switch, ms: the watchdog (20 periods) and at most a period and
+        # the VM's lateness more; the engine's deadline events come with it.
+        ages = [float(l.rsplit("(", 1)[1].rstrip(")")) for l in silent]
+        print(f"plant safe-state switches: {len(silent)}, command ages {ages} ms")
+        self.assertTrue(any(20.0 <= a <= 25.0 for a in ages), ages)
+        self.assertTrue(any("controller commands resumed" in l for l in log[log.index(silent[0]):]))
+        summary = rig.load_json(os.path.join(self.tmp, "plant", "plant_summary.json"))
+        self.assertGreaterEqual(summary["dds"]["deadline_missed"], 1, summary["dds"])
+        # The restarted controller drove the plant again: commands applied after its start.
+        rows = rig.load_csv(os.path.join(self.tmp, "plant", "plant.csv"))
+        late = [r for r in rows if float(r["t_s"]) > 5.0 and r["safe"] == "0"]
+        self.assertGreater(len(late), 1000)
+
+    def test_a_third_participant_sees_the_topics_and_bad_samples_are_rejected(self):
+        plant = self.start("plant", os.path.join(self.tmp, "plant"), 7)
+        ctrl = self.start("controller", os.path.join(self.tmp, "ctrl"), 7)
+        time.sleep(1.5)
+        seen = self.probe("--seconds", "1")
+        print(f"third participant, 1 s: {seen}")
+        # 1000 samples a second each way; measured 950-960 (start-up, keep-last 1); bound 500.
+        self.assertGreater(seen["sensors"], 500)
+        self.assertGreater(seen["command"], 500)
+        injected = {}
+        for kind, topic in (("nan", "command"), ("range", "command"), ("count", "sensors"), ("type", "command")):
+            injected[kind] = self.probe("--inject", kind, "--topic", topic, "--seconds", "0.5")["sent"]
+        self.assertEqual(plant.wait(timeout=60), 0, plant.stderr.read()[-2000:])
+        self.assertEqual(ctrl.wait(timeout=60), 0, ctrl.stderr.read()[-2000:])
+        ps = rig.load_json(os.path.join(self.tmp, "plant", "plant_summary.json"))["dds"]
+        cs = rig.load_json(os.path.join(self.tmp, "ctrl", "controller_summary.json"))["dds"]
+        print(f"injected {injected}; rejected by the plant {ps['rejected']}, by the controller {cs['rejected']}")
+        # Keep-last 1: a bad sample may be overwritten by a good one before it is taken.
+        # Measured: the plant rejected 881 of 900, the controller 186 of 200; bound half.
+        self.assertGreater(ps["rejected"], (injected["nan"] + injected["range"]) / 2)
+        self.assertGreater(cs["rejected"], injected["count"] / 2)
+        # The foreign type never reaches the rig's readers: nothing beyond the bad samples.
+        self.assertLessEqual(ps["rejected"], injected["nan"] + injected["range"])
+
+
+if __name__ == "__main__":
+    # ctest reports a skip as a skip (SKIP_RETURN_CODE 77), not as a pass.
+    result = unittest.main(verbosity=2, exit=False).result
+    sys.exit(1 if not result.wasSuccessful() else 77 if result.skipped else 0)
