@@ -79,6 +79,8 @@ endfunction()
 add_subdirectory(core)
 add_subdirectory(shm)
 add_subdirectory(daq)
+# The wire over the network (optional; its targets are used by daq/dds and the benchmarks).
+find_package(CycloneDDS CONFIG QUIET)
 add_subdirectory(daq/dds)
 add_subdirectory(plant_sim)
 add_subdirectory(controller)

@@ -9,3 +9,8 @@ if(iceoryx_posh_FOUND)
   target_compile_definitions(shm_bench PRIVATE HIL_HAVE_ICEORYX)
   target_link_libraries(shm_bench PRIVATE iceoryx_posh::iceoryx_posh)
 endif()
+# The DDS ping-pong (scripts/dds_bench.sh), with the rig's generated types.
+if(TARGET hil_wire_idl)
+  add_executable(dds_bench dds_bench.cpp)
+  target_link_libraries(dds_bench PRIVATE hil::core hil_wire_idl CycloneDDS::ddsc CLI11::CLI11)
+endif()
