@@ -287,3 +287,34 @@ TEST_F(ConfigTest, LiveChangesAreCheckedOnTopOfTheOnesBefore) {
   EXPECT_FALSE(is_live_key("wire.sensors.position.eng_max"));
   EXPECT_FALSE(is_live_key("load..base_n"));
 }
+
+TEST_F(ConfigTest, DdsWireSettings) {
+  auto ok = load_experiment(write(),
+                            {"wire.kind=dds", "wire.dds.domain_id=7", "wire.dds.interface=\"eth1\"",
+                             "wire.dds.peers=[\"192.168.1.20\"]"});
+  ASSERT_TRUE(ok) << ok.error().message;
+  EXPECT_EQ(ok->wire.kind, WireKind::kDds);
+  EXPECT_EQ(ok->wire.dds.domain_id, 7);
+  EXPECT_EQ(ok->wire.dds.interface, "eth1");
+  ASSERT_EQ(ok->wire.dds.peers.size(), 1u);
+  EXPECT_TRUE(ok->wire.dds.quantize);
+  EXPECT_NE(error_of(load_experiment(write(), {"wire.kind=dds", "experiment.mode=lockstep"}))
+                .find("wire.kind"),
+            std::string::npos);
+  EXPECT_NE(
+      error_of(load_experiment(write(), {"wire.dds.domain_id=300"})).find("wire.dds.domain_id"),
+      std::string::npos);
+  EXPECT_NE(error_of(load_experiment(write(), {"wire.dds.peers=[1, 2]"})).find("wire.dds.peers"),
+            std::string::npos);
+  EXPECT_NE(error_of(load_experiment(write(), {"wire.dds.topic_prefix=\"rt/ehs-hil\""}))
+                .find("wire.dds.topic_prefix"),
+            std::string::npos);
+  EXPECT_NE(error_of(load_experiment(write(), {"wire.dds.colour=1"})).find("wire.dds.colour"),
+            std::string::npos);
+}
+
+TEST(DdsTopics, NamedForRos2) {
+  daq::DdsSettings d;
+  EXPECT_EQ(daq::dds_topic(d, "bench-2", true), "rt/ehs_hil/bench_2/sensors");
+  EXPECT_EQ(daq::dds_topic(d, "default", false), "rt/ehs_hil/default/command");
+}
