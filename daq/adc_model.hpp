@@ -7,6 +7,7 @@
 #include <random>
 
 #include "daq/analog_channel.hpp"
+#include "daq/gaussian.hpp"
 
 namespace hil::daq {
 
@@ -48,7 +49,7 @@ class AdcModel {
   ChannelSettings cfg_;
   ChannelScale scale_;
   std::mt19937_64 rng_;
-  std::normal_distribution<double> gauss_{0.0, 1.0};
+  ZigguratNormal gauss_;
   std::uniform_real_distribution<double> uniform_{0.0, 1.0};
   std::array<double, kDelayLine> delay_{};
   std::size_t delay_pos_ = 0;

@@ -340,3 +340,32 @@ TEST(Heartbeat, CrossesTheVirtualWireBesideTheAnalogChannels) {
     EXPECT_EQ(in.heartbeat, !level);
   }
 }
+
+// The ADC's noise: standard normal in its moments and its tail (the ziggurat's wedges and the
+// exact tail beyond its base layer), the same stream for the same seed.
+TEST(ZigguratNormal, MomentsTailsAndDeterminism) {
+  hil::daq::ZigguratNormal z;
+  std::mt19937_64 g(42), g2(42);
+  const int n = 2'000'000;
+  double sum = 0, sum2 = 0, sum4 = 0;
+  int beyond1 = 0, beyond3 = 0, beyond3_44 = 0;
+  for (int i = 0; i < n; ++i) {
+    const double x = z(g);
+    ASSERT_EQ(x, z(g2));
+    sum += x;
+    sum2 += x * x;
+    sum4 += x * x * x * x;
+    beyond1 += std::abs(x) > 1.0;
+    beyond3 += std::abs(x) > 3.0;
+    beyond3_44 += std::abs(x) > 3.442619855899;
+  }
+  const double mean = sum / n, var = sum2 / n - mean * mean;
+  // Standard errors at n = 2e6: mean 0.0007, variance 0.001, kurtosis 0.007; bounds 5 sigma.
+  EXPECT_NEAR(mean, 0.0, 0.0035);
+  EXPECT_NEAR(var, 1.0, 0.005);
+  EXPECT_NEAR(sum4 / n, 3.0, 0.035);
+  // P(|x| > 1) = 0.3173, > 3 = 0.0027, > 3.4426 (the tail sampler) = 0.000576.
+  EXPECT_NEAR(static_cast<double>(beyond1) / n, 0.3173, 0.0017);
+  EXPECT_NEAR(static_cast<double>(beyond3) / n, 0.0027, 0.00019);
+  EXPECT_NEAR(static_cast<double>(beyond3_44) / n, 0.000576, 0.000085);
+}
