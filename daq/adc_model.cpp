@@ -10,16 +10,36 @@ namespace hil::daq {
 AdcModel::AdcModel(const ChannelSettings& cfg, std::uint64_t seed)
     : cfg_(cfg), scale_(cfg), rng_(seed) {}
 
-AdcSample AdcModel::sample(double held_physical, bool fresh, double t_s) noexcept {
+// A dropped update: the card never saw the writer's new value, the old one is held.
+void AdcModel::hold(double value, bool fresh, AdcSample& out) noexcept {
   const ChannelFaults& f = cfg_.faults;
-  AdcSample out;
-  // A dropped update: the card never saw the writer's new value, the old one is held.
   if (!primed_ || !fresh || f.drop_probability <= 0.0 || uniform_(rng_) >= f.drop_probability) {
-    held_ = held_physical;
+    held_ = value;
   } else {
     ++counts_.dropped;
     out.flags |= kDropped;
   }
+}
+
+// A freeze: the channel repeats its last sample.
+bool AdcModel::frozen(double t_s, AdcSample& out) noexcept {
+  if (!cfg_.faults.active(cfg_.faults.freeze_from_s, t_s)) return false;
+  ++counts_.frozen;
+  out = last_;
+  out.flags |= kFrozen;
+  return true;
+}
+
+void AdcModel::not_a_number(AdcSample& out) noexcept {
+  out.value = std::numeric_limits<double>::quiet_NaN();
+  out.flags |= kNotANumber;
+  ++counts_.nans;
+}
+
+AdcSample AdcModel::sample(double held_physical, bool fresh, double t_s) noexcept {
+  const ChannelFaults& f = cfg_.faults;
+  AdcSample out;
+  hold(held_physical, fresh, out);
   // Transport delay: the value that was on the wire delay_samples reads ago.
   if (!primed_) {
     delay_.fill(held_);
@@ -29,13 +49,7 @@ AdcSample AdcModel::sample(double held_physical, bool fresh, double t_s) noexcep
   const double delayed =
       delay_[(delay_pos_ + kDelayLine - static_cast<std::size_t>(cfg_.delay_samples)) % kDelayLine];
   delay_pos_ = (delay_pos_ + 1) % kDelayLine;
-
-  if (f.active(f.freeze_from_s, t_s)) {
-    ++counts_.frozen;
-    out = last_;
-    out.flags |= kFrozen;
-    return out;
-  }
+  if (frozen(t_s, out)) return out;
   double lsb = cfg_.noise_lsb * gauss_(rng_);  // always drawn: same stream with or without faults
   if (f.spike_probability > 0.0 && uniform_(rng_) < f.spike_probability) {
     lsb += (uniform_(rng_) < 0.5 ? -1.0 : 1.0) * f.spike_lsb;
@@ -53,11 +67,7 @@ AdcSample AdcModel::sample(double held_physical, bool fresh, double t_s) noexcep
     out.flags |= kSaturated;
   }
   out.value = scale_.to_engineering(scale_.from_code(code));
-  if (f.active(f.nan_from_s, t_s)) {
-    out.value = std::numeric_limits<double>::quiet_NaN();
-    out.flags |= kNotANumber;
-    ++counts_.nans;
-  }
+  if (f.active(f.nan_from_s, t_s)) not_a_number(out);
   last_ = out;
   return out;
 }
@@ -65,26 +75,12 @@ AdcSample AdcModel::sample(double held_physical, bool fresh, double t_s) noexcep
 AdcSample AdcModel::pass(double eng, bool fresh, double t_s) noexcept {
   const ChannelFaults& f = cfg_.faults;
   AdcSample out;
-  if (!primed_ || !fresh || f.drop_probability <= 0.0 || uniform_(rng_) >= f.drop_probability) {
-    held_ = eng;
-  } else {
-    ++counts_.dropped;
-    out.flags |= kDropped;
-  }
+  hold(eng, fresh, out);
   primed_ = true;
-  if (f.active(f.freeze_from_s, t_s)) {
-    ++counts_.frozen;
-    out = last_;
-    out.flags |= kFrozen;
-    return out;
-  }
+  if (frozen(t_s, out)) return out;
   out.value = held_ + f.offset + f.drift_per_s * t_s;
   if (f.offset != 0.0 || f.drift_per_s != 0.0) ++counts_.offset;
-  if (f.active(f.nan_from_s, t_s) || !std::isfinite(out.value)) {
-    out.value = std::numeric_limits<double>::quiet_NaN();
-    out.flags |= kNotANumber;
-    ++counts_.nans;
-  }
+  if (f.active(f.nan_from_s, t_s) || !std::isfinite(out.value)) not_a_number(out);
   last_ = out;
   return out;
 }

@@ -29,7 +29,8 @@ class AdcModel {
   AdcSample sample(double held_physical, bool fresh, double t_s) noexcept;
 
   /// @rt No analog stage (wire.dds.quantize = false): the engineering value as sent, with the
-  /// configured faults (drop, freeze, NaN, offset) but no noise, quantization or clipping.
+  /// configured faults (drop, freeze, NaN, offset) but no noise, quantization, clipping or
+  /// transport delay (on DDS the network is the delay).
   AdcSample pass(double eng, bool fresh, double t_s) noexcept;
   /// @rt A live change of this channel's noise and faults, from the next sample on (the
   /// random streams go on: the same seed gives the same run with the same changes).
@@ -46,6 +47,9 @@ class AdcModel {
   [[nodiscard]] const ChannelScale& scale() const noexcept { return scale_; }
 
  private:
+  void hold(double value, bool fresh, AdcSample& out) noexcept;
+  bool frozen(double t_s, AdcSample& out) noexcept;
+  void not_a_number(AdcSample& out) noexcept;
   ChannelSettings cfg_;
   ChannelScale scale_;
   std::mt19937_64 rng_;

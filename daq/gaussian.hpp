@@ -32,9 +32,9 @@ class ZigguratNormal {
   }
 
  private:
-  static constexpr double kR = 3.442619855899;         // the base layer's edge
-  static constexpr double kV = 9.91256303526217e-3;     // each layer's area
-  static constexpr double kM = 2147483648.0;            // 2^31: the scale of hz
+  static constexpr double kR = 3.442619855899;       // the base layer's edge
+  static constexpr double kV = 9.91256303526217e-3;  // each layer's area
+  static constexpr double kM = 2147483648.0;         // 2^31: the scale of hz
 
   static double uniform(std::mt19937_64& g) noexcept {  // (0, 1)
     return (static_cast<double>(g() >> 11) + 0.5) * (1.0 / 9007199254740992.0);

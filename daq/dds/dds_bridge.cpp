@@ -42,6 +42,20 @@ std::string dds_topic(const DdsSettings& dds, const std::string& instance, bool 
   return dds.topic_prefix + "/" + name + (sensors ? "/sensors" : "/command");
 }
 
+std::string dds_domain_config(const std::string& interface, const std::vector<std::string>& peers) {
+  std::string x = "<CycloneDDS><Domain id=\"any\"><General>";
+  if (!interface.empty()) {
+    x += "<Interfaces><NetworkInterface name=\"" + interface + "\"/></Interfaces>";
+  }
+  x += "</General>";
+  if (!peers.empty()) {  // unicast discovery needs a participant index per process
+    x += "<Discovery><ParticipantIndex>auto</ParticipantIndex><Peers>";
+    for (const auto& p : peers) x += "<Peer address=\"" + p + "\"/>";
+    x += "</Peers></Discovery>";
+  }
+  return x + "</Domain></CycloneDDS>";
+}
+
 #if HIL_HAVE_DDS
 
 bool dds_available() noexcept { return true; }
@@ -49,21 +63,6 @@ bool dds_available() noexcept { return true; }
 namespace {
 
 using Sample = ehs_hil_msg_dds__AnalogSample_;
-
-// The Cyclone configuration of our domain: the interface and the unicast peers.
-std::string domain_config(const DdsSettings& s) {
-  std::string x = "<CycloneDDS><Domain id=\"any\"><General>";
-  if (!s.interface.empty()) {
-    x += "<Interfaces><NetworkInterface name=\"" + s.interface + "\"/></Interfaces>";
-  }
-  x += "</General>";
-  if (!s.peers.empty()) {
-    x += "<Discovery><ParticipantIndex>auto</ParticipantIndex><Peers>";
-    for (const auto& p : s.peers) x += "<Peer address=\"" + p + "\"/>";
-    x += "</Peers></Discovery>";
-  }
-  return x + "</Domain></CycloneDDS>";
-}
 
 // The network latencies of received samples, for percentiles: 1 us bins up to 100 ms.
 class LatencyHistogram {
@@ -288,8 +287,8 @@ Expected<std::unique_ptr<DdsBridge>> DdsBridge::start(
   auto dds_fail = [&](const char* what, dds_return_t rc) {
     return fail(std::string("wire.dds: ") + what + ": " + dds_strretcode(rc));
   };
-  impl->domain =
-      dds_create_domain(static_cast<dds_domainid_t>(dds.domain_id), domain_config(dds).c_str());
+  impl->domain = dds_create_domain(static_cast<dds_domainid_t>(dds.domain_id),
+                                   dds_domain_config(dds.interface, dds.peers).c_str());
   if (impl->domain < 0) return dds_fail("domain (interface, peers)", impl->domain);
   impl->participant =
       dds_create_participant(static_cast<dds_domainid_t>(dds.domain_id), nullptr, nullptr);

@@ -78,6 +78,9 @@ class DdsBridge {
 /// instance name spelled '_').
 std::string dds_topic(const DdsSettings& dds, const std::string& instance, bool sensors);
 
+/// @nonrt The Cyclone DDS configuration (XML) of a domain: the interface and the unicast peers.
+std::string dds_domain_config(const std::string& interface, const std::vector<std::string>& peers);
+
 /// Whether this build has Cyclone DDS (Debian cyclonedds-dev).
 bool dds_available() noexcept;
 

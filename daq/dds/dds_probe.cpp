@@ -16,23 +16,6 @@
 #include "daq/dds/dds_bridge.hpp"
 #include "wire_sample.h"
 
-namespace {
-
-std::string config_xml(const std::string& interface, const std::vector<std::string>& peers) {
-  std::string x = "<CycloneDDS><Domain id=\"any\"><General>";
-  if (!interface.empty())
-    x += "<Interfaces><NetworkInterface name=\"" + interface + "\"/></Interfaces>";
-  x += "</General>";
-  if (!peers.empty()) {
-    x += "<Discovery><ParticipantIndex>auto</ParticipantIndex><Peers>";
-    for (const auto& p : peers) x += "<Peer address=\"" + p + "\"/>";
-    x += "</Peers></Discovery>";
-  }
-  return x + "</Domain></CycloneDDS>";
-}
-
-}  // namespace
-
 int main(int argc, char** argv) {
   hil::daq::DdsSettings dds;
   std::string instance = "default", inject, direction = "command";
@@ -60,8 +43,9 @@ int main(int argc, char** argv) {
   } catch (const CLI::ParseError& e) {
     return app.exit(e);
   }
-  const dds_entity_t domain = dds_create_domain(static_cast<dds_domainid_t>(dds.domain_id),
-                                                config_xml(dds.interface, dds.peers).c_str());
+  const dds_entity_t domain =
+      dds_create_domain(static_cast<dds_domainid_t>(dds.domain_id),
+                        hil::daq::dds_domain_config(dds.interface, dds.peers).c_str());
   const dds_entity_t pp =
       dds_create_participant(static_cast<dds_domainid_t>(dds.domain_id), nullptr, nullptr);
   if (domain < 0 || pp < 0) {

@@ -12,5 +12,5 @@ endif()
 # The DDS ping-pong (scripts/dds_bench.sh), with the rig's generated types.
 if(TARGET hil_wire_idl)
   add_executable(dds_bench dds_bench.cpp)
-  target_link_libraries(dds_bench PRIVATE hil::core hil_wire_idl CycloneDDS::ddsc CLI11::CLI11)
+  target_link_libraries(dds_bench PRIVATE hil::dds hil_wire_idl CycloneDDS::ddsc CLI11::CLI11)
 endif()

@@ -3,18 +3,19 @@
 // `dds_bench ping` sends at a rate and prints p50/p99/p99.9 as JSON. One-way: the DDS source
 // timestamp to the pong's arrival (CLOCK_REALTIME on both sides: exact on one host, across hosts
 // as good as their clock sync). scripts/dds_bench.sh runs it beside ddsperf and shm_bench.
-#include <dds/dds.h>
-
 #include <CLI/CLI.hpp>
+
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <cstring>
+#include <dds/dds.h>
 #include <string>
 #include <thread>
 #include <vector>
 
 #include "core/clock.hpp"
+#include "daq/dds/dds_bridge.hpp"
 #include "wire_sample.h"
 
 namespace {
@@ -28,25 +29,17 @@ struct Endpoints {
 
 Endpoints open(int domain_id, const std::string& iface, const std::vector<std::string>& peers,
                bool ping) {
-  std::string x = "<CycloneDDS><Domain id=\"any\"><General>";
-  if (!iface.empty()) x += "<Interfaces><NetworkInterface name=\"" + iface + "\"/></Interfaces>";
-  x += "</General>";
-  if (!peers.empty()) {
-    x += "<Discovery><ParticipantIndex>auto</ParticipantIndex><Peers>";
-    for (const auto& p : peers) x += "<Peer address=\"" + p + "\"/>";
-    x += "</Peers></Discovery>";
-  }
-  x += "</Domain></CycloneDDS>";
   Endpoints e;
-  e.domain = dds_create_domain(static_cast<dds_domainid_t>(domain_id), x.c_str());
+  e.domain = dds_create_domain(static_cast<dds_domainid_t>(domain_id),
+                               hil::daq::dds_domain_config(iface, peers).c_str());
   e.participant = dds_create_participant(static_cast<dds_domainid_t>(domain_id), nullptr, nullptr);
   dds_qos_t* qos = dds_create_qos();
   dds_qset_reliability(qos, DDS_RELIABILITY_BEST_EFFORT, 0);
   dds_qset_history(qos, DDS_HISTORY_KEEP_LAST, 1);
-  const dds_entity_t t_ping =
-      dds_create_topic(e.participant, &ehs_hil_msg_dds__Ping64__desc, "hil_bench_ping", qos, nullptr);
-  const dds_entity_t t_pong =
-      dds_create_topic(e.participant, &ehs_hil_msg_dds__Ping64__desc, "hil_bench_pong", qos, nullptr);
+  const dds_entity_t t_ping = dds_create_topic(e.participant, &ehs_hil_msg_dds__Ping64__desc,
+                                               "hil_bench_ping", qos, nullptr);
+  const dds_entity_t t_pong = dds_create_topic(e.participant, &ehs_hil_msg_dds__Ping64__desc,
+                                               "hil_bench_pong", qos, nullptr);
   e.writer = dds_create_writer(e.participant, ping ? t_ping : t_pong, qos, nullptr);
   e.reader = dds_create_reader(e.participant, ping ? t_pong : t_ping, qos, nullptr);
   dds_delete_qos(qos);
