@@ -296,7 +296,7 @@ class ControllerLoop final : public rig::SideLoop {
   // The time of the plant's latest heartbeat edge, from kLockEdges edges. An edge is seen late
   // (a poll delayed, a plant sample written late), and after a plant stall its catch-up edges
   // come back to back at any phase: so each edge's phase against the first, wrapped into one
-  // period, and the earliest of the densest cluster (within kLockClusterNs) of them, which
+  // period, and the earliest of the densest cluster (within lock_cluster_ns()) of them, which
   // must hold half the edges (else it locks again). One edge alone, seen late or a catch-up
   // edge, kept its phase error for a whole run (median |e| 0.008-0.03 mm instead of 0.0011).
   // 0 if no edge came.
@@ -318,7 +318,7 @@ class ControllerLoop final : public rig::SideLoop {
       std::size_t best = 0, best_count = 0;
       for (std::size_t i = 0, j = 0; i < phase.size(); ++i) {
         j = std::max(j, i);
-        while (j + 1 < phase.size() && phase[j + 1] - phase[i] <= kLockClusterNs) ++j;
+        while (j + 1 < phase.size() && phase[j + 1] - phase[i] <= lock_cluster_ns()) ++j;
         if (j - i + 1 > best_count) {
           best_count = j - i + 1;
           best = i;
@@ -334,7 +334,11 @@ class ControllerLoop final : public rig::SideLoop {
     return 0;
   }
   static constexpr int kLockEdges = 20;
-  static constexpr std::int64_t kLockClusterNs = 20'000;  // poll and wake-up jitter here
+  // The poll and wake-up jitter here; over DDS the edges also carry the network's (its p99 was
+  // 250-390 us, and a restarted controller failed five locks of 20 us in a row).
+  std::int64_t lock_cluster_ns() const noexcept {
+    return cfg_.wire.kind == rig::WireKind::kDds ? 200'000 : 20'000;
+  }
 
   // Our own clock: start controller_phase of a period after an edge of the plant's heartbeat
   // (as an operator starts the controller computer against a running plant), then every
