@@ -296,7 +296,7 @@ class ControllerLoop final : public rig::SideLoop {
   // The time of the plant's latest heartbeat edge, from kLockEdges edges. An edge is seen late
   // (a poll delayed, a plant sample written late), and after a plant stall its catch-up edges
   // come back to back at any phase: so each edge's phase against the first, wrapped into one
-  // period, and the earliest of the densest cluster (within lock_cluster_ns()) of them, which
+  // period, and the earliest of the densest cluster (within lock_cluster_ns) of them, which
   // must hold half the edges (else it locks again). One edge alone, seen late or a catch-up
   // edge, kept its phase error for a whole run (median |e| 0.008-0.03 mm instead of 0.0011).
   // 0 if no edge came.
@@ -318,7 +318,7 @@ class ControllerLoop final : public rig::SideLoop {
       std::size_t best = 0, best_count = 0;
       for (std::size_t i = 0, j = 0; i < phase.size(); ++i) {
         j = std::max(j, i);
-        while (j + 1 < phase.size() && phase[j + 1] - phase[i] <= lock_cluster_ns()) ++j;
+        while (j + 1 < phase.size() && phase[j + 1] - phase[i] <= lock_cluster_ns(attempt)) ++j;
         if (j - i + 1 > best_count) {
           best_count = j - i + 1;
           best = i;
@@ -334,10 +334,12 @@ class ControllerLoop final : public rig::SideLoop {
     return 0;
   }
   static constexpr int kLockEdges = 20;
-  // The poll and wake-up jitter here; over DDS the edges also carry the network's (its p99 was
-  // 250-390 us, and a restarted controller failed five locks of 20 us in a row).
-  std::int64_t lock_cluster_ns() const noexcept {
-    return cfg_.wire.kind == rig::WireKind::kDds ? 200'000 : 20'000;
+  // The poll and wake-up jitter here. Over DDS the edges also carry the network's (its p99 was
+  // 250-390 us, and a restarted controller failed five locks of 20 us in a row): after three
+  // narrow attempts the lock takes a 200 us cluster (its earliest edge is then a less certain
+  // phase, so the narrow one goes first).
+  std::int64_t lock_cluster_ns(int attempt) const noexcept {
+    return cfg_.wire.kind == rig::WireKind::kDds && attempt >= 3 ? 200'000 : 20'000;
   }
 
   // Our own clock: start controller_phase of a period after an edge of the plant's heartbeat

@@ -121,7 +121,8 @@ class Dds(unittest.TestCase):
                 break
         if not pairs:
             self.skipTest("the machine stalled through every run's steady window")
-        # Measured 1.05x and 1.39x (0.0044 / 0.0042 mm, 0.0043 / 0.0031 mm); the bound 2x. The better of two
+        # Measured 1.05x and 1.39x (0.0044 / 0.0042 mm, 0.0043 / 0.0031 mm), later 1.24x and 1.09x;
+        # the bound 2x. The better of two
         # usable pairs: a burst of sub-period stalls moves one run's figure, not the loop's.
         self.assertLess(min(pairs), 2.0, pairs)
 
