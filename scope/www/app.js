@@ -327,6 +327,9 @@ async function refreshLive() {
     return;
   }
   const v = consoleState.values = side.values;
+  // The changes this run has taken so far (its schedule's and the console's), in order.
+  document.getElementById("console-log").textContent = side.changes.length
+    ? `changes this run (${side.changes.length}): ${side.changes.join("; ")}` : "no changes this run yet";
   const put = (id, key) => { document.getElementById(id).value = v[key]; };
   document.getElementById("ref-kind").value = v["controller.reference.kind"] === "constant" ? "constant" : "sine";
   put("ref-amplitude", "controller.reference.amplitude");
