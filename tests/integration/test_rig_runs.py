@@ -45,9 +45,9 @@ class RigRuns(unittest.TestCase):
         self.skipTest(f"{tag}: the machine stalled all the time in three runs; rig not measured")
 
     def assert_stall_free_tracking(self, s, p50_bound_m, rms_bound_m=0.03e-3):
-        """The figures a VM stall does not move: RMS and p99 outside the stall windows; the
-        stalls themselves are counted (and recounted here from the telemetry); the maxima are
-        reported, not asserted."""
+        """Asserts, outside the stall windows, the median |e| against p50_bound_m and the RMS
+        against the bound of a loop that lost its timing; the p99 and the maxima are reported,
+        not asserted (see below); the stalls are counted (assert_stalls_counted)."""
         t = s["tracking"]
         print(f"steady: rms {t['steady_rms_error_m'] * 1e3:.4f} mm, max {t['steady_max_abs_error_m'] * 1e3:.4f} mm; "
               f"outside {t['steady_stalls']} stall windows ({t['steady_stall_free_fraction'] * 100:.0f} %): "
@@ -173,7 +173,8 @@ class RigRuns(unittest.TestCase):
         self.assertAlmostEqual(steps[len(steps) // 2], 1e6, delta=2e3)
         self.assertAlmostEqual(ages[len(ages) // 2], 200.0, delta=10.0)
         # Measured rms outside stall windows: 0.0016-0.0018 mm in quiet runs, 0.0078-0.0186
-        # mm in runs with many stalls. Triggered sampling is more exposed than free clocks: an edge seen late (the controller preempted while it watches the line)
+        # mm in runs with many stalls. Triggered sampling is more exposed than free clocks: an
+        # edge seen late (the controller preempted while it watches the line)
         # makes a late sample that the controller cannot know is late, and a plant catching up
         # triggers it back to back. The p99 is reported, not asserted.
         t = s["tracking"]
