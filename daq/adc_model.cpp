@@ -55,9 +55,11 @@ AdcSample AdcModel::sample(double held_physical, bool fresh, double t_s) noexcep
     lsb += (uniform_(rng_) < 0.5 ? -1.0 : 1.0) * f.spike_lsb;
     ++counts_.spikes;
   }
-  const double offset_phys =
-      (f.offset + f.drift_per_s * t_s) / scale_.lsb_eng() * scale_.lsb_phys();
-  if (f.offset != 0.0 || f.drift_per_s != 0.0) ++counts_.offset;
+  double offset_phys = 0.0;
+  if (f.offset != 0.0 || f.drift_per_s != 0.0) {
+    offset_phys = (f.offset + f.drift_per_s * t_s) * scale_.phys_per_eng();
+    ++counts_.offset;
+  }
   const double analog = delayed + offset_phys + lsb * scale_.lsb_phys();
   std::uint32_t code = scale_.to_code(analog);
   if (f.active(f.saturate_from_s, t_s)) code = kMaxData16;

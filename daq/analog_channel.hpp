@@ -87,40 +87,52 @@ struct DigitalLine {
 };
 
 /// Linear map engineering value <-> physical signal <-> code for one channel. @rt throughout.
+/// The slopes are divided out once, here: a sample then costs multiplications only (a DAC and
+/// an ADC conversion had taken seven dependent divisions a channel, the ADC's largest cost).
 class ChannelScale {
  public:
-  ChannelScale() = default;
+  ChannelScale() : ChannelScale(-1.0, 1.0, {-10.0, 10.0}) {}
   /// From a channel's engineering span and physical range.
   explicit ChannelScale(const ChannelSettings& c) noexcept
-      : eng_min_(c.eng_min), eng_max_(c.eng_max), phys_(span_of(c.range)) {}
+      : ChannelScale(c.eng_min, c.eng_max, span_of(c.range)) {}
 
   /// Engineering value to physical signal (V or mA).
   [[nodiscard]] double to_physical(double eng) const noexcept {
-    return phys_.min + (eng - eng_min_) * (phys_.max - phys_.min) / (eng_max_ - eng_min_);
+    return phys_.min + (eng - eng_min_) * phys_per_eng_;
   }
   /// Physical signal to engineering value.
   [[nodiscard]] double to_engineering(double phys) const noexcept {
-    return eng_min_ + (phys - phys_.min) * (eng_max_ - eng_min_) / (phys_.max - phys_.min);
+    return eng_min_ + (phys - phys_.min) * eng_per_phys_;
   }
   /// Physical signal to the nearest code, clamped to the end codes.
   [[nodiscard]] std::uint32_t to_code(double phys) const noexcept {
-    const double x = std::round((phys - phys_.min) / (phys_.max - phys_.min) * kMaxData16);
+    const double x = std::round((phys - phys_.min) * codes_per_phys_);
     if (!(x > 0.0)) return 0;  // also NaN
     return x >= kMaxData16 ? kMaxData16 : static_cast<std::uint32_t>(x);
   }
   /// Code to physical signal.
   [[nodiscard]] double from_code(std::uint32_t code) const noexcept {
-    return phys_.min + static_cast<double>(code) * (phys_.max - phys_.min) / kMaxData16;
+    return phys_.min + static_cast<double>(code) * lsb_phys_;
   }
   /// One LSB in engineering units.
-  [[nodiscard]] double lsb_eng() const noexcept { return (eng_max_ - eng_min_) / kMaxData16; }
+  [[nodiscard]] double lsb_eng() const noexcept { return lsb_eng_; }
   /// One LSB in physical units.
-  [[nodiscard]] double lsb_phys() const noexcept { return (phys_.max - phys_.min) / kMaxData16; }
+  [[nodiscard]] double lsb_phys() const noexcept { return lsb_phys_; }
+  /// Physical units per engineering unit (the slope of to_physical).
+  [[nodiscard]] double phys_per_eng() const noexcept { return phys_per_eng_; }
 
  private:
-  double eng_min_ = -1.0;
-  double eng_max_ = 1.0;
-  PhysicalSpan phys_{-10.0, 10.0};
+  ChannelScale(double eng_min, double eng_max, PhysicalSpan phys) noexcept
+      : eng_min_(eng_min),
+        phys_(phys),
+        phys_per_eng_((phys.max - phys.min) / (eng_max - eng_min)),
+        eng_per_phys_((eng_max - eng_min) / (phys.max - phys.min)),
+        codes_per_phys_(kMaxData16 / (phys.max - phys.min)),
+        lsb_phys_((phys.max - phys.min) / kMaxData16),
+        lsb_eng_((eng_max - eng_min) / kMaxData16) {}
+  double eng_min_;
+  PhysicalSpan phys_;
+  double phys_per_eng_, eng_per_phys_, codes_per_phys_, lsb_phys_, lsb_eng_;
 };
 
 }  // namespace hil::daq
