@@ -2,7 +2,9 @@
 # The lock-step speed figure: runs the identification experiment in lock-step RUNS times
 # (default 5, 60 s of 1 kHz each) and prints the wall time of the plant's loop (its summary's
 # loop_wall_s), the speed against real time and the time per sample: each run and the median.
-# Beside it, the per-step costs of the plant and the controller (bench_step).
+# Beside it, the per-step costs of the plant and the controller (bench_step), and before and
+# after the runs the round trip of one cache line between the two cores (shm_bench --quick):
+# the VM moves that floor between about 0.13 and 0.4 us, and the lock-step speed with it.
 #
 #   scripts/lockstep_speed.sh [--runs N] [--duration S] [--no-bench]
 set -euo pipefail
@@ -23,6 +25,11 @@ done
 "$root/scripts/setup.sh" >/dev/null
 tmp="$(mktemp -d)"
 trap 'rm -rf "$tmp"' EXIT
+cache_line_floor() {
+  "$root/build/bin/shm_bench" --quick 2>/dev/null |
+    awk -v when="$1" '/^cache_line/ {print "cache-line round trip between the cores " when ": p50 " $7 " us"}'
+}
+cache_line_floor "before the runs"
 for i in $(seq "$runs"); do
   "$root/scripts/run_hil.sh" identification --lockstep --duration "$duration" --no-build \
     --no-plots --out "$tmp/run$i" --set "rig.instance=\"speed-$$\"" >/dev/null
@@ -43,6 +50,7 @@ m = statistics.median(walls)
 print(f"lock-step speed: median {duration / m:.0f}x real time, {m / (duration * 1000) * 1e6:.2f} us "
       f"per sample ({runs} runs of {duration:g} s, identification)")
 PY
+cache_line_floor "after the runs"
 if ((bench)); then
   "$root/build/bin/bench_step" --benchmark_min_time=0.2 2>/dev/null | grep -E "^BM_" |
     sed 's/^/per-step cost: /'

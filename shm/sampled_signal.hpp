@@ -39,6 +39,12 @@ class SampledSignalWriter {
     slot.store_words(typename AtomicSlot<T>::Frame{n, stamp_ns, value}, std::memory_order_release);
     slot.version.store(2 * n, std::memory_order_release);
     s_->published.store(n, std::memory_order_release);
+    // Take the next slot's lines for writing now, while the loop computes: its store then
+    // does not wait for the reader's core to give them up.
+    const auto* next = reinterpret_cast<const char*>(&s_->slots[(n + 1) & (Depth - 1)]);
+    for (std::size_t b = 0; b < sizeof(AtomicSlot<T>) + kCacheLine; b += kCacheLine) {
+      __builtin_prefetch(next + b, 1, 3);
+    }
     return n;
   }
   /// @rt Same, stamped with the current time.
