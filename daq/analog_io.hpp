@@ -70,8 +70,9 @@ class AnalogIo {
   /// sets the heartbeat line.
   virtual IoStatus write_outputs(const std::array<double, kMaxChannels>& eng, bool heartbeat,
                                  std::int64_t now_ns) noexcept = 0;
-  /// @rt Samples only the peer's heartbeat line (a digital input: no conversion, no delay) -
-  /// for a controller triggered by the plant's sample pulse.
+  /// @rt Samples only the peer's heartbeat line (a digital input: no conversion, no delay; over
+  /// a network it travels in the sample, with the sample's delay) - for a controller triggered
+  /// by the plant's sample pulse, and for locking to the plant's phase.
   virtual IoStatus read_heartbeat(bool& level) noexcept = 0;
   /// @rt Changes input channel i's ADC noise and faults (a live change); false where the
   /// backend cannot: a card's noise is its own, and faults are the virtual wire's model.

@@ -173,7 +173,13 @@ IoStatus VirtualWire::read_heartbeat(bool& level) noexcept {
   const shm::SampleInfo info = heartbeat_reader_.read(frame);
   if (info.status == shm::ChannelStatus::kCorrupt) return IoStatus::kError;
   if (info.status != shm::ChannelStatus::kOk) return IoStatus::kNoData;
-  level = (frame.digital & 1u) != 0;
+  // Delayed: the newest frame once it is through the delay; until then the level before it.
+  if (!heartbeat_delayed_ || info.stamp_ns + delay_ns_ <= monotonic_ns()) {
+    heartbeat_level_ = (frame.digital & 1u) != 0;
+    heartbeat_seen_ = true;
+  }
+  if (!heartbeat_seen_) return IoStatus::kNoData;
+  level = heartbeat_level_;
   return IoStatus::kOk;
 }
 

@@ -53,6 +53,9 @@ class VirtualWire final : public AnalogIo {
   /// @nonrt The one-way delay of this side's inputs (DAC settling, transport, ADC conversion):
   /// a frame written at w is what the ADC sees from w + delay on (0 by default).
   void set_input_delay_ns(std::int64_t delay_ns) noexcept { delay_ns_ = delay_ns; }
+  /// @nonrt The heartbeat line comes with the delay too (it travels in the sample, as over a
+  /// network): read_heartbeat() gives the level of the newest frame through the delay.
+  void set_heartbeat_delayed(bool on) noexcept { heartbeat_delayed_ = on; }
   [[nodiscard]] std::int64_t input_delay_ns() const noexcept { return delay_ns_; }
   static Expected<std::unique_ptr<VirtualWire>> open(const std::string& segment_name,
                                                      shm::Side side,
@@ -145,6 +148,9 @@ class VirtualWire final : public AnalogIo {
   AnalogFrame last_in_{};
   bool have_input_ = false;
   std::int64_t delay_ns_ = 0;
+  bool heartbeat_delayed_ = false;
+  bool heartbeat_seen_ = false;  // a frame has come through the delay (heartbeat_level_ valid)
+  bool heartbeat_level_ = false;
   AnalogFrame pending_{};  // newer than last_in_, not yet through the delay
   std::uint64_t pending_seq_ = 0;
   std::int64_t pending_stamp_ns_ = 0;

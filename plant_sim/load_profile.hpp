@@ -31,7 +31,8 @@ struct LoadProfile {
     // No sine for a constant load (the same value: base_n + 0 is base_n): RK4 asks five times
     // a sample, and the sine had been a third of the plant's step.
     double f = base_n;
-    if (amplitude_n != 0.0) f += amplitude_n * std::sin(2.0 * std::numbers::pi * frequency_hz * t_s);
+    if (amplitude_n != 0.0)
+      f += amplitude_n * std::sin(2.0 * std::numbers::pi * frequency_hz * t_s);
     if (step_n != 0.0 && t_s >= step_time_s) f += step_n;
     return f;
   }

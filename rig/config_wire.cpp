@@ -64,6 +64,9 @@ void read_wire(Section w, WireSettings& wire) {
     d.get_strings("peers", wire.dds.peers);
     d.get("topic_prefix", wire.dds.topic_prefix);
     d.get("quantize", wire.dds.quantize);
+    d.get("playout", wire.dds.playout);
+    d.get_choice("clocks", wire.dds.synchronized_clocks,
+                 {{"synchronized", true}, {"independent", false}});
     d.finish();
   }
   for (auto& c : wire.sensors) c.noise_lsb = wire.noise_lsb;

@@ -126,16 +126,25 @@ Expected<SideIo> open_side_io(const ExperimentSettings& cfg, shm::Side side,
     }
     const auto period_ns =
         static_cast<std::int64_t>(std::llround((plant ? cfg.plant.period_s : cfg.period_s) * 1e9));
+    // What this side receives is played out the configured delay after its source instant.
+    const auto playout_ns = static_cast<std::int64_t>(
+        (plant ? cfg.wire.command_delay_us : cfg.wire.sensor_delay_us) * 1e3);
     auto bridge = daq::DdsBridge::start(cfg.wire.dds, cfg.rig.instance, name, side, inputs, outputs,
-                                        period_ns, watchdog_ns, csv);
+                                        period_ns, watchdog_ns, playout_ns,
+                                        plant ? cfg.rig.controller_core : cfg.rig.plant_core, csv);
     if (!bridge) return bridge.error();
     if (!plant) {
       auto w = daq::VirtualWire::open(name, side, inputs, outputs, cfg.seed);
       if (!w) return w.error();
       wire = std::move(*w);
     }
-    // No delay of the wire's own: the network is the delay (wire.*_delay_us say how long it is
-    // expected to be, for the controller's compensation).
+    // With playout the wire holds each sample until its source instant plus the delay, and the
+    // heartbeat line, which travels in the sample, with it. Without, the network is the delay
+    // (wire.*_delay_us then say how long it is expected to be, for the compensation).
+    if (cfg.wire.dds.playout) {
+      wire->set_input_delay_ns(playout_ns);
+      wire->set_heartbeat_delayed(true);
+    }
     wire->set_analog(cfg.wire.dds.quantize);
     wire->set_wake_peer(true);  // the bridge's sender waits for each frame
     out.bridge = std::move(*bridge);

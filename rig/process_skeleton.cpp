@@ -45,6 +45,8 @@ int write_summary(const ProcessContext& ctx, const char* role, int rc, SideLoop&
         .value("sent", static_cast<unsigned long long>(c.sent))
         .value("received", static_cast<unsigned long long>(c.received))
         .value("rejected", static_cast<unsigned long long>(c.rejected))
+        .value("late", static_cast<unsigned long long>(c.late))
+        .value("reordered", static_cast<unsigned long long>(c.reordered))
         .value("deadline_missed", static_cast<unsigned long long>(c.deadline_missed))
         .value("liveliness_lost", static_cast<unsigned long long>(c.liveliness_lost))
         .value("inconsistent_topic", static_cast<unsigned long long>(c.inconsistent_topic));

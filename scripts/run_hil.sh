@@ -95,7 +95,7 @@ if ((netns)); then
   controller_exec=(ip netns exec "$ns_ctrl")
   # The one-way latency the controller compensates: the veth pair's p50 measured here with
   # scripts/dds_bench.sh (docs/benchmarks.md); a --set of the caller's wins.
-  netns_args=(--set wire.kind=dds --set wire.sensor_delay_us=80 --set wire.command_delay_us=80)
+  netns_args=(--set wire.kind=dds --set wire.sensor_delay_us=200 --set wire.command_delay_us=200)
   plant_args=("${netns_args[@]}" --set "wire.dds.interface=\"${tag}a\"" --set 'wire.dds.peers=["10.231.0.2"]')
   controller_args=("${netns_args[@]}" --set "wire.dds.interface=\"${tag}b\"" --set 'wire.dds.peers=["10.231.0.1"]')
 fi

@@ -33,7 +33,7 @@ add_test(NAME ring_under_tsan COMMAND test_ring_tsan)
 set_tests_properties(ring_under_tsan PROPERTIES LABELS unit
                      ENVIRONMENT "TSAN_OPTIONS=halt_on_error=1 exitcode=66")
 endif()
-hil_test(test_daq LABEL unit SOURCES test_daq.cpp LIBS hil::daq)
+hil_test(test_daq LABEL unit SOURCES test_daq.cpp LIBS hil::daq hil::dds)
 hil_test(test_closed_loop LABEL unit SOURCES test_closed_loop.cpp LIBS hil::plant hil::control hil::daq)
 
 # Integration and fault tests: the real executables over the real wire, driven by Python

@@ -298,6 +298,15 @@ TEST_F(ConfigTest, DdsWireSettings) {
   EXPECT_EQ(ok->wire.dds.interface, "eth1");
   ASSERT_EQ(ok->wire.dds.peers.size(), 1u);
   EXPECT_TRUE(ok->wire.dds.quantize);
+  EXPECT_TRUE(ok->wire.dds.playout);
+  EXPECT_TRUE(ok->wire.dds.synchronized_clocks);
+  const auto indep =
+      load_experiment(write(), {"wire.dds.clocks=\"independent\"", "wire.dds.playout=false"});
+  ASSERT_TRUE(indep.has_value()) << indep.error().message;
+  EXPECT_FALSE(indep->wire.dds.synchronized_clocks);
+  EXPECT_FALSE(indep->wire.dds.playout);
+  EXPECT_NE(error_of(load_experiment(write(), {"wire.dds.clocks=\"ptp\""})).find("wire.dds.clocks"),
+            std::string::npos);
   EXPECT_NE(error_of(load_experiment(write(), {"wire.kind=dds", "experiment.mode=lockstep"}))
                 .find("wire.kind"),
             std::string::npos);

@@ -16,6 +16,7 @@
 #if HIL_HAVE_COMEDI
 #include "daq/comedi_io.hpp"
 #endif
+#include "daq/dds/playout_clock.hpp"
 #include "daq/virtual_wire.hpp"
 
 using namespace hil;
@@ -231,6 +232,79 @@ TEST(VirtualWire, CorruptChannelCountIsAnError) {
   InputFrame in;
   EXPECT_EQ((*ctl)->read_inputs(in, 0, monotonic_ns()), IoStatus::kError);
   EXPECT_EQ((*ctl)->counters().errors, 1u);
+}
+
+TEST(VirtualWire, DelayedHeartbeatLineComesWithTheSampleDelay) {
+  const std::string name = "ehs-hil-test-" + std::to_string(getpid()) + "-wire3";
+  ChannelSettings c = channel(0.0);
+  auto plant = VirtualWire::create(name, shm::Side::kPlant, {c}, {c}, 1);
+  ASSERT_TRUE(plant.has_value());
+  auto ctl = VirtualWire::open(name, shm::Side::kController, {c}, {c}, 1);
+  ASSERT_TRUE(ctl.has_value());
+  const std::int64_t delay_ns = 50'000'000;  // 50 ms: far beyond this machine's stalls
+  (*ctl)->set_input_delay_ns(delay_ns);
+  (*ctl)->set_heartbeat_delayed(true);
+  std::array<double, kMaxChannels> v{};
+  const std::int64_t t0 = monotonic_ns();
+  bool level = true;
+  // A frame stamped now: neither its samples nor its heartbeat level before the delay.
+  ASSERT_EQ((*plant)->write_outputs(v, false, t0), IoStatus::kOk);
+  EXPECT_EQ((*ctl)->read_heartbeat(level), IoStatus::kNoData);
+  // One stamped a delay ago is through: its level (false).
+  ASSERT_EQ((*plant)->write_outputs(v, false, t0 - delay_ns), IoStatus::kOk);
+  ASSERT_EQ((*ctl)->read_heartbeat(level), IoStatus::kOk);
+  EXPECT_FALSE(level);
+  // A newer frame with the line high, stamped now: the level stays low until the delay passes.
+  ASSERT_EQ((*plant)->write_outputs(v, true, monotonic_ns()), IoStatus::kOk);
+  ASSERT_EQ((*ctl)->read_heartbeat(level), IoStatus::kOk);
+  EXPECT_FALSE(level);
+  std::this_thread::sleep_for(std::chrono::nanoseconds(delay_ns + 5'000'000));
+  ASSERT_EQ((*ctl)->read_heartbeat(level), IoStatus::kOk);
+  EXPECT_TRUE(level);
+  // Without the delayed line (the virtual wire's default) the level is the newest frame's.
+  auto ctl2 = VirtualWire::open(name, shm::Side::kController, {c}, {c}, 1);
+  ASSERT_TRUE(ctl2.has_value());
+  (*ctl2)->set_input_delay_ns(delay_ns);
+  ASSERT_EQ((*plant)->write_outputs(v, false, monotonic_ns()), IoStatus::kOk);
+  ASSERT_EQ((*ctl2)->read_heartbeat(level), IoStatus::kOk);
+  EXPECT_FALSE(level);
+}
+
+TEST(PlayoutClock, SynchronizedClocksStampTheSourceInstantAndCountLateSamples) {
+  PlayoutClock clock(true, 200'000);
+  auto v = clock.accept(1'000'000, 1'060'000);  // 60 us in transit
+  EXPECT_TRUE(v.take);
+  EXPECT_FALSE(v.late);
+  EXPECT_EQ(v.stamp_ns, 1'000'000);
+  v = clock.accept(2'000'000, 2'250'000);  // 250 us: after its playout instant
+  EXPECT_TRUE(v.take);
+  EXPECT_TRUE(v.late);
+  EXPECT_EQ(v.stamp_ns, 2'000'000);
+  v = clock.accept(1'500'000, 2'260'000);  // older than one already played: reordered
+  EXPECT_FALSE(v.take);
+  v = clock.accept(3'000'000, 3'200'000);  // exactly at its playout instant: in time
+  EXPECT_TRUE(v.take);
+  EXPECT_FALSE(v.late);
+}
+
+TEST(PlayoutClock, IndependentClocksFollowTheFastestTransitAndItsDrift) {
+  // The sender's clock is 5 s behind ours and runs 100 ppm slow; transits 40-90 us.
+  PlayoutClock clock(false, 200'000, 100);
+  const std::int64_t offset = 5'000'000'000;
+  std::int64_t worst = 0;
+  for (int k = 0; k < 2000; ++k) {
+    const std::int64_t ours = static_cast<std::int64_t>(k) * 1'000'000;
+    const std::int64_t source = ours - offset - ours / 10'000;  // 100 ppm
+    const std::int64_t transit = 40'000 + (k * 37 % 50) * 1'000;
+    const auto v = clock.accept(source, ours + transit);
+    ASSERT_TRUE(v.take);
+    EXPECT_FALSE(v.late) << k;
+    // Its stamp on our clock: the source instant plus the fastest transit, which the drift
+    // moves by 0.1 us a sample while the minimum is up to two windows (200 samples) old.
+    if (k >= 200) worst = std::max(worst, std::abs(v.stamp_ns - (ours + 40'000)));
+  }
+  EXPECT_LE(worst, 20'000);  // measured 19.8 us: two windows of drift, as computed
+  EXPECT_GE(worst, 5'000);   // and the drift is there: the estimate is not the true offset
 }
 
 #if HIL_HAVE_COMEDI

@@ -1,16 +1,20 @@
 #include "daq/dds/dds_bridge.hpp"
 
+#include <sched.h>
+
 #include <algorithm>
 #include <array>
 #include <cctype>
 #include <cmath>
 #include <cstdio>
 #include <mutex>
+#include <optional>
 #include <thread>
 #include <time.h>
 
 #include "core/checks.hpp"
 #include "core/clock.hpp"
+#include "daq/dds/playout_clock.hpp"
 #include "daq/virtual_wire.hpp"
 
 #if HIL_HAVE_DDS
@@ -116,6 +120,7 @@ struct DdsBridge::Impl {
   };
   std::array<StampPair, 64> stamps;
   std::atomic<std::uint64_t> stamp_next{0};
+  std::optional<PlayoutClock> playout;  // the jitter buffer (wire.dds.playout)
 
   ~Impl() {
     stop = true;
@@ -240,22 +245,44 @@ struct DdsBridge::Impl {
         f.digital = sample.digital;
         f.source_stamp_ns = sample.source_stamp_ns;
         for (std::size_t i = 0; i < kMaxChannels; ++i) f.physical[i] = sample.physical[i];
-        // On this process's wire the sample appears at its arrival (its own clock).
+        // On this process's wire the sample is stamped with its source instant on our clock,
+        // and the wire plays it out the configured delay after that (PlayoutClock); without
+        // playout it appears at its arrival.
+        PlayoutClock::Verdict v{true, false, arrived};
+        if (playout) v = playout->accept(sample.stamp_ns, arrived);
+        if (!v.take) {
+          std::lock_guard<std::mutex> l(m);
+          ++counts.reordered;
+          continue;
+        }
         auto& pair = stamps[stamp_next.fetch_add(1) % stamps.size()];
         pair.remote.store(sample.stamp_ns, std::memory_order_relaxed);
-        pair.local.store(arrived, std::memory_order_release);
-        wire->write_raw(f, arrived);
+        pair.local.store(v.stamp_ns, std::memory_order_release);
+        wire->write_raw(f, v.stamp_ns);
         std::lock_guard<std::mutex> l(m);
         ++counts.received;
+        if (v.late) ++counts.late;
         latency.add(latency_us);
         if (csv != nullptr) {
-          std::fprintf(csv, "%llu,%lld,%.1f\n", static_cast<unsigned long long>(sample.seq),
-                       static_cast<long long>(arrived), latency_us);
+          std::fprintf(csv, "%llu,%lld,%lld,%.1f,%d\n", static_cast<unsigned long long>(sample.seq),
+                       static_cast<long long>(arrived), static_cast<long long>(v.stamp_ns),
+                       latency_us, v.late ? 1 : 0);
         }
       }
     }
   }
 };
+
+namespace {
+// The calling thread onto one core (-1: any); a failure leaves it where it was.
+void pin_to(int core) {
+  if (core < 0) return;
+  cpu_set_t set;
+  CPU_ZERO(&set);
+  CPU_SET(core, &set);
+  (void)sched_setaffinity(0, sizeof(set), &set);
+}
+}  // namespace
 
 DdsBridge::DdsBridge(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
 DdsBridge::~DdsBridge() = default;
@@ -264,9 +291,11 @@ Expected<std::unique_ptr<DdsBridge>> DdsBridge::start(
     const DdsSettings& dds, const std::string& instance, const std::string& local_segment,
     shm::Side loop_side, const std::vector<ChannelSettings>& loop_inputs,
     const std::vector<ChannelSettings>& loop_outputs, std::int64_t period_ns,
-    std::int64_t watchdog_ns, const std::string& latency_csv) {
+    std::int64_t watchdog_ns, std::int64_t playout_delay_ns, int bridge_core,
+    const std::string& latency_csv) {
   auto impl = std::make_unique<Impl>();
   impl->period_ns = period_ns;
+  if (dds.playout) impl->playout.emplace(dds.synchronized_clocks, playout_delay_ns);
   const bool loop_is_plant = loop_side == shm::Side::kPlant;
   const shm::Side bridge_side = loop_is_plant ? shm::Side::kController : shm::Side::kPlant;
   // The bridge's inputs are the loop's outputs and the other way round.
@@ -282,7 +311,7 @@ Expected<std::unique_ptr<DdsBridge>> DdsBridge::start(
   if (!latency_csv.empty()) {
     impl->csv = std::fopen(latency_csv.c_str(), "w");
     if (impl->csv == nullptr) return fail("cannot write " + latency_csv);
-    std::fputs("seq,arrival_ns,network_latency_us\n", impl->csv);
+    std::fputs("seq,arrival_ns,source_ns,network_latency_us,late\n", impl->csv);
   }
   auto dds_fail = [&](const char* what, dds_return_t rc) {
     return fail(std::string("wire.dds: ") + what + ": " + dds_strretcode(rc));
@@ -322,8 +351,15 @@ Expected<std::unique_ptr<DdsBridge>> DdsBridge::start(
   }
   impl->wire->set_wake_peer(true);
   Impl* p = impl.get();
-  impl->sender = std::thread([p] { p->send_loop(); });
-  impl->receiver = std::thread([p] { p->receive_loop(); });
+  const int core = bridge_core;
+  impl->sender = std::thread([p, core] {
+    pin_to(core);
+    p->send_loop();
+  });
+  impl->receiver = std::thread([p, core] {
+    pin_to(core);
+    p->receive_loop();
+  });
   return std::unique_ptr<DdsBridge>(new DdsBridge(std::move(impl)));
 }
 
@@ -351,7 +387,7 @@ Expected<std::unique_ptr<DdsBridge>> DdsBridge::start(const DdsSettings&, const 
                                                       const std::string&, shm::Side,
                                                       const std::vector<ChannelSettings>&,
                                                       const std::vector<ChannelSettings>&,
-                                                      std::int64_t, std::int64_t,
+                                                      std::int64_t, std::int64_t, std::int64_t, int,
                                                       const std::string&) {
   return fail(
       "wire.kind = \"dds\": this build has no Cyclone DDS (install Debian's cyclonedds-dev and "

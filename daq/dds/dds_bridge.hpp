@@ -32,6 +32,12 @@ struct DdsSettings {
   std::vector<std::string> peers;           ///< unicast peers, for networks without multicast
   std::string topic_prefix = "rt/ehs_hil";  ///< topics: <prefix>/<instance>/sensors|command
   bool quantize = true;  ///< false: engineering values, no DAC/ADC stage (no analog rig)
+  /// A jitter buffer: each sample is played out on the local wire its configured delay after
+  /// its source instant (wire.sensor_delay_us, wire.command_delay_us); false: at its arrival.
+  bool playout = true;
+  /// The two hosts' clocks agree (one host, network namespaces, PTP); false: the offset is
+  /// estimated from the fastest transit (PlayoutClock).
+  bool synchronized_clocks = true;
 
   /// @nonrt Rejects bad values, naming the key (wire.dds.*).
   [[nodiscard]] Expected<void> validate() const;
@@ -41,6 +47,8 @@ struct DdsSettings {
 /// (both CLOCK_REALTIME: exact on one host, across hosts as good as their clock sync).
 struct DdsCounters {
   std::uint64_t sent = 0, received = 0, rejected = 0;
+  std::uint64_t late = 0;       ///< played out at their arrival, after their playout instant
+  std::uint64_t reordered = 0;  ///< older than a sample already played: dropped
   std::uint64_t deadline_missed = 0, liveliness_lost = 0, inconsistent_topic = 0;
   double latency_p50_us = 0.0, latency_p99_us = 0.0, latency_max_us = 0.0;
   std::uint64_t latency_samples = 0;
@@ -52,12 +60,16 @@ class DdsBridge {
   /// (the bridge plays the other). The plant's loop creates the segment before the bridge
   /// starts; for the controller the bridge creates it. outputs/inputs: the loop's channels.
   /// period_ns: how often the loop writes (the controller's period: the heartbeat's).
+  /// playout_delay_ns: the delay the local wire gives each received sample after its source
+  /// instant (for the late count; the wire holds the samples). bridge_core: the core of the
+  /// bridge's two threads (-1: any).
   /// latency_csv: the network latency of every received sample goes there ("" : nowhere).
   static Expected<std::unique_ptr<DdsBridge>> start(
       const DdsSettings& dds, const std::string& instance, const std::string& local_segment,
       shm::Side loop_side, const std::vector<ChannelSettings>& loop_inputs,
       const std::vector<ChannelSettings>& loop_outputs, std::int64_t period_ns,
-      std::int64_t watchdog_ns, const std::string& latency_csv);
+      std::int64_t watchdog_ns, std::int64_t playout_delay_ns, int bridge_core,
+      const std::string& latency_csv);
   DdsBridge(const DdsBridge&) = delete;
   DdsBridge& operator=(const DdsBridge&) = delete;
   ~DdsBridge();

@@ -1,8 +1,8 @@
 #!/usr/bin/python3
 """The wire over Cyclone DDS, across two network namespaces joined by a veth pair (one per
-"computer"): backstepping in closed loop at 1 kHz tracks (its comparison with the virtual wire
-is scripts/dds_compare.sh's figure); kill -9 of the controller in its namespace drives the plant's safe state within the
-watchdog, and a restarted controller takes over again; a third participant sees both topics;
+"computer"): backstepping in closed loop at 1 kHz tracks within 2x of the virtual wire in the
+same minutes; kill -9 of the controller in its namespace drives the plant's safe state within
+the watchdog, and a restarted controller takes over again; a third participant sees both topics;
 malformed samples and a foreign type on the topics are rejected and counted and crash nothing.
 Namespaces need root and the DDS wire needs Cyclone DDS: without either the tests report
 themselves skipped."""
@@ -49,7 +49,7 @@ class Netns:
 
     def sets(self, role):
         iface, peer = (self.ifp, "10.232.0.2") if role == "plant" else (self.ifc, "10.232.0.1")
-        return ["wire.kind=dds", "wire.sensor_delay_us=80", "wire.command_delay_us=80",
+        return ["wire.kind=dds", "wire.sensor_delay_us=200", "wire.command_delay_us=200",
                 f'wire.dds.interface="{iface}"', f'wire.dds.peers=["{peer}"]']
 
     def exec(self, role):
@@ -91,33 +91,59 @@ class Dds(unittest.TestCase):
         self.assertEqual(r.returncode, 0, r.stderr)
         return json.loads(r.stdout)
 
-    def test_closed_loop_tracks_across_the_namespaces(self):
-        # Backstepping over DDS between the namespaces at 1 kHz tracks as a compensated loop
-        # does. (Its comparison with the virtual wire is a figure, not a test: scripts/dds_compare.sh
-        # alternates the two and prints both ratios; docs/benchmarks.md has them.) A run whose
-        # steady window the machine's stalls left mostly unusable does not count.
-        for attempt in range(3):
-            out = os.path.join(self.tmp, f"dds{attempt}")
-            r = rig.run_hil("backstepping_table5", out, [f'rig.instance="{self.inst}"', "experiment.duration_s=8"],
-                            extra=["--netns"])
-            self.assertEqual(r.returncode, 0, r.stderr[-2000:])
-            s = rig.load_json(os.path.join(out, "summary.json"))
-            t, lat = s["tracking"], s["network_latency_us"]
-            print(f"run {attempt}: outside stall windows ({(t['steady_stall_free_fraction'] or 0) * 100:.0f} %): "
-                  f"median |e| {(t['steady_stall_free_p50_abs_error_m'] or float('nan')) * 1e3:.4f} mm, "
-                  f"rms {(t['steady_stall_free_rms_error_m'] or float('nan')) * 1e3:.4f} mm; network latency "
-                  f"p50 {lat['plant']['p50']:.0f} / {lat['controller']['p50']:.0f} us")
+    def test_closed_loop_within_2x_of_the_virtual_wire(self):
+        # Backstepping over DDS between the namespaces at 1 kHz against the virtual wire in the
+        # same minutes: alternating runs, two usable pairs (of up to four; a run whose steady
+        # window the machine's stalls left mostly unusable does not count).
+        pairs = []
+        for attempt in range(4):
+            res = {}
+            for kind in ("virtual", "dds"):
+                out = os.path.join(self.tmp, f"{kind}{attempt}")
+                sets = [f'rig.instance="{self.inst}"', "experiment.duration_s=8"]
+                r = rig.run_hil("backstepping_table5", out, sets, extra=["--netns"] if kind == "dds" else [])
+                self.assertEqual(r.returncode, 0, r.stderr[-2000:])
+                res[kind] = rig.load_json(os.path.join(out, "summary.json"))
+            t = {k: v["tracking"] for k, v in res.items()}
+            lat = res["dds"]["network_latency_us"]
+            dds = {role: rig.load_json(os.path.join(self.tmp, f"dds{attempt}", f"{role}_summary.json"))["dds"]
+                   for role in ("plant", "controller")}
+            print(f"pair {attempt}: outside stall windows ({(t['virtual']['steady_stall_free_fraction'] or 0) * 100:.0f} / "
+                  f"{(t['dds']['steady_stall_free_fraction'] or 0) * 100:.0f} %): median |e| "
+                  f"{(t['virtual']['steady_stall_free_p50_abs_error_m'] or float('nan')) * 1e3:.4f} / "
+                  f"{(t['dds']['steady_stall_free_p50_abs_error_m'] or float('nan')) * 1e3:.4f} mm, rms "
+                  f"{(t['virtual']['steady_stall_free_rms_error_m'] or float('nan')) * 1e3:.4f} / "
+                  f"{(t['dds']['steady_stall_free_rms_error_m'] or float('nan')) * 1e3:.4f} mm; network latency "
+                  f"p50 {lat['plant']['p50']:.0f} / {lat['controller']['p50']:.0f} us, late "
+                  f"{dds['plant']['late']} / {dds['controller']['late']}")
             # Every sample each way crossed the network, and both bridges measured it.
             for role in ("plant", "controller"):
                 self.assertGreater(lat[role]["samples"], 7000, role)
-            if (t["steady_stall_free_fraction"] or 0.0) >= 0.25:
+                self.assertGreater(dds[role]["received"], 7000, role)
+            if all((x["steady_stall_free_fraction"] or 0.0) >= 0.25 for x in t.values()):
+                pairs.append(t)
+            if len(pairs) == 2:
                 break
-        else:
+        if not pairs:
             self.skipTest("the machine stalled through every run's steady window")
-        # Measured median |e| 0.0017-0.0044 mm (the virtual wire's 0.0012-0.0020 mm in the same
-        # minutes); bound 0.008 mm: a loop that lost its timing or its samples is far beyond it
-        # (a half-period time-base error gave 0.054 mm).
-        self.assertLess(t["steady_stall_free_p50_abs_error_m"], 0.008e-3)
+        # The median |e| outside stall windows, which a stall does not move, in every usable
+        # pair: measured 1.03x-1.39x of the virtual wire's in 11 pairs with the playout buffer
+        # (1.1x-2.7x before it, the compensation then assuming a delay the heartbeat edge did
+        # not have); bound the issue's 2x.
+        for t in pairs:
+            ratio = t["dds"]["steady_stall_free_p50_abs_error_m"] / t["virtual"]["steady_stall_free_p50_abs_error_m"]
+            self.assertLess(ratio, 2.0, t)
+        # The issue's figure, the RMS outside stall windows, pooled over the usable pairs (the
+        # RMS of one 8 s run still takes the machine's bursts of lateness): measured per pair
+        # 0.29x-2.01x in the same 11 pairs (10 of them within 1.7x); bound 2x.
+        pooled = {k: (sum(t[k]["steady_stall_free_rms_error_m"] ** 2 for t in pairs) / len(pairs)) ** 0.5
+                  for k in ("virtual", "dds")}
+        print(f"pooled rms over {len(pairs)} pairs: {pooled['virtual'] * 1e3:.4f} / {pooled['dds'] * 1e3:.4f} mm "
+              f"({pooled['dds'] / pooled['virtual']:.2f}x)")
+        self.assertLess(pooled["dds"] / pooled["virtual"], 2.0, pooled)
+        # And absolutely: median |e| measured 0.0013-0.0017 mm; bound 0.008 mm, far below what a
+        # loop that lost its timing does (a half-period time-base error gave 0.054 mm).
+        self.assertLess(pairs[-1]["dds"]["steady_stall_free_p50_abs_error_m"], 0.008e-3)
 
     def test_controller_killed_plant_safe_within_the_watchdog_and_restart_resumes(self):
         plant = self.start("plant", os.path.join(self.tmp, "plant"), 8)
