@@ -101,9 +101,9 @@ class ControlLaw {
   /// may see a newer plant sample, and the compensation accounts for it.
   ControlOutput update(double t_s, const Measurement& m, const SensorVerdict& verdict,
                        double late_s = 0.0) noexcept;
-  /// @rt A stall of either process disturbed the samples: hold the estimators while the
-  /// identifier's filters settle (six of their time constants: the double pole's transient is
-  /// then below 2 %).
+  /// @rt A stall of either process disturbed the samples: the identifier bridges the gap in
+  /// its filters and holds the estimators while they settle (six of their time constants: the
+  /// double pole's transient is then below 2 %; ThetaIdentifier::hold_learning).
   void hold_learning() noexcept {
     identifier_.hold_learning(
         static_cast<int>(std::ceil(6.0 / (s_.identification.svf_lambda_rad_per_s * s_.dt_s))));

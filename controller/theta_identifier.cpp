@@ -53,15 +53,20 @@ void ThetaIdentifier::reset(const Theta& t0) noexcept {
   count_ = 0;
 }
 
-void ThetaIdentifier::restart_filters(const Measurement& m, double u_ma) noexcept {
+std::array<double, 7> ThetaIdentifier::inputs(const Measurement& m, double u_ma) const noexcept {
+  static_assert(kSignals == 7);
   const double root = s_.valve.orifice_root(m.load_pressure_pa, m.spool_position_m);
-  const std::array<double, kSignals> v = {m.position_m,
-                                          m.velocity_m_per_s,
-                                          m.load_pressure_pa,
-                                          m.spool_position_m,
-                                          m.load_force_n,
-                                          u_ma,
-                                          root * m.spool_position_m};
+  return {m.position_m,
+          m.velocity_m_per_s,
+          m.load_pressure_pa,
+          m.spool_position_m,
+          m.load_force_n,
+          u_ma,
+          root * m.spool_position_m};
+}
+
+void ThetaIdentifier::restart_filters(const Measurement& m, double u_ma) noexcept {
+  const std::array<double, kSignals> v = inputs(m, u_ma);
   for (int i = 0; i < kSignals; ++i) filter_[i].reset(v[i]);
   // Eight time constants of the double pole: the start-up transient has then decayed to about
   // (1 + 8) e^-8 ~ 3e-3 of the initial mismatch.
@@ -88,6 +93,18 @@ void ThetaIdentifier::update(const Measurement& m, double u_prev_ma, bool valid)
     started_ = true;
     return;
   }
+  if (bridge_ && s_.method == DerivativeMethod::kStateVariableFilter) {
+    // A gap: the filters move by each input's jump across it and keep their rates (measured
+    // in StallsDoNotMoveTheta: rows 2 and 4 moved 0.06 % instead of 0.42 %).
+    const auto before = inputs(prev_, u_prev2_);
+    const auto after = inputs(m, u_prev_ma);
+    for (int i = 0; i < kSignals; ++i) filter_[i].shift(after[i] - before[i]);
+    prev_ = m;
+    u_prev2_ = u_prev_ma;
+    bridge_ = false;
+    return;
+  }
+  bridge_ = false;
   const ValveConstants& vc = s_.valve;
   Eigen::Vector4d phi2;
   Eigen::Vector3d phi3;
@@ -129,7 +146,7 @@ void ThetaIdentifier::update(const Measurement& m, double u_prev_ma, bool valid)
     --warmup_;
     return;
   }
-  if (held_ > 0) {  // the filters settle after a disturbance; the estimators wait
+  if (held_ > 0) {
     --held_;
     return;
   }

@@ -52,10 +52,14 @@ class ThetaIdentifier {
   /// Every call is one sample period: the identifier knows nothing of the plant's sample
   /// numbers (the wire contract); the loop skips a sample the heartbeat says is not new.
   void update(const Measurement& m, double u_prev_ma, bool valid) noexcept;
-  /// @rt Hold the estimators (the filters keep running) for the next `samples` samples: a
-  /// stall of either process puts a jump into the filters, which they settle within a few time
-  /// constants; learning from the transient would move theta.
-  void hold_learning(int samples) noexcept { held_ = std::max(held_, samples); }
+  /// @rt A stall of either process: the samples around it are not one period apart. At the
+  /// next sample each filter moves by its input's jump across the gap and keeps its rate (a
+  /// filter fed the jump carries its step response for several time constants, and learning
+  /// from it moved theta), and the estimators wait `samples` samples while the rest settles.
+  void hold_learning(int samples) noexcept {
+    bridge_ = true;
+    held_ = std::max(held_, samples);
+  }
   /// @nonrt Restart from a theta (e.g. after a detected change), keeping the settings.
   void reset(const Theta& theta0) noexcept;
 
@@ -84,13 +88,16 @@ class ThetaIdentifier {
   Theta theta_{};
   std::array<double, kRows> cond_{INFINITY, INFINITY, INFINITY};
   Measurement prev_{};
+  bool bridge_ = false;  // a gap in the samples before the next one (hold_learning)
+  int held_ = 0;         // samples the estimators still wait after a gap
+  // The filters' inputs for a sample, and the valve current held before it.
+  std::array<double, 7> inputs(const Measurement& m, double u_ma) const noexcept;
   double u_prev2_ = 0.0;  // u held over [t_k-2, t_k-1)
   bool started_ = false;
   bool frozen_ = false;
   long healthy_run_ = 0;  // valid samples since the last invalid one, while frozen
   long resume_samples_ = 0;
   int warmup_ = 0;  // samples to skip while the filters settle
-  int held_ = 0;    // samples to skip after a disturbance (hold_learning)
   long count_ = 0;
 };
 

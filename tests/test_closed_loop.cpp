@@ -242,6 +242,63 @@ TEST(Identification, MissedSamplesWithoutSampleNumbers) {
   EXPECT_LE(std::abs(rel(e[kT31] / e[kT33], p.theta_true()[kT31] / p.theta_true()[kT33])), 0.005);
 }
 
+// The identification experiment's input (10 mA at 1 Hz) through the ADC model, with a gap of
+// gap_samples plant samples the identifier never sees every stall_every samples (0: none), as
+// a stall of either process leaves one; the loop tells the identifier of each (hold_learning).
+Theta identify_through_stalls(long stall_every, int gap_samples) {
+  auto p = *plant::PlantSimulator::create(plant::CylinderSettings{}, {}, plant::LoadProfile{}, {},
+                                          kDt, 1);
+  IdentifierSettings s;
+  s.theta_initial = off_by(0.3);
+  ThetaIdentifier id(s);
+  const Signal u = sine(10.0, 1.0);
+  const auto sensors = default_sensors(1.0);
+  std::vector<daq::AdcModel> adc;
+  for (std::size_t i = 0; i < sensors.size(); ++i) adc.emplace_back(sensors[i], 42 * 31 + i);
+  double u_prev = 0.0;
+  for (long k = 1; k <= 20000; ++k) {
+    const auto& x = p.state();
+    const std::array<double, 5> truth = {x[0], x[1], x[2], x[3], p.load_force_n()};
+    std::array<double, 5> v{};
+    for (std::size_t i = 0; i < 5; ++i) {
+      v[i] = adc[i]
+                 .sample(daq::dac_output(daq::ChannelScale(sensors[i]), truth[i]), true,
+                         static_cast<double>(k) * kDt)
+                 .value;
+    }
+    const bool in_gap = stall_every > 0 && k % stall_every < gap_samples;
+    if (stall_every > 0 && k % stall_every == gap_samples) {
+      id.hold_learning(static_cast<int>(std::ceil(6.0 / (s.svf_lambda_rad_per_s * kDt))));
+    }
+    if (!in_gap) id.update({v[0], v[1], v[2], v[3], v[4]}, u_prev, true);
+    u_prev = u.evaluate(static_cast<double>(k) * kDt)[0];
+    p.step(u_prev);
+  }
+  return id.theta();
+}
+
+TEST(Identification, StallsDoNotMoveTheta) {
+  // A stall every 0.5 s, each a gap of 3 or of 10 plant samples. At each the identifier moves
+  // its filters by the jump across the gap (keeping their rates) and holds the estimators for
+  // six filter time constants, so that a gap costs samples, not accuracy: theta of rows 2 and
+  // 4 stays close to the stall-free run's. Measured: 0.055 % (3) and 0.122 % (10); bounds
+  // 0.1 % and 0.2 %. Feeding the filters across the gaps, with the same hold, moved them by
+  // 0.42 % and 1.70 % (theta22, the weakly excited damping term).
+  const Theta clean = identify_through_stalls(0, 0);
+  for (const auto& [gap, bound] : {std::pair{3, 0.001}, std::pair{10, 0.002}}) {
+    const Theta stalled = identify_through_stalls(500, gap);
+    double worst = 0.0;
+    for (int i : {kT21, kT22, kT23, kT24, kT41, kT42}) {
+      worst = std::max(worst, std::abs(rel(stalled[i], clean[i])));
+    }
+    std::printf(
+        "gaps of %d samples every 0.5 s: rows 2 and 4 within %.3f %% of the stall-free "
+        "run (theta22 %+.3f %%)\n",
+        gap, 100 * worst, 100 * rel(stalled[kT22], clean[kT22]));
+    EXPECT_LE(worst, bound) << gap;
+  }
+}
+
 TEST(Tracking, CompensationOfTheLoopDelayRecoversZeroDelayAccuracy) {
   // The rig's timing: the controller samples half a period after the plant, and the plant
   // applies each command from its next sample. The law that knows it predicts the state to
