@@ -203,6 +203,29 @@ TEST(Tracking, AdaptiveFromThirtyPercentOffReachesTable5AccuracyWithinTenSeconds
   EXPECT_LE(t.steady_rms, 0.01e-3) << t.steady_rms;
 }
 
+// The plant's five sensors through the 16-bit ADC model (1 LSB of noise), as the rig reads them.
+class Sensors {
+ public:
+  Sensors() : channels_(default_sensors(1.0)) {
+    for (std::size_t i = 0; i < channels_.size(); ++i) adc_.emplace_back(channels_[i], 42 * 31 + i);
+  }
+  Measurement read(const plant::PlantSimulator& p, double t_s) {
+    const auto& x = p.state();
+    const std::array<double, 5> truth = {x[0], x[1], x[2], x[3], p.load_force_n()};
+    std::array<double, 5> v{};
+    for (std::size_t i = 0; i < 5; ++i) {
+      v[i] = adc_[i]
+                 .sample(daq::dac_output(daq::ChannelScale(channels_[i]), truth[i]), true, t_s)
+                 .value;
+    }
+    return {v[0], v[1], v[2], v[3], v[4]};
+  }
+
+ private:
+  std::vector<daq::ChannelSettings> channels_;
+  std::vector<daq::AdcModel> adc_;
+};
+
 TEST(Identification, MissedSamplesWithoutSampleNumbers) {
   // On two free clocks a read now and then finds the same plant sample again (the loop holds
   // it: the heartbeat did not toggle) or misses one; the identifier knows no sample numbers,
@@ -215,21 +238,10 @@ TEST(Identification, MissedSamplesWithoutSampleNumbers) {
   s.theta_initial = off_by(0.3);
   ThetaIdentifier id(s);
   const Signal u = two_tone();
-  const auto sensors = default_sensors(1.0);
-  std::vector<daq::AdcModel> adc;
-  for (std::size_t i = 0; i < sensors.size(); ++i) adc.emplace_back(sensors[i], 42 * 31 + i);
+  Sensors sensors;
   double u_prev = 0.0;
   for (std::uint64_t k = 1; k <= 20000; ++k) {
-    const auto& x = p.state();
-    const std::array<double, 5> truth = {x[0], x[1], x[2], x[3], p.load_force_n()};
-    std::array<double, 5> v{};
-    for (std::size_t i = 0; i < 5; ++i) {
-      v[i] = adc[i]
-                 .sample(daq::dac_output(daq::ChannelScale(sensors[i]), truth[i]), true,
-                         static_cast<double>(k) * kDt)
-                 .value;
-    }
-    const Measurement m{v[0], v[1], v[2], v[3], v[4]};
+    const Measurement m = sensors.read(p, static_cast<double>(k) * kDt);
     if (k % 997 != 0) id.update(m, u_prev, true);
     u_prev = u.evaluate(static_cast<double>(k) * kDt)[0];
     p.step(u_prev);
@@ -252,25 +264,15 @@ Theta identify_through_stalls(long stall_every, int gap_samples) {
   s.theta_initial = off_by(0.3);
   ThetaIdentifier id(s);
   const Signal u = sine(10.0, 1.0);
-  const auto sensors = default_sensors(1.0);
-  std::vector<daq::AdcModel> adc;
-  for (std::size_t i = 0; i < sensors.size(); ++i) adc.emplace_back(sensors[i], 42 * 31 + i);
+  Sensors sensors;
   double u_prev = 0.0;
   for (long k = 1; k <= 20000; ++k) {
-    const auto& x = p.state();
-    const std::array<double, 5> truth = {x[0], x[1], x[2], x[3], p.load_force_n()};
-    std::array<double, 5> v{};
-    for (std::size_t i = 0; i < 5; ++i) {
-      v[i] = adc[i]
-                 .sample(daq::dac_output(daq::ChannelScale(sensors[i]), truth[i]), true,
-                         static_cast<double>(k) * kDt)
-                 .value;
-    }
+    const Measurement m = sensors.read(p, static_cast<double>(k) * kDt);
     const bool in_gap = stall_every > 0 && k % stall_every < gap_samples;
     if (stall_every > 0 && k % stall_every == gap_samples) {
       id.hold_learning(static_cast<int>(std::ceil(6.0 / (s.svf_lambda_rad_per_s * kDt))));
     }
-    if (!in_gap) id.update({v[0], v[1], v[2], v[3], v[4]}, u_prev, true);
+    if (!in_gap) id.update(m, u_prev, true);
     u_prev = u.evaluate(static_cast<double>(k) * kDt)[0];
     p.step(u_prev);
   }
