@@ -419,16 +419,20 @@ class ControllerLoop final : public rig::SideLoop {
   int run_lockstep() {
     daq::VirtualWire& wire = *io_.wire;
     const auto timeout = static_cast<std::int64_t>(cfg_.rig.attach_timeout_s * 1e9);
-    while (k_ < total_ && !rig::stop_requested()) {
-      const bool got = wire.await_input(timeout, [] { return rig::stop_requested(); });
+    const rig::LockstepClocks clocks = rig::LockstepClocks::of(cfg_);
+    for (;;) {
+      // Our sample instant on the plant's clock, and the plant's newest frame then (past its
+      // last sample the run is over).
+      const std::uint64_t frame = clocks.plant_frame_at(k_);
+      if (frame > total_ || rig::stop_requested()) break;
+      const bool got = wire.await_frame(frame, timeout, [] { return rig::stop_requested(); });
       if (rig::stop_requested()) break;
       if (!got) {
         rec_.event(rig::make_event(rig::Event::kError, t_last_,
                                    "lock-step: no sensor frame from the plant", 0.0));
         return 3;
       }
-      // Our sample instant: controller_phase of a period after the plant's, on its clock.
-      const std::int64_t sample_ns = static_cast<std::int64_t>(k_) * period_ns_ + phase_ns_;
+      const std::int64_t sample_ns = clocks.instant_ns(k_);
       cycle(static_cast<double>(k_) * cfg_.period_s, sample_ns, sample_ns);  // wakes the plant
     }
     return 0;

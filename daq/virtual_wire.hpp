@@ -121,10 +121,17 @@ class VirtualWire final : public AnalogIo {
   /// is true; false if timeout_ns passes first. The next read_inputs takes that frame.
   template <typename Stop>
   bool await_input(std::int64_t timeout_ns, Stop&& stop) {
-    const std::uint64_t next = awaited_ + 1;
-    const bool got = doorbell_self_.wait([&] { return reader_.published() >= next || stop(); },
-                                         2000, 1'000'000, timeout_ns);
-    if (reader_.published() >= next) awaited_ = next;
+    return await_frame(awaited_ + 1, timeout_ns, stop);
+  }
+  /// Lock-step: waits until the peer has published frame n (frames are awaited in order; one
+  /// already awaited is there at once), or stop() is true; false if timeout_ns passes first.
+  /// The next read_inputs takes frame n (the same frame again: a read that finds it held).
+  template <typename Stop>
+  bool await_frame(std::uint64_t n, std::int64_t timeout_ns, Stop&& stop) {
+    if (n <= awaited_) return true;
+    const bool got = doorbell_self_.wait([&] { return reader_.published() >= n || stop(); }, 2000,
+                                         1'000'000, timeout_ns);
+    if (reader_.published() >= n) awaited_ = n;
     return got;
   }
 

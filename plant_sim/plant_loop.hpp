@@ -224,9 +224,10 @@ class PlantLoop final : public rig::SideLoop {
   }
 
   // Lock-step keeps the two computers' timing, deterministically: at t_k = k h the plant puts
-  // x_k out, reads the valve current on the wire (the controller's answer to x_k-1) and
-  // integrates [t_k, t_k+1) with it while the controller computes its answer to x_k, which is
-  // on the wire for t_k+1. Sample instants are the plant's sample clock on both sides. x_k
+  // x_k out, reads the valve current on the wire (the controller's last command written before
+  // t_k: without a rate error its answer to x_k-1; rig::LockstepClocks) and integrates
+  // [t_k, t_k+1) with it while the controller computes its answer to x_k, which is on the wire
+  // for t_k+1. Sample instants are the plant's sample clock on both sides. x_k
   // goes out first (it depends only on the past) and the wire wakes the controller with it, so
   // that the two processes overlap instead of taking turns; the bookkeeping of sample k-1
   // (its record, its timing) is done while the controller computes.
@@ -234,6 +235,7 @@ class PlantLoop final : public rig::SideLoop {
     daq::VirtualWire& wire = *io_.wire;
     const auto timeout = static_cast<std::int64_t>(cfg_.rig.attach_timeout_s * 1e9);
     const auto decimation = static_cast<std::uint64_t>(cfg_.rig.telemetry_decimation);
+    const rig::LockstepClocks clocks = rig::LockstepClocks::of(cfg_);
     PlantRecord last{};
     bool last_pending = false;  // built, not yet queued
     std::int64_t last_wall = 0;
@@ -247,7 +249,9 @@ class PlantLoop final : public rig::SideLoop {
         stats_.record(0, wall - last_wall, period_ns_);  // sample k-1, from x_k-1 out to x_k out
         if ((k - 1) % decimation == 0) rec_.push_waiting(last);
         last_pending = false;
-        if (!wire.await_input(timeout, [] { return rig::stop_requested(); })) {
+        // The command on the wire now: the controller's last written before this sample.
+        if (!wire.await_frame(clocks.controller_frames_before(k), timeout,
+                              [] { return rig::stop_requested(); })) {
           rec_.event(rig::make_event(rig::Event::kError, t,
                                      "lock-step: no answer from the controller, giving up",
                                      cfg_.rig.attach_timeout_s));
@@ -256,9 +260,11 @@ class PlantLoop final : public rig::SideLoop {
         if (rig::stop_requested()) break;
       }
       last_wall = wall;
-      // At t_0 no answer exists yet (one that came in since x_0 went out belongs to t_1).
+      // Before the controller's first instant no answer exists yet (one that came in since
+      // x_0 went out belongs to a later sample).
       daq::InputFrame in;
-      const bool have = k > 0 && io_.io->read_inputs(in, t, sample_ns) == daq::IoStatus::kOk &&
+      const bool have = clocks.controller_frames_before(k) > 0 &&
+                        io_.io->read_inputs(in, t, sample_ns) == daq::IoStatus::kOk &&
                         std::isfinite(in.value[0]);
       const double u = have ? in.value[0] : 0.0;
       last = {k,

@@ -340,4 +340,16 @@ Expected<ExperimentSettings> load_experiment(const std::string& path,
   }
 }
 
+LockstepClocks LockstepClocks::of(const ExperimentSettings& cfg) noexcept {
+  const bool triggered = cfg.wire.sync == SyncMode::kTriggered;
+  LockstepClocks c;
+  c.plant_period_ns = std::llround(cfg.plant.period_s * 1e9);
+  // Triggered, the controller follows the plant's sample pulse: no rate error of its own.
+  c.controller_period_ns =
+      std::llround(cfg.period_s * 1e9 * (triggered ? 1.0 : 1.0 + cfg.wire.clock_error_ppm * 1e-6));
+  c.phase_ns = std::llround(triggered ? cfg.wire.trigger_delay_us * 1e3
+                                      : cfg.rig.controller_phase * cfg.period_s * 1e9);
+  return c;
+}
+
 }  // namespace hil::rig

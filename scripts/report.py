@@ -44,16 +44,20 @@ def realtime_against_lockstep(runs):
     timing work; also printed by reproduce_paper.sh."""
     L = ["## Real time against lock-step", "",
          "Lock-step models the two computers' timing deterministically (the controller samples half a "
-         "period after the plant, the plant applies each command from its next sample); the controller "
-         "compensates for that timing. Real-time figures are outside stall windows (a stall: a wake-up "
+         "period after the plant, the plant applies each command from its next sample, and on free clocks "
+         "with a rate error the controller's instants slip against the plant's: a sample now and then read "
+         "twice or missed); the controller compensates for that timing. The runs at 100 ppm are set beside "
+         "lock-step runs at 100 ppm. Real-time figures are outside stall windows (a stall: a wake-up "
          "later than one period; the window: the 100 ms after it); the overall figures are in the table "
          "above.", "",
          "| run | lock-step steady rms [mm] | real time, outside stalls [mm] | ratio | target | met |",
          "|---|---|---|---|---|---|"]
     checks = []
+    # Each real-time run beside the lock-step run of the same clocks (lock-step models the
+    # drift of free clocks as well).
     for ls, rt, target in (("backstepping_table5", "backstepping_table5_realtime", 0.005e-3),
                            ("adaptive", "adaptive_realtime", 0.01e-3),
-                           ("backstepping_table5", "backstepping_table5_realtime_100ppm", 0.0075e-3)):
+                           ("backstepping_table5_100ppm", "backstepping_table5_realtime_100ppm", 0.0075e-3)):
         a, b = load(runs, ls), load(runs, rt)
         if not a or not b or not a["tracking"] or not b["tracking"]:
             continue
@@ -62,9 +66,9 @@ def realtime_against_lockstep(runs):
         met = y is not None and y <= target
         checks.append((rt, met))
         L.append(f"| {rt} | {x * 1e3:.4f} | {y * 1e3:.4f} | {y / x:.2f} | <= {target * 1e3:.4f} mm | {'yes' if met else 'no'} |")
-    L += ["", "| identification | lock-step rows 2, 4: max abs error | real time (100 ppm) | ratio | met (<= 2x) |",
+    L += ["", "| identification | lock-step rows 2, 4: max abs error (same clocks) | real time | ratio | met (<= 2x) |",
           "|---|---|---|---|---|"]
-    for ls, rt in (("ident_const", "ident_const_realtime"), ("ident_two_tone", "ident_two_tone_realtime"),
+    for ls, rt in (("ident_const_100ppm", "ident_const_realtime"), ("ident_two_tone_100ppm", "ident_two_tone_realtime"),
                    ("adaptive", "adaptive_realtime")):
         a, b = load(runs, ls), load(runs, rt)
         if not a or not b:

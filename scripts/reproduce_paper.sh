@@ -57,10 +57,14 @@ run pid pid --lockstep "${theta_sets[@]}"
 run backstepping_table4 backstepping_table4 --lockstep "${theta_sets[@]}"
 run backstepping_table5 backstepping_table5 --lockstep "${theta_sets[@]}"
 run adaptive adaptive --lockstep
+# Lock-step models the free clocks' drift too: the references of the real-time runs at 100 ppm.
+run backstepping_table5_100ppm backstepping_table5 --lockstep "${theta_sets[@]}" --set wire.clock_error_ppm=100
+run ident_const_100ppm identification --lockstep --set wire.clock_error_ppm=100
+run ident_two_tone_100ppm identification_two_tone --lockstep --set wire.clock_error_ppm=100
 run backstepping_table5_realtime backstepping_table5 "${theta_sets[@]}"
 run backstepping_table5_realtime_100ppm backstepping_table5 "${theta_sets[@]}" --set wire.clock_error_ppm=100
 run adaptive_realtime adaptive
-# Identification on free clocks with drift, against its lock-step runs above.
+# Identification on free clocks with drift, against its lock-step runs at 100 ppm above.
 run ident_const_realtime identification --set wire.clock_error_ppm=100
 run ident_two_tone_realtime identification_two_tone --set wire.clock_error_ppm=100
 

@@ -207,6 +207,41 @@ class RigRuns(unittest.TestCase):
         for f in ("plant.csv", "controller.csv"):
             self.assertTrue(filecmp.cmp(os.path.join(runs[0], f), os.path.join(again, f), shallow=False), f)
 
+    def test_lockstep_models_free_clocks_with_drift(self):
+        # Lock-step takes the samples two free clocks would (rig::LockstepClocks), the same every
+        # run: with the controller 1000 ppm slow its instants slip a plant period each second,
+        # so in 6 s it misses six plant samples (two heartbeat edges between reads look like
+        # none: it holds) and its 6 s span 6.006 s of the plant's; 1000 ppm fast, it reads six
+        # samples twice.
+        runs = {}
+        for tag, ppm in (("slow", 1000), ("slow2", 1000), ("fast", -1000)):
+            out = self.out("drift_ls_" + tag)
+            r = rig.run_hil("backstepping_table5", out, extra=["--lockstep", "--duration", "6"],
+                            sets=[f"rig.instance=\"{rig.instance('dl' + tag)}\"", f"wire.clock_error_ppm={ppm}"])
+            self.assertEqual(r.returncode, 0, r.stderr)
+            runs[tag] = out
+        for f in ("plant.csv", "controller.csv"):
+            self.assertTrue(filecmp.cmp(os.path.join(runs["slow"], f), os.path.join(runs["slow2"], f),
+                                        shallow=False), f + " differs between equal runs")
+        for tag, step in (("slow", 2), ("fast", 0)):
+            rows = summarize.load_csv(os.path.join(runs[tag], "controller.csv"))
+            steps = np.diff(rows["sensor_seq"])
+            c = rig.load_json(os.path.join(runs[tag], "controller_summary.json"))
+            span_s = (rows["stamp_ns"][-1] - rows["stamp_ns"][0]) / 1e9
+            own_s = rows["t_s"][-1] - rows["t_s"][0]
+            print(f"lock-step {tag}: {int(np.sum(steps == step))} slips, {c['held_samples']} held, "
+                  f"span {span_s:.4f} s for {own_s:.4f} s of its own")
+            # Six slips in 6 s (the first after 0.5 s, as the phase of half a period slips a
+            # half); each a held sample; every other read takes the next plant sample.
+            self.assertEqual(int(np.sum(steps == step)), 6, tag)
+            self.assertEqual(int(np.sum(steps == 1)), len(steps) - 6, tag)
+            self.assertEqual(c["held_samples"], 6, tag)
+            self.assertAlmostEqual(span_s / own_s, 1.001 if tag == "slow" else 0.999, delta=1e-5)
+            # The compensation knows the rate error: tracking as without it (0 ppm: steady rms
+            # 0.0018 mm in lock-step; measured 0.0018 mm at +-100 ppm over 20 s).
+            s = rig.load_json(os.path.join(runs[tag], "summary.json"))
+            self.assertLess(s["tracking"]["steady_rms_error_m"], 0.003e-3, tag)
+
     def test_lockstep_identification_accuracy_and_speed(self):
         out = self.out("ident")
         r = rig.run_hil("identification", out, extra=["--lockstep"],
