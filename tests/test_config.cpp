@@ -327,3 +327,26 @@ TEST(DdsTopics, NamedForRos2) {
   EXPECT_EQ(daq::dds_topic(d, "bench-2", true), "rt/ehs_hil/bench_2/sensors");
   EXPECT_EQ(daq::dds_topic(d, "default", false), "rt/ehs_hil/default/command");
 }
+
+TEST(LockstepClocks, InstantsFramesAndCommandsOfTwoClocks) {
+  rig::LockstepClocks c;  // 1 ms each, no phase yet
+  c.phase_ns = 500'000;
+  for (std::uint64_t k = 0; k < 5000; ++k) {
+    EXPECT_EQ(c.plant_frame_at(k), k + 1);                // x_k at instant k
+    EXPECT_EQ(c.controller_frames_before(k + 1), k + 1);  // its answer acts from sample k+1
+  }
+  EXPECT_EQ(c.controller_frames_before(0), 0u);
+  // The controller 1000 ppm slow: one plant sample missed a second; every plant sample takes
+  // the commands written before it, so the two counts agree at each instant.
+  c.controller_period_ns = 1'001'000;
+  int missed = 0;
+  for (std::uint64_t k = 1; k < 5000; ++k) {
+    const std::uint64_t step = c.plant_frame_at(k) - c.plant_frame_at(k - 1);
+    ASSERT_TRUE(step == 1 || step == 2) << k;
+    missed += step == 2;
+    // The plant sample after instant k sees k + 1 commands; the one at or before it, k or less.
+    const std::uint64_t after = c.plant_frame_at(k);  // frame j + 1 is sample j + 1's index
+    EXPECT_EQ(c.controller_frames_before(after), k + 1) << k;
+  }
+  EXPECT_EQ(missed, 5);  // 5 s at 1000 ppm: five periods
+}
