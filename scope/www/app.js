@@ -330,7 +330,11 @@ async function refreshLive() {
   // The changes this run has taken so far (its schedule's and the console's), in order.
   document.getElementById("console-log").textContent = side.changes.length
     ? `changes this run (${side.changes.length}): ${side.changes.join("; ")}` : "no changes this run yet";
-  const put = (id, key) => { document.getElementById(id).value = v[key]; };
+  // A field being edited keeps what is typed in it.
+  const put = (id, key) => {
+    const el = document.getElementById(id);
+    if (el !== document.activeElement) el.value = v[key];
+  };
   document.getElementById("ref-kind").value = v["controller.reference.kind"] === "constant" ? "constant" : "sine";
   put("ref-amplitude", "controller.reference.amplitude");
   put("ref-frequency", "controller.reference.frequency_hz");
@@ -346,7 +350,14 @@ async function refreshLive() {
 }
 
 // Sends the changes in order; stops at the first rejected one. Returns true if all applied.
+// The fields take the rig's new values before the answer shows, so that what is typed after
+// it is not overwritten by a refresh still on its way.
 async function change(...sets) {
+  if (sets.length === 0) {
+    message("nothing to change: the fields hold the rig's values", false);
+    return true;
+  }
+  const answers = [];
   for (const set of sets) {
     const r = await fetch("api/change", {
       method: "POST", body: set,
@@ -360,9 +371,10 @@ async function change(...sets) {
     }
     const at = Object.entries(a.sides).map(([side, s]) =>
       `${side} at t = ${s.applied_s === null ? "(queued)" : s.applied_s.toFixed(3) + " s"}`).join(", ");
-    message(`applied ${set}: ${at}`, true);
+    answers.push(`applied ${set}: ${at}`);
   }
   await refreshLive();
+  message(answers.join("; "), true);
   return true;
 }
 
