@@ -188,9 +188,13 @@ class Dds(unittest.TestCase):
         ps = rig.load_json(os.path.join(self.tmp, "plant", "plant_summary.json"))["dds"]
         cs = rig.load_json(os.path.join(self.tmp, "ctrl", "controller_summary.json"))["dds"]
         print(f"injected {injected}; rejected by the plant {ps['rejected']}, by the controller {cs['rejected']}")
-        # Keep-last 1: a bad sample may be overwritten by a good one before it is taken.
-        # Measured: the plant rejected 881 of 900, the controller 186 of 200; bound half.
-        self.assertGreater(ps["rejected"], (injected["nan"] + injected["range"]) / 2)
+        # Keep-last 1: a bad sample may be overwritten by a good one before it is taken. The
+        # bridge's threads share the other loop's core, so a bad sample that comes while that
+        # loop holds its core (spinning to its deadline, computing) waits, and the next good
+        # one overwrites it. Measured: the plant rejected 149 and 312 of 400 in two CI runs
+        # (881 of 900 while its receiver ran on any core), the controller 185-192 of 200;
+        # bounds a quarter and half.
+        self.assertGreater(ps["rejected"], (injected["nan"] + injected["range"]) / 4)
         self.assertGreater(cs["rejected"], injected["count"] / 2)
         # The foreign type never reaches the rig's readers: nothing beyond the bad samples.
         self.assertLessEqual(ps["rejected"], injected["nan"] + injected["range"])
