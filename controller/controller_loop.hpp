@@ -81,10 +81,7 @@ class ControllerLoop final : public rig::SideLoop {
             std::llround(cfg.period_s * 1e9 * (1.0 + cfg.wire.clock_error_ppm * 1e-6)))),
         stall_ns_(period_ns_ * cfg.rig.watchdog_periods),
         // After the plant's sample instant: a phase of our own clock, or the trigger's delay.
-        phase_ns_(static_cast<std::int64_t>(
-            std::llround(cfg.wire.sync == rig::SyncMode::kTriggered
-                             ? cfg.wire.trigger_delay_us * 1e3
-                             : cfg.rig.controller_phase * cfg.period_s * 1e9))),
+        phase_ns_(rig::LockstepClocks::of(cfg).phase_ns),
         total_(static_cast<std::uint64_t>(std::llround(cfg.duration_s / cfg.period_s))),
         inbox_(cfg.schedule),
         adc_(rig::live_settings_of(cfg).sensors) {}

@@ -53,8 +53,8 @@ void ThetaIdentifier::reset(const Theta& t0) noexcept {
   count_ = 0;
 }
 
-std::array<double, 7> ThetaIdentifier::inputs(const Measurement& m, double u_ma) const noexcept {
-  static_assert(kSignals == 7);
+std::array<double, ThetaIdentifier::kSignals> ThetaIdentifier::inputs(const Measurement& m,
+                                                                      double u_ma) const noexcept {
   const double root = s_.valve.orifice_root(m.load_pressure_pa, m.spool_position_m);
   return {m.position_m,
           m.velocity_m_per_s,
@@ -113,14 +113,7 @@ void ThetaIdentifier::update(const Measurement& m, double u_prev_ma, bool valid)
   if (s_.method == DerivativeMethod::kStateVariableFilter) {
     // Inputs held over [t_k-1, t_k): samples at t_k-1 (a staircase lags h/2), and the mean of
     // the two last valve currents (the same h/2 lag), so both sides of Eq. 13 see one delay.
-    const double root = vc.orifice_root(prev_.load_pressure_pa, prev_.spool_position_m);
-    const std::array<double, kSignals> v = {prev_.position_m,
-                                            prev_.velocity_m_per_s,
-                                            prev_.load_pressure_pa,
-                                            prev_.spool_position_m,
-                                            prev_.load_force_n,
-                                            0.5 * (u_prev_ma + u_prev2_),
-                                            root * prev_.spool_position_m};
+    const std::array<double, kSignals> v = inputs(prev_, 0.5 * (u_prev_ma + u_prev2_));
     for (int i = 0; i < kSignals; ++i) filter_[i].update(svf_, v[i]);
     const auto f = [&](Signal sig) { return filter_[sig].value(); };
     phi2 << -f(kX1), -f(kX2), -f(kF), f(kX3);

@@ -91,7 +91,7 @@ class ThetaIdentifier {
   bool bridge_ = false;  // a gap in the samples before the next one (hold_learning)
   int held_ = 0;         // samples the estimators still wait after a gap
   // The filters' inputs for a sample, and the valve current held before it.
-  std::array<double, 7> inputs(const Measurement& m, double u_ma) const noexcept;
+  std::array<double, kSignals> inputs(const Measurement& m, double u_ma) const noexcept;
   double u_prev2_ = 0.0;  // u held over [t_k-2, t_k-1)
   bool started_ = false;
   bool frozen_ = false;

@@ -241,6 +241,8 @@ class PlantLoop final : public rig::SideLoop {
     std::int64_t last_wall = 0;
     for (std::uint64_t k = 0; k < total_ && !rig::stop_requested(); ++k) {
       const auto sample_ns = static_cast<std::int64_t>(k) * period_ns_;
+      // The controller's commands written before this sample: the newest is on the wire now.
+      const std::uint64_t commands = clocks.controller_frames_before(k);
       const double t = sim_.time_s();
       apply_changes(t);  // before x_k goes out, as in real time (the load force sensor)
       write_sensors(k, sample_ns);
@@ -249,9 +251,7 @@ class PlantLoop final : public rig::SideLoop {
         stats_.record(0, wall - last_wall, period_ns_);  // sample k-1, from x_k-1 out to x_k out
         if ((k - 1) % decimation == 0) rec_.push_waiting(last);
         last_pending = false;
-        // The command on the wire now: the controller's last written before this sample.
-        if (!wire.await_frame(clocks.controller_frames_before(k), timeout,
-                              [] { return rig::stop_requested(); })) {
+        if (!wire.await_frame(commands, timeout, [] { return rig::stop_requested(); })) {
           rec_.event(rig::make_event(rig::Event::kError, t,
                                      "lock-step: no answer from the controller, giving up",
                                      cfg_.rig.attach_timeout_s));
@@ -263,7 +263,7 @@ class PlantLoop final : public rig::SideLoop {
       // Before the controller's first instant no answer exists yet (one that came in since
       // x_0 went out belongs to a later sample).
       daq::InputFrame in;
-      const bool have = clocks.controller_frames_before(k) > 0 &&
+      const bool have = commands > 0 &&
                         io_.io->read_inputs(in, t, sample_ns) == daq::IoStatus::kOk &&
                         std::isfinite(in.value[0]);
       const double u = have ? in.value[0] : 0.0;
