@@ -42,6 +42,7 @@ int write_summary(const ProcessContext& ctx, const char* role, int rc, SideLoop&
     const daq::DdsCounters c = bridge->counters();
     j.begin_object("dds")
         .value("topics", bridge->describe())
+        .value("realtime_threads", bridge->realtime())
         .value("sent", static_cast<unsigned long long>(c.sent))
         .value("received", static_cast<unsigned long long>(c.received))
         .value("rejected", static_cast<unsigned long long>(c.rejected))

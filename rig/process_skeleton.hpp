@@ -73,7 +73,14 @@ int run_side(
     const std::function<std::unique_ptr<SideLoop>(SideIo&, Recorder<Record>&)>& make_loop) {
   const bool plant = side == shm::Side::kPlant;
   auto io = open_side_io(ctx.cfg, side, ctx.out_dir);
-  if (io && io->bridge) ctx.log->info("wire over DDS: {}", io->bridge->describe());
+  if (io && io->bridge) {
+    ctx.log->info("wire over DDS: {}", io->bridge->describe());
+    if (!io->bridge->realtime()) {
+      ctx.log->warn(
+          "wire over DDS: SCHED_FIFO refused for the bridge's and the engine's threads: a load on "
+          "this machine can delay every sample by a scheduler time slice");
+    }
+  }
   if (!io) return fail_startup(ctx, io.error());
   // The live scope's tap, in real time (lock-step formats its telemetry after the loop).
   typename Recorder<Record>::Tap tap;

@@ -46,12 +46,25 @@ std::string dds_topic(const DdsSettings& dds, const std::string& instance, bool 
   return dds.topic_prefix + "/" + name + (sensors ? "/sensors" : "/command");
 }
 
-std::string dds_domain_config(const std::string& interface, const std::vector<std::string>& peers) {
+std::string dds_domain_config(const std::string& interface, const std::vector<std::string>& peers,
+                              int realtime_priority) {
   std::string x = "<CycloneDDS><Domain id=\"any\"><General>";
   if (!interface.empty()) {
     x += "<Interfaces><NetworkInterface name=\"" + interface + "\"/></Interfaces>";
   }
   x += "</General>";
+  if (realtime_priority > 0) {
+    // One receive thread, recv, takes every socket and delivers best-effort samples to the
+    // reader (with several, their names recvUC/recvMC cannot be configured); dq.user, if used,
+    // and tev (deadline, liveliness) come after it.
+    x += "<Internal><MultipleReceiveThreads>false</MultipleReceiveThreads></Internal><Threads>";
+    for (const char* name : {"recv", "dq.user", "tev"}) {
+      x += std::string("<Thread name=\"") + name +
+           "\"><Scheduling><Class>realtime</Class><Priority>" +
+           std::to_string(realtime_priority) + "</Priority></Scheduling></Thread>";
+    }
+    x += "</Threads>";
+  }
   if (!peers.empty()) {  // unicast discovery needs a participant index per process
     x += "<Discovery><ParticipantIndex>auto</ParticipantIndex><Peers>";
     for (const auto& p : peers) x += "<Peer address=\"" + p + "\"/>";
@@ -121,6 +134,7 @@ struct DdsBridge::Impl {
   std::array<StampPair, 64> stamps;
   std::atomic<std::uint64_t> stamp_next{0};
   std::optional<PlayoutClock> playout;  // the jitter buffer (wire.dds.playout)
+  bool realtime = false;                // its threads and the engine's run SCHED_FIFO
 
   ~Impl() {
     stop = true;
@@ -274,13 +288,29 @@ struct DdsBridge::Impl {
 };
 
 namespace {
-// The calling thread onto one core (-1: any); a failure leaves it where it was.
-void pin_to(int core) {
-  if (core < 0) return;
-  cpu_set_t set;
-  CPU_ZERO(&set);
-  CPU_SET(core, &set);
-  (void)sched_setaffinity(0, sizeof(set), &set);
+constexpr std::int32_t kReaderDepth = 8;  // samples: 8 periods of a late reader thread
+
+// The calling thread onto its priority; refused, it stays as it was.
+void place(const BridgeThreads& t) {
+  if (t.priority > 0) {
+    sched_param sp{};
+    sp.sched_priority = t.priority;
+    (void)pthread_setschedparam(pthread_self(), SCHED_FIFO, &sp);
+  }
+}
+
+// Whether this process may run threads SCHED_FIFO at that priority: tried on the calling
+// thread and undone. The engine's threads are only asked for it when it would be granted (a
+// thread the engine cannot schedule as configured fails the domain).
+bool fifo_allowed(int priority) {
+  int policy = 0;
+  sched_param was{};
+  if (pthread_getschedparam(pthread_self(), &policy, &was) != 0) return false;
+  sched_param sp{};
+  sp.sched_priority = priority;
+  if (pthread_setschedparam(pthread_self(), SCHED_FIFO, &sp) != 0) return false;
+  (void)pthread_setschedparam(pthread_self(), policy, &was);
+  return true;
 }
 }  // namespace
 
@@ -291,9 +321,12 @@ Expected<std::unique_ptr<DdsBridge>> DdsBridge::start(
     const DdsSettings& dds, const std::string& instance, const std::string& local_segment,
     shm::Side loop_side, const std::vector<ChannelSettings>& loop_inputs,
     const std::vector<ChannelSettings>& loop_outputs, std::int64_t period_ns,
-    std::int64_t watchdog_ns, std::int64_t playout_delay_ns, int bridge_core,
+    std::int64_t watchdog_ns, std::int64_t playout_delay_ns, const BridgeThreads& threads,
     const std::string& latency_csv) {
   auto impl = std::make_unique<Impl>();
+  BridgeThreads placed = threads;
+  if (placed.priority > 0 && !fifo_allowed(placed.priority)) placed.priority = 0;
+  impl->realtime = placed.priority > 0;
   impl->period_ns = period_ns;
   if (dds.playout) impl->playout.emplace(dds.synchronized_clocks, playout_delay_ns);
   const bool loop_is_plant = loop_side == shm::Side::kPlant;
@@ -317,7 +350,7 @@ Expected<std::unique_ptr<DdsBridge>> DdsBridge::start(
     return fail(std::string("wire.dds: ") + what + ": " + dds_strretcode(rc));
   };
   impl->domain = dds_create_domain(static_cast<dds_domainid_t>(dds.domain_id),
-                                   dds_domain_config(dds.interface, dds.peers).c_str());
+                                   dds_domain_config(dds.interface, dds.peers, placed.priority).c_str());
   if (impl->domain < 0) return dds_fail("domain (interface, peers)", impl->domain);
   impl->participant =
       dds_create_participant(static_cast<dds_domainid_t>(dds.domain_id), nullptr, nullptr);
@@ -336,6 +369,12 @@ Expected<std::unique_ptr<DdsBridge>> DdsBridge::start(
     return dds_fail("topic", std::min(impl->out_topic_entity, impl->in_topic_entity));
   }
   impl->writer = dds_create_writer(impl->participant, impl->out_topic_entity, qos, nullptr);
+  // What goes on the network is the latest sample (the writer keeps one), but the reader keeps
+  // a few: its thread shares a loop's core and may take them a period or two late, and with one
+  // kept a sample overwritten before it is taken is never played out (the local wire then holds
+  // the one before), and a third participant's bad sample could displace a good one unchecked.
+  // History is not a requested/offered policy: a keep-last-1 peer (a probe, ROS 2) still matches.
+  dds_qset_history(qos, DDS_HISTORY_KEEP_LAST, kReaderDepth);
   impl->reader = dds_create_reader(impl->participant, impl->in_topic_entity, qos, nullptr);
   dds_delete_qos(qos);
   if (impl->writer < 0) return dds_fail("writer", impl->writer);
@@ -351,13 +390,12 @@ Expected<std::unique_ptr<DdsBridge>> DdsBridge::start(
   }
   impl->wire->set_wake_peer(true);
   Impl* p = impl.get();
-  const int core = bridge_core;
-  impl->sender = std::thread([p, core] {
-    pin_to(core);
+  impl->sender = std::thread([p, placed] {
+    place(placed);
     p->send_loop();
   });
-  impl->receiver = std::thread([p, core] {
-    pin_to(core);
+  impl->receiver = std::thread([p, placed] {
+    place(placed);
     p->receive_loop();
   });
   return std::unique_ptr<DdsBridge>(new DdsBridge(std::move(impl)));
@@ -373,6 +411,8 @@ DdsCounters DdsBridge::counters() const {
   return c;
 }
 
+bool DdsBridge::realtime() const { return impl_->realtime; }
+
 std::string DdsBridge::describe() const {
   return "publishes " + impl_->out_topic + ", subscribes " + impl_->in_topic;
 }
@@ -387,13 +427,14 @@ Expected<std::unique_ptr<DdsBridge>> DdsBridge::start(const DdsSettings&, const 
                                                       const std::string&, shm::Side,
                                                       const std::vector<ChannelSettings>&,
                                                       const std::vector<ChannelSettings>&,
-                                                      std::int64_t, std::int64_t, std::int64_t, int,
-                                                      const std::string&) {
+                                                      std::int64_t, std::int64_t, std::int64_t,
+                                                      const BridgeThreads&, const std::string&) {
   return fail(
       "wire.kind = \"dds\": this build has no Cyclone DDS (install Debian's cyclonedds-dev and "
       "rebuild: scripts/setup.sh)");
 }
 DdsCounters DdsBridge::counters() const { return {}; }
+bool DdsBridge::realtime() const { return false; }
 std::string DdsBridge::describe() const { return ""; }
 
 #endif

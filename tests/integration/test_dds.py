@@ -1,7 +1,7 @@
 #!/usr/bin/python3
 """The wire over Cyclone DDS, across two network namespaces joined by a veth pair (one per
 "computer"): backstepping in closed loop at 1 kHz tracks within 2x of the virtual wire in the
-same minutes (the median |e|; the RMS is reported); kill -9 of the controller in its namespace drives the plant's safe state within
+same minutes (the RMS over the pairs, and the median |e| of each); kill -9 of the controller in its namespace drives the plant's safe state within
 the watchdog, and a restarted controller takes over again; a third participant sees both topics;
 malformed samples and a foreign type on the topics are rejected and counted and crash nothing.
 Namespaces need root and the DDS wire needs Cyclone DDS: without either the tests report
@@ -91,12 +91,12 @@ class Dds(unittest.TestCase):
         self.assertEqual(r.returncode, 0, r.stderr)
         return json.loads(r.stdout)
 
-    def test_closed_loop_median_within_2x_of_the_virtual_wire(self):
+    def test_closed_loop_within_2x_of_the_virtual_wire(self):
         # Backstepping over DDS between the namespaces at 1 kHz against the virtual wire in the
-        # same minutes: alternating runs, two usable pairs (of up to four; a run whose steady
+        # same minutes: alternating runs, three usable pairs (of up to five; a run whose steady
         # window the machine's stalls left mostly unusable does not count).
         pairs = []
-        for attempt in range(4):
+        for attempt in range(5):
             res = {}
             for kind in ("virtual", "dds"):
                 out = os.path.join(self.tmp, f"{kind}{attempt}")
@@ -122,25 +122,27 @@ class Dds(unittest.TestCase):
                 self.assertGreater(dds[role]["received"], 7000, role)
             if all((x["steady_stall_free_fraction"] or 0.0) >= 0.25 for x in t.values()):
                 pairs.append(t)
-            if len(pairs) == 2:
+            if len(pairs) == 3:
                 break
         if not pairs:
             self.skipTest("the machine stalled through every run's steady window")
         # The median |e| outside stall windows, which a stall does not move, in every usable
-        # pair: measured 1.03x-1.39x of the virtual wire's in 11 pairs with the playout buffer,
-        # 1.25x and 1.58x in a CI run (1.1x-2.7x before it, the compensation then assuming a
-        # delay the heartbeat edge did not have); bound the issue's 2x.
+        # pair: with the bridge's threads real-time and unpinned, measured 0.94x-1.15x of the
+        # virtual wire's in 9 pairs, also under a busy shell on each core (1.25x-2.74x in CI
+        # runs while they were ordinary threads pinned to the other loop's core, which a load
+        # delayed by a time slice); bound the issue's 2x.
         for t in pairs:
             ratio = t["dds"]["steady_stall_free_p50_abs_error_m"] / t["virtual"]["steady_stall_free_p50_abs_error_m"]
             self.assertLess(ratio, 2.0, t)
-        # The issue's figure, the RMS outside stall windows, is reported, not asserted: the RMS
-        # of an 8 s run still takes the machine's bursts of lateness (a burst of late commands
-        # misses the plant's samples). Measured per pair 0.29x-2.01x in 11 pairs, pooled over a
-        # CI run's two pairs 2.17x (one pair 1.11x, the other 3.3x at 31 % stall-free).
+        # The issue's figure: the RMS outside stall windows, pooled over the pairs (one pair's
+        # RMS takes the few stalls that came outside its windows, on either wire). Measured
+        # 0.81x-1.15x over two pairs in three runs and 0.95x over five (per pair 0.48x-1.73x);
+        # bound 2x.
         pooled = {k: (sum(t[k]["steady_stall_free_rms_error_m"] ** 2 for t in pairs) / len(pairs)) ** 0.5
                   for k in ("virtual", "dds")}
         print(f"pooled rms over {len(pairs)} pairs: {pooled['virtual'] * 1e3:.4f} / {pooled['dds'] * 1e3:.4f} mm "
               f"({pooled['dds'] / pooled['virtual']:.2f}x)")
+        self.assertLess(pooled["dds"] / pooled["virtual"], 2.0, pooled)
         # And absolutely: median |e| measured 0.0013-0.0017 mm; bound 0.008 mm, far below what a
         # loop that lost its timing does (a half-period time-base error gave 0.054 mm).
         self.assertLess(pairs[-1]["dds"]["steady_stall_free_p50_abs_error_m"], 0.008e-3)
@@ -188,14 +190,13 @@ class Dds(unittest.TestCase):
         ps = rig.load_json(os.path.join(self.tmp, "plant", "plant_summary.json"))["dds"]
         cs = rig.load_json(os.path.join(self.tmp, "ctrl", "controller_summary.json"))["dds"]
         print(f"injected {injected}; rejected by the plant {ps['rejected']}, by the controller {cs['rejected']}")
-        # Keep-last 1: a bad sample may be overwritten by a good one before it is taken. The
-        # bridge's threads share the other loop's core, so a bad sample that comes while that
-        # loop holds its core (spinning to its deadline, computing) waits, and the next good
-        # one overwrites it. Measured: the plant rejected 149 and 312 of 400 in two CI runs
-        # (881 of 900 while its receiver ran on any core), the controller 185-192 of 200;
-        # bounds a quarter and half.
-        self.assertGreater(ps["rejected"], (injected["nan"] + injected["range"]) / 4)
-        self.assertGreater(cs["rejected"], injected["count"] / 2)
+        # The readers keep 8 samples, so a bad one is taken and checked even when the next good
+        # one follows within a period. Measured: every injected sample rejected in six runs
+        # (396-400 of 396-400 by the plant, 197-200 of 197-200 by the controller, also under a
+        # busy shell on each core; with a reader of depth 1 on a loop's core, 92-192 of 200 and
+        # 149-384 of 400); bound three quarters (a stall longer than 8 periods loses some).
+        self.assertGreater(ps["rejected"], (injected["nan"] + injected["range"]) * 3 / 4)
+        self.assertGreater(cs["rejected"], injected["count"] * 3 / 4)
         # The foreign type never reaches the rig's readers: nothing beyond the bad samples.
         self.assertLessEqual(ps["rejected"], injected["nan"] + injected["range"])
 
