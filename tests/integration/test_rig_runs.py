@@ -148,10 +148,17 @@ class RigRuns(unittest.TestCase):
         self.assertGreater(held, 0)
         self.assertLess(calm_held, 0.01 * cycles)
         # The controller's own time ran 1000 ppm slow: its 6 s took 6.006 s of the plant's.
-        rows = rig.load_csv(os.path.join(out, "controller.csv"))
-        span_s = (float(rows[-1]["stamp_ns"]) - float(rows[0]["stamp_ns"])) / 1e9
-        own_s = float(rows[-1]["t_s"]) - float(rows[0]["t_s"])
-        self.assertAlmostEqual(span_s / own_s, 1.001, delta=2e-4)
+        # Each read's wake-up minus its own time is the clocks' offset, growing 1 ms a second,
+        # plus the read's lateness, which is never negative: so the lower envelope (the 5th
+        # percentile) of the first and of the last second, which a stall at either end does not
+        # move (a CI run's first or last row late by 3.6 ms gave a span ratio of 1.0004).
+        own = ctrl_rows["t_s"]
+        offset = ctrl_rows["stamp_ns"] / 1e9 - own
+        first, last = own < own[0] + 1.0, own > own[-1] - 1.0
+        ratio = 1.0 + (np.percentile(offset[last], 5) - np.percentile(offset[first], 5)) / (
+            np.mean(own[last]) - np.mean(own[first]))
+        print(f"1000 ppm: the controller's time ran at {ratio:.6f} of the plant's")
+        self.assertAlmostEqual(ratio, 1.001, delta=2e-4)
         # The controller knows its clock's rate error and tracks the drifting sampling phase:
         # measured outside stalls p50 0.0020 mm, rms 0.0033-0.0077 mm (100 ppm: 0.0029 mm);
         # p50 bound 0.006 mm.
