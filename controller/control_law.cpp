@@ -71,7 +71,10 @@ ControlOutput ControlLaw::update(double t_s, const Measurement& m, const SensorV
   // The current that acted over the period before this measurement: with the plant applying
   // each command from its next sample, the one before the last.
   const bool delayed = s_.timing.apply_after_s >= 0.5 * s_.dt_s;
-  if (identify) identifier_.update(m, delayed ? u_prev2_ : u_prev_, verdict.identify_ok);
+  if (identify) {
+    identifier_.update(m, delayed ? u_prev2_ : u_prev_, verdict.identify_ok,
+                       sample_instant(t_s, late_s));
+  }
   out.trusted = identifier_.trusted();
   out.condition = identifier_.condition();
 
@@ -137,6 +140,24 @@ ControlOutput ControlLaw::update(double t_s, const Measurement& m, const SensorV
 
 namespace hil::control {
 
+double ControlLaw::sample_age(double t_s, double late_s) const noexcept {
+  // The newest plant sample at the read (late_s after t_s) is of the instant t_s + late_s - age,
+  // the plant sampling every apply_after_s. With the clocks' rate error the sampling phase, and
+  // the age with it, drifts by clock_error per second of our time. A sample is at least the
+  // sensor delay old.
+  const LoopTiming& tm = s_.timing;
+  const double h = tm.apply_after_s;
+  if (!(h > 0.0)) return std::max(0.0, late_s);  // no timing known: of the instant t_s
+  double phase_s = std::fmod(
+      tm.sample_age_s + tm.clock_error * t_s + std::max(0.0, late_s) - tm.sensor_delay_s, h);
+  if (phase_s < 0.0) phase_s += h;
+  return tm.sensor_delay_s + phase_s;
+}
+
+double ControlLaw::sample_instant(double t_s, double late_s) const noexcept {
+  return t_s + std::max(0.0, late_s) - sample_age(t_s, late_s);
+}
+
 double ControlLaw::compensated_backstepping(double t_s, double late_s, const Measurement& m,
                                             const Theta& theta) noexcept {
   const LoopTiming& tm = s_.timing;
@@ -144,17 +165,11 @@ double ControlLaw::compensated_backstepping(double t_s, double late_s, const Mea
   if (!tm.compensate || !(tm.apply_after_s > 0.0)) {
     return backstepping_.update(s_.reference.evaluate(t_s), m, theta, rate, u_prev_);
   }
-  // The newest plant sample at the read (late_s after t_s) is of the instant t_s + late_s - age,
-  // the plant sampling every apply_after_s; our command acts from the plant's next sample, one
-  // plant period after that instant, while the previous command (u_prev_) holds until then.
-  // Aim the reference at that instant and start the law from the state predicted there.
+  // Our command acts from the plant's next sample, one plant period after the measured
+  // instant, while the previous command (u_prev_) holds until then. Aim the reference at that
+  // instant and start the law from the state predicted there.
   const double h = tm.apply_after_s;
-  // With the clocks' rate error the sampling phase, and the age with it, drifts by
-  // clock_error per second of our time. A sample is at least the sensor delay old.
-  double phase_s = std::fmod(
-      tm.sample_age_s + tm.clock_error * t_s + std::max(0.0, late_s) - tm.sensor_delay_s, h);
-  if (phase_s < 0.0) phase_s += h;
-  const double age_s = tm.sensor_delay_s + phase_s;
+  const double age_s = sample_age(t_s, late_s);
   // The plant reads our command at its first sample after it arrives: whole plant periods
   // after the measured instant.
   const double ahead_s = h * std::max(1.0, std::ceil((age_s + tm.command_delay_s) / h - 1e-9));

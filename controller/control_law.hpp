@@ -101,13 +101,6 @@ class ControlLaw {
   /// may see a newer plant sample, and the compensation accounts for it.
   ControlOutput update(double t_s, const Measurement& m, const SensorVerdict& verdict,
                        double late_s = 0.0) noexcept;
-  /// @rt A stall of either process disturbed the samples: the identifier bridges the gap in
-  /// its filters and holds the estimators while they settle (six of their time constants: the
-  /// double pole's transient is then below 2 %; ThetaIdentifier::hold_learning).
-  void hold_learning() noexcept {
-    identifier_.hold_learning(
-        static_cast<int>(std::ceil(6.0 / (s_.identification.svf_lambda_rad_per_s * s_.dt_s))));
-  }
   /// @rt A live change at a sample boundary: the reference, and the PID and backstepping gains
   /// from the next update on (the filters, the integral and the estimates carry over).
   void retune(const Signal& reference, const PidSettings& pid,
@@ -129,6 +122,10 @@ class ControlLaw {
 
  private:
   explicit ControlLaw(const ControlSettings& s);
+  // How old the newest plant sample is at a read late_s after our instant t_s, and the
+  // instant it was taken (own clock), from the configured timing (LoopTiming).
+  [[nodiscard]] double sample_age(double t_s, double late_s) const noexcept;
+  [[nodiscard]] double sample_instant(double t_s, double late_s) const noexcept;
   // Backstepping with the loop's timing compensated (LoopTiming).
   double compensated_backstepping(double t_s, double late_s, const Measurement& m,
                                   const Theta& theta) noexcept;

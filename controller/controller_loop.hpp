@@ -138,12 +138,6 @@ class ControllerLoop final : public rig::SideLoop {
     // Plant gone or stalled: its heartbeat stopped. 0 mA and wait.
     const bool plant_lost = st == daq::IoStatus::kOk && heartbeat_.silent_ns(wake_ns) > stall_ns_;
     const SensorVerdict verdict = guard_.assess(sensor_sample(st, in, plant_lost));
-    // A stall of either process: our own wake-up half a period late or periods skipped, or a
-    // sample without a plant heartbeat edge (it stalled, or the clocks slipped). The samples
-    // around it carry a jump; the identifier holds until its filters have settled.
-    const bool own_stall = wake_ns - deadline_ns > period_ns_ / 2 || (k_ > 0 && k_ != last_k_ + 1);
-    if (!first && (own_stall || !toggled)) law_.hold_learning();
-    last_k_ = k_;
     ControlOutput out;
     if (toggled || first || !verdict.control_ok) {
       out = law_.update(t, m, verdict, static_cast<double>(wake_ns - deadline_ns) * 1e-9);
@@ -450,7 +444,6 @@ class ControllerLoop final : public rig::SideLoop {
   rig::LiveSettings::Adc adc_;  // the sensors' noise and faults in force
   rig::TimingStats stats_;
   std::uint64_t k_ = 0;
-  std::uint64_t last_k_ = 0;
   double t_last_ = 0.0;
   ControlOutput last_out_{};
   bool beat_ = false, sampled_ = false;

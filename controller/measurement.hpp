@@ -19,6 +19,16 @@ struct Measurement {
   }
 };
 
+/// @rt The straight line between two samples at fraction f (0: a, 1: b), for a gap's missed
+/// samples.
+[[nodiscard]] inline Measurement between(const Measurement& a, const Measurement& b,
+                                         double f) noexcept {
+  const auto mix = [f](double x, double y) { return x + f * (y - x); };
+  return {mix(a.position_m, b.position_m), mix(a.velocity_m_per_s, b.velocity_m_per_s),
+          mix(a.load_pressure_pa, b.load_pressure_pa), mix(a.spool_position_m, b.spool_position_m),
+          mix(a.load_force_n, b.load_force_n)};
+}
+
 /// Constants of the valve the controller is given, not identified: supply pressure and the
 /// tanh gain of Eq. 6 enter the regressor of the pressure equation.
 struct ValveConstants {

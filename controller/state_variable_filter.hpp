@@ -38,10 +38,6 @@ class StateVariableFilter {
     z1_ = v0;
     z2_ = 0.0;
   }
-  /// @rt Moves the filtered value by dv and keeps its rate: the filter then carries on as if
-  /// the signal had moved by dv over a gap in its samples, without the step response that
-  /// feeding the jump would give.
-  void shift(double dv) noexcept { z1_ += dv; }
   /// @rt Advances one sample with input v held over the sample.
   void update(const SvfCoefficients& c, double v) noexcept {
     const double n1 = c.a11 * z1_ + c.a12 * z2_ + c.b1 * v;

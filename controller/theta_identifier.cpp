@@ -75,7 +75,23 @@ void ThetaIdentifier::restart_filters(const Measurement& m, double u_ma) noexcep
                 : 1;
 }
 
-void ThetaIdentifier::update(const Measurement& m, double u_prev_ma, bool valid) noexcept {
+void ThetaIdentifier::bridge(const Measurement& m, double u_ma, long periods) noexcept {
+  // The missed samples on the straight line from prev_ to m, each held over its period like
+  // a real one (the first period's current is still the staircase's mean). The filters' error
+  // from the line is second order in the gap: the estimators need not wait for it to decay
+  // (StallsDoNotMoveTheta: waiting only cost samples).
+  const double n = static_cast<double>(periods);
+  for (long j = 1; j < periods; ++j) {
+    const Measurement a = between(prev_, m, static_cast<double>(j - 1) / n);
+    const auto v = inputs(a, j == 1 ? 0.5 * (u_ma + u_prev2_) : u_ma);
+    for (int i = 0; i < kSignals; ++i) filter_[i].update(svf_, v[i]);
+  }
+  prev_ = between(prev_, m, (n - 1.0) / n);
+  u_prev2_ = u_ma;
+}
+
+void ThetaIdentifier::update(const Measurement& m, double u_prev_ma, bool valid,
+                             double t_s) noexcept {
   if (!valid || !m.finite() || !std::isfinite(u_prev_ma)) {
     frozen_ = true;
     started_ = false;  // the filters restart once the data are healthy again
@@ -89,22 +105,23 @@ void ThetaIdentifier::update(const Measurement& m, double u_prev_ma, bool valid)
   if (!started_) {
     restart_filters(m, u_prev_ma);
     prev_ = m;
+    t_prev_s_ = t_s;
     u_prev2_ = u_prev_ma;
     started_ = true;
     return;
   }
-  if (bridge_ && s_.method == DerivativeMethod::kStateVariableFilter) {
-    // A gap: the filters move by each input's jump across it and keep their rates (measured
-    // in StallsDoNotMoveTheta: rows 2 and 4 moved 0.06 % instead of 0.42 %).
-    const auto before = inputs(prev_, u_prev2_);
-    const auto after = inputs(m, u_prev_ma);
-    for (int i = 0; i < kSignals; ++i) filter_[i].shift(after[i] - before[i]);
-    prev_ = m;
-    u_prev2_ = u_prev_ma;
-    bridge_ = false;
-    return;
+  // Periods since the last sample, on our clock (at least one: the loop gives new samples).
+  const long periods = std::max(1L, std::lround((t_s - t_prev_s_) / s_.dt_s));
+  t_prev_s_ = t_s;
+  if (periods > 1) {
+    if (s_.method != DerivativeMethod::kStateVariableFilter) {
+      // A backward difference across a gap is no derivative: start again from this sample.
+      prev_ = m;
+      u_prev2_ = u_prev_ma;
+      return;
+    }
+    bridge(m, u_prev_ma, periods);
   }
-  bridge_ = false;
   const ValveConstants& vc = s_.valve;
   Eigen::Vector4d phi2;
   Eigen::Vector3d phi3;
@@ -137,10 +154,6 @@ void ThetaIdentifier::update(const Measurement& m, double u_prev_ma, bool valid)
   u_prev2_ = u_prev_ma;
   if (warmup_ > 0) {
     --warmup_;
-    return;
-  }
-  if (held_ > 0) {
-    --held_;
     return;
   }
   row2_.update(phi2, y2);

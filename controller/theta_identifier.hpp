@@ -45,21 +45,16 @@ class ThetaIdentifier {
   /// @nonrt
   explicit ThetaIdentifier(const IdentifierSettings& s);
 
-  /// @rt One sample: m measured at t_k, u_prev_ma the valve current held over [t_k-1, t_k).
+  /// @rt One sample: m measured at instant t_s (own clock: the controller's estimate of when
+  /// the plant took it), u_prev_ma the valve current held over the period before it.
   /// valid: the sensor guard found the sample fit to learn from. An invalid sample (or a
   /// non-finite one) freezes the estimates; learning resumes, with restarted filters, once the
   /// data have been valid for settings.resume_after_s.
-  /// Every call is one sample period: the identifier knows nothing of the plant's sample
-  /// numbers (the wire contract); the loop skips a sample the heartbeat says is not new.
-  void update(const Measurement& m, double u_prev_ma, bool valid) noexcept;
-  /// @rt A stall of either process: the samples around it are not one period apart. At the
-  /// next sample each filter moves by its input's jump across the gap and keeps its rate (a
-  /// filter fed the jump carries its step response for several time constants, and learning
-  /// from it moved theta), and the estimators wait `samples` samples while the rest settles.
-  void hold_learning(int samples) noexcept {
-    bridge_ = true;
-    held_ = std::max(held_, samples);
-  }
+  /// The identifier knows nothing of the plant's sample numbers (the wire contract): a gap
+  /// (a stall of either process, a sample missed as the clocks slip) is the time between two
+  /// instants. Across it the filters run on the samples' straight line with the current held
+  /// (as the plant held it); the loop skips a sample the heartbeat says is not new.
+  void update(const Measurement& m, double u_prev_ma, bool valid, double t_s) noexcept;
   /// @nonrt Restart from a theta (e.g. after a detected change), keeping the settings.
   void reset(const Theta& theta0) noexcept;
 
@@ -88,8 +83,8 @@ class ThetaIdentifier {
   Theta theta_{};
   std::array<double, kRows> cond_{INFINITY, INFINITY, INFINITY};
   Measurement prev_{};
-  bool bridge_ = false;  // a gap in the samples before the next one (hold_learning)
-  int held_ = 0;         // samples the estimators still wait after a gap
+  double t_prev_s_ = 0.0;  // the instant of prev_
+  void bridge(const Measurement& m, double u_ma, long periods) noexcept;
   // The filters' inputs for a sample, and the valve current held before it.
   std::array<double, kSignals> inputs(const Measurement& m, double u_ma) const noexcept;
   double u_prev2_ = 0.0;  // u held over [t_k-2, t_k-1)

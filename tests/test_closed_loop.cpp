@@ -229,9 +229,9 @@ class Sensors {
 TEST(Identification, MissedSamplesWithoutSampleNumbers) {
   // On two free clocks a read now and then finds the same plant sample again (the loop holds
   // it: the heartbeat did not toggle) or misses one; the identifier knows no sample numbers,
-  // so a missed sample is a period it never sees, and biases theta by the fraction missed.
-  // Here one in 997 is missed, ten times what 100 ppm of drift does. The sensors go through
-  // the 16-bit ADC model with 1 LSB of noise, as in the other closed-loop tests.
+  // only its own instants, so a missed sample is a gap of two periods it bridges. Here one in
+  // 997 is missed, ten times what 100 ppm of drift does. The sensors go through the 16-bit
+  // ADC model with 1 LSB of noise, as in the other closed-loop tests.
   auto p = *plant::PlantSimulator::create(plant::CylinderSettings{}, {}, plant::LoadProfile{}, {},
                                           kDt, 1);
   IdentifierSettings s;
@@ -242,7 +242,7 @@ TEST(Identification, MissedSamplesWithoutSampleNumbers) {
   double u_prev = 0.0;
   for (std::uint64_t k = 1; k <= 20000; ++k) {
     const Measurement m = sensors.read(p, static_cast<double>(k) * kDt);
-    if (k % 997 != 0) id.update(m, u_prev, true);
+    if (k % 997 != 0) id.update(m, u_prev, true, static_cast<double>(k) * kDt);
     u_prev = u.evaluate(static_cast<double>(k) * kDt)[0];
     p.step(u_prev);
   }
@@ -254,10 +254,12 @@ TEST(Identification, MissedSamplesWithoutSampleNumbers) {
   EXPECT_LE(std::abs(rel(e[kT31] / e[kT33], p.theta_true()[kT31] / p.theta_true()[kT33])), 0.005);
 }
 
-// The identification experiment's input (10 mA at 1 Hz) through the ADC model, with a gap of
-// gap_samples plant samples the identifier never sees every stall_every samples (0: none), as
-// a stall of either process leaves one; the loop tells the identifier of each (hold_learning).
-Theta identify_through_stalls(long stall_every, int gap_samples) {
+// The identification experiment's input (10 mA at 1 Hz) through the ADC model, with a stall
+// of the controller every stall_every samples: for gap_samples plant samples it writes
+// nothing, so the plant holds the last command. With `gaps` it reads nothing either, and the
+// identifier sees each gap only as the time between its instants; without, it sees every
+// sample of the same run (the reference).
+Theta identify_through_stalls(long stall_every, int gap_samples, bool gaps) {
   auto p = *plant::PlantSimulator::create(plant::CylinderSettings{}, {}, plant::LoadProfile{}, {},
                                           kDt, 1);
   IdentifierSettings s;
@@ -268,35 +270,33 @@ Theta identify_through_stalls(long stall_every, int gap_samples) {
   double u_prev = 0.0;
   for (long k = 1; k <= 20000; ++k) {
     const Measurement m = sensors.read(p, static_cast<double>(k) * kDt);
-    const bool in_gap = stall_every > 0 && k % stall_every < gap_samples;
-    if (stall_every > 0 && k % stall_every == gap_samples) {
-      id.hold_learning(static_cast<int>(std::ceil(6.0 / (s.svf_lambda_rad_per_s * kDt))));
-    }
-    if (!in_gap) id.update(m, u_prev, true);
-    u_prev = u.evaluate(static_cast<double>(k) * kDt)[0];
+    const bool in_gap = k % stall_every < gap_samples;
+    if (!in_gap || !gaps) id.update(m, u_prev, true, static_cast<double>(k) * kDt);
+    if (!in_gap) u_prev = u.evaluate(static_cast<double>(k) * kDt)[0];
     p.step(u_prev);
   }
   return id.theta();
 }
 
 TEST(Identification, StallsDoNotMoveTheta) {
-  // A stall every 0.5 s, each a gap of 3 or of 10 plant samples. At each the identifier moves
-  // its filters by the jump across the gap (keeping their rates) and holds the estimators for
-  // six filter time constants, so that a gap costs samples, not accuracy: theta of rows 2 and
-  // 4 stays close to the stall-free run's. Measured: 0.055 % (3) and 0.122 % (10); bounds
-  // 0.1 % and 0.2 %. Feeding the filters across the gaps, with the same hold, moved them by
-  // 0.42 % and 1.70 % (theta22, the weakly excited damping term).
-  const Theta clean = identify_through_stalls(0, 0);
-  for (const auto& [gap, bound] : {std::pair{3, 0.001}, std::pair{10, 0.002}}) {
-    const Theta stalled = identify_through_stalls(500, gap);
+  // A stall every 0.5 s, each a gap of 3 or of 10 plant samples. Across each the identifier
+  // runs its filters on the straight line between the samples around it, the current held,
+  // so that a gap costs a few samples, not accuracy: theta of rows 2 and 4 stays close to
+  // that of the same run seen without gaps. Measured: 0.002 % (3) and 0.010 % (10); bounds
+  // 0.01 % and 0.03 %. The filters fed the last sample held across the gaps moved them by
+  // 0.065 % and 0.547 %; the straight line with the estimators then waiting six filter time
+  // constants, 0.002 % and 0.040 % (waiting only costs samples).
+  for (const auto& [gap, bound] : {std::pair{3, 1e-4}, std::pair{10, 3e-4}}) {
+    const Theta seen = identify_through_stalls(500, gap, false);
+    const Theta stalled = identify_through_stalls(500, gap, true);
     double worst = 0.0;
     for (int i : {kT21, kT22, kT23, kT24, kT41, kT42}) {
-      worst = std::max(worst, std::abs(rel(stalled[i], clean[i])));
+      worst = std::max(worst, std::abs(rel(stalled[i], seen[i])));
     }
     std::printf(
-        "gaps of %d samples every 0.5 s: rows 2 and 4 within %.3f %% of the stall-free "
-        "run (theta22 %+.3f %%)\n",
-        gap, 100 * worst, 100 * rel(stalled[kT22], clean[kT22]));
+        "gaps of %d samples every 0.5 s: rows 2 and 4 within %.3f %% of the same run without "
+        "gaps (theta22 %+.3f %%)\n",
+        gap, 100 * worst, 100 * rel(stalled[kT22], seen[kT22]));
     EXPECT_LE(worst, bound) << gap;
   }
 }

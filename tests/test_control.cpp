@@ -302,21 +302,21 @@ TEST(ThetaIdentifier, FrozenWhileInvalidResumesAfterTheHealthyTime) {
                        1e-5 * std::sin(11 * t), 1000.0};
   };
   int k = 0;
-  for (; k < 600; ++k) id.update(sample(k), std::sin(0.01 * k), true);
+  for (; k < 600; ++k) id.update(sample(k), std::sin(0.01 * k), true, k * 1e-3);
   const long learned = id.updates();
   ASSERT_GT(learned, 0);
   const Theta before = id.theta();
   for (; k < 800; ++k) {
-    id.update(sample(k), std::sin(0.01 * k), false);
+    id.update(sample(k), std::sin(0.01 * k), false, k * 1e-3);
     EXPECT_TRUE(id.frozen());
   }
   for (; k < 850; ++k) {  // healthy again, but not yet for resume_after_s
-    id.update(sample(k), std::sin(0.01 * k), true);
+    id.update(sample(k), std::sin(0.01 * k), true, k * 1e-3);
     EXPECT_TRUE(id.frozen()) << k;
   }
   EXPECT_EQ(id.updates(), learned);
   EXPECT_EQ(id.theta(), before);
-  for (; k < 1500; ++k) id.update(sample(k), std::sin(0.01 * k), true);
+  for (; k < 1500; ++k) id.update(sample(k), std::sin(0.01 * k), true, k * 1e-3);
   EXPECT_FALSE(id.frozen());
   EXPECT_GT(id.updates(), learned);  // learning resumed (after the filters' warm-up)
 }
