@@ -61,7 +61,7 @@ Expected<ControlLaw> ControlLaw::create(const ControlSettings& s) {
 }
 
 ControlOutput ControlLaw::update(double t_s, const Measurement& m, const SensorVerdict& verdict,
-                                 double late_s) noexcept {
+                                 double late_s, bool timely) noexcept {
   ControlOutput out;
   out.reference = s_.reference.evaluate(t_s);
   out.error_m = out.reference[0] - m.position_m;
@@ -71,9 +71,8 @@ ControlOutput ControlLaw::update(double t_s, const Measurement& m, const SensorV
   // The current that acted over the period before this measurement: with the plant applying
   // each command from its next sample, the one before the last.
   const bool delayed = s_.timing.apply_after_s >= 0.5 * s_.dt_s;
-  if (identify) {
-    identifier_.update(m, delayed ? u_prev2_ : u_prev_, verdict.identify_ok,
-                       sample_instant(t_s, late_s));
+  if (identify && (timely || !verdict.identify_ok)) {
+    identifier_.update(m, delayed ? u_prev2_ : u_prev_, verdict.identify_ok, t_s);
   }
   out.trusted = identifier_.trusted();
   out.condition = identifier_.condition();
@@ -84,8 +83,7 @@ ControlOutput ControlLaw::update(double t_s, const Measurement& m, const SensorV
     out.phase = Phase::kSafe;
     out.u_ma = 0.0;
     out.theta = identifier_.theta();
-    u_prev2_ = u_prev_;
-    u_prev_ = 0.0;
+    note_command(t_s, 0.0);
     return out;
   }
   if (!load_started_) {
@@ -131,9 +129,18 @@ ControlOutput ControlLaw::update(double t_s, const Measurement& m, const SensorV
   }
   u = std::clamp(u, -s_.u_limit_ma, s_.u_limit_ma);
   out.u_ma = u;
-  u_prev2_ = u_prev_;
-  u_prev_ = u;
+  note_command(t_s, u);
   return out;
+}
+
+void ControlLaw::note_command(double t_s, double u_ma) noexcept {
+  u_prev2_ = u_prev_;
+  u_prev_ = u_ma;
+  // For the identifier's bridge across samples it does not learn from: this command acts
+  // over the period ending one period (the plant applying it from its next sample: two) from
+  // now, and over every later one until the next command.
+  const bool delayed = s_.timing.apply_after_s >= 0.5 * s_.dt_s;
+  identifier_.note_current(t_s + (delayed ? 2.0 : 1.0) * s_.dt_s, u_ma);
 }
 
 }  // namespace hil::control
@@ -152,10 +159,6 @@ double ControlLaw::sample_age(double t_s, double late_s) const noexcept {
       tm.sample_age_s + tm.clock_error * t_s + std::max(0.0, late_s) - tm.sensor_delay_s, h);
   if (phase_s < 0.0) phase_s += h;
   return tm.sensor_delay_s + phase_s;
-}
-
-double ControlLaw::sample_instant(double t_s, double late_s) const noexcept {
-  return t_s + std::max(0.0, late_s) - sample_age(t_s, late_s);
 }
 
 double ControlLaw::compensated_backstepping(double t_s, double late_s, const Measurement& m,

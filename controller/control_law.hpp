@@ -98,9 +98,11 @@ class ControlLaw {
   /// A sample unfit to control with (or non-finite) gives 0 mA and Phase::kSafe; one unfit to
   /// identify from freezes the estimator (see ThetaIdentifier::update).
   /// late_s: how late after its sample instant t_s this read happened (own clock); a late read
-  /// may see a newer plant sample, and the compensation accounts for it.
+  /// may see a newer plant sample, and the compensation accounts for it. timely: the loop
+  /// knows when this sample was taken (no stall of either side around it); the identifier
+  /// learns only from such samples and bridges the time between them.
   ControlOutput update(double t_s, const Measurement& m, const SensorVerdict& verdict,
-                       double late_s = 0.0) noexcept;
+                       double late_s = 0.0, bool timely = true) noexcept;
   /// @rt A live change at a sample boundary: the reference, and the PID and backstepping gains
   /// from the next update on (the filters, the integral and the estimates carry over).
   void retune(const Signal& reference, const PidSettings& pid,
@@ -122,10 +124,11 @@ class ControlLaw {
 
  private:
   explicit ControlLaw(const ControlSettings& s);
-  // How old the newest plant sample is at a read late_s after our instant t_s, and the
-  // instant it was taken (own clock), from the configured timing (LoopTiming).
+  // How old the newest plant sample is at a read late_s after our instant t_s, from the
+  // configured timing (LoopTiming).
   [[nodiscard]] double sample_age(double t_s, double late_s) const noexcept;
-  [[nodiscard]] double sample_instant(double t_s, double late_s) const noexcept;
+  // The command written at t_s becomes the last one (the identifier is told when it acts).
+  void note_command(double t_s, double u_ma) noexcept;
   // Backstepping with the loop's timing compensated (LoopTiming).
   double compensated_backstepping(double t_s, double late_s, const Measurement& m,
                                   const Theta& theta) noexcept;

@@ -138,9 +138,19 @@ class ControllerLoop final : public rig::SideLoop {
     // Plant gone or stalled: its heartbeat stopped. 0 mA and wait.
     const bool plant_lost = st == daq::IoStatus::kOk && heartbeat_.silent_ns(wake_ns) > stall_ns_;
     const SensorVerdict verdict = guard_.assess(sensor_sample(st, in, plant_lost));
+    // When this sample was taken is known only when neither side stalled around it: our read
+    // on time one period after the last, the plant's heartbeat toggled, and the same for the
+    // read before (a plant catching up after a stall, which ours often coincides with, may
+    // not have caught up at the first read: a read 9 ms late saw a 9 ms old sample and moved
+    // theta22 by 18 %). The identifier learns only from such samples and bridges between them.
+    const bool own_stall = wake_ns - deadline_ns > period_ns_ / 2 || (k_ > 0 && k_ != last_k_ + 1);
+    const bool clean = (toggled || first) && !own_stall;
+    const bool timely = clean && last_clean_;
+    last_clean_ = clean;
+    last_k_ = k_;
     ControlOutput out;
     if (toggled || first || !verdict.control_ok) {
-      out = law_.update(t, m, verdict, static_cast<double>(wake_ns - deadline_ns) * 1e-9);
+      out = law_.update(t, m, verdict, static_cast<double>(wake_ns - deadline_ns) * 1e-9, timely);
       last_out_ = out;
     } else {
       // No edge since the last read: the same plant sample again (the clocks slipped, or the
@@ -443,7 +453,8 @@ class ControllerLoop final : public rig::SideLoop {
   rig::LiveInbox inbox_;
   rig::LiveSettings::Adc adc_;  // the sensors' noise and faults in force
   rig::TimingStats stats_;
-  std::uint64_t k_ = 0;
+  std::uint64_t k_ = 0, last_k_ = 0;
+  bool last_clean_ = true;  // the last read was on time and saw a new plant sample
   double t_last_ = 0.0;
   ControlOutput last_out_{};
   bool beat_ = false, sampled_ = false;

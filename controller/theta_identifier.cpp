@@ -32,9 +32,21 @@ Expected<void> IdentifierSettings::validate() const {
       .result();
 }
 
+namespace {
+// A gap of more than kShortGap periods (a stall, not a slip of the clocks) is bridged, but the
+// estimators then wait kStallHoldTimeConstants of the filters' double pole (whose transient is
+// then below 2 %): under the adaptive loop's backstepping the pressure and the spool move
+// faster than a straight line over a few milliseconds, and learning at once from the bridged
+// filters let theta drift off (rows 2 and 4 at 10-190 % in heavy weather).
+constexpr long kShortGap = 2;
+constexpr double kStallHoldTimeConstants = 6.0;
+}  // namespace
+
 ThetaIdentifier::ThetaIdentifier(const IdentifierSettings& s)
     : s_(s),
       svf_(SvfCoefficients::make(s.svf_lambda_rad_per_s, s.dt_s)),
+      stall_hold_(static_cast<int>(
+          std::ceil(kStallHoldTimeConstants / (s.svf_lambda_rad_per_s * s.dt_s)))),
       resume_samples_(std::lround(s.resume_after_s / s.dt_s)) {
   reset(s.theta_initial);
 }
@@ -75,19 +87,24 @@ void ThetaIdentifier::restart_filters(const Measurement& m, double u_ma) noexcep
                 : 1;
 }
 
-void ThetaIdentifier::bridge(const Measurement& m, double u_ma, long periods) noexcept {
+void ThetaIdentifier::bridge(const Measurement& m, long periods) noexcept {
   // The missed samples on the straight line from prev_ to m, each held over its period like
-  // a real one (the first period's current is still the staircase's mean). The filters' error
-  // from the line is second order in the gap: the estimators need not wait for it to decay
-  // (StallsDoNotMoveTheta: waiting only cost samples).
+  // a real one, with the current that acted over it (the staircase's mean of two, as for a
+  // real sample). The filters' error from the line is second order in the gap: the estimators
+  // need not wait for it to decay (StallsDoNotMoveTheta: waiting only cost samples).
   const double n = static_cast<double>(periods);
+  const long k0 = std::lround(t_prev_s_ / s_.dt_s);
+  double u = u_prev2_;
   for (long j = 1; j < periods; ++j) {
-    const Measurement a = between(prev_, m, static_cast<double>(j - 1) / n);
-    const auto v = inputs(a, j == 1 ? 0.5 * (u_ma + u_prev2_) : u_ma);
+    const auto slot = static_cast<std::size_t>(k0 + j) % kCurrents;
+    const double before = u;
+    if (current_k_[slot] == k0 + j) u = current_ma_[slot];  // else a period not run: held
+    const auto v = inputs(between(prev_, m, static_cast<double>(j - 1) / n), 0.5 * (u + before));
     for (int i = 0; i < kSignals; ++i) filter_[i].update(svf_, v[i]);
   }
   prev_ = between(prev_, m, (n - 1.0) / n);
-  u_prev2_ = u_ma;
+  u_prev2_ = u;
+  if (periods > kShortGap) held_ = std::max(held_, stall_hold_);
 }
 
 void ThetaIdentifier::update(const Measurement& m, double u_prev_ma, bool valid,
@@ -112,16 +129,17 @@ void ThetaIdentifier::update(const Measurement& m, double u_prev_ma, bool valid,
   }
   // Periods since the last sample, on our clock (at least one: the loop gives new samples).
   const long periods = std::max(1L, std::lround((t_s - t_prev_s_) / s_.dt_s));
-  t_prev_s_ = t_s;
   if (periods > 1) {
     if (s_.method != DerivativeMethod::kStateVariableFilter) {
       // A backward difference across a gap is no derivative: start again from this sample.
       prev_ = m;
+      t_prev_s_ = t_s;
       u_prev2_ = u_prev_ma;
       return;
     }
-    bridge(m, u_prev_ma, periods);
+    bridge(m, periods);
   }
+  t_prev_s_ = t_s;
   const ValveConstants& vc = s_.valve;
   Eigen::Vector4d phi2;
   Eigen::Vector3d phi3;
@@ -154,6 +172,10 @@ void ThetaIdentifier::update(const Measurement& m, double u_prev_ma, bool valid,
   u_prev2_ = u_prev_ma;
   if (warmup_ > 0) {
     --warmup_;
+    return;
+  }
+  if (held_ > 0) {
+    --held_;
     return;
   }
   row2_.update(phi2, y2);

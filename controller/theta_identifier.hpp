@@ -8,6 +8,7 @@
 // the paper's backward difference (kept because it reproduces the paper's bias).
 #include <algorithm>
 #include <array>
+#include <cmath>
 #include <cstdint>
 
 #include "controller/measurement.hpp"
@@ -45,16 +46,25 @@ class ThetaIdentifier {
   /// @nonrt
   explicit ThetaIdentifier(const IdentifierSettings& s);
 
-  /// @rt One sample: m measured at instant t_s (own clock: the controller's estimate of when
-  /// the plant took it), u_prev_ma the valve current held over the period before it.
+  /// @rt One sample: m measured at instant t_s (own clock), u_prev_ma the valve current held
+  /// over the period before it.
   /// valid: the sensor guard found the sample fit to learn from. An invalid sample (or a
   /// non-finite one) freezes the estimates; learning resumes, with restarted filters, once the
   /// data have been valid for settings.resume_after_s.
   /// The identifier knows nothing of the plant's sample numbers (the wire contract): a gap
   /// (a stall of either process, a sample missed as the clocks slip) is the time between two
-  /// instants. Across it the filters run on the samples' straight line with the current held
-  /// (as the plant held it); the loop skips a sample the heartbeat says is not new.
+  /// instants, in own periods. Across it the filters run on the samples' straight line with
+  /// the currents that acted (note_current); the loop gives only samples whose time it knows.
   void update(const Measurement& m, double u_prev_ma, bool valid, double t_s) noexcept;
+  /// @rt The valve current that acts over the own period ending at t_s, told as each command
+  /// is written, learning from its sample or not; a period no command was told for held the
+  /// one before (the loop did not run: the plant held the last command).
+  void note_current(double t_s, double u_ma) noexcept {
+    const long k = std::lround(t_s / s_.dt_s);
+    const auto i = static_cast<std::size_t>(k) % kCurrents;
+    current_k_[i] = k;
+    current_ma_[i] = u_ma;
+  }
   /// @nonrt Restart from a theta (e.g. after a detected change), keeping the settings.
   void reset(const Theta& theta0) noexcept;
 
@@ -84,7 +94,12 @@ class ThetaIdentifier {
   std::array<double, kRows> cond_{INFINITY, INFINITY, INFINITY};
   Measurement prev_{};
   double t_prev_s_ = 0.0;  // the instant of prev_
-  void bridge(const Measurement& m, double u_ma, long periods) noexcept;
+  int held_ = 0;           // samples the estimators still wait after a stall's gap
+  int stall_hold_ = 0;     // how many (kStallHoldTimeConstants)
+  static constexpr std::size_t kCurrents = 128;  // own periods of currents kept: a 128 ms gap
+  std::array<long, kCurrents> current_k_{};      // the period each slot holds
+  std::array<double, kCurrents> current_ma_{};
+  void bridge(const Measurement& m, long periods) noexcept;
   // The filters' inputs for a sample, and the valve current held before it.
   std::array<double, kSignals> inputs(const Measurement& m, double u_ma) const noexcept;
   double u_prev2_ = 0.0;  // u held over [t_k-2, t_k-1)

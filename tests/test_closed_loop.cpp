@@ -244,6 +244,7 @@ TEST(Identification, MissedSamplesWithoutSampleNumbers) {
     const Measurement m = sensors.read(p, static_cast<double>(k) * kDt);
     if (k % 997 != 0) id.update(m, u_prev, true, static_cast<double>(k) * kDt);
     u_prev = u.evaluate(static_cast<double>(k) * kDt)[0];
+    id.note_current(static_cast<double>(k + 1) * kDt, u_prev);  // acts over [t_k, t_k+1)
     p.step(u_prev);
   }
   const Theta& e = id.theta();
@@ -272,7 +273,10 @@ Theta identify_through_stalls(long stall_every, int gap_samples, bool gaps) {
     const Measurement m = sensors.read(p, static_cast<double>(k) * kDt);
     const bool in_gap = k % stall_every < gap_samples;
     if (!in_gap || !gaps) id.update(m, u_prev, true, static_cast<double>(k) * kDt);
-    if (!in_gap) u_prev = u.evaluate(static_cast<double>(k) * kDt)[0];
+    if (!in_gap) {  // the controller writes a command, acting over [t_k, t_k+1) and on
+      u_prev = u.evaluate(static_cast<double>(k) * kDt)[0];
+      id.note_current(static_cast<double>(k + 1) * kDt, u_prev);
+    }
     p.step(u_prev);
   }
   return id.theta();
@@ -280,13 +284,15 @@ Theta identify_through_stalls(long stall_every, int gap_samples, bool gaps) {
 
 TEST(Identification, StallsDoNotMoveTheta) {
   // A stall every 0.5 s, each a gap of 3 or of 10 plant samples. Across each the identifier
-  // runs its filters on the straight line between the samples around it, the current held,
-  // so that a gap costs a few samples, not accuracy: theta of rows 2 and 4 stays close to
-  // that of the same run seen without gaps. Measured: 0.002 % (3) and 0.010 % (10); bounds
-  // 0.01 % and 0.03 %. The filters fed the last sample held across the gaps moved them by
-  // 0.065 % and 0.547 %; the straight line with the estimators then waiting six filter time
-  // constants, 0.002 % and 0.040 % (waiting only costs samples).
-  for (const auto& [gap, bound] : {std::pair{3, 1e-4}, std::pair{10, 3e-4}}) {
+  // runs its filters on the straight line between the samples around it with the currents
+  // that acted (the last command, held), and after a gap of more than two periods the
+  // estimators wait six filter time constants, so that a gap costs samples, not accuracy:
+  // theta of rows 2 and 4 stays close to that of the same run seen without gaps. Measured:
+  // 0.002 % (3) and 0.040 % (10); bounds 0.01 % and 0.06 %. The filters fed the last sample
+  // held across the gaps, without the wait, moved them by 0.065 % and 0.547 %; the straight
+  // line without the wait 0.002 % and 0.010 % here, but the adaptive loop's fast pressure and
+  // spool are no straight line over a stall, and theta drifted off in real time.
+  for (const auto& [gap, bound] : {std::pair{3, 1e-4}, std::pair{10, 6e-4}}) {
     const Theta seen = identify_through_stalls(500, gap, false);
     const Theta stalled = identify_through_stalls(500, gap, true);
     double worst = 0.0;
