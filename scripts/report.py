@@ -39,6 +39,12 @@ def rows_2_4(s):
     return max(abs(e[k]) for k in ("theta21", "theta22", "theta23", "theta24", "theta41", "theta42"))
 
 
+def row_3_ratios(s):
+    """Largest |relative error| of row 3's ratios theta31/theta33 and theta32/theta33 (the
+    single tone identifies row 3 only up to a common scale)."""
+    return max(abs(v) for v in s["theta_ratios"].values())
+
+
 def realtime_against_lockstep(runs):
     """The section that shows whether lock-step predicts real time, with the targets of the
     timing work; also printed by reproduce_paper.sh."""
@@ -66,17 +72,20 @@ def realtime_against_lockstep(runs):
         met = y is not None and y <= target
         checks.append((rt, met))
         L.append(f"| {rt} | {x * 1e3:.4f} | {y * 1e3:.4f} | {y / x:.2f} | <= {target * 1e3:.4f} mm | {'yes' if met else 'no'} |")
-    L += ["", "| identification | lock-step rows 2, 4: max abs error (same clocks) | real time | ratio | met (<= 2x) |",
-          "|---|---|---|---|---|"]
+    L += ["", "| identification | lock-step rows 2, 4: max abs error (same clocks) | real time | ratio "
+          "| lock-step row 3 ratios: max abs error | real time | ratio | met (both <= 2x) |",
+          "|---|---|---|---|---|---|---|---|"]
     for ls, rt in (("ident_const_100ppm", "ident_const_realtime"), ("ident_two_tone_100ppm", "ident_two_tone_realtime"),
                    ("adaptive", "adaptive_realtime")):
         a, b = load(runs, ls), load(runs, rt)
         if not a or not b:
             continue
         x, y = rows_2_4(a), rows_2_4(b)
-        met = y <= 2 * x
+        x3, y3 = row_3_ratios(a), row_3_ratios(b)
+        met = y <= 2 * x and y3 <= 2 * x3
         checks.append((rt + " theta", met))
-        L.append(f"| {rt} | {pct(x)} | {pct(y)} | {y / x:.1f} | {'yes' if met else 'no'} |")
+        L.append(f"| {rt} | {pct(x)} | {pct(y)} | {y / x:.1f} | {pct(x3)} | {pct(y3)} | {y3 / x3:.1f} "
+                 f"| {'yes' if met else 'no'} |")
     L.append("")
     for name, met in checks:
         print(f"target {name}: {'met' if met else 'NOT met'}")
