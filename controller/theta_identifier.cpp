@@ -29,24 +29,22 @@ Expected<void> IdentifierSettings::validate() const {
       .at_least("trusted_condition", trusted_condition, 1.0)
       .range("trusted_min_samples", static_cast<double>(trusted_min_samples), 0.0, 1e12)
       .range("resume_after_s", resume_after_s, 0.0, 3600.0)
+      .range("stall_hold_s", stall_hold_s, 0.0, 60.0)
       .result();
 }
 
 namespace {
 // A gap of more than kShortGap periods (a stall, not a slip of the clocks) is bridged, but the
-// estimators then wait kStallHoldTimeConstants of the filters' double pole (whose transient is
-// then below 2 %): under the adaptive loop's backstepping the pressure and the spool move
-// faster than a straight line over a few milliseconds, and learning at once from the bridged
-// filters let theta drift off (rows 2 and 4 at 10-190 % in heavy weather).
+// estimators then wait stall_hold_s: under the adaptive loop's backstepping the pressure and
+// the spool move faster than a straight line over a few milliseconds, and learning at once
+// from the bridged filters let theta drift off (rows 2 and 4 at 10-190 % in heavy weather).
 constexpr long kShortGap = 2;
-constexpr double kStallHoldTimeConstants = 6.0;
 }  // namespace
 
 ThetaIdentifier::ThetaIdentifier(const IdentifierSettings& s)
     : s_(s),
       svf_(SvfCoefficients::make(s.svf_lambda_rad_per_s, s.dt_s)),
-      stall_hold_(static_cast<int>(
-          std::ceil(kStallHoldTimeConstants / (s.svf_lambda_rad_per_s * s.dt_s)))),
+      stall_hold_(static_cast<int>(std::lround(s.stall_hold_s / s.dt_s))),
       resume_samples_(std::lround(s.resume_after_s / s.dt_s)) {
   reset(s.theta_initial);
 }

@@ -34,6 +34,9 @@ struct IdentifierSettings {
   double trusted_condition = 1e9;   ///< a row with a lower condition number is trustworthy
   long trusted_min_samples = 2000;  ///< ... once it has at least this many updates
   double resume_after_s = 0.1;      ///< healthy data this long after a fault before learning again
+  /// After a gap of more than two periods (a stall of either side) the estimators wait this
+  /// long: six time constants of the default filter, whose transient is then below 2 %.
+  double stall_hold_s = 0.2;
 
   /// @nonrt Rejects bad settings, naming the config key.
   [[nodiscard]] Expected<void> validate() const;
@@ -95,7 +98,7 @@ class ThetaIdentifier {
   Measurement prev_{};
   double t_prev_s_ = 0.0;  // the instant of prev_
   int held_ = 0;           // samples the estimators still wait after a stall's gap
-  int stall_hold_ = 0;     // how many (kStallHoldTimeConstants)
+  int stall_hold_ = 0;     // how many (settings.stall_hold_s)
   static constexpr std::size_t kCurrents = 128;  // own periods of currents kept: a 128 ms gap
   std::array<long, kCurrents> current_k_{};      // the period each slot holds
   std::array<double, kCurrents> current_ma_{};

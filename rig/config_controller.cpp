@@ -40,6 +40,7 @@ void read_identification(Section i, control::IdentifierSettings& id) {
   i.get("trusted_condition", id.trusted_condition);
   i.get("trusted_min_samples", id.trusted_min_samples);
   i.get("resume_after_s", id.resume_after_s);
+  i.get("stall_hold_s", id.stall_hold_s);
   i.finish();
 }
 
