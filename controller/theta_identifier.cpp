@@ -88,8 +88,8 @@ void ThetaIdentifier::restart_filters(const Measurement& m, double u_ma) noexcep
 void ThetaIdentifier::bridge(const Measurement& m, long periods) noexcept {
   // The missed samples on the straight line from prev_ to m, each held over its period like
   // a real one, with the current that acted over it (the staircase's mean of two, as for a
-  // real sample). The filters' error from the line is second order in the gap: the estimators
-  // need not wait for it to decay (StallsDoNotMoveTheta: waiting only cost samples).
+  // real sample). For a smooth signal the filters' error from the line is second order in the
+  // gap (StallsDoNotMoveTheta); after a stall's gap the estimators still wait (kShortGap).
   const double n = static_cast<double>(periods);
   const long k0 = std::lround(t_prev_s_ / s_.dt_s);
   double u = u_prev2_;
@@ -133,6 +133,13 @@ void ThetaIdentifier::update(const Measurement& m, double u_prev_ma, bool valid,
       prev_ = m;
       t_prev_s_ = t_s;
       u_prev2_ = u_prev_ma;
+      return;
+    }
+    if (periods > static_cast<long>(kCurrents)) {
+      // Longer than the currents kept (and than any straight line is worth): the filters
+      // start again from this sample, with their warm-up.
+      started_ = false;
+      update(m, u_prev_ma, valid, t_s);
       return;
     }
     bridge(m, periods);

@@ -291,6 +291,36 @@ TEST(SensorGuard, DroppedRunFreezesTheEstimatorNotTheControl) {
   EXPECT_EQ(g.assess(healthy_sample(11)).fault, SensorFault::kNone);  // the run is broken
 }
 
+TEST(ThetaIdentifier, GapsBridgedHeldOrRestartedByTheirLength) {
+  // A gap is the time between two samples' instants. Up to two periods (a slip of the clocks)
+  // learning goes on at once; a stall's gap (3 to 128 periods) is bridged and the estimators
+  // wait stall_hold_s; a longer one restarts the filters (their warm-up: 8 time constants).
+  IdentifierSettings st;
+  st.theta_initial = kTable2SetValues;
+  ThetaIdentifier id(st);
+  auto sample = [](int k) {
+    const double t = k * 1e-3;
+    return Measurement{1e-3 * std::sin(3 * t), 3e-3 * std::cos(3 * t), 1e6 * std::sin(7 * t),
+                       1e-5 * std::sin(11 * t), 1000.0};
+  };
+  int k = 0;
+  auto feed = [&](int n) {
+    const long before = id.updates();
+    for (int i = 0; i < n; ++i, ++k) id.update(sample(k), std::sin(0.01 * k), true, k * 1e-3);
+    return id.updates() - before;
+  };
+  ASSERT_GT(feed(600), 0);
+  k += 1;                   // one sample missed: two periods
+  EXPECT_EQ(feed(10), 10);  // learning at once
+  k += 4;                   // a stall: five periods
+  EXPECT_EQ(feed(199), 0);  // 0.2 s of waiting (the gap's sample itself is one of them)
+  EXPECT_GT(feed(10), 0);
+  k += 200;                 // longer than the currents kept: the filters start again
+  const int warmup = static_cast<int>(std::ceil(8.0 / (st.svf_lambda_rad_per_s * st.dt_s)));
+  EXPECT_EQ(feed(warmup), 0);
+  EXPECT_GT(feed(10), 0);
+}
+
 TEST(ThetaIdentifier, FrozenWhileInvalidResumesAfterTheHealthyTime) {
   IdentifierSettings st;
   st.theta_initial = kTable2SetValues;
