@@ -183,6 +183,7 @@ TEST_F(ConfigTest, MoreMalformedInputs) {
       {{"wire.sensors.torque.eng_max=1.0"}, "unknown key 'wire.sensors.torque'"},
       {{"controller.backstepping.k=[1.0, 2.0]"}, "controller.backstepping.k"},
       {{"controller.identification.forgetting=1.5"}, "controller.identification.forgetting"},
+      {{"controller.identification.stall_hold_s=-0.1"}, "controller.identification.stall_hold_s"},
       {{"plant.changes=[{time_s=1.0, parameter=\"nothing\", factor=2.0}]"},
        "unknown plant parameter"},
       {{"rig.instance=\"a b\""}, "rig.instance"},
