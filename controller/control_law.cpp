@@ -70,9 +70,9 @@ ControlOutput ControlLaw::update(double t_s, const Measurement& m, const SensorV
                         (s_.mode == ControlMode::kBackstepping && s_.identify_in_backstepping);
   // The current that acted over the period before this measurement: with the plant applying
   // each command from its next sample, the one before the last.
-  const bool delayed = s_.timing.apply_after_s >= 0.5 * s_.dt_s;
   if (identify && (timely || !verdict.identify_ok)) {
-    identifier_.update(m, delayed ? u_prev2_ : u_prev_, verdict.identify_ok, t_s);
+    identifier_.update(m, commands_act_next_sample() ? u_prev2_ : u_prev_, verdict.identify_ok,
+                       t_s);
   }
   out.trusted = identifier_.trusted();
   out.condition = identifier_.condition();
@@ -139,8 +139,7 @@ void ControlLaw::note_command(double t_s, double u_ma) noexcept {
   // For the identifier's bridge across samples it does not learn from: this command acts
   // over the period ending one period (the plant applying it from its next sample: two) from
   // now, and over every later one until the next command.
-  const bool delayed = s_.timing.apply_after_s >= 0.5 * s_.dt_s;
-  identifier_.note_current(t_s + (delayed ? 2.0 : 1.0) * s_.dt_s, u_ma);
+  identifier_.note_current(t_s + (commands_act_next_sample() ? 2.0 : 1.0) * s_.dt_s, u_ma);
 }
 
 }  // namespace hil::control

@@ -127,6 +127,10 @@ class ControlLaw {
   // How old the newest plant sample is at a read late_s after our instant t_s, from the
   // configured timing (LoopTiming).
   [[nodiscard]] double sample_age(double t_s, double late_s) const noexcept;
+  // The plant applies each command from its next sample (LoopTiming), not at once.
+  [[nodiscard]] bool commands_act_next_sample() const noexcept {
+    return s_.timing.apply_after_s >= 0.5 * s_.dt_s;
+  }
   // The command written at t_s becomes the last one (the identifier is told when it acts).
   void note_command(double t_s, double u_ma) noexcept;
   // Backstepping with the loop's timing compensated (LoopTiming).

@@ -130,10 +130,9 @@ Expected<SideIo> open_side_io(const ExperimentSettings& cfg, shm::Side side,
     const auto playout_ns = static_cast<std::int64_t>(
         (plant ? cfg.wire.command_delay_us : cfg.wire.sensor_delay_us) * 1e3);
     // The bridge's threads run just below the loops' priority.
-    daq::BridgeThreads threads;
-    threads.priority = std::max(1, cfg.rig.priority - 10);
     auto bridge = daq::DdsBridge::start(cfg.wire.dds, cfg.rig.instance, name, side, inputs, outputs,
-                                        period_ns, watchdog_ns, playout_ns, threads, csv);
+                                        period_ns, watchdog_ns, playout_ns,
+                                        std::max(1, cfg.rig.priority - 10), csv);
     if (!bridge) return bridge.error();
     if (!plant) {
       auto w = daq::VirtualWire::open(name, side, inputs, outputs, cfg.seed);

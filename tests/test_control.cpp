@@ -291,6 +291,15 @@ TEST(SensorGuard, DroppedRunFreezesTheEstimatorNotTheControl) {
   EXPECT_EQ(g.assess(healthy_sample(11)).fault, SensorFault::kNone);  // the run is broken
 }
 
+namespace {
+// A smooth, exciting measurement at sample k of 1 ms, for the identifier's bookkeeping tests.
+Measurement smooth_sample(int k) {
+  const double t = k * 1e-3;
+  return Measurement{1e-3 * std::sin(3 * t), 3e-3 * std::cos(3 * t), 1e6 * std::sin(7 * t),
+                     1e-5 * std::sin(11 * t), 1000.0};
+}
+}  // namespace
+
 TEST(ThetaIdentifier, GapsBridgedHeldOrRestartedByTheirLength) {
   // A gap is the time between two samples' instants. Up to two periods (a slip of the clocks)
   // learning goes on at once; a stall's gap (3 to 128 periods) is bridged and the estimators
@@ -298,15 +307,11 @@ TEST(ThetaIdentifier, GapsBridgedHeldOrRestartedByTheirLength) {
   IdentifierSettings st;
   st.theta_initial = kTable2SetValues;
   ThetaIdentifier id(st);
-  auto sample = [](int k) {
-    const double t = k * 1e-3;
-    return Measurement{1e-3 * std::sin(3 * t), 3e-3 * std::cos(3 * t), 1e6 * std::sin(7 * t),
-                       1e-5 * std::sin(11 * t), 1000.0};
-  };
   int k = 0;
   auto feed = [&](int n) {
     const long before = id.updates();
-    for (int i = 0; i < n; ++i, ++k) id.update(sample(k), std::sin(0.01 * k), true, k * 1e-3);
+    for (int i = 0; i < n; ++i, ++k)
+      id.update(smooth_sample(k), std::sin(0.01 * k), true, k * 1e-3);
     return id.updates() - before;
   };
   ASSERT_GT(feed(600), 0);
@@ -315,7 +320,7 @@ TEST(ThetaIdentifier, GapsBridgedHeldOrRestartedByTheirLength) {
   k += 4;                   // a stall: five periods
   EXPECT_EQ(feed(199), 0);  // 0.2 s of waiting (the gap's sample itself is one of them)
   EXPECT_GT(feed(10), 0);
-  k += 200;                 // longer than the currents kept: the filters start again
+  k += 200;  // longer than the currents kept: the filters start again
   const int warmup = static_cast<int>(std::ceil(8.0 / (st.svf_lambda_rad_per_s * st.dt_s)));
   EXPECT_EQ(feed(warmup), 0);
   EXPECT_GT(feed(10), 0);
@@ -326,27 +331,22 @@ TEST(ThetaIdentifier, FrozenWhileInvalidResumesAfterTheHealthyTime) {
   st.theta_initial = kTable2SetValues;
   st.resume_after_s = 0.05;  // 50 samples at 1 ms
   ThetaIdentifier id(st);
-  auto sample = [](int k) {
-    const double t = k * 1e-3;
-    return Measurement{1e-3 * std::sin(3 * t), 3e-3 * std::cos(3 * t), 1e6 * std::sin(7 * t),
-                       1e-5 * std::sin(11 * t), 1000.0};
-  };
   int k = 0;
-  for (; k < 600; ++k) id.update(sample(k), std::sin(0.01 * k), true, k * 1e-3);
+  for (; k < 600; ++k) id.update(smooth_sample(k), std::sin(0.01 * k), true, k * 1e-3);
   const long learned = id.updates();
   ASSERT_GT(learned, 0);
   const Theta before = id.theta();
   for (; k < 800; ++k) {
-    id.update(sample(k), std::sin(0.01 * k), false, k * 1e-3);
+    id.update(smooth_sample(k), std::sin(0.01 * k), false, k * 1e-3);
     EXPECT_TRUE(id.frozen());
   }
   for (; k < 850; ++k) {  // healthy again, but not yet for resume_after_s
-    id.update(sample(k), std::sin(0.01 * k), true, k * 1e-3);
+    id.update(smooth_sample(k), std::sin(0.01 * k), true, k * 1e-3);
     EXPECT_TRUE(id.frozen()) << k;
   }
   EXPECT_EQ(id.updates(), learned);
   EXPECT_EQ(id.theta(), before);
-  for (; k < 1500; ++k) id.update(sample(k), std::sin(0.01 * k), true, k * 1e-3);
+  for (; k < 1500; ++k) id.update(smooth_sample(k), std::sin(0.01 * k), true, k * 1e-3);
   EXPECT_FALSE(id.frozen());
   EXPECT_GT(id.updates(), learned);  // learning resumed (after the filters' warm-up)
 }

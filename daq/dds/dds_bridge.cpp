@@ -60,8 +60,8 @@ std::string dds_domain_config(const std::string& interface, const std::vector<st
     x += "<Internal><MultipleReceiveThreads>false</MultipleReceiveThreads></Internal><Threads>";
     for (const char* name : {"recv", "dq.user", "tev"}) {
       x += std::string("<Thread name=\"") + name +
-           "\"><Scheduling><Class>realtime</Class><Priority>" +
-           std::to_string(realtime_priority) + "</Priority></Scheduling></Thread>";
+           "\"><Scheduling><Class>realtime</Class><Priority>" + std::to_string(realtime_priority) +
+           "</Priority></Scheduling></Thread>";
     }
     x += "</Threads>";
   }
@@ -290,13 +290,12 @@ struct DdsBridge::Impl {
 namespace {
 constexpr std::int32_t kReaderDepth = 8;  // samples: 8 periods of a late reader thread
 
-// The calling thread onto its priority; refused, it stays as it was.
-void place(const BridgeThreads& t) {
-  if (t.priority > 0) {
-    sched_param sp{};
-    sp.sched_priority = t.priority;
-    (void)pthread_setschedparam(pthread_self(), SCHED_FIFO, &sp);
-  }
+// The calling thread onto its priority (0: left as it is); refused, it stays as it was.
+void set_priority(int priority) {
+  if (priority <= 0) return;
+  sched_param sp{};
+  sp.sched_priority = priority;
+  (void)pthread_setschedparam(pthread_self(), SCHED_FIFO, &sp);
 }
 
 // Whether this process may run threads SCHED_FIFO at that priority: tried on the calling
@@ -321,12 +320,11 @@ Expected<std::unique_ptr<DdsBridge>> DdsBridge::start(
     const DdsSettings& dds, const std::string& instance, const std::string& local_segment,
     shm::Side loop_side, const std::vector<ChannelSettings>& loop_inputs,
     const std::vector<ChannelSettings>& loop_outputs, std::int64_t period_ns,
-    std::int64_t watchdog_ns, std::int64_t playout_delay_ns, const BridgeThreads& threads,
+    std::int64_t watchdog_ns, std::int64_t playout_delay_ns, int thread_priority,
     const std::string& latency_csv) {
   auto impl = std::make_unique<Impl>();
-  BridgeThreads placed = threads;
-  if (placed.priority > 0 && !fifo_allowed(placed.priority)) placed.priority = 0;
-  impl->realtime = placed.priority > 0;
+  const int priority = thread_priority > 0 && fifo_allowed(thread_priority) ? thread_priority : 0;
+  impl->realtime = priority > 0;
   impl->period_ns = period_ns;
   if (dds.playout) impl->playout.emplace(dds.synchronized_clocks, playout_delay_ns);
   const bool loop_is_plant = loop_side == shm::Side::kPlant;
@@ -350,7 +348,7 @@ Expected<std::unique_ptr<DdsBridge>> DdsBridge::start(
     return fail(std::string("wire.dds: ") + what + ": " + dds_strretcode(rc));
   };
   impl->domain = dds_create_domain(static_cast<dds_domainid_t>(dds.domain_id),
-                                   dds_domain_config(dds.interface, dds.peers, placed.priority).c_str());
+                                   dds_domain_config(dds.interface, dds.peers, priority).c_str());
   if (impl->domain < 0) return dds_fail("domain (interface, peers)", impl->domain);
   impl->participant =
       dds_create_participant(static_cast<dds_domainid_t>(dds.domain_id), nullptr, nullptr);
@@ -370,9 +368,10 @@ Expected<std::unique_ptr<DdsBridge>> DdsBridge::start(
   }
   impl->writer = dds_create_writer(impl->participant, impl->out_topic_entity, qos, nullptr);
   // What goes on the network is the latest sample (the writer keeps one), but the reader keeps
-  // a few: its thread shares a loop's core and may take them a period or two late, and with one
-  // kept a sample overwritten before it is taken is never played out (the local wire then holds
-  // the one before), and a third participant's bad sample could displace a good one unchecked.
+  // a few: its thread may take them a period or two late (a loop holds the core it wanted), and
+  // with one kept a sample overwritten before it is taken is never played out (the local wire
+  // then holds the one before), and a third participant's bad sample could displace a good one
+  // unchecked.
   // History is not a requested/offered policy: a keep-last-1 peer (a probe, ROS 2) still matches.
   dds_qset_history(qos, DDS_HISTORY_KEEP_LAST, kReaderDepth);
   impl->reader = dds_create_reader(impl->participant, impl->in_topic_entity, qos, nullptr);
@@ -390,12 +389,12 @@ Expected<std::unique_ptr<DdsBridge>> DdsBridge::start(
   }
   impl->wire->set_wake_peer(true);
   Impl* p = impl.get();
-  impl->sender = std::thread([p, placed] {
-    place(placed);
+  impl->sender = std::thread([p, priority] {
+    set_priority(priority);
     p->send_loop();
   });
-  impl->receiver = std::thread([p, placed] {
-    place(placed);
+  impl->receiver = std::thread([p, priority] {
+    set_priority(priority);
     p->receive_loop();
   });
   return std::unique_ptr<DdsBridge>(new DdsBridge(std::move(impl)));
@@ -427,8 +426,8 @@ Expected<std::unique_ptr<DdsBridge>> DdsBridge::start(const DdsSettings&, const 
                                                       const std::string&, shm::Side,
                                                       const std::vector<ChannelSettings>&,
                                                       const std::vector<ChannelSettings>&,
-                                                      std::int64_t, std::int64_t, std::int64_t,
-                                                      const BridgeThreads&, const std::string&) {
+                                                      std::int64_t, std::int64_t, std::int64_t, int,
+                                                      const std::string&) {
   return fail(
       "wire.kind = \"dds\": this build has no Cyclone DDS (install Debian's cyclonedds-dev and "
       "rebuild: scripts/setup.sh)");

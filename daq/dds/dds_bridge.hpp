@@ -6,13 +6,13 @@
 // the peer's samples and puts them on the local wire. DDS calls lock and allocate, so only the
 // bridge's threads make them.
 //
-// QoS of both topics: best effort, keep-last 1 (readers keep 8: see start()), a deadline and a liveliness lease equal to the
-// watchdog. A peer that stops publishing trips the engine's deadline-missed and liveliness-lost
-// events (counted for the summary); nothing new reaches the local wire meanwhile, so the peer's
-// heartbeat line stops and the plant's watchdog and the controller's plant-lost handling act as
-// on the virtual wire, within the same watchdog time.
-// A sample that is not what the peer can send (channel count, a non-finite value, a value
-// beyond the channel's range, digital lines beyond the heartbeat) is rejected and counted.
+// QoS of both topics: best effort, keep-last 1 (readers keep 8: see start()), a deadline and a
+// liveliness lease equal to the watchdog. A peer that stops publishing trips the engine's
+// deadline-missed and liveliness-lost events (counted for the summary); nothing new reaches the
+// local wire meanwhile, so the peer's heartbeat line stops and the plant's watchdog and the
+// controller's plant-lost handling act as on the virtual wire, within the same watchdog time. A
+// sample that is not what the peer can send (channel count, a non-finite value, a value beyond the
+// channel's range, digital lines beyond the heartbeat) is rejected and counted.
 #include <atomic>
 #include <cstdint>
 #include <memory>
@@ -54,16 +54,6 @@ struct DdsCounters {
   std::uint64_t latency_samples = 0;
 };
 
-/// The bridge's threads are part of the loop's path (a sample waits for them), so they run
-/// SCHED_FIFO below the loops, as do the engine's receive, delivery and timed-event threads: an
-/// ordinary load on the machine then cannot delay a sample by a scheduler's time slice. They are
-/// not pinned: a real-time thread that wakes goes to a core whose loop is not running (pinned to
-/// one loop's core, it waited while that loop spun, up to the whole of the controller's phase
-/// lock).
-struct BridgeThreads {
-  int priority = 0;  ///< SCHED_FIFO priority of them and the engine's threads (0: none)
-};
-
 class DdsBridge {
  public:
   /// @nonrt local_segment: this process's private wire; loop_side: the side the loop plays
@@ -71,14 +61,20 @@ class DdsBridge {
   /// starts; for the controller the bridge creates it. outputs/inputs: the loop's channels.
   /// period_ns: how often the loop writes (the controller's period: the heartbeat's).
   /// playout_delay_ns: the delay the local wire gives each received sample after its source
-  /// instant (for the late count; the wire holds the samples). threads: where the bridge's
-  /// threads and the engine's delivery threads run.
+  /// instant (for the late count; the wire holds the samples).
+  /// thread_priority: SCHED_FIFO priority of the bridge's threads and of the engine's receive,
+  /// delivery and timed-event threads (0: normal priority). They are part of the loop's path
+  /// (a sample waits for them), so they run just below the loops: an ordinary load on the
+  /// machine then cannot delay a sample by a scheduler's time slice. They are not pinned: a
+  /// real-time thread that wakes goes to a core whose loop is not running (pinned to one
+  /// loop's core, it waited while that loop spun, up to the whole of the controller's phase
+  /// lock).
   /// latency_csv: the network latency of every received sample goes there ("" : nowhere).
   static Expected<std::unique_ptr<DdsBridge>> start(
       const DdsSettings& dds, const std::string& instance, const std::string& local_segment,
       shm::Side loop_side, const std::vector<ChannelSettings>& loop_inputs,
       const std::vector<ChannelSettings>& loop_outputs, std::int64_t period_ns,
-      std::int64_t watchdog_ns, std::int64_t playout_delay_ns, const BridgeThreads& threads,
+      std::int64_t watchdog_ns, std::int64_t playout_delay_ns, int thread_priority,
       const std::string& latency_csv);
   /// @nonrt Whether the last start() got the real-time priority it asked for (else it warned
   /// nothing itself: the caller says so).
