@@ -371,9 +371,13 @@ class ControllerLoop final : public rig::SideLoop {
   // Like a card with an external trigger: each sample trigger_delay_us after an edge of the
   // plant's heartbeat line (its sample pulse), which we watch by spinning on the digital input.
   // Without an edge for the watchdog time the controller samples on its own period (and finds
-  // the plant lost). Own time t = k h, k counting samples.
+  // the plant lost). Own time t = k h, k counting periods on the grid of expected sample
+  // instants, not edges: a plant sample written late by more than half a period gets our
+  // sample on its own period first (held), and counting its late edge and the catch-up edges
+  // after it as samples put our time a period ahead of the plant's for the rest of the run
+  // (|e| 0.15 mm from then on, at this reference's peak speed of 0.16 mm a period).
   int run_triggered() {
-    std::int64_t edge = await_plant_edge();
+    const std::int64_t edge = await_plant_edge();
     if (edge == 0) {
       if (rig::stop_requested()) return 0;
       rec_.event(rig::make_event(rig::Event::kError, 0.0, "no heartbeat from the plant", 0.0));
@@ -381,27 +385,47 @@ class ControllerLoop final : public rig::SideLoop {
     }
     bool level = false;
     (void)io_.io->read_heartbeat(level);
-    for (std::uint64_t k = 0; k < total_ && !rig::stop_requested(); ++k) {
-      if (k > 0) {
+    std::int64_t grid = edge + phase_ns_;  // the instant of sample k on our clock's grid
+    std::int64_t deadline = grid;
+    bool sampled_once = false;
+    for (std::uint64_t k = 0; k < total_ && !rig::stop_requested(); sampled_once = true) {
+      if (sampled_once) {
         // The next edge, or the period we would have waited for it.
-        const std::int64_t give_up = edge + period_ns_ + period_ns_ / 2;
-        std::int64_t next = 0;
-        for (std::int64_t now = monotonic_ns(); now < give_up; now = monotonic_ns()) {
-          bool l = level;
-          if (io_.io->read_heartbeat(l) == daq::IoStatus::kOk && l != level) {
-            level = l;
-            next = now;
-            break;
-          }
-          __builtin_ia32_pause();
+        const std::int64_t seen = poll_plant_edge(level, grid - phase_ns_ + period_ns_ * 3 / 2);
+        std::int64_t periods = 1;
+        deadline = grid + period_ns_;
+        if (seen != 0) {
+          deadline = seen + phase_ns_;
+          periods = (deadline - grid + period_ns_ / 2) / period_ns_;
+          // An edge within half a period of our last sample: a plant catching up on samples
+          // it wrote late; the trigger's hold-off passes it over, as a card's does.
+          if (periods <= 0) continue;
         }
-        edge = next != 0 ? next : edge + period_ns_;
+        // On-time edges move the grid (a real trigger follows the plant's clock); a late one
+        // is counted on it.
+        const std::int64_t on_grid = grid + periods * period_ns_;
+        grid = std::abs(deadline - on_grid) < period_ns_ / 4 ? deadline : on_grid;
+        k += static_cast<std::uint64_t>(periods);
+        if (k >= total_) break;
       }
-      const std::int64_t deadline = edge + phase_ns_;
       rig::wait_until(deadline, static_cast<std::int64_t>(cfg_.rig.spin_us * 1e3));
       k_ = k;
       note_reattachment();
       cycle(static_cast<double>(k) * cfg_.period_s, deadline, monotonic_ns());
+    }
+    return 0;
+  }
+
+  // @rt Spins on the plant's heartbeat line until it leaves `level` (returns the time on our
+  // clock, and the new level in `level`) or until give_up_ns (returns 0).
+  std::int64_t poll_plant_edge(bool& level, std::int64_t give_up_ns) noexcept {
+    for (std::int64_t now = monotonic_ns(); now < give_up_ns; now = monotonic_ns()) {
+      bool l = level;
+      if (io_.io->read_heartbeat(l) == daq::IoStatus::kOk && l != level) {
+        level = l;
+        return now;
+      }
+      __builtin_ia32_pause();
     }
     return 0;
   }

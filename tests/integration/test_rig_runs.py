@@ -60,8 +60,9 @@ class RigRuns(unittest.TestCase):
         # Asserted outside stall windows: the median |e|, which a burst of wake-ups late by less
         # than a period (not stalls) does not move, but a time-base error does (half a period
         # off: 0.054 mm); and the RMS against the bound of a loop that lost the timing (0.065
-        # mm uncompensated): measured 0.0016-0.0077 mm in these tests, 0.0186 mm in a triggered
-        # run and 0.024 mm in a 2 s window during bursts; bound 0.03 mm. The p99 (moved by such
+        # mm uncompensated): measured 0.0016-0.0078 mm in these tests (a triggered run's
+        # 0.0186-0.0309 mm was a time-base error, since fixed) and 0.024 mm in a 2 s window
+        # during bursts; bound 0.03 mm. The p99 (moved by such
         # bursts) and the maxima are reported.
         self.assertLess(t["steady_stall_free_p50_abs_error_m"], p50_bound_m)
         self.assertLess(t["steady_stall_free_rms_error_m"], rms_bound_m)
@@ -179,16 +180,32 @@ class RigRuns(unittest.TestCase):
               f"median sample age {ages[len(ages) // 2]:.1f} us")
         self.assertAlmostEqual(steps[len(steps) // 2], 1e6, delta=2e3)
         self.assertAlmostEqual(ages[len(ages) // 2], 200.0, delta=10.0)
-        # Measured rms outside stall windows: 0.0016-0.0018 mm in quiet runs, 0.0078-0.0186
-        # mm in runs with many stalls. Triggered sampling is more exposed than free clocks: an
-        # edge seen late (the controller preempted while it watches the line)
-        # makes a late sample that the controller cannot know is late, and a plant catching up
-        # triggers it back to back. The p99 is reported, not asserted.
+        # The controller's own time stays on the plant's samples: outside stall windows each
+        # read's sample number (telemetry) less its own k is one constant. A plant sample
+        # written more than half a period late gets a held sample of our own period first;
+        # counting its late edge as the next sample put our time a period ahead for the rest
+        # of the run (a CI run: rms 0.0309 mm, p99 0.13 mm outside stall windows). Measured
+        # 0-2 rows off the constant in 5150-5983; bound 1 % of the rows.
+        plant_rows = summarize.load_csv(os.path.join(out, "plant.csv"))
+        ctrl_rows = summarize.load_csv(os.path.join(out, "controller.csv"))
+        stalls = np.union1d(summarize.stall_times(plant_rows, 1e-3),
+                            summarize.stall_times(ctrl_rows, 1e-3))
+        calm = summarize.outside_stalls(ctrl_rows["stamp_ns"] / 1e9, stalls)
+        offset = (ctrl_rows["k"] - ctrl_rows["sensor_seq"]).astype(int)[calm]
+        values, counts = np.unique(offset, return_counts=True)
+        off_grid = int(offset.size - counts.max())
+        print(f"triggered: {off_grid} of {offset.size} rows outside stall windows off the "
+              f"plant's sample grid")
+        self.assertLess(off_grid, 0.01 * offset.size)
+        # Triggered sampling is more exposed than free clocks: an edge seen late (the
+        # controller preempted while it watches the line) makes a late sample that the
+        # controller cannot know is late. Measured outside stall windows: rms 0.0019-0.0020
+        # mm, p50 0.0013-0.0014 mm, p99 0.0045-0.0047 mm (with 1-38 plant stalls); p50 bound
+        # 0.004 mm, rms bound as above; the p99 is reported.
         t = s["tracking"]
         print(f"triggered outside stalls: rms {t['steady_stall_free_rms_error_m'] * 1e3:.4f} mm, "
               f"p50 {t['steady_stall_free_p50_abs_error_m'] * 1e3:.4f} mm, "
               f"p99 {t['steady_stall_free_p99_abs_error_m'] * 1e3:.4f} mm")
-        # Measured p50 0.0012-0.0013 mm; p50 bound 0.004 mm, rms bound as above.
         self.assert_stall_free_tracking(s, 0.004e-3)
 
     def test_lockstep_is_deterministic(self):
