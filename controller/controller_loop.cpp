@@ -25,7 +25,7 @@ void controller_fields(Row& row, const ControllerRecord& r) {
   for (double v : r.condition) row.sci(v, 4);
   row.fixed(r.latency_us, 2).fixed(r.exec_us, 2);
   row.integer(r.wire_stale_reads).integer(r.wire_lost_frames).integer(r.wire_errors);
-  row.integer(r.changes);
+  row.integer(r.changes).integer(r.instant_ns);
 }
 }  // namespace
 
@@ -44,7 +44,7 @@ const char* controller_csv_header() {
   return "k,t_s,stamp_ns,sensor_seq,sensor_age_us,x1_m,x2_m_s,x3_pa,x4_m,load_force_n,x_d_m,"
          "error_m,u_ma,phase,trusted,flags,theta21,theta22,theta23,theta24,theta31,theta32,"
          "theta33,theta41,theta42,cond2,cond3,cond4,latency_us,exec_us,wire_stale_reads,"
-         "wire_lost_frames,wire_errors,changes";
+         "wire_lost_frames,wire_errors,changes,instant_ns";
 }
 
 int run_controller(rig::ProcessContext& ctx) {

@@ -42,6 +42,9 @@ struct ControllerRecord {
   // unread, backend errors.
   std::uint64_t wire_stale_reads = 0, wire_lost_frames = 0, wire_errors = 0;
   std::uint64_t changes = 0;  ///< scheduled and live changes applied so far
+  /// CLOCK_MONOTONIC of this sample instant (the deadline; own time t_s is of it), before the
+  /// wake-up's lateness and the law's time that stamp_ns includes (lock-step: the same).
+  std::int64_t instant_ns = 0;
 };
 
 // Which sensor channels carry ADC noise (only those can be judged frozen).
@@ -195,6 +198,7 @@ class ControllerLoop final : public rig::SideLoop {
       r.wire_lost_frames = wc.lost_frames;
       r.wire_errors = wc.errors;
       r.changes = inbox_.applied_count();
+      r.instant_ns = deadline_ns;
       if (cfg_.mode == rig::RunMode::kLockstep) {
         // Lock-step telemetry is a pure function of the seed: no wall-clock columns.
         r.stamp_ns = deadline_ns;  // the sample instant on the plant's sample clock

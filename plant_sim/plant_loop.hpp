@@ -36,6 +36,9 @@ struct PlantRecord {
   // unread, backend errors.
   std::uint64_t wire_stale_reads = 0, wire_lost_frames = 0, wire_errors = 0;
   std::uint64_t changes = 0;  ///< scheduled and live changes applied so far
+  /// CLOCK_MONOTONIC of the sample instant t_k (its deadline), of which x is the state; the
+  /// write (stamp_ns) comes later by the wake-up's lateness (lock-step: the same).
+  std::int64_t instant_ns = 0;
 };
 
 /// The loop proper; everything it touches was set up before.
@@ -118,6 +121,7 @@ class PlantLoop final : public rig::SideLoop {
                     sim_.theta_true()};
       set_wire_counters(r);
       r.changes = inbox_.applied_count();
+      r.instant_ns = deadline_ns;
       rec_.try_push(r);
     }
   }
@@ -283,6 +287,7 @@ class PlantLoop final : public rig::SideLoop {
               sim_.theta_true()};
       set_wire_counters(last);
       last.changes = inbox_.applied_count();
+      last.instant_ns = sample_ns;
       last_pending = true;
       sim_.step(u);
       cycles_ = k + 1;

@@ -16,7 +16,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from summarize import THETA, load_csv  # noqa: E402
+from summarize import THETA, load_csv, true_position_at_controller  # noqa: E402
 
 
 def main(run):
@@ -35,9 +35,9 @@ def main(run):
     ax[0].plot(plant["t_s"], plant["x1_m"] * 1e3, label="x1 (plant, true)")
     if s["controller_mode"] != "identify":
         ax[0].plot(ctrl["t_s"], ctrl["x_d_m"] * 1e3, "--", label="x_d (reference)")
-        # The true position at the controller's sample instants (by CLOCK_MONOTONIC stamp: the
-        # two processes count time from their own starts).
-        x1 = np.interp(ctrl["stamp_ns"], plant["stamp_ns"], plant["x1_m"])
+        # The true position at the controller's sample instants (by CLOCK_MONOTONIC: the two
+        # processes count time from their own starts).
+        x1, _ = true_position_at_controller(plant, ctrl)
         ax[1].plot(ctrl["t_s"], (ctrl["x_d_m"] - x1) * 1e3)
         ax[1].set_ylabel("e = x_d - x1 [mm]")
     else:

@@ -3,7 +3,7 @@
 
 The tracking error is e = x_d - x1 with x1 the plant's TRUE position (plant.csv), x_d the
 controller's reference (controller.csv), at the same physical time: the plant's samples are
-interpolated to the controller's sample instants by stamp (CLOCK_MONOTONIC in real time, the
+interpolated to the controller's sample instants (instant_ns: CLOCK_MONOTONIC in real time, the
 plant's sample clock in lock-step). Steady-state figures: RMS, the
 99th percentile of |e| and the maximum, from --steady-from on.
 
@@ -113,17 +113,30 @@ def error_figures(abs_e, prefix):
             f"{prefix}max_abs_error_m": float(np.max(abs_e))}
 
 
+def instants_ns(rows):
+    """CLOCK_MONOTONIC of each row's sample instant (lock-step: the plant's sample clock).
+    A row's stamp is its write, later by the wake-up's lateness: a plant sample written 0.9 ms
+    late, placed by its stamp, put a 0.05 mm error into the tracking that was not there. Run
+    folders from before the column: the stamp."""
+    return rows["instant_ns"] if "instant_ns" in rows.dtype.names else rows["stamp_ns"]
+
+
+def true_position_at_controller(plant, ctrl):
+    """The plant's true x1 at the controller's sample instants (interpolated between the
+    plant's), and the mask of the controller's instants within the plant's run."""
+    pt, ct = instants_ns(plant), instants_ns(ctrl)
+    return np.interp(ct, pt, plant["x1_m"]), (ct >= pt[0]) & (ct <= pt[-1])
+
+
 def tracking(plant, ctrl, mode, steady_from, period_s):
     if ctrl is None or plant is None or ctrl.size == 0 or plant.size == 0:
         return None
-    # The controller samples at its own instants; the true position there, from the plant's
-    # samples by stamp (CLOCK_MONOTONIC in real time; the plant's sample clock in lock-step).
-    x1 = np.interp(ctrl["stamp_ns"], plant["stamp_ns"], plant["x1_m"])
+    # The reference at the controller's sample instants against the true position there.
+    x1, ok = true_position_at_controller(plant, ctrl)
     xd = ctrl["x_d_m"]
     t = ctrl["t_s"]
-    ok = (ctrl["stamp_ns"] >= plant["stamp_ns"][0]) & (ctrl["stamp_ns"] <= plant["stamp_ns"][-1])
     x1, xd, t = x1[ok], xd[ok], t[ok]
-    stamp_s = ctrl["stamp_ns"][ok] / 1e9
+    stamp_s = instants_ns(ctrl)[ok] / 1e9
     e = xd - x1
     steady = t >= steady_from
     out = {"max_abs_error_m": float(np.max(np.abs(e))) if e.size else None,
