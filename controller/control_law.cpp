@@ -61,7 +61,7 @@ Expected<ControlLaw> ControlLaw::create(const ControlSettings& s) {
 }
 
 ControlOutput ControlLaw::update(double t_s, const Measurement& m, const SensorVerdict& verdict,
-                                 double late_s, bool timely) noexcept {
+                                 const ReadTiming& read) noexcept {
   ControlOutput out;
   out.reference = s_.reference.evaluate(t_s);
   out.error_m = out.reference[0] - m.position_m;
@@ -70,7 +70,7 @@ ControlOutput ControlLaw::update(double t_s, const Measurement& m, const SensorV
                         (s_.mode == ControlMode::kBackstepping && s_.identify_in_backstepping);
   // The current that acted over the period before this measurement: with the plant applying
   // each command from its next sample, the one before the last.
-  if (identify && (timely || !verdict.identify_ok)) {
+  if (identify && (read.timely || !verdict.identify_ok)) {
     identifier_.update(m, commands_act_next_sample() ? u_prev2_ : u_prev_, verdict.identify_ok,
                        t_s);
   }
@@ -107,7 +107,7 @@ ControlOutput ControlLaw::update(double t_s, const Measurement& m, const SensorV
     case ControlMode::kBackstepping:
       out.phase = Phase::kBackstepping;
       out.theta = s_.identification.theta_initial;
-      u = compensated_backstepping(t_s, late_s, m, out.theta);
+      u = compensated_backstepping(t_s, read, m, out.theta);
       break;
     case ControlMode::kAdaptive:
       // Steps 2-3: once the estimate is trustworthy, backstepping uses it every period.
@@ -115,7 +115,7 @@ ControlOutput ControlLaw::update(double t_s, const Measurement& m, const SensorV
       out.theta = identifier_.theta();
       if (handed_over_) {
         out.phase = Phase::kBackstepping;
-        u = compensated_backstepping(t_s, late_s, m, out.theta);
+        u = compensated_backstepping(t_s, read, m, out.theta);
       } else {
         out.phase = Phase::kPid;
         u = pid_.update(out.error_m, s_.dt_s) + s_.probe.evaluate(t_s)[0];
@@ -146,21 +146,23 @@ void ControlLaw::note_command(double t_s, double u_ma) noexcept {
 
 namespace hil::control {
 
-double ControlLaw::sample_age(double t_s, double late_s) const noexcept {
+double ControlLaw::sample_age(double t_s, const ReadTiming& read) const noexcept {
   // The newest plant sample at the read (late_s after t_s) is of the instant t_s + late_s - age,
   // the plant sampling every apply_after_s. With the clocks' rate error the sampling phase, and
   // the age with it, drifts by clock_error per second of our time. A sample is at least the
-  // sensor delay old.
+  // sensor delay old, and behind_s older if the plant wrote it late.
   const LoopTiming& tm = s_.timing;
   const double h = tm.apply_after_s;
-  if (!(h > 0.0)) return std::max(0.0, late_s);  // no timing known: of the instant t_s
-  double phase_s = std::fmod(
-      tm.sample_age_s + tm.clock_error * t_s + std::max(0.0, late_s) - tm.sensor_delay_s, h);
+  const double late_s = std::max(0.0, read.late_s);
+  if (!(h > 0.0)) return late_s + read.behind_s;  // no timing known: of the instant t_s
+  double phase_s =
+      std::fmod(tm.sample_age_s + tm.clock_error * t_s + late_s - tm.sensor_delay_s, h);
   if (phase_s < 0.0) phase_s += h;
-  return tm.sensor_delay_s + phase_s;
+  return tm.sensor_delay_s + phase_s + read.behind_s;
 }
 
-double ControlLaw::compensated_backstepping(double t_s, double late_s, const Measurement& m,
+double ControlLaw::compensated_backstepping(double t_s, const ReadTiming& read,
+                                            const Measurement& m,
                                             const Theta& theta) noexcept {
   const LoopTiming& tm = s_.timing;
   const double rate = load_filter_.derivative();
@@ -171,12 +173,12 @@ double ControlLaw::compensated_backstepping(double t_s, double late_s, const Mea
   // instant, while the previous command (u_prev_) holds until then. Aim the reference at that
   // instant and start the law from the state predicted there.
   const double h = tm.apply_after_s;
-  const double age_s = sample_age(t_s, late_s);
+  const double age_s = sample_age(t_s, read);
   // The plant reads our command at its first sample after it arrives: whole plant periods
   // after the measured instant.
   const double ahead_s = h * std::max(1.0, std::ceil((age_s + tm.command_delay_s) / h - 1e-9));
   const Measurement x = predict_state(m, theta, s_.identification.valve, u_prev_, rate, ahead_s);
-  const Derivatives r = s_.reference.evaluate(t_s + late_s - age_s + ahead_s);
+  const Derivatives r = s_.reference.evaluate(t_s + read.late_s - age_s + ahead_s);
   return backstepping_.update(r, x, theta, rate, u_prev_);
 }
 

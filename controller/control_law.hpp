@@ -39,6 +39,7 @@ enum class Phase : std::uint8_t { kIdentify, kPid, kBackstepping, kSafe };
 /// the command that acted before it.
 struct LoopTiming {
   double sample_age_s = 0.0;     ///< at the controller's first sample instant
+  double beat_age_s = 0.0;       ///< the same from the plant's heartbeat edge (one a period)
   double apply_after_s = 0.0;    ///< the plant's sample period (0: the command acts at once)
   double clock_error = 0.0;      ///< the controller's clock rate error (ppm * 1e-6): the age drifts
   double sensor_delay_s = 0.0;   ///< a plant sample reaches our ADC this long after its instant
@@ -49,12 +50,20 @@ struct LoopTiming {
   [[nodiscard]] Expected<void> validate() const {
     return Checks("controller.timing")
         .range("sample_age_s", sample_age_s, 0.0, 1.0)
+        .range("beat_age_s", beat_age_s, 0.0, 1.0)
         .range("apply_after_s", apply_after_s, 0.0, 1.0)
         .range("clock_error", clock_error, -1e-2, 1e-2)
         .range("sensor_delay_s", sensor_delay_s, 0.0, 0.1)
         .range("command_delay_s", command_delay_s, 0.0, 0.1)
         .result();
   }
+};
+
+/// One read as the loop knows it.
+struct ReadTiming {
+  double late_s = 0.0;    ///< the read after its sample instant (own clock): may see a newer sample
+  double behind_s = 0.0;  ///< the sample older than LoopTiming says (the plant wrote it late)
+  bool timely = true;     ///< when the sample was taken is known (no stall around it)
 };
 
 /// Everything the law needs; validated once.
@@ -97,12 +106,13 @@ class ControlLaw {
   /// @rt One period at time t_s with measurement m and the sensor guard's verdict on it.
   /// A sample unfit to control with (or non-finite) gives 0 mA and Phase::kSafe; one unfit to
   /// identify from freezes the estimator (see ThetaIdentifier::update).
-  /// late_s: how late after its sample instant t_s this read happened (own clock); a late read
-  /// may see a newer plant sample, and the compensation accounts for it. timely: the loop
-  /// knows when this sample was taken (no stall of either side around it); the identifier
-  /// learns only from such samples and bridges the time between them.
+  /// read.late_s: how late after its sample instant t_s this read happened (own clock); a late
+  /// read may see a newer plant sample, and the compensation accounts for it, as for a sample
+  /// read.behind_s older. read.timely: the loop knows when this sample was taken (no stall of
+  /// either side around it); the identifier learns only from such samples and bridges the
+  /// time between them.
   ControlOutput update(double t_s, const Measurement& m, const SensorVerdict& verdict,
-                       double late_s = 0.0, bool timely = true) noexcept;
+                       const ReadTiming& read = {}) noexcept;
   /// @rt A live change at a sample boundary: the reference, and the PID and backstepping gains
   /// from the next update on (the filters, the integral and the estimates carry over).
   void retune(const Signal& reference, const PidSettings& pid,
@@ -124,9 +134,9 @@ class ControlLaw {
 
  private:
   explicit ControlLaw(const ControlSettings& s);
-  // How old the newest plant sample is at a read late_s after our instant t_s, from the
-  // configured timing (LoopTiming).
-  [[nodiscard]] double sample_age(double t_s, double late_s) const noexcept;
+  // How old the sample is at a read read.late_s after our instant t_s, from the configured
+  // timing (LoopTiming), plus read.behind_s.
+  [[nodiscard]] double sample_age(double t_s, const ReadTiming& read) const noexcept;
   // The plant applies each command from its next sample (LoopTiming), not at once.
   [[nodiscard]] bool commands_act_next_sample() const noexcept {
     return s_.timing.apply_after_s >= 0.5 * s_.dt_s;
@@ -134,7 +144,7 @@ class ControlLaw {
   // The command written at t_s becomes the last one (the identifier is told when it acts).
   void note_command(double t_s, double u_ma) noexcept;
   // Backstepping with the loop's timing compensated (LoopTiming).
-  double compensated_backstepping(double t_s, double late_s, const Measurement& m,
+  double compensated_backstepping(double t_s, const ReadTiming& read, const Measurement& m,
                                   const Theta& theta) noexcept;
   ControlSettings s_;
   ThetaIdentifier identifier_;

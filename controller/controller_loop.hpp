@@ -11,6 +11,7 @@
 #include <thread>
 
 #include "controller/control_law.hpp"
+#include "controller/plant_sample_tracker.hpp"
 #include "controller/sensor_guard.hpp"
 #include "daq/heartbeat.hpp"
 #include "daq/reattaching_wire.hpp"
@@ -54,6 +55,18 @@ inline std::array<bool, kSensorChannels> noisy_channels(const rig::ExperimentSet
   return noisy;
 }
 
+// The plant's heartbeat as the controller knows it: an edge each of our periods, at the
+// configured phase and rate error. A plant writes late by a quarter period now and then (a
+// stall beyond), by a twentieth read after read: the bounds that counted the most samples
+// right in the telemetry of two 20 s runs at 100 ppm (8 and 10 of 12165 and 14102 reads
+// outside stall windows miscounted, 4 and 6 mis-aged; by the line's level alone 20 and 878,
+// 13 and 540).
+inline BeatTiming beat_timing(const rig::ExperimentSettings& cfg) {
+  const LoopTiming& tm = cfg.control.timing;
+  return {cfg.period_s,       tm.beat_age_s,        tm.clock_error, tm.sensor_delay_s,
+          0.25 * cfg.period_s, 0.05 * cfg.period_s};
+}
+
 // The sensor guard's view of one read: per channel its code and flags.
 inline SensorSample sensor_sample(daq::IoStatus st, const daq::InputFrame& in,
                                   bool plant_lost) noexcept {
@@ -78,6 +91,7 @@ class ControllerLoop final : public rig::SideLoop {
         io_(io),
         rec_(rec),
         guard_(cfg.control.guard, noisy_channels(cfg)),
+        tracker_(beat_timing(cfg)),
         period_ns_(static_cast<std::int64_t>(std::llround(cfg.period_s * 1e9))),
         // This computer's clock: the configured rate error against the plant's.
         own_period_ns_(static_cast<std::int64_t>(
@@ -137,27 +151,36 @@ class ControllerLoop final : public rig::SideLoop {
     for (int i = 0; i < rig::kSensorCount; ++i) flags |= in.flags[i];
     const bool toggled = st == daq::IoStatus::kOk && heartbeat_.sample(in.heartbeat, wake_ns);
     const bool first = st == daq::IoStatus::kOk && !sampled_;
+    const double late_s = static_cast<double>(wake_ns - deadline_ns) * 1e-9;
+    // Which plant sample this is, from the line's level and our clock: new or the same again,
+    // and whether the plant wrote it late.
+    const PlantSampleTracker::Read found = st == daq::IoStatus::kOk
+                                               ? tracker_.read(t, late_s, toggled)
+                                               : PlantSampleTracker::Read{};
+    const bool fresh = first || found.new_samples > 0;
     sampled_ = sampled_ || st == daq::IoStatus::kOk;
     // Plant gone or stalled: its heartbeat stopped. 0 mA and wait.
     const bool plant_lost = st == daq::IoStatus::kOk && heartbeat_.silent_ns(wake_ns) > stall_ns_;
     const SensorVerdict verdict = guard_.assess(sensor_sample(st, in, plant_lost));
     // When this sample was taken is known only when neither side stalled around it: our read
-    // on time one period after the last, the plant's heartbeat toggled, and the same for the
-    // read before (a plant catching up after a stall, which ours often coincides with, may
+    // on time one period after the last, one new plant sample that the plant did not write
+    // late, and the same for the read before (a plant catching up after a stall, which ours often coincides with, may
     // not have caught up at the first read: a read 9 ms late saw a 9 ms old sample and moved
     // theta22 by 18 %). The identifier learns only from such samples and bridges between them.
     const bool own_stall = wake_ns - deadline_ns > period_ns_ / 2 || (k_ > 0 && k_ != last_k_ + 1);
-    const bool clean = (toggled || first) && !own_stall;
+    const bool clean =
+        (first || (found.new_samples == 1 && found.behind == 0)) && !own_stall;
     const bool timely = clean && last_clean_;
     last_clean_ = clean;
     last_k_ = k_;
     ControlOutput out;
-    if (toggled || first || !verdict.control_ok) {
-      out = law_.update(t, m, verdict, static_cast<double>(wake_ns - deadline_ns) * 1e-9, timely);
+    if (fresh || !verdict.control_ok) {
+      out = law_.update(t, m, verdict,
+                        {late_s, static_cast<double>(found.behind) * cfg_.plant.period_s, timely});
       last_out_ = out;
     } else {
-      // No edge since the last read: the same plant sample again (the clocks slipped, or the
-      // plant stalled). Hold the output rather than act, or learn, twice on one sample.
+      // The same plant sample again (the clocks slipped, or the plant stalled). Hold the
+      // output rather than act, or learn, twice on one sample.
       out = last_out_;
       out.reference = law_.reference().evaluate(t);
       out.error_m = out.reference[0] - m.position_m;
@@ -472,6 +495,7 @@ class ControllerLoop final : public rig::SideLoop {
   rig::SideIo& io_;
   rig::Recorder<ControllerRecord>& rec_;
   SensorGuard guard_;
+  PlantSampleTracker tracker_;
   daq::HeartbeatMonitor heartbeat_;
   std::int64_t period_ns_;
   std::int64_t own_period_ns_;

@@ -244,6 +244,7 @@ ExperimentSettings resolve_root(toml::table& root, const std::string& path) {
   const double phase_s = line_delay_s + (triggered ? cfg.wire.trigger_delay_us * 1e-6
                                                    : cfg.rig.controller_phase * cfg.period_s);
   cfg.control.timing.sample_age_s = std::fmod(phase_s, cfg.plant.period_s);
+  cfg.control.timing.beat_age_s = std::fmod(phase_s, cfg.period_s);  // an edge each period
   cfg.control.timing.apply_after_s = cfg.plant.period_s;
   cfg.control.timing.clock_error = triggered ? 0.0 : cfg.wire.clock_error_ppm * 1e-6;
   cfg.control.timing.sensor_delay_s = cfg.wire.sensor_delay_us * 1e-6;

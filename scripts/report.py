@@ -4,9 +4,11 @@ the rig's, and copies the figures.
 
 usage: report.py RUNS_DIR REPORT_DIR
 """
+import csv
 import json
 import os
 import shutil
+import statistics
 import sys
 
 THETA = ["theta21", "theta22", "theta23", "theta24", "theta31", "theta32", "theta33",
@@ -36,13 +38,34 @@ def pct(x):
 def rows_2_4(s):
     """Largest |relative error| of theta's rows 2 and 4."""
     e = s["theta_rel_error"]
-    return max(abs(e[k]) for k in ("theta21", "theta22", "theta23", "theta24", "theta41", "theta42"))
+    return max(abs(e[k]) for k in ROWS_2_4)
+
+
+ROWS_2_4 = ("theta21", "theta22", "theta23", "theta24", "theta41", "theta42")
 
 
 def row_3_ratios(s):
     """Largest |relative error| of row 3's ratios theta31/theta33 and theta32/theta33 (the
     single tone identifies row 3 only up to a common scale)."""
     return max(abs(v) for v in s["theta_ratios"].values())
+
+
+def seed_references(runs):
+    """The lock-step references over seeds (config/sweeps/realtime_references.toml): per
+    (experiment, clock error in ppm) the list of (rows 2 and 4, row 3 ratios) of each seed."""
+    p = os.path.join(runs, "seeds", "cases.csv")
+    if not os.path.exists(p):
+        return {}
+    refs = {}
+    with open(p) as f:
+        for r in csv.DictReader(f):
+            if r["status"] != "ok":
+                continue
+            key = (r["experiment"], float(r["wire.clock_error_ppm"]))
+            rows = max(abs(float(r["theta_rel_error." + k])) for k in ROWS_2_4)
+            ratios = max(abs(float(r[c])) for c in r if c.startswith("theta_ratios."))
+            refs.setdefault(key, []).append((rows, ratios))
+    return refs
 
 
 def realtime_against_lockstep(runs):
@@ -60,7 +83,7 @@ def realtime_against_lockstep(runs):
          "|---|---|---|---|---|---|"]
     checks = []
     # Each real-time run beside the lock-step run of the same clocks (lock-step models the
-    # drift of free clocks as well).
+    # drift of free clocks as well): the absolute target, and lock-step's prediction (1.5x).
     for ls, rt, target in (("backstepping_table5", "backstepping_table5_realtime", 0.005e-3),
                            ("adaptive", "adaptive_realtime", 0.01e-3),
                            ("backstepping_table5_100ppm", "backstepping_table5_realtime_100ppm", 0.0075e-3)):
@@ -70,21 +93,37 @@ def realtime_against_lockstep(runs):
         x = a["tracking"]["steady_rms_error_m"]
         y = b["tracking"]["steady_stall_free_rms_error_m"]
         met = y is not None and y <= target
-        checks.append((rt, met))
-        L.append(f"| {rt} | {x * 1e3:.4f} | {y * 1e3:.4f} | {y / x:.2f} | <= {target * 1e3:.4f} mm | {'yes' if met else 'no'} |")
-    L += ["", "| identification | lock-step rows 2, 4: max abs error (same clocks) | real time | ratio "
-          "| lock-step row 3 ratios: max abs error | real time | ratio | met (both <= 2x) |",
-          "|---|---|---|---|---|---|---|---|"]
-    for ls, rt in (("ident_const_100ppm", "ident_const_realtime"), ("ident_two_tone_100ppm", "ident_two_tone_realtime"),
-                   ("adaptive", "adaptive_realtime")):
-        a, b = load(runs, ls), load(runs, rt)
-        if not a or not b:
+        predicted = y is not None and y <= 1.5 * x
+        checks += [(rt, met), (rt + " within 1.5x of lock-step", predicted)]
+        L.append(f"| {rt} | {x * 1e3:.4f} | {y * 1e3:.4f} | {y / x:.2f} (<= 1.5: "
+                 f"{'yes' if predicted else 'no'}) | <= {target * 1e3:.4f} mm | {'yes' if met else 'no'} |")
+    refs = seed_references(runs)
+    L += ["", "Identification: the largest |relative error| of theta's rows 2 and 4 and of row 3's ratios. "
+          "A real-time run's ADC noise is seeded, but every held or extra read draws from the stream, so "
+          "after its first stall the noise is another draw than the lock-step run's of the same seed; the "
+          "target (within 2x of lock-step) is taken against the median over 10 seeds of lock-step on the "
+          "same clocks (`config/sweeps/realtime_references.toml`), with their range; the same-seed "
+          "lock-step run is beside it.", "",
+          "| identification | lock-step, 10 seeds: rows 2, 4 median (min..max) | same seed | real time | "
+          "ratio to median | lock-step row 3 ratios median (min..max) | same seed | real time | "
+          "ratio to median | met (both <= 2x) |",
+          "|---|---|---|---|---|---|---|---|---|---|"]
+    for ls, rt, exp, ppm in (("ident_const_100ppm", "ident_const_realtime", "identification", 100.0),
+                             ("ident_two_tone_100ppm", "ident_two_tone_realtime", "identification_two_tone", 100.0),
+                             ("adaptive", "adaptive_realtime", "adaptive", 0.0)):
+        a, b, seeds = load(runs, ls), load(runs, rt), refs.get((exp, ppm))
+        if not a or not b or not seeds:
             continue
-        x, y = rows_2_4(a), rows_2_4(b)
-        x3, y3 = row_3_ratios(a), row_3_ratios(b)
-        met = y <= 2 * x and y3 <= 2 * x3
+        med = statistics.median(r for r, _ in seeds)
+        med3 = statistics.median(r for _, r in seeds)
+        y, y3 = rows_2_4(b), row_3_ratios(b)
+        met = y <= 2 * med and y3 <= 2 * med3
         checks.append((rt + " theta", met))
-        L.append(f"| {rt} | {pct(x)} | {pct(y)} | {y / x:.1f} | {pct(x3)} | {pct(y3)} | {y3 / x3:.1f} "
+
+        def span(i):
+            return f"{pct(min(s[i] for s in seeds))}..{pct(max(s[i] for s in seeds))}"
+        L.append(f"| {rt} | {pct(med)} ({span(0)}) | {pct(rows_2_4(a))} | {pct(y)} | {y / med:.1f} "
+                 f"| {pct(med3)} ({span(1)}) | {pct(row_3_ratios(a))} | {pct(y3)} | {y3 / med3:.1f} "
                  f"| {'yes' if met else 'no'} |")
     L.append("")
     for name, met in checks:

@@ -9,7 +9,8 @@
 #   adaptive loop (Sec. 5.1, Steps 1-4)   from theta 30 % off
 # Accuracy runs are lock-step (deterministic, seed 42); backstepping, the adaptive loop and
 # identification are also run in real time, both processes pinned, and set beside lock-step
-# (the section "Real time against lock-step"; its targets are printed at the end).
+# (the section "Real time against lock-step"; its targets are printed at the end), the
+# identification against lock-step over 10 seeds (config/sweeps/realtime_references.toml).
 #
 #   scripts/reproduce_paper.sh [--timing-duration S] [--out DIR] [--no-build]
 set -euo pipefail
@@ -67,6 +68,11 @@ run adaptive_realtime adaptive
 # Identification on free clocks with drift, against its lock-step runs at 100 ppm above.
 run ident_const_realtime identification --set wire.clock_error_ppm=100
 run ident_two_tone_realtime identification_two_tone --set wire.clock_error_ppm=100
+# The identification runs' lock-step references over 10 seeds (a real-time run's noise is
+# another draw after its first stall).
+echo "== seeds"
+"$root/scripts/sweep.sh" "$root/config/sweeps/realtime_references.toml" --out "$out/seeds" --no-plots |
+  tail -1
 
 "$py" "$root/scripts/report.py" "$out" "$root/report"
 echo "report: $root/report/paper_vs_rig.md"

@@ -6,8 +6,10 @@
 #include <cstdio>
 #include <numbers>
 #include <random>
+#include <vector>
 
 #include "controller/control_law.hpp"
+#include "controller/plant_sample_tracker.hpp"
 #include "controller/reference.hpp"
 #include "controller/rls.hpp"
 #include "controller/sensor_guard.hpp"
@@ -349,4 +351,135 @@ TEST(ThetaIdentifier, FrozenWhileInvalidResumesAfterTheHealthyTime) {
   for (; k < 1500; ++k) id.update(smooth_sample(k), std::sin(0.01 * k), true, k * 1e-3);
   EXPECT_FALSE(id.frozen());
   EXPECT_GT(id.updates(), learned);  // learning resumed (after the filters' warm-up)
+}
+
+namespace {
+
+// Two free clocks joined by a heartbeat line: the plant writes beat n at n h plus its wake-up
+// jitter (or, stalled, all at once when it resumes); the controller reads at phase + k h (1 +
+// clock_error) plus its own. What each read finds, and what the tracker makes of it.
+struct BeatWire {
+  double h = 1e-3, phase = 0.0, clock_error = 0.0;
+  std::mt19937 rng{7};
+  std::uint64_t stall_from = 0, stall_to = 0;  // beats written only from stall_to's instant,
+  double catch_up_s = 0.0;                     // this far apart
+  std::vector<double> written;                 // write time of each beat
+
+  void write_beats(std::size_t n) {
+    std::exponential_distribution<double> late(1.0 / 20e-6);  // median 14 us, p99 92 us
+    for (std::size_t i = 0; i < n; ++i) {
+      double at = static_cast<double>(i) * h + 5e-6 + late(rng);
+      if (i >= stall_from && i < stall_to) {
+        at = static_cast<double>(stall_to) * h + 5e-6 + static_cast<double>(i - stall_from) * catch_up_s;
+      }
+      if (!written.empty()) at = std::max(at, written.back());  // in order
+      written.push_back(at);
+    }
+  }
+  // The newest beat written by time r.
+  std::int64_t newest_at(double r) const {
+    std::int64_t n = -1;
+    for (std::size_t i = 0; i < written.size() && written[i] <= r; ++i) n = static_cast<std::int64_t>(i);
+    return n;
+  }
+};
+
+struct TrackerScore {
+  int reads = 0, counted = 0, aged = 0, toggled_only = 0, stalled_reads = 0, acted_in_stall = 0;
+  int last_misaged = -1;  // the last read whose age was wrong
+};
+
+TrackerScore run_tracker(BeatWire& w, int reads, double own_late_mean_s) {
+  w.write_beats(static_cast<std::size_t>(reads) + 10);
+  PlantSampleTracker tracker({w.h, w.phase, w.clock_error, 0.0, 0.25 * w.h, 0.05 * w.h});
+  std::exponential_distribution<double> late(1.0 / own_late_mean_s);
+  TrackerScore s;
+  std::int64_t last = -1;
+  for (int k = 0; k < reads; ++k) {
+    const double t = k * w.h;
+    const double late_s = late(w.rng);
+    const double r = w.phase + t * (1.0 + w.clock_error) + late_s;
+    const std::int64_t n = w.newest_at(r);
+    const bool toggled = k > 0 && (n % 2) != (last % 2);
+    const auto got = tracker.read(t, late_s, toggled);
+    const auto expected = static_cast<std::int64_t>(std::floor(r / w.h + 1e-9));
+    if (k > 0) {
+      ++s.reads;
+      s.counted += got.new_samples == n - last;
+      s.aged += got.behind == expected - n;
+      if (got.behind != expected - n) s.last_misaged = k;
+      s.toggled_only += (toggled ? 1 : 0) == n - last;
+      const bool in_stall = r > static_cast<double>(w.stall_from + 1) * w.h &&
+                            r < static_cast<double>(w.stall_to) * w.h;
+      s.stalled_reads += in_stall;
+      s.acted_in_stall += in_stall && got.new_samples > 0;
+    }
+    last = n;
+  }
+  return s;
+}
+
+}  // namespace
+
+TEST(PlantSampleTracker, CountsTheSamplesAsThePhaseCrossesThePlantsInstants) {
+  // 100 ppm, the controller's phase starting 0.97 period after the plant's instants and
+  // drifting 0.1 us a period: it reaches the next instant after 300 reads, and for hundreds
+  // of reads around that the plant's write (5 us + jitter) and our read (+ jitter) race. The
+  // line's level alone (toggled: one new sample, else none) misses the double steps and the
+  // late writes; the tracker counts them.
+  BeatWire w;
+  w.phase = 0.97e-3;
+  w.clock_error = 100e-6;
+  const TrackerScore s = run_tracker(w, 3000, 10e-6);
+  std::printf("crossing: %d reads, tracker counted %d and aged %d right; the level alone %d\n",
+              s.reads, s.counted, s.aged, s.toggled_only);
+  EXPECT_EQ(s.counted, s.reads);
+  EXPECT_EQ(s.aged, s.reads);
+  EXPECT_LT(s.toggled_only, s.reads - 20);  // the case the tracker is for does occur
+}
+
+TEST(PlantSampleTracker, AStalledPlantsSilenceIsNotTakenForNewSamples) {
+  // The plant stalls for 10 beats (every other read, by the count, would be "two new
+  // samples" on an unchanged level), then writes them back to back.
+  BeatWire w;
+  w.phase = 0.5e-3;
+  w.stall_from = 100;
+  w.stall_to = 110;
+  const TrackerScore s = run_tracker(w, 300, 5e-6);
+  EXPECT_GE(s.stalled_reads, 8);
+  EXPECT_EQ(s.acted_in_stall, 0);
+  EXPECT_GE(s.counted, s.reads - s.stalled_reads - 1);  // right again after it
+}
+
+TEST(PlantSampleTracker, AStallsCatchUpSeenHalfWayIsNotTakenForALatePlant) {
+  // The plant writes its 12 missed beats 0.9 period apart, so that reads during the catch-up
+  // find it several beats behind, which one bit cannot tell from one; our phase 0.22 period
+  // after its instants, where a plant late now and then is plausible. Measured: the last
+  // wrong age 1 read after the catch-up (within the run it takes to tell a plant late read after
+  // read from our count ahead of it); without that check (the scan of phases, catch-up
+  // speeds and stall lengths that found this case): wrong for the rest of the run.
+  BeatWire w;
+  w.phase = 0.22e-3;
+  w.stall_from = 100;
+  w.stall_to = 112;
+  w.catch_up_s = 0.9e-3;
+  const TrackerScore s = run_tracker(w, 400, 5e-6);
+  const int caught_up = 112 + 11;
+  std::printf("catch-up: last wrong age at read %d (caught up at read %d)\n", s.last_misaged,
+              caught_up);
+  EXPECT_LT(s.last_misaged, caught_up + 6);
+}
+
+TEST(PlantSampleTracker, AReadBehindAPlantWritingLateIsAPeriodOlder) {
+  // 1000 ppm fast: our phase falls from 0.3 period by 1 us a read, to the plant's instants
+  // after 300 reads; while it is within the plant's write latency of them, each read finds
+  // the sample before (a period older than the timing says), then the sample before that.
+  BeatWire w;
+  w.phase = 0.3e-3;
+  w.clock_error = -1000e-6;
+  const TrackerScore s = run_tracker(w, 600, 1e-6);
+  std::printf("behind: %d reads, tracker counted %d and aged %d right; the level alone %d\n",
+              s.reads, s.counted, s.aged, s.toggled_only);
+  EXPECT_EQ(s.aged, s.reads);
+  EXPECT_EQ(s.counted, s.reads);
 }

@@ -124,9 +124,11 @@ class RigRuns(unittest.TestCase):
 
     def test_realtime_free_clocks_with_drift(self):
         # The controller's clock runs 1000 ppm slow against the plant's (ten times a cheap
-        # crystal): its sampling phase sweeps six periods in 6 s, so now and then it finds the
-        # same plant sample twice; the plant's heartbeat line says so and the controller holds
-        # its output on those samples instead of acting twice.
+        # crystal): its sampling phase sweeps six periods in 6 s, so now and then a plant
+        # sample comes and goes between two reads, and around each slip jitter makes a read
+        # find the same sample twice. The heartbeat line's level and its own clock tell the
+        # controller which: it holds its output on a sample it has seen, and acts on one that
+        # follows a missed one.
         out, s = self.run_realtime("drift", ["wire.clock_error_ppm=1000"])
         c = rig.load_json(os.path.join(out, "controller_summary.json"))
         held, cycles = c["held_samples"], c["timing"]["cycles"]
@@ -139,15 +141,23 @@ class RigRuns(unittest.TestCase):
         stalls = np.union1d(summarize.stall_times(plant_rows, 1e-3),
                             summarize.stall_times(ctrl_rows, 1e-3))
         calm = summarize.outside_stalls(ctrl_rows["stamp_ns"] / 1e9, stalls)
-        again = np.concatenate([[False], np.diff(ctrl_rows["sensor_seq"]) == 0])
-        calm_held = int(np.sum(again & calm))
+        step = np.concatenate([[1], np.diff(ctrl_rows["sensor_seq"])])
+        calm_held = int(np.sum((step == 0) & calm))
+        # A held row repeats the output of the row before exactly.
+        same_u = np.concatenate([[False], np.diff(ctrl_rows["u_ma"]) == 0])
+        slips = (step == 2) & calm
+        slips_held = int(np.sum(slips & same_u))
         print(f"1000 ppm: {held} held samples in {cycles}, {calm_held} outside "
-              f"{stalls.size} stall windows ({np.mean(calm) * 100:.0f} % of the run)")
-        # Measured outside stall windows: 9-14 (44-98 in all, 217 and 899 in heavy weather);
+              f"{stalls.size} stall windows ({np.mean(calm) * 100:.0f} % of the run); "
+              f"{int(np.sum(slips))} reads after a missed sample there, {slips_held} held")
+        # Measured outside stall windows: 4-16 (41-179 in all, 217 and 899 in heavy weather);
         # bound 1 % of the samples, 60 (six slips, each read a few times around the edge under
-        # wake-up jitter).
-        self.assertGreater(held, 0)
+        # wake-up jitter). Reads after a missed sample: measured 0 of 8 and 7 of 19 held (a
+        # plant late by a quarter period before one is taken for a stall); by the level alone
+        # every one; bound three quarters.
+        self.assertGreater(int(np.sum(step == 2)), 0)
         self.assertLess(calm_held, 0.01 * cycles)
+        self.assertLessEqual(4 * slips_held, 3 * int(np.sum(slips)))
         # The controller's own time ran 1000 ppm slow: its 6 s took 6.006 s of the plant's.
         # Each read's wake-up minus its own time is the clocks' offset, growing 1 ms a second,
         # plus the read's lateness, which is never negative: so the lower envelope (the 5th
@@ -235,8 +245,8 @@ class RigRuns(unittest.TestCase):
         # Lock-step takes the samples two free clocks would (rig::LockstepClocks), the same every
         # run: with the controller 1000 ppm slow its instants slip a plant period each second,
         # so in 6 s it misses six plant samples (two heartbeat edges between reads look like
-        # none: it holds) and its 6 s span 6.006 s of the plant's; 1000 ppm fast, it reads six
-        # samples twice.
+        # none, but its clock says two beats passed: it acts on the newer sample) and its 6 s
+        # span 6.006 s of the plant's; 1000 ppm fast, it reads six samples twice (and holds).
         runs = {}
         for tag, ppm in (("slow", 1000), ("slow2", 1000), ("fast", -1000)):
             out = self.out("drift_ls_" + tag)
@@ -256,10 +266,11 @@ class RigRuns(unittest.TestCase):
             print(f"lock-step {tag}: {int(np.sum(steps == step))} slips, {c['held_samples']} held, "
                   f"span {span_s:.4f} s for {own_s:.4f} s of its own")
             # Six slips in 6 s (the first after 0.5 s, as the phase of half a period slips a
-            # half); each a held sample; every other read takes the next plant sample.
+            # half); every other read takes the next plant sample. A sample read twice is
+            # held; one after a missed one is acted on.
             self.assertEqual(int(np.sum(steps == step)), 6, tag)
             self.assertEqual(int(np.sum(steps == 1)), len(steps) - 6, tag)
-            self.assertEqual(c["held_samples"], 6, tag)
+            self.assertEqual(c["held_samples"], 6 if tag == "fast" else 0, tag)
             self.assertAlmostEqual(span_s / own_s, 1.001 if tag == "slow" else 0.999, delta=1e-5)
             # The compensation knows the rate error: tracking as without it (0 ppm: steady rms
             # 0.0018 mm in lock-step; measured 0.0018 mm at +-100 ppm over 20 s).
