@@ -129,9 +129,9 @@ class VirtualWire final : public AnalogIo {
   template <typename Stop>
   bool await_frame(std::uint64_t n, std::int64_t timeout_ns, Stop&& stop) {
     if (n <= awaited_) return true;
-    const bool got = doorbell_self_.wait([&] { return reader_.published() >= n || stop(); }, 2000,
+    const bool got = doorbell_self_.wait([&] { return reader_.written(n) || stop(); }, 2000,
                                          1'000'000, timeout_ns);
-    if (reader_.published() >= n) awaited_ = n;
+    if (reader_.written(n)) awaited_ = n;
     return got;
   }
 

@@ -87,12 +87,20 @@ class SampledSignalReader {
 
   /// @rt Copies frame n, if it is published and still held (a lock-step reader takes the frames
   /// in order, one behind the writer at most); kEmpty if not yet published, kBusy if gone.
+  /// Judged by the slot's version alone: the frame's own lines, not the published counter's
+  /// line as well (a cache-line transfer from the writer's core fewer per hand-off).
   SampleInfo read_at(std::uint64_t n, T& out) noexcept {
-    if (n == 0 || n > s_->published.load(std::memory_order_acquire)) return {};
+    if (!written(n)) return {};
     return read_slot(n, out);
   }
 
-  /// @rt Sequence of the newest frame published, without reading it (lock-step waits on it).
+  /// @rt Whether frame n has been written completely (its slot's version has reached it; a
+  /// version only grows, so also once a later frame took the slot). Lock-step waits on it.
+  [[nodiscard]] bool written(std::uint64_t n) const noexcept {
+    return n > 0 && s_->slots[n & (Depth - 1)].version.load(std::memory_order_acquire) >= 2 * n;
+  }
+
+  /// @rt Sequence of the newest frame published, without reading it.
   [[nodiscard]] std::uint64_t published() const noexcept {
     return s_->published.load(std::memory_order_acquire);
   }
