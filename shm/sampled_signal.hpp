@@ -19,7 +19,11 @@ struct SampledSignalStorage {
   static_assert(Depth >= 2 && (Depth & (Depth - 1)) == 0, "depth: a power of two");
   static constexpr std::size_t kDepth = Depth;
   alignas(kCacheLine) std::atomic<std::uint64_t> published{0};  ///< seq of the newest frame
-  alignas(kCacheLine) AtomicSlot<T> slots[Depth];
+  /// A slot on whole cache lines of its own: a frame read takes as few lines from the
+  /// writer's core as its size allows (a 104-byte slot otherwise straddles three every other
+  /// slot).
+  struct alignas(kCacheLine) Slot : AtomicSlot<T> {};
+  Slot slots[Depth];
 };
 
 /// Writer handle. @rt for write.
@@ -42,7 +46,7 @@ class SampledSignalWriter {
     // Take the next slot's lines for writing now, while the loop computes: its store then
     // does not wait for the reader's core to give them up.
     const auto* next = reinterpret_cast<const char*>(&s_->slots[(n + 1) & (Depth - 1)]);
-    for (std::size_t b = 0; b < sizeof(AtomicSlot<T>) + kCacheLine; b += kCacheLine) {
+    for (std::size_t b = 0; b < sizeof(typename Storage::Slot); b += kCacheLine) {
       __builtin_prefetch(next + b, 1, 3);
     }
     return n;
