@@ -70,9 +70,22 @@ ControlOutput ControlLaw::update(double t_s, const Measurement& m, const SensorV
                         (s_.mode == ControlMode::kBackstepping && s_.identify_in_backstepping);
   // The current that acted over the period before this measurement: with the plant applying
   // each command from its next sample, the one before the last.
+  // Identification and PID do not use the estimate: their learning waits for finish(), after
+  // the command is out (off the hand-off's critical path in lock-step).
+  ControlOutput unused;
+  finish(unused);  // a caller that did not call finish() still learns, one call later
+  deferred_.active = s_.mode == ControlMode::kIdentify || s_.mode == ControlMode::kPid;
   if (identify && (read.timely || !verdict.identify_ok)) {
-    identifier_.update(m, commands_act_next_sample() ? u_prev2_ : u_prev_, verdict.identify_ok,
-                       t_s);
+    const double acted = commands_act_next_sample() ? u_prev2_ : u_prev_;
+    if (deferred_.active) {
+      deferred_.learn = true;
+      deferred_.m = m;
+      deferred_.u_ma = acted;
+      deferred_.valid = verdict.identify_ok;
+      deferred_.t_s = t_s;
+    } else {
+      identifier_.update(m, acted, verdict.identify_ok, t_s);
+    }
   }
   out.trusted = identifier_.trusted();
   out.condition = identifier_.condition();
@@ -139,7 +152,27 @@ void ControlLaw::note_command(double t_s, double u_ma) noexcept {
   // For the identifier's bridge across samples it does not learn from: this command acts
   // over the period ending one period (the plant applying it from its next sample: two) from
   // now, and over every later one until the next command.
-  identifier_.note_current(t_s + (commands_act_next_sample() ? 2.0 : 1.0) * s_.dt_s, u_ma);
+  const double acts_until_s = t_s + (commands_act_next_sample() ? 2.0 : 1.0) * s_.dt_s;
+  if (deferred_.active) {
+    deferred_.note = true;
+    deferred_.note_t_s = acts_until_s;
+    deferred_.note_u_ma = u_ma;
+  } else {
+    identifier_.note_current(acts_until_s, u_ma);
+  }
+}
+
+void ControlLaw::finish(ControlOutput& out) noexcept {
+  if (!deferred_.active) return;
+  // In the order update() would have kept: learn from the measurement, then note the command.
+  if (deferred_.learn) {
+    identifier_.update(deferred_.m, deferred_.u_ma, deferred_.valid, deferred_.t_s);
+  }
+  if (deferred_.note) identifier_.note_current(deferred_.note_t_s, deferred_.note_u_ma);
+  deferred_ = {};
+  out.trusted = identifier_.trusted();
+  out.condition = identifier_.condition();
+  out.theta = identifier_.theta();
 }
 
 }  // namespace hil::control

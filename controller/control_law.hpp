@@ -113,6 +113,11 @@ class ControlLaw {
   /// time between them.
   ControlOutput update(double t_s, const Measurement& m, const SensorVerdict& verdict,
                        const ReadTiming& read = {}) noexcept;
+  /// @rt After update(), once its command is out: the learning that the command did not need
+  /// (identification and PID modes), and the estimate it gave into out (theta, trust,
+  /// condition). Call it before using the identifier (the next update() does it otherwise);
+  /// a no-op for the other modes.
+  void finish(ControlOutput& out) noexcept;
   /// @rt A live change at a sample boundary: the reference, and the PID and backstepping gains
   /// from the next update on (the filters, the integral and the estimates carry over).
   void retune(const Signal& reference, const PidSettings& pid,
@@ -156,6 +161,14 @@ class ControlLaw {
   bool handed_over_ = false;  // adaptive: backstepping has taken over
   double u_prev_ = 0.0;
   double u_prev2_ = 0.0;  // the output before u_prev_
+  // The learning update() leaves to finish().
+  struct Deferred {
+    bool active = false, learn = false, note = false;
+    Measurement m{};
+    double u_ma = 0.0, t_s = 0.0;
+    bool valid = false;
+    double note_t_s = 0.0, note_u_ma = 0.0;
+  } deferred_;
 };
 
 }  // namespace hil::control

@@ -174,10 +174,10 @@ class ControllerLoop final : public rig::SideLoop {
     last_clean_ = clean;
     last_k_ = k_;
     ControlOutput out;
-    if (fresh || !verdict.control_ok) {
+    const bool acted = fresh || !verdict.control_ok;
+    if (acted) {
       out = law_.update(t, m, verdict,
                         {late_s, static_cast<double>(found.behind) * cfg_.plant.period_s, timely});
-      last_out_ = out;
     } else {
       // The same plant sample again (the clocks slipped, or the plant stalled). Hold the
       // output rather than act, or learn, twice on one sample.
@@ -186,15 +186,21 @@ class ControllerLoop final : public rig::SideLoop {
       out.error_m = out.reference[0] - m.position_m;
       ++held_samples_;
     }
-    record_transitions(t, out, verdict, flags);
     std::array<double, daq::kMaxChannels> cmd{};
     cmd[0] = out.u_ma;
     // The write's stamp: our clock, or in lock-step the sample clock (a pure function of k).
     const std::int64_t now = cfg_.mode == rig::RunMode::kLockstep ? deadline_ns : monotonic_ns();
     beat_ = !beat_;
-    if (io_.io->write_outputs(cmd, beat_, now) != daq::IoStatus::kOk && write_errors_++ == 0) {
+    const bool written = io_.io->write_outputs(cmd, beat_, now) == daq::IoStatus::kOk;
+    // The command is out: the learning it did not need, then the record of what happened.
+    if (acted) {
+      law_.finish(out);
+      last_out_ = out;
+    }
+    if (!written && write_errors_++ == 0) {
       rec_.event(rig::make_event(rig::Event::kError, t, "wire write error (driver)", 0.0));
     }
+    record_transitions(t, out, verdict, flags);
     const std::int64_t done = monotonic_ns();
     // Lock-step passes the sample clock as wake_ns: its execution time starts at entered_ns.
     stats_.record(wake_ns - deadline_ns, done - entered_ns, period_ns_);

@@ -89,7 +89,8 @@ inline std::vector<Sample> run_closed_loop(plant::PlantSimulator& plant, control
                            (s.flags & daq::kNotANumber) != 0, (s.flags & daq::kDropped) != 0};
     }
     const control::Measurement m{meas[0], meas[1], meas[2], meas[3], meas[4]};
-    const auto out = law.update(t + phase * dt, m, guard.assess(sample));
+    auto out = law.update(t + phase * dt, m, guard.assess(sample));
+    law.finish(out);
     trace.push_back({t, x[0], out.reference[0], out.u_ma, out.theta, out.phase});
     const double u_plant =
         valve_adc.sample(daq::dac_output(valve_dac, delayed ? held_ma : out.u_ma), true, t).value;

@@ -39,7 +39,9 @@ static void BM_ControllerStep(benchmark::State& state) {
   for (auto _ : state) {
     const control::Measurement m{0.01 * std::sin(t), 0.03 * std::cos(t),
                                  2e6 + 1e5 * std::sin(3 * t), 1e-5 * std::sin(2 * t), 1000.0};
-    benchmark::DoNotOptimize(law.update(t, m, control::SensorVerdict::healthy()));
+    auto out = law.update(t, m, control::SensorVerdict::healthy());
+    law.finish(out);
+    benchmark::DoNotOptimize(out);
     t += 1e-3;
   }
 }
