@@ -195,8 +195,7 @@ double ControlLaw::sample_age(double t_s, const ReadTiming& read) const noexcept
 }
 
 double ControlLaw::compensated_backstepping(double t_s, const ReadTiming& read,
-                                            const Measurement& m,
-                                            const Theta& theta) noexcept {
+                                            const Measurement& m, const Theta& theta) noexcept {
   const LoopTiming& tm = s_.timing;
   const double rate = load_filter_.derivative();
   if (!tm.compensate || !(tm.apply_after_s > 0.0)) {

@@ -63,8 +63,8 @@ inline std::array<bool, kSensorChannels> noisy_channels(const rig::ExperimentSet
 // 13 and 540).
 inline BeatTiming beat_timing(const rig::ExperimentSettings& cfg) {
   const LoopTiming& tm = cfg.control.timing;
-  return {cfg.period_s,       tm.beat_age_s,        tm.clock_error, tm.sensor_delay_s,
-          0.25 * cfg.period_s, 0.05 * cfg.period_s};
+  return {cfg.period_s,      tm.beat_age_s,       tm.clock_error,
+          tm.sensor_delay_s, 0.25 * cfg.period_s, 0.05 * cfg.period_s};
 }
 
 // The sensor guard's view of one read: per channel its code and flags.
@@ -154,9 +154,8 @@ class ControllerLoop final : public rig::SideLoop {
     const double late_s = static_cast<double>(wake_ns - deadline_ns) * 1e-9;
     // Which plant sample this is, from the line's level and our clock: new or the same again,
     // and whether the plant wrote it late.
-    const PlantSampleTracker::Read found = st == daq::IoStatus::kOk
-                                               ? tracker_.read(t, late_s, toggled)
-                                               : PlantSampleTracker::Read{};
+    const PlantSampleTracker::Read found =
+        st == daq::IoStatus::kOk ? tracker_.read(t, late_s, toggled) : PlantSampleTracker::Read{};
     const bool fresh = first || found.new_samples > 0;
     sampled_ = sampled_ || st == daq::IoStatus::kOk;
     // Plant gone or stalled: its heartbeat stopped. 0 mA and wait.
@@ -164,12 +163,12 @@ class ControllerLoop final : public rig::SideLoop {
     const SensorVerdict verdict = guard_.assess(sensor_sample(st, in, plant_lost));
     // When this sample was taken is known only when neither side stalled around it: our read
     // on time one period after the last, one new plant sample that the plant did not write
-    // late, and the same for the read before (a plant catching up after a stall, which ours often coincides with, may
-    // not have caught up at the first read: a read 9 ms late saw a 9 ms old sample and moved
-    // theta22 by 18 %). The identifier learns only from such samples and bridges between them.
+    // late, and the same for the read before (a plant catching up after a stall, which ours often
+    // coincides with, may not have caught up at the first read: a read 9 ms late saw a 9 ms old
+    // sample and moved theta22 by 18 %). The identifier learns only from such samples and bridges
+    // between them.
     const bool own_stall = wake_ns - deadline_ns > period_ns_ / 2 || (k_ > 0 && k_ != last_k_ + 1);
-    const bool clean =
-        (first || (found.new_samples == 1 && found.behind == 0)) && !own_stall;
+    const bool clean = (first || (found.new_samples == 1 && found.behind == 0)) && !own_stall;
     const bool timely = clean && last_clean_;
     last_clean_ = clean;
     last_k_ = k_;

@@ -17,12 +17,12 @@ namespace hil::control {
 
 /// The heartbeat's timing as the controller knows it.
 struct BeatTiming {
-  double beat_s = 1e-3;          ///< the plant's time between heartbeat edges
-  double first_age_s = 0.0;      ///< at own time 0, the time since the newest beat's instant
-  double clock_error = 0.0;      ///< our period is beat_s (1 + clock_error) of the plant's
-  double sensor_delay_s = 0.0;   ///< a sample reaches our input this long after its instant
-  double late_once_s = 0.0;      ///< a plant this late now and then is jitter; later, a stall
-  double late_always_s = 0.0;    ///< a plant late read after read is at most this late
+  double beat_s = 1e-3;         ///< the plant's time between heartbeat edges
+  double first_age_s = 0.0;     ///< at own time 0, the time since the newest beat's instant
+  double clock_error = 0.0;     ///< our period is beat_s (1 + clock_error) of the plant's
+  double sensor_delay_s = 0.0;  ///< a sample reaches our input this long after its instant
+  double late_once_s = 0.0;     ///< a plant this late now and then is jitter; later, a stall
+  double late_always_s = 0.0;   ///< a plant late read after read is at most this late
 };
 
 /// @rt throughout.
@@ -31,7 +31,6 @@ class PlantSampleTracker {
   struct Read {
     int new_samples = 0;  ///< beats since the last read's sample (0: the same sample again)
     int behind = 0;       ///< beats the sample is older than the clock's count says
-    bool stalled = false; ///< behind by more than a late plant's jitter: the plant stalls
   };
 
   explicit PlantSampleTracker(const BeatTiming& b) noexcept : b_(b) {}
@@ -39,8 +38,8 @@ class PlantSampleTracker {
   /// A read at own time t_s, late_s after that instant (the wake-up's lateness), whose line
   /// changed level since the last read (toggled) or not.
   Read read(double t_s, double late_s, bool toggled) noexcept {
-    const double at = b_.first_age_s + t_s * (1.0 + b_.clock_error) + std::fmax(0.0, late_s) -
-                      b_.sensor_delay_s;
+    const double at =
+        b_.first_age_s + t_s * (1.0 + b_.clock_error) + std::fmax(0.0, late_s) - b_.sensor_delay_s;
     // A read exactly at a plant instant finds its sample (as lock-step has it): the count
     // rounds up across a rounding error's width.
     const auto expected = static_cast<std::int64_t>(std::floor(at / b_.beat_s + 1e-9));
@@ -48,7 +47,7 @@ class PlantSampleTracker {
     if (!started_) {
       started_ = true;
       expected_ = expected;
-      return {1, 0, false};
+      return {1, 0};
     }
     // Beats behind the count if no sample came; the level's change says the parity of those
     // that did, which leaves 0 or 1 behind.
@@ -68,13 +67,13 @@ class PlantSampleTracker {
     // jitter, or by more than its usual write latency read after read, is our count ahead of
     // it (a stall's catch-up seen half-way, which one bit cannot tell; unchecked, such a
     // count stayed a beat ahead for 0.56 s: |e| 0.14 mm from aiming a period off).
-    if (toggled && (late_beyond_jitter ||
-                    (behind_run_ >= kBehindRun && since_s > b_.late_always_s))) {
+    if (toggled &&
+        (late_beyond_jitter || (behind_run_ >= kBehindRun && since_s > b_.late_always_s))) {
       behind_ = 0;
       behind_run_ = 0;
     }
     stalled_ = behind_ > 1 || (behind_ == 1 && late_beyond_jitter);
-    return {static_cast<int>(came), static_cast<int>(behind_), stalled_};
+    return {static_cast<int>(came), static_cast<int>(behind_)};
   }
 
  private:

@@ -38,7 +38,8 @@ const char* plant_csv_header() {
   return "k,t_s,stamp_ns,x1_m,x2_m_s,x3_pa,x4_m,load_force_n,u_command_ma,u_applied_ma,"
          "command_seq,command_age_us,latency_us,exec_us,safe,loop_latency_us,theta21,theta22,"
          "theta23,theta24,"
-         "theta31,theta32,theta33,theta41,theta42,wire_stale_reads,wire_lost_frames,wire_errors,changes,"
+         "theta31,theta32,theta33,theta41,theta42,wire_stale_reads,wire_lost_frames,wire_errors,"
+         "changes,"
          "instant_ns";
 }
 

@@ -370,7 +370,8 @@ struct BeatWire {
     for (std::size_t i = 0; i < n; ++i) {
       double at = static_cast<double>(i) * h + 5e-6 + late(rng);
       if (i >= stall_from && i < stall_to) {
-        at = static_cast<double>(stall_to) * h + 5e-6 + static_cast<double>(i - stall_from) * catch_up_s;
+        at = static_cast<double>(stall_to) * h + 5e-6 +
+             static_cast<double>(i - stall_from) * catch_up_s;
       }
       if (!written.empty()) at = std::max(at, written.back());  // in order
       written.push_back(at);
@@ -379,7 +380,8 @@ struct BeatWire {
   // The newest beat written by time r.
   std::int64_t newest_at(double r) const {
     std::int64_t n = -1;
-    for (std::size_t i = 0; i < written.size() && written[i] <= r; ++i) n = static_cast<std::int64_t>(i);
+    for (std::size_t i = 0; i < written.size() && written[i] <= r; ++i)
+      n = static_cast<std::int64_t>(i);
     return n;
   }
 };

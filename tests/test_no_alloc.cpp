@@ -104,12 +104,11 @@ TEST(NoAllocation, ControlLawInEveryMode) {
     EXPECT_EQ(allocations_in([&] {
                 for (int k = 0; k < 1000; ++k) {
                   const double t = k * 1e-3;
-                  auto out =
-                      law.update(t, {0.001 * std::sin(t), 0.0, 1e6, 1e-6, 1000.0},
-                                 k % 100 != 50 ? control::SensorVerdict::healthy()
-                                               : control::SensorVerdict{
-                                                     control::SensorFault::kNotANumber, false,
-                                                     false});
+                  auto out = law.update(t, {0.001 * std::sin(t), 0.0, 1e6, 1e-6, 1000.0},
+                                        k % 100 != 50
+                                            ? control::SensorVerdict::healthy()
+                                            : control::SensorVerdict{
+                                                  control::SensorFault::kNotANumber, false, false});
                   law.finish(out);
                 }
               }),
