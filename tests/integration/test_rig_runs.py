@@ -67,6 +67,17 @@ class RigRuns(unittest.TestCase):
         self.assertLess(t["steady_stall_free_p50_abs_error_m"], p50_bound_m)
         self.assertLess(t["steady_stall_free_rms_error_m"], rms_bound_m)
 
+    @staticmethod
+    def rows_outside_stalls(out):
+        """A run's controller rows, its stall windows' starts (either side) and the mask of the
+        controller's rows outside them."""
+        plant_rows = summarize.load_csv(os.path.join(out, "plant.csv"))
+        ctrl_rows = summarize.load_csv(os.path.join(out, "controller.csv"))
+        stalls = np.union1d(summarize.stall_times(plant_rows, 1e-3),
+                            summarize.stall_times(ctrl_rows, 1e-3))
+        calm = summarize.outside_stalls(summarize.instants_ns(ctrl_rows) / 1e9, stalls)
+        return ctrl_rows, stalls, calm
+
     def assert_stalls_counted(self, out, s):
         """The summary's stall counts equal the stalls recounted from the telemetry: runs of
         cycles that woke later than one period or follow periods the timer skipped (a gap in
@@ -136,11 +147,7 @@ class RigRuns(unittest.TestCase):
         # (held, one a period while the plant stalls); outside the stall windows only the
         # slips of the clocks do. Held samples are the rows that read the frame of the row
         # before (the wire's sequence number: telemetry, for this analysis).
-        plant_rows = summarize.load_csv(os.path.join(out, "plant.csv"))
-        ctrl_rows = summarize.load_csv(os.path.join(out, "controller.csv"))
-        stalls = np.union1d(summarize.stall_times(plant_rows, 1e-3),
-                            summarize.stall_times(ctrl_rows, 1e-3))
-        calm = summarize.outside_stalls(ctrl_rows["stamp_ns"] / 1e9, stalls)
+        ctrl_rows, stalls, calm = self.rows_outside_stalls(out)
         step = np.concatenate([[1], np.diff(ctrl_rows["sensor_seq"])])
         calm_held = int(np.sum((step == 0) & calm))
         # A held row repeats the output of the row before exactly.
@@ -195,14 +202,10 @@ class RigRuns(unittest.TestCase):
         # written more than half a period late gets a held sample of our own period first;
         # counting its late edge as the next sample put our time a period ahead for the rest
         # of the run (a CI run: rms 0.0309 mm, p99 0.13 mm outside stall windows). Measured
-        # 0-2 rows off the constant in 5150-5983; bound 1 % of the rows.
-        plant_rows = summarize.load_csv(os.path.join(out, "plant.csv"))
-        ctrl_rows = summarize.load_csv(os.path.join(out, "controller.csv"))
-        stalls = np.union1d(summarize.stall_times(plant_rows, 1e-3),
-                            summarize.stall_times(ctrl_rows, 1e-3))
-        calm = summarize.outside_stalls(ctrl_rows["stamp_ns"] / 1e9, stalls)
+        # 0-11 rows off the constant in 4441-5983; bound 1 % of the rows.
+        ctrl_rows, stalls, calm = self.rows_outside_stalls(out)
         offset = (ctrl_rows["k"] - ctrl_rows["sensor_seq"]).astype(int)[calm]
-        values, counts = np.unique(offset, return_counts=True)
+        _, counts = np.unique(offset, return_counts=True)
         off_grid = int(offset.size - counts.max())
         print(f"triggered: {off_grid} of {offset.size} rows outside stall windows off the "
               f"plant's sample grid")

@@ -112,10 +112,16 @@ class Scope(unittest.TestCase):
     def screenshot(self, url, path):
         if CHROMIUM is None:
             self.skipTest("chromium is not installed (Debian package chromium): page not checked")
-        r = subprocess.run([CHROMIUM, "--headless", "--no-sandbox", "--disable-gpu",
-                            "--hide-scrollbars", "--window-size=1400,1100",
-                            "--virtual-time-budget=3000", f"--screenshot={path}", url],
-                           capture_output=True, text=True, timeout=120)
+        cmd = [CHROMIUM, "--headless", "--no-sandbox", "--disable-gpu", "--hide-scrollbars",
+               "--window-size=1400,1100", "--virtual-time-budget=3000", f"--screenshot={path}",
+               url]
+        try:
+            r = subprocess.run(cmd, capture_output=True, text=True, timeout=120)
+        except subprocess.TimeoutExpired:
+            # Headless chromium now and then hangs on a loaded machine (a CI run: 120 s on a
+            # page it draws in 2 s here): the browser, not the page; once more.
+            print(f"chromium hung on {url}: once more")
+            r = subprocess.run(cmd, capture_output=True, text=True, timeout=120)
         if not os.path.exists(path):
             self.skipTest(f"chromium could not start here (exit {r.returncode}): "
                           f"{r.stderr.strip()[-300:]}")
@@ -152,7 +158,10 @@ class Scope(unittest.TestCase):
         self.start_rig("again", 3)
         self.assertTrue(rig.wait_for(lambda: self.status(url)["plant"]["generation"] == 2 and
                                      self.status(url)["plant"]["attached"], 15))
-        # A finished run folder, from its CSV files.
+        # A finished run folder, from its CSV files; drawn once the second rig is done, so that
+        # the browser does not run beside two real-time loops on both cores.
+        for p in self.procs[-2:]:  # its plant and controller (the first is the scope server)
+            self.assertEqual(p.wait(timeout=60), 0)
         shot = os.path.join(self.tmp, "run.png")
         self.screenshot(url + "?run=live", shot)
         n = colored_pixels(shot)
