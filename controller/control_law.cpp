@@ -72,12 +72,10 @@ ControlOutput ControlLaw::update(double t_s, const Measurement& m, const SensorV
   // each command from its next sample, the one before the last.
   // Identification and PID do not use the estimate: their learning waits for finish(), after
   // the command is out (off the hand-off's critical path in lock-step).
-  ControlOutput unused;
-  finish(unused);  // a caller that did not call finish() still learns, one call later
-  deferred_.active = s_.mode == ControlMode::kIdentify || s_.mode == ControlMode::kPid;
+  learn_deferred();  // a caller that did not call finish() still learns, one call later
   if (identify && (read.timely || !verdict.identify_ok)) {
     const double acted = commands_act_next_sample() ? u_prev2_ : u_prev_;
-    if (deferred_.active) {
+    if (defers_learning()) {
       deferred_.learn = true;
       deferred_.m = m;
       deferred_.u_ma = acted;
@@ -153,7 +151,7 @@ void ControlLaw::note_command(double t_s, double u_ma) noexcept {
   // over the period ending one period (the plant applying it from its next sample: two) from
   // now, and over every later one until the next command.
   const double acts_until_s = t_s + (commands_act_next_sample() ? 2.0 : 1.0) * s_.dt_s;
-  if (deferred_.active) {
+  if (defers_learning()) {
     deferred_.note = true;
     deferred_.note_t_s = acts_until_s;
     deferred_.note_u_ma = u_ma;
@@ -162,14 +160,18 @@ void ControlLaw::note_command(double t_s, double u_ma) noexcept {
   }
 }
 
-void ControlLaw::finish(ControlOutput& out) noexcept {
-  if (!deferred_.active) return;
+void ControlLaw::learn_deferred() noexcept {
   // In the order update() would have kept: learn from the measurement, then note the command.
   if (deferred_.learn) {
     identifier_.update(deferred_.m, deferred_.u_ma, deferred_.valid, deferred_.t_s);
   }
   if (deferred_.note) identifier_.note_current(deferred_.note_t_s, deferred_.note_u_ma);
   deferred_ = {};
+}
+
+void ControlLaw::finish(ControlOutput& out) noexcept {
+  if (!defers_learning()) return;
+  learn_deferred();
   out.trusted = identifier_.trusted();
   out.condition = identifier_.condition();
   out.theta = identifier_.theta();

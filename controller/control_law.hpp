@@ -161,9 +161,14 @@ class ControlLaw {
   bool handed_over_ = false;  // adaptive: backstepping has taken over
   double u_prev_ = 0.0;
   double u_prev2_ = 0.0;  // the output before u_prev_
-  // The learning update() leaves to finish().
+  // Identification and PID: the command does not use the estimate, so update() leaves the
+  // learning to finish().
+  [[nodiscard]] bool defers_learning() const noexcept {
+    return s_.mode == ControlMode::kIdentify || s_.mode == ControlMode::kPid;
+  }
+  void learn_deferred() noexcept;
   struct Deferred {
-    bool active = false, learn = false, note = false;
+    bool learn = false, note = false;
     Measurement m{};
     double u_ma = 0.0, t_s = 0.0;
     bool valid = false;
