@@ -308,22 +308,20 @@ class ControllerLoop final : public rig::SideLoop {
            (m == ControlMode::kBackstepping && cfg_.control.identify_in_backstepping);
   }
 
-  // Waits (before the loop) for an edge of the plant's heartbeat line, sleeping between polls
-  // until the line has been seen once, then polling it without pause for the edge; returns the
-  // edge's time on our clock, or 0 if none came within rig.attach_timeout_s.
-  std::int64_t await_plant_edge() noexcept {
-    daq::HeartbeatMonitor edge;
+  // Waits (before the loop) for an edge of the plant's heartbeat line, sleeping between reads
+  // until the line can be read, then spinning on it (poll_plant_edge); returns the edge's time
+  // on our clock and the line's level after it in `level`, or 0 if no edge came within
+  // rig.attach_timeout_s.
+  std::int64_t await_plant_edge(bool& level) noexcept {
     const std::int64_t give_up =
         monotonic_ns() + static_cast<std::int64_t>(cfg_.rig.attach_timeout_s * 1e9);
-    for (std::int64_t now = monotonic_ns(); now < give_up && !rig::stop_requested();
+    // The digital line alone: no ADC conversion, no wire counters for a poll.
+    for (std::int64_t now = monotonic_ns(); io_.io->read_heartbeat(level) != daq::IoStatus::kOk;
          now = monotonic_ns()) {
-      // The digital line alone: no ADC conversion, no wire counters for a poll.
-      bool level = false;
-      const bool read = io_.io->read_heartbeat(level) == daq::IoStatus::kOk;
-      if (read && edge.sample(level, now) && edge.toggles() > 0) return now;
-      if (!read) rig::sleep_until(now + 1'000'000);
+      if (now >= give_up || rig::stop_requested()) return 0;
+      rig::sleep_until(now + 1'000'000);
     }
-    return 0;
+    return poll_plant_edge(level, give_up);
   }
 
   // The time of the plant's latest heartbeat edge, from kLockEdges edges. An edge is seen late
@@ -335,13 +333,14 @@ class ControllerLoop final : public rig::SideLoop {
   // 0 if no edge came.
   std::int64_t lock_to_plant_edges() noexcept {
     for (int attempt = 0; attempt < 5 && !rig::stop_requested(); ++attempt) {
-      const std::int64_t first = await_plant_edge();
+      bool level = false;
+      const std::int64_t first = await_plant_edge(level);
       if (first == 0) return 0;
       std::array<std::int64_t, kLockEdges> phase{};
       std::int64_t last = first;
       int n = 1;
       for (; n < kLockEdges; ++n) {
-        last = await_plant_edge();
+        last = await_plant_edge(level);
         if (last == 0) return 0;
         std::int64_t d = (last - first) % period_ns_;
         if (d > period_ns_ / 2) d -= period_ns_;
@@ -402,35 +401,36 @@ class ControllerLoop final : public rig::SideLoop {
 
   // Like a card with an external trigger: each sample trigger_delay_us after an edge of the
   // plant's heartbeat line (its sample pulse), which we watch by spinning on the digital input.
-  // Without an edge for the watchdog time the controller samples on its own period (and finds
-  // the plant lost). Own time t = k h, k counting periods on the grid of expected sample
-  // instants, not edges: a plant sample written late by more than half a period gets our
-  // sample on its own period first (held), and counting its late edge and the catch-up edges
-  // after it as samples put our time a period ahead of the plant's for the rest of the run
-  // (|e| 0.15 mm from then on, at this reference's peak speed of 0.16 mm a period).
+  // Without an edge for two periods the controller samples on its own period (held; the plant
+  // lost after the watchdog time). Own time t = k h, k counting periods on the grid of expected
+  // sample instants, not edges: counting a late edge and the catch-up edges after it as samples
+  // put our time a period ahead of the plant's for the rest of the run (|e| 0.15 mm from then
+  // on, at this reference's peak speed of 0.16 mm a period). An edge is late, never early by
+  // more than jitter, so it counts for the last grid instant at or before it (a quarter period
+  // early allowed): rounded to the nearest, each plant sample written more than half a period
+  // late was counted a period on (33 rows of 2635 off the grid in a heavy run).
   int run_triggered() {
-    const std::int64_t edge = await_plant_edge();
+    bool level = false;
+    const std::int64_t edge = await_plant_edge(level);
     if (edge == 0) {
       if (rig::stop_requested()) return 0;
       rec_.event(rig::make_event(rig::Event::kError, 0.0, "no heartbeat from the plant", 0.0));
       return 3;
     }
-    bool level = false;
-    (void)io_.io->read_heartbeat(level);
     std::int64_t grid = edge + phase_ns_;  // the instant of sample k on our clock's grid
     std::int64_t deadline = grid;
     bool sampled_once = false;
     for (std::uint64_t k = 0; k < total_ && !rig::stop_requested(); sampled_once = true) {
       if (sampled_once) {
         // The next edge, or the period we would have waited for it.
-        const std::int64_t seen = poll_plant_edge(level, grid - phase_ns_ + period_ns_ * 3 / 2);
+        const std::int64_t seen = poll_plant_edge(level, grid - phase_ns_ + 2 * period_ns_);
         std::int64_t periods = 1;
         deadline = grid + period_ns_;
         if (seen != 0) {
           deadline = seen + phase_ns_;
-          periods = (deadline - grid + period_ns_ / 2) / period_ns_;
-          // An edge within half a period of our last sample: a plant catching up on samples
-          // it wrote late; the trigger's hold-off passes it over, as a card's does.
+          periods = (deadline - grid + period_ns_ / 4) / period_ns_;
+          // An edge within three quarters of a period of our last sample: a plant catching up
+          // on samples it wrote late; the trigger's hold-off passes it over, as a card's does.
           if (periods <= 0) continue;
         }
         // On-time edges move the grid (a real trigger follows the plant's clock); a late one
@@ -449,9 +449,10 @@ class ControllerLoop final : public rig::SideLoop {
   }
 
   // @rt Spins on the plant's heartbeat line until it leaves `level` (returns the time on our
-  // clock, and the new level in `level`) or until give_up_ns (returns 0).
+  // clock, and the new level in `level`) or until give_up_ns or a stop (returns 0).
   std::int64_t poll_plant_edge(bool& level, std::int64_t give_up_ns) noexcept {
-    for (std::int64_t now = monotonic_ns(); now < give_up_ns; now = monotonic_ns()) {
+    for (std::int64_t now = monotonic_ns(); now < give_up_ns && !rig::stop_requested();
+         now = monotonic_ns()) {
       bool l = level;
       if (io_.io->read_heartbeat(l) == daq::IoStatus::kOk && l != level) {
         level = l;

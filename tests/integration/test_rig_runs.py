@@ -201,8 +201,10 @@ class RigRuns(unittest.TestCase):
         # read's sample number (telemetry) less its own k is one constant. A plant sample
         # written more than half a period late gets a held sample of our own period first;
         # counting its late edge as the next sample put our time a period ahead for the rest
-        # of the run (a CI run: rms 0.0309 mm, p99 0.13 mm outside stall windows). Measured
-        # 0-11 rows off the constant in 4441-5983; bound 1 % of the rows.
+        # of the run (a CI run: rms 0.0309 mm, p99 0.13 mm outside stall windows); and a sample
+        # written more than half a period late, counted for the nearest grid instant, was one
+        # row off (33 of 2635 in a heavy run). Measured 0-1 rows off the constant in 4592-5191;
+        # bound 1 % of the rows.
         ctrl_rows, stalls, calm = self.rows_outside_stalls(out)
         offset = (ctrl_rows["k"] - ctrl_rows["sensor_seq"]).astype(int)[calm]
         _, counts = np.unique(offset, return_counts=True)
