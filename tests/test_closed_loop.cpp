@@ -288,10 +288,13 @@ TEST(Identification, StallsDoNotMoveTheta) {
   // that acted (the last command, held), and after a gap of more than two periods the
   // estimators wait six filter time constants, so that a gap costs samples, not accuracy:
   // theta of rows 2 and 4 stays close to that of the same run seen without gaps. Measured:
-  // 0.002 % (3) and 0.040 % (10); bounds 0.01 % and 0.06 %. The filters fed the last sample
-  // held across the gaps, without the wait, moved them by 0.065 % and 0.547 %; the straight
-  // line without the wait 0.002 % and 0.010 % here, but the adaptive loop's fast pressure and
-  // spool are no straight line over a stall, and theta drifted off in real time.
+  // 0.002 % (3) and 0.040 % (10); bounds 0.01 % and 0.06 % (5x and 1.5x the measured; the
+  // 10-sample bound was 0.03 % for the 0.010 % measured before the wait, whose lost samples
+  // moved the figure: the bound moved with the design, and the fault below still fails it).
+  // The filters fed the last sample held across the gaps, without the wait, moved them by
+  // 0.065 % and 0.547 %; the straight line without the wait 0.002 % and 0.010 % here, but the
+  // adaptive loop's fast pressure and spool are no straight line over a stall, and theta
+  // drifted off in real time.
   for (const auto& [gap, bound] : {std::pair{3, 1e-4}, std::pair{10, 6e-4}}) {
     const Theta seen = identify_through_stalls(500, gap, false);
     const Theta stalled = identify_through_stalls(500, gap, true);
