@@ -144,20 +144,31 @@ class RigRuns(unittest.TestCase):
         c = rig.load_json(os.path.join(out, "controller_summary.json"))
         held, cycles = c["held_samples"], c["timing"]["cycles"]
         # A stall of either side makes the controller read one plant sample again and again
-        # (held, one a period while the plant stalls); outside the stall windows only the
-        # slips of the clocks do. Held samples are the rows that read the frame of the row
-        # before (the wire's sequence number: telemetry, for this analysis).
+        # (held, one a period while the plant stalls), and so does a plant write late by less
+        # than a stall, after our read though its instant had passed; outside the stall
+        # windows and those, only the slips of the clocks do. Re-reads are the rows that read
+        # the frame of the row before (the wire's sequence numbers and stamps: telemetry, for
+        # this analysis; frame n is plant sample n - 1).
         ctrl_rows, stalls, calm = self.rows_outside_stalls(out)
+        plant_rows = summarize.load_csv(os.path.join(out, "plant.csv"))
         step = np.concatenate([[1], np.diff(ctrl_rows["sensor_seq"])])
-        calm_held = int(np.sum((step == 0) & calm))
+        read_ns = summarize.instants_ns(ctrl_rows) + ctrl_rows["latency_us"] * 1e3
+        after = np.minimum(np.searchsorted(plant_rows["k"], ctrl_rows["sensor_seq"]),
+                           plant_rows.size - 1)  # the plant sample after the one read
+        plant_late = ((summarize.instants_ns(plant_rows)[after] <= read_ns) &
+                      (plant_rows["stamp_ns"][after] > read_ns))
+        calm_held = int(np.sum((step == 0) & calm & ~plant_late))
         # A held row repeats the output of the row before exactly.
         same_u = np.concatenate([[False], np.diff(ctrl_rows["u_ma"]) == 0])
         slips = (step == 2) & calm
         slips_held = int(np.sum(slips & same_u))
         print(f"1000 ppm: {held} held samples in {cycles}, {calm_held} outside "
-              f"{stalls.size} stall windows ({np.mean(calm) * 100:.0f} % of the run); "
+              f"{stalls.size} stall windows ({np.mean(calm) * 100:.0f} % of the run) and late "
+              f"plant writes ({int(np.sum((step == 0) & calm & plant_late))}); "
               f"{int(np.sum(slips))} reads after a missed sample there, {slips_held} held")
-        # Measured outside stall windows: 4-16 (41-179 in all, 217 and 899 in heavy weather);
+        # Measured outside stall windows: 4-16 (41-179 in all, 217 and 899 in heavy weather),
+        # and in a CI run with 254 stall windows in 6 s 84, most of them behind late plant
+        # writes, which the count now leaves out (in a run here 20 of 35 re-reads were);
         # bound 1 % of the samples, 60 (six slips, each read a few times around the edge under
         # wake-up jitter). Reads after a missed sample: measured 0 of 8 and 7 of 19 held (a
         # plant late by a quarter period before one is taken for a stall); by the level alone
