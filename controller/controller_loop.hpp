@@ -142,7 +142,10 @@ class ControllerLoop final : public rig::SideLoop {
   // judge the sample, run the law (or hold the output on a sample the heartbeat says is not
   // new), write the valve current and our heartbeat, record. t: own time; wake_ns: own clock.
   void cycle(double t, std::int64_t deadline_ns, std::int64_t wake_ns) noexcept {
-    const std::int64_t entered_ns = cfg_.mode == rig::RunMode::kLockstep ? monotonic_ns() : wake_ns;
+    const bool lockstep = cfg_.mode == rig::RunMode::kLockstep;
+    // Lock-step times one cycle in kTimedEvery (its telemetry has no wall-clock columns).
+    const bool timed = !lockstep || k_ % rig::TimingStats::kTimedEvery == 0;
+    const std::int64_t entered_ns = !lockstep ? wake_ns : timed ? monotonic_ns() : 0;
     apply_changes(t);
     daq::InputFrame in;
     const daq::IoStatus st = io_.io->read_inputs(in, t, wake_ns);
@@ -188,7 +191,7 @@ class ControllerLoop final : public rig::SideLoop {
     std::array<double, daq::kMaxChannels> cmd{};
     cmd[0] = out.u_ma;
     // The write's stamp: our clock, or in lock-step the sample clock (a pure function of k).
-    const std::int64_t now = cfg_.mode == rig::RunMode::kLockstep ? deadline_ns : monotonic_ns();
+    const std::int64_t now = lockstep ? deadline_ns : monotonic_ns();
     beat_ = !beat_;
     const bool written = io_.io->write_outputs(cmd, beat_, now) == daq::IoStatus::kOk;
     // The command is out: the learning it did not need, then the record of what happened.
@@ -200,9 +203,13 @@ class ControllerLoop final : public rig::SideLoop {
       rec_.event(rig::make_event(rig::Event::kError, t, "wire write error (driver)", 0.0));
     }
     record_transitions(t, out, verdict, flags);
-    const std::int64_t done = monotonic_ns();
+    const std::int64_t done = timed ? monotonic_ns() : 0;
     // Lock-step passes the sample clock as wake_ns: its execution time starts at entered_ns.
-    stats_.record(wake_ns - deadline_ns, done - entered_ns, period_ns_);
+    if (timed) {
+      stats_.record(wake_ns - deadline_ns, done - entered_ns, period_ns_);
+    } else {
+      stats_.record_untimed(wake_ns - deadline_ns, period_ns_);
+    }
     if (k_ % static_cast<std::uint64_t>(cfg_.rig.telemetry_decimation) == 0) {
       ControllerRecord r{k_,
                          t,
@@ -227,7 +234,7 @@ class ControllerLoop final : public rig::SideLoop {
       r.wire_errors = wc.errors;
       r.changes = inbox_.applied_count();
       r.instant_ns = deadline_ns;
-      if (cfg_.mode == rig::RunMode::kLockstep) {
+      if (lockstep) {
         // Lock-step telemetry is a pure function of the seed: no wall-clock columns.
         r.stamp_ns = deadline_ns;  // the sample instant on the plant's sample clock
         r.sensor_age_us = r.latency_us = r.exec_us = 0.0;

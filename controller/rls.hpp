@@ -51,11 +51,21 @@ class Rls {
     const Vec k = px / denom;
     const double err = ys - x.dot(theta_s_);
     theta_s_ += k * err;
-    p_ = (p_ - k * px.transpose()) / lambda;
+    // Without forgetting the divisions by lambda and the products with it are skipped: they
+    // change no bit, and the sixteen divisions were a fifth of a row's update.
+    if (lambda == 1.0) {
+      p_ -= k * px.transpose();
+    } else {
+      p_ = (p_ - k * px.transpose()) / lambda;
+    }
     p_ = 0.5 * (p_ + p_.transpose());  // keep it symmetric against rounding
     const double tr = p_.trace();
     if (tr > settings_.max_trace) p_ *= settings_.max_trace / tr;
-    info_ = lambda * info_ + x * x.transpose();
+    if (lambda == 1.0) {
+      info_ += x * x.transpose();
+    } else {
+      info_ = lambda * info_ + x * x.transpose();
+    }
     ++samples_;
   }
 

@@ -201,6 +201,10 @@ IoStatus VirtualWire::write_outputs(const std::array<double, kMaxChannels>& eng,
   if (wake_peer_ && !lockstep_) doorbell_peer_.ring();
   if (lockstep_) {
     doorbell_peer_.ring();
+    // A side whose input was there when it asked (the busier side) likely finds the next one
+    // written already too: its lines come over while this side finishes its cycle, instead of
+    // at the read. The waiting side does not: it would take the peer's line mid-write.
+    if (input_was_ready_) reader_.prefetch(awaited_ + 1);
     // Thousands of frames a millisecond: the liveness slot needs only a beat now and then.
     if ((out_seq_ & 63u) == 1u) liveness_.beat(out_seq_, monotonic_ns());
   } else {

@@ -129,7 +129,9 @@ class VirtualWire final : public AnalogIo {
   template <typename Stop>
   bool await_frame(std::uint64_t n, std::int64_t timeout_ns, Stop&& stop) {
     if (n <= awaited_) return true;
-    const bool got = doorbell_self_.wait([&] { return reader_.written(n) || stop(); }, 2000,
+    input_was_ready_ = reader_.written(n);
+    const bool got = input_was_ready_ ||
+                     doorbell_self_.wait([&] { return reader_.written(n) || stop(); }, 2000,
                                          1'000'000, timeout_ns);
     if (reader_.written(n)) awaited_ = n;
     return got;
@@ -143,6 +145,7 @@ class VirtualWire final : public AnalogIo {
   shm::Doorbell doorbell_self_;
   shm::Doorbell doorbell_peer_;
   bool lockstep_ = false;
+  bool input_was_ready_ = false;  // lock-step: the frame last awaited was there at once
   bool wake_peer_ = false;
   bool analog_ = true;
   std::uint64_t awaited_ = 0;  // lock-step: the frame to read next (0: the newest)

@@ -105,14 +105,23 @@ RtEnvironment::~RtEnvironment() {
 
 void TimingStats::record(std::int64_t latency_ns, std::int64_t exec_ns,
                          std::int64_t period_ns) noexcept {
+  count_cycle(latency_ns, period_ns);
+  ++timed_;
+  max_exec_ns_ = std::max(max_exec_ns_, exec_ns);
+  sum_exec_ns_ += static_cast<double>(exec_ns);
+  if (std::max<std::int64_t>(0, latency_ns) + exec_ns > period_ns) ++overruns_;
+}
+
+void TimingStats::record_untimed(std::int64_t latency_ns, std::int64_t period_ns) noexcept {
+  count_cycle(latency_ns, period_ns);
+}
+
+void TimingStats::count_cycle(std::int64_t latency_ns, std::int64_t period_ns) noexcept {
   ++cycles_;
   const std::int64_t lat = std::max<std::int64_t>(0, latency_ns);
   const auto bin = static_cast<std::size_t>(std::min<std::int64_t>(lat / 1000, kBins - 1));
   ++hist_[bin];
   max_latency_ns_ = std::max(max_latency_ns_, lat);
-  max_exec_ns_ = std::max(max_exec_ns_, exec_ns);
-  sum_exec_ns_ += static_cast<double>(exec_ns);
-  if (lat + exec_ns > period_ns) ++overruns_;
   if (lat > 100'000) ++late_100us_;
   if (lat > 1'000'000) ++late_1ms_;
   const bool stalled = lat > period_ns || skip_pending_;

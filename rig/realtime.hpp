@@ -58,6 +58,11 @@ class TimingStats {
   static constexpr std::size_t kBins = 5000;  ///< 0..4999 us, the last bin holds everything above
   /// @rt One cycle: latency = wake-up - deadline; exec = loop body time; both ns.
   void record(std::int64_t latency_ns, std::int64_t exec_ns, std::int64_t period_ns) noexcept;
+  /// @rt One cycle whose execution time was not measured (lock-step times one cycle in
+  /// kTimedEvery: two clock reads were a tenth of its controller's cycle); the execution
+  /// figures are then of the timed cycles.
+  void record_untimed(std::int64_t latency_ns, std::int64_t period_ns) noexcept;
+  static constexpr std::uint64_t kTimedEvery = 16;
   /// @rt Periods skipped because the loop fell behind (the next record() is then a stall).
   void add_skipped(std::uint64_t n) noexcept {
     skipped_ += n;
@@ -68,7 +73,7 @@ class TimingStats {
   [[nodiscard]] double latency_max_us() const noexcept { return max_latency_ns_ / 1e3; }
   [[nodiscard]] double exec_max_us() const noexcept { return max_exec_ns_ / 1e3; }
   [[nodiscard]] double exec_mean_us() const noexcept {
-    return cycles_ ? sum_exec_ns_ / 1e3 / static_cast<double>(cycles_) : 0.0;
+    return timed_ ? sum_exec_ns_ / 1e3 / static_cast<double>(timed_) : 0.0;
   }
   [[nodiscard]] std::uint64_t cycles() const noexcept { return cycles_; }
   [[nodiscard]] std::uint64_t overruns() const noexcept { return overruns_; }
@@ -83,7 +88,8 @@ class TimingStats {
 
  private:
   std::array<std::uint64_t, kBins> hist_{};
-  std::uint64_t cycles_ = 0, overruns_ = 0, skipped_ = 0;
+  void count_cycle(std::int64_t latency_ns, std::int64_t period_ns) noexcept;
+  std::uint64_t cycles_ = 0, timed_ = 0, overruns_ = 0, skipped_ = 0;
   std::uint64_t stalls_ = 0, late_100us_ = 0, late_1ms_ = 0;
   bool in_stall_ = false, skip_pending_ = false;
   std::int64_t max_latency_ns_ = 0, max_exec_ns_ = 0;

@@ -104,6 +104,15 @@ class SampledSignalReader {
     return n > 0 && s_->slots[n & (Depth - 1)].version.load(std::memory_order_acquire) >= 2 * n;
   }
 
+  /// @rt Asks for frame n's lines ahead of the read (a hint, no wait): a lock-step reader whose
+  /// peer has likely written the frame already brings it over while it finishes its own work.
+  void prefetch(std::uint64_t n) const noexcept {
+    const auto* p = reinterpret_cast<const char*>(&s_->slots[n & (Depth - 1)]);
+    for (std::size_t b = 0; b < sizeof(typename Storage::Slot); b += kCacheLine) {
+      __builtin_prefetch(p + b, 0, 3);
+    }
+  }
+
   /// @rt Sequence of the newest frame published, without reading it.
   [[nodiscard]] std::uint64_t published() const noexcept {
     return s_->published.load(std::memory_order_acquire);

@@ -7,6 +7,7 @@
 #include <string>
 
 #include "rig/config.hpp"
+#include "rig/realtime.hpp"
 
 using namespace hil;
 using namespace hil::rig;
@@ -367,4 +368,23 @@ TEST(LockstepClocks, InstantsFramesAndCommandsOfTwoClocks) {
     EXPECT_EQ(c.controller_frames_before(after), k + 1) << k;
   }
   EXPECT_EQ(missed, 5);  // 5 s at 1000 ppm: five periods
+}
+
+// Lock-step times one cycle in kTimedEvery: every cycle counts (latency, stalls), the
+// execution figures are of the timed ones only.
+TEST(TimingStats, UntimedCyclesCountButLeaveTheExecutionFiguresToTheTimedOnes) {
+  rig::TimingStats stats;
+  for (int k = 0; k < 32; ++k) {
+    if (k % 16 == 0) {
+      stats.record(0, 2000, 1'000'000);
+    } else {
+      stats.record_untimed(0, 1'000'000);
+    }
+  }
+  EXPECT_EQ(stats.cycles(), 32u);
+  EXPECT_DOUBLE_EQ(stats.exec_mean_us(), 2.0);  // not 2 us spread over 32 cycles
+  EXPECT_DOUBLE_EQ(stats.exec_max_us(), 2.0);
+  stats.record_untimed(2'500'000, 1'000'000);  // a wake-up 2.5 ms late is a stall, timed or not
+  EXPECT_EQ(stats.stalls(), 1u);
+  EXPECT_DOUBLE_EQ(stats.latency_max_us(), 2500.0);
 }

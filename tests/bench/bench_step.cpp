@@ -47,6 +47,28 @@ static void BM_ControllerStep(benchmark::State& state) {
 }
 BENCHMARK(BM_ControllerStep);
 
+// The identification experiment's controller step: the excitation current, then the
+// identifier's learning (filters and the three RLS rows) after the command is out.
+static void BM_IdentificationStep(benchmark::State& state) {
+  control::ControlSettings s;
+  s.mode = control::ControlMode::kIdentify;
+  s.identification.theta_initial = kTable2SetValues;
+  s.excitation.kind = control::SignalKind::kMultiSine;
+  s.excitation.tone_count = 1;
+  s.excitation.tones[0] = {10.0, 1.0, 0.0};
+  auto law = *control::ControlLaw::create(s);
+  double t = 0.0;
+  for (auto _ : state) {
+    const control::Measurement m{0.01 * std::sin(t), 0.03 * std::cos(t),
+                                 2e6 + 1e5 * std::sin(3 * t), 1e-5 * std::sin(2 * t), 1000.0};
+    auto out = law.update(t, m, control::SensorVerdict::healthy());
+    law.finish(out);
+    benchmark::DoNotOptimize(out);
+    t += 1e-3;
+  }
+}
+BENCHMARK(BM_IdentificationStep);
+
 static void BM_AdcSample(benchmark::State& state) {
   daq::ChannelSettings c;
   c.name = "position";
