@@ -5,6 +5,13 @@
 namespace hil::daq {
 namespace {
 
+// A one-channel frame (the valve current) with its slot's version, sequence number and stamp
+// on one cache line: its reader takes one line from the writer's core, not two.
+static_assert(sizeof(std::uint64_t) + offsetof(shm::Stamped<AnalogFrame>, payload) +
+                      analog_frame_bytes(1) <=
+                  shm::kCacheLine,
+              "a one-channel wire frame must fit one cache line");
+
 WireSignal& input_of(WireLayout& w, shm::Side side) {
   return side == shm::Side::kPlant ? w.command : w.sensors;
 }
@@ -107,7 +114,8 @@ IoStatus VirtualWire::read_inputs(InputFrame& out, double t_s, std::int64_t now_
   ++counters_.reads;
   AnalogFrame frame{};
   const shm::SampleInfo info =
-      lockstep_ && awaited_ > 0 ? reader_.read_at(awaited_, frame) : reader_.read(frame);
+      lockstep_ && awaited_ > 0 ? reader_.read_at(awaited_, frame, analog_frame_bytes(adcs_.size()))
+                                : reader_.read(frame, analog_frame_bytes(adcs_.size()));
   if (info.status == shm::ChannelStatus::kCorrupt) {
     ++counters_.errors;
     return IoStatus::kError;
@@ -170,7 +178,8 @@ IoStatus VirtualWire::read_inputs(InputFrame& out, double t_s, std::int64_t now_
 
 IoStatus VirtualWire::read_heartbeat(bool& level) noexcept {
   AnalogFrame frame{};
-  const shm::SampleInfo info = heartbeat_reader_.read(frame);
+  // The digital lines come before the channels: no channel need cross for them.
+  const shm::SampleInfo info = heartbeat_reader_.read(frame, analog_frame_bytes(0));
   if (info.status == shm::ChannelStatus::kCorrupt) return IoStatus::kError;
   if (info.status != shm::ChannelStatus::kOk) return IoStatus::kNoData;
   // Delayed: the newest frame once it is through the delay; until then the level before it.
@@ -197,7 +206,7 @@ IoStatus VirtualWire::write_outputs(const std::array<double, kMaxChannels>& eng,
   for (std::size_t i = 0; i < dacs_.size(); ++i) {
     frame.physical[i] = analog_ ? dac_output(dacs_[i], eng[i]) : eng[i];
   }
-  out_seq_ = writer_.write(frame, now_ns);
+  out_seq_ = writer_.write(frame, now_ns, analog_frame_bytes(dacs_.size()));
   if (wake_peer_ && !lockstep_) doorbell_peer_.ring();
   if (lockstep_) {
     doorbell_peer_.ring();

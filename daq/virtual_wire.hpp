@@ -2,7 +2,9 @@
 // The virtual wire: both directions of the rig's analog signals in one shared-memory segment.
 // Each writer's DAC quantizes to 16 bits and holds the value (a latest-value channel); each
 // reader's ADC samples the newest held value on its own clock (AdcModel).
+#include <algorithm>
 #include <array>
+#include <cstddef>
 #include <cstdint>
 #include <memory>
 #include <optional>
@@ -17,15 +19,22 @@
 namespace hil::daq {
 
 /// What travels on the wire: the held physical value (V or mA) of every output channel and the
-/// writer's digital lines (bit 0: the heartbeat).
+/// writer's digital lines (bit 0: the heartbeat). The channels come last and only the `count`
+/// in use cross (analog_frame_bytes): with its slot's version, sequence number and stamp, a
+/// one-channel command is one cache line, the plant's five sensors two.
 struct AnalogFrame {
-  std::array<double, kMaxChannels> physical;
   std::uint32_t count;
   std::uint32_t digital;
   /// Telemetry of the wire model: the stamp of the input frame the writer had read last (the
   /// plant sample a command was computed from), for the loop latency; no decision reads it.
   std::int64_t source_stamp_ns;
+  std::array<double, kMaxChannels> physical;
 };
+
+/// The bytes of an AnalogFrame that carry `channels` channels.
+constexpr std::size_t analog_frame_bytes(std::size_t channels) noexcept {
+  return offsetof(AnalogFrame, physical) + sizeof(double) * std::min(channels, kMaxChannels);
+}
 
 inline constexpr std::size_t kWireDepth = 8;
 using WireSignal = shm::SampledSignalStorage<AnalogFrame, kWireDepth>;
@@ -38,7 +47,7 @@ struct WireLayout {
 
 /// Header description of WireLayout; bump kWireLayoutVersion on any change.
 inline constexpr std::uint32_t kWireLayoutId = 0x57495245;  // "WIRE"
-inline constexpr std::uint32_t kWireLayoutVersion = 3;
+inline constexpr std::uint32_t kWireLayoutVersion = 4;
 shm::LayoutInfo wire_layout_info() noexcept;
 
 /// One side's view of the wire. The plant creates the segment, the controller opens it.

@@ -31,19 +31,29 @@ struct AtomicSlot {
   std::atomic<std::uint64_t> version;
   std::array<std::atomic<std::uint64_t>, kWords> words;
 
-  /// @rt Stores the frame word by word; order is the caller's protocol (relaxed for the ring,
-  /// release for the seqlock, so no word moves before the odd version that precedes it).
-  void store_words(const Frame& f, std::memory_order order = std::memory_order_relaxed) noexcept {
+  /// The words that hold the frame's sequence number, stamp and the first payload_bytes of
+  /// its payload (all of it by default).
+  static constexpr std::size_t words_for(std::size_t payload_bytes) noexcept {
+    const std::size_t bytes = offsetof(Frame, payload) + payload_bytes;
+    return bytes >= sizeof(Frame) ? kWords : (bytes + 7) / 8;
+  }
+
+  /// @rt Stores the frame's first `count` words (all by default); order is the caller's
+  /// protocol (relaxed for the ring, release for the seqlock, so no word moves before the odd
+  /// version that precedes it).
+  void store_words(const Frame& f, std::memory_order order = std::memory_order_relaxed,
+                   std::size_t count = kWords) noexcept {
     std::array<std::uint64_t, kWords> raw{};
     std::memcpy(raw.data(), static_cast<const void*>(&f), sizeof(Frame));
-    for (std::size_t i = 0; i < kWords; ++i) words[i].store(raw[i], order);
+    for (std::size_t i = 0; i < count && i < kWords; ++i) words[i].store(raw[i], order);
   }
-  /// @rt Loads the frame word by word; order as for store_words (acquire for the seqlock, so
-  /// the version re-read that follows cannot move before any word).
-  [[nodiscard]] Frame load_words(
-      std::memory_order order = std::memory_order_relaxed) const noexcept {
+  /// @rt Loads the frame's first `count` words (the rest of the frame is zero); order as for
+  /// store_words (acquire for the seqlock, so the version re-read that follows cannot move
+  /// before any word).
+  [[nodiscard]] Frame load_words(std::memory_order order = std::memory_order_relaxed,
+                                 std::size_t count = kWords) const noexcept {
     std::array<std::uint64_t, kWords> raw{};
-    for (std::size_t i = 0; i < kWords; ++i) raw[i] = words[i].load(order);
+    for (std::size_t i = 0; i < count && i < kWords; ++i) raw[i] = words[i].load(order);
     Frame f;
     std::memcpy(static_cast<void*>(&f), raw.data(), sizeof(Frame));
     return f;

@@ -35,12 +35,16 @@ class SampledSignalWriter {
   explicit SampledSignalWriter(Storage* s) noexcept
       : s_(s), seq_(s->published.load(std::memory_order_acquire)) {}
 
-  /// @rt Publishes a new value with the given stamp; returns its sequence number.
-  std::uint64_t write(const T& value, std::int64_t stamp_ns) noexcept {
+  /// @rt Publishes a new value with the given stamp; returns its sequence number. Only the
+  /// first payload_bytes of the value cross (a frame whose tail is unused: a one-channel
+  /// command then takes one cache line instead of two from the writer's core).
+  std::uint64_t write(const T& value, std::int64_t stamp_ns,
+                      std::size_t payload_bytes = sizeof(T)) noexcept {
     const std::uint64_t n = ++seq_;
     auto& slot = s_->slots[n & (Depth - 1)];
     slot.version.store(2 * n - 1, std::memory_order_relaxed);  // odd: being written
-    slot.store_words(typename AtomicSlot<T>::Frame{n, stamp_ns, value}, std::memory_order_release);
+    slot.store_words(typename AtomicSlot<T>::Frame{n, stamp_ns, value}, std::memory_order_release,
+                     AtomicSlot<T>::words_for(payload_bytes));
     slot.version.store(2 * n, std::memory_order_release);
     s_->published.store(n, std::memory_order_release);
     // Take the next slot's lines for writing now, while the loop computes: its store then
@@ -76,12 +80,13 @@ class SampledSignalReader {
   /// @nonrt Attaches to storage.
   explicit SampledSignalReader(Storage* s) noexcept : s_(s) {}
 
-  /// @rt Copies the newest complete frame's payload into out (untouched unless kOk).
-  SampleInfo read(T& out) noexcept {
+  /// @rt Copies the newest complete frame's payload into out (untouched unless kOk); only its
+  /// first payload_bytes, the rest of out is zero (see the writer's write).
+  SampleInfo read(T& out, std::size_t payload_bytes = sizeof(T)) noexcept {
     for (int attempt = 0; attempt < 8; ++attempt) {
       const std::uint64_t n = s_->published.load(std::memory_order_acquire);
       if (n == 0) return {};  // kEmpty: nothing published yet
-      SampleInfo info = read_slot(n, out);
+      SampleInfo info = read_slot(n, out, payload_bytes);
       if (info.status != ChannelStatus::kBusy) return info;  // else overwritten while copying
     }
     SampleInfo busy;
@@ -93,9 +98,9 @@ class SampledSignalReader {
   /// in order, one behind the writer at most); kEmpty if not yet published, kBusy if gone.
   /// Judged by the slot's version alone: the frame's own lines, not the published counter's
   /// line as well (a cache-line transfer from the writer's core fewer per hand-off).
-  SampleInfo read_at(std::uint64_t n, T& out) noexcept {
+  SampleInfo read_at(std::uint64_t n, T& out, std::size_t payload_bytes = sizeof(T)) noexcept {
     if (!written(n)) return {};
-    return read_slot(n, out);
+    return read_slot(n, out, payload_bytes);
   }
 
   /// @rt Whether frame n has been written completely (its slot's version has reached it; a
@@ -119,11 +124,12 @@ class SampledSignalReader {
   }
 
  private:
-  SampleInfo read_slot(std::uint64_t n, T& out) noexcept {
+  SampleInfo read_slot(std::uint64_t n, T& out, std::size_t payload_bytes) noexcept {
     SampleInfo info;
     const auto& slot = s_->slots[n & (Depth - 1)];
     const std::uint64_t v1 = slot.version.load(std::memory_order_acquire);
-    const auto frame = slot.load_words(std::memory_order_acquire);
+    const auto frame =
+        slot.load_words(std::memory_order_acquire, AtomicSlot<T>::words_for(payload_bytes));
     const std::uint64_t v2 = slot.version.load(std::memory_order_relaxed);
     if (v1 != v2 || v1 != 2 * n) {  // being written, or already holds a later frame
       info.status = ChannelStatus::kBusy;

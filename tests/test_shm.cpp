@@ -117,6 +117,35 @@ TEST(SampledSignal, NewestValueFreshOrStaleWithSkipCount) {
   EXPECT_EQ(i.seq, 4u);
 }
 
+// A frame whose tail is unused crosses as its head only: the words past it are neither
+// written nor read (their lines stay with their core), and the reader's copy is zero there.
+TEST(SampledSignal, OnlyTheHeadOfAFrameCrossesWhenThatIsAllItCarries) {
+  auto storage = std::make_unique<SampledSignalStorage<TestFrame, 4>>();
+  SampledSignalWriter<TestFrame, 4> w(storage.get());
+  SampledSignalReader<TestFrame, 4> r(storage.get());
+  constexpr std::size_t kHead = offsetof(TestFrame, data) + 2 * sizeof(std::uint64_t);
+  TestFrame full = make_frame(7);
+  for (std::uint64_t& d : full.data) d = 0xABCD;
+  w.write(full, 0, kHead);
+  // Past the head the slot holds what it held before (nothing: zero), not the value's tail.
+  const auto& slot = storage->slots[1];
+  constexpr std::size_t kHeadWords = (offsetof(shm::Stamped<TestFrame>, payload) + kHead) / 8;
+  for (std::size_t i = kHeadWords; i < slot.words.size(); ++i) EXPECT_EQ(slot.words[i].load(), 0u);
+  TestFrame got{};
+  for (std::uint64_t& d : got.data) d = 0x1111;
+  const auto i = r.read_at(1, got, kHead);
+  ASSERT_EQ(i.status, ChannelStatus::kOk);
+  EXPECT_EQ(got.n, 7u);
+  EXPECT_EQ(got.data[0], 0xABCDu);
+  EXPECT_EQ(got.data[1], 0xABCDu);
+  EXPECT_EQ(got.data[2], 0u);  // not carried
+  // A reader of the whole frame sees the head and zeros, consistently (same version).
+  TestFrame whole{};
+  ASSERT_EQ(r.read(whole).status, ChannelStatus::kOk);
+  EXPECT_EQ(whole.data[1], 0xABCDu);
+  EXPECT_EQ(whole.data[5], 0u);
+}
+
 TEST(SampledSignal, InOrderReadsTakeEachHeldFrameAndReportOneThatIsGone) {
   auto storage = std::make_unique<SampledSignalStorage<TestFrame, 4>>();
   SampledSignalWriter<TestFrame, 4> w(storage.get());
