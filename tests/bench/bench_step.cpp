@@ -25,16 +25,8 @@ static void BM_PlantRk4Step(benchmark::State& state) {
 }
 BENCHMARK(BM_PlantRk4Step)->Arg(1)->Arg(4);
 
-static void BM_ControllerStep(benchmark::State& state) {
-  control::ControlSettings s;
-  s.mode = control::ControlMode::kAdaptive;
-  s.identification.theta_initial = kTable2SetValues;
-  s.identification.trusted_min_samples = 0;
-  s.identification.trusted_condition = 1e300;  // backstepping from the first sample
-  s.reference.kind = control::SignalKind::kMultiSine;
-  s.reference.tone_count = 1;
-  s.reference.tones[0] = {0.05, 0.5, 0.0};
-  auto law = *control::ControlLaw::create(s);
+// One controller period after another: the law's update, then its learning after the command.
+static void run_controller_steps(benchmark::State& state, control::ControlLaw law) {
   double t = 0.0;
   for (auto _ : state) {
     const control::Measurement m{0.01 * std::sin(t), 0.03 * std::cos(t),
@@ -44,6 +36,18 @@ static void BM_ControllerStep(benchmark::State& state) {
     benchmark::DoNotOptimize(out);
     t += 1e-3;
   }
+}
+
+static void BM_ControllerStep(benchmark::State& state) {
+  control::ControlSettings s;
+  s.mode = control::ControlMode::kAdaptive;
+  s.identification.theta_initial = kTable2SetValues;
+  s.identification.trusted_min_samples = 0;
+  s.identification.trusted_condition = 1e300;  // backstepping from the first sample
+  s.reference.kind = control::SignalKind::kMultiSine;
+  s.reference.tone_count = 1;
+  s.reference.tones[0] = {0.05, 0.5, 0.0};
+  run_controller_steps(state, *control::ControlLaw::create(s));
 }
 BENCHMARK(BM_ControllerStep);
 
@@ -56,16 +60,7 @@ static void BM_IdentificationStep(benchmark::State& state) {
   s.excitation.kind = control::SignalKind::kMultiSine;
   s.excitation.tone_count = 1;
   s.excitation.tones[0] = {10.0, 1.0, 0.0};
-  auto law = *control::ControlLaw::create(s);
-  double t = 0.0;
-  for (auto _ : state) {
-    const control::Measurement m{0.01 * std::sin(t), 0.03 * std::cos(t),
-                                 2e6 + 1e5 * std::sin(3 * t), 1e-5 * std::sin(2 * t), 1000.0};
-    auto out = law.update(t, m, control::SensorVerdict::healthy());
-    law.finish(out);
-    benchmark::DoNotOptimize(out);
-    t += 1e-3;
-  }
+  run_controller_steps(state, *control::ControlLaw::create(s));
 }
 BENCHMARK(BM_IdentificationStep);
 
