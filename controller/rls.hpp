@@ -52,7 +52,7 @@ class Rls {
     const double err = ys - x.dot(theta_s_);
     theta_s_ += k * err;
     // Without forgetting the divisions by lambda and the products with it are skipped: they
-    // change no bit, and the sixteen divisions were a fifth of a row's update.
+    // change no bit, and a row of four parameters had sixteen divisions by 1 here.
     if (lambda == 1.0) {
       p_ -= k * px.transpose();
     } else {
