@@ -213,7 +213,7 @@ IoStatus VirtualWire::write_outputs(const std::array<double, kMaxChannels>& eng,
     // A side whose input was there when it asked (the busier side) likely finds the next one
     // written already too: its lines come over while this side finishes its cycle, instead of
     // at the read. The waiting side does not: it would take the peer's line mid-write.
-    if (input_was_ready_) reader_.prefetch(awaited_ + 1);
+    if (input_was_ready_) reader_.prefetch(awaited_ + 1, analog_frame_bytes(adcs_.size()));
     // Thousands of frames a millisecond: the liveness slot needs only a beat now and then.
     if ((out_seq_ & 63u) == 1u) liveness_.beat(out_seq_, monotonic_ns());
   } else {

@@ -105,18 +105,18 @@ RtEnvironment::~RtEnvironment() {
 
 void TimingStats::record(std::int64_t latency_ns, std::int64_t exec_ns,
                          std::int64_t period_ns) noexcept {
-  count_cycle(latency_ns, period_ns);
+  const std::int64_t lat = count_cycle(latency_ns, period_ns);
   ++timed_;
   max_exec_ns_ = std::max(max_exec_ns_, exec_ns);
   sum_exec_ns_ += static_cast<double>(exec_ns);
-  if (std::max<std::int64_t>(0, latency_ns) + exec_ns > period_ns) ++overruns_;
+  if (lat + exec_ns > period_ns) ++overruns_;
 }
 
 void TimingStats::record_untimed(std::int64_t latency_ns, std::int64_t period_ns) noexcept {
   count_cycle(latency_ns, period_ns);
 }
 
-void TimingStats::count_cycle(std::int64_t latency_ns, std::int64_t period_ns) noexcept {
+std::int64_t TimingStats::count_cycle(std::int64_t latency_ns, std::int64_t period_ns) noexcept {
   ++cycles_;
   const std::int64_t lat = std::max<std::int64_t>(0, latency_ns);
   const auto bin = static_cast<std::size_t>(std::min<std::int64_t>(lat / 1000, kBins - 1));
@@ -128,6 +128,7 @@ void TimingStats::count_cycle(std::int64_t latency_ns, std::int64_t period_ns) n
   if (stalled && !in_stall_) ++stalls_;
   in_stall_ = stalled;
   skip_pending_ = false;
+  return lat;
 }
 
 double TimingStats::latency_percentile_us(double p) const noexcept {

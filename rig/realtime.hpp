@@ -88,7 +88,8 @@ class TimingStats {
 
  private:
   std::array<std::uint64_t, kBins> hist_{};
-  void count_cycle(std::int64_t latency_ns, std::int64_t period_ns) noexcept;
+  // Counts a cycle and its latency; returns the latency clamped at 0.
+  std::int64_t count_cycle(std::int64_t latency_ns, std::int64_t period_ns) noexcept;
   std::uint64_t cycles_ = 0, timed_ = 0, overruns_ = 0, skipped_ = 0;
   std::uint64_t stalls_ = 0, late_100us_ = 0, late_1ms_ = 0;
   bool in_stall_ = false, skip_pending_ = false;

@@ -1,6 +1,7 @@
 #pragma once
 // A frame stored as an array of 64-bit atomic words, so that a reader racing a writer gets a
 // possibly mixed copy (detected and discarded by the caller) but never a data race.
+#include <algorithm>
 #include <array>
 #include <atomic>
 #include <cstddef>
@@ -37,6 +38,10 @@ struct AtomicSlot {
     const std::size_t bytes = offsetof(Frame, payload) + payload_bytes;
     return bytes >= sizeof(Frame) ? kWords : (bytes + 7) / 8;
   }
+  /// The slot's bytes in use for such a frame: its version and those words.
+  static constexpr std::size_t bytes_for(std::size_t payload_bytes) noexcept {
+    return sizeof(std::uint64_t) * (1 + words_for(payload_bytes));
+  }
 
   /// @rt Stores the frame's first `count` words (all by default); order is the caller's
   /// protocol (relaxed for the ring, release for the seqlock, so no word moves before the odd
@@ -45,7 +50,7 @@ struct AtomicSlot {
                    std::size_t count = kWords) noexcept {
     std::array<std::uint64_t, kWords> raw{};
     std::memcpy(raw.data(), static_cast<const void*>(&f), sizeof(Frame));
-    for (std::size_t i = 0; i < count && i < kWords; ++i) words[i].store(raw[i], order);
+    for (std::size_t i = 0; i < std::min(count, kWords); ++i) words[i].store(raw[i], order);
   }
   /// @rt Loads the frame's first `count` words (the rest of the frame is zero); order as for
   /// store_words (acquire for the seqlock, so the version re-read that follows cannot move
@@ -53,7 +58,7 @@ struct AtomicSlot {
   [[nodiscard]] Frame load_words(std::memory_order order = std::memory_order_relaxed,
                                  std::size_t count = kWords) const noexcept {
     std::array<std::uint64_t, kWords> raw{};
-    for (std::size_t i = 0; i < count && i < kWords; ++i) raw[i] = words[i].load(order);
+    for (std::size_t i = 0; i < std::min(count, kWords); ++i) raw[i] = words[i].load(order);
     Frame f;
     std::memcpy(static_cast<void*>(&f), raw.data(), sizeof(Frame));
     return f;

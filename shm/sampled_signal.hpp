@@ -13,6 +13,14 @@
 
 namespace hil::shm {
 
+/// @rt A hint to bring the cache lines of [p, p + bytes) to this core: for writing (ForWrite 1)
+/// or for reading (0).
+template <int ForWrite>
+inline void prefetch_lines(const void* p, std::size_t bytes) noexcept {
+  const auto* c = static_cast<const char*>(p);
+  for (std::size_t b = 0; b < bytes; b += kCacheLine) __builtin_prefetch(c + b, ForWrite, 3);
+}
+
 /// The shared part: only atomics, no pointers.
 template <typename T, std::size_t Depth = 4>
 struct SampledSignalStorage {
@@ -47,12 +55,9 @@ class SampledSignalWriter {
                      AtomicSlot<T>::words_for(payload_bytes));
     slot.version.store(2 * n, std::memory_order_release);
     s_->published.store(n, std::memory_order_release);
-    // Take the next slot's lines for writing now, while the loop computes: its store then
-    // does not wait for the reader's core to give them up.
-    const auto* next = reinterpret_cast<const char*>(&s_->slots[(n + 1) & (Depth - 1)]);
-    for (std::size_t b = 0; b < sizeof(typename Storage::Slot); b += kCacheLine) {
-      __builtin_prefetch(next + b, 1, 3);
-    }
+    // Take the next slot's lines in use for writing now, while the loop computes: its store
+    // then does not wait for the reader's core to give them up.
+    prefetch_lines<1>(&s_->slots[(n + 1) & (Depth - 1)], AtomicSlot<T>::bytes_for(payload_bytes));
     return n;
   }
   /// @rt Same, stamped with the current time.
@@ -109,13 +114,11 @@ class SampledSignalReader {
     return n > 0 && s_->slots[n & (Depth - 1)].version.load(std::memory_order_acquire) >= 2 * n;
   }
 
-  /// @rt Asks for frame n's lines ahead of the read (a hint, no wait): a lock-step reader whose
-  /// peer has likely written the frame already brings it over while it finishes its own work.
-  void prefetch(std::uint64_t n) const noexcept {
-    const auto* p = reinterpret_cast<const char*>(&s_->slots[n & (Depth - 1)]);
-    for (std::size_t b = 0; b < sizeof(typename Storage::Slot); b += kCacheLine) {
-      __builtin_prefetch(p + b, 0, 3);
-    }
+  /// @rt Asks for the lines of frame n's first payload_bytes ahead of the read (a hint, no
+  /// wait): a lock-step reader whose peer has likely written the frame already brings it over
+  /// while it finishes its own work.
+  void prefetch(std::uint64_t n, std::size_t payload_bytes = sizeof(T)) const noexcept {
+    prefetch_lines<0>(&s_->slots[n & (Depth - 1)], AtomicSlot<T>::bytes_for(payload_bytes));
   }
 
   /// @rt Sequence of the newest frame published, without reading it.
