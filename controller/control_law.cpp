@@ -47,6 +47,8 @@ Expected<void> ControlSettings::validate() const {
 ControlLaw::ControlLaw(const ControlSettings& s)
     : s_(s),
       identifier_(s.identification),
+      // Far enough back for the guard's slowest detector, and a few samples more.
+      checkpoints_(identifier_, std::max(s.guard.frozen_samples + 1, s.guard.max_dropped_run) + 4),
       pid_([&] {
         PidSettings g = s.pid;
         g.u_limit_ma = s.u_limit_ma;
@@ -73,6 +75,7 @@ ControlOutput ControlLaw::update(double t_s, const Measurement& m, const SensorV
   // Identification and PID do not use the estimate: their learning waits for finish(), after
   // the command is out (off the hand-off's critical path in lock-step).
   learn_deferred();  // a caller that did not call finish() still learns, one call later
+  if (verdict.suspect_samples > 0) forget_run(t_s, verdict.suspect_samples);
   if (identify && (read.timely || !verdict.identify_ok)) {
     const double acted = commands_act_next_sample() ? u_prev2_ : u_prev_;
     if (defers_learning()) {
@@ -82,7 +85,7 @@ ControlOutput ControlLaw::update(double t_s, const Measurement& m, const SensorV
       deferred_.valid = verdict.identify_ok;
       deferred_.t_s = t_s;
     } else {
-      identifier_.update(m, acted, verdict.identify_ok, t_s);
+      learn(m, acted, verdict.identify_ok, t_s);
     }
   }
   out.trusted = identifier_.trusted();
@@ -144,6 +147,12 @@ ControlOutput ControlLaw::update(double t_s, const Measurement& m, const SensorV
   return out;
 }
 
+void ControlLaw::forget_run(double t_s, int samples) noexcept {
+  // Its first sample was `samples` periods before t_s; half a period of margin for rounding.
+  learn_deferred();
+  checkpoints_.rewind(identifier_, t_s - (static_cast<double>(samples) + 0.5) * s_.dt_s);
+}
+
 void ControlLaw::note_command(double t_s, double u_ma) noexcept {
   u_prev2_ = u_prev_;
   u_prev_ = u_ma;
@@ -163,7 +172,7 @@ void ControlLaw::note_command(double t_s, double u_ma) noexcept {
 void ControlLaw::learn_deferred() noexcept {
   // In the order update() would have kept: learn from the measurement, then note the command.
   if (deferred_.learn) {
-    identifier_.update(deferred_.m, deferred_.u_ma, deferred_.valid, deferred_.t_s);
+    learn(deferred_.m, deferred_.u_ma, deferred_.valid, deferred_.t_s);
   }
   if (deferred_.note) identifier_.note_current(deferred_.note_t_s, deferred_.note_u_ma);
   deferred_ = {};

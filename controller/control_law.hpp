@@ -7,6 +7,7 @@
 #include <cstdint>
 
 #include "controller/backstepping.hpp"
+#include "controller/identifier_checkpoints.hpp"
 #include "controller/measurement.hpp"
 #include "controller/pid.hpp"
 #include "controller/reference.hpp"
@@ -118,6 +119,10 @@ class ControlLaw {
   /// condition). Call it before using the identifier (the next update() does it otherwise);
   /// a no-op for the other modes.
   void finish(ControlOutput& out) noexcept;
+  /// @rt A fault seen only after a run of samples (SensorVerdict::suspect_samples) was
+  /// declared at t_s: the identifier forgets what it learned from those samples. update() does
+  /// it for the verdict it is given; the loop calls it for a verdict on a sample it holds.
+  void forget_run(double t_s, int samples) noexcept;
   /// @rt A live change at a sample boundary: the reference, and the PID and backstepping gains
   /// from the next update on (the filters, the integral and the estimates carry over).
   void retune(const Signal& reference, const PidSettings& pid,
@@ -153,6 +158,7 @@ class ControlLaw {
                                   const Theta& theta) noexcept;
   ControlSettings s_;
   ThetaIdentifier identifier_;
+  IdentifierCheckpoints checkpoints_;  // what it knew before a fault's suspect run
   Pid pid_;
   Backstepping backstepping_;
   SvfCoefficients load_svf_;
@@ -167,6 +173,11 @@ class ControlLaw {
     return s_.mode == ControlMode::kIdentify || s_.mode == ControlMode::kPid;
   }
   void learn_deferred() noexcept;
+  // The identifier learns one sample, and the checkpoints see it.
+  void learn(const Measurement& m, double u_ma, bool valid, double t_s) noexcept {
+    identifier_.update(m, u_ma, valid, t_s);
+    checkpoints_.after_update(identifier_, t_s);
+  }
   struct Deferred {
     bool learn = false, note = false;
     Measurement m{};

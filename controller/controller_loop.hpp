@@ -183,6 +183,7 @@ class ControllerLoop final : public rig::SideLoop {
     } else {
       // The same plant sample again (the clocks slipped, or the plant stalled). Hold the
       // output rather than act, or learn, twice on one sample.
+      if (verdict.suspect_samples > 0) law_.forget_run(t, verdict.suspect_samples);
       out = last_out_;
       out.reference = law_.reference().evaluate(t);
       out.error_m = out.reference[0] - m.position_m;

@@ -1,5 +1,7 @@
 #include "controller/sensor_guard.hpp"
 
+#include <algorithm>
+
 #include "core/checks.hpp"
 
 namespace hil::control {
@@ -45,24 +47,38 @@ SensorVerdict SensorGuard::assess(const SensorSample& in) noexcept {
   if (in.status == ReadStatus::kError) return unfit(SensorFault::kWireError);
   // The code history runs on every sample that was read, so a fault is seen however it began.
   bool nan = false, saturated = false, frozen = false, dropped = false;
+  // The longest run that a fault declared on this sample reaches back over.
+  int suspect = 0;
   for (int i = 0; i < kSensorChannels; ++i) {
     const ChannelReading& c = in.channel[i];
     nan = nan || c.not_a_number;
     saturated = saturated || c.saturated;
     dropped_run_[i] = c.dropped ? dropped_run_[i] + 1 : 0;
     dropped = dropped || dropped_run_[i] > s_.max_dropped_run;
+    // The held values before this one; the value they hold was a real sample.
+    if (dropped_run_[i] == s_.max_dropped_run + 1) suspect = std::max(suspect, dropped_run_[i] - 1);
     if (!noisy_[i]) continue;
     same_run_[i] = c.code == last_code_[i] ? same_run_[i] + 1 : 0;
     last_code_[i] = c.code;
     frozen = frozen || same_run_[i] > s_.frozen_samples;
+    // The run's first sample already carried the frozen code: same_run_ samples before this.
+    if (same_run_[i] == s_.frozen_samples + 1) suspect = std::max(suspect, same_run_[i]);
   }
-  if (in.plant_lost) return unfit(SensorFault::kPlantLost);
-  if (nan) return unfit(SensorFault::kNotANumber);
-  if (saturated) return unfit(SensorFault::kSaturated);
-  if (frozen) return unfit(SensorFault::kFrozen);
-  // A few held samples are still fit to control with; an estimator fed a staircase is not.
-  if (dropped) return {SensorFault::kDropped, true, false};
-  return SensorVerdict::healthy();
+  SensorVerdict v = SensorVerdict::healthy();
+  if (in.plant_lost) {
+    v = unfit(SensorFault::kPlantLost);
+  } else if (nan) {
+    v = unfit(SensorFault::kNotANumber);
+  } else if (saturated) {
+    v = unfit(SensorFault::kSaturated);
+  } else if (frozen) {
+    v = unfit(SensorFault::kFrozen);
+  } else if (dropped) {
+    // A few held samples are still fit to control with; an estimator fed a staircase is not.
+    v = {SensorFault::kDropped, true, false};
+  }
+  v.suspect_samples = suspect;
+  return v;
 }
 
 }  // namespace hil::control

@@ -49,6 +49,10 @@ struct SensorVerdict {
   SensorFault fault = SensorFault::kNone;
   bool control_ok = true;   ///< the control law may use the sample
   bool identify_ok = true;  ///< the identifier may learn from it
+  /// On the sample a fault that needs a run to be seen (frozen, dropped run) is declared: how
+  /// many samples before this one belong to that run. The identifier learned from them and
+  /// must forget them (IdentifierCheckpoints); 0 otherwise.
+  int suspect_samples = 0;
   /// A healthy sample.
   static constexpr SensorVerdict healthy() noexcept { return {}; }
 };

@@ -70,6 +70,15 @@ class ThetaIdentifier {
   }
   /// @nonrt Restart from a theta (e.g. after a detected change), keeping the settings.
   void reset(const Theta& theta0) noexcept;
+  /// @rt Back to what a copy of this identifier had learned (IdentifierCheckpoints), keeping
+  /// the valve currents told since: they are what the loop wrote, not what it learned.
+  void restore(const ThetaIdentifier& copy) noexcept {
+    const auto k = current_k_;
+    const auto ma = current_ma_;
+    *this = copy;
+    current_k_ = k;
+    current_ma_ = ma;
+  }
 
   /// @rt Current estimate.
   [[nodiscard]] const Theta& theta() const noexcept { return theta_; }

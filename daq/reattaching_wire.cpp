@@ -28,12 +28,15 @@ ReattachingWire::~ReattachingWire() {
 IoStatus ReattachingWire::read_inputs(InputFrame& out, double t_s, std::int64_t now_ns) noexcept {
   if (VirtualWire* fresh = ready_.exchange(nullptr)) {
     // Swap at a sample boundary; the old wire goes back to the helper to be closed. If the
-    // helper has not taken the previous one yet, keep the new one for the next period.
-    VirtualWire* none = nullptr;
-    if (retired_.compare_exchange_strong(none, wire_.get())) {
-      (void)wire_.release();
+    // helper has not taken the previous one yet, keep the new one for the next period. Only
+    // this thread fills retired_, so it stays empty between the test and the store. current_
+    // moves on before the old wire is handed back: the helper deletes what it finds retired
+    // and then reads current_, which must never be that wire.
+    if (retired_.load() == nullptr) {
+      VirtualWire* old = wire_.release();
       wire_.reset(fresh);
       current_.store(fresh);
+      retired_.store(old);
       generation_ = wire_->segment().header().fields.generation;
       ++reattached_;
       for (std::size_t i = 0; i < retuned_.size(); ++i) {

@@ -33,6 +33,27 @@ add_test(NAME ring_under_tsan COMMAND test_ring_tsan)
 set_tests_properties(ring_under_tsan PROPERTIES LABELS unit
                      ENVIRONMENT "TSAN_OPTIONS=halt_on_error=1 exitcode=66")
 endif()
+# The controller's re-attaching wire while the plant restarts, under each sanitizer in turn:
+# its sources built again with the sanitizer's flags, whatever the main build's.
+set(HIL_REATTACH_SOURCES test_reattach_sanitized.cpp ${PROJECT_SOURCE_DIR}/shm/segment.cpp
+    ${PROJECT_SOURCE_DIR}/daq/analog_channel.cpp ${PROJECT_SOURCE_DIR}/daq/adc_model.cpp
+    ${PROJECT_SOURCE_DIR}/daq/virtual_wire.cpp ${PROJECT_SOURCE_DIR}/daq/reattaching_wire.cpp)
+# (Not in a sanitized main build, whose flags would join these.)
+if(NOT HIL_SANITIZE AND NOT HIL_TSAN)
+foreach(san IN ITEMS thread address)
+  add_executable(test_reattach_${san} ${HIL_REATTACH_SOURCES})
+  hil_folder_includes(test_reattach_${san} tests)
+  target_include_directories(test_reattach_${san} PRIVATE
+    $<TARGET_PROPERTY:hil_daq,INTERFACE_INCLUDE_DIRECTORIES>)
+  target_link_libraries(test_reattach_${san} PRIVATE hil::core Boost::headers Threads::Threads rt)
+  target_compile_definitions(test_reattach_${san} PRIVATE HIL_HAVE_COMEDI=0)
+  target_compile_options(test_reattach_${san} PRIVATE -fsanitize=${san} -O1 -g)
+  target_link_options(test_reattach_${san} PRIVATE -fsanitize=${san})
+  add_test(NAME reattach_under_${san}_sanitizer COMMAND test_reattach_${san})
+  set_tests_properties(reattach_under_${san}_sanitizer PROPERTIES LABELS unit TIMEOUT 300
+    ENVIRONMENT "TSAN_OPTIONS=halt_on_error=1 exitcode=66;ASAN_OPTIONS=halt_on_error=1 detect_leaks=1")
+endforeach()
+endif()
 hil_test(test_daq LABEL unit SOURCES test_daq.cpp LIBS hil::daq hil::dds)
 hil_test(test_closed_loop LABEL unit SOURCES test_closed_loop.cpp LIBS hil::plant hil::control hil::daq)
 

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "controller/control_law.hpp"
+#include "controller/identifier_checkpoints.hpp"
 #include "controller/plant_sample_tracker.hpp"
 #include "controller/reference.hpp"
 #include "controller/rls.hpp"
@@ -269,7 +270,13 @@ TEST(SensorGuard, FrozenOnlyOnNoisyChannelsAfterTheConfiguredRun) {
     EXPECT_EQ(g.assess(s).fault, SensorFault::kNone) << k;
   }
   others_move();
-  EXPECT_EQ(g.assess(s).fault, SensorFault::kFrozen);
+  const SensorVerdict declared = g.assess(s);
+  EXPECT_EQ(declared.fault, SensorFault::kFrozen);
+  // The run began with the first sample of the stuck code, 21 samples before: the identifier
+  // must forget those. Said once, on the sample the fault is declared.
+  EXPECT_EQ(declared.suspect_samples, 21);
+  others_move();
+  EXPECT_EQ(g.assess(s).suspect_samples, 0);
   s.channel[0].code += 1;  // it moves again
   EXPECT_EQ(g.assess(s).fault, SensorFault::kNone);
 }
@@ -351,6 +358,82 @@ TEST(ThetaIdentifier, FrozenWhileInvalidResumesAfterTheHealthyTime) {
   for (; k < 1500; ++k) id.update(smooth_sample(k), std::sin(0.01 * k), true, k * 1e-3);
   EXPECT_FALSE(id.frozen());
   EXPECT_GT(id.updates(), learned);  // learning resumed (after the filters' warm-up)
+}
+
+TEST(IdentifierCheckpoints, ARewindForgetsTheSuspectRunAndKeepsWhatCameBefore) {
+  IdentifierSettings st;
+  st.theta_initial = kTable2SetValues;
+  ThetaIdentifier id(st);
+  ThetaIdentifier clean(st);
+  IdentifierCheckpoints cp(id, 200);  // copies 34 samples apart
+  int k = 0;
+  for (; k < 3000; ++k) {
+    id.update(smooth_sample(k), std::sin(0.01 * k), true, k * 1e-3);
+    clean.update(smooth_sample(k), std::sin(0.01 * k), true, k * 1e-3);
+    cp.after_update(id, k * 1e-3);
+  }
+  const Theta known = id.theta();
+  // 200 samples of a velocity sensor stuck at one value: theta moves.
+  Measurement stuck = smooth_sample(k);
+  for (; k < 3200; ++k) {
+    Measurement m = smooth_sample(k);
+    m.velocity_m_per_s = stuck.velocity_m_per_s;
+    id.update(m, std::sin(0.01 * k), true, k * 1e-3);
+    cp.after_update(id, k * 1e-3);
+  }
+  ASSERT_NE(id.theta(), known);
+  // Declared at sample 3200, its run from 3000: back to a copy from before 3000, which
+  // learned from clean samples only (at most 34 + 1 of them fewer than `known`).
+  cp.rewind(id, 3000 * 1e-3 - 0.5e-3);
+  EXPECT_LE(id.updates(), clean.updates());
+  EXPECT_GE(id.updates(), clean.updates() - 35);
+  // Exactly the estimate of an identifier that saw only the clean samples, as many of them.
+  ThetaIdentifier replay(st);
+  for (int j = 0; replay.updates() < id.updates(); ++j) {
+    replay.update(smooth_sample(j), std::sin(0.01 * j), true, j * 1e-3);
+  }
+  EXPECT_EQ(id.theta(), replay.theta());
+  // A second rewind as far back finds the same copy; one before any copy, the start.
+  const long after_first = id.updates();
+  cp.rewind(id, 3000 * 1e-3 - 0.5e-3);
+  EXPECT_EQ(id.updates(), after_first);
+  cp.rewind(id, -1.0);
+  EXPECT_EQ(id.updates(), 0);
+  EXPECT_EQ(id.theta(), kTable2SetValues);
+}
+
+TEST(ControlLaw, AFrozenSensorDeclaredLateLeavesTheEstimateOfBeforeIt) {
+  // The guard's verdict carries the run it needed: the law forgets it. Without the rewind the
+  // identifier keeps what 200 stuck samples taught it.
+  ControlSettings cs;
+  cs.mode = ControlMode::kIdentify;
+  cs.identification.theta_initial = kTable2SetValues;
+  cs.excitation = Signal{};
+  auto law = ControlLaw::create(cs);
+  ASSERT_TRUE(law);
+  int k = 0;
+  auto step = [&](const Measurement& m, const SensorVerdict& v) {
+    ControlOutput out = law->update(k * 1e-3, m, v);
+    law->finish(out);
+    ++k;
+  };
+  for (; k < 3000;) step(smooth_sample(k), SensorVerdict::healthy());
+  const long learned = law->identifier().updates();
+  const Measurement stuck = smooth_sample(k);
+  for (int i = 0; i < 201;) {
+    Measurement m = smooth_sample(k);
+    m.velocity_m_per_s = stuck.velocity_m_per_s;
+    step(m, SensorVerdict::healthy());
+    ++i;
+  }
+  SensorVerdict frozen{SensorFault::kFrozen, false, false};
+  frozen.suspect_samples = 201;
+  step(smooth_sample(k), frozen);
+  // Back to a copy from before the run: what it learned of the 3000 clean samples, less at most
+  // one interval of copies (200 + 5 samples / 6).
+  EXPECT_LE(law->identifier().updates(), learned);
+  EXPECT_GE(law->identifier().updates(), learned - 36);
+  EXPECT_TRUE(law->identifier().frozen());
 }
 
 namespace {

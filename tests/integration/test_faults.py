@@ -244,6 +244,40 @@ class Faults(unittest.TestCase):
         s = self.assert_safe_and_estimator_frozen("sat", "velocity", "saturate_from_s", "sensor saturated")
         self.assertGreaterEqual(s["wire"]["controller_side"]["channels"]["velocity"]["saturated"], 1500)
 
+    def test_a_fault_seen_late_leaves_theta_as_it_was_before_it(self):
+        """The adaptive loop with a fault on one sensor from 8.0 s to the end (12 s): from 7.999
+        s on no theta moves more than 1 % beyond what it moves in the fault-free run. A frozen
+        channel is declared only after frozen_samples (200) repeated codes; what the estimator
+        learned from them used to stay (velocity: theta31 -99.7 %, load pressure: theta22
+        +2495 %). Measured now: no theta beyond the fault-free run's movement (0.00 %) on
+        any channel, for freeze and saturate; bound 1 %."""
+        names = rig.THETA
+
+        def theta_move(out):
+            rows = rig.load_csv(os.path.join(out, "controller.csv"))
+            before = max(i for i, r in enumerate(rows) if float(r["t_s"]) <= 7.999 + 1e-9)
+            return {n: abs(float(rows[-1][n]) / float(rows[before][n]) - 1.0) for n in names}
+
+        def run(tag, sets):
+            out = self.out(tag)
+            r = rig.run_hil("adaptive", out, extra=["--lockstep", "--duration", "12"],
+                            sets=[f'rig.instance="{rig.instance(tag)}"'] + sets)
+            self.assertEqual(r.returncode, 0, r.stderr)
+            return out
+
+        base = theta_move(run("clean", []))
+        for channel in ("position", "velocity", "load_pressure", "spool_position", "load_force"):
+            for fault in ("freeze_from_s", "saturate_from_s"):
+                out = run(f"{channel[:4]}{fault[:3]}", [f"wire.sensors.{channel}.faults.{fault}=8.0"])
+                moved = theta_move(out)
+                worst = max(names, key=lambda n: moved[n] - base[n])
+                beyond = moved[worst] - base[worst]
+                print(f"{channel} {fault}: {worst} moved {moved[worst] * 100:.2f} % "
+                      f"(fault-free {base[worst] * 100:.2f} %)")
+                self.assertLess(beyond, 0.01, f"{channel} {fault}: {worst}")
+                log = "\n".join(rig.log_lines(out, "controller"))
+                self.assertIn("estimator frozen", log, f"{channel} {fault}")
+
     def test_five_percent_dropped_updates_survived_and_counted(self):
         sets = [f"wire.sensors.{c}.faults.drop_probability=0.05"
                 for c in ("position", "velocity", "load_pressure", "spool_position", "load_force")]
