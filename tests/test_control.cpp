@@ -22,17 +22,25 @@ using namespace hil::control;
 namespace {
 
 // Central differences of evaluate() against the analytic derivatives.
-void expect_consistent_derivatives(const Signal& s, double t0, double t1) {
+// The central difference's error relative to 1 + |derivative|: its truncation (h^2/6 times the
+// next derivative) and rounding (1e-16 |value| / h); measured at most 1.0e-6 on the signals
+// below (deterministic arithmetic); bound 1e-5.
+constexpr double kTolerance = 1e-5;
+double expect_consistent_derivatives(const Signal& s, double t0, double t1) {
   const double h = 1e-5;
+  double worst = 0.0;
   for (double t = t0; t < t1; t += (t1 - t0) / 37.0) {
     const auto d = s.evaluate(t);
     const auto p = s.evaluate(t + h), m = s.evaluate(t - h);
     for (int i = 0; i < 4; ++i) {
       const double numeric = (p[i] - m[i]) / (2 * h);
-      const double tol = 1e-5 * (1.0 + std::abs(d[i + 1]));
-      EXPECT_NEAR(numeric, d[i + 1], tol * 100) << "order " << i + 1 << " at t=" << t;
+      const double err = std::abs(numeric - d[i + 1]) / (1.0 + std::abs(d[i + 1]));
+      worst = std::max(worst, err);
+      EXPECT_LT(err, kTolerance) << "order " << i + 1 << " at t=" << t;
     }
   }
+  std::printf("worst central-difference error %.3g\n", worst);
+  return worst;
 }
 
 }  // namespace

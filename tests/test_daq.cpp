@@ -5,6 +5,7 @@
 #include <unistd.h>
 
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <thread>
@@ -178,14 +179,25 @@ TEST(VirtualWire, ZeroOrderHoldAndStalenessAcrossTwoProcesses) {
     close(pipefd[0]);
     auto ctl = VirtualWire::open(name, shm::Side::kController, {sensor}, {valve}, 2);
     if (!ctl) _exit(3);
-    std::uint64_t fresh = 0, stale = 0, held_ok = 1, reads = 0;
-    double last = NAN, max_age_ms = 0;
+    std::uint64_t fresh = 0, stale = 0, held_ok = 1, reads = 0, first_seq = 0, last_seq = 0;
+    std::uint64_t long_gaps = 0;  // reads more than a writer's period after the one before
+    double last = NAN, max_age_ms = 0, max_gap_ms = 0;
+    std::int64_t prev_ns = 0;
     InputFrame in;
     for (int i = 0; i < 400; ++i) {
-      if ((*ctl)->read_inputs(in, i * 1e-3, monotonic_ns()) == IoStatus::kOk) {
-        ++reads;
+      const std::int64_t now = monotonic_ns();
+      if ((*ctl)->read_inputs(in, i * 1e-3, now) == IoStatus::kOk) {
+        if (reads > 0) {
+          const double gap_ms = static_cast<double>(now - prev_ns) / 1e6;
+          max_gap_ms = std::max(max_gap_ms, gap_ms);
+          if (gap_ms > 10.0) ++long_gaps;
+        }
+        prev_ns = now;
+        const bool first = reads++ == 0;
+        if (first) first_seq = in.seq;
+        last_seq = in.seq;
         if (in.fresh) {
-          ++fresh;
+          if (!first) ++fresh;  // an update after the first read's
         } else {
           ++stale;
           if (in.value[0] != last) held_ok = 0;  // a stale read must repeat the held value
@@ -195,19 +207,27 @@ TEST(VirtualWire, ZeroOrderHoldAndStalenessAcrossTwoProcesses) {
       }
       std::this_thread::sleep_for(std::chrono::milliseconds(1));
     }
-    const double out[5] = {static_cast<double>(fresh), static_cast<double>(stale),
-                           static_cast<double>(held_ok), static_cast<double>(reads), max_age_ms};
+    // Updates written between the first read and the last (telemetry of the wire model).
+    const double span = static_cast<double>(last_seq - first_seq);
+    const double out[8] = {static_cast<double>(fresh), static_cast<double>(stale),
+                           static_cast<double>(held_ok), static_cast<double>(reads), max_age_ms,
+                           span, static_cast<double>(long_gaps), max_gap_ms};
     if (write(pipefd[1], out, sizeof(out)) != sizeof(out)) _exit(4);
     _exit(0);
   }
   close(pipefd[1]);
   std::array<double, kMaxChannels> v{};
+  double max_write_gap_ms = 0;
+  std::int64_t prev_write = 0;
   for (int i = 0; i < 60; ++i) {
     v[0] = std::sin(i * 0.3) * 5.0;
-    ASSERT_EQ((*plant)->write_outputs(v, false, monotonic_ns()), IoStatus::kOk);
+    const std::int64_t now = monotonic_ns();
+    if (i > 0) max_write_gap_ms = std::max(max_write_gap_ms, (now - prev_write) / 1e6);
+    prev_write = now;
+    ASSERT_EQ((*plant)->write_outputs(v, false, now), IoStatus::kOk);
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
   }
-  double res[5] = {};
+  double res[8] = {};
   ASSERT_EQ(read(pipefd[0], res, sizeof(res)), static_cast<ssize_t>(sizeof(res)));
   int status = 0;
   waitpid(child, &status, 0);
@@ -215,9 +235,19 @@ TEST(VirtualWire, ZeroOrderHoldAndStalenessAcrossTwoProcesses) {
   EXPECT_GT(res[3], 300);         // reads with data
   EXPECT_EQ(res[2], 1.0);         // stale reads repeated the held value
   EXPECT_GT(res[1], 5 * res[0]);  // ~10 reads per update: mostly stale
-  EXPECT_GT(res[0], 20);          // but every update was seen
-  EXPECT_GT(res[4], 5.0);         // a held sample ages towards the writer's period
-  EXPECT_LT(res[4], 200.0);
+  // Every update written while the reader read was seen: its fresh reads are the updates
+  // between its first read and its last, less at most one for each read that came more than a
+  // writer's period after the one before (a stall can hide an update behind the next).
+  std::printf("fresh %.0f of %.0f updates, %.0f read gaps > 10 ms (max %.1f ms), oldest held "
+              "sample %.1f ms, longest write gap %.1f ms\n",
+              res[0], res[5], res[6], res[7], res[4], max_write_gap_ms);
+  EXPECT_GT(res[5], 20);  // the reader's 400 ms saw about 40 updates
+  EXPECT_LE(res[5] - res[0], res[6]);
+  EXPECT_LE(res[0], res[5]);
+  // A held sample ages towards the writer's period, and never beyond the longest time between
+  // two writes plus the read's own gap (measured 10.1 ms; bound the measured gaps + 1 ms).
+  EXPECT_GT(res[4], 5.0);
+  EXPECT_LT(res[4], max_write_gap_ms + res[7] + 1.0);
 }
 
 TEST(VirtualWire, CorruptChannelCountIsAnError) {

@@ -9,6 +9,7 @@
 #include <atomic>
 #include <cstdlib>
 #include <filesystem>
+#include <stdexcept>
 #include <new>
 
 #include "controller/control_law.hpp"
@@ -168,7 +169,8 @@ struct BothLoops {
     auto cfg =
         rig::load_experiment(std::string(HIL_SOURCE_DIR) + "/config/experiments/adaptive.toml",
                              {"rig.instance=\"noalloc-" + tag + std::to_string(getpid()) + "\""});
-    EXPECT_TRUE(cfg) << cfg.error().message;
+    // A constructor cannot ASSERT; an exception fails the test before *cfg is read.
+    if (!cfg) throw std::runtime_error("adaptive.toml: " + cfg.error().message);
     auto log =
         std::make_shared<spdlog::logger>("t", std::make_shared<spdlog::sinks::null_sink_mt>());
     ctx = rig::ProcessContext{*cfg, dir.string(), log};

@@ -22,30 +22,30 @@ import hil_rig as rig  # noqa: E402
 PROBE = os.path.join(rig.BIN, "dds_probe")
 
 
-def netns_available():
-    if os.geteuid() != 0 or shutil.which("ip") is None:
-        return False
-    name = f"hilprobe{os.getpid()}"
-    ok = subprocess.run(["ip", "netns", "add", name], capture_output=True).returncode == 0
-    subprocess.run(["ip", "netns", "del", name], capture_output=True)
-    return ok
-
-
 class Netns:
-    """Two namespaces, p (the plant's computer) and c (the controller's), joined by a veth pair."""
+    """Two namespaces, p (the plant's computer) and c (the controller's), joined by a veth pair.
+    A set-up that fails removes what it made and raises NetnsUnavailable with the command and
+    its message (an unprivileged container; a chroot whose / is not a mount point, where
+    `ip -n` fails on `mount --make-rslave /`)."""
 
-    def __init__(self):
-        tag = f"hilt{os.getpid() % 100000}"
+    def __init__(self, tag=None):
+        tag = tag or f"hilt{os.getpid() % 100000}"
         self.p, self.c = tag + "p", tag + "c"
         self.ifp, self.ifc = tag + "a", tag + "b"
-        for cmd in (["netns", "add", self.p], ["netns", "add", self.c],
-                    ["link", "add", self.ifp, "type", "veth", "peer", "name", self.ifc],
-                    ["link", "set", self.ifp, "netns", self.p], ["link", "set", self.ifc, "netns", self.c],
-                    ["-n", self.p, "addr", "add", "10.232.0.1/24", "dev", self.ifp],
-                    ["-n", self.c, "addr", "add", "10.232.0.2/24", "dev", self.ifc],
-                    ["-n", self.p, "link", "set", "lo", "up"], ["-n", self.c, "link", "set", "lo", "up"],
-                    ["-n", self.p, "link", "set", self.ifp, "up"], ["-n", self.c, "link", "set", self.ifc, "up"]):
-            subprocess.run(["ip", *cmd], check=True, capture_output=True)
+        steps = (["netns", "add", self.p], ["netns", "add", self.c],
+                 ["link", "add", self.ifp, "type", "veth", "peer", "name", self.ifc],
+                 ["link", "set", self.ifp, "netns", self.p], ["link", "set", self.ifc, "netns", self.c],
+                 ["-n", self.p, "addr", "add", "10.232.0.1/24", "dev", self.ifp],
+                 ["-n", self.c, "addr", "add", "10.232.0.2/24", "dev", self.ifc],
+                 ["-n", self.p, "link", "set", "lo", "up"], ["-n", self.c, "link", "set", "lo", "up"],
+                 ["-n", self.p, "link", "set", self.ifp, "up"], ["-n", self.c, "link", "set", self.ifc, "up"],
+                 ["netns", "exec", self.p, "true"])
+        for cmd in steps:
+            r = subprocess.run(["ip", *cmd], capture_output=True, text=True)
+            if r.returncode != 0:
+                self.remove()
+                raise NetnsUnavailable(f"`ip {' '.join(cmd)}` exit {r.returncode}: "
+                                       f"{r.stderr.strip()}")
 
     def sets(self, role):
         iface, peer = (self.ifp, "10.232.0.2") if role == "plant" else (self.ifc, "10.232.0.1")
@@ -58,10 +58,45 @@ class Netns:
     def remove(self):
         for ns in (self.p, self.c):
             subprocess.run(["ip", "netns", "del", ns], capture_output=True)
+        # A veth pair not yet moved into a namespace stays in ours.
+        subprocess.run(["ip", "link", "del", self.ifp], capture_output=True)
+
+
+class NetnsUnavailable(Exception):
+    pass
+
+
+def netns_missing():
+    """Why two namespaces joined by a veth pair cannot be made here, or None: the whole set-up
+    is tried once (not only `ip netns add`), and removed."""
+    if os.geteuid() != 0:
+        return "network namespaces need root"
+    if shutil.which("ip") is None:
+        return "no `ip` (Debian iproute2)"
+    try:
+        Netns(tag=f"hilq{os.getpid() % 100000}").remove()
+    except NetnsUnavailable as e:
+        return f"network namespaces cannot be made here: {e}"
+    return None
+
+
+NETNS_MISSING = netns_missing()
+
+
+@unittest.skipIf(os.geteuid() != 0 or shutil.which("ip") is None, "network namespaces need root")
+class NetnsSetUp(unittest.TestCase):
+    def test_a_failed_set_up_removes_what_it_made(self):
+        # Interface names longer than 15 bytes are refused after both namespaces were added.
+        tag = f"hilfail{os.getpid() % 100000}xxxxxxxx"
+        with self.assertRaises(NetnsUnavailable) as cm:
+            Netns(tag=tag)
+        print(f"refused as expected: {cm.exception}")
+        listed = subprocess.run(["ip", "netns", "list"], capture_output=True, text=True).stdout
+        self.assertNotIn(tag, listed)
 
 
 @unittest.skipUnless(os.path.exists(PROBE), "built without Cyclone DDS (Debian cyclonedds-dev)")
-@unittest.skipUnless(netns_available(), "network namespaces need root (ip netns add)")
+@unittest.skipIf(NETNS_MISSING is not None, NETNS_MISSING or "")
 class Dds(unittest.TestCase):
     def setUp(self):
         self.tmp = tempfile.mkdtemp(prefix="hil_dds_")

@@ -222,6 +222,10 @@ class RigRuns(unittest.TestCase):
         off_grid = int(offset.size - counts.max())
         print(f"triggered: {off_grid} of {offset.size} rows outside stall windows off the "
               f"plant's sample grid")
+        keep = os.environ.get("HIL_KEEP_RUNS")
+        if keep and off_grid >= 0.01 * offset.size:
+            import shutil
+            shutil.copytree(out, os.path.join(keep, os.path.basename(out) + str(os.getpid())))
         self.assertLess(off_grid, 0.01 * offset.size)
         # Triggered sampling is more exposed than free clocks: an edge seen late (the
         # controller preempted while it watches the line) makes a late sample that the
@@ -293,7 +297,7 @@ class RigRuns(unittest.TestCase):
             s = rig.load_json(os.path.join(runs[tag], "summary.json"))
             self.assertLess(s["tracking"]["steady_rms_error_m"], 0.003e-3, tag)
 
-    def test_lockstep_identification_accuracy_and_speed(self):
+    def test_lockstep_identification_accuracy(self):
         out = self.out("ident")
         r = rig.run_hil("identification", out, extra=["--lockstep"],
                         sets=[f"rig.instance=\"{rig.instance('ident')}\""])
@@ -305,11 +309,10 @@ class RigRuns(unittest.TestCase):
         self.assertLess(abs(e["theta22"]), 0.02)
         for k in ("theta31_over_theta33_rel_error", "theta32_over_theta33_rel_error"):
             self.assertLess(abs(s["theta_ratios"][k]), 0.005, k)
-        # Speed: 20 s of samples between the plant's loop start and stop events (measured
-        # about 150x real time; a generous floor of 20x).
+        # The speed is a benchmark figure (scripts/lockstep_speed.sh, docs/benchmarks.md), not
+        # asserted on a shared machine: reported only.
         loop_s = rig.loop_wall_time_s(out, "plant")
         print(f"20 s lock-step identification: loop {loop_s:.3f} s wall, {20.0 / loop_s:.0f}x real time")
-        self.assertGreater(20.0 / loop_s, 20.0)
 
 
 if __name__ == "__main__":
