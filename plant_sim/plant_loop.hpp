@@ -144,6 +144,10 @@ class PlantLoop final : public rig::SideLoop {
   void summarize(rig::Json& j) const override {
     const auto& v = sim_.validity();
     j.value("duration_s", sim_.time_s()).value("period_s", cfg_.plant.period_s);
+    if (diverged_at_s_ >= 0.0) {
+      j.value("ending", "plant state diverged: non-finite or beyond physics (plant.substeps)");
+      j.value("diverged_at_s", diverged_at_s_);
+    }
     j.value("tail_s",
             static_cast<double>(cycles_ > total_ ? cycles_ - total_ : 0) * cfg_.plant.period_s);
     j.begin_object("theta_true");
@@ -166,6 +170,18 @@ class PlantLoop final : public rig::SideLoop {
     log_.info("experiment '{}' mode {} period {} s duration {} s seed {}; wire {}", cfg_.name,
               rig::mode_name(cfg_.mode), cfg_.plant.period_s, cfg_.duration_s, cfg_.seed,
               io_.wire ? io_.wire->segment().name() : cfg_.wire.device);
+  }
+
+  // @rt The integration diverged: an event and an exit code of its own; the summary says why.
+  // The state is no longer physics, so the run ends rather than drive a controller with it.
+  int diverged_exit() noexcept {
+    const double t = sim_.time_s();
+    rec_.event(rig::make_event(rig::Event::kError, t,
+                               "plant state diverged (non-finite or beyond physics): run ended; "
+                               "RK4 outside its stability region? see plant.substeps",
+                               0.0));
+    diverged_at_s_ = t;
+    return kDivergedExit;
   }
 
   // @rt The changes due at this sample boundary (scheduled, or live from the console): the
@@ -223,6 +239,7 @@ class PlantLoop final : public rig::SideLoop {
       rig::wait_until(deadline, spin_ns_);
       cycle(k, deadline, monotonic_ns());
       cycles_ = k + 1;
+      if (sim_.diverged()) return diverged_exit();
     }
     return 0;
   }
@@ -291,6 +308,10 @@ class PlantLoop final : public rig::SideLoop {
       last_pending = true;
       sim_.step(u);
       cycles_ = k + 1;
+      if (sim_.diverged()) {
+        rec_.push_waiting(last);
+        return diverged_exit();
+      }
     }
     if (last_pending) {  // the last sample's bookkeeping (a stop may have come before it)
       stats_.record(0, monotonic_ns() - last_wall, period_ns_);
@@ -314,6 +335,8 @@ class PlantLoop final : public rig::SideLoop {
   rig::LiveSettings::Adc adc_;  // the valve current's ADC noise and faults in force
   rig::TimingStats stats_;
   bool io_error_logged_ = false;
+  double diverged_at_s_ = -1.0;  // plant time of a divergence, -1 if none
+  static constexpr int kDivergedExit = 4;
   std::uint64_t write_errors_ = 0;
   std::uint64_t cycles_ = 0;
 };

@@ -2,6 +2,10 @@
 
 #include <algorithm>
 #include <cmath>
+#include <complex>
+#include <string>
+
+#include <Eigen/Eigenvalues>
 
 #include "plant_sim/rk4.hpp"
 
@@ -47,7 +51,54 @@ Expected<PlantSimulator> PlantSimulator::create(const CylinderSettings& params,
     models.push_back(*m);
     times.push_back(c.time_s);
   }
+  // RK4 outside its stability region grows the fastest mode by |R(h lambda)| a substep: a
+  // light actuator at 1 ms reached 7.5e294 m and NaN. Refuse such a step before the loop.
+  for (std::size_t i = 0; i < models.size(); ++i) {
+    const int needed = stable_substeps(models[i], load.force_n(0.0), period_s);
+    if (needed == 0 || substeps < needed) {
+      const std::string which = i == 0 ? "the plant" : "the plant after scheduled change " +
+                                                           std::to_string(i);
+      Error e = fail("plant.substeps = " + std::to_string(substeps) + ": RK4 at " +
+                     std::to_string(period_s / substeps) + " s a substep is outside its stability "
+                     "region for " + which + " (its fastest mode linearised at equilibrium); " +
+                     (needed == 0 ? std::string("no value up to 1000 is stable")
+                                  : "the smallest stable value is " + std::to_string(needed)));
+      e.key = "plant.substeps";
+      return e;
+    }
+  }
   return PlantSimulator(std::move(models), std::move(times), load, period_s, substeps);
+}
+
+int PlantSimulator::stable_substeps(const CylinderModel& model, double load_force_n,
+                                    double period_s) {
+  // The Jacobian by central differences, each step scaled to its state's magnitude.
+  const CylinderModel::State x0 = model.equilibrium(load_force_n);
+  const double scale[4] = {1e-3, 1e-3, model.params().supply_pressure_pa * 1e-3, 1e-6};
+  Eigen::Matrix4d jac;
+  for (int j = 0; j < 4; ++j) {
+    const double d = 1e-4 * scale[j];
+    CylinderModel::State up = x0, down = x0;
+    up[j] += d;
+    down[j] -= d;
+    jac.col(j) = (model.derivative(up, 0.0, load_force_n) -
+                  model.derivative(down, 0.0, load_force_n)) /
+                 (2.0 * d);
+  }
+  const Eigen::Vector4cd lambda = Eigen::EigenSolver<Eigen::Matrix4d>(jac).eigenvalues();
+  const auto stable = [&](int n) {
+    const double h = period_s / n;
+    for (int i = 0; i < 4; ++i) {
+      const std::complex<double> z = h * lambda[i];
+      const std::complex<double> r = 1.0 + z * (1.0 + z * (0.5 + z * (1.0 / 6.0 + z / 24.0)));
+      if (std::abs(r) > 1.0 + 1e-12) return false;
+    }
+    return true;
+  };
+  for (int n = 1; n <= 1000; ++n) {
+    if (stable(n)) return n;
+  }
+  return 0;
 }
 
 const CylinderModel::State& PlantSimulator::step(double valve_current_ma) noexcept {
@@ -58,7 +109,15 @@ const CylinderModel::State& PlantSimulator::step(double valve_current_ma) noexce
   const auto f = [&](double t, const CylinderModel::State& x) {
     return m.derivative(x, valve_current_ma, load_.force_n(t));
   };
-  for (int i = 0; i < substeps_; ++i) x_ = rk4_step(f, t0 + i * h, x_, h);
+  if (diverged_) return x_;
+  CylinderModel::State x = x_;
+  for (int i = 0; i < substeps_; ++i) x = rk4_step(f, t0 + i * h, x, h);
+  const double ps = m.params().supply_pressure_pa;
+  if (!x.allFinite() || std::abs(x[2]) > kDivergedPressureFactor * ps) {
+    diverged_ = true;  // x_ keeps the last sane state
+    return x_;
+  }
+  x_ = x;
   ++steps_;
   observe();
   return x_;

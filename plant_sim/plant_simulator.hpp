@@ -61,6 +61,16 @@ class PlantSimulator {
   [[nodiscard]] const CylinderModel& model() const noexcept { return models_[active_]; }
   /// @rt Validity monitor so far.
   [[nodiscard]] const ValidityReport& validity() const noexcept { return validity_; }
+  /// @rt The state became non-finite or left physics (|p_L| beyond kDivergedPressureFactor
+  /// times the supply pressure): the integration diverged; the state is then held at the last
+  /// sane one and step() does nothing more.
+  [[nodiscard]] bool diverged() const noexcept { return diverged_; }
+  static constexpr double kDivergedPressureFactor = 100.0;
+
+  /// @nonrt The fewest RK4 substeps per period_s that keep every mode of model, linearised at
+  /// its equilibrium under load_force_n with the valve centred, inside RK4's stability region
+  /// (|1 + z + z^2/2 + z^3/6 + z^4/24| <= 1, z = h lambda); 0 if even 1000 do not.
+  static int stable_substeps(const CylinderModel& model, double load_force_n, double period_s);
 
  private:
   PlantSimulator(std::vector<CylinderModel> models, std::vector<double> change_times,
@@ -76,6 +86,7 @@ class PlantSimulator {
   long long steps_ = 0;
   CylinderModel::State x_;
   ValidityReport validity_;
+  bool diverged_ = false;
 };
 
 }  // namespace hil::plant

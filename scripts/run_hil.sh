@@ -139,7 +139,14 @@ wait "$controller_pid"; controller_rc=$?
 set -e
 rc=0
 if [ "$plant_rc" -ne 0 ] || [ "$controller_rc" -ne 0 ]; then
-  echo "run_hil.sh: plant_sim exited $plant_rc, controller exited $controller_rc (logs in $out)" >&2
+  # Each process's own reason, once (its first error line; events.log repeats them).
+  for r in plant controller; do
+    rc_of="${r}_rc"
+    [ "${!rc_of}" -ne 0 ] || continue
+    reason=$(grep -m1 '] error: ' "$out/$r.log" 2>/dev/null | sed 's/.*] error: //')
+    echo "run_hil.sh: ${r/plant/plant_sim} exited ${!rc_of}${reason:+: $reason}" >&2
+  done
+  echo "run_hil.sh: logs in $out" >&2
   rc=1
 fi
 

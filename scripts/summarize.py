@@ -192,6 +192,29 @@ def safe_events_from_log(run, role):
         return [l.rstrip("\n") for l in f if any(k in l for k in keys)]
 
 
+def first_error(run, role):
+    """The first error a process logged (its own reason for ending), without the log's stamp."""
+    path = os.path.join(run, role + ".log")
+    if not os.path.exists(path):
+        return None
+    with open(path) as f:
+        for l in f:
+            if "] error: " in l:
+                return l.split("] error: ", 1)[1].rstrip("\n")
+    return None
+
+
+def how_it_ended(role, c):
+    """One process's ending in words: its exit, when, and its own error line."""
+    e = c["ended"] or {}
+    text = f"{role} " + (f"killed by {e['signal']}" if "signal" in e else f"exited {e.get('exit_code')}")
+    t = c["last_sample_t_s"]
+    text += f" at t = {t:.3f} s" if t is not None else " before its first sample"
+    if c.get("error"):
+        text += f" ({c['error']})"
+    return text
+
+
 def change_owner(set_text):
     """The process whose application time a live change is scheduled at in a repeat: the plant
     for the load and the valve current's ADC, the controller for the rest."""
@@ -339,7 +362,8 @@ def summarize_run(run, steady_from=None, plant_exit=None, controller_exit=None):
         summary["crash"] = {
             r: {"ended": ended(exits[r]), "summary_written": side[r] is not None,
                 "last_sample_t_s": float(csv[r]["t_s"][-1]) if csv[r] is not None else None,
-                "last_sample_stamp_ns": int(csv[r]["stamp_ns"][-1]) if csv[r] is not None else None}
+                "last_sample_stamp_ns": int(csv[r]["stamp_ns"][-1]) if csv[r] is not None else None,
+                "error": first_error(run, r)}
             for r in crashed}
         summary["safe_state_log"] = {r: safe_events_from_log(run, r) for r in ROLES}
     # Over DDS: what each side's bridge counted, and the network latency of what it received.
@@ -354,7 +378,10 @@ def summarize_run(run, steady_from=None, plant_exit=None, controller_exit=None):
     with open(os.path.join(run, "summary.json"), "w") as f:
         json.dump(summary, f, indent=2)
     t = summary["tracking"]
-    line = f"{summary['experiment']} ({summary['mode']}, {ctrl_mode})"
+    # Without a resolved configuration (refused before either process wrote it) the mode is not
+    # known: say so rather than print a default.
+    line = (f"{summary['experiment']} ({summary['mode']}, {ctrl_mode})" if ctrl_mode is not None
+            else f"{summary['experiment']} (configuration not resolved)")
     if t:
         mm = lambda v, d: "n/a" if v is None else f"{v * 1e3:.{d}f} mm"  # noqa: E731
         line += (f": max |e| {mm(t['max_abs_error_m'], 3)}, steady rms {mm(t['steady_rms_error_m'], 4)}, "
@@ -376,8 +403,7 @@ def summarize_run(run, steady_from=None, plant_exit=None, controller_exit=None):
     if mode == "realtime" and all(v is not None for v in st.values()):
         line += f"; stalls plant {st['plant']}, controller {st['controller']}"
     if not complete:
-        line += "; INCOMPLETE: " + ", ".join(
-            f"{r} {json.dumps(c['ended'])} at t = {c['last_sample_t_s']}" for r, c in summary["crash"].items())
+        line += "; INCOMPLETE: " + "; ".join(how_it_ended(r, c) for r, c in summary["crash"].items())
     return summary, line
 
 

@@ -184,3 +184,40 @@ TEST(CommandWatchdog, EveryTransition) {
   EXPECT_EQ(w.update(false, 0), WatchdogTransition::kSilent);  // garbage after commands
   EXPECT_EQ(w.safe_events(), 3u);
 }
+
+TEST(Integrator, AStepOutsideRk4sStabilityRegionIsRefusedNamingTheSubsteps) {
+  // Table 1 at 1 ms is stable with one RK4 step; a 1 kg actuator's hydraulic mode is not (it
+  // reached 7.5e294 m and NaN): two substeps are the fewest that are (21 for 10 g).
+  EXPECT_EQ(PlantSimulator::stable_substeps(default_model(), 0.0, 1e-3), 1);
+  CylinderSettings light;
+  light.load_mass_kg = 1.0;
+  EXPECT_EQ(PlantSimulator::stable_substeps(*CylinderModel::create(light), 0.0, 1e-3), 2);
+  auto refused = PlantSimulator::create(light, {}, LoadProfile{}, {}, 1e-3, 1);
+  ASSERT_FALSE(refused);
+  EXPECT_EQ(refused.error().key, "plant.substeps");
+  EXPECT_NE(refused.error().message.find("the smallest stable value is 2"), std::string::npos)
+      << refused.error().message;
+  EXPECT_TRUE(PlantSimulator::create(light, {}, LoadProfile{}, {}, 1e-3, 2));
+  // A scheduled change to such a plant is refused too.
+  ParameterChange lighter;
+  lighter.parameter = "load_mass_kg";
+  lighter.factor = 0.01;
+  lighter.time_s = 1.0;
+  EXPECT_FALSE(PlantSimulator::create(CylinderSettings{}, {}, LoadProfile{}, {lighter}, 1e-3, 1));
+}
+
+TEST(Integrator, ANonFiniteStateIsDivergedAndHeld) {
+  auto sim = *PlantSimulator::create(CylinderSettings{}, {}, LoadProfile{}, {}, 1e-3, 1);
+  sim.step(1.0);
+  EXPECT_FALSE(sim.diverged());
+  const CylinderModel::State sane = sim.state();
+  CylinderModel::State bad = sane;
+  bad[2] = 1e300;  // beyond physics: the next step overflows
+  sim.set_state(bad);
+  sim.step(1.0);
+  EXPECT_TRUE(sim.diverged());
+  EXPECT_EQ(sim.state(), bad);  // held at the last state it had, not the overflowed one
+  const double t = sim.time_s();
+  sim.step(1.0);
+  EXPECT_EQ(sim.time_s(), t);  // no further steps
+}

@@ -100,6 +100,23 @@ class BadInput(unittest.TestCase):
         self.assertEqual(r.returncode, 2)
         self.assertIn("no such experiment file", r.stderr)
 
+    def test_an_unstable_integration_step_is_refused_with_the_substeps_that_are_stable(self):
+        # A 1 kg actuator: RK4 at 1 ms, one substep, is outside its stability region (the run used
+        # to end with NaN and exit 0). The launcher prints each process's own reason, once.
+        out = os.path.join(self.tmp.name, "stiff")
+        r = rig.run_hil("backstepping_table5", out, extra=["--lockstep", "--duration", "2"],
+                        sets=[f'rig.instance="{rig.instance("stiff")}"', "plant.load_mass_kg=1.0"])
+        self.assertNotEqual(r.returncode, 0)
+        self.assertIn("plant_sim exited 2: plant.substeps = 1", r.stderr)
+        self.assertIn("the smallest stable value is 2", r.stderr)
+        self.assertEqual(r.stderr.count("run_hil.sh: plant_sim exited"), 1, r.stderr)
+        self.assertNotIn("None", r.stdout)
+        r = rig.run_hil("backstepping_table5", os.path.join(self.tmp.name, "stiff2"),
+                        extra=["--lockstep", "--duration", "2"],
+                        sets=[f'rig.instance="{rig.instance("stiff2")}"', "plant.load_mass_kg=1.0",
+                              "plant.substeps=2"])
+        self.assertEqual(r.returncode, 0, r.stderr)
+
     def test_unwritable_run_folder(self):
         r = self.run_exe("plant", [], out="/proc/ehs-hil-cannot-write-here")
         self.assertEqual(r.returncode, 2)
