@@ -13,6 +13,7 @@
 #include "controller/control_law.hpp"
 #include "controller/plant_sample_tracker.hpp"
 #include "controller/sensor_guard.hpp"
+#include "controller/trigger_grid.hpp"
 #include "daq/heartbeat.hpp"
 #include "daq/reattaching_wire.hpp"
 #include "rig/process.hpp"
@@ -410,42 +411,30 @@ class ControllerLoop final : public rig::SideLoop {
   // Like a card with an external trigger: each sample trigger_delay_us after an edge of the
   // plant's heartbeat line (its sample pulse), which we watch by spinning on the digital input.
   // Without an edge for two periods the controller samples on its own period (held; the plant
-  // lost after the watchdog time). Own time t = k h, k counting periods on the grid of expected
-  // sample instants, not edges: counting a late edge and the catch-up edges after it as samples
-  // put our time a period ahead of the plant's for the rest of the run (|e| 0.15 mm from then
-  // on, at this reference's peak speed of 0.16 mm a period). An edge is late, never early by
-  // more than jitter, so it counts for the last grid instant at or before it (a quarter period
-  // early allowed): rounded to the nearest, each plant sample written more than half a period
-  // late was counted a period on (33 rows of 2635 off the grid in a heavy run).
+  // lost after the watchdog time). Own time t = k h counts periods on the grid of the plant's
+  // sample instants (TriggerGrid), whose phase comes from the lock (the earliest of the densest
+  // cluster of edges, as for free clocks: a first edge seen late would offset the grid).
   int run_triggered() {
-    bool level = false;
-    const std::int64_t edge = await_plant_edge(level);
+    const std::int64_t edge = lock_to_plant_edges();
     if (edge == 0) {
       if (rig::stop_requested()) return 0;
       rec_.event(rig::make_event(rig::Event::kError, 0.0, "no heartbeat from the plant", 0.0));
       return 3;
     }
-    std::int64_t grid = edge + phase_ns_;  // the instant of sample k on our clock's grid
-    std::int64_t deadline = grid;
+    bool level = false;
+    (void)io_.io->read_heartbeat(level);
+    TriggerGrid grid(period_ns_, edge + phase_ns_);
+    std::int64_t deadline = grid.grid_ns();
     bool sampled_once = false;
     for (std::uint64_t k = 0; k < total_ && !rig::stop_requested(); sampled_once = true) {
       if (sampled_once) {
         // The next edge, or the period we would have waited for it.
-        const std::int64_t seen = poll_plant_edge(level, grid - phase_ns_ + 2 * period_ns_);
-        std::int64_t periods = 1;
-        deadline = grid + period_ns_;
-        if (seen != 0) {
-          deadline = seen + phase_ns_;
-          periods = (deadline - grid + period_ns_ / 4) / period_ns_;
-          // An edge within three quarters of a period of our last sample: a plant catching up
-          // on samples it wrote late; the trigger's hold-off passes it over, as a card's does.
-          if (periods <= 0) continue;
-        }
-        // On-time edges move the grid (a real trigger follows the plant's clock); a late one
-        // is counted on it.
-        const std::int64_t on_grid = grid + periods * period_ns_;
-        grid = std::abs(deadline - on_grid) < period_ns_ / 4 ? deadline : on_grid;
-        k += static_cast<std::uint64_t>(periods);
+        const std::int64_t seen =
+            poll_plant_edge(level, grid.grid_ns() - phase_ns_ + 2 * period_ns_);
+        const TriggerGrid::Count c = seen != 0 ? grid.on_edge(seen + phase_ns_) : grid.on_silence();
+        if (c.periods <= 0) continue;
+        deadline = c.deadline_ns;
+        k += static_cast<std::uint64_t>(c.periods);
         if (k >= total_) break;
       }
       rig::wait_until(deadline, static_cast<std::int64_t>(cfg_.rig.spin_us * 1e3));

@@ -2,6 +2,7 @@
 // the law. Accuracy against the plant is in test_closed_loop.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <numbers>
@@ -15,6 +16,7 @@
 #include "controller/rls.hpp"
 #include "controller/sensor_guard.hpp"
 #include "controller/state_variable_filter.hpp"
+#include "controller/trigger_grid.hpp"
 
 using namespace hil;
 using namespace hil::control;
@@ -442,6 +444,100 @@ TEST(ControlLaw, AFrozenSensorDeclaredLateLeavesTheEstimateOfBeforeIt) {
   EXPECT_LE(law->identifier().updates(), learned);
   EXPECT_GE(law->identifier().updates(), learned - 36);
   EXPECT_TRUE(law->identifier().frozen());
+}
+
+namespace {
+
+// A plant sampling every h from 0 whose sample n is written late by late_ns(n), seen by a
+// triggered controller through TriggerGrid; returns own k minus the plant's sample number at
+// each counted sample (constant while own time stays on the plant's samples).
+template <typename Late>
+std::vector<std::int64_t> grid_offsets(int samples, Late late_ns, std::int64_t delay_ns = 200'000) {
+  constexpr std::int64_t h = 1'000'000;
+  TriggerGrid grid(h, delay_ns);
+  std::vector<std::int64_t> offsets;
+  std::int64_t k = 0, last_edge = 0;
+  for (int n = 1; n < samples; ++n) {
+    // An edge is seen when written; a plant catching up writes samples back to back, in order.
+    const std::int64_t edge = std::max(n * h + late_ns(n), last_edge + 2'000);
+    last_edge = edge;
+    const TriggerGrid::Count c = grid.on_edge(edge + delay_ns);
+    if (c.periods <= 0) continue;
+    k += c.periods;
+    // The newest sample written by the read, delay_ns after the edge.
+    int newest = n;
+    while (newest + 1 < samples &&
+           std::max((newest + 1) * h + late_ns(newest + 1), edge) <= edge + delay_ns) {
+      ++newest;
+    }
+    offsets.push_back(k - newest);
+  }
+  return offsets;
+}
+
+int most_common_share_pct(const std::vector<std::int64_t>& v, std::int64_t* mode = nullptr) {
+  std::vector<std::int64_t> s = v;
+  std::sort(s.begin(), s.end());
+  std::size_t best = 0;
+  for (std::size_t i = 0, j = 0; i < s.size(); i = j) {
+    while (j < s.size() && s[j] == s[i]) ++j;
+    if (j - i > best) {
+      best = j - i;
+      if (mode) *mode = s[i];
+    }
+  }
+  return static_cast<int>(100 * best / s.size());
+}
+
+}  // namespace
+
+TEST(TriggerGrid, OnTimeEdgesWithJitterCountOnePeriodEach) {
+  std::mt19937 rng(3);
+  std::exponential_distribution<double> late(1.0 / 20e3);  // poll and wake-up: median 14 us
+  std::vector<std::int64_t> lateness(5000);
+  for (auto& l : lateness) l = static_cast<std::int64_t>(late(rng));
+  const auto off = grid_offsets(5000, [&](int n) { return lateness[n]; });
+  std::int64_t mode = -1;
+  EXPECT_EQ(most_common_share_pct(off, &mode), 100);
+  EXPECT_EQ(mode, 0);
+}
+
+TEST(TriggerGrid, APlantFallingBehindAndCatchingUpDoesNotSlipOwnTime) {
+  // Twenty times in 6000 samples the plant slows: each sample written 0.2 periods later than
+  // the one before, for 8 to 30 samples, then it catches up back to back. Following every edge
+  // within a quarter period dragged the grid late with it, and on-time edges after the catch-up
+  // were counted a period short: own time a period behind for the rest of the run.
+  std::mt19937 rng(11);
+  std::vector<std::int64_t> lateness(6000, 0);
+  for (int r = 0; r < 20; ++r) {
+    const int from = 100 + r * 290;
+    const int len = std::uniform_int_distribution<int>(8, 30)(rng);
+    for (int i = 0; i < len; ++i) lateness[from + i] = (i + 1) * 200'000;
+  }
+  const auto off = grid_offsets(6000, [&](int n) { return lateness[n]; });
+  // Rows off the constant are those read while the plant was behind; after each catch-up own
+  // time is back on the plant's samples (the same offset at the end as at the start).
+  std::int64_t mode = -1;
+  EXPECT_GT(most_common_share_pct(off, &mode), 90);
+  EXPECT_EQ(mode, 0);
+  EXPECT_EQ(off.front(), 0);
+  EXPECT_EQ(off.back(), 0);
+}
+
+TEST(TriggerGrid, FollowsAClockRateErrorAndCountsASilentLine) {
+  // A plant clock 500 ppm slow: its edges drift 0.5 us a period; the grid follows (within the
+  // poll's jitter) and counts every edge once.
+  const auto off = grid_offsets(20000, [](int n) { return static_cast<std::int64_t>(n) * 500; });
+  std::int64_t mode = -1;
+  EXPECT_EQ(most_common_share_pct(off, &mode), 100);
+  EXPECT_EQ(mode, 0);
+  TriggerGrid g(1'000'000, 0);
+  const TriggerGrid::Count c = g.on_silence();
+  EXPECT_EQ(c.periods, 1);
+  EXPECT_EQ(c.deadline_ns, 1'000'000);
+  // An edge within three quarters of a period of the last sample is passed over.
+  EXPECT_LE(g.on_edge(1'700'000).periods, 0);
+  EXPECT_EQ(g.on_edge(2'000'000).periods, 1);
 }
 
 namespace {

@@ -3,6 +3,7 @@
 return NaN, freeze or saturate, dropped updates."""
 import bisect
 import os
+import random
 import signal
 import subprocess
 import sys
@@ -182,6 +183,46 @@ class Faults(unittest.TestCase):
         with open(os.path.join(out, "events.log")) as f:
             self.assertIn("controller silent", f.read())
         self.assertFalse(os.path.exists(rig.segment_path(inst)), "segment left behind")
+
+    def test_triggered_time_base_holds_while_the_plant_slows_down(self):
+        """Triggered sampling with a plant that falls behind now and then: 20 times it is stopped
+        1.2 ms of every 1.5 ms for 5 to 40 periods, then catches up. Own time must stay on the
+        plant's samples: the controller's k less the plant's sample number is the same at the
+        end as at the start. With a grid that followed every edge within a quarter period own
+        time slipped a period or more (5 of 5 runs: -2 to -1, -18 to -16, -16 to -14, -11 to
+        -12, -12 to -10); measured now 5 of 5 unchanged."""
+        inst = rig.instance("slow")
+        sets = [f'rig.instance="{inst}"', "experiment.duration_s=6", 'wire.sync="triggered"',
+                "wire.trigger_delay_us=200"]
+        procs = {role: rig.start(role, "backstepping_table5", self.out(f"slow/{role}"), sets)
+                 for role in ("plant", "controller")}
+        rng = random.Random(5)
+        time.sleep(1.5)
+        plant = procs["plant"].pid
+        for _ in range(20):
+            for _ in range(rng.randint(5, 40)):
+                os.kill(plant, signal.SIGSTOP)
+                t = time.perf_counter()
+                while time.perf_counter() - t < 0.0012:
+                    pass
+                os.kill(plant, signal.SIGCONT)
+                t = time.perf_counter()
+                while time.perf_counter() - t < 0.0003:
+                    pass
+            time.sleep(rng.uniform(0.05, 0.15))
+        for role, p in procs.items():
+            self.assertEqual(p.wait(timeout=30), 0, f"{role}: {p.stderr.read()}")
+        rows = rig.load_csv(os.path.join(self.out("slow/controller"), "controller.csv"))
+        t = [float(r["t_s"]) for r in rows]
+        offset = [int(r["k"]) - int(r["sensor_seq"]) for r in rows]
+
+        def mode(lo, hi):
+            window = [o for ti, o in zip(t, offset) if lo <= ti < hi]
+            return max(set(window), key=window.count)
+
+        start, end = mode(0.2, 1.2), mode(t[-1] - 0.4, t[-1] + 1.0)
+        print(f"slowing plant: own k less the plant's sample number {start} at the start, {end} at the end")
+        self.assertEqual(start, end)
 
     def run_lockstep_fault(self, tag, sets, duration=4):
         out = self.out(tag)
