@@ -6,6 +6,7 @@
 
 #include <cerrno>
 #include <chrono>
+#include <cstdlib>
 #include <cstring>
 #include <limits>
 #include <poll.h>
@@ -210,8 +211,10 @@ std::string Console::answer(const std::string& line) {
     j.end_array();
     return j.end_object().str();
   }
+  if (verb == "undo") return undo(arg);
   if (verb != "check" && verb != "set") {
-    return error_answer("unknown request '" + verb + "' (get, check KEY=VALUE, set KEY=VALUE)");
+    return error_answer("unknown request '" + verb +
+                        "' (get, check KEY=VALUE, set KEY=VALUE, undo N)");
   }
   auto changed = live_.check(arg);
   if (!changed) {
@@ -224,12 +227,38 @@ std::string Console::answer(const std::string& line) {
     return j.begin_object().value("ok", true).end_object().str();
   }
   const std::size_t n = inbox_.post(arg, *changed);
-  if (n == 0) {
-    return error_answer("the loop has not taken the previous changes yet, or this run's " +
-                        std::to_string(LiveInbox::kMaxLive) + " live changes are spent");
-  }
+  if (n == 0) return spent_answer();
   live_.commit(arg);
+  last_change_ = n;
   current_ = *changed;
+  return applied_answer(n, arg);
+}
+
+std::string Console::spent_answer() const {
+  return error_answer("the loop has not taken the previous changes yet, or this run's " +
+                      std::to_string(LiveInbox::kMaxLive) + " live changes are spent");
+}
+
+std::string Console::undo(const std::string& arg) {
+  // Only the last change can be taken back: the relay undoes the change it just made when the
+  // other process refused its part, so that the two sides never disagree.
+  char* end = nullptr;
+  const unsigned long long n = std::strtoull(arg.c_str(), &end, 10);
+  if (arg.empty() || *end != '\0' || n == 0 || n != last_change_) {
+    return error_answer("undo '" + arg + "': only the last live change (#" +
+                        std::to_string(last_change_) + ") can be undone");
+  }
+  auto before = live_.revert_last();
+  if (!before) return error_answer(before.error().message);
+  const std::string what = "undo #" + std::to_string(n);
+  const std::size_t m = inbox_.post(what, *before);
+  if (m == 0) return spent_answer();
+  last_change_ = 0;
+  current_ = *before;
+  return applied_answer(m, what);
+}
+
+std::string Console::applied_answer(std::size_t n, const std::string& arg) {
   // The loop applies it at its next sample boundary; wait for that to answer with its time.
   double at = -1.0;
   const std::int64_t give_up = monotonic_ns() + static_cast<std::int64_t>(kApplyTimeoutS * 1e9);

@@ -9,6 +9,8 @@
 //   get            -> {"ok":true,"role":..,"values":{key:value..},"changes":[..],"live_keys":[..]}
 //   check KEY=VAL  -> {"ok":true} | {"ok":false,"error":".."}
 //   set KEY=VAL    -> {"ok":true,"applied_s":t,"change":n} | {"ok":false,"error":".."}
+//   undo N         -> the same: takes back live change N if it is the last one (the relay
+//                     undoes its first side when the second refuses, so the sides agree)
 #include <spdlog/spdlog.h>
 
 #include <atomic>
@@ -49,12 +51,16 @@ class Console {
   Console(LiveConfig live, LiveSettings current, const char* role, LiveInbox& inbox,
           std::shared_ptr<spdlog::logger> log, int fd);
   void serve();
+  std::string undo(const std::string& arg);
+  std::string applied_answer(std::size_t n, const std::string& arg);
+  [[nodiscard]] std::string spent_answer() const;
   LiveConfig live_;
   LiveSettings current_;
   std::string role_;
   LiveInbox& inbox_;
   std::shared_ptr<spdlog::logger> log_;
   int fd_;
+  std::size_t last_change_ = 0;  // the inbox number of the last live change, 0: none to undo
   std::atomic<bool> stop_{false};
   std::thread thread_;
 };

@@ -1,5 +1,5 @@
 #pragma once
-// A small JSON writer for the run summary (non-real-time only).
+// A small JSON writer for the run summary and the scope server (non-real-time only).
 #include <cmath>
 #include <cstdio>
 #include <string>
@@ -63,6 +63,13 @@ class Json {
     return *this;
   }
   Json& value(const char* key, const char* v) { return value(key, std::string(v)); }
+  /// A JSON document written elsewhere (an answer already checked to be JSON), as it is.
+  Json& raw(const char* key, const std::string& json) {
+    prefix(key);
+    out_ += json;
+    return *this;
+  }
+  Json& null(const char* key) { return raw(key, "null"); }
   [[nodiscard]] const std::string& str() const { return out_; }
 
  private:

@@ -151,4 +151,17 @@ Expected<LiveSettings> LiveConfig::check(const std::string& set) const {
 
 void LiveConfig::commit(const std::string& set) { changes_.push_back(normalized(set)); }
 
+Expected<LiveSettings> LiveConfig::revert_last() {
+  if (changes_.empty()) return fail("no live change to undo");
+  try {
+    toml::table root = base_->root;
+    for (std::size_t i = 0; i + 1 < changes_.size(); ++i) apply_change(root, changes_[i]);
+    LiveSettings before = live_settings_of(resolve_root(root, base_->file));
+    changes_.pop_back();
+    return before;
+  } catch (const std::exception& e) {
+    return fail(std::string("undo: ") + e.what());
+  }
+}
+
 }  // namespace hil::rig

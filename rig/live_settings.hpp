@@ -66,6 +66,9 @@ class LiveConfig {
   [[nodiscard]] Expected<LiveSettings> check(const std::string& set) const;
   /// Keeps `set` as applied (after check() accepted it).
   void commit(const std::string& set);
+  /// Takes back the last change committed and returns the settings without it (the ones
+  /// before it); an error if there is none.
+  [[nodiscard]] Expected<LiveSettings> revert_last();
   /// The changes committed so far, in order.
   [[nodiscard]] const std::vector<std::string>& changes() const noexcept { return changes_; }
 

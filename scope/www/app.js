@@ -366,7 +366,11 @@ async function change(...sets) {
     let a;
     try { a = await r.json(); } catch (e) { a = {ok: false, answer: {error: `HTTP ${r.status}`}}; }
     if (!a.ok) {
-      message(`rejected, nothing changed: ${set}: ${a.answer ? a.answer.error : "?"}`, false);
+      // Refused by one process after the other had applied it: the relay undid it there.
+      const undone = a.undone ? Object.keys(a.undone) : [];
+      const why = `${a.role ? a.role + ": " : ""}${a.answer ? a.answer.error : "?"}`;
+      message(`rejected, nothing changed: ${set}: ${why}` +
+              (undone.length ? ` (undone at ${undone.join(", ")})` : ""), false);
       return false;
     }
     const at = Object.entries(a.sides).map(([side, s]) =>

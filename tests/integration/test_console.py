@@ -7,11 +7,14 @@ repeats the run with its live change. Listening beyond localhost, a client witho
 changes nothing. Without Chromium the page test reports itself skipped."""
 import json
 import os
+import pwd
 import re
 import shutil
+import socket
 import subprocess
 import sys
 import tempfile
+import threading
 import unittest
 import urllib.error
 import urllib.request
@@ -164,6 +167,52 @@ class Console(unittest.TestCase):
         self.assertAlmostEqual(first_with(changes_column(again), 1), applied_s, places=6)
         repeat = rig.load_json(os.path.join(again, "summary.json"))["changes"]
         self.assertEqual([(c["source"], c["set"]) for c in repeat], [("schedule", "controller.pid.kp=2500")])
+
+    def test_a_change_one_process_refuses_is_undone_at_the_other(self):
+        """A change is all or nothing: the plant applies its part, the controller (here a stand-in
+        console that accepts the check and refuses the set) refuses its part, and the relay undoes
+        the plant's, so that the two never disagree. Before, the plant kept it."""
+        out = os.path.join(self.tmp, "half")
+        plant = rig.start("plant", "pid", out, [f'rig.instance="{self.inst}"', "experiment.duration_s=20"])
+        self.procs.append(plant)
+        user = pwd.getpwuid(os.getuid()).pw_name
+        fake = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
+        fake.bind("\0" + f"ehs-hil-{user}-{self.inst}-console-controller")
+        fake.listen(4)
+        asked = []
+
+        def refuse_sets():
+            while True:
+                try:
+                    c, _ = fake.accept()
+                except OSError:
+                    return
+                line = c.makefile().readline().strip()
+                asked.append(line.split(" ")[0])
+                answer = ('{"ok":true}' if not line.startswith("set ")
+                          else '{"ok":false,"error":"refused by the test"}')
+                c.sendall((answer + "\n").encode())
+                c.close()
+
+        threading.Thread(target=refuse_sets, daemon=True).start()
+        self.addCleanup(fake.close)
+        url, _ = self.start_scope()
+        self.assertTrue(rig.wait_for(lambda: (self.live(url).get("plant") or {}).get("ok"), 20))
+        before = self.live(url)["plant"]["values"]["load.base_n"]
+        code, body = self.post(url, "load.base_n=1234.5", token="")
+        print(f"half-refused change: {code} {body}")
+        self.assertEqual(code, 500, body)
+        self.assertEqual(body["role"], "controller")
+        self.assertTrue(body["undone"]["plant"]["ok"], body)
+        self.assertIn("set", asked)
+        after = self.live(url)["plant"]
+        self.assertEqual(after["values"]["load.base_n"], before)
+        self.assertEqual(after["changes"], [])
+        rig.stop(plant)
+        with open(os.path.join(out, "plant.log")) as f:
+            log = f.read()
+        self.assertIn("live change #1 'load.base_n=1234.5'", log)
+        self.assertIn("live change #2 'undo #1'", log)
 
     def test_beyond_localhost_a_change_needs_the_token(self):
         url, scope = self.start_scope("--listen", "0.0.0.0")
