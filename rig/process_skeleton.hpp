@@ -82,7 +82,14 @@ int run_side(
     }
   }
   if (!io) return fail_startup(ctx, io.error());
-  // The live scope's tap, in real time (lock-step formats its telemetry after the loop).
+  // The live scope's tap, in real time (lock-step formats its telemetry after the loop). A tap
+  // left by a killed process of this instance goes first, and again at the end.
+  const auto remove_stale = [&] {
+    if (const int n = remove_stale_taps(ctx.cfg.rig.shm_prefix, ctx.cfg.rig.instance); n > 0) {
+      ctx.log->info("removed {} scope tap(s) of a process that was killed", n);
+    }
+  };
+  remove_stale();
   typename Recorder<Record>::Tap tap;
   if (ctx.cfg.mode == RunMode::kRealtime && ctx.cfg.rig.scope_decimation > 0) {
     auto s = ScopeTap::create(scope_segment_name(ctx.cfg.rig.shm_prefix, ctx.cfg.rig.instance,
@@ -122,6 +129,7 @@ int run_side(
   const double loop_wall_s = static_cast<double>(monotonic_ns() - started_ns) * 1e-9;
   console.reset();
   (*rec)->stop();
+  remove_stale();
   return write_summary(ctx, plant ? "plant" : "controller", rc, *loop, loop_wall_s, rt->report(),
                        io->io->counters(), plant ? ctx.cfg.wire.command : ctx.cfg.wire.sensors,
                        {(*rec)->written_records(), (*rec)->lost_records(), (*rec)->lost_events()},

@@ -24,6 +24,14 @@ std::string scope_segment_name(const std::string& prefix, const std::string& ins
   return shm::segment_name(prefix, instance, "scope-" + role);
 }
 
+int remove_stale_taps(const std::string& prefix, const std::string& instance) {
+  int removed = 0;
+  for (const char* role : {"plant", "controller"}) {
+    removed += shm::Segment::remove_if_stale(scope_segment_name(prefix, instance, role)) ? 1 : 0;
+  }
+  return removed;
+}
+
 Expected<std::unique_ptr<ScopeTap>> ScopeTap::create(const std::string& name,
                                                      const std::string& header) {
   auto seg = shm::Segment::create(name, scope_layout_info());

@@ -96,4 +96,9 @@ class ScopeReader {
 std::string scope_segment_name(const std::string& prefix, const std::string& instance,
                                const std::string& role);
 
+/// @nonrt Removes the taps of a rig instance whose process is dead (killed before it could
+/// remove its own): each process does it as it starts and as it ends, the scope when it finds
+/// one. Returns how many were removed.
+int remove_stale_taps(const std::string& prefix, const std::string& instance);
+
 }  // namespace hil::rig

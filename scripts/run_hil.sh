@@ -143,7 +143,7 @@ if [ "$plant_rc" -ne 0 ] || [ "$controller_rc" -ne 0 ]; then
   for r in plant controller; do
     rc_of="${r}_rc"
     [ "${!rc_of}" -ne 0 ] || continue
-    reason=$(grep -m1 '] error: ' "$out/$r.log" 2>/dev/null | sed 's/.*] error: //')
+    reason=$(grep -m1 '] error: ' "$out/$r.log" 2>/dev/null | sed 's/.*] error: //' || true)
     echo "run_hil.sh: ${r/plant/plant_sim} exited ${!rc_of}${reason:+: $reason}" >&2
   done
   echo "run_hil.sh: logs in $out" >&2

@@ -142,6 +142,18 @@ bool Segment::remove(const std::string& name) noexcept {
   return bip::shared_memory_object::remove(name.c_str());
 }
 
+bool Segment::remove_if_stale(const std::string& name) noexcept {
+  try {
+    auto existing = map_existing(name, bip::read_only);
+    if (!existing) return false;
+    const HeaderFields h = snapshot(existing->region.get_address());
+    if (h.magic != kSegmentMagic || process_alive(h.creator_pid)) return false;
+  } catch (...) {
+    return false;
+  }
+  return remove(name);
+}
+
 Expected<Segment> Segment::create(const std::string& name, const LayoutInfo& layout) {
   const std::size_t total = kPayloadOffset + layout.payload_size;
   for (int attempt = 0; attempt < 2; ++attempt) {

@@ -98,6 +98,9 @@ class Segment {
   static Expected<Segment> open(const std::string& name, const LayoutInfo& layout);
   /// @nonrt Removes a segment by name; true if one was removed.
   static bool remove(const std::string& name) noexcept;
+  /// @nonrt Removes the segment of that name only if it is ours and its creator is dead (a
+  /// process killed before it could remove it); true if one was removed.
+  static bool remove_if_stale(const std::string& name) noexcept;
 
   Segment(Segment&&) noexcept;
   Segment& operator=(Segment&&) noexcept;

@@ -2,6 +2,7 @@
 """The rig under faults: processes killed and restarted, the launcher stopped, sensors that
 return NaN, freeze or saturate, dropped updates."""
 import bisect
+import glob
 import os
 import random
 import signal
@@ -183,6 +184,11 @@ class Faults(unittest.TestCase):
         with open(os.path.join(out, "events.log")) as f:
             self.assertIn("controller silent", f.read())
         self.assertFalse(os.path.exists(rig.segment_path(inst)), "segment left behind")
+        # Nothing of the killed controller either: its scope tap (722560 bytes) used to stay for
+        # ever; the plant removes a tap whose process is dead as it ends.
+        left = glob.glob(rig.segment_path(inst)[:-len("wire")] + "*")
+        self.assertEqual(left, [], "segments left behind")
+        self.assertIn("removed 1 scope tap(s) of a process that was killed", "\n".join(plant_log))
 
     def test_triggered_time_base_holds_while_the_plant_slows_down(self):
         """Triggered sampling with a plant that falls behind now and then: 20 times it is stopped
