@@ -66,7 +66,9 @@ ControlOutput ControlLaw::update(double t_s, const Measurement& m, const SensorV
                                  const ReadTiming& read) noexcept {
   ControlOutput out;
   out.reference = s_.reference.evaluate(t_s);
-  out.error_m = out.reference[0] - m.position_m;
+  // The PID's error is of our instant (its gains were tuned so); the record's is of one instant.
+  const double pid_error_m = out.reference[0] - m.position_m;
+  out.measured_error_m = measured_error(t_s, m, read);
   // Step 1: identify (frozen while the guard finds the data unfit, or they are not finite).
   const bool identify = s_.mode == ControlMode::kIdentify || s_.mode == ControlMode::kAdaptive ||
                         (s_.mode == ControlMode::kBackstepping && s_.identify_in_backstepping);
@@ -116,7 +118,7 @@ ControlOutput ControlLaw::update(double t_s, const Measurement& m, const SensorV
     case ControlMode::kPid:
       out.phase = Phase::kPid;
       out.theta = identifier_.theta();
-      u = pid_.update(out.error_m, s_.dt_s);
+      u = pid_.update(pid_error_m, s_.dt_s);
       break;
     case ControlMode::kBackstepping:
       out.phase = Phase::kBackstepping;
@@ -132,7 +134,7 @@ ControlOutput ControlLaw::update(double t_s, const Measurement& m, const SensorV
         u = compensated_backstepping(t_s, read, m, out.theta);
       } else {
         out.phase = Phase::kPid;
-        u = pid_.update(out.error_m, s_.dt_s) + s_.probe.evaluate(t_s)[0];
+        u = pid_.update(pid_error_m, s_.dt_s) + s_.probe.evaluate(t_s)[0];
       }
       break;
   }

@@ -91,7 +91,9 @@ struct ControlSettings {
 struct ControlOutput {
   double u_ma = 0.0;
   Derivatives reference{};
-  double error_m = 0.0;  ///< x_d - measured x1
+  /// x_d at the measurement's sample instant minus the measured x1: the tracking error at one
+  /// instant, as the controller can know it (measured_error()).
+  double measured_error_m = 0.0;
   Phase phase = Phase::kSafe;
   bool trusted = false;  ///< identifier's excitation monitor
   Theta theta{};         ///< estimate in use
@@ -134,6 +136,14 @@ class ControlLaw {
     s_.gains = gains;
     pid_.set_gains(pid.kp, pid.ki, pid.kd);
     backstepping_.set_gains(gains);
+  }
+  /// @rt x_d at the instant measurement m was sampled (from the loop's timing, as the state
+  /// predictor takes it) minus its x1. x_d(t_s) - x1 would subtract a measurement of one instant
+  /// from the reference at another: a +-80 um sinusoid for a loop that tracks to 2 um.
+  [[nodiscard]] double measured_error(double t_s, const Measurement& m,
+                                      const ReadTiming& read) const noexcept {
+    return s_.reference.evaluate(t_s + std::max(0.0, read.late_s) - sample_age(t_s, read))[0] -
+           m.position_m;
   }
   /// @rt The reference in force.
   [[nodiscard]] const Signal& reference() const noexcept { return s_.reference; }

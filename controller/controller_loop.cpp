@@ -18,7 +18,7 @@ void controller_fields(Row& row, const ControllerRecord& r) {
   row.integer(r.k).fixed(r.t_s, 6).integer(r.stamp_ns).integer(r.sensor_seq);
   row.fixed(r.sensor_age_us, 1);
   for (int i = 0; i < 4; ++i) row.sci(r.meas[i], 9);
-  row.fixed(r.meas[4], 6).sci(r.x_d, 9).sci(r.error_m, 9).fixed(r.u_ma, 6);
+  row.fixed(r.meas[4], 6).sci(r.x_d, 9).sci(r.error_measured_m, 9).fixed(r.u_ma, 6);
   row.integer(static_cast<unsigned>(r.phase)).integer(static_cast<unsigned>(r.trusted));
   row.integer(static_cast<unsigned>(r.flags));
   for (double v : r.theta) row.sci(v, 9);
@@ -42,7 +42,7 @@ void controller_scope_values(rig::ScopeFrame& f, const ControllerRecord& r) {
 
 const char* controller_csv_header() {
   return "k,t_s,stamp_ns,sensor_seq,sensor_age_us,x1_m,x2_m_s,x3_pa,x4_m,load_force_n,x_d_m,"
-         "error_m,u_ma,phase,trusted,flags,theta21,theta22,theta23,theta24,theta31,theta32,"
+         "error_measured_m,u_ma,phase,trusted,flags,theta21,theta22,theta23,theta24,theta31,theta32,"
          "theta33,theta41,theta42,cond2,cond3,cond4,latency_us,exec_us,wire_stale_reads,"
          "wire_lost_frames,wire_errors,changes,instant_ns";
 }

@@ -31,7 +31,7 @@ struct ControllerRecord {
   double sensor_age_us;
   std::array<double, 5> meas;  ///< position, velocity, load pressure, spool position, load force
   double x_d;                  ///< reference
-  double error_m;              ///< x_d - measured x1
+  double error_measured_m;     ///< x_d at the measurement's instant - measured x1
   double u_ma;
   std::uint8_t phase;  ///< Phase
   std::uint8_t trusted;
@@ -187,7 +187,8 @@ class ControllerLoop final : public rig::SideLoop {
       if (verdict.suspect_samples > 0) law_.forget_run(t, verdict.suspect_samples);
       out = last_out_;
       out.reference = law_.reference().evaluate(t);
-      out.error_m = out.reference[0] - m.position_m;
+      out.measured_error_m = law_.measured_error(
+          t, m, {late_s, static_cast<double>(found.behind) * cfg_.plant.period_s, false});
       ++held_samples_;
     }
     std::array<double, daq::kMaxChannels> cmd{};
@@ -221,7 +222,7 @@ class ControllerLoop final : public rig::SideLoop {
                          {m.position_m, m.velocity_m_per_s, m.load_pressure_pa, m.spool_position_m,
                           m.load_force_n},
                          out.reference[0],
-                         out.error_m,
+                         out.measured_error_m,
                          out.u_ma,
                          static_cast<std::uint8_t>(out.phase),
                          static_cast<std::uint8_t>(out.trusted),

@@ -11,8 +11,9 @@ const PHASES = ["identify", "PID", "backstepping", "safe"];
 const CHARTS = [
   {id: "position", title: "position and reference (mm)", series: [
     ["x1 (plant, true)", "plant", "x1_m", 1e3], ["x_d (controller)", "controller", "x_d_m", 1e3]]},
-  {id: "error", title: "tracking error x_d - x1 measured (um)", series: [
-    ["e (controller)", "controller", "error_m", 1e6]]},
+  {id: "error", title: "tracking error (um)", series: [
+    ["x_d - x1 measured, at the sample's instant (controller)", "controller", "error_measured_m", 1e6],
+    ["x_d - x1 true, at the controller's instant", "controller", r => trueError(r), 1e6]]},
   {id: "pressure", title: "load pressure (MPa)", series: [
     ["p_L (plant, true)", "plant", "x3_pa", 1e-6], ["p_L (controller, measured)", "controller", "x3_pa", 1e-6]]},
   {id: "current", title: "valve current (mA)", series: [
@@ -77,6 +78,35 @@ function build() {
   }
 }
 
+// The plant's true x1 at instant t_ns (CLOCK_MONOTONIC; the sample clock in lock-step), by
+// cubic Hermite between the plant rows around it, from their positions and velocities: the
+// rows are decimated, and a straight line between them would be off by micrometres.
+function plantX1At(tNs) {
+  const rows = state.rows.plant;
+  const ti = col("plant", "instant_ns"), xi = col("plant", "x1_m"), vi = col("plant", "x2_m_s");
+  if (ti < 0 || xi < 0 || vi < 0 || rows.length < 2) return null;
+  let lo = 0, hi = rows.length - 1;
+  if (tNs < rows[lo][ti] || tNs > rows[hi][ti]) return null;
+  while (hi - lo > 1) {
+    const mid = (lo + hi) >> 1;
+    if (rows[mid][ti] <= tNs) lo = mid; else hi = mid;
+  }
+  const a = rows[lo], b = rows[hi];
+  const h = (b[ti] - a[ti]) / 1e9;
+  if (!(h > 0)) return a[xi];
+  const s = (tNs - a[ti]) / 1e9 / h;
+  const h00 = (1 + 2 * s) * (1 - s) * (1 - s), h10 = s * (1 - s) * (1 - s);
+  const h01 = s * s * (3 - 2 * s), h11 = s * s * (s - 1);
+  return h00 * a[xi] + h10 * h * a[vi] + h01 * b[xi] + h11 * h * b[vi];
+}
+
+// The true tracking error, as the summary computes it: the reference at the controller's
+// instant against the plant's true position there.
+function trueError(r) {
+  const x1 = plantX1At(r[col("controller", "instant_ns")]);
+  return x1 === null ? null : r[col("controller", "x_d_m")] - x1;
+}
+
 function timeOf(side, row) {
   const s = col(side, "stamp_ns");
   return row[s] / 1e9;
@@ -86,12 +116,14 @@ function timeOf(side, row) {
 function chartRows(c, t0, t1) {
   const out = [];
   c.series.forEach(([, side, name, scale], k) => {
-    const i = col(side, name);
+    // A column by name, or a value derived from a row.
+    const derived = typeof name === "function";
+    const i = derived ? 0 : col(side, name);
     if (i < 0) return;
     for (const r of state.rows[side]) {
       const t = timeOf(side, r) - state.base;
       if (t < t0 || t > t1) continue;
-      let v = r[i];
+      let v = derived ? name(r) : r[i];
       if (c.id === "theta") {
         if (!state.thetaTrue) continue;
         v = (v / state.thetaTrue[k] - 1.0);

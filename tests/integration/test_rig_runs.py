@@ -297,6 +297,29 @@ class RigRuns(unittest.TestCase):
             s = rig.load_json(os.path.join(runs[tag], "summary.json"))
             self.assertLess(s["tracking"]["steady_rms_error_m"], 0.003e-3, tag)
 
+    def test_the_recorded_error_is_of_one_instant(self):
+        """controller.csv's error_measured_m: x_d at the measurement's sample instant minus the
+        measured x1. Its RMS from 4 s is the true steady RMS with the position ADC's noise added
+        (1 LSB rms and the quantisation's LSB/sqrt(12), of a 0.5 m span in 16 bits), nothing
+        more: measured 0.0084 mm against sqrt(0.0018^2 + 0.0079^2) = 0.0081 mm (1.03x); the
+        column used to subtract the measurement from the reference of another instant (0.056
+        mm, 6.9x). Bound 1.1x, and above the noise alone."""
+        out = self.out("err")
+        r = rig.run_hil("backstepping_table5", out, extra=["--lockstep"],
+                        sets=[f"rig.instance=\"{rig.instance('err')}\""])
+        self.assertEqual(r.returncode, 0, r.stderr)
+        s = rig.load_json(os.path.join(out, "summary.json"))
+        rows = summarize.load_csv(os.path.join(out, "controller.csv"))
+        e = rows["error_measured_m"][rows["t_s"] >= 4.0]
+        recorded = float(np.sqrt(np.mean(e ** 2)))
+        lsb = 0.5 / 65536
+        noise = lsb * np.sqrt(1.0 + 1.0 / 12.0)
+        expected = float(np.hypot(s["tracking"]["steady_rms_error_m"], noise))
+        print(f"recorded error rms {recorded * 1e3:.4f} mm, true steady rms "
+              f"{s['tracking']['steady_rms_error_m'] * 1e3:.4f} mm with the ADC's noise {expected * 1e3:.4f} mm")
+        self.assertLess(recorded, 1.1 * expected)
+        self.assertGreater(recorded, 0.9 * noise)
+
     def test_lockstep_identification_accuracy(self):
         out = self.out("ident")
         r = rig.run_hil("identification", out, extra=["--lockstep"],
