@@ -12,14 +12,13 @@
 // x2', x3', x4' from the model; x4' uses the previous output (u is not yet known).
 #include <array>
 
+#include "controller/backstepping_settings.hpp"
 #include "controller/measurement.hpp"
 #include "controller/reference.hpp"
 #include "core/theta.hpp"
 
 namespace hil::control {
 
-/// Gains k1..k4 (Table 4: 80, 80, 160, 160; Table 5: 160, 160, 320, 320).
-using BacksteppingGains = std::array<double, 4>;
 
 /// Intermediate quantities, for telemetry and tests.
 struct BacksteppingTerms {

@@ -7,6 +7,7 @@
 #include <cstdint>
 
 #include "controller/backstepping.hpp"
+#include "controller/control_settings.hpp"
 #include "controller/identifier_checkpoints.hpp"
 #include "controller/measurement.hpp"
 #include "controller/pid.hpp"
@@ -18,73 +19,14 @@
 
 namespace hil::control {
 
-/// What the controller does.
-enum class ControlMode : std::uint8_t {
-  kIdentify,      ///< open loop: u = excitation(t), RLS running
-  kPid,           ///< PID on the reference
-  kBackstepping,  ///< backstepping with theta fixed at identification.theta_initial
-  kAdaptive,      ///< RLS + backstepping with the live estimate, PID until trusted
-};
-
-/// Config spelling of a mode: identify, pid, backstepping, adaptive.
-const char* control_mode_name(ControlMode m) noexcept;
-
 /// Which law produced the output of a period.
 enum class Phase : std::uint8_t { kIdentify, kPid, kBackstepping, kSafe };
-
-/// The loop's timing as the controller knows it (the configured sync and phase): a measurement
-/// is sample_age_s old at the controller's sample instant, and the command acts on the plant
-/// from apply_after_s after the measurement's instant (its next sample; 0 models a plant that
-/// applies it at once). With compensate, the law predicts the state to that instant with the
-/// identified model and aims the reference there; the identifier pairs each measurement with
-/// the command that acted before it.
-struct LoopTiming {
-  double sample_age_s = 0.0;     ///< at the controller's first sample instant
-  double beat_age_s = 0.0;       ///< the same from the plant's heartbeat edge (one a period)
-  double apply_after_s = 0.0;    ///< the plant's sample period (0: the command acts at once)
-  double clock_error = 0.0;      ///< the controller's clock rate error (ppm * 1e-6): the age drifts
-  double sensor_delay_s = 0.0;   ///< a plant sample reaches our ADC this long after its instant
-  double command_delay_s = 0.0;  ///< our command reaches the plant's ADC this long after we write
-  bool compensate = true;
-
-  /// @nonrt Rejects bad values, naming the key.
-  [[nodiscard]] Expected<void> validate() const {
-    return Checks("controller.timing")
-        .range("sample_age_s", sample_age_s, 0.0, 1.0)
-        .range("beat_age_s", beat_age_s, 0.0, 1.0)
-        .range("apply_after_s", apply_after_s, 0.0, 1.0)
-        .range("clock_error", clock_error, -1e-2, 1e-2)
-        .range("sensor_delay_s", sensor_delay_s, 0.0, 0.1)
-        .range("command_delay_s", command_delay_s, 0.0, 0.1)
-        .result();
-  }
-};
 
 /// One read as the loop knows it.
 struct ReadTiming {
   double late_s = 0.0;    ///< the read after its sample instant (own clock): may see a newer sample
   double behind_s = 0.0;  ///< the sample older than LoopTiming says (the plant wrote it late)
   bool timely = true;     ///< when the sample was taken is known (no stall around it)
-};
-
-/// Everything the law needs; validated once.
-struct ControlSettings {
-  ControlMode mode = ControlMode::kAdaptive;
-  double dt_s = 1e-3;
-  double u_limit_ma = 10.0;  ///< valve current saturation
-  PidSettings pid{};
-  BacksteppingGains gains{160.0, 160.0, 320.0, 320.0};
-  IdentifierSettings identification{};
-  bool identify_in_backstepping = false;  ///< also run RLS (without using it) in kBackstepping
-  Signal reference{};                     ///< x_d(t), m
-  Signal excitation{};                    ///< u(t) in kIdentify, mA
-  Signal probe{};                         ///< added to PID's u during the adaptive safe start, mA
-  double load_rate_lambda_rad_per_s = 60.0;  ///< filter of the load-force derivative
-  SensorGuardSettings guard{};               ///< when a sensor sample is unfit
-  LoopTiming timing{};                       ///< the loop's timing, for compensation
-
-  /// @nonrt Rejects bad settings, naming the config key.
-  [[nodiscard]] Expected<void> validate() const;
 };
 
 /// Output of one period, also the telemetry of the law.

@@ -9,14 +9,10 @@
 
 #include <cmath>
 
+#include "controller/identifier_settings.hpp"
+
 namespace hil::control {
 
-/// Settings shared by every row.
-struct RlsSettings {
-  double forgetting = 1.0;          ///< lambda in (0, 1]; 1 reproduces the paper
-  double initial_covariance = 1e4;  ///< P0 = p0 I on the scaled parameters
-  double max_trace = 1e6;           ///< covariance bound (anti wind-up under forgetting)
-};
 
 /// One RLS estimator of N scaled parameters. @rt for update().
 template <int N>

@@ -39,12 +39,15 @@ void SensorGuard::reset() noexcept {
   last_code_ = {};
   same_run_ = {};
   dropped_run_ = {};
+  fit_run_ = 0;
 }
 
 SensorVerdict SensorGuard::assess(const SensorSample& in) noexcept {
   auto unfit = [](SensorFault f) { return SensorVerdict{f, false, false}; };
-  if (in.status == ReadStatus::kNoData) return unfit(SensorFault::kNoData);
-  if (in.status == ReadStatus::kError) return unfit(SensorFault::kWireError);
+  if (in.status != ReadStatus::kOk) {
+    fit_run_ = 0;
+    return unfit(in.status == ReadStatus::kNoData ? SensorFault::kNoData : SensorFault::kWireError);
+  }
   // The code history runs on every sample that was read, so a fault is seen however it began.
   bool nan = false, saturated = false, frozen = false, dropped = false;
   // The longest run that a fault declared on this sample reaches back over.
@@ -77,7 +80,10 @@ SensorVerdict SensorGuard::assess(const SensorSample& in) noexcept {
     // A few held samples are still fit to control with; an estimator fed a staircase is not.
     v = {SensorFault::kDropped, true, false};
   }
-  v.suspect_samples = suspect;
+  // Only the samples of the run the identifier was allowed to learn from are suspect: a
+  // saturated or NaN channel repeats one code too, but it was unfit from its first sample.
+  v.suspect_samples = std::min(suspect, fit_run_);
+  fit_run_ = v.identify_ok ? fit_run_ + 1 : 0;
   return v;
 }
 

@@ -5,6 +5,7 @@
 #include <array>
 #include <cstdint>
 
+#include "controller/sensor_guard_settings.hpp"
 #include "core/expected.hpp"
 
 namespace hil::control {
@@ -57,16 +58,6 @@ struct SensorVerdict {
   static constexpr SensorVerdict healthy() noexcept { return {}; }
 };
 
-/// Settings of the guard.
-struct SensorGuardSettings {
-  int frozen_samples = 200;  ///< identical codes in a row on a noisy channel that mean frozen
-  int max_dropped_run =
-      3;  ///< dropped updates in a row on one channel before the estimator freezes
-
-  /// @nonrt Rejects bad settings, naming the config key.
-  [[nodiscard]] Expected<void> validate() const;
-};
-
 /// Watches the sensor samples of one controller. @rt for assess().
 class SensorGuard {
  public:
@@ -88,6 +79,7 @@ class SensorGuard {
   std::array<std::uint32_t, kSensorChannels> last_code_{};
   std::array<int, kSensorChannels> same_run_{};
   std::array<int, kSensorChannels> dropped_run_{};
+  int fit_run_ = 0;  // samples in a row judged fit to identify from, before this one
 };
 
 }  // namespace hil::control

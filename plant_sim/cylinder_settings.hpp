@@ -6,6 +6,7 @@
 #include <numbers>
 #include <string>
 
+#include "core/checks.hpp"
 #include "core/expected.hpp"
 #include "core/theta.hpp"
 
@@ -65,6 +66,31 @@ struct CylinderSettings {
   [[nodiscard]] Expected<void> validate() const;
   /// @nonrt Multiplies the named parameter by factor (scheduled changes); error if unknown.
   [[nodiscard]] Expected<void> scale(const std::string& name, double factor);
+};
+
+/// Options beyond the paper's model; all off reproduces the paper exactly.
+struct LimitSettings {
+  /// End stops at +-stroke_m/2 (a stiff spring-damper contact); off by default.
+  bool end_stops = false;
+  double stroke_m = 0.4;                ///< full stroke, centred on x1 = 0
+  double stop_stiffness_n_per_m = 5e7;  ///< contact stiffness
+  double stop_damping_n_s_per_m = 2e4;  ///< contact damping
+  /// Physical orifice: a near-ideal sign (tanh with sign_gain_per_m) and signed flow
+  /// Q ~ sign(dp) sqrt(|dp|), so |p_L| cannot exceed p_s. The paper's k_a = 1000 makes
+  /// tanh(k_a x4) ~ 0.05 at the spool's travel, and sqrt(|p_s - tanh(k_a x4) x3|) then lets
+  /// p_L grow to about twice p_s; off by default.
+  bool pressure_limit = false;
+  double sign_gain_per_m = 1e7;  ///< steepness of the sign in the physical orifice
+
+  /// @nonrt Rejects non-physical values, naming the key (plant.limits.*).
+  [[nodiscard]] Expected<void> validate() const {
+    return Checks("plant.limits")
+        .range_open_low("stroke_m", stroke_m, 0.0, 100.0)
+        .above("stop_stiffness_n_per_m", stop_stiffness_n_per_m, 0.0)
+        .at_least("stop_damping_n_s_per_m", stop_damping_n_s_per_m, 0.0)
+        .above("sign_gain_per_m", sign_gain_per_m, 0.0)
+        .result();
+  }
 };
 
 }  // namespace hil::plant

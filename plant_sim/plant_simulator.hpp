@@ -7,15 +7,9 @@
 #include "core/expected.hpp"
 #include "plant_sim/cylinder_model.hpp"
 #include "plant_sim/load_profile.hpp"
+#include "plant_sim/plant_settings.hpp"
 
 namespace hil::plant {
-
-/// A scheduled change of one physical parameter: at time_s, parameter *= factor.
-struct ParameterChange {
-  double time_s = 0.0;
-  std::string parameter;  ///< a CylinderSettings field name, e.g. "bulk_modulus_pa"
-  double factor = 1.0;
-};
 
 /// Validity of the paper's model along a run: how often |p_L| exceeded p_s, the peak stroke.
 struct ValidityReport {
@@ -32,7 +26,7 @@ struct ValidityReport {
 /// holding the valve current constant over the period (the DAC's zero-order hold).
 class PlantSimulator {
  public:
-  static constexpr std::size_t kMaxChanges = 8;
+  static constexpr std::size_t kMaxChanges = kMaxParameterChanges;
 
   /// @nonrt Builds every scheduled model up front so that step() never allocates.
   static Expected<PlantSimulator> create(const CylinderSettings& params,

@@ -9,11 +9,11 @@
 #include <string>
 #include <vector>
 
-#include "controller/control_law.hpp"
+#include "controller/control_settings.hpp"
 #include "core/expected.hpp"
 #include "daq/analog_channel.hpp"
 #include "daq/dds/dds_bridge.hpp"
-#include "plant_sim/plant_simulator.hpp"
+#include "plant_sim/plant_settings.hpp"
 #include "rig/live_settings.hpp"
 
 namespace hil::rig {

@@ -80,8 +80,8 @@ Expected<void> PlantSettings::validate() const {
   c.nested(params.validate()).nested(limits.validate()).nested(load.validate());
   c.range("substeps", substeps, 1, 1000).range("period_s", period_s, 1e-5, 1.0);
   if (initial_position_m) c.range("initial_position_m", *initial_position_m, -10.0, 10.0);
-  c.that(changes.size() <= plant::PlantSimulator::kMaxChanges, "changes",
-         "at most " + std::to_string(plant::PlantSimulator::kMaxChanges) + " changes");
+  c.that(changes.size() <= plant::kMaxParameterChanges, "changes",
+         "at most " + std::to_string(plant::kMaxParameterChanges) + " changes");
   for (const auto& ch : changes) {
     c.at_least("changes.time_s", ch.time_s, 0.0)
         .range_open_low("changes.factor", ch.factor, 0.0, 1e6);

@@ -10,8 +10,8 @@
 #include <string>
 #include <vector>
 
-#include "controller/backstepping.hpp"
-#include "controller/pid.hpp"
+#include "controller/backstepping_settings.hpp"
+#include "controller/pid_settings.hpp"
 #include "controller/reference.hpp"
 #include "core/expected.hpp"
 #include "daq/analog_channel.hpp"

@@ -289,6 +289,19 @@ TEST(SensorGuard, FrozenOnlyOnNoisyChannelsAfterTheConfiguredRun) {
   EXPECT_EQ(g.assess(s).suspect_samples, 0);
   s.channel[0].code += 1;  // it moves again
   EXPECT_EQ(g.assess(s).fault, SensorFault::kNone);
+  // A saturated channel repeats its end code too: declared frozen later, but the identifier
+  // learned nothing from it (unfit from its first sample), so nothing is suspect.
+  s.channel[0].saturated = true;
+  SensorVerdict v;
+  for (int k = 0; k < 22; ++k) {
+    others_move();
+    v = g.assess(s);
+    EXPECT_EQ(v.suspect_samples, 0) << k;
+  }
+  EXPECT_EQ(v.fault, SensorFault::kSaturated);
+  s.channel[0].saturated = false;
+  s.channel[0].code += 1;
+  EXPECT_EQ(g.assess(s).fault, SensorFault::kNone);
 }
 
 TEST(SensorGuard, DroppedRunFreezesTheEstimatorNotTheControl) {

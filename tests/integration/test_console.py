@@ -217,7 +217,8 @@ class Console(unittest.TestCase):
     def test_beyond_localhost_a_change_needs_the_token(self):
         url, scope = self.start_scope("--listen", "0.0.0.0")
         token = re.search(r"changes need the token ([0-9a-f]{32})", scope.stdout.readline()).group(1)
-        out, run = self.start_rig("token", 5)
+        # Long enough that the run is still on after a slow start and the requests below.
+        out, run = self.start_rig("token", 15)
         self.assertTrue(rig.wait_for(lambda: self.live(url)["controller"] is not None, 20))
         self.assertTrue(self.live(url)["token_required"])
         for bad in (None, "", "local", token[:-1] + ("0" if token[-1] != "0" else "1")):

@@ -1,0 +1,40 @@
+#pragma once
+// The identifier's settings (RLS of Eq. 10 with state-variable filters), apart from the classes
+// so that the loader includes only them.
+#include "controller/measurement.hpp"
+#include "core/expected.hpp"
+#include "core/theta.hpp"
+
+namespace hil::control {
+
+/// Settings shared by every row.
+struct RlsSettings {
+  double forgetting = 1.0;          ///< lambda in (0, 1]; 1 reproduces the paper
+  double initial_covariance = 1e4;  ///< P0 = p0 I on the scaled parameters
+  double max_trace = 1e6;           ///< covariance bound (anti wind-up under forgetting)
+};
+
+/// How y = [x2', x3', x4'] is obtained from sampled signals.
+enum class DerivativeMethod { kStateVariableFilter, kBackwardDifference };
+
+/// Settings of the identifier.
+struct IdentifierSettings {
+  Theta theta_initial{};  ///< starting estimate; its magnitudes also scale the estimator
+  RlsSettings rls{};
+  DerivativeMethod method = DerivativeMethod::kStateVariableFilter;
+  double svf_lambda_rad_per_s = 30.0;  ///< corner of the state-variable filter
+  double dt_s = 1e-3;
+  ValveConstants valve{};
+  int monitor_every = 50;           ///< samples between condition-number evaluations
+  double trusted_condition = 1e9;   ///< a row with a lower condition number is trustworthy
+  long trusted_min_samples = 2000;  ///< ... once it has at least this many updates
+  double resume_after_s = 0.1;      ///< healthy data this long after a fault before learning again
+  /// After a gap of more than two periods (a stall of either side) the estimators wait this
+  /// long: six time constants of the default filter, whose transient is then below 2 %.
+  double stall_hold_s = 0.2;
+
+  /// @nonrt Rejects bad settings, naming the config key.
+  [[nodiscard]] Expected<void> validate() const;
+};
+
+}  // namespace hil::control
