@@ -15,17 +15,25 @@ namespace {
 // The fields of a controller.csv row, for a CSV row or the scope's numbers.
 template <typename Row>
 void controller_fields(Row& row, const ControllerRecord& r) {
-  row.integer(r.k).fixed(r.t_s, 6).integer(r.stamp_ns).integer(r.sensor_seq);
-  row.fixed(r.sensor_age_us, 1);
-  for (int i = 0; i < 4; ++i) row.sci(r.meas[i], 9);
-  row.fixed(r.meas[4], 6).sci(r.x_d, 9).sci(r.error_measured_m, 9).fixed(r.u_ma, 6);
-  row.integer(static_cast<unsigned>(r.phase)).integer(static_cast<unsigned>(r.trusted));
-  row.integer(static_cast<unsigned>(r.flags));
-  for (double v : r.theta) row.sci(v, 9);
-  for (double v : r.condition) row.sci(v, 4);
-  row.fixed(r.latency_us, 2).fixed(r.exec_us, 2);
-  row.integer(r.wire_stale_reads).integer(r.wire_lost_frames).integer(r.wire_errors);
-  row.integer(r.changes).integer(r.instant_ns);
+  static constexpr const char* kMeasured[] = {"x1_m", "x2_m_s", "x3_pa", "x4_m"};
+  static constexpr const char* kCondition[] = {"cond2", "cond3", "cond4"};
+  row.integer("k", r.k).fixed("t_s", r.t_s, 6).integer("stamp_ns", r.stamp_ns);
+  row.integer("sensor_seq", r.sensor_seq).fixed("sensor_age_us", r.sensor_age_us, 1);
+  for (int i = 0; i < 4; ++i) row.sci(kMeasured[i], r.meas[i], 9);
+  row.fixed("load_force_n", r.meas[4], 6)
+      .sci("x_d_m", r.x_d, 9)
+      .sci("error_measured_m", r.error_measured_m, 9)
+      .fixed("u_ma", r.u_ma, 6);
+  row.integer("phase", static_cast<unsigned>(r.phase))
+      .integer("trusted", static_cast<unsigned>(r.trusted))
+      .integer("flags", static_cast<unsigned>(r.flags));
+  for (int i = 0; i < kThetaCount; ++i) row.sci(kThetaNames[i], r.theta[i], 9);
+  for (int i = 0; i < 3; ++i) row.sci(kCondition[i], r.condition[i], 4);
+  row.fixed("latency_us", r.latency_us, 2).fixed("exec_us", r.exec_us, 2);
+  row.integer("wire_stale_reads", r.wire_stale_reads)
+      .integer("wire_lost_frames", r.wire_lost_frames)
+      .integer("wire_errors", r.wire_errors);
+  row.integer("changes", r.changes).integer("instant_ns", r.instant_ns);
 }
 }  // namespace
 
@@ -41,10 +49,12 @@ void controller_scope_values(rig::ScopeFrame& f, const ControllerRecord& r) {
 }
 
 const char* controller_csv_header() {
-  return "k,t_s,stamp_ns,sensor_seq,sensor_age_us,x1_m,x2_m_s,x3_pa,x4_m,load_force_n,x_d_m,"
-         "error_measured_m,u_ma,phase,trusted,flags,theta21,theta22,theta23,theta24,theta31,theta32,"
-         "theta33,theta41,theta42,cond2,cond3,cond4,latency_us,exec_us,wire_stale_reads,"
-         "wire_lost_frames,wire_errors,changes,instant_ns";
+  static const std::string header = [] {
+    rig::HeaderRow row;
+    controller_fields(row, ControllerRecord{});
+    return row.text();
+  }();
+  return header.c_str();
 }
 
 int run_controller(rig::ProcessContext& ctx) {

@@ -12,14 +12,23 @@ namespace {
 // The fields of a plant.csv row, for a CSV row or the scope's numbers.
 template <typename Row>
 void plant_fields(Row& row, const PlantRecord& r) {
-  row.integer(r.k).fixed(r.t_s, 6).integer(r.stamp_ns);
-  for (double v : r.x) row.sci(v, 9);
-  row.fixed(r.load_force_n, 6).fixed(r.u_command_ma, 6).fixed(r.u_applied_ma, 6);
-  row.integer(r.command_seq).fixed(r.command_age_us, 1).fixed(r.latency_us, 2);
-  row.fixed(r.exec_us, 2).integer(static_cast<unsigned>(r.safe)).fixed(r.loop_latency_us, 1);
-  for (double v : r.theta_true) row.sci(v, 9);
-  row.integer(r.wire_stale_reads).integer(r.wire_lost_frames).integer(r.wire_errors);
-  row.integer(r.changes).integer(r.instant_ns);
+  static constexpr const char* kState[] = {"x1_m", "x2_m_s", "x3_pa", "x4_m"};
+  row.integer("k", r.k).fixed("t_s", r.t_s, 6).integer("stamp_ns", r.stamp_ns);
+  for (int i = 0; i < 4; ++i) row.sci(kState[i], r.x[i], 9);
+  row.fixed("load_force_n", r.load_force_n, 6)
+      .fixed("u_command_ma", r.u_command_ma, 6)
+      .fixed("u_applied_ma", r.u_applied_ma, 6);
+  row.integer("command_seq", r.command_seq)
+      .fixed("command_age_us", r.command_age_us, 1)
+      .fixed("latency_us", r.latency_us, 2);
+  row.fixed("exec_us", r.exec_us, 2)
+      .integer("safe", static_cast<unsigned>(r.safe))
+      .fixed("loop_latency_us", r.loop_latency_us, 1);
+  for (int i = 0; i < kThetaCount; ++i) row.sci(kThetaNames[i], r.theta_true[i], 9);
+  row.integer("wire_stale_reads", r.wire_stale_reads)
+      .integer("wire_lost_frames", r.wire_lost_frames)
+      .integer("wire_errors", r.wire_errors);
+  row.integer("changes", r.changes).integer("instant_ns", r.instant_ns);
 }
 }  // namespace
 
@@ -35,12 +44,12 @@ void plant_scope_values(rig::ScopeFrame& f, const PlantRecord& r) {
 }
 
 const char* plant_csv_header() {
-  return "k,t_s,stamp_ns,x1_m,x2_m_s,x3_pa,x4_m,load_force_n,u_command_ma,u_applied_ma,"
-         "command_seq,command_age_us,latency_us,exec_us,safe,loop_latency_us,theta21,theta22,"
-         "theta23,theta24,"
-         "theta31,theta32,theta33,theta41,theta42,wire_stale_reads,wire_lost_frames,wire_errors,"
-         "changes,"
-         "instant_ns";
+  static const std::string header = [] {
+    rig::HeaderRow row;
+    plant_fields(row, PlantRecord{});
+    return row.text();
+  }();
+  return header.c_str();
 }
 
 int run_plant(rig::ProcessContext& ctx) {

@@ -7,25 +7,29 @@
 #include <charconv>
 #include <cstdint>
 #include <cstdio>
+#include <string>
 
 namespace hil::rig {
 
+// A row is written by one field list (a template over the row type) that names each field:
+// CsvRow and the scope's ValueRow ignore the names, HeaderRow keeps only them, so that a
+// file's header comes from the same list as its rows.
 class CsvRow {
  public:
   /// %.<digits>e
-  CsvRow& sci(double v, int digits) noexcept {
+  CsvRow& sci(const char* /*name*/, double v, int digits) noexcept {
     return put([&](char* b, char* e) {
       return std::to_chars(b, e, v, std::chars_format::scientific, digits);
     });
   }
   /// %.<digits>f
-  CsvRow& fixed(double v, int digits) noexcept {
+  CsvRow& fixed(const char* /*name*/, double v, int digits) noexcept {
     return put(
         [&](char* b, char* e) { return std::to_chars(b, e, v, std::chars_format::fixed, digits); });
   }
   /// %d, %u, %llu
   template <typename Int>
-  CsvRow& integer(Int v) noexcept {
+  CsvRow& integer(const char* /*name*/, Int v) noexcept {
     return put([&](char* b, char* e) { return std::to_chars(b, e, v); });
   }
   /// Ends the row and writes it; the builder is empty again.
@@ -49,6 +53,26 @@ class CsvRow {
   }
   std::array<char, 2048> buf_{};
   std::size_t n_ = 0;
+};
+
+/// The names of a field list, comma-separated: a CSV file's header.
+class HeaderRow {
+ public:
+  HeaderRow& sci(const char* name, double, int) { return put(name); }
+  HeaderRow& fixed(const char* name, double, int) { return put(name); }
+  template <typename Int>
+  HeaderRow& integer(const char* name, Int) {
+    return put(name);
+  }
+  [[nodiscard]] const std::string& text() const noexcept { return text_; }
+
+ private:
+  HeaderRow& put(const char* name) {
+    if (!text_.empty()) text_ += ',';
+    text_ += name;
+    return *this;
+  }
+  std::string text_;
 };
 
 }  // namespace hil::rig

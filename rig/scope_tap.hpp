@@ -42,10 +42,10 @@ shm::LayoutInfo scope_layout_info() noexcept;
 class ValueRow {
  public:
   explicit ValueRow(ScopeFrame& f) noexcept : f_(f) { f_.count = 0; }
-  ValueRow& sci(double v, int) noexcept { return put(v); }
-  ValueRow& fixed(double v, int) noexcept { return put(v); }
+  ValueRow& sci(const char*, double v, int) noexcept { return put(v); }
+  ValueRow& fixed(const char*, double v, int) noexcept { return put(v); }
   template <typename Int>
-  ValueRow& integer(Int v) noexcept {
+  ValueRow& integer(const char*, Int v) noexcept {
     return put(static_cast<double>(v));
   }
 
