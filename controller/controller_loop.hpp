@@ -10,7 +10,9 @@
 #include <optional>
 #include <thread>
 
+#include "core/cpu_relax.hpp"
 #include "controller/control_law.hpp"
+#include "controller/edge_phase_lock.hpp"
 #include "controller/plant_sample_tracker.hpp"
 #include "controller/sensor_guard.hpp"
 #include "controller/trigger_grid.hpp"
@@ -93,14 +95,14 @@ class ControllerLoop final : public rig::SideLoop {
         rec_(rec),
         guard_(cfg.control.guard, noisy_channels(cfg)),
         tracker_(beat_timing(cfg)),
-        period_ns_(static_cast<std::int64_t>(std::llround(cfg.period_s * 1e9))),
+        clocks_(rig::SampleClocks::of(cfg)),
+        period_ns_(clocks_.period_ns),
         // This computer's clock: the configured rate error against the plant's.
-        own_period_ns_(static_cast<std::int64_t>(
-            std::llround(cfg.period_s * 1e9 * (1.0 + cfg.wire.clock_error_ppm * 1e-6)))),
-        stall_ns_(period_ns_ * cfg.rig.watchdog_periods),
+        own_period_ns_(clocks_.controller_period_ns),
+        stall_ns_(clocks_.watchdog_ns),
         // After the plant's sample instant: a phase of our own clock, or the trigger's delay.
-        phase_ns_(rig::LockstepClocks::of(cfg).phase_ns),
-        total_(static_cast<std::uint64_t>(std::llround(cfg.duration_s / cfg.period_s))),
+        phase_ns_(clocks_.phase_ns),
+        total_(clocks_.controller_samples),
         inbox_(cfg.schedule),
         adc_(rig::live_settings_of(cfg).sensors) {}
 
@@ -323,8 +325,7 @@ class ControllerLoop final : public rig::SideLoop {
   // on our clock and the line's level after it in `level`, or 0 if no edge came within
   // rig.attach_timeout_s.
   std::int64_t await_plant_edge(bool& level) noexcept {
-    const std::int64_t give_up =
-        monotonic_ns() + static_cast<std::int64_t>(cfg_.rig.attach_timeout_s * 1e9);
+    const std::int64_t give_up = monotonic_ns() + clocks_.attach_timeout_ns;
     // The digital line alone: no ADC conversion, no wire counters for a poll.
     for (std::int64_t now = monotonic_ns(); io_.io->read_heartbeat(level) != daq::IoStatus::kOk;
          now = monotonic_ns()) {
@@ -334,48 +335,24 @@ class ControllerLoop final : public rig::SideLoop {
     return poll_plant_edge(level, give_up);
   }
 
-  // The time of the plant's latest heartbeat edge, from kLockEdges edges. An edge is seen late
-  // (a poll delayed, a plant sample written late), and after a plant stall its catch-up edges
-  // come back to back at any phase: so each edge's phase against the first, wrapped into one
-  // period, and the earliest of the densest cluster (within lock_cluster_ns) of them, which
-  // must hold half the edges (else it locks again). One edge alone, seen late or a catch-up
-  // edge, kept its phase error for a whole run (median |e| 0.008-0.03 mm instead of 0.0011).
-  // 0 if no edge came.
+  // The time of the plant's latest heartbeat edge, locked from EdgePhaseLock::kEdges edges
+  // (EdgePhaseLock); 0 if no edge came.
   std::int64_t lock_to_plant_edges() noexcept {
     for (int attempt = 0; attempt < 5 && !rig::stop_requested(); ++attempt) {
       bool level = false;
-      const std::int64_t first = await_plant_edge(level);
-      if (first == 0) return 0;
-      std::array<std::int64_t, kLockEdges> phase{};
-      std::int64_t last = first;
-      int n = 1;
-      for (; n < kLockEdges; ++n) {
-        last = await_plant_edge(level);
-        if (last == 0) return 0;
-        std::int64_t d = (last - first) % period_ns_;
-        if (d > period_ns_ / 2) d -= period_ns_;
-        phase[static_cast<std::size_t>(n)] = d;
+      std::array<std::int64_t, EdgePhaseLock::kEdges> seen{};
+      for (auto& e : seen) {
+        e = await_plant_edge(level);
+        if (e == 0) return 0;
       }
-      std::sort(phase.begin(), phase.end());
-      std::size_t best = 0, best_count = 0;
-      for (std::size_t i = 0, j = 0; i < phase.size(); ++i) {
-        j = std::max(j, i);
-        while (j + 1 < phase.size() && phase[j + 1] - phase[i] <= lock_cluster_ns(attempt)) ++j;
-        if (j - i + 1 > best_count) {
-          best_count = j - i + 1;
-          best = i;
-        }
-      }
-      lock_spread_ns_ = phase.back() - phase.front();
+      const EdgePhaseLock::Result r =
+          EdgePhaseLock::lock(seen, period_ns_, lock_cluster_ns(attempt));
+      lock_spread_ns_ = r.spread_ns;
       lock_attempts_ = attempt + 1;
-      if (best_count * 2 < phase.size()) continue;  // no majority on one phase: again
-      // The latest edge on the locked phase: the one at or before `last`.
-      std::int64_t d = (last - (first + phase[best])) % period_ns_;
-      return last - d;
+      if (r.locked) return r.edge_ns;  // else no majority on one phase: again
     }
     return 0;
   }
-  static constexpr int kLockEdges = 20;
   // The poll and wake-up jitter here. Over DDS the edges also carry the network's (its p99 was
   // 250-390 us, and a restarted controller failed five locks of 20 us in a row): after three
   // narrow attempts the lock takes a 200 us cluster (its earliest edge is then a less certain
@@ -396,7 +373,7 @@ class ControllerLoop final : public rig::SideLoop {
     }
     const std::int64_t first = edge + phase_ns_;
     rig::PeriodicTimer timer(first, own_period_ns_,
-                             static_cast<std::int64_t>(cfg_.rig.spin_us * 1e3));
+                             clocks_.spin_ns);
     while (!rig::stop_requested()) {
       const std::int64_t deadline = timer.wait(stats_);
       const std::int64_t wake = monotonic_ns();
@@ -438,7 +415,7 @@ class ControllerLoop final : public rig::SideLoop {
         k += static_cast<std::uint64_t>(c.periods);
         if (k >= total_) break;
       }
-      rig::wait_until(deadline, static_cast<std::int64_t>(cfg_.rig.spin_us * 1e3));
+      rig::wait_until(deadline, clocks_.spin_ns);
       k_ = k;
       note_reattachment();
       cycle(static_cast<double>(k) * cfg_.period_s, deadline, monotonic_ns());
@@ -456,7 +433,7 @@ class ControllerLoop final : public rig::SideLoop {
         level = l;
         return now;
       }
-      __builtin_ia32_pause();
+      cpu_relax();
     }
     return 0;
   }
@@ -474,8 +451,8 @@ class ControllerLoop final : public rig::SideLoop {
   // Alternate with the plant: its sample k, then ours, on the plant's sample clock k h.
   int run_lockstep() {
     daq::VirtualWire& wire = *io_.wire;
-    const auto timeout = static_cast<std::int64_t>(cfg_.rig.attach_timeout_s * 1e9);
-    const rig::LockstepClocks clocks = rig::LockstepClocks::of(cfg_);
+    const std::int64_t timeout = clocks_.attach_timeout_ns;
+    const rig::SampleClocks& clocks = clocks_;
     for (;;) {
       // Our sample instant on the plant's clock, and the plant's newest frame then (past its
       // last sample the run is over).
@@ -501,6 +478,7 @@ class ControllerLoop final : public rig::SideLoop {
   SensorGuard guard_;
   PlantSampleTracker tracker_;
   daq::HeartbeatMonitor heartbeat_;
+  rig::SampleClocks clocks_;  // the run's timing, derived once
   std::int64_t period_ns_;
   std::int64_t own_period_ns_;
   std::int64_t stall_ns_;

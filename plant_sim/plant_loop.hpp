@@ -51,13 +51,13 @@ class PlantLoop final : public rig::SideLoop {
         sim_(sim),
         io_(io),
         rec_(rec),
-        period_ns_(static_cast<std::int64_t>(std::llround(cfg_.plant.period_s * 1e9))),
+        clocks_(rig::SampleClocks::of(cfg_)),
+        period_ns_(clocks_.plant_period_ns),
         // The watchdog counts the controller's periods, whatever the plant's own period.
-        watchdog_(static_cast<std::int64_t>(std::llround(cfg_.period_s * 1e9)) *
-                  cfg_.rig.watchdog_periods),
-        total_(static_cast<std::uint64_t>(std::llround(cfg_.duration_s / cfg_.plant.period_s))),
+        watchdog_(clocks_.watchdog_ns),
+        total_(clocks_.plant_samples),
         per_beat_(cfg_.plant_samples_per_period()),
-        spin_ns_(static_cast<std::int64_t>(cfg_.rig.spin_us * 1e3)),
+        spin_ns_(clocks_.spin_ns),
         inbox_(cfg_.schedule),
         adc_(rig::live_settings_of(cfg_).command) {}
 
@@ -246,7 +246,7 @@ class PlantLoop final : public rig::SideLoop {
 
   // Lock-step keeps the two computers' timing, deterministically: at t_k = k h the plant puts
   // x_k out, reads the valve current on the wire (the controller's last command written before
-  // t_k: without a rate error its answer to x_k-1; rig::LockstepClocks) and integrates
+  // t_k: without a rate error its answer to x_k-1; rig::SampleClocks) and integrates
   // [t_k, t_k+1) with it while the controller computes its answer to x_k, which is on the wire
   // for t_k+1. Sample instants are the plant's sample clock on both sides. x_k
   // goes out first (it depends only on the past) and the wire wakes the controller with it, so
@@ -254,16 +254,15 @@ class PlantLoop final : public rig::SideLoop {
   // (its record, its timing) is done while the controller computes.
   int run_lockstep() {
     daq::VirtualWire& wire = *io_.wire;
-    const auto timeout = static_cast<std::int64_t>(cfg_.rig.attach_timeout_s * 1e9);
+    const std::int64_t timeout = clocks_.attach_timeout_ns;
     const auto decimation = static_cast<std::uint64_t>(cfg_.rig.telemetry_decimation);
-    const rig::LockstepClocks clocks = rig::LockstepClocks::of(cfg_);
     PlantRecord last{};
     bool last_pending = false;  // built, not yet queued
     std::int64_t last_wall = 0;
     for (std::uint64_t k = 0; k < total_ && !rig::stop_requested(); ++k) {
       const auto sample_ns = static_cast<std::int64_t>(k) * period_ns_;
       // The controller's commands written before this sample: the newest is on the wire now.
-      const std::uint64_t commands = clocks.controller_frames_before(k);
+      const std::uint64_t commands = clocks_.controller_frames_before(k);
       const double t = sim_.time_s();
       apply_changes(t);  // before x_k goes out, as in real time (the load force sensor)
       write_sensors(k, sample_ns);
@@ -325,6 +324,7 @@ class PlantLoop final : public rig::SideLoop {
   PlantSimulator& sim_;
   rig::SideIo& io_;
   rig::Recorder<PlantRecord>& rec_;
+  rig::SampleClocks clocks_;  // the run's timing, derived once
   std::int64_t period_ns_;
   CommandWatchdog watchdog_;
   daq::HeartbeatMonitor heartbeat_;

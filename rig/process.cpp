@@ -115,8 +115,8 @@ Expected<SideIo> open_side_io(const ExperimentSettings& cfg, shm::Side side,
     const char* role = plant ? "plant" : "controller";
     const std::string name =
         shm::segment_name(cfg.rig.shm_prefix, cfg.rig.instance, std::string("dds-") + role);
-    const auto watchdog_ns =
-        static_cast<std::int64_t>(std::llround(cfg.period_s * 1e9 * cfg.rig.watchdog_periods));
+    const SampleClocks clocks = SampleClocks::of(cfg);
+    const std::int64_t watchdog_ns = clocks.watchdog_ns;
     const std::string csv = out_dir.empty() ? "" : out_dir + "/network_" + role + ".csv";
     std::unique_ptr<daq::VirtualWire> wire;
     if (plant) {
@@ -124,8 +124,7 @@ Expected<SideIo> open_side_io(const ExperimentSettings& cfg, shm::Side side,
       if (!w) return w.error();
       wire = std::move(*w);
     }
-    const auto period_ns =
-        static_cast<std::int64_t>(std::llround((plant ? cfg.plant.period_s : cfg.period_s) * 1e9));
+    const std::int64_t period_ns = plant ? clocks.plant_period_ns : clocks.period_ns;
     // What this side receives is played out the configured delay after its source instant.
     const auto playout_ns = static_cast<std::int64_t>(
         (plant ? cfg.wire.command_delay_us : cfg.wire.sensor_delay_us) * 1e3);
@@ -171,8 +170,7 @@ Expected<SideIo> open_side_io(const ExperimentSettings& cfg, shm::Side side,
     out.io = std::move(*w);
     return out;
   }
-  const std::int64_t give_up =
-      monotonic_ns() + static_cast<std::int64_t>(cfg.rig.attach_timeout_s * 1e9);
+  const std::int64_t give_up = monotonic_ns() + SampleClocks::of(cfg).attach_timeout_ns;
   for (;;) {
     auto w = daq::VirtualWire::open(name, side, inputs, outputs, cfg.seed);
     if (w) (*w)->set_input_delay_ns(delay_ns);

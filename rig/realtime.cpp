@@ -12,6 +12,8 @@
 #include <cstring>
 #include <fcntl.h>
 
+#include "core/cpu_relax.hpp"
+
 namespace hil::rig {
 namespace {
 
@@ -153,7 +155,7 @@ void wait_until(std::int64_t t_ns, std::int64_t spin_ns) noexcept {
     sleep_until(t_ns - spin_ns);
   else
     sleep_until(t_ns);
-  while (monotonic_ns() < t_ns) __builtin_ia32_pause();
+  while (monotonic_ns() < t_ns) cpu_relax();
 }
 
 std::int64_t PeriodicTimer::wait(TimingStats& stats) noexcept {

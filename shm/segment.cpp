@@ -14,6 +14,7 @@
 #include <string>
 
 #include "core/clock.hpp"
+#include "core/cpu_relax.hpp"
 
 namespace bip = boost::interprocess;
 
@@ -275,7 +276,7 @@ void Doorbell::block(std::uint32_t seen, std::int64_t slice_ns) noexcept {
   syscall(SYS_futex, reinterpret_cast<std::uint32_t*>(word_), FUTEX_WAIT, seen, &ts, nullptr, 0);
 }
 
-void Doorbell::cpu_relax() noexcept { __builtin_ia32_pause(); }
+void Doorbell::cpu_relax() noexcept { hil::cpu_relax(); }
 std::int64_t Doorbell::now() noexcept { return monotonic_ns(); }
 
 }  // namespace hil::shm

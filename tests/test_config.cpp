@@ -347,8 +347,8 @@ TEST(DdsDomainConfig, InterfacePeersAndRealtimeThreads) {
   EXPECT_EQ(rt.find("recvUC"), std::string::npos);
 }
 
-TEST(LockstepClocks, InstantsFramesAndCommandsOfTwoClocks) {
-  rig::LockstepClocks c;  // 1 ms each, no phase yet
+TEST(SampleClocks, InstantsFramesAndCommandsOfTwoClocks) {
+  rig::SampleClocks c;  // 1 ms each, no phase yet
   c.phase_ns = 500'000;
   for (std::uint64_t k = 0; k < 5000; ++k) {
     EXPECT_EQ(c.plant_frame_at(k), k + 1);                // x_k at instant k
@@ -368,6 +368,34 @@ TEST(LockstepClocks, InstantsFramesAndCommandsOfTwoClocks) {
     EXPECT_EQ(c.controller_frames_before(after), k + 1) << k;
   }
   EXPECT_EQ(missed, 5);  // 5 s at 1000 ppm: five periods
+}
+
+TEST(SampleClocks, EachFigureDerivedOnceFromRoundedPeriods) {
+  // A third of a millisecond does not round to whole nanoseconds: each period is rounded once,
+  // and every other figure is a whole number of those periods (the watchdog was once the
+  // product rounded, once the rounded period times the count).
+  const std::string adaptive = kSource + "/config/experiments/adaptive.toml";
+  auto cfg = rig::load_experiment(
+      adaptive, {"experiment.period_s=0.000333333333", "plant.period_s=0.000333333333",
+                 "rig.watchdog_periods=3", "wire.clock_error_ppm=1000", "rig.spin_us=12.5",
+                 "rig.attach_timeout_s=2.5", "experiment.duration_s=1"});
+  ASSERT_TRUE(cfg) << cfg.error().message;
+  const rig::SampleClocks c = rig::SampleClocks::of(*cfg);
+  EXPECT_EQ(c.period_ns, 333'333);
+  EXPECT_EQ(c.plant_period_ns, 333'333);
+  EXPECT_EQ(c.watchdog_ns, 3 * 333'333);  // not llround(1e6)
+  EXPECT_EQ(c.controller_period_ns, 333'667);  // the rate error on the exact period, rounded
+  EXPECT_EQ(c.spin_ns, 12'500);
+  EXPECT_EQ(c.attach_timeout_ns, 2'500'000'000);
+  EXPECT_EQ(c.controller_samples, 3000u);
+  EXPECT_EQ(c.plant_samples, 3000u);
+  // Triggered, the controller follows the plant's pulse: no rate error, the trigger's delay.
+  auto trig = rig::load_experiment(adaptive, {"wire.sync=\"triggered\"", "wire.trigger_delay_us=200",
+                                              "wire.clock_error_ppm=1000"});
+  ASSERT_TRUE(trig) << trig.error().message;
+  const rig::SampleClocks t = rig::SampleClocks::of(*trig);
+  EXPECT_EQ(t.controller_period_ns, t.period_ns);
+  EXPECT_EQ(t.phase_ns, 200'000);
 }
 
 // Lock-step times one cycle in kTimedEvery: every cycle counts (latency, stalls), the

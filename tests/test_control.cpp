@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "controller/control_law.hpp"
+#include "controller/edge_phase_lock.hpp"
 #include "controller/identifier_checkpoints.hpp"
 #include "controller/plant_sample_tracker.hpp"
 #include "controller/reference.hpp"
@@ -503,6 +504,32 @@ int most_common_share_pct(const std::vector<std::int64_t>& v, std::int64_t* mode
 }
 
 }  // namespace
+
+TEST(EdgePhaseLock, LocksOnTheEarliestOfTheMajorityNotOnTheFirstEdge) {
+  constexpr std::int64_t h = 1'000'000;
+  std::array<std::int64_t, EdgePhaseLock::kEdges> seen{};
+  // The first edge seen 300 us late (a catch-up after a stall), three more back to back after
+  // it; the rest on time, seen 5-15 us late: the plant's edges are at multiples of h + 40 us.
+  for (std::size_t n = 0; n < seen.size(); ++n) {
+    seen[n] = static_cast<std::int64_t>(n + 1) * h + 40'000 + 5'000 + 500 * static_cast<std::int64_t>(n % 21);
+  }
+  seen[0] += 300'000;
+  for (std::size_t n = 1; n < 4; ++n) seen[n] = seen[0] + static_cast<std::int64_t>(n) * 2'000;
+  const EdgePhaseLock::Result r = EdgePhaseLock::lock(seen, h, 20'000);
+  ASSERT_TRUE(r.locked);
+  // The last edge's period, at the majority's earliest phase (45 us after the plant's grid).
+  EXPECT_EQ(r.edge_ns, 20 * h + 45'000 + 500 * 4);
+  EXPECT_GT(r.spread_ns, 250'000);
+}
+
+TEST(EdgePhaseLock, NoMajorityOnOnePhaseIsNoLock) {
+  constexpr std::int64_t h = 1'000'000;
+  std::array<std::int64_t, EdgePhaseLock::kEdges> seen{};
+  for (std::size_t n = 0; n < seen.size(); ++n) {
+    seen[n] = static_cast<std::int64_t>(n + 1) * h + static_cast<std::int64_t>(n) * 47'000 % h;
+  }
+  EXPECT_FALSE(EdgePhaseLock::lock(seen, h, 20'000).locked);
+}
 
 TEST(TriggerGrid, OnTimeEdgesWithJitterCountOnePeriodEach) {
   std::mt19937 rng(3);

@@ -20,6 +20,7 @@
 #include <string>
 #include <vector>
 
+#include "core/cpu_relax.hpp"
 #include "core/clock.hpp"
 #include "shm/sampled_signal.hpp"
 #include "shm/spsc_ring.hpp"
@@ -85,7 +86,7 @@ void pin(int core) {
   sched_setaffinity(0, sizeof(s), &s);
 }
 
-void cpu_pause() { __builtin_ia32_pause(); }
+void cpu_pause() { hil::cpu_relax(); }
 
 // A transport: send and a non-blocking receive, per direction; prepare runs in each process
 // before the transport's turn (connection set-up that must happen after the fork).
