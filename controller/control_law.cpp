@@ -22,6 +22,11 @@ const char* control_mode_name(ControlMode m) noexcept {
   return "?";
 }
 
+bool identifies(const ControlSettings& s) noexcept {
+  return s.mode == ControlMode::kIdentify || s.mode == ControlMode::kAdaptive ||
+         (s.mode == ControlMode::kBackstepping && s.identify_in_backstepping);
+}
+
 Expected<void> ControlSettings::validate() const {
   Checks c("controller");
   c.above("period", dt_s, 0.0)
@@ -70,8 +75,7 @@ ControlOutput ControlLaw::update(double t_s, const Measurement& m, const SensorV
   const double pid_error_m = out.reference[0] - m.position_m;
   out.measured_error_m = measured_error(t_s, m, read);
   // Step 1: identify (frozen while the guard finds the data unfit, or they are not finite).
-  const bool identify = s_.mode == ControlMode::kIdentify || s_.mode == ControlMode::kAdaptive ||
-                        (s_.mode == ControlMode::kBackstepping && s_.identify_in_backstepping);
+  const bool identify = identifies(s_);
   // The current that acted over the period before this measurement: with the plant applying
   // each command from its next sample, the one before the last.
   // Identification and PID do not use the estimate: their learning waits for finish(), after

@@ -21,6 +21,11 @@ enum class ControlMode : std::uint8_t {
   kAdaptive,      ///< RLS + backstepping with the live estimate, PID until trusted
 };
 
+/// Whether the identifier runs in this configuration: identification and the adaptive loop,
+/// and backstepping when asked to (identify_in_backstepping).
+struct ControlSettings;
+[[nodiscard]] bool identifies(const ControlSettings& s) noexcept;
+
 /// Config spelling of a mode: identify, pid, backstepping, adaptive.
 const char* control_mode_name(ControlMode m) noexcept;
 

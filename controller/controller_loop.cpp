@@ -11,50 +11,241 @@
 #include "rig/scope_tap.hpp"
 
 namespace hil::control {
-namespace {
-// The fields of a controller.csv row, for a CSV row or the scope's numbers.
-template <typename Row>
-void controller_fields(Row& row, const ControllerRecord& r) {
-  static constexpr const char* kMeasured[] = {"x1_m", "x2_m_s", "x3_pa", "x4_m"};
-  static constexpr const char* kCondition[] = {"cond2", "cond3", "cond4"};
-  row.integer("k", r.k).fixed("t_s", r.t_s, 6).integer("stamp_ns", r.stamp_ns);
-  row.integer("sensor_seq", r.sensor_seq).fixed("sensor_age_us", r.sensor_age_us, 1);
-  for (int i = 0; i < 4; ++i) row.sci(kMeasured[i], r.meas[i], 9);
-  row.fixed("load_force_n", r.meas[4], 6)
-      .sci("x_d_m", r.x_d, 9)
-      .sci("error_measured_m", r.error_measured_m, 9)
-      .fixed("u_ma", r.u_ma, 6);
-  row.integer("phase", static_cast<unsigned>(r.phase))
-      .integer("trusted", static_cast<unsigned>(r.trusted))
-      .integer("flags", static_cast<unsigned>(r.flags));
-  for (int i = 0; i < kThetaCount; ++i) row.sci(kThetaNames[i], r.theta[i], 9);
-  for (int i = 0; i < 3; ++i) row.sci(kCondition[i], r.condition[i], 4);
-  row.fixed("latency_us", r.latency_us, 2).fixed("exec_us", r.exec_us, 2);
-  row.integer("wire_stale_reads", r.wire_stale_reads)
-      .integer("wire_lost_frames", r.wire_lost_frames)
-      .integer("wire_errors", r.wire_errors);
-  row.integer("changes", r.changes).integer("instant_ns", r.instant_ns);
+
+int ControllerLoop::run() {
+  rec_.event(rig::make_event(rig::Event::kInfo, 0.0, "controller loop started",
+                             static_cast<double>(total_)));
+  const int rc = s_.mode == rig::RunMode::kLockstep          ? run_lockstep()
+                 : s_.sync == rig::SyncMode::kTriggered ? run_triggered()
+                                                               : run_realtime();
+  rec_.event(rig::make_event(rig::Event::kInfo, t_last_, "controller loop stopped",
+                             static_cast<double>(k_)));
+  return rc;
 }
+
+void ControllerLoop::summarize(rig::Json& j) const {
+  j.value("controller_mode", control_mode_name(s_.control.mode));
+  const Theta& th = law_.identifier().theta();
+  j.begin_object("theta_estimate");
+  for (int i = 0; i < kThetaCount; ++i) j.value(kThetaNames[i], th[i]);
+  j.end_object();
+  const auto& c = law_.identifier().condition();
+  j.begin_object("identification")
+      .value("updates", static_cast<long long>(law_.identifier().updates()))
+      .value("trusted", law_.identifier().trusted())
+      .value("cond2", c[0])
+      .value("cond3", c[1])
+      .value("cond4", c[2])
+      .end_object();
+  j.value("write_errors", static_cast<unsigned long long>(write_errors_))
+      .value("held_samples", static_cast<unsigned long long>(held_samples_))
+      .value("clock_error_ppm", s_.clock_error_ppm)
+      .value("phase_lock_spread_us", static_cast<double>(lock_spread_ns_) * 1e-3)
+      .value("phase_lock_attempts", lock_attempts_);
+}
+
+// @rt One sample instant of this computer: read the sensors and the plant's heartbeat line,
+// judge the sample, run the law (or hold the output on a sample the heartbeat says is not
+// new), write the valve current and our heartbeat, record. t: own time; wake_ns: own clock.
+void ControllerLoop::cycle(double t, std::int64_t deadline_ns, std::int64_t wake_ns) noexcept {
+  const bool lockstep = s_.mode == rig::RunMode::kLockstep;
+  // Lock-step times one cycle in kTimedEvery (its telemetry has no wall-clock columns).
+  const bool timed = !lockstep || k_ % rig::TimingStats::kTimedEvery == 0;
+  const std::int64_t entered_ns = !lockstep ? wake_ns : timed ? monotonic_ns() : 0;
+  apply_changes(t);
+  daq::InputFrame in;
+  const daq::IoStatus st = io_.io->read_inputs(in, t, wake_ns);
+  Measurement m{in.value[0], in.value[1], in.value[2], in.value[3], in.value[4]};
+  std::uint8_t flags = 0;
+  for (int i = 0; i < rig::kSensorCount; ++i) flags |= in.flags[i];
+  const bool toggled = st == daq::IoStatus::kOk && heartbeat_.sample(in.heartbeat, wake_ns);
+  const bool first = st == daq::IoStatus::kOk && !sampled_;
+  const double late_s = static_cast<double>(wake_ns - deadline_ns) * 1e-9;
+  // Which plant sample this is, from the line's level and our clock: new or the same again,
+  // and whether the plant wrote it late.
+  const PlantSampleTracker::Read found =
+      st == daq::IoStatus::kOk ? tracker_.read(t, late_s, toggled) : PlantSampleTracker::Read{};
+  const bool fresh = first || found.new_samples > 0;
+  sampled_ = sampled_ || st == daq::IoStatus::kOk;
+  // Plant gone or stalled: its heartbeat stopped. 0 mA and wait.
+  const bool plant_lost = st == daq::IoStatus::kOk && heartbeat_.silent_ns(wake_ns) > stall_ns_;
+  const SensorVerdict verdict = guard_.assess(sensor_sample(st, in, plant_lost));
+  // When this sample was taken is known only when neither side stalled around it: our read
+  // on time one period after the last, one new plant sample that the plant did not write
+  // late, and the same for the read before (a plant catching up after a stall, which ours often
+  // coincides with, may not have caught up at the first read: a read 9 ms late saw a 9 ms old
+  // sample and moved theta22 by 18 %). The identifier learns only from such samples and bridges
+  // between them.
+  const bool own_stall = wake_ns - deadline_ns > period_ns_ / 2 || (k_ > 0 && k_ != last_k_ + 1);
+  const bool clean = (first || (found.new_samples == 1 && found.behind == 0)) && !own_stall;
+  const bool timely = clean && last_clean_;
+  last_clean_ = clean;
+  last_k_ = k_;
+  ControlOutput out;
+  const bool acted = fresh || !verdict.control_ok;
+  if (acted) {
+    out = law_.update(t, m, verdict,
+                      {late_s, static_cast<double>(found.behind) * s_.plant_period_s, timely});
+  } else {
+    // The same plant sample again (the clocks slipped, or the plant stalled). Hold the
+    // output rather than act, or learn, twice on one sample.
+    if (verdict.suspect_samples > 0) law_.forget_run(t, verdict.suspect_samples);
+    out = last_out_;
+    out.reference = law_.reference().evaluate(t);
+    out.measured_error_m = law_.measured_error(
+        t, m, {late_s, static_cast<double>(found.behind) * s_.plant_period_s, false});
+    ++held_samples_;
+  }
+  std::array<double, daq::kMaxChannels> cmd{};
+  cmd[0] = out.u_ma;
+  // The write's stamp: our clock, or in lock-step the sample clock (a pure function of k).
+  const std::int64_t now = lockstep ? deadline_ns : monotonic_ns();
+  beat_ = !beat_;
+  const bool written = io_.io->write_outputs(cmd, beat_, now) == daq::IoStatus::kOk;
+  // The command is out: the learning it did not need, then the record of what happened.
+  if (acted) {
+    law_.finish(out);
+    last_out_ = out;
+  }
+  if (!written && write_errors_++ == 0) {
+    rec_.event(rig::make_event(rig::Event::kError, t, "wire write error (driver)", 0.0));
+  }
+  record_transitions(t, out, verdict, flags);
+  const std::int64_t done = timed ? monotonic_ns() : 0;
+  // Lock-step passes the sample clock as wake_ns: its execution time starts at entered_ns.
+  if (timed) {
+    stats_.record(wake_ns - deadline_ns, done - entered_ns, period_ns_);
+  } else {
+    stats_.record_untimed(wake_ns - deadline_ns, period_ns_);
+  }
+  if (k_ % static_cast<std::uint64_t>(s_.telemetry_decimation) == 0) {
+    ControllerRecord r{k_,
+                       t,
+                       now,
+                       in.seq,
+                       static_cast<double>(in.age_ns) / 1e3,
+                       {m.position_m, m.velocity_m_per_s, m.load_pressure_pa, m.spool_position_m,
+                        m.load_force_n},
+                       out.reference[0],
+                       out.measured_error_m,
+                       out.u_ma,
+                       static_cast<std::uint8_t>(out.phase),
+                       static_cast<std::uint8_t>(out.trusted),
+                       flags,
+                       out.theta,
+                       {out.condition[0], out.condition[1], out.condition[2]},
+                       static_cast<double>(wake_ns - deadline_ns) / 1e3,
+                       static_cast<double>(done - wake_ns) / 1e3};
+    const daq::WireCounters& wc = io_.io->counters();
+    r.wire_stale_reads = wc.stale_reads;
+    r.wire_lost_frames = wc.lost_frames;
+    r.wire_errors = wc.errors;
+    r.changes = inbox_.applied_count();
+    r.instant_ns = deadline_ns;
+    if (lockstep) {
+      // Lock-step telemetry is a pure function of the seed: no wall-clock columns.
+      r.stamp_ns = deadline_ns;  // the sample instant on the plant's sample clock
+      r.sensor_age_us = r.latency_us = r.exec_us = 0.0;
+      rec_.push_waiting(r);
+    } else {
+      rec_.try_push(r);
+    }
+  }
+  t_last_ = t;
+  ++k_;
+}
+
+// @rt The changes due at this sample boundary (scheduled, or live from the console): the
+// reference and the gains go to the law, the sensors' noise and faults to our ADC.
+void ControllerLoop::apply_changes(double t) noexcept {
+  for (auto due = inbox_.take(t); due.settings != nullptr; due = inbox_.take(t)) {
+    const rig::LiveSettings& s = *due.settings;
+    law_.retune(s.reference, s.pid, s.gains);
+    if (!rig::retune_inputs(*io_.io, s.sensors, adc_)) {
+      rec_.event(rig::make_event(rig::Event::kWarn, t,
+                                 "ADC noise and faults cannot change on this backend", 0.0));
+    }
+    guard_.set_noisy(noisy_channels(adc_));
+    rec_.event(rig::make_event(rig::Event::kInfo, t,
+                               due.live ? "live change applied" : "scheduled change applied",
+                               static_cast<double>(due.number)));
+  }
+}
+
+// @rt Events for the changes of this period: safe state, trust, hand-over, estimator.
+void ControllerLoop::record_transitions(double t, const ControlOutput& out, const SensorVerdict& v,
+                        std::uint8_t flags) noexcept {
+  const bool safe = out.phase == Phase::kSafe;
+  if (safe != safe_) {
+    safe_ = safe;
+    if (safe) {
+      ++safe_events_;
+      const char* why = v.fault == SensorFault::kNone ? "non-finite state: safe output 0 mA"
+                                                      : sensor_fault_text(v.fault);
+      rec_.event(
+          rig::make_event(v.fault == SensorFault::kNoData ? rig::Event::kInfo : rig::Event::kWarn,
+                          t, why, static_cast<double>(flags)));
+    } else {
+      rec_.event(
+          rig::make_event(rig::Event::kInfo, t, "valid sensor data: control resumed", 0.0));
+    }
+  } else if (!safe && v.fault != SensorFault::kNone && v.fault != last_fault_) {
+    // Fit to control with, not to identify from (dropped updates).
+    rec_.event(rig::make_event(rig::Event::kWarn, t, sensor_fault_text(v.fault),
+                               static_cast<double>(flags)));
+  }
+  last_fault_ = v.fault;
+  const bool frozen = law_.identifier().frozen();
+  if (frozen != estimator_frozen_ && identifies(s_.control)) {
+    estimator_frozen_ = frozen;
+    rec_.event(
+        rig::make_event(frozen ? rig::Event::kWarn : rig::Event::kInfo, t,
+                        frozen ? "estimator frozen" : "estimator resumed with restarted filters",
+                        static_cast<double>(law_.identifier().updates())));
+  }
+  if (out.trusted && !trusted_logged_) {
+    trusted_logged_ = true;
+    rec_.event(rig::make_event(rig::Event::kInfo, t,
+                               "identifier trusted by the excitation monitor", out.condition[1]));
+  }
+  if (out.phase == Phase::kBackstepping && !backstepping_logged_) {
+    backstepping_logged_ = true;
+    rec_.event(rig::make_event(rig::Event::kInfo, t, "backstepping in control", 0.0));
+  }
+}
+
+
+namespace {
+
+// The plant's heartbeat as the controller knows it: an edge each of our periods, at the
+// configured phase and rate error. A plant writes late by a quarter period now and then (a
+// stall beyond), by a twentieth read after read: the bounds that counted the most samples
+// right in the telemetry of two 20 s runs at 100 ppm (8 and 10 of 12165 and 14102 reads
+// outside stall windows miscounted, 4 and 6 mis-aged; by the line's level alone 20 and 878,
+// 13 and 540).
+BeatTiming beat_timing(const rig::ExperimentSettings& cfg) {
+  const LoopTiming& tm = cfg.control.timing;
+  return {cfg.period_s,      tm.beat_age_s,       tm.clock_error,
+          tm.sensor_delay_s, 0.25 * cfg.period_s, 0.05 * cfg.period_s};
+}
+
 }  // namespace
 
-void format_controller_record(std::FILE* f, const ControllerRecord& r) {
-  rig::CsvRow row;
-  controller_fields(row, r);
-  row.write(f);
-}
-
-void controller_scope_values(rig::ScopeFrame& f, const ControllerRecord& r) {
-  rig::ValueRow row(f);
-  controller_fields(row, r);
-}
-
-const char* controller_csv_header() {
-  static const std::string header = [] {
-    rig::HeaderRow row;
-    controller_fields(row, ControllerRecord{});
-    return row.text();
-  }();
-  return header.c_str();
+ControllerLoopSettings ControllerLoopSettings::of(const rig::ExperimentSettings& cfg) {
+  ControllerLoopSettings s;
+  s.control = cfg.control;
+  s.mode = cfg.mode;
+  s.sync = cfg.wire.sync;
+  s.network_wire = cfg.wire.kind == rig::WireKind::kDds;
+  s.period_s = cfg.period_s;
+  s.plant_period_s = cfg.plant.period_s;
+  s.clock_error_ppm = cfg.wire.clock_error_ppm;
+  s.telemetry_decimation = cfg.rig.telemetry_decimation;
+  s.clocks = rig::SampleClocks::of(cfg);
+  s.beat = beat_timing(cfg);
+  s.schedule = cfg.schedule;
+  s.adc = rig::live_settings_of(cfg).sensors;
+  return s;
 }
 
 int run_controller(rig::ProcessContext& ctx) {
@@ -66,7 +257,7 @@ int run_controller(rig::ProcessContext& ctx) {
   const int rc = rig::run_side<ControllerRecord>(
       ctx, shm::Side::kController, cfg.rig.controller_core, telemetry,
       [&](rig::SideIo& io, rig::Recorder<ControllerRecord>& rec) -> std::unique_ptr<rig::SideLoop> {
-        return std::make_unique<ControllerLoop>(cfg, *law, io, rec);
+        return std::make_unique<ControllerLoop>(ControllerLoopSettings::of(cfg), *law, io, rec);
       });
   ctx.log->info("controller done");
   return rc;

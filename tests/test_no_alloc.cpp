@@ -185,7 +185,8 @@ struct BothLoops {
         (dir / "controller.csv").string(), control::controller_csv_header(),
         control::format_controller_record, log));
     plant_loop = std::make_unique<plant::PlantLoop>(ctx, *sim, plant_io, *plant_rec);
-    ctrl_loop = std::make_unique<control::ControllerLoop>(ctx.cfg, *law, ctrl_io, *ctrl_rec);
+    ctrl_loop = std::make_unique<control::ControllerLoop>(
+        control::ControllerLoopSettings::of(ctx.cfg), *law, ctrl_io, *ctrl_rec);
   }
   ~BothLoops() {
     ctrl_loop.reset();
