@@ -218,11 +218,10 @@ void ControllerLoop::record_transitions(double t, const ControlOutput& out, cons
 namespace {
 
 // The plant's heartbeat as the controller knows it: an edge each of our periods, at the
-// configured phase and rate error. A plant writes late by a quarter period now and then (a
-// stall beyond), by a twentieth read after read: the bounds that counted the most samples
-// right in the telemetry of two 20 s runs at 100 ppm (8 and 10 of 12165 and 14102 reads
-// outside stall windows miscounted, 4 and 6 mis-aged; by the line's level alone 20 and 878,
-// 13 and 540).
+// configured phase and rate error. The tracker allows a plant sample written up to a quarter
+// period late now and then (later is a stall), and a twentieth of a period read after read:
+// the bounds that counted the most samples right (docs/benchmarks.md, "Which plant sample a
+// read found").
 BeatTiming beat_timing(const rig::ExperimentSettings& cfg) {
   const LoopTiming& tm = cfg.control.timing;
   return {cfg.period_s,      tm.beat_age_s,       tm.clock_error,
