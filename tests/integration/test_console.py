@@ -15,6 +15,7 @@ import subprocess
 import sys
 import tempfile
 import threading
+import time
 import unittest
 import urllib.error
 import urllib.request
@@ -225,10 +226,22 @@ class Console(unittest.TestCase):
             status, answer = self.post(url, "controller.pid.kp=2500", bad)
             self.assertEqual(status, 403, (bad, answer))
             self.assertIn("token", answer["answer"]["error"])
-        self.assertEqual(self.live(url)["controller"]["changes"], [])
+        # The controller's console answers `get` within the relay's second, but not always on a
+        # loaded machine (its thread shares the loop's core): ask again rather than read a
+        # missing answer as a change (a CI run read null once).
+        def changes():
+            end = time.monotonic() + 10
+            while time.monotonic() < end:
+                got = (self.live(url)["controller"] or {}).get("changes")
+                if got is not None:
+                    return got
+                time.sleep(0.1)
+            self.fail("the controller's console did not answer for 10 s")
+
+        self.assertEqual(changes(), [])
         status, answer = self.post(url, "controller.pid.kp=2500", token)
         self.assertEqual(status, 200, answer)
-        self.assertEqual(self.live(url)["controller"]["changes"], ["controller.pid.kp=2500"])
+        self.assertEqual(changes(), ["controller.pid.kp=2500"])
         self.assertEqual(run.wait(timeout=60), 0, run.stderr.read()[-2000:])
         self.assertEqual(max(c for _, c in changes_column(out)), 1)
 
