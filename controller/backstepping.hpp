@@ -19,7 +19,6 @@
 
 namespace hil::control {
 
-
 /// Intermediate quantities, for telemetry and tests.
 struct BacksteppingTerms {
   std::array<double, 4> e{};      ///< e1..e4

@@ -33,8 +33,7 @@ std::int64_t ControllerLoop::lock_to_plant_edges() noexcept {
       e = await_plant_edge(level);
       if (e == 0) return 0;
     }
-    const EdgePhaseLock::Result r =
-        EdgePhaseLock::lock(seen, period_ns_, lock_cluster_ns(attempt));
+    const EdgePhaseLock::Result r = EdgePhaseLock::lock(seen, period_ns_, lock_cluster_ns(attempt));
     lock_spread_ns_ = r.spread_ns;
     lock_attempts_ = attempt + 1;
     if (r.locked) return r.edge_ns;  // else no majority on one phase: again
@@ -50,19 +49,21 @@ std::int64_t ControllerLoop::lock_cluster_ns(int attempt) const noexcept {
   return s_.network_wire && attempt >= 3 ? 200'000 : 20'000;
 }
 
+// No edge came to lock to: a stop (0), or no plant (3, with an event).
+int ControllerLoop::no_plant_edge() noexcept {
+  if (rig::stop_requested()) return 0;
+  rec_.event(rig::make_event(rig::Event::kError, 0.0, "no heartbeat from the plant", 0.0));
+  return 3;
+}
+
 // Our own clock: start controller_phase of a period after an edge of the plant's heartbeat
 // (as an operator starts the controller computer against a running plant), then every
 // own_period_ns (the nominal period with this computer's rate error). Own time t = k h.
 int ControllerLoop::run_realtime() {
   const std::int64_t edge = lock_to_plant_edges();
-  if (edge == 0) {
-    if (rig::stop_requested()) return 0;
-    rec_.event(rig::make_event(rig::Event::kError, 0.0, "no heartbeat from the plant", 0.0));
-    return 3;
-  }
+  if (edge == 0) return no_plant_edge();
   const std::int64_t first = edge + phase_ns_;
-  rig::PeriodicTimer timer(first, own_period_ns_,
-                           clocks_.spin_ns);
+  rig::PeriodicTimer timer(first, own_period_ns_, clocks_.spin_ns);
   while (!rig::stop_requested()) {
     const std::int64_t deadline = timer.wait(stats_);
     const std::int64_t wake = monotonic_ns();
@@ -83,11 +84,7 @@ int ControllerLoop::run_realtime() {
 // cluster of edges, as for free clocks: a first edge seen late would offset the grid).
 int ControllerLoop::run_triggered() {
   const std::int64_t edge = lock_to_plant_edges();
-  if (edge == 0) {
-    if (rig::stop_requested()) return 0;
-    rec_.event(rig::make_event(rig::Event::kError, 0.0, "no heartbeat from the plant", 0.0));
-    return 3;
-  }
+  if (edge == 0) return no_plant_edge();
   bool level = false;
   (void)io_.io->read_heartbeat(level);
   TriggerGrid grid(period_ns_, edge + phase_ns_);
@@ -96,8 +93,7 @@ int ControllerLoop::run_triggered() {
   for (std::uint64_t k = 0; k < total_ && !rig::stop_requested(); sampled_once = true) {
     if (sampled_once) {
       // The next edge, or the period we would have waited for it.
-      const std::int64_t seen =
-          poll_plant_edge(level, grid.grid_ns() - phase_ns_ + 2 * period_ns_);
+      const std::int64_t seen = poll_plant_edge(level, grid.grid_ns() - phase_ns_ + 2 * period_ns_);
       const TriggerGrid::Count c = seen != 0 ? grid.on_edge(seen + phase_ns_) : grid.on_silence();
       if (c.periods <= 0) continue;
       deadline = c.deadline_ns;

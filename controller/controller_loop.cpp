@@ -15,9 +15,9 @@ namespace hil::control {
 int ControllerLoop::run() {
   rec_.event(rig::make_event(rig::Event::kInfo, 0.0, "controller loop started",
                              static_cast<double>(total_)));
-  const int rc = s_.mode == rig::RunMode::kLockstep          ? run_lockstep()
+  const int rc = s_.mode == rig::RunMode::kLockstep     ? run_lockstep()
                  : s_.sync == rig::SyncMode::kTriggered ? run_triggered()
-                                                               : run_realtime();
+                                                        : run_realtime();
   rec_.event(rig::make_event(rig::Event::kInfo, t_last_, "controller loop stopped",
                              static_cast<double>(k_)));
   return rc;
@@ -119,23 +119,23 @@ void ControllerLoop::cycle(double t, std::int64_t deadline_ns, std::int64_t wake
     stats_.record_untimed(wake_ns - deadline_ns, period_ns_);
   }
   if (k_ % static_cast<std::uint64_t>(s_.telemetry_decimation) == 0) {
-    ControllerRecord r{k_,
-                       t,
-                       now,
-                       in.seq,
-                       static_cast<double>(in.age_ns) / 1e3,
-                       {m.position_m, m.velocity_m_per_s, m.load_pressure_pa, m.spool_position_m,
-                        m.load_force_n},
-                       out.reference[0],
-                       out.measured_error_m,
-                       out.u_ma,
-                       static_cast<std::uint8_t>(out.phase),
-                       static_cast<std::uint8_t>(out.trusted),
-                       flags,
-                       out.theta,
-                       {out.condition[0], out.condition[1], out.condition[2]},
-                       static_cast<double>(wake_ns - deadline_ns) / 1e3,
-                       static_cast<double>(done - wake_ns) / 1e3};
+    ControllerRecord r{
+        k_,
+        t,
+        now,
+        in.seq,
+        static_cast<double>(in.age_ns) / 1e3,
+        {m.position_m, m.velocity_m_per_s, m.load_pressure_pa, m.spool_position_m, m.load_force_n},
+        out.reference[0],
+        out.measured_error_m,
+        out.u_ma,
+        static_cast<std::uint8_t>(out.phase),
+        static_cast<std::uint8_t>(out.trusted),
+        flags,
+        out.theta,
+        {out.condition[0], out.condition[1], out.condition[2]},
+        static_cast<double>(wake_ns - deadline_ns) / 1e3,
+        static_cast<double>(done - wake_ns) / 1e3};
     const daq::WireCounters& wc = io_.io->counters();
     r.wire_stale_reads = wc.stale_reads;
     r.wire_lost_frames = wc.lost_frames;
@@ -174,7 +174,7 @@ void ControllerLoop::apply_changes(double t) noexcept {
 
 // @rt Events for the changes of this period: safe state, trust, hand-over, estimator.
 void ControllerLoop::record_transitions(double t, const ControlOutput& out, const SensorVerdict& v,
-                        std::uint8_t flags) noexcept {
+                                        std::uint8_t flags) noexcept {
   const bool safe = out.phase == Phase::kSafe;
   if (safe != safe_) {
     safe_ = safe;
@@ -186,8 +186,7 @@ void ControllerLoop::record_transitions(double t, const ControlOutput& out, cons
           rig::make_event(v.fault == SensorFault::kNoData ? rig::Event::kInfo : rig::Event::kWarn,
                           t, why, static_cast<double>(flags)));
     } else {
-      rec_.event(
-          rig::make_event(rig::Event::kInfo, t, "valid sensor data: control resumed", 0.0));
+      rec_.event(rig::make_event(rig::Event::kInfo, t, "valid sensor data: control resumed", 0.0));
     }
   } else if (!safe && v.fault != SensorFault::kNone && v.fault != last_fault_) {
     // Fit to control with, not to identify from (dropped updates).
@@ -205,15 +204,14 @@ void ControllerLoop::record_transitions(double t, const ControlOutput& out, cons
   }
   if (out.trusted && !trusted_logged_) {
     trusted_logged_ = true;
-    rec_.event(rig::make_event(rig::Event::kInfo, t,
-                               "identifier trusted by the excitation monitor", out.condition[1]));
+    rec_.event(rig::make_event(rig::Event::kInfo, t, "identifier trusted by the excitation monitor",
+                               out.condition[1]));
   }
   if (out.phase == Phase::kBackstepping && !backstepping_logged_) {
     backstepping_logged_ = true;
     rec_.event(rig::make_event(rig::Event::kInfo, t, "backstepping in control", 0.0));
   }
 }
-
 
 namespace {
 

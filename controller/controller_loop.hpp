@@ -10,7 +10,6 @@
 #include <optional>
 #include <thread>
 
-#include "core/cpu_relax.hpp"
 #include "controller/control_law.hpp"
 #include "controller/controller_loop_settings.hpp"
 #include "controller/controller_record.hpp"
@@ -18,6 +17,7 @@
 #include "controller/plant_sample_tracker.hpp"
 #include "controller/sensor_guard.hpp"
 #include "controller/trigger_grid.hpp"
+#include "core/cpu_relax.hpp"
 #include "daq/heartbeat.hpp"
 #include "daq/reattaching_wire.hpp"
 #include "rig/process.hpp"
@@ -81,7 +81,6 @@ class ControllerLoop final : public rig::SideLoop {
   void record_transitions(double t, const ControlOutput& out, const SensorVerdict& v,
                           std::uint8_t flags) noexcept;
 
-
   // Waits (before the loop) for an edge of the plant's heartbeat line, sleeping between reads
   // until the line can be read, then spinning on it (poll_plant_edge); returns the edge's time
   // on our clock and the line's level after it in `level`, or 0 if no edge came within
@@ -91,6 +90,7 @@ class ControllerLoop final : public rig::SideLoop {
   // The time of the plant's latest heartbeat edge, locked from EdgePhaseLock::kEdges edges
   // (EdgePhaseLock); 0 if no edge came.
   std::int64_t lock_to_plant_edges() noexcept;
+  int no_plant_edge() noexcept;
   // The poll and wake-up jitter here. Over DDS the edges also carry the network's (its p99 was
   // 250-390 us, and a restarted controller failed five locks of 20 us in a row): after three
   // narrow attempts the lock takes a 200 us cluster (its earliest edge is then a less certain

@@ -23,8 +23,8 @@ struct ControllerLoopSettings {
   double plant_period_s = 1e-3;  ///< the plant's, as the wire is configured
   double clock_error_ppm = 0.0;  ///< our clock's rate error (telemetry)
   int telemetry_decimation = 1;
-  rig::SampleClocks clocks{};   ///< the run's timing in nanoseconds
-  BeatTiming beat{};             ///< the plant's heartbeat as we know it
+  rig::SampleClocks clocks{};  ///< the run's timing in nanoseconds
+  BeatTiming beat{};           ///< the plant's heartbeat as we know it
   std::vector<rig::ScheduledChange> schedule;
   rig::LiveSettings::Adc adc{};  ///< our ADC's noise and faults at the start
 

@@ -18,9 +18,9 @@ class EdgePhaseLock {
   static constexpr std::size_t kEdges = 20;  ///< edges one attempt takes
 
   struct Result {
-    bool locked = false;        ///< half the edges or more agree on one phase
-    std::int64_t edge_ns = 0;   ///< the latest edge on the locked phase (at or before the last seen)
-    std::int64_t spread_ns = 0; ///< of all the edges' phases (telemetry)
+    bool locked = false;       ///< half the edges or more agree on one phase
+    std::int64_t edge_ns = 0;  ///< the latest edge on the locked phase (at or before the last seen)
+    std::int64_t spread_ns = 0;  ///< of all the edges' phases (telemetry)
   };
 
   /// @rt seen: the times of kEdges consecutive edges, in order.

@@ -23,8 +23,8 @@ class IdentifierCheckpoints {
   /// The copies are reach / (kCopies - 2) samples apart: the ring spans the reach and two
   /// intervals more.
   IdentifierCheckpoints(const ThetaIdentifier& start, long reach_samples)
-      : every_(std::max(1L, (reach_samples + static_cast<long>(kCopies) - 3) /
-                                static_cast<long>(kCopies - 2))),
+      : every_(std::max(
+            1L, (reach_samples + static_cast<long>(kCopies) - 3) / static_cast<long>(kCopies - 2))),
         start_(start),
         copies_(kCopies, start),
         learned_until_s_(kCopies, kNone) {}

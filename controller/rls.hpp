@@ -13,7 +13,6 @@
 
 namespace hil::control {
 
-
 /// One RLS estimator of N scaled parameters. @rt for update().
 template <int N>
 class Rls {

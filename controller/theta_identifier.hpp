@@ -11,8 +11,8 @@
 #include <cmath>
 #include <cstdint>
 
-#include "controller/measurement.hpp"
 #include "controller/identifier_settings.hpp"
+#include "controller/measurement.hpp"
 #include "controller/rls.hpp"
 #include "controller/state_variable_filter.hpp"
 #include "core/expected.hpp"

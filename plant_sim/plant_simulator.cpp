@@ -1,11 +1,11 @@
 #include "plant_sim/plant_simulator.hpp"
 
+#include <Eigen/Eigenvalues>
+
 #include <algorithm>
 #include <cmath>
 #include <complex>
 #include <string>
-
-#include <Eigen/Eigenvalues>
 
 #include "plant_sim/rk4.hpp"
 
@@ -56,11 +56,13 @@ Expected<PlantSimulator> PlantSimulator::create(const CylinderSettings& params,
   for (std::size_t i = 0; i < models.size(); ++i) {
     const int needed = stable_substeps(models[i], load.force_n(0.0), period_s);
     if (needed == 0 || substeps < needed) {
-      const std::string which = i == 0 ? "the plant" : "the plant after scheduled change " +
-                                                           std::to_string(i);
+      const std::string which =
+          i == 0 ? "the plant" : "the plant after scheduled change " + std::to_string(i);
       Error e = fail("plant.substeps = " + std::to_string(substeps) + ": RK4 at " +
-                     std::to_string(period_s / substeps) + " s a substep is outside its stability "
-                     "region for " + which + " (its fastest mode linearised at equilibrium); " +
+                     std::to_string(period_s / substeps) +
+                     " s a substep is outside its stability "
+                     "region for " +
+                     which + " (its fastest mode linearised at equilibrium); " +
                      (needed == 0 ? std::string("no value up to 1000 is stable")
                                   : "the smallest stable value is " + std::to_string(needed)));
       e.key = "plant.substeps";
@@ -81,9 +83,9 @@ int PlantSimulator::stable_substeps(const CylinderModel& model, double load_forc
     CylinderModel::State up = x0, down = x0;
     up[j] += d;
     down[j] -= d;
-    jac.col(j) = (model.derivative(up, 0.0, load_force_n) -
-                  model.derivative(down, 0.0, load_force_n)) /
-                 (2.0 * d);
+    jac.col(j) =
+        (model.derivative(up, 0.0, load_force_n) - model.derivative(down, 0.0, load_force_n)) /
+        (2.0 * d);
   }
   const Eigen::Vector4cd lambda = Eigen::EigenSolver<Eigen::Matrix4d>(jac).eigenvalues();
   const auto stable = [&](int n) {

@@ -157,8 +157,8 @@ struct SampleClocks {
   std::int64_t phase_ns = 0;                      ///< controller instants after the plant's
   std::int64_t watchdog_ns = 20'000'000;          ///< rig.watchdog_periods nominal periods
   std::int64_t attach_timeout_ns = 10'000'000'000;
-  std::int64_t spin_ns = 150'000;                  ///< rig.spin_us
-  std::uint64_t plant_samples = 20'000;           ///< of the duration
+  std::int64_t spin_ns = 150'000;        ///< rig.spin_us
+  std::uint64_t plant_samples = 20'000;  ///< of the duration
   std::uint64_t controller_samples = 20'000;
   /// @nonrt
   static SampleClocks of(const ExperimentSettings& cfg) noexcept;

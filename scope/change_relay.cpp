@@ -33,7 +33,12 @@ std::string error_answer(const std::string& message) {
 
 std::string refusal(const char* role, const std::string& answer) {
   rig::Json j;
-  return j.begin_object().value("ok", false).value("role", role).raw("answer", answer).end_object().str();
+  return j.begin_object()
+      .value("ok", false)
+      .value("role", role)
+      .raw("answer", answer)
+      .end_object()
+      .str();
 }
 
 }  // namespace
@@ -49,8 +54,9 @@ RelayAnswer relay_change(const Options& o, const std::string& set) {
   }
   if (live.empty()) {
     rig::Json j;
-    j.begin_object().value("ok", false).raw(
-        "answer", error_answer("no rig of instance '" + o.instance + "' runs in real time"));
+    j.begin_object()
+        .value("ok", false)
+        .raw("answer", error_answer("no rig of instance '" + o.instance + "' runs in real time"));
     return {503, j.end_object().str()};
   }
   // Set at each in turn; a refusal after another applied it undoes it there.

@@ -1,10 +1,10 @@
 #include "scope/connections.hpp"
 
-#include <sys/socket.h>
-
 #include <boost/beast/core.hpp>
 #include <boost/beast/http.hpp>
 #include <boost/beast/websocket.hpp>
+#include <sys/socket.h>
+
 #include <chrono>
 #include <string>
 

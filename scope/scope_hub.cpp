@@ -90,8 +90,8 @@ void Hub::attach() {
     // A tap whose process was killed stays until someone removes it: the scope does, too.
     if (!s.reader) (void)hil::rig::remove_stale_taps(prefix_, instance_);
     if (!s.reader) {
-      auto rd = hil::rig::ScopeReader::open(
-          hil::rig::scope_segment_name(prefix_, instance_, kRoles[r]));
+      auto rd =
+          hil::rig::ScopeReader::open(hil::rig::scope_segment_name(prefix_, instance_, kRoles[r]));
       if (rd) {
         s.reader = std::move(*rd);
         s.history.clear();

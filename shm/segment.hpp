@@ -35,7 +35,7 @@ struct LayoutInfo {
 };
 
 /// Heartbeat of one side, written from its own loop.
-struct alignas(kCacheLine) PeerSlot {  // one line each: the two sides write their own
+struct alignas(kCacheLine) PeerSlot {      // one line each: the two sides write their own
   std::atomic<std::int32_t> pid{0};        ///< attached process, 0 if none
   std::atomic<std::uint32_t> attaches{0};  ///< how many times a process attached
   std::atomic<std::uint64_t> cycle{0};     ///< loop cycle counter

@@ -383,15 +383,16 @@ TEST(SampleClocks, EachFigureDerivedOnceFromRoundedPeriods) {
   const rig::SampleClocks c = rig::SampleClocks::of(*cfg);
   EXPECT_EQ(c.period_ns, 333'333);
   EXPECT_EQ(c.plant_period_ns, 333'333);
-  EXPECT_EQ(c.watchdog_ns, 3 * 333'333);  // not llround(1e6)
+  EXPECT_EQ(c.watchdog_ns, 3 * 333'333);       // not llround(1e6)
   EXPECT_EQ(c.controller_period_ns, 333'667);  // the rate error on the exact period, rounded
   EXPECT_EQ(c.spin_ns, 12'500);
   EXPECT_EQ(c.attach_timeout_ns, 2'500'000'000);
   EXPECT_EQ(c.controller_samples, 3000u);
   EXPECT_EQ(c.plant_samples, 3000u);
   // Triggered, the controller follows the plant's pulse: no rate error, the trigger's delay.
-  auto trig = rig::load_experiment(adaptive, {"wire.sync=\"triggered\"", "wire.trigger_delay_us=200",
-                                              "wire.clock_error_ppm=1000"});
+  auto trig = rig::load_experiment(
+      adaptive,
+      {"wire.sync=\"triggered\"", "wire.trigger_delay_us=200", "wire.clock_error_ppm=1000"});
   ASSERT_TRUE(trig) << trig.error().message;
   const rig::SampleClocks t = rig::SampleClocks::of(*trig);
   EXPECT_EQ(t.controller_period_ns, t.period_ns);

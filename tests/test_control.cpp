@@ -511,7 +511,8 @@ TEST(EdgePhaseLock, LocksOnTheEarliestOfTheMajorityNotOnTheFirstEdge) {
   // The first edge seen 300 us late (a catch-up after a stall), three more back to back after
   // it; the rest on time, seen 5-15 us late: the plant's edges are at multiples of h + 40 us.
   for (std::size_t n = 0; n < seen.size(); ++n) {
-    seen[n] = static_cast<std::int64_t>(n + 1) * h + 40'000 + 5'000 + 500 * static_cast<std::int64_t>(n % 21);
+    seen[n] = static_cast<std::int64_t>(n + 1) * h + 40'000 + 5'000 +
+              500 * static_cast<std::int64_t>(n % 21);
   }
   seen[0] += 300'000;
   for (std::size_t n = 1; n < 4; ++n) seen[n] = seen[0] + static_cast<std::int64_t>(n) * 2'000;

@@ -209,9 +209,14 @@ TEST(VirtualWire, ZeroOrderHoldAndStalenessAcrossTwoProcesses) {
     }
     // Updates written between the first read and the last (telemetry of the wire model).
     const double span = static_cast<double>(last_seq - first_seq);
-    const double out[8] = {static_cast<double>(fresh), static_cast<double>(stale),
-                           static_cast<double>(held_ok), static_cast<double>(reads), max_age_ms,
-                           span, static_cast<double>(long_gaps), max_gap_ms};
+    const double out[8] = {static_cast<double>(fresh),
+                           static_cast<double>(stale),
+                           static_cast<double>(held_ok),
+                           static_cast<double>(reads),
+                           max_age_ms,
+                           span,
+                           static_cast<double>(long_gaps),
+                           max_gap_ms};
     if (write(pipefd[1], out, sizeof(out)) != sizeof(out)) _exit(4);
     _exit(0);
   }
@@ -238,9 +243,10 @@ TEST(VirtualWire, ZeroOrderHoldAndStalenessAcrossTwoProcesses) {
   // Every update written while the reader read was seen: its fresh reads are the updates
   // between its first read and its last, less at most one for each read that came more than a
   // writer's period after the one before (a stall can hide an update behind the next).
-  std::printf("fresh %.0f of %.0f updates, %.0f read gaps > 10 ms (max %.1f ms), oldest held "
-              "sample %.1f ms, longest write gap %.1f ms\n",
-              res[0], res[5], res[6], res[7], res[4], max_write_gap_ms);
+  std::printf(
+      "fresh %.0f of %.0f updates, %.0f read gaps > 10 ms (max %.1f ms), oldest held "
+      "sample %.1f ms, longest write gap %.1f ms\n",
+      res[0], res[5], res[6], res[7], res[4], max_write_gap_ms);
   EXPECT_GT(res[5], 20);  // the reader's 400 ms saw about 40 updates
   EXPECT_LE(res[5] - res[0], res[6]);
   EXPECT_LE(res[0], res[5]);

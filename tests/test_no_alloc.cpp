@@ -9,8 +9,8 @@
 #include <atomic>
 #include <cstdlib>
 #include <filesystem>
-#include <stdexcept>
 #include <new>
+#include <stdexcept>
 
 #include "controller/control_law.hpp"
 #include "controller/controller_loop.hpp"

@@ -59,7 +59,8 @@ int main() {
     std::array<double, kMaxChannels> cmd{};
     for (std::uint64_t k = 0; !stop.load(); ++k) {
       InputFrame in;
-      if (wire.read_inputs(in, 0.0, monotonic_ns()) == IoStatus::kOk && std::abs(in.value[0] - 1.5) > 0.01) {
+      if (wire.read_inputs(in, 0.0, monotonic_ns()) == IoStatus::kOk &&
+          std::abs(in.value[0] - 1.5) > 0.01) {
         bad_frames.fetch_add(1);
       }
       // A live change now and then: it is kept for the re-opened wires.

@@ -20,8 +20,8 @@
 #include <string>
 #include <vector>
 
-#include "core/cpu_relax.hpp"
 #include "core/clock.hpp"
+#include "core/cpu_relax.hpp"
 #include "shm/sampled_signal.hpp"
 #include "shm/spsc_ring.hpp"
 
