@@ -3,7 +3,7 @@
 # toml++ and CLI11 are private: no public header of hil::rig includes them.
 add_library(hil_rig toml_reader.cpp config.cpp config_wire.cpp config_plant.cpp config_controller.cpp
                     realtime.cpp process.cpp process_skeleton.cpp scope_tap.cpp
-                    live_settings.cpp console.cpp)
+                    live_settings.cpp console.cpp sample_clocks.cpp)
 add_library(hil::rig ALIAS hil_rig)
 target_link_libraries(hil_rig PUBLIC hil::daq hil::dds hil::plant hil::control spdlog::spdlog Threads::Threads
                               PRIVATE tomlplusplus::tomlplusplus CLI11::CLI11)

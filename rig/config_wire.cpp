@@ -80,4 +80,48 @@ void read_wire(Section w, WireSettings& wire) {
   w.finish();
 }
 
+std::vector<daq::ChannelSettings> default_sensor_channels() {
+  // Spans: the paper's identification run swings x1 to ~0.19 m (start-up), p_L to ~41 MPa, x2
+  // to ~0.9 m/s, x4 to 1.5e-4 m; none of these clip.
+  struct Spec {
+    const char* unit;
+    double span;
+  };
+  constexpr Spec kSpecs[kSensorCount] = {
+      {"m", 0.25}, {"m/s", 2.0}, {"Pa", 5e7}, {"m", 3e-4}, {"N", 5000.0}};
+  std::vector<daq::ChannelSettings> out(kSensorCount);
+  for (int i = 0; i < kSensorCount; ++i) {
+    out[i].name = kSensorNames[i];
+    out[i].unit = kSpecs[i].unit;
+    out[i].eng_min = -kSpecs[i].span;
+    out[i].eng_max = kSpecs[i].span;
+    out[i].channel = i;
+  }
+  return out;
+}
+
+std::vector<daq::ChannelSettings> default_command_channels() {
+  daq::ChannelSettings c;
+  c.name = "valve_current";
+  c.unit = "mA";
+  c.eng_min = -12.0;
+  c.eng_max = 12.0;
+  return {c};
+}
+
+Expected<void> WireSettings::validate() const {
+  Checks c("wire");
+  c.range("noise_lsb", noise_lsb, 0.0, 1e4).range("clock_error_ppm", clock_error_ppm, -1e4, 1e4);
+  c.range("sensor_delay_us", sensor_delay_us, 0.0, 1e5)
+      .range("command_delay_us", command_delay_us, 0.0, 1e5);
+  c.range("heartbeat.out_subdevice", heartbeat_out.subdevice, -1, 255)
+      .range("heartbeat.out_channel", heartbeat_out.channel, 0, 255)
+      .range("heartbeat.in_subdevice", heartbeat_in.subdevice, -1, 255)
+      .range("heartbeat.in_channel", heartbeat_in.channel, 0, 255)
+      .nested(dds.validate());
+  for (const auto& ch : sensors) c.nested(ch.validate("wire.sensors." + ch.name));
+  for (const auto& ch : command) c.nested(ch.validate("wire.command." + ch.name));
+  return c.result();
+}
+
 }  // namespace hil::rig
