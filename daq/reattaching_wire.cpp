@@ -14,7 +14,7 @@ ReattachingWire::ReattachingWire(std::unique_ptr<VirtualWire> wire, std::string 
       seed_(seed),
       current_(wire_.get()),
       generation_(wire_->segment().header().fields.generation),
-      delay_ns_(wire_->input_delay_ns()) {
+      options_(wire_->options()) {
   helper_ = std::thread([this] { watch(); });
 }
 
@@ -59,9 +59,8 @@ void ReattachingWire::watch() {
     const shm::PeerState p = current_.load()->peer_process(monotonic_ns());
     const bool gone = p == shm::PeerState::kDead || p == shm::PeerState::kAbsent;
     if (gone && ready_.load() == nullptr && retired_.load() == nullptr) {
-      auto w = VirtualWire::open(name_, shm::Side::kController, inputs_, outputs_, seed_);
+      auto w = VirtualWire::open(name_, shm::Side::kController, inputs_, outputs_, seed_, options_);
       if (w && (*w)->segment().header().fields.generation != generation_.load()) {
-        (*w)->set_input_delay_ns(delay_ns_);
         ready_.store(w->release());
       }
     }

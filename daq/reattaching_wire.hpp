@@ -60,7 +60,7 @@ class ReattachingWire final : public AnalogIo {
   std::array<Retuned, kMaxChannels> retuned_{};  // live changes, for a re-opened wire
   std::atomic<VirtualWire*> current_;            // wire_ as the helper may look at it
   std::atomic<std::uint64_t> generation_;        // of the segment in use
-  std::int64_t delay_ns_;                        // the wire's input delay, for a re-opened one
+  WireOptions options_;                          // the wire's, for a re-opened one
   std::atomic<VirtualWire*> ready_{nullptr};     // opened by the helper, taken by the loop
   std::atomic<VirtualWire*> retired_{nullptr};   // handed back by the loop, deleted by the helper
   std::atomic<bool> stop_{false};

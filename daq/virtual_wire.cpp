@@ -60,8 +60,10 @@ std::uint64_t channel_seed(std::uint64_t run_seed, std::uint32_t side, std::uint
 
 VirtualWire::VirtualWire(shm::Segment segment, shm::Side side,
                          const std::vector<ChannelSettings>& inputs,
-                         const std::vector<ChannelSettings>& outputs, std::uint64_t seed)
+                         const std::vector<ChannelSettings>& outputs, std::uint64_t seed,
+                         const WireOptions& options)
     : segment_(std::move(segment)),
+      options_(options),
       // The liveness slot tells a second rig that this name is in use, and the controller's
       // wire that its plant died; the loops never read it.
       liveness_(segment_.header(), side, 100'000'000),
@@ -80,7 +82,7 @@ VirtualWire::VirtualWire(shm::Segment segment, shm::Side side,
 
 Expected<std::unique_ptr<VirtualWire>> VirtualWire::create(
     const std::string& name, shm::Side side, const std::vector<ChannelSettings>& inputs,
-    const std::vector<ChannelSettings>& outputs, std::uint64_t seed) {
+    const std::vector<ChannelSettings>& outputs, std::uint64_t seed, const WireOptions& options) {
   if (auto ok = check_channels(inputs, "input"); !ok) return ok.error();
   if (auto ok = check_channels(outputs, "output"); !ok) return ok.error();
   auto seg = shm::Segment::create(name, wire_layout_info());
@@ -88,18 +90,18 @@ Expected<std::unique_ptr<VirtualWire>> VirtualWire::create(
   new (seg->payload()) WireLayout{};
   seg->mark_ready();
   return std::unique_ptr<VirtualWire>(
-      new VirtualWire(std::move(*seg), side, inputs, outputs, seed));
+      new VirtualWire(std::move(*seg), side, inputs, outputs, seed, options));
 }
 
 Expected<std::unique_ptr<VirtualWire>> VirtualWire::open(
     const std::string& name, shm::Side side, const std::vector<ChannelSettings>& inputs,
-    const std::vector<ChannelSettings>& outputs, std::uint64_t seed) {
+    const std::vector<ChannelSettings>& outputs, std::uint64_t seed, const WireOptions& options) {
   if (auto ok = check_channels(inputs, "input"); !ok) return ok.error();
   if (auto ok = check_channels(outputs, "output"); !ok) return ok.error();
   auto seg = shm::Segment::open(name, wire_layout_info());
   if (!seg) return seg.error();
   return std::unique_ptr<VirtualWire>(
-      new VirtualWire(std::move(*seg), side, inputs, outputs, seed));
+      new VirtualWire(std::move(*seg), side, inputs, outputs, seed, options));
 }
 
 void VirtualWire::accept(const AnalogFrame& f, std::uint64_t seq, std::int64_t stamp_ns) noexcept {

@@ -50,6 +50,24 @@ inline constexpr std::uint32_t kWireLayoutId = 0x57495245;  // "WIRE"
 inline constexpr std::uint32_t kWireLayoutVersion = 4;
 shm::LayoutInfo wire_layout_info() noexcept;
 
+/// How one side uses the wire, fixed when it is created or opened.
+struct WireOptions {
+  /// The one-way delay of this side's inputs (DAC settling, transport, ADC conversion): a frame
+  /// written at w is what the ADC sees from w + delay on.
+  std::int64_t input_delay_ns = 0;
+  /// The heartbeat line comes with the delay too (it travels in the sample, as over a network):
+  /// read_heartbeat() gives the level of the newest frame through the delay.
+  bool heartbeat_delayed = false;
+  /// Every written frame wakes the peer (as in lock-step), so that a bridge need not poll.
+  bool wake_peer = false;
+  /// false: engineering values cross unquantized and the reader adds no noise (a rig without
+  /// an analog stage, the raw port of a bridge); faults still apply.
+  bool analog = true;
+  /// Lock-step: the two sides hand each frame over through the segment's futex doorbells, and
+  /// each takes the other's frames in order (every written frame wakes the peer).
+  bool lockstep = false;
+};
+
 /// One side's view of the wire. The plant creates the segment, the controller opens it.
 class VirtualWire final : public AnalogIo {
  public:
@@ -58,19 +76,15 @@ class VirtualWire final : public AnalogIo {
                                                        shm::Side side,
                                                        const std::vector<ChannelSettings>& inputs,
                                                        const std::vector<ChannelSettings>& outputs,
-                                                       std::uint64_t seed);
-  /// @nonrt The one-way delay of this side's inputs (DAC settling, transport, ADC conversion):
-  /// a frame written at w is what the ADC sees from w + delay on (0 by default).
-  void set_input_delay_ns(std::int64_t delay_ns) noexcept { delay_ns_ = delay_ns; }
-  /// @nonrt The heartbeat line comes with the delay too (it travels in the sample, as over a
-  /// network): read_heartbeat() gives the level of the newest frame through the delay.
-  void set_heartbeat_delayed(bool on) noexcept { heartbeat_delayed_ = on; }
-  [[nodiscard]] std::int64_t input_delay_ns() const noexcept { return delay_ns_; }
+                                                       std::uint64_t seed,
+                                                       const WireOptions& options = {});
+  [[nodiscard]] const WireOptions& options() const noexcept { return options_; }
   static Expected<std::unique_ptr<VirtualWire>> open(const std::string& segment_name,
                                                      shm::Side side,
                                                      const std::vector<ChannelSettings>& inputs,
                                                      const std::vector<ChannelSettings>& outputs,
-                                                     std::uint64_t seed);
+                                                     std::uint64_t seed,
+                                                     const WireOptions& options = {});
 
   ~VirtualWire() override;
   IoStatus read_inputs(InputFrame& out, double t_s, std::int64_t now_ns) noexcept override;
@@ -97,11 +111,6 @@ class VirtualWire final : public AnalogIo {
 
   // The raw port, for a bridge that plays the far side of a process's private wire (the DDS
   // wire): frames as they are held on the wire, without the DAC/ADC model.
-  /// @nonrt Every written frame wakes the peer (as in lock-step), so that a bridge need not poll.
-  void set_wake_peer(bool on) noexcept { wake_peer_ = on; }
-  /// @nonrt false: engineering values cross unquantized and the reader adds no noise (a rig
-  /// without an analog stage); faults still apply.
-  void set_analog(bool on) noexcept { analog_ = on; }
   /// Waits until the peer has written a frame after after_seq, or timeout_ns passes.
   bool wait_peer_write(std::uint64_t after_seq, std::int64_t timeout_ns) {
     return doorbell_self_.wait([&] { return reader_.published() > after_seq; }, 200, 1'000'000,
@@ -124,8 +133,6 @@ class VirtualWire final : public AnalogIo {
   // Lock-step: the two sides hand each frame over through the segment's futex doorbells, and
   // each takes the other's frames in order: a writer may be a frame ahead of its reader (the
   // plant puts x_k out before it reads the answer to x_k-1), so the newest would skip one.
-  /// @nonrt From now on every written frame wakes the peer, and reads take the frames awaited.
-  void set_lockstep() noexcept { lockstep_ = true; }
   /// Waits until the peer has published the frame after the ones already waited for, or stop()
   /// is true; false if timeout_ns passes first. The next read_inputs takes that frame.
   template <typename Stop>
@@ -139,24 +146,26 @@ class VirtualWire final : public AnalogIo {
   bool await_frame(std::uint64_t n, std::int64_t timeout_ns, Stop&& stop) {
     if (n <= awaited_) return true;
     input_was_ready_ = reader_.written(n);
-    const bool got = input_was_ready_ ||
-                     doorbell_self_.wait([&] { return reader_.written(n) || stop(); }, 2000,
-                                         1'000'000, timeout_ns);
+    const bool got =
+        input_was_ready_ || doorbell_self_.wait([&] { return reader_.written(n) || stop(); }, 2000,
+                                                1'000'000, timeout_ns);
     if (reader_.written(n)) awaited_ = n;
     return got;
   }
 
  private:
   VirtualWire(shm::Segment segment, shm::Side side, const std::vector<ChannelSettings>& inputs,
-              const std::vector<ChannelSettings>& outputs, std::uint64_t seed);
+              const std::vector<ChannelSettings>& outputs, std::uint64_t seed,
+              const WireOptions& options);
   shm::Segment segment_;
+  WireOptions options_;
   shm::Liveness liveness_;
   shm::Doorbell doorbell_self_;
   shm::Doorbell doorbell_peer_;
-  bool lockstep_ = false;
+  bool lockstep_ = options_.lockstep;
   bool input_was_ready_ = false;  // lock-step: the frame last awaited was there at once
-  bool wake_peer_ = false;
-  bool analog_ = true;
+  bool wake_peer_ = options_.wake_peer;
+  bool analog_ = options_.analog;
   std::uint64_t awaited_ = 0;  // lock-step: the frame to read next (0: the newest)
   shm::SampledSignalReader<AnalogFrame, kWireDepth> reader_;
   shm::SampledSignalReader<AnalogFrame, kWireDepth> heartbeat_reader_;  // its own read state
@@ -166,8 +175,8 @@ class VirtualWire final : public AnalogIo {
   void accept(const AnalogFrame& f, std::uint64_t seq, std::int64_t stamp_ns) noexcept;
   AnalogFrame last_in_{};
   bool have_input_ = false;
-  std::int64_t delay_ns_ = 0;
-  bool heartbeat_delayed_ = false;
+  std::int64_t delay_ns_ = options_.input_delay_ns;
+  bool heartbeat_delayed_ = options_.heartbeat_delayed;
   bool heartbeat_seen_ = false;  // a frame has come through the delay (heartbeat_level_ valid)
   bool heartbeat_level_ = false;
   AnalogFrame pending_{};  // newer than last_in_, not yet through the delay

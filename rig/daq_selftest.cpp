@@ -135,14 +135,15 @@ int main(int argc, char** argv) {
       std::fprintf(stderr, "daq_selftest: %s\n", plant.error().message.c_str());
       return 2;
     }
+    hil::daq::WireOptions options;
+    options.input_delay_ns = static_cast<std::int64_t>(w.sensor_delay_us * 1e3);
     auto ctl =
         hil::daq::VirtualWire::open(hil::rig::wire_segment_name(*cfg), hil::shm::Side::kController,
-                                    w.sensors, w.command, cfg->seed);
+                                    w.sensors, w.command, cfg->seed, options);
     if (!ctl) {
       std::fprintf(stderr, "daq_selftest: %s\n", ctl.error().message.c_str());
       return 2;
     }
-    (*ctl)->set_input_delay_ns(static_cast<std::int64_t>(w.sensor_delay_us * 1e3));
     for (std::size_t i = 0; i < w.sensors.size(); ++i) {
       results.push_back(test_channel(*plant->io, **ctl, i, i, w.sensors, w.sensors[i], levels,
                                      repeats, now, beat));

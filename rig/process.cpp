@@ -118,35 +118,35 @@ Expected<SideIo> open_side_io(const ExperimentSettings& cfg, shm::Side side,
     const SampleClocks clocks = SampleClocks::of(cfg);
     const std::int64_t watchdog_ns = clocks.watchdog_ns;
     const std::string csv = out_dir.empty() ? "" : out_dir + "/network_" + role + ".csv";
-    std::unique_ptr<daq::VirtualWire> wire;
-    if (plant) {
-      auto w = daq::VirtualWire::create(name, side, inputs, outputs, cfg.seed);
-      if (!w) return w.error();
-      wire = std::move(*w);
-    }
     const std::int64_t period_ns = plant ? clocks.plant_period_ns : clocks.period_ns;
     // What this side receives is played out the configured delay after its source instant.
     const auto playout_ns = static_cast<std::int64_t>(
         (plant ? cfg.wire.command_delay_us : cfg.wire.sensor_delay_us) * 1e3);
+    // With playout the wire holds each sample until its source instant plus the delay, and the
+    // heartbeat line, which travels in the sample, with it. Without, the network is the delay
+    // (wire.*_delay_us then say how long it is expected to be, for the compensation). The
+    // bridge's sender waits for each frame.
+    daq::WireOptions options;
+    options.input_delay_ns = cfg.wire.dds.playout ? playout_ns : 0;
+    options.heartbeat_delayed = cfg.wire.dds.playout;
+    options.analog = cfg.wire.dds.quantize;
+    options.wake_peer = true;
+    std::unique_ptr<daq::VirtualWire> wire;
+    if (plant) {
+      auto w = daq::VirtualWire::create(name, side, inputs, outputs, cfg.seed, options);
+      if (!w) return w.error();
+      wire = std::move(*w);
+    }
     // The bridge's threads run just below the loops' priority.
     auto bridge = daq::DdsBridge::start(cfg.wire.dds, cfg.rig.instance, name, side, inputs, outputs,
                                         period_ns, watchdog_ns, playout_ns,
                                         std::max(1, cfg.rig.priority - 10), csv);
     if (!bridge) return bridge.error();
     if (!plant) {
-      auto w = daq::VirtualWire::open(name, side, inputs, outputs, cfg.seed);
+      auto w = daq::VirtualWire::open(name, side, inputs, outputs, cfg.seed, options);
       if (!w) return w.error();
       wire = std::move(*w);
     }
-    // With playout the wire holds each sample until its source instant plus the delay, and the
-    // heartbeat line, which travels in the sample, with it. Without, the network is the delay
-    // (wire.*_delay_us then say how long it is expected to be, for the compensation).
-    if (cfg.wire.dds.playout) {
-      wire->set_input_delay_ns(playout_ns);
-      wire->set_heartbeat_delayed(true);
-    }
-    wire->set_analog(cfg.wire.dds.quantize);
-    wire->set_wake_peer(true);  // the bridge's sender waits for each frame
     out.bridge = std::move(*bridge);
     out.io = std::move(wire);
     return out;
@@ -159,23 +159,21 @@ Expected<SideIo> open_side_io(const ExperimentSettings& cfg, shm::Side side,
     return out;
   }
   const std::string name = wire_segment_name(cfg);
-  const auto delay_ns = static_cast<std::int64_t>(
+  daq::WireOptions options;
+  options.input_delay_ns = static_cast<std::int64_t>(
       (plant ? cfg.wire.command_delay_us : cfg.wire.sensor_delay_us) * 1e3);
+  options.lockstep = cfg.mode == RunMode::kLockstep;
   if (plant) {
-    auto w = daq::VirtualWire::create(name, side, inputs, outputs, cfg.seed);
+    auto w = daq::VirtualWire::create(name, side, inputs, outputs, cfg.seed, options);
     if (!w) return w.error();
-    (*w)->set_input_delay_ns(delay_ns);
-    if (cfg.mode == RunMode::kLockstep) (*w)->set_lockstep();
     out.wire = w->get();
     out.io = std::move(*w);
     return out;
   }
   const std::int64_t give_up = monotonic_ns() + SampleClocks::of(cfg).attach_timeout_ns;
   for (;;) {
-    auto w = daq::VirtualWire::open(name, side, inputs, outputs, cfg.seed);
-    if (w) (*w)->set_input_delay_ns(delay_ns);
+    auto w = daq::VirtualWire::open(name, side, inputs, outputs, cfg.seed, options);
     if (w && cfg.mode == RunMode::kLockstep) {
-      (*w)->set_lockstep();
       out.wire = w->get();
       out.io = std::move(*w);
       return out;

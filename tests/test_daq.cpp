@@ -275,11 +275,12 @@ TEST(VirtualWire, DelayedHeartbeatLineComesWithTheSampleDelay) {
   ChannelSettings c = channel(0.0);
   auto plant = VirtualWire::create(name, shm::Side::kPlant, {c}, {c}, 1);
   ASSERT_TRUE(plant.has_value());
-  auto ctl = VirtualWire::open(name, shm::Side::kController, {c}, {c}, 1);
-  ASSERT_TRUE(ctl.has_value());
   const std::int64_t delay_ns = 50'000'000;  // 50 ms: far beyond this machine's stalls
-  (*ctl)->set_input_delay_ns(delay_ns);
-  (*ctl)->set_heartbeat_delayed(true);
+  WireOptions delayed;
+  delayed.input_delay_ns = delay_ns;
+  delayed.heartbeat_delayed = true;
+  auto ctl = VirtualWire::open(name, shm::Side::kController, {c}, {c}, 1, delayed);
+  ASSERT_TRUE(ctl.has_value());
   std::array<double, kMaxChannels> v{};
   const std::int64_t t0 = monotonic_ns();
   bool level = true;
@@ -298,9 +299,10 @@ TEST(VirtualWire, DelayedHeartbeatLineComesWithTheSampleDelay) {
   ASSERT_EQ((*ctl)->read_heartbeat(level), IoStatus::kOk);
   EXPECT_TRUE(level);
   // Without the delayed line (the virtual wire's default) the level is the newest frame's.
-  auto ctl2 = VirtualWire::open(name, shm::Side::kController, {c}, {c}, 1);
+  WireOptions samples_only;
+  samples_only.input_delay_ns = delay_ns;
+  auto ctl2 = VirtualWire::open(name, shm::Side::kController, {c}, {c}, 1, samples_only);
   ASSERT_TRUE(ctl2.has_value());
-  (*ctl2)->set_input_delay_ns(delay_ns);
   ASSERT_EQ((*plant)->write_outputs(v, false, monotonic_ns()), IoStatus::kOk);
   ASSERT_EQ((*ctl2)->read_heartbeat(level), IoStatus::kOk);
   EXPECT_FALSE(level);

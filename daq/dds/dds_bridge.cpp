@@ -330,9 +330,13 @@ Expected<std::unique_ptr<DdsBridge>> DdsBridge::start(
   const bool loop_is_plant = loop_side == shm::Side::kPlant;
   const shm::Side bridge_side = loop_is_plant ? shm::Side::kController : shm::Side::kPlant;
   // The bridge's inputs are the loop's outputs and the other way round.
-  auto wire = loop_is_plant
-                  ? VirtualWire::open(local_segment, bridge_side, loop_outputs, loop_inputs, 0)
-                  : VirtualWire::create(local_segment, bridge_side, loop_outputs, loop_inputs, 0);
+  // Every frame the bridge puts on the wire wakes the loop's side.
+  WireOptions options;
+  options.wake_peer = true;
+  auto wire =
+      loop_is_plant
+          ? VirtualWire::open(local_segment, bridge_side, loop_outputs, loop_inputs, 0, options)
+          : VirtualWire::create(local_segment, bridge_side, loop_outputs, loop_inputs, 0, options);
   if (!wire) return wire.error();
   impl->wire = std::move(*wire);
   impl->inbound = loop_inputs;
@@ -387,7 +391,6 @@ Expected<std::unique_ptr<DdsBridge>> DdsBridge::start(
       dds_waitset_attach(impl->waitset, impl->reader, 1) < 0) {
     return fail("wire.dds: waitset");
   }
-  impl->wire->set_wake_peer(true);
   Impl* p = impl.get();
   impl->sender = std::thread([p, priority] {
     set_priority(priority);
