@@ -319,8 +319,10 @@ class Faults(unittest.TestCase):
                 moved = theta_move(out)
                 worst = max(names, key=lambda n: moved[n] - base[n])
                 beyond = moved[worst] - base[worst]
-                print(f"{channel} {fault}: {worst} moved {moved[worst] * 100:.2f} % "
-                      f"(fault-free {base[worst] * 100:.2f} %)")
+                most = max(names, key=lambda n: moved[n])
+                print(f"{channel} {fault}: most beyond the fault-free run {worst} "
+                      f"{beyond * 100:+.2f} %; most moved {most} {moved[most] * 100:.2f} % "
+                      f"(fault-free {base[most] * 100:.2f} %)")
                 self.assertLess(beyond, 0.01, f"{channel} {fault}: {worst}")
                 log = "\n".join(rig.log_lines(out, "controller"))
                 self.assertIn("estimator frozen", log, f"{channel} {fault}")
