@@ -7,7 +7,7 @@ hil_folder_includes(hil_control controller)
 
 # hil::controller_process - the controller process's loop around hil::control on the wire of
 # hil::rig (a library of its own so that tests can run its cycles); controller is its main().
-add_library(hil_controller_process controller_loop.cpp controller_clocking.cpp controller_record.cpp)
+add_library(hil_controller_process controller_loop.cpp controller_clocking.cpp)
 add_library(hil::controller_process ALIAS hil_controller_process)
 target_link_libraries(hil_controller_process PUBLIC hil::control hil::rig)
 add_executable(controller main.cpp)

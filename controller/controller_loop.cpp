@@ -250,7 +250,8 @@ int run_controller(rig::ProcessContext& ctx) {
   auto law = ControlLaw::create(cfg.control);
   if (!law) return rig::fail_startup(ctx, law.error());
   const rig::TelemetrySpec<ControllerRecord> telemetry{
-      "controller.csv", controller_csv_header(), format_controller_record, controller_scope_values};
+      "controller.csv", ControllerFieldList::header(), ControllerFieldList::csv,
+      ControllerFieldList::scope};
   const int rc = rig::run_side<ControllerRecord>(
       ctx, shm::Side::kController, cfg.rig.controller_core, telemetry,
       [&](rig::SideIo& io, rig::Recorder<ControllerRecord>& rec) -> std::unique_ptr<rig::SideLoop> {

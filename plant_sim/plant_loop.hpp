@@ -10,6 +10,7 @@
 #include "daq/heartbeat.hpp"
 #include "plant_sim/command_watchdog.hpp"
 #include "plant_sim/plant_simulator.hpp"
+#include "rig/field_list.hpp"
 #include "rig/process.hpp"
 #include "rig/process_skeleton.hpp"
 #include "rig/recorder.hpp"
@@ -341,13 +342,31 @@ class PlantLoop final : public rig::SideLoop {
   std::uint64_t cycles_ = 0;
 };
 
-/// @nonrt One row of the CSV (on the recorder's writer thread).
-void format_plant_record(std::FILE* f, const PlantRecord& r);
-/// @nonrt The same fields as numbers, for the live scope's tap.
-void plant_scope_values(rig::ScopeFrame& f, const PlantRecord& r);
+/// The fields of a plant.csv row, in order, each with its column name.
+struct PlantFields {
+  template <typename Row>
+  static void write(Row& row, const PlantRecord& r) {
+    static constexpr const char* kState[] = {"x1_m", "x2_m_s", "x3_pa", "x4_m"};
+    row.integer("k", r.k).fixed("t_s", r.t_s, 6).integer("stamp_ns", r.stamp_ns);
+    for (int i = 0; i < 4; ++i) row.sci(kState[i], r.x[i], 9);
+    row.fixed("load_force_n", r.load_force_n, 6)
+        .fixed("u_command_ma", r.u_command_ma, 6)
+        .fixed("u_applied_ma", r.u_applied_ma, 6);
+    row.integer("command_seq", r.command_seq)
+        .fixed("command_age_us", r.command_age_us, 1)
+        .fixed("latency_us", r.latency_us, 2);
+    row.fixed("exec_us", r.exec_us, 2)
+        .integer("safe", static_cast<unsigned>(r.safe))
+        .fixed("loop_latency_us", r.loop_latency_us, 1);
+    for (int i = 0; i < kThetaCount; ++i) row.sci(kThetaNames[i], r.theta_true[i], 9);
+    row.integer("wire_stale_reads", r.wire_stale_reads)
+        .integer("wire_lost_frames", r.wire_lost_frames)
+        .integer("wire_errors", r.wire_errors);
+    row.integer("changes", r.changes).integer("instant_ns", r.instant_ns);
+  }
+};
 
-/// CSV header of plant.csv (documented in docs/telemetry.md).
-const char* plant_csv_header();
+using PlantFieldList = rig::FieldList<PlantRecord, PlantFields>;
 
 /// @nonrt Runs the whole process after set-up; returns the exit code.
 int run_plant(rig::ProcessContext& ctx);

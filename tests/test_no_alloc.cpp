@@ -180,10 +180,11 @@ struct BothLoops {
     plant_io = std::move(*rig::open_side_io(ctx.cfg, shm::Side::kPlant));
     ctrl_io = std::move(*rig::open_side_io(ctx.cfg, shm::Side::kController));
     plant_rec = std::move(*rig::Recorder<plant::PlantRecord>::open(
-        (dir / "plant.csv").string(), plant::plant_csv_header(), plant::format_plant_record, log));
+        (dir / "plant.csv").string(), plant::PlantFieldList::header(), plant::PlantFieldList::csv,
+        log));
     ctrl_rec = std::move(*rig::Recorder<control::ControllerRecord>::open(
-        (dir / "controller.csv").string(), control::controller_csv_header(),
-        control::format_controller_record, log));
+        (dir / "controller.csv").string(), control::ControllerFieldList::header(),
+        control::ControllerFieldList::csv, log));
     plant_loop = std::make_unique<plant::PlantLoop>(ctx, *sim, plant_io, *plant_rec);
     ctrl_loop = std::make_unique<control::ControllerLoop>(
         control::ControllerLoopSettings::of(ctx.cfg), *law, ctrl_io, *ctrl_rec);
