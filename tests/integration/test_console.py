@@ -198,15 +198,24 @@ class Console(unittest.TestCase):
         threading.Thread(target=refuse_sets, daemon=True).start()
         self.addCleanup(fake.close)
         url, _ = self.start_scope()
-        self.assertTrue(rig.wait_for(lambda: (self.live(url).get("plant") or {}).get("ok"), 20))
-        before = self.live(url)["plant"]["values"]["load.base_n"]
+        def plant_live():
+            # Asked again if the plant's console misses the relay's second (a loaded machine).
+            end = time.monotonic() + 20
+            while time.monotonic() < end:
+                got = self.live(url).get("plant")
+                if got and got.get("ok"):
+                    return got
+                time.sleep(0.1)
+            self.fail("the plant's console did not answer for 20 s")
+
+        before = plant_live()["values"]["load.base_n"]
         code, body = self.post(url, "load.base_n=1234.5", token="")
         print(f"half-refused change: {code} {body}")
         self.assertEqual(code, 500, body)
         self.assertEqual(body["role"], "controller")
         self.assertTrue(body["undone"]["plant"]["ok"], body)
         self.assertIn("set", asked)
-        after = self.live(url)["plant"]
+        after = plant_live()
         self.assertEqual(after["values"]["load.base_n"], before)
         self.assertEqual(after["changes"], [])
         rig.stop(plant)
