@@ -9,40 +9,14 @@
 
 #include "daq/heartbeat.hpp"
 #include "plant_sim/command_watchdog.hpp"
+#include "plant_sim/plant_record.hpp"
 #include "plant_sim/plant_simulator.hpp"
-#include "rig/field_list.hpp"
 #include "rig/process.hpp"
 #include "rig/process_skeleton.hpp"
 #include "rig/recorder.hpp"
 
 namespace hil::plant {
 
-/// One row of plant.csv.
-struct PlantRecord {
-  std::uint64_t k;
-  double t_s;
-  std::int64_t stamp_ns;
-  std::array<double, 4> x;  ///< true state
-  double load_force_n;
-  double u_command_ma;  ///< what the wire delivered
-  double u_applied_ma;  ///< what the plant used (0 in the safe state)
-  std::uint64_t command_seq;
-  double command_age_us;
-  double latency_us;
-  double exec_us;
-  std::uint8_t safe;
-  double loop_latency_us;  ///< this sample instant - the plant sample the command came from
-  Theta theta_true;
-  // The wire's counters so far (telemetry, for the scope): held reads, frames overwritten
-  // unread, backend errors.
-  std::uint64_t wire_stale_reads = 0, wire_lost_frames = 0, wire_errors = 0;
-  std::uint64_t changes = 0;  ///< scheduled and live changes applied so far
-  /// CLOCK_MONOTONIC of the sample instant t_k (its deadline), of which x is the state; the
-  /// write (stamp_ns) comes later by the wake-up's lateness (lock-step: the same).
-  std::int64_t instant_ns = 0;
-};
-
-/// The loop proper; everything it touches was set up before.
 class PlantLoop final : public rig::SideLoop {
  public:
   PlantLoop(const rig::ProcessContext& ctx, PlantSimulator& sim, rig::SideIo& io,
@@ -341,32 +315,6 @@ class PlantLoop final : public rig::SideLoop {
   std::uint64_t write_errors_ = 0;
   std::uint64_t cycles_ = 0;
 };
-
-/// The fields of a plant.csv row, in order, each with its column name.
-struct PlantFields {
-  template <typename Row>
-  static void write(Row& row, const PlantRecord& r) {
-    static constexpr const char* kState[] = {"x1_m", "x2_m_s", "x3_pa", "x4_m"};
-    row.integer("k", r.k).fixed("t_s", r.t_s, 6).integer("stamp_ns", r.stamp_ns);
-    for (int i = 0; i < 4; ++i) row.sci(kState[i], r.x[i], 9);
-    row.fixed("load_force_n", r.load_force_n, 6)
-        .fixed("u_command_ma", r.u_command_ma, 6)
-        .fixed("u_applied_ma", r.u_applied_ma, 6);
-    row.integer("command_seq", r.command_seq)
-        .fixed("command_age_us", r.command_age_us, 1)
-        .fixed("latency_us", r.latency_us, 2);
-    row.fixed("exec_us", r.exec_us, 2)
-        .integer("safe", static_cast<unsigned>(r.safe))
-        .fixed("loop_latency_us", r.loop_latency_us, 1);
-    for (int i = 0; i < kThetaCount; ++i) row.sci(kThetaNames[i], r.theta_true[i], 9);
-    row.integer("wire_stale_reads", r.wire_stale_reads)
-        .integer("wire_lost_frames", r.wire_lost_frames)
-        .integer("wire_errors", r.wire_errors);
-    row.integer("changes", r.changes).integer("instant_ns", r.instant_ns);
-  }
-};
-
-using PlantFieldList = rig::FieldList<PlantRecord, PlantFields>;
 
 /// @nonrt Runs the whole process after set-up; returns the exit code.
 int run_plant(rig::ProcessContext& ctx);
