@@ -19,6 +19,12 @@ option(HIL_FUZZ "Build the libFuzzer targets (clang only; see scripts/fuzz.sh)" 
 add_compile_options(-Wall -Wextra -Wpedantic)
 if(HIL_WERROR)
   add_compile_options(-Werror)
+  if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+    # GCC 12's flow-sensitive warnings fire inside libstdc++'s own inlined code
+    # (std::string's small buffer) at -O2/-O3; they stay warnings, not errors.
+    add_compile_options(-Wno-error=maybe-uninitialized -Wno-error=stringop-overflow
+                        -Wno-error=array-bounds -Wno-error=restrict)
+  endif()
 endif()
 if(HIL_SANITIZE AND HIL_TSAN)
   message(FATAL_ERROR "HIL_SANITIZE and HIL_TSAN cannot be combined")

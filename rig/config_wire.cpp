@@ -101,12 +101,12 @@ std::vector<daq::ChannelSettings> default_sensor_channels() {
 }
 
 std::vector<daq::ChannelSettings> default_command_channels() {
-  daq::ChannelSettings c;
-  c.name = "valve_current";
-  c.unit = "mA";
-  c.eng_min = -12.0;
-  c.eng_max = 12.0;
-  return {c};
+  std::vector<daq::ChannelSettings> out(1);
+  out[0].name = "valve_current";
+  out[0].unit = "mA";
+  out[0].eng_min = -12.0;
+  out[0].eng_max = 12.0;
+  return out;
 }
 
 Expected<void> WireSettings::validate() const {

@@ -36,7 +36,10 @@ inline Event make_event(Event::Level level, double t_s, const char* text,
   e.level = level;
   e.t_s = t_s;
   e.value = value;
-  std::strncpy(e.text, text, sizeof(e.text) - 1);
+  // Truncation is the intent: a bounded copy, always terminated by the zeroed tail.
+  for (std::size_t i = 0; text != nullptr && i + 1 < sizeof(e.text) && text[i] != '\0'; ++i) {
+    e.text[i] = text[i];
+  }
   return e;
 }
 
