@@ -1,8 +1,8 @@
 # hil::control - identification, PID, backstepping and the adaptive loop (Eigen + std only).
 add_library(hil_control reference.cpp theta_identifier.cpp backstepping.cpp sensor_guard.cpp
-                        control_law.cpp)
+                        builtin_laws.cpp law_library.cpp control_law.cpp)
 add_library(hil::control ALIAS hil_control)
-target_link_libraries(hil_control PUBLIC hil::core Eigen3::Eigen)
+target_link_libraries(hil_control PUBLIC hil::core Eigen3::Eigen PRIVATE ${CMAKE_DL_LIBS})
 hil_folder_includes(hil_control controller)
 
 # hil::controller_process - the controller process's loop around hil::control on the wire of

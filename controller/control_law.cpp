@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "controller/builtin_laws.hpp"
 #include "controller/state_predictor.hpp"
 #include "core/checks.hpp"
 
@@ -18,20 +19,27 @@ const char* control_mode_name(ControlMode m) noexcept {
       return "backstepping";
     case ControlMode::kAdaptive:
       return "adaptive";
+    case ControlMode::kExternal:
+      return "law";
   }
   return "?";
 }
 
 bool identifies(const ControlSettings& s) noexcept {
   return s.mode == ControlMode::kIdentify || s.mode == ControlMode::kAdaptive ||
-         (s.mode == ControlMode::kBackstepping && s.identify_in_backstepping);
+         (s.mode == ControlMode::kBackstepping && s.identify_in_backstepping) ||
+         (s.mode == ControlMode::kExternal && s.law != nullptr && s.law->needs.live_theta);
 }
 
 Expected<void> ControlSettings::validate() const {
   Checks c("controller");
   c.above("period", dt_s, 0.0)
       .range_open_low("u_limit_ma", u_limit_ma, 0.0, 1e3)
-      .range_open_low("load_rate_lambda_rad_per_s", load_rate_lambda_rad_per_s, 0.0, 1e5);
+      .range_open_low("load_rate_lambda_rad_per_s", load_rate_lambda_rad_per_s, 0.0, 1e5)
+      .range("switch_blend_s", switch_blend_s, 0.0, 10.0)
+      .range_open_low("law_budget_us", law_budget_us, 0.0, 1e6);
+  c.that(mode != ControlMode::kExternal || law != nullptr, "law",
+         "names a law of its own but none was loaded");
   for (std::size_t i = 0; i < gains.size(); ++i) {
     // Appended piece by piece: GCC 12 warns falsely (-Wrestrict) on "literal" + std::string.
     std::string what = "k";
@@ -49,30 +57,81 @@ Expected<void> ControlSettings::validate() const {
       .result();
 }
 
-ControlLaw::ControlLaw(const ControlSettings& s)
+void ControlLaw::LawDeleter::operator()(Law* l) const noexcept {
+  if (destroy != nullptr) {
+    destroy(l);
+  } else {
+    delete l;
+  }
+}
+
+ControlLaw::ControlLaw(const ControlSettings& s, LawPtr law)
     : s_(s),
+      law_(std::move(law)),
+      needs_(s.mode == ControlMode::kExternal ? s.law->needs : builtin_needs(s.mode)),
       identifier_(s.identification),
       // Far enough back for the guard's slowest detector, and a few samples more.
       checkpoints_(identifier_, std::max(s.guard.frozen_samples + 1, s.guard.max_dropped_run) + 4),
-      pid_([&] {
-        PidSettings g = s.pid;
-        g.u_limit_ma = s.u_limit_ma;
-        return g;
-      }()),
-      backstepping_(s.gains, s.identification.valve, s.u_limit_ma),
-      load_svf_(SvfCoefficients::make(s.load_rate_lambda_rad_per_s, s.dt_s)) {}
+      load_svf_(SvfCoefficients::make(s.load_rate_lambda_rad_per_s, s.dt_s)),
+      retune_blend_(s.switch_blend_s, s.dt_s) {}
 
 Expected<ControlLaw> ControlLaw::create(const ControlSettings& s) {
   if (auto ok = s.validate(); !ok) return ok.error();
-  return ControlLaw(s);
+  if (s.mode != ControlMode::kExternal) return ControlLaw(s, LawPtr(make_builtin_law(s).release(), LawDeleter{}));
+  const LawDescription& d = *s.law;
+  LawContext ctx;
+  ctx.dt_s = s.dt_s;
+  ctx.u_limit_ma = s.u_limit_ma;
+  ctx.valve = s.identification.valve;
+  ctx.theta_initial = s.identification.theta_initial;
+  ctx.values = std::span<const double>(s.law_values.data(), d.keys.size());
+  Law* made = nullptr;
+  try {
+    made = d.create(ctx);
+  } catch (const std::exception& e) {
+    return fail("controller.law '" + s.law_name + "': its create() threw: " + e.what());
+  } catch (...) {
+    return fail("controller.law '" + s.law_name + "': its create() threw");
+  }
+  if (made == nullptr) return fail("controller.law '" + s.law_name + "': its create() gave no law");
+  return ControlLaw(s, LawPtr(made, LawDeleter{d.destroy}));
+}
+
+const char* ControlLaw::law_name() const noexcept {
+  return s_.mode == ControlMode::kExternal ? s_.law->name : control_mode_name(s_.mode);
+}
+
+std::span<const char* const> ControlLaw::signal_names() const noexcept {
+  if (s_.mode != ControlMode::kExternal) return {};
+  return s_.law->signal_names;
+}
+
+void ControlLaw::retune(const Signal& reference, const PidSettings& pid,
+                        const BacksteppingGains& gains,
+                        const std::array<double, kMaxLawKeys>& law_values) noexcept {
+  s_.reference = reference;
+  bool changed = false;
+  if (s_.mode == ControlMode::kExternal) {
+    changed = law_values != s_.law_values;
+    s_.law_values = law_values;
+    if (changed) law_->retune(std::span<const double>(s_.law_values.data(), s_.law->keys.size()));
+  } else {
+    changed = pid.kp != s_.pid.kp || pid.ki != s_.pid.ki || pid.kd != s_.pid.kd ||
+              gains != s_.gains;
+    s_.pid.kp = pid.kp;
+    s_.pid.ki = pid.ki;
+    s_.pid.kd = pid.kd;
+    s_.gains = gains;
+    const auto v = builtin_values(s_.pid, s_.gains);
+    law_->retune(v);
+  }
+  blend_pending_ = blend_pending_ || changed;
 }
 
 ControlOutput ControlLaw::update(double t_s, const Measurement& m, const SensorVerdict& verdict,
                                  const ReadTiming& read) noexcept {
   ControlOutput out;
   out.reference = s_.reference.evaluate(t_s);
-  // The PID's error is of our instant (its gains were tuned so); the record's is of one instant.
-  const double pid_error_m = out.reference[0] - m.position_m;
   out.measured_error_m = measured_error(t_s, m, read);
   // Step 1: identify (frozen while the guard finds the data unfit, or they are not finite).
   const bool identify = identifies(s_);
@@ -96,13 +155,17 @@ ControlOutput ControlLaw::update(double t_s, const Measurement& m, const SensorV
   }
   out.trusted = identifier_.trusted();
   out.condition = identifier_.condition();
+  // The estimate in use: a fixed model's, or the identifier's (theta_initial until it learns).
+  out.theta = s_.mode == ControlMode::kBackstepping ? s_.identification.theta_initial
+                                                    : identifier_.theta();
 
-  if (!verdict.control_ok || !m.finite()) {
+  if (!verdict.control_ok || !m.finite() || law_failed_) {
     load_started_ = false;
-    pid_.reset();
+    restart_ = true;
     out.phase = Phase::kSafe;
     out.u_ma = 0.0;
     out.theta = identifier_.theta();
+    out.law_fault = law_failed_ ? ControlOutput::LawFault::kThrew : ControlOutput::LawFault::kNone;
     note_command(t_s, 0.0);
     return out;
   }
@@ -111,46 +174,81 @@ ControlOutput ControlLaw::update(double t_s, const Measurement& m, const SensorV
     load_started_ = true;
   }
   load_filter_.update(load_svf_, m.load_force_n);
-
-  double u = 0.0;
-  switch (s_.mode) {
-    case ControlMode::kIdentify:
-      out.phase = Phase::kIdentify;
-      out.theta = identifier_.theta();
-      u = s_.excitation.evaluate(t_s)[0];
-      break;
-    case ControlMode::kPid:
-      out.phase = Phase::kPid;
-      out.theta = identifier_.theta();
-      u = pid_.update(pid_error_m, s_.dt_s);
-      break;
-    case ControlMode::kBackstepping:
-      out.phase = Phase::kBackstepping;
-      out.theta = s_.identification.theta_initial;
-      u = compensated_backstepping(t_s, read, m, out.theta);
-      break;
-    case ControlMode::kAdaptive:
-      // Steps 2-3: once the estimate is trustworthy, backstepping uses it every period.
-      handed_over_ = handed_over_ || out.trusted;
-      out.theta = identifier_.theta();
-      if (handed_over_) {
-        out.phase = Phase::kBackstepping;
-        u = compensated_backstepping(t_s, read, m, out.theta);
-      } else {
-        out.phase = Phase::kPid;
-        u = pid_.update(pid_error_m, s_.dt_s) + s_.probe.evaluate(t_s)[0];
-      }
-      break;
+  if (restart_) {
+    // The start of the run, or back from the safe state: from rest, as the valve is.
+    law_->reset({t_s, u_prev_, false});
+    restart_ = false;
   }
-  out.terms = backstepping_.terms();
-  if (!std::isfinite(u)) {
-    u = 0.0;
-    out.phase = Phase::kSafe;
-  }
+  double u = step_law(law_input(t_s, read, m, out.reference), out);
   u = std::clamp(u, -s_.u_limit_ma, s_.u_limit_ma);
   out.u_ma = u;
   note_command(t_s, u);
   return out;
+}
+
+double ControlLaw::step_law(const LawInput& in, ControlOutput& out) noexcept {
+  const std::int64_t t0 = clock_ns_ != nullptr ? clock_ns_() : 0;
+  double u = 0.0;
+  try {
+    u = law_->step(in);
+  } catch (...) {
+    // A law must not throw (law.hpp); one that does is not trusted again this run.
+    law_failed_ = true;
+    out.phase = Phase::kSafe;
+    out.law_fault = ControlOutput::LawFault::kThrew;
+    return 0.0;
+  }
+  if (clock_ns_ != nullptr) {
+    const std::int64_t ns = clock_ns_() - t0;
+    ++law_timing_.steps;
+    law_timing_.total_ns += ns;
+    law_timing_.max_ns = std::max(law_timing_.max_ns, ns);
+    if (static_cast<double>(ns) > s_.law_budget_us * 1e3) ++law_timing_.over_budget;
+  }
+  out.phase = law_->phase();
+  const auto sig = law_->signals();
+  for (std::size_t i = 0; i < sig.size() && i < out.signals.size(); ++i) out.signals[i] = sig[i];
+  if (!std::isfinite(u)) {
+    out.phase = Phase::kSafe;
+    out.law_fault = ControlOutput::LawFault::kNonFinite;
+    return 0.0;
+  }
+  if (blend_pending_) {
+    retune_blend_.start(u_prev_, u);
+    blend_pending_ = false;
+  }
+  return retune_blend_.apply(u);
+}
+
+LawInput ControlLaw::law_input(double t_s, const ReadTiming& read, const Measurement& m,
+                               const Derivatives& reference) const noexcept {
+  LawInput in;
+  in.t_s = t_s;
+  in.m = m;
+  in.reference = reference;
+  in.theta = needs_.live_theta ? &identifier_.theta() : &s_.identification.theta_initial;
+  in.theta_trusted = identifier_.trusted();
+  in.load_force_rate_n_per_s = load_filter_.derivative();
+  in.u_prev_ma = u_prev_;
+  const LoopTiming& tm = s_.timing;
+  if (!tm.compensate || !(tm.apply_after_s > 0.0)) {
+    in.reference_ahead = reference;
+    in.predicted = m;
+    return in;
+  }
+  // Our command acts from the plant's next sample, one plant period after the measured
+  // instant, while the previous command (u_prev_) holds until then. Aim the reference at that
+  // instant and start the law from the state predicted there.
+  const double h = tm.apply_after_s;
+  const double age_s = sample_age(t_s, read);
+  // The plant reads our command at its first sample after it arrives: whole plant periods
+  // after the measured instant.
+  in.ahead_s = h * std::max(1.0, std::ceil((age_s + tm.command_delay_s) / h - 1e-9));
+  in.predicted = needs_.prediction ? predict_state(m, *in.theta, s_.identification.valve,
+                                                   u_prev_, in.load_force_rate_n_per_s, in.ahead_s)
+                                   : m;
+  in.reference_ahead = s_.reference.evaluate(t_s + read.late_s - age_s + in.ahead_s);
+  return in;
 }
 
 void ControlLaw::forget_run(double t_s, int samples) noexcept {
@@ -209,26 +307,6 @@ double ControlLaw::sample_age(double t_s, const ReadTiming& read) const noexcept
       std::fmod(tm.sample_age_s + tm.clock_error * t_s + late_s - tm.sensor_delay_s, h);
   if (phase_s < 0.0) phase_s += h;
   return tm.sensor_delay_s + phase_s + read.behind_s;
-}
-
-double ControlLaw::compensated_backstepping(double t_s, const ReadTiming& read,
-                                            const Measurement& m, const Theta& theta) noexcept {
-  const LoopTiming& tm = s_.timing;
-  const double rate = load_filter_.derivative();
-  if (!tm.compensate || !(tm.apply_after_s > 0.0)) {
-    return backstepping_.update(s_.reference.evaluate(t_s), m, theta, rate, u_prev_);
-  }
-  // Our command acts from the plant's next sample, one plant period after the measured
-  // instant, while the previous command (u_prev_) holds until then. Aim the reference at that
-  // instant and start the law from the state predicted there.
-  const double h = tm.apply_after_s;
-  const double age_s = sample_age(t_s, read);
-  // The plant reads our command at its first sample after it arrives: whole plant periods
-  // after the measured instant.
-  const double ahead_s = h * std::max(1.0, std::ceil((age_s + tm.command_delay_s) / h - 1e-9));
-  const Measurement x = predict_state(m, theta, s_.identification.valve, u_prev_, rate, ahead_s);
-  const Derivatives r = s_.reference.evaluate(t_s + read.late_s - age_s + ahead_s);
-  return backstepping_.update(r, x, theta, rate, u_prev_);
 }
 
 }  // namespace hil::control

@@ -1,16 +1,21 @@
 #pragma once
-// The controller's algorithm as one plain class: identification, PID, backstepping, and the
-// paper's adaptive loop (Section 5.1, Steps 1-4: identify, update the backstepping parameters,
-// compute u(k+1), repeat), with a safe start and a NaN guard. No I/O: the loop owns that.
+// The controller's algorithm as one plain class: the law in use (controller/law.hpp: one of the
+// rig's own or one from a library) and what the rig keeps around it: the identifier (Step 1 of
+// the paper's adaptive loop, Section 5.1), the response to the sensor guard, the safe state,
+// the timing compensation's prediction, saturation, and a bumpless switch on a live change.
+// No I/O: the loop owns that.
 #include <array>
 #include <cmath>
 #include <cstdint>
+#include <memory>
+#include <span>
 
-#include "controller/backstepping.hpp"
+#include "controller/builtin_laws.hpp"
+#include "controller/bumpless_blend.hpp"
 #include "controller/control_settings.hpp"
 #include "controller/identifier_checkpoints.hpp"
+#include "controller/law.hpp"
 #include "controller/measurement.hpp"
-#include "controller/pid.hpp"
 #include "controller/reference.hpp"
 #include "controller/sensor_guard.hpp"
 #include "controller/theta_identifier.hpp"
@@ -18,9 +23,6 @@
 #include "core/expected.hpp"
 
 namespace hil::control {
-
-/// Which law produced the output of a period.
-enum class Phase : std::uint8_t { kIdentify, kPid, kBackstepping, kSafe };
 
 /// One read as the loop knows it.
 struct ReadTiming {
@@ -40,7 +42,17 @@ struct ControlOutput {
   bool trusted = false;  ///< identifier's excitation monitor
   Theta theta{};         ///< estimate in use
   std::array<double, 3> condition{};
-  BacksteppingTerms terms{};
+  /// The law's fault this period (the output is then the safe 0 mA).
+  enum class LawFault : std::uint8_t { kNone, kNonFinite, kThrew } law_fault = LawFault::kNone;
+  std::array<double, kMaxLawSignals> signals{};  ///< the law's own signals (Law::signals)
+};
+
+/// The law's execution time (real time only; lock-step does not time it).
+struct LawTimingStats {
+  std::uint64_t steps = 0;
+  std::uint64_t over_budget = 0;  ///< steps longer than ControlSettings::law_budget_us
+  std::int64_t total_ns = 0;
+  std::int64_t max_ns = 0;
 };
 
 /// The law. @rt for update().
@@ -67,18 +79,20 @@ class ControlLaw {
   /// declared at t_s: the identifier forgets what it learned from those samples. update() does
   /// it for the verdict it is given; the loop calls it for a verdict on a sample it holds.
   void forget_run(double t_s, int samples) noexcept;
-  /// @rt A live change at a sample boundary: the reference, and the PID and backstepping gains
-  /// from the next update on (the filters, the integral and the estimates carry over).
-  void retune(const Signal& reference, const PidSettings& pid,
-              const BacksteppingGains& gains) noexcept {
-    s_.reference = reference;
-    s_.pid.kp = pid.kp;
-    s_.pid.ki = pid.ki;
-    s_.pid.kd = pid.kd;
-    s_.gains = gains;
-    pid_.set_gains(pid.kp, pid.ki, pid.kd);
-    backstepping_.set_gains(gains);
-  }
+  /// @rt A live change at a sample boundary: the reference, and the law's live values (the
+  /// built-in laws': the PID and backstepping gains; a law of its own: law_values) from the
+  /// next update on (filters, integral and estimates carry over). The command blends from the
+  /// one in force (ControlSettings::switch_blend_s).
+  void retune(const Signal& reference, const PidSettings& pid, const BacksteppingGains& gains,
+              const std::array<double, kMaxLawKeys>& law_values) noexcept;
+  /// @rt Times each step() of the law with this clock (nullptr: untimed, as in lock-step).
+  void time_steps_with(std::int64_t (*clock_ns)() noexcept) noexcept { clock_ns_ = clock_ns; }
+  /// @rt The law's execution time so far.
+  [[nodiscard]] const LawTimingStats& law_timing() const noexcept { return law_timing_; }
+  /// @rt The law's name (controller.law).
+  [[nodiscard]] const char* law_name() const noexcept;
+  /// @rt The law's own signals' names (empty for the built-in laws).
+  [[nodiscard]] std::span<const char* const> signal_names() const noexcept;
   /// @rt x_d at the instant measurement m was sampled (from the loop's timing, as the state
   /// predictor takes it) minus its x1. x_d(t_s) - x1 would subtract a measurement of one instant
   /// from the reference at another: a +-80 um sinusoid for a loop that tracks to 2 um.
@@ -95,7 +109,12 @@ class ControlLaw {
   [[nodiscard]] double last_u_ma() const noexcept { return u_prev_; }
 
  private:
-  explicit ControlLaw(const ControlSettings& s);
+  struct LawDeleter {
+    void (*destroy)(Law*) = nullptr;
+    void operator()(Law* l) const noexcept;
+  };
+  using LawPtr = std::unique_ptr<Law, LawDeleter>;
+  ControlLaw(const ControlSettings& s, LawPtr law);
   // How old the sample is at a read read.late_s after our instant t_s, from the configured
   // timing (LoopTiming), plus read.behind_s.
   [[nodiscard]] double sample_age(double t_s, const ReadTiming& read) const noexcept;
@@ -105,18 +124,26 @@ class ControlLaw {
   }
   // The command written at t_s becomes the last one (the identifier is told when it acts).
   void note_command(double t_s, double u_ma) noexcept;
-  // Backstepping with the loop's timing compensated (LoopTiming).
-  double compensated_backstepping(double t_s, const ReadTiming& read, const Measurement& m,
-                                  const Theta& theta) noexcept;
+  // The law's input: the reference at t_s and, with the loop's timing compensated (LoopTiming),
+  // at the instant the command acts, with the state predicted there.
+  [[nodiscard]] LawInput law_input(double t_s, const ReadTiming& read, const Measurement& m,
+                                   const Derivatives& reference) const noexcept;
+  // The law's step, timed, with a throw or a non-finite current caught.
+  double step_law(const LawInput& in, ControlOutput& out) noexcept;
   ControlSettings s_;
+  LawPtr law_;
+  LawNeeds needs_;
   ThetaIdentifier identifier_;
   IdentifierCheckpoints checkpoints_;  // what it knew before a fault's suspect run
-  Pid pid_;
-  Backstepping backstepping_;
   SvfCoefficients load_svf_;
   StateVariableFilter load_filter_;
+  BumplessBlend retune_blend_;  // a live change of the law's values
+  bool blend_pending_ = false;  // starts at the next step
   bool load_started_ = false;
-  bool handed_over_ = false;  // adaptive: backstepping has taken over
+  bool restart_ = true;         // the law starts (again) at the next good sample
+  bool law_failed_ = false;     // it threw: the safe state for the rest of the run
+  std::int64_t (*clock_ns_)() noexcept = nullptr;
+  LawTimingStats law_timing_{};
   double u_prev_ = 0.0;
   double u_prev2_ = 0.0;  // the output before u_prev_
   // Identification and PID: the command does not use the estimate, so update() leaves the

@@ -1,10 +1,13 @@
 #pragma once
 // The control law's settings: the mode, the loop's timing as the controller knows it, and the
 // settings of every algorithm. Apart from the classes so that the loader includes only them.
+#include <array>
 #include <cstdint>
+#include <string>
 
 #include "controller/backstepping_settings.hpp"
 #include "controller/identifier_settings.hpp"
+#include "controller/law.hpp"
 #include "controller/pid_settings.hpp"
 #include "controller/reference.hpp"
 #include "controller/sensor_guard_settings.hpp"
@@ -19,6 +22,7 @@ enum class ControlMode : std::uint8_t {
   kPid,           ///< PID on the reference
   kBackstepping,  ///< backstepping with theta fixed at identification.theta_initial
   kAdaptive,      ///< RLS + backstepping with the live estimate, PID until trusted
+  kExternal,      ///< a law of its own from a library (controller.law, controller.law_library)
 };
 
 /// Whether the identifier runs in this configuration: identification and the adaptive loop,
@@ -26,7 +30,7 @@ enum class ControlMode : std::uint8_t {
 struct ControlSettings;
 [[nodiscard]] bool identifies(const ControlSettings& s) noexcept;
 
-/// Config spelling of a mode: identify, pid, backstepping, adaptive.
+/// Config spelling of a mode: identify, pid, backstepping, adaptive (external: "law").
 const char* control_mode_name(ControlMode m) noexcept;
 
 /// The loop's timing as the controller knows it (the configured sync and phase): a measurement
@@ -72,6 +76,17 @@ struct ControlSettings {
   double load_rate_lambda_rad_per_s = 60.0;  ///< filter of the load-force derivative
   SensorGuardSettings guard{};               ///< when a sensor sample is unfit
   LoopTiming timing{};                       ///< the loop's timing, for compensation
+  /// A switch between laws (the adaptive hand-over, a live change of gains) blends the new
+  /// law's output from the command in force with this time constant (0: at once).
+  double switch_blend_s = 0.05;
+  /// A law's step() longer than this is counted (the summary's law_over_budget).
+  double law_budget_us = 200.0;
+  /// kExternal: the law's name, the library it came from (as resolved) and its description
+  /// (kept loaded for the process's life), and its key values in declared order.
+  std::string law_name;
+  std::string law_library;
+  const LawDescription* law = nullptr;
+  std::array<double, kMaxLawKeys> law_values{};
 
   /// @nonrt Rejects bad settings, naming the config key.
   [[nodiscard]] Expected<void> validate() const;

@@ -1,6 +1,11 @@
 // [controller] and its signals (rig/config_sections.hpp).
 #include "rig/config_sections.hpp"
 
+#include <cmath>
+#include <filesystem>
+
+#include "controller/law_library.hpp"
+
 namespace hil::rig {
 namespace {
 
@@ -47,6 +52,69 @@ void read_identification(Section i, control::IdentifierSettings& id) {
 void read_theta(Section t, Theta& theta) {
   for (int i = 0; i < kThetaCount; ++i) t.require(kThetaNames[i], theta[i]);
   t.finish();
+}
+
+// The law's own keys, [controller.<law>], as the law declares them.
+void read_law_keys(Section l, control::ControlSettings& s) {
+  const auto& keys = s.law->keys;
+  for (std::size_t i = 0; i < keys.size(); ++i) {
+    const control::LawKey& k = keys[i];
+    double v = k.initial;
+    l.get(k.name, v);
+    if (!(v >= k.min && v <= k.max)) {
+      l.error(k.name, "must be in [" + std::to_string(k.min) + ", " + std::to_string(k.max) +
+                          "] (" + k.help + ")");
+    }
+    if (k.integer && v != std::floor(v)) l.error(k.name, "must be a whole number");
+    s.law_values[i] = v;
+  }
+  l.finish();
+}
+
+// controller.law (its older spelling: controller.mode): one of the rig's own, or a law of its
+// own from controller.law_library (or the rig's laws folder).
+void read_law(Section& c, control::ControlSettings& s) {
+  if (c.has("law") && c.has("mode")) {
+    c.error("mode", "give controller.law or its older spelling controller.mode, not both");
+  }
+  const std::string key = c.has("mode") ? "mode" : "law";
+  std::string name = control::control_mode_name(s.mode);
+  c.get(key, name);
+  c.get("law_library", s.law_library);
+  c.get("switch_blend_s", s.switch_blend_s);
+  c.get("law_budget_us", s.law_budget_us);
+  const std::pair<const char*, control::ControlMode> builtin[] = {
+      {"identify", control::ControlMode::kIdentify},
+      {"pid", control::ControlMode::kPid},
+      {"backstepping", control::ControlMode::kBackstepping},
+      {"adaptive", control::ControlMode::kAdaptive}};
+  for (const auto& [n, mode] : builtin) {
+    if (name == n) {
+      if (!s.law_library.empty()) {
+        c.error("law_library", "'" + name + "' is one of the rig's own laws; it takes no library");
+      }
+      s.mode = mode;
+      s.law_name = name;
+      return;
+    }
+  }
+  if (control::is_reserved_law_name(name)) {
+    c.error(key, "'" + name + "' is a section of [controller], not a law's name");
+  }
+  const std::string dir = std::filesystem::path(c.file()).parent_path().string();
+  const std::string path = control::law_library_path(name, s.law_library, dir);
+  if (s.law_library.empty() && !std::filesystem::exists(path)) {
+    c.error(key, "'" + name + "' is not one of identify, pid, backstepping, adaptive, nor a law "
+                 "in the rig's laws folder (no " + path + "); controller.law_library names a "
+                 "law's library");
+  }
+  auto law = control::load_law(name, path);
+  if (!law) c.error(s.law_library.empty() ? key : "law_library", law.error().message);
+  s.mode = control::ControlMode::kExternal;
+  s.law_name = name;
+  s.law_library = path;
+  s.law = *law;
+  read_law_keys(c.sub(name), s);
 }
 
 }  // namespace
@@ -107,11 +175,7 @@ void read_signal(Section s, control::Signal& g) {
 }
 
 void read_controller(Section c, control::ControlSettings& s) {
-  c.get_choice("mode", s.mode,
-               {{"identify", control::ControlMode::kIdentify},
-                {"pid", control::ControlMode::kPid},
-                {"backstepping", control::ControlMode::kBackstepping},
-                {"adaptive", control::ControlMode::kAdaptive}});
+  read_law(c, s);
   c.get("u_limit_ma", s.u_limit_ma);
   c.get("load_rate_lambda_rad_per_s", s.load_rate_lambda_rad_per_s);
   if (!c.has("theta_initial")) {

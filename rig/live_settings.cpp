@@ -64,6 +64,7 @@ LiveSettings live_settings_of(const ExperimentSettings& cfg) {
   s.reference = cfg.control.reference;
   s.pid = cfg.control.pid;
   s.gains = cfg.control.gains;
+  s.law_values = cfg.control.law_values;
   s.load = cfg.plant.load;
   s.sensors = adc_of(cfg.wire.sensors);
   s.command = adc_of(cfg.wire.command);
@@ -90,8 +91,13 @@ const std::vector<std::string>& live_key_patterns() {
   return patterns;
 }
 
-bool is_live_key(const std::string& key) {
+bool is_live_key(const std::string& key, const control::LawDescription* law) {
   const auto parts = split(key);
+  if (law != nullptr && parts.size() == 3 && parts[0] == "controller" && parts[1] == law->name) {
+    for (const auto& k : law->keys) {
+      if (k.live && parts[2] == k.name) return true;
+    }
+  }
   for (const auto& pattern : live_key_patterns()) {
     const auto want = split(pattern);
     if (want.size() != parts.size()) continue;
@@ -107,6 +113,7 @@ bool is_live_key(const std::string& key) {
 struct LiveConfig::Base {
   toml::table root;
   std::string file;
+  const control::LawDescription* law = nullptr;
 };
 
 LiveConfig::LiveConfig(std::unique_ptr<Base> base) : base_(std::move(base)) {}
@@ -119,6 +126,7 @@ Expected<LiveConfig> LiveConfig::from(const ExperimentSettings& cfg) {
     auto base = std::make_unique<Base>();
     base->root = toml::parse(cfg.base_toml, std::string_view(cfg.source_file));
     base->file = cfg.source_file;
+    base->law = cfg.control.law;
     return LiveConfig(std::move(base));
   } catch (const toml::parse_error& e) {
     return fail(cfg.source_file +
@@ -132,9 +140,14 @@ Expected<LiveSettings> LiveConfig::check(const std::string& set) const {
   if (eq == std::string::npos || key.empty()) {
     return fail("change '" + set + "': expected key=value (e.g. controller.pid.kp=2000)");
   }
-  if (!is_live_key(key)) {
+  if (!is_live_key(key, base_->law)) {
     std::string keys;
     for (const auto& p : live_key_patterns()) keys += (keys.empty() ? "" : ", ") + p;
+    if (base_->law != nullptr) {
+      for (const auto& k : base_->law->keys) {
+        if (k.live) keys += ", controller." + std::string(base_->law->name) + "." + k.name;
+      }
+    }
     return fail("key '" + key + "' cannot change during a run (live keys: " + keys + ")");
   }
   try {

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "controller/backstepping_settings.hpp"
+#include "controller/law.hpp"
 #include "controller/pid_settings.hpp"
 #include "controller/reference.hpp"
 #include "core/expected.hpp"
@@ -26,6 +27,7 @@ struct LiveSettings {
   control::Signal reference{};
   control::PidSettings pid{};
   control::BacksteppingGains gains{};
+  std::array<double, control::kMaxLawKeys> law_values{};  ///< a law of its own: its keys
   plant::LoadProfile load{};
   /// Per input channel of each side's ADC (wire order): noise and faults.
   struct Adc {
@@ -49,8 +51,9 @@ struct ScheduledChange {
 
 /// @nonrt The keys a change may name, for messages and the console page.
 const std::vector<std::string>& live_key_patterns();
-/// @nonrt Whether a change may name key (dotted, as in --set).
-bool is_live_key(const std::string& key);
+/// @nonrt Whether a change may name key (dotted, as in --set); law: the law in use, whose
+/// live keys are controller.<law>.<key>.
+bool is_live_key(const std::string& key, const control::LawDescription* law = nullptr);
 
 /// The configuration as a running process holds it, for validating changes. @nonrt throughout.
 class LiveConfig {

@@ -1,0 +1,144 @@
+#pragma once
+// The control-law interface: what a law is to the rig, for the built-in ones (identification,
+// PID, backstepping, the adaptive loop) and for a law in a shared library of its own
+// (controller.law, controller.law_library; docs/laws.md). A law computes the valve current of
+// one period from what the rig gives it; the rig keeps what is not the law's: the sensor guard,
+// the safe state and safe start, saturation, the identifier, the wire and telemetry.
+//
+// A library exports one C function, ehs_hil_law(), returning its LawDescription (the macro
+// HIL_EXPORT_LAW writes it). The description carries kLawAbiVersion and the sizes of the
+// structs below as they were when the law was compiled; the rig refuses a library whose figures
+// differ from its own.
+#include <cstddef>
+#include <cstdint>
+#include <span>
+
+#include "controller/measurement.hpp"
+#include "controller/reference.hpp"
+#include "core/theta.hpp"
+
+namespace hil::control {
+
+/// Raised whenever a struct below or Law's virtual functions change.
+inline constexpr std::uint32_t kLawAbiVersion = 1;
+inline constexpr int kMaxLawKeys = 16;
+inline constexpr int kMaxLawSignals = 4;
+
+/// Which law produced the output of a period (controller.csv's phase column).
+enum class Phase : std::uint8_t { kIdentify, kPid, kBackstepping, kSafe, kLaw };
+
+/// A setting the law declares: a number read from [controller.<law name>] by the rig's loader,
+/// range-checked there (file:line:key in the error), settable by --set and, if live, by the
+/// console and [[schedule]] while the rig runs.
+struct LawKey {
+  const char* name;     ///< e.g. "lambda_per_s": a TOML key, units in the name
+  double initial;       ///< the value when the file does not set it
+  double min, max;      ///< inclusive range
+  bool live;            ///< may change while the rig runs (Law::retune)
+  bool integer;         ///< must be a whole number
+  const char* help;     ///< one line, for the console and the docs
+};
+
+/// What the law asks of the rig.
+struct LawNeeds {
+  bool live_theta = false;  ///< the identifier runs; LawInput::theta is its live estimate
+  bool prediction = false;  ///< LawInput::predicted: the state at the instant the command acts
+};
+
+/// Known before the first step.
+struct LawContext {
+  double dt_s = 1e-3;        ///< the controller's period
+  double u_limit_ma = 10.0;  ///< the rig saturates the command here
+  ValveConstants valve{};    ///< the valve constants the controller is given
+  Theta theta_initial{};     ///< the configured model (controller.theta_initial)
+  std::span<const double> values;  ///< the law's keys, in declared order, validated
+};
+
+/// One period's input. Everything here is what the controller computer knows.
+struct LawInput {
+  double t_s = 0.0;        ///< own clock, this sample instant
+  Measurement m{};         ///< the measurement the sensor guard let through (all finite)
+  Derivatives reference{};  ///< x_d and its first four derivatives at t_s
+  /// x_d and its derivatives at the instant the command acts on the plant, and the state
+  /// predicted there (LawNeeds::prediction; else m) from m with the model theta, the command
+  /// in force held. ahead_s: how far ahead of the measured instant (0: no timing compensation,
+  /// reference_ahead is reference and predicted is m).
+  Derivatives reference_ahead{};
+  Measurement predicted{};
+  double ahead_s = 0.0;
+  const Theta* theta = nullptr;  ///< the live estimate (LawNeeds::live_theta), else theta_initial
+  bool theta_trusted = false;    ///< the identifier's excitation monitor trusts it
+  double load_force_rate_n_per_s = 0.0;  ///< dF_L/dt, filtered
+  double u_prev_ma = 0.0;                ///< the command in force (the last one written)
+};
+
+/// Where a (re)start begins.
+struct LawStart {
+  double t_s = 0.0;
+  double u_ma = 0.0;  ///< the command in force
+  /// Take the command in force on (a switch between laws, a live change): the first output
+  /// should continue it. False at the start of a run and after the safe state.
+  bool bumpless = false;
+};
+
+/// A law. step() and retune() are @rt: no allocation, no locks, no I/O; a law that throws or
+/// returns a non-finite current puts the controller in its safe state.
+class Law {
+ public:
+  virtual ~Law() = default;
+  /// @rt Restart from `from`.
+  virtual void reset(const LawStart& from) noexcept = 0;
+  /// @rt The valve current in mA for this period (the rig saturates it at u_limit_ma).
+  virtual double step(const LawInput& in) = 0;
+  /// @rt New values of the live keys (all keys, in declared order) from the next step on.
+  virtual void retune(std::span<const double> values) noexcept { (void)values; }
+  /// @rt The law's own signals of the last step, named by LawDescription::signal_names
+  /// (at most kMaxLawSignals): CSV columns law_<name>.
+  [[nodiscard]] virtual std::span<const double> signals() const noexcept { return {}; }
+  /// @rt Which phase the last step was (a law of its own: kLaw).
+  [[nodiscard]] virtual Phase phase() const noexcept { return Phase::kLaw; }
+};
+
+/// A law as a library (or the rig) describes it.
+struct LawDescription {
+  std::uint32_t abi_version = kLawAbiVersion;
+  std::uint32_t input_size = sizeof(LawInput);
+  std::uint32_t context_size = sizeof(LawContext);
+  std::uint32_t key_size = sizeof(LawKey);
+  const char* name = "";     ///< controller.law names it
+  const char* summary = "";  ///< one line
+  std::span<const LawKey> keys;
+  std::span<const char* const> signal_names;
+  LawNeeds needs{};
+  /// Makes the law (set-up, may allocate); nullptr if it cannot.
+  Law* (*create)(const LawContext&) = nullptr;
+  void (*destroy)(Law*) = nullptr;
+};
+
+/// The symbol a law library exports.
+inline constexpr const char* kLawEntryPoint = "ehs_hil_law";
+using LawEntryPoint = const LawDescription* (*)();
+
+}  // namespace hil::control
+
+/// Exports a law class T (constructible from const LawContext&) with its description fields
+/// (name, summary, keys, signal names, needs), e.g.
+///   HIL_EXPORT_LAW(SlidingMode, "sliding_mode", "...", kKeys, kSignals, {})
+#define HIL_EXPORT_LAW(T, NAME, SUMMARY, KEYS, SIGNALS, NEEDS)                              \
+  extern "C" __attribute__((visibility("default"))) const ::hil::control::LawDescription* \
+  ehs_hil_law() {                                                                          \
+    static const ::hil::control::LawDescription d = [] {                                   \
+      ::hil::control::LawDescription x;                                                    \
+      x.name = NAME;                                                                       \
+      x.summary = SUMMARY;                                                                 \
+      x.keys = KEYS;                                                                       \
+      x.signal_names = SIGNALS;                                                            \
+      x.needs = NEEDS;                                                                     \
+      x.create = [](const ::hil::control::LawContext& c) -> ::hil::control::Law* {         \
+        return new T(c);                                                                   \
+      };                                                                                   \
+      x.destroy = [](::hil::control::Law* l) { delete l; };                                \
+      return x;                                                                            \
+    }();                                                                                   \
+    return &d;                                                                             \
+  }
