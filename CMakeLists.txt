@@ -68,12 +68,15 @@ function(hil_folder_includes target folder)
     file(CREATE_LINK ${PROJECT_SOURCE_DIR}/${folder} ${dir}/${folder} SYMBOLIC)
   endif()
   get_target_property(type ${target} TYPE)
+  # Installed, the exported libraries' headers sit under include/ehs_hil (cmake/install.cmake).
   if(type STREQUAL "INTERFACE_LIBRARY")
-    target_include_directories(${target} INTERFACE ${dir})
+    target_include_directories(${target} INTERFACE $<BUILD_INTERFACE:${dir}>
+                                                   $<INSTALL_INTERFACE:include/ehs_hil>)
   elseif(type STREQUAL "EXECUTABLE")
     target_include_directories(${target} PRIVATE ${dir})
   else()
-    target_include_directories(${target} PUBLIC ${dir})
+    target_include_directories(${target} PUBLIC $<BUILD_INTERFACE:${dir}>
+                                                $<INSTALL_INTERFACE:include/ehs_hil>)
   endif()
 endfunction()
 
@@ -92,6 +95,10 @@ add_subdirectory(plant_sim)
 add_subdirectory(controller)
 add_subdirectory(rig)
 add_subdirectory(scope)
+# Control laws of their own, each a shared library the controller loads (laws/README.md), and
+# the CMake package that lets a law outside the tree build against the rig.
+add_subdirectory(laws)
+include(cmake/install.cmake)
 
 if(HIL_FUZZ)
   add_subdirectory(tests/fuzz)

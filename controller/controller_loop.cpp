@@ -13,6 +13,8 @@
 namespace hil::control {
 
 int ControllerLoop::run() {
+  // The law's step is timed in real time; lock-step's telemetry is a pure function of the seed.
+  law_.time_steps_with(s_.mode == rig::RunMode::kLockstep ? nullptr : &monotonic_ns);
   rec_.event(rig::make_event(rig::Event::kInfo, 0.0, "controller loop started",
                              static_cast<double>(total_)));
   const int rc = s_.mode == rig::RunMode::kLockstep     ? run_lockstep()
@@ -25,6 +27,17 @@ int ControllerLoop::run() {
 
 void ControllerLoop::summarize(rig::Json& j) const {
   j.value("controller_mode", control_mode_name(s_.control.mode));
+  const LawTimingStats& lt = law_.law_timing();
+  // The law's own step (real time; lock-step does not time it): execution and budget.
+  j.begin_object("law")
+      .value("name", law_.law_name())
+      .value("timed_steps", static_cast<unsigned long long>(lt.steps))
+      .value("mean_us", lt.steps > 0 ? static_cast<double>(lt.total_ns) / lt.steps * 1e-3 : 0.0)
+      .value("max_us", static_cast<double>(lt.max_ns) * 1e-3)
+      .value("budget_us", s_.control.law_budget_us)
+      .value("over_budget", static_cast<unsigned long long>(lt.over_budget))
+      .value("faults", static_cast<unsigned long long>(law_faults_))
+      .end_object();
   const Theta& th = law_.identifier().theta();
   j.begin_object("theta_estimate");
   for (int i = 0; i < kThetaCount; ++i) j.value(kThetaNames[i], th[i]);
@@ -141,6 +154,8 @@ void ControllerLoop::cycle(double t, std::int64_t deadline_ns, std::int64_t wake
     r.wire_lost_frames = wc.lost_frames;
     r.wire_errors = wc.errors;
     r.changes = inbox_.applied_count();
+    r.law_signal_count = static_cast<std::uint8_t>(law_.signal_names().size());
+    r.law_signals = out.signals;
     r.instant_ns = deadline_ns;
     if (lockstep) {
       // Lock-step telemetry is a pure function of the seed: no wall-clock columns.
@@ -176,12 +191,18 @@ void ControllerLoop::apply_changes(double t) noexcept {
 void ControllerLoop::record_transitions(double t, const ControlOutput& out, const SensorVerdict& v,
                                         std::uint8_t flags) noexcept {
   const bool safe = out.phase == Phase::kSafe;
+  if (out.law_fault != ControlOutput::LawFault::kNone && !safe_) ++law_faults_;
   if (safe != safe_) {
     safe_ = safe;
     if (safe) {
       ++safe_events_;
-      const char* why = v.fault == SensorFault::kNone ? "non-finite state: safe output 0 mA"
-                                                      : sensor_fault_text(v.fault);
+      const char* why =
+          out.law_fault == ControlOutput::LawFault::kThrew
+              ? "the law threw: safe output 0 mA for the rest of the run"
+          : out.law_fault == ControlOutput::LawFault::kNonFinite
+              ? "the law returned a non-finite current: safe output 0 mA"
+          : v.fault == SensorFault::kNone ? "non-finite state: safe output 0 mA"
+                                          : sensor_fault_text(v.fault);
       rec_.event(
           rig::make_event(v.fault == SensorFault::kNoData ? rig::Event::kInfo : rig::Event::kWarn,
                           t, why, static_cast<double>(flags)));
@@ -249,9 +270,9 @@ int run_controller(rig::ProcessContext& ctx) {
   const auto& cfg = ctx.cfg;
   auto law = ControlLaw::create(cfg.control);
   if (!law) return rig::fail_startup(ctx, law.error());
+  const std::string header = controller_header(law->signal_names());
   const rig::TelemetrySpec<ControllerRecord> telemetry{
-      "controller.csv", ControllerFieldList::header(), ControllerFieldList::csv,
-      ControllerFieldList::scope};
+      "controller.csv", header.c_str(), ControllerFieldList::csv, ControllerFieldList::scope};
   const int rc = rig::run_side<ControllerRecord>(
       ctx, shm::Side::kController, cfg.rig.controller_core, telemetry,
       [&](rig::SideIo& io, rig::Recorder<ControllerRecord>& rec) -> std::unique_ptr<rig::SideLoop> {

@@ -121,6 +121,7 @@ class ControllerLoop final : public rig::SideLoop {
   int run_lockstep();
 
   const ControllerLoopSettings s_;
+  std::uint64_t law_faults_ = 0;  // periods the law threw or gave a non-finite current
   ControlLaw& law_;
   rig::SideIo& io_;
   rig::Recorder<ControllerRecord>& rec_;

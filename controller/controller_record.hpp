@@ -4,7 +4,10 @@
 #include <array>
 #include <cstdint>
 #include <cstdio>
+#include <span>
+#include <string>
 
+#include "controller/law.hpp"
 #include "core/theta.hpp"
 #include "rig/field_list.hpp"
 
@@ -35,6 +38,9 @@ struct ControllerRecord {
   /// CLOCK_MONOTONIC of this sample instant (the deadline; own time t_s is of it), before the
   /// wake-up's lateness and the law's time that stamp_ns includes (lock-step: the same).
   std::int64_t instant_ns = 0;
+  /// A law of its own: its signals (Law::signals), the last columns, law_<name> each.
+  std::uint8_t law_signal_count = 0;
+  std::array<double, kMaxLawSignals> law_signals{};
 };
 
 /// The fields of a controller.csv row, in order, each with its column name.
@@ -60,9 +66,20 @@ struct ControllerFields {
         .integer("wire_lost_frames", r.wire_lost_frames)
         .integer("wire_errors", r.wire_errors);
     row.integer("changes", r.changes).integer("instant_ns", r.instant_ns);
+    // Named by the law: the header's names come from law_header() (a Record{} has none).
+    for (int i = 0; i < r.law_signal_count && i < kMaxLawSignals; ++i) {
+      row.sci("law_signal", r.law_signals[i], 9);
+    }
   }
 };
 
 using ControllerFieldList = rig::FieldList<ControllerRecord, ControllerFields>;
+
+/// @nonrt controller.csv's header with the law's own signals (law_<name>) at the end.
+inline std::string controller_header(std::span<const char* const> law_signals) {
+  std::string h = ControllerFieldList::header();
+  for (const char* name : law_signals) h += std::string(",law_") + name;
+  return h;
+}
 
 }  // namespace hil::control

@@ -2,3 +2,4 @@
 add_library(hil_core INTERFACE)
 add_library(hil::core ALIAS hil_core)
 hil_folder_includes(hil_core core)
+add_library(ehs_hil::core ALIAS hil_core)

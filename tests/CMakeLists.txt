@@ -14,6 +14,11 @@ endfunction()
 hil_test(test_plant LABEL unit SOURCES test_plant.cpp LIBS hil::plant)
 hil_test(test_control LABEL unit SOURCES test_control.cpp LIBS hil::control)
 hil_test(test_config LABEL unit SOURCES test_config.cpp LIBS hil::rig)
+# Laws that break the contract on purpose, for test_laws and test_no_alloc.
+add_subdirectory(laws)
+hil_test(test_laws LABEL unit SOURCES test_laws.cpp LIBS hil::rig)
+add_dependencies(test_laws faulty_none faulty_allocates faulty_throws faulty_nan faulty_no_symbol
+                 faulty_abi faulty_bad_key sliding_mode adrc)
 
 add_executable(shm_peer shm_peer.cpp)
 target_link_libraries(shm_peer PRIVATE hil::shm)
@@ -87,3 +92,4 @@ hil_test(test_no_alloc LABEL unit SOURCES test_no_alloc.cpp LIBS hil::plant_proc
 # The test replaces operator new/delete with malloc/free; GCC 12 then sees its own inlined
 # new beside a free() and warns falsely.
 target_compile_options(test_no_alloc PRIVATE -Wno-mismatched-new-delete)
+add_dependencies(test_no_alloc faulty_none faulty_allocates sliding_mode adrc)

@@ -14,6 +14,7 @@
 
 #include "controller/control_law.hpp"
 #include "controller/controller_loop.hpp"
+#include "controller/law_library.hpp"
 #include "daq/adc_model.hpp"
 #include "plant_sim/plant_loop.hpp"
 #include "plant_sim/plant_simulator.hpp"
@@ -88,34 +89,72 @@ TEST(NoAllocation, PlantStep) {
             0);
 }
 
-TEST(NoAllocation, ControlLawInEveryMode) {
+namespace {
+
+// The settings of every law the rig has: the four built-in ones and the libraries in its laws
+// folder, and the test laws that keep (faulty_none) and break (faulty_allocates) the contract.
+control::ControlSettings law_settings(control::ControlMode mode) {
+  control::ControlSettings s;
+  s.mode = mode;
+  s.identification.theta_initial = kTable2SetValues;
+  s.identification.trusted_min_samples = 100;
+  s.identification.trusted_condition = 1e300;
+  s.reference.kind = control::SignalKind::kChirp;
+  s.reference.amplitude = 0.01;
+  s.excitation.kind = control::SignalKind::kMultiSine;
+  s.excitation.tone_count = 1;
+  s.excitation.tones[0] = {10.0, 1.0, 0.0};
+  return s;
+}
+control::ControlSettings library_law(const std::string& name, const std::string& path) {
+  control::ControlSettings s = law_settings(control::ControlMode::kExternal);
+  auto d = control::load_law(name, path);
+  EXPECT_TRUE(d) << d.error().message;
+  if (!d) return s;
+  s.law = *d;
+  s.law_name = name;
+  for (std::size_t i = 0; i < s.law->keys.size(); ++i) s.law_values[i] = s.law->keys[i].initial;
+  return s;
+}
+const std::filesystem::path kLibDir = std::filesystem::path(HIL_BIN_DIR).parent_path() / "lib";
+
+// Allocations in 2000 periods of the law behind ControlLaw (a sensor fault every 100th).
+long law_allocations(const control::ControlSettings& s) {
+  auto law = *control::ControlLaw::create(s);
+  return allocations_in([&] {
+    for (int k = 0; k < 2000; ++k) {
+      const double t = k * 1e-3;
+      auto out = law.update(t, {0.001 * std::sin(t), 0.0, 1e6, 1e-6, 1000.0},
+                            k % 100 != 50 ? control::SensorVerdict::healthy()
+                                          : control::SensorVerdict{
+                                                control::SensorFault::kNotANumber, false, false});
+      law.finish(out);
+    }
+  });
+}
+
+}  // namespace
+
+TEST(NoAllocation, EveryLaw) {
   for (auto mode : {control::ControlMode::kIdentify, control::ControlMode::kPid,
                     control::ControlMode::kBackstepping, control::ControlMode::kAdaptive}) {
-    control::ControlSettings s;
-    s.mode = mode;
-    s.identification.theta_initial = kTable2SetValues;
-    s.identification.trusted_min_samples = 100;
-    s.identification.trusted_condition = 1e300;
-    s.reference.kind = control::SignalKind::kChirp;
-    s.reference.amplitude = 0.01;
-    s.excitation.kind = control::SignalKind::kMultiSine;
-    s.excitation.tone_count = 1;
-    s.excitation.tones[0] = {10.0, 1.0, 0.0};
-    auto law = *control::ControlLaw::create(s);
-    EXPECT_EQ(allocations_in([&] {
-                for (int k = 0; k < 1000; ++k) {
-                  const double t = k * 1e-3;
-                  auto out = law.update(t, {0.001 * std::sin(t), 0.0, 1e6, 1e-6, 1000.0},
-                                        k % 100 != 50
-                                            ? control::SensorVerdict::healthy()
-                                            : control::SensorVerdict{
-                                                  control::SensorFault::kNotANumber, false, false});
-                  law.finish(out);
-                }
-              }),
-              0)
-        << control::control_mode_name(mode);
+    EXPECT_EQ(law_allocations(law_settings(mode)), 0) << control::control_mode_name(mode);
   }
+  for (const char* name : {"sliding_mode", "adrc"}) {
+    EXPECT_EQ(law_allocations(library_law(
+                  name, (kLibDir / "ehs_hil/laws" / (std::string("lib") + name + ".so")).string())),
+              0)
+        << name;
+  }
+  EXPECT_EQ(law_allocations(library_law("faulty", (kLibDir / "test_laws/libfaulty_none.so").string())),
+            0);
+}
+
+TEST(NoAllocation, TheHarnessCatchesALawThatAllocates) {
+  // The test law keeps a history from 1 s on: a vector that grows, so allocates now and then.
+  EXPECT_GT(law_allocations(
+                library_law("faulty", (kLibDir / "test_laws/libfaulty_allocates.so").string())),
+            0);
 }
 
 TEST(NoAllocation, WireModelsAndChannels) {

@@ -1,0 +1,13 @@
+cmake_minimum_required(VERSION 3.25)
+project(ehs_hil_law_adrc LANGUAGES CXX)
+if(NOT TARGET ehs_hil::control)
+  find_package(ehs_hil 0.1 REQUIRED)  # outside the rig's tree: the installed package
+endif()
+add_library(adrc MODULE adrc.cpp)
+target_compile_features(adrc PRIVATE cxx_std_20)
+target_link_libraries(adrc PRIVATE ehs_hil::control)
+set_target_properties(adrc PROPERTIES CXX_VISIBILITY_PRESET hidden)
+if(DEFINED HIL_LAWS_OUTPUT)
+  set_target_properties(adrc PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${HIL_LAWS_OUTPUT})
+endif()
+install(TARGETS adrc LIBRARY DESTINATION lib/ehs_hil/laws)

@@ -1,0 +1,220 @@
+// The law interface from the rig's side: finding and checking a law's library, reading its
+// keys (file:line:key errors, --set, live changes), running it behind ControlLaw (a law that
+// throws or returns a non-finite current gives the safe state), and the bumpless switch.
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+
+#include "controller/bumpless_blend.hpp"
+#include "controller/control_law.hpp"
+#include "controller/law_library.hpp"
+#include "rig/config.hpp"
+#include "rig/live_settings.hpp"
+
+namespace fs = std::filesystem;
+using namespace hil;
+using namespace hil::control;
+
+namespace {
+
+const std::string kSource = HIL_SOURCE_DIR;
+std::string test_law(const std::string& fault) {
+  return (fs::path(HIL_BIN_DIR).parent_path() / "lib/test_laws" / ("libfaulty_" + fault + ".so"))
+      .string();
+}
+
+// The adaptive experiment with its law replaced by `law_lines`, and `extra` appended.
+class LawConfigTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() / ("hil_laws_" + std::to_string(::getpid()));
+    fs::create_directories(dir_);
+    fs::copy_file(kSource + "/config/plant/table1.toml", dir_ / "plant.toml",
+                  fs::copy_options::overwrite_existing);
+    std::ifstream in(kSource + "/config/experiments/adaptive.toml");
+    base_ = std::string(std::istreambuf_iterator<char>(in), {});
+    replace(base_, "../plant/table1.toml", "plant.toml");
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+  static void replace(std::string& text, const std::string& from, const std::string& to) {
+    const auto pos = text.find(from);
+    ASSERT_NE(pos, std::string::npos) << from;
+    text.replace(pos, from.size(), to);
+  }
+  std::string write(const std::string& law_lines, const std::string& extra = "") {
+    std::string text = base_;
+    replace(text, "mode = \"adaptive\"", law_lines);
+    const auto p = dir_ / "exp.toml";
+    std::ofstream(p) << text << extra;
+    return p.string();
+  }
+  static std::string law_lines(const std::string& fault) {
+    return "law = \"faulty\"\nlaw_library = \"" + test_law(fault) + "\"";
+  }
+  static std::string error_of(const Expected<rig::ExperimentSettings>& r) {
+    EXPECT_FALSE(r.has_value());
+    return r ? "" : r.error().message;
+  }
+  fs::path dir_;
+  std::string base_;
+};
+
+}  // namespace
+
+TEST(LawLibrary, RefusesEachBrokenLibraryByName) {
+  const auto missing = load_law("faulty", "/nonexistent/libfaulty.so");
+  ASSERT_FALSE(missing);
+  EXPECT_NE(missing.error().message.find("/nonexistent/libfaulty.so': no such file"),
+            std::string::npos)
+      << missing.error().message;
+  const auto no_symbol = load_law("faulty", test_law("no_symbol"));
+  ASSERT_FALSE(no_symbol);
+  EXPECT_NE(no_symbol.error().message.find("has no symbol 'ehs_hil_law'"), std::string::npos)
+      << no_symbol.error().message;
+  const auto abi = load_law("faulty", test_law("abi"));
+  ASSERT_FALSE(abi);
+  EXPECT_NE(abi.error().message.find("built for law ABI version " +
+                                     std::to_string(kLawAbiVersion + 1)),
+            std::string::npos)
+      << abi.error().message;
+  const auto bad_key = load_law("faulty", test_law("bad_key"));
+  ASSERT_FALSE(bad_key);
+  EXPECT_NE(bad_key.error().message.find("'gain': the range must be finite and hold"),
+            std::string::npos)
+      << bad_key.error().message;
+  const auto other = load_law("sliding_mode", test_law("none"));
+  ASSERT_FALSE(other);
+  EXPECT_NE(other.error().message.find("holds law 'faulty', not 'sliding_mode'"),
+            std::string::npos)
+      << other.error().message;
+  const auto good = load_law("faulty", test_law("none"));
+  ASSERT_TRUE(good) << good.error().message;
+  EXPECT_EQ((*good)->keys.size(), 1u);
+  EXPECT_STREQ((*good)->signal_names[0], "error_m");
+}
+
+TEST(LawLibrary, TheRigsOwnLawsAreFoundByName) {
+  for (const char* name : {"sliding_mode", "adrc"}) {
+    const auto d = load_law(name, (fs::path(HIL_BIN_DIR).parent_path() / "lib/ehs_hil/laws" /
+                                   (std::string("lib") + name + ".so"))
+                                      .string());
+    ASSERT_TRUE(d) << d.error().message;
+    EXPECT_STREQ((*d)->name, name);
+    EXPECT_FALSE((*d)->keys.empty());
+  }
+}
+
+TEST_F(LawConfigTest, KeysAreReadCheckedAndSet) {
+  const auto ok = rig::load_experiment(write(law_lines("none")), {});
+  ASSERT_TRUE(ok) << ok.error().message;
+  EXPECT_EQ(ok->control.mode, ControlMode::kExternal);
+  EXPECT_EQ(ok->control.law_values[0], 1000.0);  // the key's initial value
+  const auto set = rig::load_experiment(write(law_lines("none")),
+                                        {"controller.faulty.gain_ma_per_m=2500"});
+  ASSERT_TRUE(set) << set.error().message;
+  EXPECT_EQ(set->control.law_values[0], 2500.0);
+  const auto path = write(law_lines("none"), "\n[controller.faulty]\ngain_ma_per_m = 1e9\n");
+  const auto msg = error_of(rig::load_experiment(path, {}));
+  EXPECT_NE(msg.find(path + ":"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("controller.faulty.gain_ma_per_m"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("must be in [0.000000, 100000.000000]"), std::string::npos) << msg;
+  const auto unknown = error_of(rig::load_experiment(
+      write(law_lines("none"), "\n[controller.faulty]\ngain = 3\n"), {}));
+  EXPECT_NE(unknown.find("unknown key 'controller.faulty.gain'"), std::string::npos) << unknown;
+  const auto missing = error_of(rig::load_experiment(
+      write("law = \"faulty\"\nlaw_library = \"no/such/libfaulty.so\""), {}));
+  EXPECT_NE(missing.find("controller.law_library"), std::string::npos) << missing;
+  EXPECT_NE(missing.find("no such file"), std::string::npos) << missing;
+  const auto reserved = error_of(rig::load_experiment(write("law = \"timing\""), {}));
+  EXPECT_NE(reserved.find("is a section of [controller]"), std::string::npos) << reserved;
+}
+
+TEST_F(LawConfigTest, TheLawsLiveKeysChangeWhileItRuns) {
+  const auto cfg = rig::load_experiment(write(law_lines("none")), {});
+  ASSERT_TRUE(cfg) << cfg.error().message;
+  auto live = rig::LiveConfig::from(*cfg);
+  ASSERT_TRUE(live) << live.error().message;
+  const auto changed = live->check("controller.faulty.gain_ma_per_m=1500");
+  ASSERT_TRUE(changed) << changed.error().message;
+  EXPECT_EQ(changed->law_values[0], 1500.0);
+  const auto out_of_range = live->check("controller.faulty.gain_ma_per_m=-1");
+  ASSERT_FALSE(out_of_range);
+  EXPECT_NE(out_of_range.error().message.find("controller.faulty.gain_ma_per_m"),
+            std::string::npos);
+  const auto schedule = rig::load_experiment(
+      write(law_lines("none"),
+            "\n[[schedule]]\ntime_s = 1.0\nset = \"controller.faulty.gain_ma_per_m=3000\"\n"),
+      {});
+  ASSERT_TRUE(schedule) << schedule.error().message;
+  ASSERT_EQ(schedule->schedule.size(), 1u);
+  EXPECT_EQ(schedule->schedule[0].live.law_values[0], 3000.0);
+}
+
+namespace {
+
+// A law of the faulty library behind ControlLaw, stepped from t = 0 every millisecond.
+struct Stepped {
+  std::vector<ControlOutput> outputs;
+};
+Stepped step_faulty(const std::string& fault, int steps) {
+  ControlSettings s;
+  s.mode = ControlMode::kExternal;
+  s.law_name = "faulty";
+  auto d = load_law("faulty", test_law(fault));
+  EXPECT_TRUE(d) << d.error().message;
+  s.law = *d;
+  s.law_values[0] = 1000.0;
+  s.identification.theta_initial = kTable2SetValues;
+  s.reference.kind = SignalKind::kMultiSine;
+  s.reference.tone_count = 1;
+  s.reference.tones[0] = {0.01, 0.5, 0.0};
+  auto law = ControlLaw::create(s);
+  EXPECT_TRUE(law) << law.error().message;
+  Stepped r;
+  for (int k = 0; k < steps; ++k) {
+    auto out = law->update(k * 1e-3, {0.0, 0.0, 1e6, 0.0, 0.0}, SensorVerdict::healthy());
+    law->finish(out);
+    r.outputs.push_back(out);
+  }
+  return r;
+}
+
+}  // namespace
+
+TEST(LawFaults, AThrowingLawGivesTheSafeStateForTheRestOfTheRun) {
+  const Stepped r = step_faulty("throws", 1500);
+  EXPECT_EQ(r.outputs[999].phase, Phase::kLaw);
+  EXPECT_NE(r.outputs[999].u_ma, 0.0);
+  for (int k = 1000; k < 1500; ++k) {
+    ASSERT_EQ(r.outputs[k].phase, Phase::kSafe) << k;
+    ASSERT_EQ(r.outputs[k].u_ma, 0.0) << k;
+    ASSERT_EQ(r.outputs[k].law_fault, ControlOutput::LawFault::kThrew) << k;
+  }
+}
+
+TEST(LawFaults, ANonFiniteCurrentGivesTheSafeState) {
+  const Stepped r = step_faulty("nan", 1200);
+  EXPECT_EQ(r.outputs[999].law_fault, ControlOutput::LawFault::kNone);
+  EXPECT_NEAR(r.outputs[999].signals[0], 0.01 * std::sin(2 * M_PI * 0.5 * 0.999), 1e-12);
+  for (int k = 1000; k < 1200; ++k) {
+    ASSERT_EQ(r.outputs[k].phase, Phase::kSafe) << k;
+    ASSERT_EQ(r.outputs[k].u_ma, 0.0) << k;
+    ASSERT_EQ(r.outputs[k].law_fault, ControlOutput::LawFault::kNonFinite) << k;
+  }
+}
+
+TEST(BumplessBlend, TheSwitchContinuesTheCommandAndTheOffsetDecays) {
+  BumplessBlend b(0.05, 1e-3);
+  b.start(0.86, -10.0);
+  EXPECT_NEAR(b.apply(-10.0), 0.86, 1e-12);
+  double u = 0.0;
+  for (int k = 1; k <= 50; ++k) u = b.apply(-10.0);
+  // After one time constant (50 periods of 1 ms) e^-1 of the offset is left.
+  EXPECT_NEAR(u, -10.0 + 10.86 * std::exp(-1.0), 1e-9);
+  BumplessBlend none(0.0, 1e-3);
+  none.start(0.86, -10.0);
+  EXPECT_DOUBLE_EQ(none.apply(-10.0), -10.0);
+}
