@@ -304,8 +304,8 @@ def summarize_run(run, steady_from=None, plant_exit=None, controller_exit=None):
     if steady_from is None:
         steady_from = experiment.get("steady_from_s", 4.0)
     mode = experiment.get("mode", "realtime")
-    ctrl = config.get("controller", {})
-    ctrl_mode = ctrl.get("law", ctrl.get("mode"))  # controller.law, or its older spelling
+    controller_cfg = config.get("controller", {})
+    ctrl_mode = controller_cfg.get("law", controller_cfg.get("mode"))  # or its older spelling
 
     true, est = theta_from(ps, cs, plant, ctrl)
     rel = {k: (est[k] / true[k] - 1.0) for k in THETA} if true and est else None

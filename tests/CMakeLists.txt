@@ -69,7 +69,8 @@ if(NOT HIL_PYTHON)
   find_program(HIL_PYTHON NAMES python3 REQUIRED)
 endif()
 foreach(t IN ITEMS rig_runs:integration faults:fault bad_input:fault daq_selftest:integration
-                sweep:integration scope:integration scope_abuse:integration console:integration dds:integration)
+                sweep:integration scope:integration scope_abuse:integration console:integration dds:integration
+                laws:integration)
   string(REPLACE ":" ";" parts ${t})
   list(GET parts 0 name)
   list(GET parts 1 label)

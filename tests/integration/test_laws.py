@@ -1,0 +1,119 @@
+#!/usr/bin/python3
+"""A control law of its own on the rig: the example law built outside the tree against the
+installed package (cmake --install, find_package(ehs_hil)) runs in lock-step with its own
+signals in controller.csv; the rig's own laws run in real time with the law's step timed; a
+broken library is refused by the controller with a message naming it; a law that throws in the
+loop leaves the controller in its safe state, the run recorded to its end."""
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+import unittest
+
+sys.path.insert(0, os.path.dirname(__file__))
+import hil_rig as rig  # noqa: E402
+
+BUILD = os.path.dirname(rig.BIN)
+TEST_LAWS = os.path.join(BUILD, "lib", "test_laws")
+
+
+def steady_rms_mm(out):
+    s = rig.summarize(out)
+    return s, s["tracking"]["steady_rms_error_m"] * 1e3
+
+
+class Laws(unittest.TestCase):
+    def setUp(self):
+        self.tmp = tempfile.TemporaryDirectory(prefix="hil_laws_")
+
+    def tearDown(self):
+        self.tmp.cleanup()
+
+    def path(self, *p):
+        return os.path.join(self.tmp.name, *p)
+
+    def run_ok(self, cmd, timeout=300):
+        r = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout)
+        self.assertEqual(r.returncode, 0, f"{' '.join(cmd)}\n{r.stdout[-2000:]}\n{r.stderr[-2000:]}")
+        return r
+
+    def test_a_law_built_outside_the_tree_runs_in_lockstep(self):
+        prefix = self.path("prefix")
+        self.run_ok(["cmake", "--install", BUILD, "--prefix", prefix])
+        for f in ["include/ehs_hil/controller/law.hpp", "lib/cmake/ehs_hil/ehs_hilConfig.cmake",
+                  "lib/libhil_control.a", "bin/controller"]:
+            self.assertTrue(os.path.exists(os.path.join(prefix, f)), f)
+        # The example's folder alone, as a user would have their law.
+        src = self.path("my_law")
+        shutil.copytree(os.path.join(rig.ROOT, "laws", "sliding_mode"), src)
+        self.run_ok(["cmake", "-S", src, "-B", self.path("my_law_build"), "-DCMAKE_BUILD_TYPE=Release",
+                     f"-DCMAKE_PREFIX_PATH={prefix}"])
+        self.run_ok(["cmake", "--build", self.path("my_law_build"), "-j2"])
+        library = self.path("my_law_build", "libsliding_mode.so")
+        self.assertTrue(os.path.exists(library))
+        out = self.path("run")
+        r = rig.run_hil("sliding_mode", out, sets=[f'controller.law_library="{library}"'],
+                        extra=["--lockstep"])
+        self.assertEqual(r.returncode, 0, r.stderr)
+        rows = rig.load_csv(os.path.join(out, "controller.csv"))
+        self.assertEqual(list(rows[0].keys())[-3:], ["law_s", "law_u_eq_ma", "law_u_sw_ma"])
+        self.assertTrue(any(float(x["law_s"]) != 0.0 for x in rows))
+        s, rms = steady_rms_mm(out)
+        print(f"sliding_mode built out of tree, lock-step: steady rms {rms:.4f} mm")
+        # Measured 0.0020 mm (lock-step, seed 42); bound 0.003 mm. PID: 1.25 mm.
+        self.assertLess(rms, 0.003)
+        law = rig.load_json(os.path.join(out, "controller_summary.json"))["law"]
+        self.assertEqual(law["name"], "sliding_mode")
+
+    def test_the_rigs_own_laws_run_in_real_time(self):
+        for law, p50_bound_mm in (("sliding_mode", 0.02), ("adrc", 0.3)):
+            out = self.path(f"rt_{law}")
+            r = rig.run_hil(law, out, extra=["--duration", "6"],
+                            sets=[f'rig.instance="{rig.instance("law" + law)}"'])
+            self.assertEqual(r.returncode, 0, r.stderr)
+            s = rig.load_json(os.path.join(out, "summary.json"))
+            t = s["tracking"]
+            lt = rig.load_json(os.path.join(out, "controller_summary.json"))["law"]
+            print(f"{law}, real time: steady rms {t['steady_rms_error_m'] * 1e3:.4f} mm, "
+                  f"p50 outside stalls {t['steady_stall_free_p50_abs_error_m'] * 1e3:.4f} mm; "
+                  f"law step mean {lt['mean_us']:.2f} us, max {lt['max_us']:.1f} us, "
+                  f"over budget {lt['over_budget']} of {lt['timed_steps']}")
+            self.assertGreater(lt["timed_steps"], 5000)
+            self.assertEqual(lt["faults"], 0)
+            # The median |e| outside stall windows, which a stall does not move: sliding mode
+            # measured 0.0017 mm, bound 0.02 mm; ADRC measured 0.10 mm, bound 0.3 mm.
+            self.assertLess(t["steady_stall_free_p50_abs_error_m"] * 1e3, p50_bound_mm)
+
+    def test_a_broken_library_is_refused_by_name(self):
+        cases = [("abi", "built for law ABI version"), ("no_symbol", "has no symbol 'ehs_hil_law'"),
+                 ("bad_key", "the range must be finite")]
+        for fault, expect in cases:
+            lib = os.path.join(TEST_LAWS, f"libfaulty_{fault}.so")
+            r = subprocess.run([os.path.join(rig.BIN, "controller"), "--config",
+                                rig.experiment("backstepping_table5"), "--out", self.path(fault),
+                                "--set", 'controller.mode="faulty"',
+                                "--set", f'controller.law_library="{lib}"'],
+                               capture_output=True, text=True, timeout=30)
+            self.assertEqual(r.returncode, 2, fault)
+            self.assertIn(expect, r.stderr, fault)
+            self.assertIn(lib, r.stderr, fault)
+
+    def test_a_law_that_throws_leaves_the_safe_state_and_the_record(self):
+        out = self.path("throws")
+        r = rig.run_hil("backstepping_table5", out, extra=["--lockstep", "--duration", "3"],
+                        sets=['controller.mode="faulty"',
+                              f'controller.law_library="{os.path.join(TEST_LAWS, "libfaulty_throws.so")}"'])
+        self.assertEqual(r.returncode, 0, r.stderr)
+        rows = rig.load_csv(os.path.join(out, "controller.csv"))
+        self.assertAlmostEqual(float(rows[-1]["t_s"]), 2.999, places=3)  # recorded to the end
+        after = [x for x in rows if float(x["t_s"]) >= 1.0]
+        self.assertTrue(all(x["phase"] == "3" and float(x["u_ma"]) == 0.0 for x in after))
+        self.assertTrue(any(float(x["u_ma"]) != 0.0 for x in rows if float(x["t_s"]) < 1.0))
+        log = "\n".join(rig.log_lines(out, "controller"))
+        self.assertIn("the law threw", log)
+        self.assertEqual(rig.load_json(os.path.join(out, "controller_summary.json"))["law"]["faults"], 1)
+
+
+if __name__ == "__main__":
+    unittest.main(verbosity=2)
