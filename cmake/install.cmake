@@ -21,6 +21,7 @@ configure_package_config_file(cmake/ehs_hilConfig.cmake.in
 write_basic_package_version_file(${CMAKE_BINARY_DIR}/ehs_hilConfigVersion.cmake
                                  COMPATIBILITY SameMinorVersion)
 install(FILES ${CMAKE_BINARY_DIR}/ehs_hilConfig.cmake ${CMAKE_BINARY_DIR}/ehs_hilConfigVersion.cmake
+              ${PROJECT_SOURCE_DIR}/cmake/ehs_hil_law.cmake
         DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/ehs_hil)
 install(TARGETS controller plant_sim scope_server plant_theta daq_selftest
         RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

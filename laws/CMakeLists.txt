@@ -3,5 +3,6 @@
 # (controller.law = "sliding_mode"); the same folder builds outside the tree against the
 # installed package (find_package(ehs_hil)), which is how a user's law is built.
 set(HIL_LAWS_OUTPUT ${CMAKE_BINARY_DIR}/lib/ehs_hil/laws)
+include(${PROJECT_SOURCE_DIR}/cmake/ehs_hil_law.cmake)
 add_subdirectory(sliding_mode)
 add_subdirectory(adrc)
