@@ -22,17 +22,15 @@ sweep.json (wall time). Run again and it resumes: cases already done are skipped
 sweep file gives the same cases.csv.
 """
 import argparse
-import concurrent.futures as cf
 import json
 import os
 import shutil
 import sys
-import threading
 import time
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from sweep_plan import SweepError, load_sweep, plan_cases, ROOT, DEFAULT_FIGURES  # noqa: E402
-from sweep_run import run_case, done_before, Progress, slots, STOP  # noqa: E402
+from sweep_run import run_cases, done_before, Progress, slots  # noqa: E402
 from sweep_report import write_cases_csv, write_report, write_plots  # noqa: E402
 
 
@@ -79,34 +77,13 @@ def main():
           f"{len(pairs)} at once on cores {pairs}", file=sys.stderr)
     t0 = time.monotonic()
     progress = Progress(len(cases), len(results))
-    free = list(range(len(pairs)))
-    lock = threading.Lock()
 
-    def work(case):
-        with lock:
-            slot = free.pop()
-        try:
-            return run_case(case, folder, slot, pairs[slot], sw["name"], figures, diverged_if,
-                            a.keep_telemetry)
-        finally:
-            with lock:
-                free.append(slot)
+    def record(r):
+        results[r["case"]] = r
+        progress.step(r["status"] == "ok")
 
-    interrupted = False
-    with cf.ThreadPoolExecutor(max_workers=len(pairs)) as pool:
-        futures = [pool.submit(work, c) for c in pending]
-        try:
-            for fut in cf.as_completed(futures):
-                r = fut.result()
-                if r is None:
-                    continue
-                results[r["case"]] = r
-                progress.step(r["status"] == "ok")
-        except KeyboardInterrupt:
-            STOP.set()
-            interrupted = True
-            for fu in futures:
-                fu.cancel()
+    interrupted = run_cases(pending, folder, pairs, sw["name"], figures, diverged_if,
+                            a.keep_telemetry, record)
     if progress.tty:
         sys.stderr.write("\n")
     wall = time.monotonic() - t0

@@ -1,6 +1,7 @@
 #!/usr/bin/python3
 """Running a sweep's cases: each as its own lock-step rig instance on a pair of cores,
 its figures from its summary, resumed where a case already has its result."""
+import concurrent.futures as cf
 import json
 import math
 import os
@@ -76,6 +77,36 @@ def cut_short(out, summary):
         return False
     d = summary.get("duration_s")
     return summary.get("complete") and d is not None and d + exp.get("period_s", 1e-3) < exp["duration_s"]
+
+
+def run_cases(pending, folder, pairs, name, figures, diverged_if, keep, on_result):
+    """Runs the cases, as many at once as there are pairs of cores, calling on_result(result)
+    for each finished one; returns True if interrupted (Ctrl-C)."""
+    free = list(range(len(pairs)))
+    lock = threading.Lock()
+
+    def work(case):
+        with lock:
+            slot = free.pop()
+        try:
+            return run_case(case, folder, slot, pairs[slot], name, figures, diverged_if, keep)
+        finally:
+            with lock:
+                free.append(slot)
+
+    with cf.ThreadPoolExecutor(max_workers=len(pairs)) as pool:
+        futures = [pool.submit(work, c) for c in pending]
+        try:
+            for fut in cf.as_completed(futures):
+                r = fut.result()
+                if r is not None:
+                    on_result(r)
+        except KeyboardInterrupt:
+            STOP.set()
+            for fu in futures:
+                fu.cancel()
+            return True
+    return False
 
 
 def done_before(folder, case):
