@@ -5,7 +5,7 @@
 
 const THETA = ["theta21", "theta22", "theta23", "theta24", "theta31", "theta32", "theta33",
                "theta41", "theta42"];
-const PHASES = ["identify", "PID", "backstepping", "safe"];
+const PHASES = ["identify", "PID", "backstepping", "safe", "law"];
 
 // Each chart: its series, each from one side's column, scaled.
 const CHARTS = [
@@ -24,7 +24,7 @@ const CHARTS = [
   {id: "latency", title: "wake-up latency (us)", series: [
     ["plant", "plant", "latency_us", 1], ["controller", "controller", "latency_us", 1]]},
   {id: "histogram", title: "wake-up latency histogram (samples shown; us)", histogram: true},
-  {id: "phase", title: "controller phase (0 identify, 1 PID, 2 backstepping, 3 safe), plant safe state",
+  {id: "phase", title: "controller phase (0 identify, 1 PID, 2 backstepping, 3 safe, 4 a law of its own), plant safe state",
    series: [["phase", "controller", "phase", 1], ["plant safe", "plant", "safe", 1]]},
 ];
 
@@ -39,8 +39,21 @@ const charts = {};
 function col(side, name) { return state.columns[side].indexOf(name); }
 
 function build() {
+  for (const c of CHARTS) buildChart(c);
+}
+
+// A law of its own publishes signals, the controller's law_* columns: a chart of them.
+function addLawChart() {
+  const names = state.columns.controller.filter(n => n.startsWith("law_"));
+  if (charts.law || !names.length) return;
+  const c = {id: "law", title: "the law's own signals", series: names.map(n => [n.slice(4), "controller", n, 1])};
+  CHARTS.push(c);
+  buildChart(c);
+}
+
+function buildChart(c) {
   const main = document.getElementById("charts");
-  for (const c of CHARTS) {
+  {
     const panel = document.createElement("div");
     panel.className = "panel";
     panel.innerHTML = `<h2>${c.title}</h2><div class="chart" id="c-${c.id}"></div><div class="pick"></div>`;
@@ -245,6 +258,7 @@ function onMessage(m) {
       state.counts[side] = m[side].rows.length;
     }
     state.base = null;
+    addLawChart();
   } else if (m.type === "data") {
     for (const side of ["plant", "controller"]) {
       for (const r of m[side]) state.rows[side].push(r);
@@ -294,6 +308,7 @@ async function showRun(name) {
     state.rows[side] = csv.rows;
     state.counts[side] = csv.rows.length;
   }
+  addLawChart();
   state.base = null;
   for (const side of ["plant", "controller"]) {
     if (state.rows[side].length) {
