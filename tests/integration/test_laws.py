@@ -65,6 +65,16 @@ class Laws(unittest.TestCase):
         self.assertLess(rms, 0.003)
         law = rig.load_json(os.path.join(out, "controller_summary.json"))["law"]
         self.assertEqual(law["name"], "sliding_mode")
+        # And in real time, both processes pinned, from the same library.
+        out = self.path("run_rt")
+        r = rig.run_hil("sliding_mode", out, extra=["--duration", "4"],
+                        sets=[f'controller.law_library="{library}"', f'rig.instance="{rig.instance("oot")}"'])
+        self.assertEqual(r.returncode, 0, r.stderr)
+        law = rig.load_json(os.path.join(out, "controller_summary.json"))["law"]
+        self.assertGreater(law["timed_steps"], 3000)
+        self.assertEqual(law["faults"], 0)
+        self.assertEqual(list(rig.load_csv(os.path.join(out, "controller.csv"))[0].keys())[-1],
+                         "law_u_sw_ma")
 
     def test_the_rigs_own_laws_run_in_real_time(self):
         for law, p50_bound_mm in (("sliding_mode", 0.02), ("adrc", 0.3)):
