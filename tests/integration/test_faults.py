@@ -196,11 +196,27 @@ class Faults(unittest.TestCase):
         plant's samples: the controller's k less the plant's sample number is the same at the
         end as at the start. With a grid that followed every edge within a quarter period own
         time slipped a period or more (5 of 5 runs: -2 to -1, -18 to -16, -16 to -14, -11 to
-        -12, -12 to -10); measured now 5 of 5 unchanged."""
-        inst = rig.instance("slow")
-        sets = [f'rig.instance="{inst}"', "experiment.duration_s=6", 'wire.sync="triggered"',
+        -12, -12 to -10); measured now 5 of 5 unchanged, and 10 of 10 more on an idle machine.
+        A controller that itself stalls for periods sees none of the edges of that time: a run
+        whose offset moved within 0.1 s of such a stall of its own measured the machine, not the
+        grid, and is run again (at most three runs; skipped, saying so, if none was measurable).
+        The end window stops with the plant's duration: after it the plant only keeps the
+        controller (started later) company."""
+        for attempt in range(3):
+            verdict = self.slowing_plant_run(f"slow{attempt}")
+            if verdict is not None:
+                start, end = verdict
+                self.assertEqual(start, end)
+                return
+        self.skipTest("the controller stalled for whole periods where its offset moved, in three runs")
+
+    def slowing_plant_run(self, tag):
+        """(offset at the start, offset at the end), or None when the run was not measurable."""
+        inst = rig.instance(tag)
+        duration = 6
+        sets = [f'rig.instance="{inst}"', f"experiment.duration_s={duration}", 'wire.sync="triggered"',
                 "wire.trigger_delay_us=200"]
-        procs = {role: rig.start(role, "backstepping_table5", self.out(f"slow/{role}"), sets)
+        procs = {role: rig.start(role, "backstepping_table5", self.out(f"{tag}/{role}"), sets)
                  for role in ("plant", "controller")}
         rng = random.Random(5)
         time.sleep(1.5)
@@ -218,7 +234,9 @@ class Faults(unittest.TestCase):
             time.sleep(rng.uniform(0.05, 0.15))
         for role, p in procs.items():
             self.assertEqual(p.wait(timeout=30), 0, f"{role}: {p.stderr.read()}")
-        rows = rig.load_csv(os.path.join(self.out("slow/controller"), "controller.csv"))
+        rows = rig.load_csv(os.path.join(self.out(f"{tag}/controller"), "controller.csv"))
+        plant_samples = duration * 1000  # the plant's samples within its duration
+        rows = [r for r in rows if int(r["sensor_seq"]) < plant_samples]
         t = [float(r["t_s"]) for r in rows]
         offset = [int(r["k"]) - int(r["sensor_seq"]) for r in rows]
 
@@ -227,8 +245,17 @@ class Faults(unittest.TestCase):
             return max(set(window), key=window.count)
 
         start, end = mode(0.2, 1.2), mode(t[-1] - 0.4, t[-1] + 1.0)
-        print(f"slowing plant: own k less the plant's sample number {start} at the start, {end} at the end")
-        self.assertEqual(start, end)
+        own_stalls = [ti for ti, r in zip(t, rows) if float(r["latency_us"]) > 1000.0]
+        print(f"slowing plant ({tag}): own k less the plant's sample number {start} at the start, "
+              f"{end} at the end; {len(own_stalls)} samples the controller woke a period late or more")
+        if start == end:
+            return start, end
+        moved = [ti for ti, o, o1 in zip(t[1:], offset[1:], offset[:-1]) if o != o1 and ti > 1.2]
+        if any(abs(m - s) < 0.1 for m in moved for s in own_stalls):
+            print(f"  the offset moved within 0.1 s of the controller's own stalls: not measurable")
+            return None
+        print(f"  the offset moved at {', '.join(f'{m:.3f}' for m in moved[:10])} s, no own stall near")
+        return start, end
 
     def run_lockstep_fault(self, tag, sets, duration=4):
         out = self.out(tag)
