@@ -48,7 +48,17 @@ void ControllerLoop::summarize(rig::Json& j) const {
       .value("trusted", law_.identifier().trusted())
       .value("cond2", c[0])
       .value("cond3", c[1])
-      .value("cond4", c[2])
+      .value("cond4", c[2]);
+  // Per row (2, 3, 4): directions held as too weakly excited, and the weakest direction's
+  // information over the noise's.
+  const auto& held = law_.identifier().held_directions();
+  const auto snr = law_.identifier().weakest_snr();
+  j.value("held_directions_row2", held[0])
+      .value("held_directions_row3", held[1])
+      .value("held_directions_row4", held[2])
+      .value("weakest_snr_row2", snr[0])
+      .value("weakest_snr_row3", snr[1])
+      .value("weakest_snr_row4", snr[2])
       .end_object();
   j.value("write_errors", static_cast<unsigned long long>(write_errors_))
       .value("held_samples", static_cast<unsigned long long>(held_samples_))

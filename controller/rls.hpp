@@ -4,6 +4,7 @@
 // S = diag(scale): the estimator works on theta_s ~ 1, and each sample (x = S phi, y) is
 // divided by m = max(|x|, 1e-3 of the largest |x| seen), so that P stays well conditioned
 // whether theta is 1e-5 or 1e11 and small samples are not blown up to unit size.
+#include <Eigen/Cholesky>
 #include <Eigen/Core>
 #include <Eigen/Eigenvalues>
 
@@ -27,8 +28,27 @@ class Rls {
     settings_ = s;
     p_ = Mat::Identity() * s.initial_covariance;
     info_.setZero();
+    theta0_s_ = theta_s_;
+    prior_weight_ = 1.0 / s.initial_covariance;
+    xy_.setZero();
+    noise_.setZero();
+    noise_y_.setZero();
     samples_ = 0;
     peak_norm_ = 0.0;
+  }
+
+  /// @rt One update with regressor phi and measurement y (unscaled); noise_var: the variance
+  /// of each regressor's measurement noise, noise_cov: the covariance of each one's noise with
+  /// y's (both unscaled), for theta_compensated().
+  void update(const Vec& phi, double y, const Vec& noise_var, const Vec& noise_cov) noexcept {
+    const double norm = phi.cwiseProduct(scale_).norm();
+    if (!(norm > 0.0)) return;
+    const double m = std::max(norm, 1e-3 * std::max(peak_norm_, norm));
+    const double w = 1.0 / (m * m);  // the weight update() gives this sample
+    const double lambda = settings_.forgetting;
+    noise_ = lambda * noise_ + w * noise_var.cwiseProduct(scale_).cwiseProduct(scale_);
+    noise_y_ = lambda * noise_y_ + w * noise_cov.cwiseProduct(scale_);
+    update(phi, y);
   }
 
   /// @rt One update with regressor phi and measurement y (unscaled).
@@ -58,10 +78,59 @@ class Rls {
     if (tr > settings_.max_trace) p_ *= settings_.max_trace / tr;
     if (lambda == 1.0) {
       info_ += x * x.transpose();
+      xy_ += x * ys;
     } else {
       info_ = lambda * info_ + x * x.transpose();
+      xy_ = lambda * xy_ + x * ys;
+      prior_weight_ *= lambda;
     }
     ++samples_;
+  }
+
+  /// @rt The least-squares estimate with the regressors' measurement noise taken out of the
+  /// sums (bias-compensated least squares): noisy regressors bias plain least squares toward
+  /// zero along the directions the data excite least, by their noise over their excitation.
+  /// Along a direction whose information is less than min_snr times what the noise alone puts
+  /// there, the data cannot tell the parameters from the noise's bias: the estimate stays at
+  /// anchor's (the estimate before) along it; *held counts such directions. The same prior and
+  /// weights as update(); theta() when the compensated sums are not positive definite.
+  [[nodiscard]] Vec theta_compensated(const Vec& anchor, double min_snr, int* held) const noexcept {
+    Mat a = info_;
+    a.diagonal() += Vec::Constant(prior_weight_) - noise_;
+    const Vec b = xy_ + prior_weight_ * theta0_s_ - noise_y_;
+    const Eigen::SelfAdjointEigenSolver<Mat> es(a);
+    const Vec ev = es.eigenvalues();
+    *held = 0;
+    if (es.info() != Eigen::Success || !(ev.minCoeff() > 0.0)) return theta();
+    const Mat& v = es.eigenvectors();
+    const Vec anchor_s = anchor.cwiseQuotient(scale_);
+    // theta = anchor + the full solution's step from it, along the directions the data tell.
+    const Vec step = v * ((v.transpose() * (b - a * anchor_s)).cwiseQuotient(ev));
+    Vec told = Vec::Zero();
+    for (int i = 0; i < N; ++i) {
+      const Vec d = v.col(i);
+      const double noise_info = d.dot(noise_.cwiseProduct(d));
+      if (ev[i] + noise_info >= min_snr * noise_info) {
+        told += d * d.dot(step);
+      } else {
+        ++*held;
+      }
+    }
+    return (anchor_s + told).cwiseProduct(scale_);
+  }
+  /// @rt The smallest ratio, over the directions of the information, of the data's information
+  /// to the noise's (infinity without noise): how far the worst direction is from held.
+  [[nodiscard]] double weakest_snr() const noexcept {
+    Mat a = info_;
+    a.diagonal() += Vec::Constant(prior_weight_) - noise_;
+    const Eigen::SelfAdjointEigenSolver<Mat> es(a);
+    double worst = INFINITY;
+    for (int i = 0; i < N; ++i) {
+      const Vec d = es.eigenvectors().col(i);
+      const double noise_info = d.dot(noise_.cwiseProduct(d));
+      if (noise_info > 0.0) worst = std::min(worst, (es.eigenvalues()[i] + noise_info) / noise_info);
+    }
+    return worst;
   }
 
   /// @rt Current estimate, unscaled.
@@ -84,6 +153,11 @@ class Rls {
   Vec theta_s_ = Vec::Zero();
   Mat p_ = Mat::Identity();
   Mat info_ = Mat::Zero();
+  Vec xy_ = Vec::Zero();       // sum of x y, as info_
+  Vec noise_ = Vec::Zero();    // sum of the scaled regressors' noise variances
+  Vec noise_y_ = Vec::Zero();  // sum of their noise's covariance with y's
+  Vec theta0_s_ = Vec::Zero();
+  double prior_weight_ = 1.0;  // 1 / P0, forgotten as the data are
   RlsSettings settings_{};
   long samples_ = 0;
   double peak_norm_ = 0.0;

@@ -66,6 +66,13 @@ class ThetaIdentifier {
   [[nodiscard]] bool trusted() const noexcept;
   /// @rt RLS updates so far.
   [[nodiscard]] long updates() const noexcept { return row2_.samples(); }
+  /// @rt Directions of rows 2, 3, 4 whose information is too little to tell from the noise's
+  /// bias, where the estimate is held (IdentifierSettings::min_direction_snr).
+  [[nodiscard]] const std::array<int, kRows>& held_directions() const noexcept { return held_directions_; }
+  /// @rt The weakest direction's information over the noise's, per row (summary telemetry).
+  [[nodiscard]] std::array<double, kRows> weakest_snr() const noexcept {
+    return {row2_.weakest_snr(), row3_.weakest_snr(), row4_.weakest_snr()};
+  }
   /// @rt True while frozen by invalid data (and until it has been valid for resume_after_s).
   [[nodiscard]] bool frozen() const noexcept { return frozen_; }
 
@@ -82,6 +89,7 @@ class ThetaIdentifier {
   Rls<2> row4_;
   Theta theta_{};
   std::array<double, kRows> cond_{INFINITY, INFINITY, INFINITY};
+  std::array<int, kRows> held_directions_{};
   Measurement prev_{};
   double t_prev_s_ = 0.0;  // the instant of prev_
   int held_ = 0;           // samples the estimators still wait after a stall's gap
@@ -90,6 +98,28 @@ class ThetaIdentifier {
   std::array<long, kCurrents> current_k_{};      // the period each slot holds
   std::array<double, kCurrents> current_ma_{};
   void bridge(const Measurement& m, long periods) noexcept;
+  // kIntervalMeans: the last four samples' filter inputs (oldest first), how many are in, the
+  // valve currents of the last two intervals, and the filters of the intervals' mean
+  // derivatives of x2, x3, x4. Returns whether an interval's equation is complete.
+  bool interval_means(const Measurement& m, double u_prev_ma) noexcept;
+  [[nodiscard]] double orifice_flow_mean() const noexcept;
+  // What white noise on one sample does to the filtered sequences (kIntervalMeans): the
+  // variance gain of a regressor from the quadrature, of the orifice regressor, and the
+  // covariance gain of a mean rate with its own signal's regressor.
+  struct NoiseGains {
+    double mean = 0.0, orifice = 0.0, rate_with_mean = 0.0;
+  } gains_{};
+  [[nodiscard]] static NoiseGains noise_gains(const SvfCoefficients& c, double dt_s,
+                                              double lambda_rad_per_s);
+  void learn(const Eigen::Vector4d& phi2, double y2, const Eigen::Vector3d& phi3, double y3,
+             const Eigen::Vector2d& phi4, double y4) noexcept;
+  [[nodiscard]] bool compensating() const noexcept {
+    return s_.compensate_noise && s_.method == DerivativeMethod::kIntervalMeans;
+  }
+  std::array<std::array<double, kSignals>, 4> stencil_{};
+  int stencil_n_ = 0;
+  std::array<double, 2> interval_ma_{};
+  std::array<StateVariableFilter, 3> mean_rate_{};
   // The filters' inputs for a sample, and the valve current held before it.
   std::array<double, kSignals> inputs(const Measurement& m, double u_ma) const noexcept;
   double u_prev2_ = 0.0;  // u held over [t_k-2, t_k-1)

@@ -188,6 +188,18 @@ ExperimentSettings resolve_root(toml::table& root, const std::string& path) {
   cfg.control.identification.dt_s = cfg.period_s;
   read_controller(top.sub("controller"), cfg.control);
   top.finish();
+  // The controller's own card: each sensor channel's noise and quantisation (1 LSB of 16 bits
+  // over its span, uniform: LSB^2 / 12), which the identifier takes out of its sums.
+  static constexpr const char* kNoiseOrder[] = {"position", "velocity", "load_pressure",
+                                                "spool_position", "load_force"};
+  for (int i = 0; i < 5; ++i) {
+    for (const auto& ch : cfg.wire.sensors) {
+      if (ch.name != kNoiseOrder[i]) continue;
+      const double lsb = (ch.eng_max - ch.eng_min) / static_cast<double>(daq::kMaxData16);
+      cfg.control.identification.sensor_noise_rms[i] =
+          std::sqrt(ch.noise_lsb * ch.noise_lsb * lsb * lsb + lsb * lsb / 12.0);
+    }
+  }
   // What the controller knows of the loop's timing: it samples controller_phase of a period
   // after the plant's sample instant (the newest plant sample is that old, modulo the plant's
   // period), or triggered, trigger_delay_us after it on the plant's clock; and the plant

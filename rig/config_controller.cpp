@@ -35,7 +35,8 @@ void read_tones(Section& s, control::Signal& g) {
 
 void read_identification(Section i, control::IdentifierSettings& id) {
   i.get_choice("method", id.method,
-               {{"svf", control::DerivativeMethod::kStateVariableFilter},
+               {{"interval_means", control::DerivativeMethod::kIntervalMeans},
+                {"svf", control::DerivativeMethod::kStateVariableFilter},
                 {"backward_difference", control::DerivativeMethod::kBackwardDifference}});
   i.get("forgetting", id.rls.forgetting);
   i.get("initial_covariance", id.rls.initial_covariance);
@@ -46,6 +47,8 @@ void read_identification(Section i, control::IdentifierSettings& id) {
   i.get("trusted_min_samples", id.trusted_min_samples);
   i.get("resume_after_s", id.resume_after_s);
   i.get("stall_hold_s", id.stall_hold_s);
+  i.get("compensate_noise", id.compensate_noise);
+  i.get("min_direction_snr", id.min_direction_snr);
   i.finish();
 }
 

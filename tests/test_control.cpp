@@ -337,8 +337,10 @@ TEST(ThetaIdentifier, GapsBridgedHeldOrRestartedByTheirLength) {
   // A gap is the time between two samples' instants. Up to two periods (a slip of the clocks)
   // learning goes on at once; a stall's gap (3 to 128 periods) is bridged and the estimators
   // wait stall_hold_s; a longer one restarts the filters (their warm-up: 8 time constants).
+  // (The state-variable filter's derivative; the interval means need none of it: below.)
   IdentifierSettings st;
   st.theta_initial = kTable2SetValues;
+  st.method = DerivativeMethod::kStateVariableFilter;
   ThetaIdentifier id(st);
   int k = 0;
   auto feed = [&](int n) {
@@ -357,6 +359,28 @@ TEST(ThetaIdentifier, GapsBridgedHeldOrRestartedByTheirLength) {
   const int warmup = static_cast<int>(std::ceil(8.0 / (st.svf_lambda_rad_per_s * st.dt_s)));
   EXPECT_EQ(feed(warmup), 0);
   EXPECT_GT(feed(10), 0);
+}
+
+TEST(ThetaIdentifier, IntervalMeansLearnOnAcrossAGapOnceFourSamplesAreInARow) {
+  // Each interval's equation holds by itself, so a gap of any length costs only the samples
+  // that refill the quadrature's stencil (four in a row), no bridge and no hold.
+  IdentifierSettings st;
+  st.theta_initial = kTable2SetValues;
+  ASSERT_EQ(st.method, DerivativeMethod::kIntervalMeans);
+  ThetaIdentifier id(st);
+  int k = 0;
+  auto feed = [&](int n) {
+    const long before = id.updates();
+    for (int i = 0; i < n; ++i, ++k)
+      id.update(smooth_sample(k), std::sin(0.01 * k), true, k * 1e-3);
+    return id.updates() - before;
+  };
+  ASSERT_GT(feed(600), 0);
+  for (int gap : {1, 4, 300}) {
+    k += gap;
+    EXPECT_EQ(feed(3), 0) << gap;  // the sample after the gap and two more
+    EXPECT_EQ(feed(1), 1) << gap;  // the fourth in a row completes an interval
+  }
 }
 
 TEST(ThetaIdentifier, FrozenWhileInvalidResumesAfterTheHealthyTime) {
