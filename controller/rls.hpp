@@ -93,25 +93,26 @@ class Rls {
   /// Along a direction whose information is less than min_snr times what the noise alone puts
   /// there, the data cannot tell the parameters from the noise's bias: the estimate stays at
   /// anchor's (the estimate before) along it; *held counts such directions. The same prior and
-  /// weights as update(); theta() when the compensated sums are not positive definite.
+  /// weights as update().
   [[nodiscard]] Vec theta_compensated(const Vec& anchor, double min_snr, int* held) const noexcept {
     Mat a = info_;
     a.diagonal() += Vec::Constant(prior_weight_) - noise_;
     const Vec b = xy_ + prior_weight_ * theta0_s_ - noise_y_;
     const Eigen::SelfAdjointEigenSolver<Mat> es(a);
-    const Vec ev = es.eigenvalues();
     *held = 0;
-    if (es.info() != Eigen::Success || !(ev.minCoeff() > 0.0)) return theta();
+    if (es.info() != Eigen::Success) return theta();
+    const Vec ev = es.eigenvalues();
     const Mat& v = es.eigenvectors();
     const Vec anchor_s = anchor.cwiseQuotient(scale_);
-    // theta = anchor + the full solution's step from it, along the directions the data tell.
-    const Vec step = v * ((v.transpose() * (b - a * anchor_s)).cwiseQuotient(ev));
+    // theta = anchor + the full solution's step from it, along the directions the data tell
+    // (a direction the noise's share leaves with no information of its own is held too).
+    const Vec residual = b - a * anchor_s;
     Vec told = Vec::Zero();
     for (int i = 0; i < N; ++i) {
       const Vec d = v.col(i);
       const double noise_info = d.dot(noise_.cwiseProduct(d));
-      if (ev[i] + noise_info >= min_snr * noise_info) {
-        told += d * d.dot(step);
+      if (ev[i] > 0.0 && ev[i] + noise_info >= min_snr * noise_info) {
+        told += d * (d.dot(residual) / ev[i]);
       } else {
         ++*held;
       }

@@ -11,6 +11,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <random>
 
 #include "controller/rls.hpp"
 #include "controller/theta_identifier.hpp"
@@ -75,10 +76,7 @@ std::vector<Checkpoint> identify(Data data, const std::vector<double>& at_s,
     const double nl = data == Data::kNoisy ? 1.0 : 0.0;
     s.sensor_noise_rms[i] =
         data == Data::kOracle || data == Data::kExact ? 0.0 : std::sqrt((nl * nl + 1.0 / 12.0) * lsb * lsb);
-    if (const char* only = std::getenv("HIL_ID_ONLY"); only != nullptr && std::atoi(only) != static_cast<int>(i)) {
-      s.sensor_noise_rms[i] = 0.0;
-    }
-    if (std::getenv("HIL_ID_NOCOMP") != nullptr) s.compensate_noise = false;
+
   }
   ThetaIdentifier id(s);
   // The oracle's rows: least squares on the model's own derivatives.
@@ -119,9 +117,7 @@ std::vector<Checkpoint> identify(Data data, const std::vector<double>& at_s,
       Measurement m{x[0], x[1], x[2], x[3], force};
       if (data != Data::kExact) {
         std::array<double, 5> v{x[0], x[1], x[2], x[3], force};
-        static const char* only = std::getenv("HIL_ID_ONLY");  // experiment: one channel
         for (std::size_t i = 0; i < 5; ++i) {
-          if (only != nullptr && std::atoi(only) != static_cast<int>(i)) continue;
           v[i] = adc[i].sample(daq::dac_output(dac[i], v[i]), true, t).value;
         }
         m = {v[0], v[1], v[2], v[3], v[4]};
@@ -181,5 +177,72 @@ TEST(IdentificationAccuracy, LeastSquaresOnExactDataFindsThetaAtAnyLength) {
 }
 
 TEST(IdentificationAccuracy, ErrorSourcesOneByOne) {
-  for (Data d : {Data::kExact, Data::kQuantized, Data::kNoisy}) print(d, identify(d, {20.0, 200.0, 600.0}));
+  // The state-variable filter's derivative of held samples against the interval means, each on
+  // exact, quantised and noisy data: the table of docs/identification.md.
+  IdentifierSettings svf;
+  svf.method = DerivativeMethod::kStateVariableFilter;
+  IdentifierSettings plain;  // interval means without the noise compensation
+  plain.compensate_noise = false;
+  const std::vector<double> at = {20.0, 200.0, 600.0};
+  std::printf("state-variable filter of held samples:\n");
+  const auto svf_exact = identify(Data::kExact, at, svf);
+  print(Data::kExact, svf_exact);
+  print(Data::kNoisy, identify(Data::kNoisy, at, svf));
+  std::printf("interval means, no noise compensation:\n");
+  print(Data::kNoisy, identify(Data::kNoisy, at, plain));
+  std::printf("interval means (the default):\n");
+  const auto exact = identify(Data::kExact, at);
+  print(Data::kExact, exact);
+  print(Data::kQuantized, identify(Data::kQuantized, at));
+  const auto noisy = identify(Data::kNoisy, at);
+  print(Data::kNoisy, noisy);
+  // The cause of the drift: on exact data the filter of held samples puts theta31..33 +2.6 %
+  // off at 600 s (measured), growing from +1.5 % at 20 s; the interval means -0.12 % and
+  // falling. Bounds: above 2 % and below 0.2 %.
+  EXPECT_GT(svf_exact.back().rel[kT31], 0.02);
+  EXPECT_LT(std::abs(exact.back().rel[kT31]), 0.002);
+  EXPECT_LT(std::abs(exact.back().rel[kT31]), std::abs(exact.front().rel[kT31]));
+  // Noisy at 600 s: theta22 -0.80 %, theta31 -0.67 % measured; bound 1 %.
+  EXPECT_LT(std::abs(noisy.back().rel[kT22]), 0.01);
+  EXPECT_LT(std::abs(noisy.back().rel[kT31]), 0.01);
+}
+
+TEST(BiasCompensatedLeastSquares, HoldsADirectionTheNoiseOutweighsAndLearnsTheOthers) {
+  // y = phi . theta with phi = (a, a + e b): the data excite a strongly and (e = 1e-3) the
+  // difference barely. Noise on the regressors of variance var: along the weak direction the
+  // data's information is far below min_snr times the noise's, so the estimate stays at the
+  // anchor there, while the strong direction (theta1 + theta2) is learned.
+  Rls<2> rls;
+  RlsSettings st;
+  rls.reset({1.0, 1.0}, {1.0, 1.0}, st);
+  const Eigen::Vector2d truth(2.0, 1.0);
+  const double var = 1e-6;
+  std::mt19937_64 rng(7);  // seeded: the same noise every run
+  std::normal_distribution<double> noise(0.0, std::sqrt(var));
+  for (int k = 0; k < 20000; ++k) {
+    const double a = std::sin(0.01 * k), b = std::cos(0.037 * k);
+    const Eigen::Vector2d phi(a, a + 1e-3 * b);
+    const Eigen::Vector2d measured = phi + Eigen::Vector2d(noise(rng), noise(rng));
+    rls.update(measured, phi.dot(truth), Eigen::Vector2d(var, var), Eigen::Vector2d::Zero());
+  }
+  int held = 0;
+  const Eigen::Vector2d anchor(1.0, 1.0);
+  const Eigen::Vector2d est = rls.theta_compensated(anchor, 50.0, &held);
+  EXPECT_EQ(held, 1);
+  // The strong direction: theta1 + theta2 (the sum a multiplies) learned to 1e-3 of it.
+  EXPECT_NEAR(est[0] + est[1], truth[0] + truth[1], 3e-3);
+  // The weak one, theta1 - theta2, stays at the anchor's (0), not the truth's (1).
+  EXPECT_NEAR(est[0] - est[1], 0.0, 1e-3);
+  // Without the noise the same data tell the weak direction too.
+  Rls<2> clean;
+  clean.reset({1.0, 1.0}, {1.0, 1.0}, st);
+  for (int k = 0; k < 20000; ++k) {
+    const double a = std::sin(0.01 * k), b = std::cos(0.037 * k);
+    const Eigen::Vector2d phi(a, a + 1e-3 * b);
+    clean.update(phi, phi.dot(truth), Eigen::Vector2d::Zero(), Eigen::Vector2d::Zero());
+  }
+  const Eigen::Vector2d told = clean.theta_compensated(anchor, 50.0, &held);
+  EXPECT_EQ(held, 0);
+  EXPECT_NEAR(told[0], truth[0], 1e-3);
+  EXPECT_NEAR(told[1], truth[1], 1e-3);
 }
