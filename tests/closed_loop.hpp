@@ -45,6 +45,16 @@ inline daq::ChannelSettings default_valve_channel(double noise_lsb = 1.0) {
   return c;
 }
 
+/// The two-tone excitation of identification_two_tone: 4 sin(2 pi t) + 3 sin(10 pi t) mA.
+inline control::Signal two_tone() {
+  control::Signal s;
+  s.kind = control::SignalKind::kMultiSine;
+  s.tone_count = 2;
+  s.tones[0] = {4.0, 1.0, 0.0};
+  s.tones[1] = {3.0, 5.0, 0.0};
+  return s;
+}
+
 /// Per-sample record of a run.
 struct Sample {
   double t, x1_true, x_d, u;

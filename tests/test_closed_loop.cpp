@@ -30,14 +30,6 @@ Signal sine(double amplitude, double hz) {
   s.tones[0] = {amplitude, hz, 0.0};
   return s;
 }
-Signal two_tone() {
-  Signal s;
-  s.kind = SignalKind::kMultiSine;
-  s.tone_count = 2;
-  s.tones[0] = {4.0, 1.0, 0.0};
-  s.tones[1] = {3.0, 5.0, 0.0};
-  return s;
-}
 
 struct Run {
   std::vector<Sample> trace;

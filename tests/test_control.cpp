@@ -331,6 +331,16 @@ Measurement smooth_sample(int k) {
   return Measurement{1e-3 * std::sin(3 * t), 3e-3 * std::cos(3 * t), 1e6 * std::sin(7 * t),
                      1e-5 * std::sin(11 * t), 1000.0};
 }
+// Feeds an identifier smooth samples from sample k on; returns how many it learned from.
+struct SmoothFeed {
+  ThetaIdentifier& id;
+  int k = 0;
+  long operator()(int n) {
+    const long before = id.updates();
+    for (int i = 0; i < n; ++i, ++k) id.update(smooth_sample(k), std::sin(0.01 * k), true, k * 1e-3);
+    return id.updates() - before;
+  }
+};
 }  // namespace
 
 TEST(ThetaIdentifier, GapsBridgedHeldOrRestartedByTheirLength) {
@@ -342,13 +352,8 @@ TEST(ThetaIdentifier, GapsBridgedHeldOrRestartedByTheirLength) {
   st.theta_initial = kTable2SetValues;
   st.method = DerivativeMethod::kStateVariableFilter;
   ThetaIdentifier id(st);
-  int k = 0;
-  auto feed = [&](int n) {
-    const long before = id.updates();
-    for (int i = 0; i < n; ++i, ++k)
-      id.update(smooth_sample(k), std::sin(0.01 * k), true, k * 1e-3);
-    return id.updates() - before;
-  };
+  SmoothFeed feed{id};
+  int& k = feed.k;
   ASSERT_GT(feed(600), 0);
   k += 1;                   // one sample missed: two periods
   EXPECT_EQ(feed(10), 10);  // learning at once
@@ -368,13 +373,8 @@ TEST(ThetaIdentifier, IntervalMeansLearnOnAcrossAGapOnceFourSamplesAreInARow) {
   st.theta_initial = kTable2SetValues;
   ASSERT_EQ(st.method, DerivativeMethod::kIntervalMeans);
   ThetaIdentifier id(st);
-  int k = 0;
-  auto feed = [&](int n) {
-    const long before = id.updates();
-    for (int i = 0; i < n; ++i, ++k)
-      id.update(smooth_sample(k), std::sin(0.01 * k), true, k * 1e-3);
-    return id.updates() - before;
-  };
+  SmoothFeed feed{id};
+  int& k = feed.k;
   ASSERT_GT(feed(600), 0);
   for (int gap : {1, 4, 300}) {
     k += gap;

@@ -41,14 +41,6 @@ const char* name_of(Data d) {
   return "?";
 }
 
-Signal two_tone() {
-  Signal s;
-  s.kind = SignalKind::kMultiSine;
-  s.tone_count = 2;
-  s.tones[0] = {4.0, 1.0, 0.0};
-  s.tones[1] = {3.0, 5.0, 0.0};
-  return s;
-}
 
 Theta off_by(const Theta& truth, double fraction) {
   Theta t = truth;
@@ -96,7 +88,7 @@ std::vector<Checkpoint> identify(Data data, const std::vector<double>& at_s,
     adc.emplace_back(sensors[i], 31 * 42 + i);
     dac.emplace_back(sensors[i]);
   }
-  const Signal u_of_t = two_tone();
+  const Signal u_of_t = hil::testing::two_tone();
   std::vector<Checkpoint> out;
   std::size_t next = 0;
   double u_prev = 0.0;
