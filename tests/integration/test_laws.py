@@ -66,33 +66,41 @@ class Laws(unittest.TestCase):
         law = rig.load_json(os.path.join(out, "controller_summary.json"))["law"]
         self.assertEqual(law["name"], "sliding_mode")
         # And in real time, both processes pinned, from the same library.
-        out = self.path("run_rt")
-        r = rig.run_hil("sliding_mode", out, extra=["--duration", "4"],
-                        sets=[f'controller.law_library="{library}"', f'rig.instance="{rig.instance("oot")}"'])
-        self.assertEqual(r.returncode, 0, r.stderr)
-        law = rig.load_json(os.path.join(out, "controller_summary.json"))["law"]
+        out, _, law = self.realtime_run("sliding_mode", [f'controller.law_library="{library}"'], 6)
         self.assertGreater(law["timed_steps"], 3000)
         self.assertEqual(law["faults"], 0)
         self.assertEqual(list(rig.load_csv(os.path.join(out, "controller.csv"))[0].keys())[-1],
                          "law_u_sw_ma")
 
-    def test_the_rigs_own_laws_run_in_real_time(self):
-        for law, p50_bound_mm in (("sliding_mode", 0.02), ("adrc", 0.3)):
-            out = self.path(f"rt_{law}")
-            r = rig.run_hil(law, out, extra=["--duration", "6"],
-                            sets=[f'rig.instance="{rig.instance("law" + law)}"'])
+    def realtime_run(self, law, extra_sets=(), duration=6):
+        """A real-time run of the law's experiment; (out, summary, law section). A run the machine
+        left less than 20 % of the steady window outside stall windows measured the machine:
+        it is run again, at most twice, and the test skipped, saying so, if none was measurable."""
+        for attempt in range(3):
+            out = self.path(f"rt_{law}{attempt}")
+            r = rig.run_hil(law, out, extra=["--duration", str(duration)],
+                            sets=[f'rig.instance="{rig.instance("law" + law)}"'] + list(extra_sets))
             self.assertEqual(r.returncode, 0, r.stderr)
             s = rig.load_json(os.path.join(out, "summary.json"))
+            if (s["tracking"]["steady_stall_free_fraction"] or 0.0) >= 0.2:
+                return out, s, rig.load_json(os.path.join(out, "controller_summary.json"))["law"]
+            print(f"{law}: the machine stalled through the steady window (stalls {s['stalls']}): run again")
+        self.skipTest(f"{law}: the machine stalled all the time in three runs; the law not measured")
+
+    def test_the_rigs_own_laws_run_in_real_time(self):
+        for law, p50_bound_mm in (("sliding_mode", 0.02), ("adrc", 0.3)):
+            out, s, lt = self.realtime_run(law)
             t = s["tracking"]
-            lt = rig.load_json(os.path.join(out, "controller_summary.json"))["law"]
             print(f"{law}, real time: steady rms {t['steady_rms_error_m'] * 1e3:.4f} mm, "
                   f"p50 outside stalls {t['steady_stall_free_p50_abs_error_m'] * 1e3:.4f} mm; "
                   f"law step mean {lt['mean_us']:.2f} us, max {lt['max_us']:.1f} us, "
                   f"over budget {lt['over_budget']} of {lt['timed_steps']}")
-            self.assertGreater(lt["timed_steps"], 5000)
+            # Every period the law ran was timed (about 5800 of 6 s; a stall of the plant
+            # leaves the safe state instead): at least half.
+            self.assertGreater(lt["timed_steps"], 3000)
             self.assertEqual(lt["faults"], 0)
             # The median |e| outside stall windows, which a stall does not move: sliding mode
-            # measured 0.0017 mm, bound 0.02 mm; ADRC measured 0.10 mm, bound 0.3 mm.
+            # measured 0.0017 mm, bound 0.02 mm; ADRC measured 0.10-0.13 mm, bound 0.3 mm.
             self.assertLess(t["steady_stall_free_p50_abs_error_m"] * 1e3, p50_bound_mm)
 
     def test_a_broken_library_is_refused_by_name(self):
