@@ -32,6 +32,30 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from sweep_plan import SweepError, load_sweep, plan_cases, ROOT, DEFAULT_FIGURES  # noqa: E402
 from sweep_run import run_cases, done_before, Progress, slots  # noqa: E402
 from sweep_report import write_cases_csv, write_report, write_plots  # noqa: E402
+import sweep_slurm  # noqa: E402
+
+
+def collect(folder, sw, keys, kinds, figures, cases, report, plots, quiet=False):
+    """cases.csv, report.md and the plots from the case.json files the cases wrote (here or as
+    Slurm's tasks); returns the cases that have no result yet."""
+    results = {}
+    for c in cases:
+        r = done_before(folder, c)
+        if r is not None and r.get("figures", {}).keys() == set(figures):
+            results[c["case"]] = r
+    ordered = [results[c["case"]] for c in cases if c["case"] in results]
+    missing = [c for c in cases if c["case"] not in results]
+    write_cases_csv(folder, keys, kinds, figures, ordered)
+    if not missing:
+        write_report(folder, sw, keys, kinds, figures, ordered, report)
+        if plots:
+            write_plots(folder, keys, kinds, figures, ordered)
+    elif not quiet:
+        print(f"sweep {sw['name']}: {len(missing)} of {len(cases)} cases have no result yet "
+              f"(run again, or resubmit with --slurm): "
+              + " ".join(str(c["case"]) for c in missing[:40]) + (" ..." if len(missing) > 40 else ""),
+              file=sys.stderr)
+    return ordered, missing
 
 
 def main():
@@ -44,6 +68,9 @@ def main():
     ap.add_argument("--report", help="also write report.md here (e.g. report/sweeps/NAME.md)")
     ap.add_argument("--keep-telemetry", action="store_true", help="keep each case's CSV files")
     ap.add_argument("--limit", type=int, help="only the first N cases (a quick look, or timing)")
+    ap.add_argument("--collect", action="store_true",
+                    help="only build cases.csv, report.md and the plots from the results there")
+    sweep_slurm.add_arguments(ap)
     a = ap.parse_args()
     try:
         sw = load_sweep(a.sweep)
@@ -56,11 +83,40 @@ def main():
             if a.limit < 1:
                 raise SweepError(f"--limit {a.limit}: at least 1")
             cases = cases[:a.limit]
+        folder = a.out or os.path.join(ROOT, "runs", "sweeps", sw["name"])
+        if a.collect:
+            ordered, missing = collect(folder, sw, keys, kinds, figures, cases, a.report, not a.no_plots)
+            print(f"sweep {sw['name']}: {len(ordered)} of {len(cases)} cases collected: {folder}")
+            return 3 if missing else 0
+        if a.task is not None:
+            # One Slurm array task: its slice of the cases on the cores Slurm gave it.
+            todo = sweep_slurm.task_cases(folder, a.task, cases)
+            pairs = slots(None)
+            run_cases(todo, folder, pairs, sw["name"], figures, diverged_if, a.keep_telemetry,
+                      lambda r: None)
+            return 0
+        if a.slurm:
+            if a.fresh:
+                shutil.rmtree(folder, ignore_errors=True)
+            os.makedirs(os.path.join(folder, "cases"), exist_ok=True)
+            shutil.copyfile(a.sweep, os.path.join(folder, "sweep.toml"))
+            pending = [c for c in cases if done_before(folder, c) is None or
+                       done_before(folder, c).get("figures", {}).keys() != set(figures)]
+            job = sweep_slurm.submit(a, folder, pending)
+            if job is None:
+                print(f"sweep {sw['name']}: every case has its result; collecting", file=sys.stderr)
+            elif not a.wait:
+                return 0
+            else:
+                sweep_slurm.follow(job, folder, len(cases), len(cases) - len(pending),
+                                   lambda: sum(done_before(folder, c) is not None for c in cases))
+            ordered, missing = collect(folder, sw, keys, kinds, figures, cases, a.report, not a.no_plots)
+            print(f"sweep {sw['name']}: {len(ordered)} of {len(cases)} cases: {folder}")
+            return 3 if missing else 0
         pairs = slots(a.jobs)
     except SweepError as e:
         print(f"sweep: {e}", file=sys.stderr)
         return 2
-    folder = a.out or os.path.join(ROOT, "runs", "sweeps", sw["name"])
     if a.fresh:
         shutil.rmtree(folder, ignore_errors=True)
     os.makedirs(os.path.join(folder, "cases"), exist_ok=True)
@@ -87,19 +143,16 @@ def main():
     if progress.tty:
         sys.stderr.write("\n")
     wall = time.monotonic() - t0
-    ordered = [results[c["case"]] for c in cases if c["case"] in results]
-    write_cases_csv(folder, keys, kinds, figures, ordered)
     if interrupted:
-        print(f"sweep: interrupted; {len(ordered)} of {len(cases)} cases done, run again to resume",
+        collect(folder, sw, keys, kinds, figures, cases, None, False, quiet=True)
+        print(f"sweep: interrupted; {len(results)} of {len(cases)} cases done, run again to resume",
               file=sys.stderr)
         return 130
     try:
-        write_report(folder, sw, keys, kinds, figures, ordered, a.report)
+        ordered, _ = collect(folder, sw, keys, kinds, figures, cases, a.report, not a.no_plots)
     except SweepError as e:
         print(f"sweep: {e}", file=sys.stderr)
         return 2
-    if not a.no_plots:
-        write_plots(folder, keys, kinds, figures, ordered)
     with open(os.path.join(folder, "sweep.json"), "w") as f:
         json.dump({"name": sw["name"], "cases": len(cases), "run_now": len(pending),
                    "jobs": len(pairs), "wall_s": wall,
