@@ -2,7 +2,9 @@
 """Runs one experiment over many parameters and seeds, in lock-step, and tabulates the results.
 
 usage: sweep.py SWEEP.toml [--out DIR] [--jobs N] [--fresh] [--no-plots] [--report FILE]
-                [--keep-telemetry] [--limit N]
+                [--keep-telemetry] [--limit N] [--collect]
+                [--slurm [--wait] [--partition P] [--max-concurrent N] [--time-limit T]
+                 [--slice N] [--sbatch-arg ARG]]
 
 A sweep file names an experiment and what varies ([[vary]] entries, see config/sweeps/):
   values = [...]                          a list
@@ -19,7 +21,8 @@ The sweep folder (default runs/sweeps/<name>/) holds cases.csv (one row per case
 parameters and figures), failed.txt (cases that failed or diverged: recorded, not fatal),
 report.md (the figures' mean and spread per group), plots/<figure>_vs_<parameter>.png and
 sweep.json (wall time). Run again and it resumes: cases already done are skipped. The same
-sweep file gives the same cases.csv.
+sweep file gives the same cases.csv. --slurm runs the cases as one Slurm job array instead
+(scripts/sweep_slurm.py), --collect builds the outputs from the results so far.
 """
 import argparse
 import json
