@@ -65,19 +65,32 @@ void ControlLaw::LawDeleter::operator()(Law* l) const noexcept {
   }
 }
 
-ControlLaw::ControlLaw(const ControlSettings& s, LawPtr law)
+ControlLaw::ControlLaw(const ControlSettings& s, LawPtr external)
     : s_(s),
-      law_(std::move(law)),
-      needs_(s.mode == ControlMode::kExternal ? s.law->needs : builtin_needs(s.mode)),
       identifier_(s.identification),
       // Far enough back for the guard's slowest detector, and a few samples more.
       checkpoints_(identifier_, std::max(s.guard.frozen_samples + 1, s.guard.max_dropped_run) + 4),
       load_svf_(SvfCoefficients::make(s.load_rate_lambda_rad_per_s, s.dt_s)),
-      retune_blend_(s.switch_blend_s, s.dt_s) {}
+      retune_blend_(s.switch_blend_s, s.dt_s) {
+  for (ControlMode m : {ControlMode::kIdentify, ControlMode::kPid, ControlMode::kBackstepping,
+                        ControlMode::kAdaptive}) {
+    ControlSettings b = s;
+    b.mode = m;
+    laws_[static_cast<int>(m)] = LawPtr(make_builtin_law(b).release(), LawDeleter{});
+  }
+  laws_[static_cast<int>(ControlMode::kExternal)] = std::move(external);
+  use(s.mode);
+}
+
+void ControlLaw::use(ControlMode mode) noexcept {
+  s_.mode = mode;
+  law_ = laws_[static_cast<int>(mode)].get();
+  needs_ = mode == ControlMode::kExternal ? s_.law->needs : builtin_needs(mode);
+}
 
 Expected<ControlLaw> ControlLaw::create(const ControlSettings& s) {
   if (auto ok = s.validate(); !ok) return ok.error();
-  if (s.mode != ControlMode::kExternal) return ControlLaw(s, LawPtr(make_builtin_law(s).release(), LawDeleter{}));
+  if (s.mode != ControlMode::kExternal) return ControlLaw(s, LawPtr(nullptr, LawDeleter{}));
   const LawDescription& d = *s.law;
   LawContext ctx;
   ctx.dt_s = s.dt_s;
@@ -102,28 +115,41 @@ const char* ControlLaw::law_name() const noexcept {
 }
 
 std::span<const char* const> ControlLaw::signal_names() const noexcept {
-  if (s_.mode != ControlMode::kExternal) return {};
+  if (s_.law == nullptr || !laws_[static_cast<int>(ControlMode::kExternal)]) return {};
   return s_.law->signal_names;
 }
 
 void ControlLaw::retune(const Signal& reference, const PidSettings& pid,
                         const BacksteppingGains& gains,
-                        const std::array<double, kMaxLawKeys>& law_values) noexcept {
+                        const std::array<double, kMaxLawKeys>& law_values,
+                        ControlMode mode) noexcept {
   s_.reference = reference;
-  bool changed = false;
-  if (s_.mode == ControlMode::kExternal) {
-    changed = law_values != s_.law_values;
+  bool values_changed = false;
+  if (laws_[static_cast<int>(ControlMode::kExternal)]) {
+    values_changed = law_values != s_.law_values;
     s_.law_values = law_values;
-    if (changed) law_->retune(std::span<const double>(s_.law_values.data(), s_.law->keys.size()));
-  } else {
-    changed = pid.kp != s_.pid.kp || pid.ki != s_.pid.ki || pid.kd != s_.pid.kd ||
-              gains != s_.gains;
-    s_.pid.kp = pid.kp;
-    s_.pid.ki = pid.ki;
-    s_.pid.kd = pid.kd;
-    s_.gains = gains;
-    const auto v = builtin_values(s_.pid, s_.gains);
-    law_->retune(v);
+    if (values_changed) {
+      laws_[static_cast<int>(ControlMode::kExternal)]->retune(
+          std::span<const double>(s_.law_values.data(), s_.law->keys.size()));
+    }
+  }
+  const bool gains_changed = pid.kp != s_.pid.kp || pid.ki != s_.pid.ki ||
+                             pid.kd != s_.pid.kd || gains != s_.gains;
+  s_.pid.kp = pid.kp;
+  s_.pid.ki = pid.ki;
+  s_.pid.kd = pid.kd;
+  s_.gains = gains;
+  const auto v = builtin_values(s_.pid, s_.gains);
+  for (int m = 0; m < static_cast<int>(ControlMode::kExternal); ++m) laws_[m]->retune(v);
+  // The command blends when the law in use changes its values.
+  bool changed = s_.mode == ControlMode::kExternal ? values_changed : gains_changed;
+  const auto i = static_cast<std::size_t>(mode);
+  if (mode != s_.mode && i < laws_.size() && laws_[i]) {
+    // A live change of law: the new one starts from the command in force, and the blend
+    // takes its first output there.
+    use(mode);
+    law_->reset({0.0, u_prev_, true});
+    changed = true;
   }
   blend_pending_ = blend_pending_ || changed;
 }

@@ -83,15 +83,19 @@ class ControlLaw {
   /// built-in laws': the PID and backstepping gains; a law of its own: law_values) from the
   /// next update on (filters, integral and estimates carry over). The command blends from the
   /// one in force (ControlSettings::switch_blend_s).
+  /// mode: the law to run from now on (a live change of controller.law): one of the rig's own,
+  /// or the law of its own the run was configured with; the switch is bumpless.
   void retune(const Signal& reference, const PidSettings& pid, const BacksteppingGains& gains,
-              const std::array<double, kMaxLawKeys>& law_values) noexcept;
+              const std::array<double, kMaxLawKeys>& law_values, ControlMode mode) noexcept;
   /// @rt Times each step() of the law with this clock (nullptr: untimed, as in lock-step).
   void time_steps_with(std::int64_t (*clock_ns)() noexcept) noexcept { clock_ns_ = clock_ns; }
   /// @rt The law's execution time so far.
   [[nodiscard]] const LawTimingStats& law_timing() const noexcept { return law_timing_; }
   /// @rt The law's name (controller.law).
   [[nodiscard]] const char* law_name() const noexcept;
-  /// @rt The law's own signals' names (empty for the built-in laws).
+  /// @rt The signals' names of the law of its own the run was configured with (empty for a
+  /// run configured with one of the rig's laws): controller.csv's last columns for the whole
+  /// run, zero while another law runs.
   [[nodiscard]] std::span<const char* const> signal_names() const noexcept;
   /// @rt x_d at the instant measurement m was sampled (from the loop's timing, as the state
   /// predictor takes it) minus its x1. x_d(t_s) - x1 would subtract a measurement of one instant
@@ -110,11 +114,11 @@ class ControlLaw {
 
  private:
   struct LawDeleter {
-    void (*destroy)(Law*) = nullptr;
+    void (*destroy)(Law*);  // nullptr: delete (a law of the rig's own)
     void operator()(Law* l) const noexcept;
   };
   using LawPtr = std::unique_ptr<Law, LawDeleter>;
-  ControlLaw(const ControlSettings& s, LawPtr law);
+  ControlLaw(const ControlSettings& s, LawPtr external);
   // How old the sample is at a read read.late_s after our instant t_s, from the configured
   // timing (LoopTiming), plus read.behind_s.
   [[nodiscard]] double sample_age(double t_s, const ReadTiming& read) const noexcept;
@@ -130,8 +134,12 @@ class ControlLaw {
                                    const Derivatives& reference) const noexcept;
   // The law's step, timed, with a throw or a non-finite current caught.
   double step_law(const LawInput& in, ControlOutput& out) noexcept;
+  // The law in use becomes laws_[mode]: every built-in law, and the configured one of its own,
+  // are made at set-up so that a live switch allocates nothing.
+  void use(ControlMode mode) noexcept;
   ControlSettings s_;
-  LawPtr law_;
+  std::array<LawPtr, 5> laws_;
+  Law* law_ = nullptr;
   LawNeeds needs_;
   ThetaIdentifier identifier_;
   IdentifierCheckpoints checkpoints_;  // what it knew before a fault's suspect run

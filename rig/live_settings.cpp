@@ -42,8 +42,18 @@ std::string normalized(const std::string& set) {
 // Applies one change. wire.noise_lsb is every channel's noise: the resolved file spells each
 // channel's own, so the change sets those too (a channel's own noise_lsb set later still wins).
 void apply_change(toml::table& root, const std::string& set) {
-  apply_override(root, set);
   const auto eq = set.find('=');
+  const std::string key = set.substr(0, eq);
+  if (key == "controller.law" || key == "controller.mode") {
+    // The law, however the file spells its key (law, or the older mode).
+    if (auto* c = root["controller"].as_table()) {
+      c->erase("law");
+      c->erase("mode");
+    }
+    apply_override(root, "controller.law" + set.substr(eq));
+    return;
+  }
+  apply_override(root, set);
   if (set.substr(0, eq) != "wire.noise_lsb") return;
   for (const char* dir : {"sensors", "command"}) {
     auto* channels = root["wire"][dir].as_table();
@@ -65,6 +75,7 @@ LiveSettings live_settings_of(const ExperimentSettings& cfg) {
   s.pid = cfg.control.pid;
   s.gains = cfg.control.gains;
   s.law_values = cfg.control.law_values;
+  s.law_mode = cfg.control.mode;
   s.load = cfg.plant.load;
   s.sensors = adc_of(cfg.wire.sensors);
   s.command = adc_of(cfg.wire.command);
@@ -73,7 +84,9 @@ LiveSettings live_settings_of(const ExperimentSettings& cfg) {
 
 const std::vector<std::string>& live_key_patterns() {
   // "*" stands for one key component.
-  static const std::vector<std::string> patterns = {"controller.reference",
+  static const std::vector<std::string> patterns = {"controller.law",
+                                                    "controller.mode",
+                                                    "controller.reference",
                                                     "controller.reference.*",
                                                     "controller.pid.kp",
                                                     "controller.pid.ki",
@@ -114,6 +127,7 @@ struct LiveConfig::Base {
   toml::table root;
   std::string file;
   const control::LawDescription* law = nullptr;
+  std::string law_name;  // the law the run was started with
 };
 
 LiveConfig::LiveConfig(std::unique_ptr<Base> base) : base_(std::move(base)) {}
@@ -127,6 +141,7 @@ Expected<LiveConfig> LiveConfig::from(const ExperimentSettings& cfg) {
     base->root = toml::parse(cfg.base_toml, std::string_view(cfg.source_file));
     base->file = cfg.source_file;
     base->law = cfg.control.law;
+    base->law_name = cfg.control.law_name;
     return LiveConfig(std::move(base));
   } catch (const toml::parse_error& e) {
     return fail(cfg.source_file +
@@ -154,7 +169,16 @@ Expected<LiveSettings> LiveConfig::check(const std::string& set) const {
     toml::table root = base_->root;
     for (const auto& c : changes_) apply_change(root, c);
     apply_change(root, normalized(set));
-    return live_settings_of(resolve_root(root, base_->file));
+    const ExperimentSettings cfg = resolve_root(root, base_->file);
+    // A running controller holds every law of the rig's own and the law of its own it was
+    // started with; those it can switch to.
+    if (cfg.control.mode == control::ControlMode::kExternal &&
+        (base_->law == nullptr || cfg.control.law_name != base_->law_name)) {
+      return fail("change '" + set + "': the run can switch to identify, pid, backstepping, " +
+                  "adaptive" + (base_->law != nullptr ? " or " + base_->law_name : std::string()) +
+                  " (a law of its own only if the run was started with it)");
+    }
+    return live_settings_of(cfg);
   } catch (const ConfigError& e) {
     return fail(e.what());
   } catch (const std::exception& e) {

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "controller/backstepping_settings.hpp"
+#include "controller/control_settings.hpp"
 #include "controller/law.hpp"
 #include "controller/pid_settings.hpp"
 #include "controller/reference.hpp"
@@ -28,6 +29,7 @@ struct LiveSettings {
   control::PidSettings pid{};
   control::BacksteppingGains gains{};
   std::array<double, control::kMaxLawKeys> law_values{};  ///< a law of its own: its keys
+  control::ControlMode law_mode = control::ControlMode::kAdaptive;  ///< controller.law
   plant::LoadProfile load{};
   /// Per input channel of each side's ADC (wire order): noise and faults.
   struct Adc {

@@ -262,11 +262,16 @@ TEST_F(ConfigTest, LiveChangesAreCheckedOnTopOfTheOnesBefore) {
   auto negative = live->check("controller.pid.kd=-1");
   ASSERT_FALSE(negative);
   EXPECT_NE(negative.error().message.find("controller.pid.kd"), std::string::npos);
-  EXPECT_FALSE(live->check("controller.mode=pid"));
+  EXPECT_FALSE(live->check("controller.u_limit_ma=5.0"));  // not a live key
+  EXPECT_FALSE(live->check("controller.law=\"fuzzy\""));  // no such law
   EXPECT_FALSE(live->check("controller.pid.kp"));
   EXPECT_FALSE(live->check("controller.backstepping.k=[1, 2, 3]"));
   EXPECT_FALSE(live->check("controller.reference={kind=\"sine\", amplitude=0.1, colour=3}"));
   EXPECT_TRUE(live->changes().empty());
+  // A live change of law, to another of the rig's own.
+  const auto law = live->check("controller.law=\"pid\"");
+  ASSERT_TRUE(law) << law.error().message;
+  EXPECT_EQ(law->law_mode, control::ControlMode::kPid);
   // Accepted: the reference as a whole table, the gains, the wire's noise on every channel,
   // a sensor fault.
   auto ref =

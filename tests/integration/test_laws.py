@@ -103,6 +103,43 @@ class Laws(unittest.TestCase):
             # measured 0.0017 mm, bound 0.02 mm; ADRC measured 0.10-0.13 mm, bound 0.3 mm.
             self.assertLess(t["steady_stall_free_p50_abs_error_m"] * 1e3, p50_bound_mm)
 
+    def test_a_scheduled_change_of_law_is_bumpless(self):
+        """PID (Table 3) until 8 s, then, by a [[schedule]] entry, backstepping (Table 5) on the
+        same run: the command continues at the switch, and the new law tracks as it does alone."""
+        src = os.path.join(rig.ROOT, "config", "experiments", "backstepping_table5.toml")
+        with open(src) as f:
+            text = f.read()
+        text = text.replace('plant_file = "../plant/table1.toml"',
+                            f'plant_file = "{os.path.join(rig.ROOT, "config", "plant", "table1.toml")}"')
+        text = text.replace('mode = "backstepping"', 'law = "pid"')
+        text += '\n[[schedule]]\ntime_s = 8.0\nset = "controller.law=\\"backstepping\\""\n'
+        exp = self.path("switch.toml")
+        with open(exp, "w") as f:
+            f.write(text)
+        out = self.path("switch")
+        r = rig.run_hil(exp, out, extra=["--lockstep"])
+        self.assertEqual(r.returncode, 0, r.stderr)
+        rows = rig.load_csv(os.path.join(out, "controller.csv"))
+        t = [float(x["t_s"]) for x in rows]
+        u = [float(x["u_ma"]) for x in rows]
+        phase = [x["phase"] for x in rows]
+        i = phase.index("2")  # the first backstepping sample
+        self.assertAlmostEqual(t[i], 8.0, places=3)
+        self.assertTrue(all(p == "1" for p in phase[1:i]))
+        before = max(abs(u[k] - u[k - 1]) for k in range(1, i) if t[k] >= t[i] - 0.1)
+        step = abs(u[i] - u[i - 1])
+        after = [abs(x) for x in u[i:i + 500]]
+        err = [float(x["error_measured_m"]) for x in rows if float(x["t_s"]) >= 15.0]
+        rms = (sum(e * e for e in err) / len(err)) ** 0.5
+        print(f"PID -> backstepping at 8 s: step {step:.3f} mA (largest in the 100 ms before "
+              f"{before:.3f} mA), steady rms after {rms * 1e3:.4f} mm")
+        # Measured: a step of 0.000 mA against 0.174 mA before (8.13 mA without the blend);
+        # bound 3x the largest step before. No saturation in the 0.5 s after (measured none).
+        self.assertLessEqual(step, 3 * before)
+        self.assertLess(max(after), 10.0 - 1e-9)
+        # Backstepping alone: 0.0083 mm of measured error from 15 s; bound 0.012 mm.
+        self.assertLess(rms, 0.012e-3)
+
     def test_a_broken_library_is_refused_by_name(self):
         cases = [("abi", "built for law ABI version"), ("no_symbol", "has no symbol 'ehs_hil_law'"),
                  ("bad_key", "the range must be finite")]
