@@ -93,9 +93,9 @@ def main():
             return 3 if missing else 0
         if a.task is not None:
             # One Slurm array task: its slice of the cases on the cores Slurm gave it.
-            todo = sweep_slurm.task_cases(folder, a.task, cases)
+            task_slice = sweep_slurm.task_cases(folder, a.task, cases)
             pairs = slots(None)
-            run_cases(todo, folder, pairs, sw["name"], figures, diverged_if, a.keep_telemetry,
+            run_cases(task_slice, folder, pairs, sw["name"], figures, diverged_if, a.keep_telemetry,
                       lambda r: None)
             return 0
         if a.slurm:
