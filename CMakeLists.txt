@@ -86,18 +86,24 @@ endfunction()
 # hil::controller_process (the loops) sit on rig, and the executables plant_sim and controller
 # on them (all defined in their folders).
 add_subdirectory(core)
+# FMI 2.0 co-simulation FMUs: the importer (the plant process and the controller use it) and
+# the helper that writes one (the rig's cylinder as an FMU, the examples).
+add_subdirectory(fmi)
 add_subdirectory(shm)
 add_subdirectory(daq)
 # The wire over the network (optional; its targets are used by daq/dds and the benchmarks).
 find_package(CycloneDDS CONFIG QUIET)
 add_subdirectory(daq/dds)
 add_subdirectory(plant_sim)
+add_subdirectory(fmi/ehs_cylinder)
 add_subdirectory(controller)
 add_subdirectory(rig)
 add_subdirectory(scope)
 # Control laws of their own, each a shared library the controller loads (laws/README.md), and
 # the CMake package that lets a law outside the tree build against the rig.
 add_subdirectory(laws)
+# Plants and laws as FMUs of the examples: a single-rod cylinder, a PID law.
+add_subdirectory(examples)
 include(cmake/install.cmake)
 
 if(HIL_FUZZ)

@@ -4,11 +4,10 @@
 #include <vector>
 
 namespace hil::plant {
-namespace {
-
-// One table of the parameters by config name, so validation and scaling cannot disagree.
-std::vector<std::pair<const char*, double CylinderSettings::*>> fields() {
-  return {{"spring_stiffness_n_per_m", &CylinderSettings::spring_stiffness_n_per_m},
+// One table of the parameters by config name, so validation, scaling and an FMU's parameters
+// cannot disagree.
+const std::vector<std::pair<const char*, double CylinderSettings::*>>& cylinder_fields() {
+  static const std::vector<std::pair<const char*, double CylinderSettings::*>> kFields = {{"spring_stiffness_n_per_m", &CylinderSettings::spring_stiffness_n_per_m},
           {"damping_n_s_per_m", &CylinderSettings::damping_n_s_per_m},
           {"piston_diameter_m", &CylinderSettings::piston_diameter_m},
           {"rod_diameter_m", &CylinderSettings::rod_diameter_m},
@@ -26,12 +25,11 @@ std::vector<std::pair<const char*, double CylinderSettings::*>> fields() {
           {"oil_viscosity_pa_s", &CylinderSettings::oil_viscosity_pa_s},
           {"leak_length_m", &CylinderSettings::leak_length_m},
           {"total_volume_m3", &CylinderSettings::total_volume_m3}};
+  return kFields;
 }
 
-}  // namespace
-
 Expected<void> CylinderSettings::validate() const {
-  for (const auto& [name, member] : fields()) {
+  for (const auto& [name, member] : cylinder_fields()) {
     const double v = this->*member;
     // Damping and spring stiffness may be zero (a free mass); everything else must be positive.
     const bool may_be_zero =
@@ -52,7 +50,7 @@ Expected<void> CylinderSettings::validate() const {
 }
 
 Expected<void> CylinderSettings::scale(const std::string& name, double factor) {
-  for (const auto& [field, member] : fields()) {
+  for (const auto& [field, member] : cylinder_fields()) {
     if (name == field) {
       this->*member *= factor;
       return validate();

@@ -5,6 +5,8 @@
 #include <cmath>
 #include <numbers>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "core/checks.hpp"
 #include "core/expected.hpp"
@@ -67,6 +69,9 @@ struct CylinderSettings {
   /// @nonrt Multiplies the named parameter by factor (scheduled changes); error if unknown.
   [[nodiscard]] Expected<void> scale(const std::string& name, double factor);
 };
+
+/// The parameters by their config names ([plant] keys), in Table 1's order.
+const std::vector<std::pair<const char*, double CylinderSettings::*>>& cylinder_fields();
 
 /// Options beyond the paper's model; all off reproduces the paper exactly.
 struct LimitSettings {

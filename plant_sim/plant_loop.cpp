@@ -1,16 +1,75 @@
 #include "plant_sim/plant_loop.hpp"
 
 #include <cmath>
+#include <memory>
 
 #include "plant_sim/command_watchdog.hpp"
+#include "plant_sim/fmu_plant.hpp"
+#include "plant_sim/plant_simulator.hpp"
 #include "rig/csv_row.hpp"
 #include "rig/process_skeleton.hpp"
 #include "rig/scope_tap.hpp"
 
 namespace hil::plant {
+namespace {
+
+void validity_summary(const PlantSimulator& sim, rig::Json& j) {
+  const auto& v = sim.validity();
+  j.begin_object("validity")
+      .value("samples", static_cast<unsigned long long>(v.samples))
+      .value("overpressure_samples", static_cast<unsigned long long>(v.overpressure_samples))
+      .value("overpressure_time_s", v.overpressure_time_s)
+      .value("first_overpressure_s", v.first_overpressure_s)
+      .value("peak_abs_position_m", v.peak_abs_position_m)
+      .value("peak_abs_load_pressure_pa", v.peak_abs_load_pressure_pa)
+      .value("supply_pressure_pa", sim.model().params().supply_pressure_pa)
+      .end_object();
+}
+
+void fmu_summary(const FmuPlant& p, rig::Json& j) {
+  const auto& t = p.step_timing();
+  const auto& md = p.description();
+  j.begin_object("fmu")
+      .value("path", p.path())
+      .value("model_name", md.model_name)
+      .value("guid", md.guid)
+      .value("do_step_count", static_cast<unsigned long long>(t.steps))
+      .value("do_step_mean_us", t.steps > 0 ? t.sum_us / static_cast<double>(t.steps) : 0.0)
+      .value("do_step_max_us", t.max_us)
+      .value("do_step_over_period", static_cast<unsigned long long>(t.over_period))
+      .value("warnings", static_cast<unsigned long long>(p.warnings()))
+      .value("failed", p.failed());
+  if (p.failed()) j.value("failure", p.failure());
+  j.end_object();
+}
+
+int run_with(rig::ProcessContext& ctx, Plant& plant, const std::string& header,
+             std::function<void(rig::Json&)> summary) {
+  const rig::TelemetrySpec<PlantRecord> telemetry{"plant.csv", header.c_str(), PlantFieldList::csv,
+                                                  PlantFieldList::scope};
+  return rig::run_side<PlantRecord>(
+      ctx, shm::Side::kPlant, ctx.cfg.rig.plant_core, telemetry,
+      [&](rig::SideIo& io, rig::Recorder<PlantRecord>& rec) -> std::unique_ptr<rig::SideLoop> {
+        return std::make_unique<PlantLoop>(ctx, plant, io, rec, summary);
+      });
+}
+
+}  // namespace
 
 int run_plant(rig::ProcessContext& ctx) {
   const auto& cfg = ctx.cfg;
+  if (cfg.plant.model == PlantModelKind::kFmu) {
+    const RigPlantSide rig{cfg.plant.params,   cfg.plant.limits,   cfg.plant.load,
+                           cfg.plant.changes,  cfg.plant.substeps, cfg.plant.initial_position_m,
+                           cfg.plant.period_s};
+    auto fmu = FmuPlant::create(cfg.plant.fmu, rig);
+    if (!fmu) return rig::fail_startup(ctx, fmu.error());
+    FmuPlant& p = **fmu;
+    ctx.log->info("plant: FMU '{}' ({}, GUID {})", p.path(), p.description().model_name,
+                  p.description().guid);
+    return run_with(ctx, p, plant_header(p.recorded_names()),
+                    [&p](rig::Json& j) { fmu_summary(p, j); });
+  }
   auto sim = PlantSimulator::create(cfg.plant.params, cfg.plant.limits, cfg.plant.load,
                                     cfg.plant.changes, cfg.plant.period_s, cfg.plant.substeps);
   if (!sim) return rig::fail_startup(ctx, sim.error());
@@ -18,19 +77,16 @@ int run_plant(rig::ProcessContext& ctx) {
     sim->set_state(sim->model().held_equilibrium(*cfg.plant.initial_position_m,
                                                  cfg.plant.load.force_n(0.0), nullptr));
   }
-  const rig::TelemetrySpec<PlantRecord> telemetry{"plant.csv", PlantFieldList::header(),
-                                                  PlantFieldList::csv, PlantFieldList::scope};
-  return rig::run_side<PlantRecord>(
-      ctx, shm::Side::kPlant, cfg.rig.plant_core, telemetry,
-      [&](rig::SideIo& io, rig::Recorder<PlantRecord>& rec) -> std::unique_ptr<rig::SideLoop> {
-        return std::make_unique<PlantLoop>(ctx, *sim, io, rec);
-      });
+  PlantSimulator& s = *sim;
+  return run_with(ctx, s, PlantFieldList::header(),
+                  [&s](rig::Json& j) { validity_summary(s, j); });
 }
 
 const rig::ProcessRole kRole{
     "plant_sim", "plant",
-    "Real-time plant simulator: integrates the cylinder model (paper Eq. 1-7, Table 1) each "
-    "period, reads the valve current from the wire and writes the sensor signals.",
+    "Real-time plant simulator: integrates the cylinder model (paper Eq. 1-7, Table 1) or "
+    "steps a co-simulation FMU each period, reads the valve current from the wire and writes "
+    "the sensor signals.",
     run_plant};
 
 }  // namespace hil::plant

@@ -3,14 +3,17 @@
 // integrate one period, write the sensor signals; watchdog on the controller; telemetry out
 // through the recorder ring. Real-time mode keeps its own clock; lock-step alternates with the
 // controller over the wire's doorbells.
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <functional>
 #include <optional>
+#include <utility>
 
 #include "daq/heartbeat.hpp"
 #include "plant_sim/command_watchdog.hpp"
 #include "plant_sim/plant_record.hpp"
-#include "plant_sim/plant_simulator.hpp"
+#include "plant_sim/plant.hpp"
 #include "rig/process.hpp"
 #include "rig/process_skeleton.hpp"
 #include "rig/recorder.hpp"
@@ -19,8 +22,9 @@ namespace hil::plant {
 
 class PlantLoop final : public rig::SideLoop {
  public:
-  PlantLoop(const rig::ProcessContext& ctx, PlantSimulator& sim, rig::SideIo& io,
-            rig::Recorder<PlantRecord>& rec)
+  /// summary: what the plant adds to the summary's plant object (its validity, its FMU).
+  PlantLoop(const rig::ProcessContext& ctx, Plant& sim, rig::SideIo& io,
+            rig::Recorder<PlantRecord>& rec, std::function<void(rig::Json&)> summary = {})
       : cfg_(ctx.cfg),
         log_(*ctx.log),
         sim_(sim),
@@ -34,7 +38,8 @@ class PlantLoop final : public rig::SideLoop {
         per_beat_(cfg_.plant_samples_per_period()),
         spin_ns_(clocks_.spin_ns),
         inbox_(cfg_.schedule),
-        adc_(rig::live_settings_of(cfg_).command) {}
+        adc_(rig::live_settings_of(cfg_).command),
+        summary_(std::move(summary)) {}
 
   // @rt One sample instant t_k = k h: read the valve current held on the wire, watchdog on the
   // controller's heartbeat, put the state x(t_k) on the wire, then integrate [t_k, t_k+1).
@@ -71,7 +76,7 @@ class PlantLoop final : public rig::SideLoop {
     const std::int64_t now = write_sensors(k, monotonic_ns());
     const auto x = sim_.state();
     const std::size_t changes_before = sim_.changes_applied();
-    sim_.step(u);
+    advance(u);
     if (sim_.changes_applied() != changes_before) {
       rec_.event(rig::make_event(rig::Event::kInfo, sim_.time_s(),
                                  "scheduled parameter change applied",
@@ -95,6 +100,7 @@ class PlantLoop final : public rig::SideLoop {
                     have ? static_cast<double>(deadline_ns - in.source_stamp_ns) / 1e3 : NAN,
                     sim_.theta_true()};
       set_wire_counters(r);
+      set_recorded(r);
       r.changes = inbox_.applied_count();
       r.instant_ns = deadline_ns;
       rec_.try_push(r);
@@ -117,10 +123,9 @@ class PlantLoop final : public rig::SideLoop {
   rig::LiveInbox& inbox() override { return inbox_; }
 
   void summarize(rig::Json& j) const override {
-    const auto& v = sim_.validity();
     j.value("duration_s", sim_.time_s()).value("period_s", cfg_.plant.period_s);
     if (diverged_at_s_ >= 0.0) {
-      j.value("ending", "plant state diverged: non-finite or beyond physics (plant.substeps)");
+      j.value("ending", sim_.failure());
       j.value("diverged_at_s", diverged_at_s_);
     }
     j.value("tail_s",
@@ -128,15 +133,7 @@ class PlantLoop final : public rig::SideLoop {
     j.begin_object("theta_true");
     for (int i = 0; i < kThetaCount; ++i) j.value(kThetaNames[i], sim_.theta_true()[i]);
     j.end_object();
-    j.begin_object("validity")
-        .value("samples", static_cast<unsigned long long>(v.samples))
-        .value("overpressure_samples", static_cast<unsigned long long>(v.overpressure_samples))
-        .value("overpressure_time_s", v.overpressure_time_s)
-        .value("first_overpressure_s", v.first_overpressure_s)
-        .value("peak_abs_position_m", v.peak_abs_position_m)
-        .value("peak_abs_load_pressure_pa", v.peak_abs_load_pressure_pa)
-        .value("supply_pressure_pa", sim_.model().params().supply_pressure_pa)
-        .end_object();
+    if (summary_) summary_(j);
     j.value("write_errors", static_cast<unsigned long long>(write_errors_));
   }
 
@@ -147,14 +144,21 @@ class PlantLoop final : public rig::SideLoop {
               io_.wire ? io_.wire->segment().name() : cfg_.wire.device);
   }
 
-  // @rt The integration diverged: an event and an exit code of its own; the summary says why.
-  // The state is no longer physics, so the run ends rather than drive a controller with it.
+  // @rt One period of the plant; its messages (an FMU's log) to the event ring.
+  void advance(double u) noexcept {
+    sim_.advance(u);
+    for (PlantMessage m; sim_.take_message(m);) {
+      rec_.event(rig::make_event(m.error ? rig::Event::kError : rig::Event::kWarn, sim_.time_s(),
+                                 m.text, 0.0));
+    }
+  }
+
+  // @rt The plant failed (its integration diverged, its FMU returned an error): an event and an
+  // exit code of its own; the summary says why. The valve input is no longer stepped: the
+  // state is not physics any more, so the run ends rather than drive a controller with it.
   int diverged_exit() noexcept {
     const double t = sim_.time_s();
-    rec_.event(rig::make_event(rig::Event::kError, t,
-                               "plant state diverged (non-finite or beyond physics): run ended; "
-                               "RK4 outside its stability region? see plant.substeps",
-                               0.0));
+    rec_.event(rig::make_event(rig::Event::kError, t, sim_.failure(), 0.0));
     diverged_at_s_ = t;
     return kDivergedExit;
   }
@@ -172,6 +176,12 @@ class PlantLoop final : public rig::SideLoop {
                                  due.live ? "live change applied" : "scheduled change applied",
                                  static_cast<double>(due.number)));
     }
+  }
+
+  void set_recorded(PlantRecord& r) const noexcept {
+    const auto v = sim_.recorded();
+    r.fmu_count = static_cast<std::uint8_t>(std::min(v.size(), r.fmu.size()));
+    for (std::size_t i = 0; i < r.fmu_count; ++i) r.fmu[i] = v[i];
   }
 
   void set_wire_counters(PlantRecord& r) const noexcept {
@@ -214,7 +224,7 @@ class PlantLoop final : public rig::SideLoop {
       rig::wait_until(deadline, spin_ns_);
       cycle(k, deadline, monotonic_ns());
       cycles_ = k + 1;
-      if (sim_.diverged()) return diverged_exit();
+      if (sim_.failed()) return diverged_exit();
     }
     return 0;
   }
@@ -277,12 +287,13 @@ class PlantLoop final : public rig::SideLoop {
               have ? static_cast<double>(sample_ns - in.source_stamp_ns) / 1e3 : NAN,
               sim_.theta_true()};
       set_wire_counters(last);
+      set_recorded(last);
       last.changes = inbox_.applied_count();
       last.instant_ns = sample_ns;
       last_pending = true;
-      sim_.step(u);
+      advance(u);
       cycles_ = k + 1;
-      if (sim_.diverged()) {
+      if (sim_.failed()) {
         rec_.push_waiting(last);
         return diverged_exit();
       }
@@ -296,7 +307,7 @@ class PlantLoop final : public rig::SideLoop {
 
   const rig::ExperimentSettings& cfg_;
   spdlog::logger& log_;
-  PlantSimulator& sim_;
+  Plant& sim_;
   rig::SideIo& io_;
   rig::Recorder<PlantRecord>& rec_;
   rig::SampleClocks clocks_;  // the run's timing, derived once
@@ -308,6 +319,7 @@ class PlantLoop final : public rig::SideLoop {
   std::int64_t spin_ns_;
   rig::LiveInbox inbox_;
   rig::LiveSettings::Adc adc_;  // the valve current's ADC noise and faults in force
+  std::function<void(rig::Json&)> summary_;
   rig::TimingStats stats_;
   bool io_error_logged_ = false;
   double diverged_at_s_ = -1.0;  // plant time of a divergence, -1 if none

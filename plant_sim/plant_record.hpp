@@ -3,8 +3,11 @@
 // header (docs/telemetry.md).
 #include <array>
 #include <cstdint>
+#include <string>
+#include <vector>
 
 #include "core/theta.hpp"
+#include "plant_sim/fmu_plant_settings.hpp"
 #include "rig/field_list.hpp"
 
 namespace hil::plant {
@@ -32,6 +35,9 @@ struct PlantRecord {
   /// CLOCK_MONOTONIC of the sample instant t_k (its deadline), of which x is the state; the
   /// write (stamp_ns) comes later by the wake-up's lateness (lock-step: the same).
   std::int64_t instant_ns = 0;
+  /// An FMU plant's recorded variables (plant.fmu.record), the last columns, fmu_<name> each.
+  std::uint8_t fmu_count = 0;
+  std::array<double, kMaxFmuRecorded> fmu{};
 };
 
 /// The loop proper; everything it touches was set up before.
@@ -57,9 +63,20 @@ struct PlantFields {
         .integer("wire_lost_frames", r.wire_lost_frames)
         .integer("wire_errors", r.wire_errors);
     row.integer("changes", r.changes).integer("instant_ns", r.instant_ns);
+    // Named by the configuration: the header's names come from plant_header().
+    for (std::size_t i = 0; i < r.fmu_count && i < kMaxFmuRecorded; ++i) {
+      row.sci("fmu_value", r.fmu[i], 9);
+    }
   }
 };
 
 using PlantFieldList = rig::FieldList<PlantRecord, PlantFields>;
+
+/// @nonrt plant.csv's header with an FMU plant's recorded variables (fmu_<name>) at the end.
+inline std::string plant_header(const std::vector<std::string>& fmu_recorded) {
+  std::string h = PlantFieldList::header();
+  for (const auto& name : fmu_recorded) h += ",fmu_" + name;
+  return h;
+}
 
 }  // namespace hil::plant

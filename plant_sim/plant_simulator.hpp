@@ -7,6 +7,7 @@
 #include "core/expected.hpp"
 #include "plant_sim/cylinder_model.hpp"
 #include "plant_sim/load_profile.hpp"
+#include "plant_sim/plant.hpp"
 #include "plant_sim/plant_settings.hpp"
 
 namespace hil::plant {
@@ -24,7 +25,7 @@ struct ValidityReport {
 /// The plant as the simulator process runs it: the model, its state, the load profile and the
 /// schedule of parameter changes; one `step()` integrates one sample period with RK4 substeps,
 /// holding the valve current constant over the period (the DAC's zero-order hold).
-class PlantSimulator {
+class PlantSimulator final : public Plant {
  public:
   static constexpr std::size_t kMaxChanges = kMaxParameterChanges;
 
@@ -37,20 +38,24 @@ class PlantSimulator {
   /// @rt Integrates one period with valve current u held; returns the new state.
   const CylinderModel::State& step(double valve_current_ma) noexcept;
 
+  /// @rt Plant: one period.
+  void advance(double valve_current_ma) noexcept override { step(valve_current_ma); }
   /// @rt Current state.
-  [[nodiscard]] const CylinderModel::State& state() const noexcept { return x_; }
+  [[nodiscard]] const CylinderModel::State& state() const noexcept override { return x_; }
   /// @nonrt Overrides the state (tests, initial conditions).
   void set_state(const CylinderModel::State& x) noexcept { x_ = x; }
   /// @rt Simulated time, s.
-  [[nodiscard]] double time_s() const noexcept { return static_cast<double>(steps_) * period_s_; }
+  [[nodiscard]] double time_s() const noexcept override { return static_cast<double>(steps_) * period_s_; }
   /// @rt A live change of the load profile, from the next step on.
-  void set_load(const LoadProfile& load) noexcept { load_ = load; }
+  void set_load(const LoadProfile& load) noexcept override { load_ = load; }
   /// @rt Load force at the current time, N.
-  [[nodiscard]] double load_force_n() const noexcept { return load_.force_n(time_s()); }
+  [[nodiscard]] double load_force_n() const noexcept override {
+    return load_.force_n(time_s());
+  }
   /// @rt True theta of the model in force now (follows scheduled changes).
-  [[nodiscard]] const Theta& theta_true() const noexcept { return model().theta(); }
+  [[nodiscard]] const Theta& theta_true() const noexcept override { return model().theta(); }
   /// @rt Number of scheduled changes applied so far.
-  [[nodiscard]] std::size_t changes_applied() const noexcept { return active_; }
+  [[nodiscard]] std::size_t changes_applied() const noexcept override { return active_; }
   /// @rt Model in force now.
   [[nodiscard]] const CylinderModel& model() const noexcept { return models_[active_]; }
   /// @rt Validity monitor so far.
@@ -59,6 +64,11 @@ class PlantSimulator {
   /// times the supply pressure): the integration diverged; the state is then held at the last
   /// sane one and step() does nothing more.
   [[nodiscard]] bool diverged() const noexcept { return diverged_; }
+  [[nodiscard]] bool failed() const noexcept override { return diverged_; }
+  [[nodiscard]] const char* failure() const noexcept override {
+    return "plant state diverged (non-finite or beyond physics): run ended; RK4 outside its "
+           "stability region? see plant.substeps";
+  }
   static constexpr double kDivergedPressureFactor = 100.0;
 
   /// @nonrt The fewest RK4 substeps per period_s that keep every mode of model, linearised at

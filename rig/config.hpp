@@ -13,6 +13,7 @@
 #include "core/expected.hpp"
 #include "daq/analog_channel.hpp"
 #include "daq/dds/dds_bridge.hpp"
+#include "plant_sim/fmu_plant_settings.hpp"
 #include "plant_sim/plant_settings.hpp"
 #include "rig/live_settings.hpp"
 #include "rig/sample_clocks.hpp"
@@ -102,6 +103,8 @@ struct WireSettings {
 
 /// Plant settings.
 struct PlantSettings {
+  plant::PlantModelKind model = plant::PlantModelKind::kCylinder;
+  plant::FmuPlantSettings fmu{};  ///< model = "fmu"
   plant::CylinderSettings params{};
   plant::LimitSettings limits{};
   plant::LoadProfile load{};

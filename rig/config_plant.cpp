@@ -1,4 +1,7 @@
 // [plant] and [load] (rig/config_sections.hpp).
+#include <filesystem>
+
+#include "plant_sim/fmu_plant.hpp"
 #include "rig/config_sections.hpp"
 
 namespace hil::rig {
@@ -51,9 +54,67 @@ void read_changes(Section& p, std::vector<plant::ParameterChange>& changes) {
   }
 }
 
+// [plant.fmu.parameters]: any keys, each a start value of its TOML type.
+void read_fmu_parameters(Section s, plant::FmuPlantSettings& f) {
+  for (auto&& [key, node] : s.table()) {
+    const std::string k(key.str());
+    fmi::StartValue v;
+    if (auto d = node.value_exact<double>()) {
+      v = *d;
+    } else if (auto i = node.value_exact<std::int64_t>()) {
+      v = static_cast<long long>(*i);
+    } else if (auto b = node.value_exact<bool>()) {
+      v = *b;
+    } else if (auto str = node.value_exact<std::string>()) {
+      v = *str;
+    } else {
+      s.error(k, "expected a number, an integer, a boolean or a string");
+    }
+    f.parameters.emplace_back(k, v);
+  }
+}
+
+void read_fmu(Section f, plant::FmuPlantSettings& fmu) {
+  f.require("path", fmu.path, "missing: plant.model = \"fmu\" needs the FMU's path");
+  if (!fmu.path.empty() && std::filesystem::path(fmu.path).is_relative()) {
+    // Relative to the file that names it, as experiment.plant_file is.
+    fmu.path = (std::filesystem::path(f.file()).parent_path() / fmu.path).lexically_normal().string();
+  }
+  f.get("guid", fmu.guid);
+  f.get("valve_current", fmu.valve_current);
+  f.get("load_force", fmu.load_force);
+  f.get("rig_parameters", fmu.rig_parameters);
+  f.get_strings("record", fmu.record);
+  Section out = f.sub("outputs");
+  for (int i = 0; i < kSensorCount; ++i) out.get(kSensorNames[i], fmu.outputs[i]);
+  out.finish();
+  read_fmu_parameters(f.sub("parameters"), fmu);
+  f.finish();
+}
+
+// The mapping against the FMU's model description, so that a wrong name or type stops the run
+// before either process starts; the message names the key and the variable.
+void check_fmu(Section& p, const PlantSettings& plant) {
+  auto md = fmi::read_model_description(plant.fmu.path);
+  if (!md) throw ConfigError(p.file() + ": key 'plant.fmu.path': " + md.error().message);
+  const plant::RigPlantSide rig{plant.params,   plant.limits,
+                                plant.load,     plant.changes,
+                                plant.substeps, plant.initial_position_m,
+                                1e-3};
+  auto m = plant::map_fmu(*md, plant.fmu, rig);
+  if (!m) throw ConfigError(p.file() + ": " + m.error().message);
+}
+
 }  // namespace
 
 void read_plant(Section p, PlantSettings& plant) {
+  p.get_choice("model", plant.model,
+               {{"cylinder", plant::PlantModelKind::kCylinder}, {"fmu", plant::PlantModelKind::kFmu}});
+  if (plant.model == plant::PlantModelKind::kFmu) {
+    read_fmu(p.sub("fmu"), plant.fmu);
+  } else if (p.has("fmu")) {
+    p.error("fmu", "[plant.fmu] is read only with plant.model = \"fmu\"");
+  }
   read_params(p, plant.params);
   // Table 1 lists gravity; F_L is given directly (Table 1: 1000 N), so it is read and unused.
   double gravity_m_per_s2 = 9.81;
@@ -63,6 +124,7 @@ void read_plant(Section p, PlantSettings& plant) {
   p.get("initial_position_m", plant.initial_position_m);
   read_limits(p.sub("limits"), plant.limits);
   read_changes(p, plant.changes);
+  if (plant.model == plant::PlantModelKind::kFmu) check_fmu(p, plant);
   p.finish();
 }
 
@@ -85,6 +147,7 @@ Expected<void> PlantSettings::validate() const {
   for (const auto& ch : changes) {
     c.at_least("changes.time_s", ch.time_s, 0.0)
         .range_open_low("changes.factor", ch.factor, 0.0, 1e6);
+    if (model == plant::PlantModelKind::kFmu) continue;  // an FMU parameter: checked at load
     plant::CylinderSettings probe;  // the change applied to Table 1 must give a valid plant
     if (auto ok = probe.scale(ch.parameter, ch.factor); !ok) {
       c.that(false, "changes.parameter", ok.error().message);

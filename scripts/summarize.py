@@ -334,7 +334,8 @@ def summarize_run(run, steady_from=None, plant_exit=None, controller_exit=None):
         "command": command(ctrl, steady_from),
         "timing": {r: side[r]["timing"] if side[r] else None for r in ROLES},
         "realtime": {r: side[r]["realtime"] if side[r] else None for r in ROLES},
-        "validity": ps["validity"] if ps else None,
+        "validity": ps.get("validity") if ps else None,
+        "fmu": ps.get("fmu") if ps else None,
         "safe_state_events": {r: side[r]["safe_state_events"] if side[r] else len(safe_events_from_log(run, r))
                               for r in ROLES},
         "telemetry": {r: side[r]["telemetry"] if side[r] else None for r in ROLES},

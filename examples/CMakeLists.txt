@@ -1,0 +1,1 @@
+# Examples: plants and laws as FMUs (see examples/README.md).

@@ -1,0 +1,260 @@
+#include "plant_sim/fmu_plant.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+
+#include "core/clock.hpp"
+
+namespace hil::plant {
+namespace {
+
+constexpr const char* kChannelNames[5] = {"position", "velocity", "load_pressure",
+                                          "spool_position", "load_force"};
+
+// The rig's own settings as start values of the parameters of the same names.
+std::vector<std::pair<std::string, fmi::StartValue>> rig_starts(const RigPlantSide& rig) {
+  std::vector<std::pair<std::string, fmi::StartValue>> out;
+  for (const auto& [name, member] : cylinder_fields()) out.emplace_back(name, rig.params.*member);
+  const LimitSettings& l = rig.limits;
+  out.emplace_back("end_stops", l.end_stops);
+  out.emplace_back("stroke_m", l.stroke_m);
+  out.emplace_back("stop_stiffness_n_per_m", l.stop_stiffness_n_per_m);
+  out.emplace_back("stop_damping_n_s_per_m", l.stop_damping_n_s_per_m);
+  out.emplace_back("pressure_limit", l.pressure_limit);
+  out.emplace_back("sign_gain_per_m", l.sign_gain_per_m);
+  const double load[5] = {rig.load.base_n, rig.load.amplitude_n, rig.load.frequency_hz,
+                          rig.load.step_n, rig.load.step_time_s};
+  for (int i = 0; i < 5; ++i) out.emplace_back(kLoadParameterNames[i], load[i]);
+  out.emplace_back("substeps", static_cast<long long>(rig.substeps));
+  out.emplace_back("start_held", rig.initial_position_m.has_value());
+  out.emplace_back("initial_position_m", rig.initial_position_m.value_or(0.0));
+  return out;
+}
+
+Expected<unsigned> signal(const fmi::ModelDescription& md, const std::string& name,
+                          fmi::Causality c, const std::string& key) {
+  auto v = fmi::check_real_signal(md, name, c, key);
+  if (!v) return v.error();
+  return (*v)->value_reference;
+}
+
+}  // namespace
+
+Expected<FmuMapping> map_fmu(const fmi::ModelDescription& md, const FmuPlantSettings& s,
+                             const RigPlantSide& rig) {
+  FmuMapping m;
+  auto u = signal(md, s.valve_current, fmi::Causality::kInput, "plant.fmu.valve_current");
+  if (!u) return u.error();
+  m.valve_current = *u;
+  if (!s.load_force.empty()) {
+    if (s.rig_parameters) {
+      return fail_key("plant.fmu.load_force",
+                      "with plant.fmu.rig_parameters the load goes in by the load_* parameters; "
+                      "give one or the other");
+    }
+    auto f = signal(md, s.load_force, fmi::Causality::kInput, "plant.fmu.load_force");
+    if (!f) return f.error();
+    m.load_force = *f;
+  }
+  for (int i = 0; i < 5; ++i) {
+    if (s.outputs[i].empty()) {
+      if (i < 4) {
+        return fail_key(std::string("plant.fmu.outputs.") + kChannelNames[i],
+                        "every sensor channel but load_force needs an FMU output");
+      }
+      continue;
+    }
+    auto o = signal(md, s.outputs[i], fmi::Causality::kOutput,
+                    std::string("plant.fmu.outputs.") + kChannelNames[i]);
+    if (!o) return o.error();
+    m.outputs[i] = *o;
+  }
+  std::vector<std::pair<std::string, fmi::StartValue>> starts;
+  if (s.rig_parameters) starts = rig_starts(rig);
+  const std::size_t rig_count = starts.size();
+  for (const auto& p : s.parameters) starts.push_back(p);
+  for (std::size_t i = 0; i < starts.size(); ++i) {
+    const auto& [name, value] = starts[i];
+    const std::string key =
+        i < rig_count ? "plant.fmu.rig_parameters" : "plant.fmu.parameters." + name;
+    auto v = fmi::check_start_value(md, name, value, key);
+    if (!v) return v.error();
+    m.starts.emplace_back(*v, value);
+  }
+  if (s.rig_parameters) {
+    for (int i = 0; i < 5; ++i) m.load_parameters[i] = md.find(kLoadParameterNames[i])->value_reference;
+  }
+  if (s.record.size() > kMaxFmuRecorded) {
+    return fail_key("plant.fmu.record", "at most " + std::to_string(kMaxFmuRecorded) + " variables");
+  }
+  for (const auto& name : s.record) {
+    auto r = signal(md, name, fmi::Causality::kOutput, "plant.fmu.record");
+    if (!r) return r.error();
+    m.record_names.push_back(name);
+    m.record.push_back(*r);
+  }
+  std::array<unsigned, kThetaCount> theta{};
+  bool all = true;
+  for (int i = 0; i < kThetaCount; ++i) {
+    const fmi::Variable* v = md.find(kThetaNames[i]);
+    all = all && v != nullptr && v->type == fmi::VarType::kReal;
+    if (all) theta[i] = v->value_reference;
+  }
+  if (all) m.theta = theta;
+  for (const auto& c : rig.changes) {
+    const fmi::Variable* v = md.find(c.parameter);
+    if (v == nullptr || v->type != fmi::VarType::kReal ||
+        v->causality != fmi::Causality::kParameter ||
+        v->variability != fmi::Variability::kTunable) {
+      return fail_key("plant.changes.parameter",
+                      "'" + c.parameter + "' is not a tunable Real parameter of the FMU '" +
+                          md.model_name + "'");
+    }
+    m.change_targets.push_back(v->value_reference);
+  }
+  return m;
+}
+
+Expected<std::unique_ptr<FmuPlant>> FmuPlant::create(const FmuPlantSettings& s,
+                                                     const RigPlantSide& rig) {
+  auto fmu = fmi::Fmu::open(s.path);
+  if (!fmu) return fmu.error();
+  const fmi::ModelDescription& md = (*fmu)->description();
+  if (!s.guid.empty() && s.guid != md.guid) {
+    return fail_key("plant.fmu.guid", "the FMU '" + s.path + "' has GUID " + md.guid +
+                                          ", the configuration expects " + s.guid);
+  }
+  auto map = map_fmu(md, s, rig);
+  if (!map) return map.error();
+  std::unique_ptr<FmuPlant> p(new FmuPlant());
+  p->map_ = std::move(*map);
+  p->period_s_ = rig.period_s;
+  p->load_ = rig.load;
+  p->rig_load_ = s.rig_parameters;
+  p->changes_ = rig.changes;
+  std::vector<std::size_t> order(p->changes_.size());
+  for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
+  std::stable_sort(order.begin(), order.end(), [&](auto a, auto b) {
+    return rig.changes[a].time_s < rig.changes[b].time_s;
+  });
+  std::vector<unsigned> targets;
+  for (std::size_t i = 0; i < order.size(); ++i) {
+    p->changes_[i] = rig.changes[order[i]];
+    targets.push_back(p->map_.change_targets[order[i]]);
+  }
+  p->map_.change_targets = targets;
+  for (int i = 0; i < 5; ++i) {
+    p->output_slot_[i] = -1;
+    if (p->map_.outputs[i] != FmuMapping::kNone) {
+      p->output_slot_[i] = static_cast<int>(p->output_count_);
+      p->output_vrs_[p->output_count_++] = p->map_.outputs[i];
+    }
+  }
+  auto in = fmi::FmuInstance::create(*fmu, "plant");
+  if (!in) return in.error();
+  p->fmu_ = std::move(*in);
+  if (auto ok = p->fmu_->enter_initialization(0.0); !ok) return ok.error();
+  for (const auto& [var, value] : p->map_.starts) {
+    if (auto ok = p->fmu_->set_start(*var, value); !ok) return ok.error();
+  }
+  const double u0 = 0.0;
+  (void)p->fmu_->set_real(&p->map_.valve_current, 1, &u0);
+  if (p->map_.load_force != FmuMapping::kNone) {
+    const double f0 = p->load_.force_n(0.0);
+    (void)p->fmu_->set_real(&p->map_.load_force, 1, &f0);
+  }
+  if (auto ok = p->fmu_->exit_initialization(); !ok) return ok.error();
+  p->theta_.fill(NAN);
+  if (p->map_.theta) (void)p->fmu_->get_real(p->map_.theta->data(), kThetaCount, p->theta_.data());
+  p->read_outputs();
+  if (p->failed_) return fail("FMU '" + s.path + "': " + p->failure_ + p->fmu_->log().held());
+  return p;
+}
+
+void FmuPlant::read_outputs() noexcept {
+  const fmi2Status st = fmu_->get_real(output_vrs_.data(), output_count_, outputs_.data());
+  if (st > fmi2Warning) return fail_with("fmi2GetReal (outputs)", st);
+  for (int i = 0; i < 4; ++i) signals_[i] = outputs_[static_cast<std::size_t>(output_slot_[i])];
+  if (!map_.record.empty()) {
+    const fmi2Status r = fmu_->get_real(map_.record.data(), map_.record.size(), recorded_.data());
+    if (r > fmi2Warning) return fail_with("fmi2GetReal (record)", r);
+  }
+}
+
+double FmuPlant::load_force_n() const noexcept {
+  return output_slot_[4] >= 0 ? outputs_[static_cast<std::size_t>(output_slot_[4])]
+                              : load_.force_n(time_s());
+}
+
+void FmuPlant::set_load(const LoadProfile& load) noexcept {
+  load_ = load;
+  load_pending_ = rig_load_;
+}
+
+void FmuPlant::fail_with(const char* call, fmi2Status st) noexcept {
+  failed_ = true;
+  std::snprintf(failure_, sizeof(failure_), "FMU %s returned %s at t = %.6f s: safe state", call,
+                fmi::status_name(st), time_s());
+}
+
+void FmuPlant::apply_changes(double t) noexcept {
+  bool retheta = false;
+  while (changes_done_ < changes_.size() && t >= changes_[changes_done_].time_s - 1e-12) {
+    const unsigned vr = map_.change_targets[changes_done_];
+    double v = 0.0;
+    if (fmu_->get_real(&vr, 1, &v) <= fmi2Warning) {
+      v *= changes_[changes_done_].factor;
+      if (fmu_->set_real(&vr, 1, &v) > fmi2Warning) return fail_with("fmi2SetReal (change)", fmi2Error);
+    }
+    ++changes_done_;
+    retheta = true;
+  }
+  if (load_pending_) {
+    load_pending_ = false;
+    const double load[5] = {load_.base_n, load_.amplitude_n, load_.frequency_hz, load_.step_n,
+                            load_.step_time_s};
+    if (fmu_->set_real(map_.load_parameters.data(), 5, load) > fmi2Warning) {
+      return fail_with("fmi2SetReal (load)", fmi2Error);
+    }
+  }
+  if (retheta) pending_theta_ = true;
+}
+
+void FmuPlant::advance(double valve_current_ma) noexcept {
+  if (failed_) return;
+  const double t0 = time_s();
+  apply_changes(t0);
+  if (failed_) return;
+  fmi2Status st = fmu_->set_real(&map_.valve_current, 1, &valve_current_ma);
+  if (st <= fmi2Warning && map_.load_force != FmuMapping::kNone) {
+    const double f = load_.force_n(t0);
+    st = fmu_->set_real(&map_.load_force, 1, &f);
+  }
+  if (st > fmi2Warning) return fail_with("fmi2SetReal (inputs)", st);
+  const std::int64_t begin = monotonic_ns();
+  st = fmu_->do_step(t0, period_s_);
+  const double us = static_cast<double>(monotonic_ns() - begin) / 1e3;
+  ++timing_.steps;
+  timing_.sum_us += us;
+  timing_.max_us = std::max(timing_.max_us, us);
+  if (us > period_s_ * 1e6) ++timing_.over_period;
+  if (st == fmi2Warning) ++warnings_;
+  if (st > fmi2Warning) return fail_with("fmi2DoStep", st);
+  ++steps_;
+  if (pending_theta_ && map_.theta) {
+    (void)fmu_->get_real(map_.theta->data(), kThetaCount, theta_.data());
+  }
+  pending_theta_ = false;
+  read_outputs();
+}
+
+bool FmuPlant::take_message(PlantMessage& out) noexcept {
+  fmi::FmuMessage m;
+  if (!fmu_->log().pop(m)) return false;
+  out.error = m.status > fmi2Warning;
+  std::snprintf(out.text, sizeof(out.text), "FMU: %s", m.text);
+  return true;
+}
+
+}  // namespace hil::plant

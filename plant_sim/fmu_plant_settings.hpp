@@ -1,0 +1,36 @@
+#pragma once
+// plant.model = "fmu": which FMU, and how its variables meet the rig (docs/fmi.md). Apart from
+// the classes so that the loader includes only them.
+#include <array>
+#include <cstdint>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "fmi/model_description.hpp"
+
+namespace hil::plant {
+
+enum class PlantModelKind : std::uint8_t { kCylinder, kFmu };
+
+/// Variables of the FMU recorded in plant.csv (fmu_<name> columns), at most.
+inline constexpr std::size_t kMaxFmuRecorded = 8;
+
+struct FmuPlantSettings {
+  std::string path;  ///< the .fmu, resolved against the file that names it
+  std::string guid;  ///< if set, the model description's GUID must be this
+  std::string valve_current = "valve_current_ma";  ///< the FMU input that takes u, mA
+  std::string load_force;  ///< the FMU input that takes the rig's load force F_L(t) ("" none)
+  /// The FMU output behind each sensor channel, in wire order (position, velocity,
+  /// load_pressure, spool_position, load_force); "" for load_force: the rig's F_L(t).
+  std::array<std::string, 5> outputs{"x1_m", "x2_m_s", "x3_pa", "x4_m", ""};
+  /// Start values set by name before initialisation (types checked against the description).
+  std::vector<std::pair<std::string, fmi::StartValue>> parameters;
+  /// Hand the FMU the rig's own [plant], [plant.limits] and [load] keys as parameters of the
+  /// same names ([load] as load_<key>; the FMU of the rig's cylinder has them): a run with the
+  /// cylinder's FMU then is the built-in run.
+  bool rig_parameters = false;
+  std::vector<std::string> record;  ///< further variables into plant.csv
+};
+
+}  // namespace hil::plant
