@@ -1,1 +1,3 @@
-# Examples: plants and laws as FMUs (see examples/README.md).
+# Examples: plants and laws as FMI 2.0 co-simulation FMUs, built with fmi/fmu_slave.hpp into
+# build/fmus (examples/README.md).
+add_subdirectory(single_rod_cylinder)

@@ -13,6 +13,7 @@
 //   const char* initialize(std::span<double> v) noexcept;  // exit initialisation: nullptr or why not
 //   const char* step(std::span<double> v, double t, double h) noexcept;
 //   const char* retune(std::span<double> v) noexcept;  // tunable parameters set while stepping
+// and may have a member `const char* warning`: set by a step, it makes the step fmi2Warning.
 // Values of every type live in v as doubles (an Integer or Boolean as its number).
 #include <cstdint>
 #include <cstdio>
@@ -267,6 +268,14 @@ struct Api {
       return in.fail(err);
     }
     in.time_s = t + h;
+    // A model may report a warning of its step (a member `const char* warning`, taken here).
+    if constexpr (requires { in.model.warning; }) {
+      if (const char* w = in.model.warning) {
+        in.model.warning = nullptr;
+        in.log(fmi2Warning, w);
+        return fmi2Warning;
+      }
+    }
     return fmi2OK;
   }
 };

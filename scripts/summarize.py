@@ -265,6 +265,8 @@ def theta_from(ps, cs, plant, ctrl):
         {k: float(plant[k][-1]) for k in THETA} if plant is not None else None)
     est = cs["theta_estimate"] if cs else (
         {k: float(ctrl[k][-1]) for k in THETA} if ctrl is not None else None)
+    if true and any(true.get(k) is None or true[k] != true[k] for k in THETA):
+        true = None  # a plant without a theta (an FMU that does not declare one): no errors
     return true, est
 
 

@@ -18,6 +18,8 @@ hil_test(test_sensor_guard LABEL unit SOURCES test_sensor_guard.cpp LIBS hil::co
 hil_test(test_config LABEL unit SOURCES test_config.cpp LIBS hil::rig)
 # Laws that break the contract on purpose, for test_laws and test_no_alloc.
 add_subdirectory(laws)
+# FMUs that break the contract on purpose, for test_fmi and the integration tests.
+add_subdirectory(fmus)
 hil_test(test_laws LABEL unit SOURCES test_laws.cpp LIBS hil::rig)
 add_dependencies(test_laws faulty_none faulty_allocates faulty_throws faulty_nan faulty_no_symbol
                  faulty_abi faulty_bad_key sliding_mode adrc)
