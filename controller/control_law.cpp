@@ -100,14 +100,14 @@ Expected<ControlLaw> ControlLaw::create(const ControlSettings& s) {
   ctx.values = std::span<const double>(s.law_values.data(), d.keys.size());
   Law* made = nullptr;
   try {
-    made = d.create(ctx);
+    made = s.law_factory ? s.law_factory(ctx) : d.create(ctx);
   } catch (const std::exception& e) {
     return fail("controller.law '" + s.law_name + "': its create() threw: " + e.what());
   } catch (...) {
     return fail("controller.law '" + s.law_name + "': its create() threw");
   }
   if (made == nullptr) return fail("controller.law '" + s.law_name + "': its create() gave no law");
-  return ControlLaw(s, LawPtr(made, LawDeleter{d.destroy}));
+  return ControlLaw(s, LawPtr(made, LawDeleter{s.law_factory ? nullptr : d.destroy}));
 }
 
 const char* ControlLaw::law_name() const noexcept {

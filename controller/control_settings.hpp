@@ -3,6 +3,7 @@
 // settings of every algorithm. Apart from the classes so that the loader includes only them.
 #include <array>
 #include <cstdint>
+#include <functional>
 #include <string>
 
 #include "controller/backstepping_settings.hpp"
@@ -87,6 +88,9 @@ struct ControlSettings {
   std::string law_library;
   const LawDescription* law = nullptr;
   std::array<double, kMaxLawKeys> law_values{};
+  /// kExternal made by the rig, not a library (controller.law = "fmu"): makes the law in
+  /// place of law->create; throws with the reason when it cannot.
+  std::function<Law*(const LawContext&)> law_factory;
 
   /// @nonrt Rejects bad settings, naming the config key.
   [[nodiscard]] Expected<void> validate() const;

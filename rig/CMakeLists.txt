@@ -5,7 +5,7 @@ add_library(hil_rig toml_reader.cpp config.cpp config_wire.cpp config_plant.cpp 
                     realtime.cpp process.cpp process_skeleton.cpp scope_tap.cpp
                     live_settings.cpp console.cpp sample_clocks.cpp)
 add_library(hil::rig ALIAS hil_rig)
-target_link_libraries(hil_rig PUBLIC hil::daq hil::dds hil::plant hil::plant_fmu hil::control spdlog::spdlog Threads::Threads
+target_link_libraries(hil_rig PUBLIC hil::daq hil::dds hil::plant hil::plant_fmu hil::control hil::control_fmu spdlog::spdlog Threads::Threads
                               PRIVATE tomlplusplus::tomlplusplus CLI11::CLI11)
 hil_folder_includes(hil_rig rig)
 

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <filesystem>
 
+#include "controller/fmu_law.hpp"
 #include "controller/law_library.hpp"
 
 namespace hil::rig {
@@ -74,6 +75,38 @@ void read_law_keys(Section l, control::ControlSettings& s) {
   l.finish();
 }
 
+// controller.law = "fmu": [controller.fmu], checked against the FMU's model description here so
+// that a wrong name or type stops the run before it starts; the law itself is made in the
+// controller process (ControlSettings::law_factory).
+void read_fmu_law(Section f, control::ControlSettings& s) {
+  control::FmuLawSettings fmu;
+  f.require("path", fmu.path, "missing: controller.law = \"fmu\" needs the FMU's path");
+  fmu.path = resolve_against(f, fmu.path);
+  f.get("guid", fmu.guid);
+  f.get("valve_current", fmu.valve_current);
+  Section in = f.sub("inputs");
+  for (std::size_t i = 0; i < fmu.inputs.size(); ++i) {
+    in.get(control::kFmuLawInputNames[i], fmu.inputs[i]);
+  }
+  in.finish();
+  read_fmu_starts(f.sub("parameters"), fmu.parameters);
+  f.finish();
+  auto md = fmi::read_model_description(fmu.path);
+  if (!md) throw ConfigError(f.file() + ": key 'controller.fmu.path': " + md.error().message);
+  if (auto m = control::map_fmu_law(*md, fmu); !m) {
+    throw ConfigError(f.file() + ": " + m.error().message);
+  }
+  s.mode = control::ControlMode::kExternal;
+  s.law_name = "fmu";
+  s.law_library = fmu.path;
+  s.law = &control::fmu_law_description();
+  s.law_factory = [fmu](const control::LawContext& ctx) -> control::Law* {
+    auto law = control::FmuLaw::create(fmu, ctx);
+    if (!law) throw std::runtime_error(law.error().message);
+    return law->release();
+  };
+}
+
 // controller.law (its older spelling: controller.mode): one of the rig's own, or a law of its
 // own from controller.law_library (or the rig's laws folder).
 void read_law(Section& c, control::ControlSettings& s) {
@@ -101,6 +134,7 @@ void read_law(Section& c, control::ControlSettings& s) {
       return;
     }
   }
+  if (name == "fmu") return read_fmu_law(c.sub("fmu"), s);
   if (control::is_reserved_law_name(name)) {
     c.error(key, "'" + name + "' is a section of [controller], not a law's name");
   }

@@ -54,32 +54,9 @@ void read_changes(Section& p, std::vector<plant::ParameterChange>& changes) {
   }
 }
 
-// [plant.fmu.parameters]: any keys, each a start value of its TOML type.
-void read_fmu_parameters(Section s, plant::FmuPlantSettings& f) {
-  for (auto&& [key, node] : s.table()) {
-    const std::string k(key.str());
-    fmi::StartValue v;
-    if (auto d = node.value_exact<double>()) {
-      v = *d;
-    } else if (auto i = node.value_exact<std::int64_t>()) {
-      v = static_cast<long long>(*i);
-    } else if (auto b = node.value_exact<bool>()) {
-      v = *b;
-    } else if (auto str = node.value_exact<std::string>()) {
-      v = *str;
-    } else {
-      s.error(k, "expected a number, an integer, a boolean or a string");
-    }
-    f.parameters.emplace_back(k, v);
-  }
-}
-
 void read_fmu(Section f, plant::FmuPlantSettings& fmu) {
   f.require("path", fmu.path, "missing: plant.model = \"fmu\" needs the FMU's path");
-  if (!fmu.path.empty() && std::filesystem::path(fmu.path).is_relative()) {
-    // Relative to the file that names it, as experiment.plant_file is.
-    fmu.path = (std::filesystem::path(f.file()).parent_path() / fmu.path).lexically_normal().string();
-  }
+  fmu.path = resolve_against(f, fmu.path);
   f.get("guid", fmu.guid);
   f.get("valve_current", fmu.valve_current);
   f.get("load_force", fmu.load_force);
@@ -88,7 +65,7 @@ void read_fmu(Section f, plant::FmuPlantSettings& fmu) {
   Section out = f.sub("outputs");
   for (int i = 0; i < kSensorCount; ++i) out.get(kSensorNames[i], fmu.outputs[i]);
   out.finish();
-  read_fmu_parameters(f.sub("parameters"), fmu);
+  read_fmu_starts(f.sub("parameters"), fmu.parameters);
   f.finish();
 }
 
@@ -106,6 +83,30 @@ void check_fmu(Section& p, const PlantSettings& plant) {
 }
 
 }  // namespace
+
+void read_fmu_starts(Section s, std::vector<std::pair<std::string, fmi::StartValue>>& out) {
+  for (auto&& [key, node] : s.table()) {
+    const std::string k(key.str());
+    fmi::StartValue v;
+    if (auto d = node.value_exact<double>()) {
+      v = *d;
+    } else if (auto i = node.value_exact<std::int64_t>()) {
+      v = static_cast<long long>(*i);
+    } else if (auto b = node.value_exact<bool>()) {
+      v = *b;
+    } else if (auto str = node.value_exact<std::string>()) {
+      v = *str;
+    } else {
+      s.error(k, "expected a number, an integer, a boolean or a string");
+    }
+    out.emplace_back(k, v);
+  }
+}
+
+std::string resolve_against(const Section& s, const std::string& path) {
+  if (path.empty() || std::filesystem::path(path).is_absolute()) return path;
+  return (std::filesystem::path(s.file()).parent_path() / path).lexically_normal().string();
+}
 
 void read_plant(Section p, PlantSettings& plant) {
   p.get_choice("model", plant.model,

@@ -2,6 +2,11 @@
 // The readers of the experiment file's sections, one per settings struct (internal to the
 // loader). Each fills its settings from a Section, with the struct's initializers as defaults,
 // and checks the keys' types; ranges are the settings' own validate().
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "fmi/model_description.hpp"
 #include "rig/config.hpp"
 #include "rig/toml_reader.hpp"
 
@@ -14,6 +19,12 @@ void read_plant(Section p, PlantSettings& plant);
 void read_load(Section l, plant::LoadProfile& load);
 void read_controller(Section c, control::ControlSettings& s);
 void read_signal(Section s, control::Signal& g);
+
+/// [plant.fmu.parameters], [controller.fmu.parameters]: any keys, each a start value of its
+/// TOML type (number, integer, boolean, string).
+void read_fmu_starts(Section s, std::vector<std::pair<std::string, fmi::StartValue>>& out);
+/// A path relative to the file of section s (as experiment.plant_file is), else as given.
+std::string resolve_against(const Section& s, const std::string& path);
 
 /// Reads every section of root (overrides applied, the plant file filled in), derives the
 /// controller's view of the loop's timing and validates; throws a ConfigError.
