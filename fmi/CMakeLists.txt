@@ -2,7 +2,7 @@
 # (expat), the binary and its functions (dlopen), an instance's life. Depends on core only; the
 # plant process runs an FMU plant and the controller an FMU law through it.
 find_package(PkgConfig REQUIRED)
-pkg_check_modules(LIBZIP REQUIRED IMPORTED_TARGET libzip)
+pkg_check_modules(LIBZIP REQUIRED IMPORTED_TARGET GLOBAL libzip)  # GLOBAL: test_fmi writes zips
 pkg_check_modules(EXPAT REQUIRED IMPORTED_TARGET expat)
 add_library(hil_fmi model_description.cpp fmu_archive.cpp fmu.cpp)
 add_library(hil::fmi ALIAS hil_fmi)

@@ -1,5 +1,6 @@
 #include "plant_sim/cylinder_settings.hpp"
 
+#include <string_view>
 #include <utility>
 #include <vector>
 
@@ -32,8 +33,8 @@ Expected<void> CylinderSettings::validate() const {
   for (const auto& [name, member] : cylinder_fields()) {
     const double v = this->*member;
     // Damping and spring stiffness may be zero (a free mass); everything else must be positive.
-    const bool may_be_zero =
-        std::string(name) == "damping_n_s_per_m" || std::string(name) == "spring_stiffness_n_per_m";
+    const std::string_view n = name;  // no allocation: the FMU of the cylinder validates in its loop
+    const bool may_be_zero = n == "damping_n_s_per_m" || n == "spring_stiffness_n_per_m";
     if (!std::isfinite(v) || v < 0.0 || (!may_be_zero && v == 0.0)) {
       return fail_key(std::string("plant.") + name,
                       std::to_string(v) + " is out of range: must be " +

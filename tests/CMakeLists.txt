@@ -20,6 +20,9 @@ hil_test(test_config LABEL unit SOURCES test_config.cpp LIBS hil::rig)
 add_subdirectory(laws)
 # FMUs that break the contract on purpose, for test_fmi and the integration tests.
 add_subdirectory(fmus)
+hil_test(test_fmi LABEL unit SOURCES test_fmi.cpp
+         LIBS hil::plant_fmu hil::control_fmu PkgConfig::LIBZIP)
+add_dependencies(test_fmi ehs_cylinder_fmu pid_law_fmu faulty_plant_fmu hidden_do_step_fmu)
 hil_test(test_laws LABEL unit SOURCES test_laws.cpp LIBS hil::rig)
 add_dependencies(test_laws faulty_none faulty_allocates faulty_throws faulty_nan faulty_no_symbol
                  faulty_abi faulty_bad_key sliding_mode adrc)
@@ -98,4 +101,5 @@ hil_test(test_no_alloc LABEL unit SOURCES test_no_alloc.cpp LIBS hil::plant_proc
 # The test replaces operator new/delete with malloc/free; GCC 12 then sees its own inlined
 # new beside a free() and warns falsely.
 target_compile_options(test_no_alloc PRIVATE -Wno-mismatched-new-delete)
+add_dependencies(test_no_alloc ehs_cylinder_fmu pid_law_fmu)
 add_dependencies(test_no_alloc faulty_none faulty_allocates sliding_mode adrc)
