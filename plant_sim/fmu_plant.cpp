@@ -144,6 +144,8 @@ Expected<std::unique_ptr<FmuPlant>> FmuPlant::create(const FmuPlantSettings& s,
     targets.push_back(p->map_.change_targets[order[i]]);
   }
   p->map_.change_targets = targets;
+  p->input_vrs_ = {p->map_.valve_current, p->map_.load_force};
+  p->input_count_ = p->map_.load_force != FmuMapping::kNone ? 2 : 1;
   for (int i = 0; i < 5; ++i) {
     p->output_slot_[i] = -1;
     if (p->map_.outputs[i] != FmuMapping::kNone) {
@@ -194,7 +196,7 @@ void FmuPlant::set_load(const LoadProfile& load) noexcept {
 
 void FmuPlant::fail_with(const char* call, fmi2Status st) noexcept {
   failed_ = true;
-  std::snprintf(failure_, sizeof(failure_), "FMU %s returned %s at t = %.6f s: safe state", call,
+  std::snprintf(failure_, sizeof(failure_), "FMU %s returned %s at t = %.6f s: plant stopped, run ended", call,
                 fmi::status_name(st), time_s());
 }
 
@@ -226,19 +228,23 @@ void FmuPlant::advance(double valve_current_ma) noexcept {
   const double t0 = time_s();
   apply_changes(t0);
   if (failed_) return;
-  fmi2Status st = fmu_->set_real(&map_.valve_current, 1, &valve_current_ma);
-  if (st <= fmi2Warning && map_.load_force != FmuMapping::kNone) {
-    const double f = load_.force_n(t0);
-    st = fmu_->set_real(&map_.load_force, 1, &f);
-  }
+  // The valve current, and the load force if the rig drives it, in one call.
+  const double in[2] = {valve_current_ma, input_count_ > 1 ? load_.force_n(t0) : 0.0};
+  fmi2Status st = fmu_->set_real(input_vrs_.data(), input_count_, in);
   if (st > fmi2Warning) return fail_with("fmi2SetReal (inputs)", st);
-  const std::int64_t begin = monotonic_ns();
-  st = fmu_->do_step(t0, period_s_);
-  const double us = static_cast<double>(monotonic_ns() - begin) / 1e3;
+  // Two clock reads cost a third of the cylinder's step here: one step in timing_stride_.
+  if (static_cast<std::uint64_t>(steps_) % timing_stride_ == 0) {
+    const std::int64_t begin = monotonic_ns();
+    st = fmu_->do_step(t0, period_s_);
+    const double us = static_cast<double>(monotonic_ns() - begin) / 1e3;
+    ++timing_.timed;
+    timing_.sum_us += us;
+    timing_.max_us = std::max(timing_.max_us, us);
+    if (us > period_s_ * 1e6) ++timing_.over_period;
+  } else {
+    st = fmu_->do_step(t0, period_s_);
+  }
   ++timing_.steps;
-  timing_.sum_us += us;
-  timing_.max_us = std::max(timing_.max_us, us);
-  if (us > period_s_ * 1e6) ++timing_.over_period;
   if (st == fmi2Warning) ++warnings_;
   if (st > fmi2Warning) return fail_with("fmi2DoStep", st);
   ++steps_;

@@ -81,13 +81,16 @@ class FmuPlant final : public Plant {
     return map_.record_names;
   }
 
-  /// doStep timing, for the summary.
+  /// doStep timing, for the summary: every step counted, one in stride timed.
   struct StepTiming {
     std::uint64_t steps = 0;
-    double sum_us = 0.0;
+    std::uint64_t timed = 0;
+    double sum_us = 0.0;  ///< of the timed steps
     double max_us = 0.0;
-    std::uint64_t over_period = 0;  ///< steps longer than the plant period
+    std::uint64_t over_period = 0;  ///< timed steps longer than the plant period
   };
+  /// @nonrt Time one doStep in stride (1: every one, as real time does; lock-step: 16).
+  void set_timing_stride(std::uint64_t stride) noexcept { timing_stride_ = stride > 0 ? stride : 1; }
   [[nodiscard]] const StepTiming& step_timing() const noexcept { return timing_; }
   [[nodiscard]] const fmi::ModelDescription& description() const noexcept {
     return fmu_->fmu().description();
@@ -111,6 +114,8 @@ class FmuPlant final : public Plant {
   bool pending_theta_ = false;  // a change applied: theta is read after the step
   std::vector<ParameterChange> changes_;  // sorted by time
   std::size_t changes_done_ = 0;
+  std::array<unsigned, 2> input_vrs_{};  // the valve current, the load force
+  std::size_t input_count_ = 1;
   std::array<unsigned, 5> output_vrs_{};
   std::size_t output_count_ = 0;
   std::array<int, 5> output_slot_{};  // per channel: index into outputs_, -1 none
@@ -122,6 +127,7 @@ class FmuPlant final : public Plant {
   char failure_[96] = {};
   std::uint64_t warnings_ = 0;
   StepTiming timing_;
+  std::uint64_t timing_stride_ = 1;
 };
 
 }  // namespace hil::plant

@@ -34,7 +34,8 @@ void fmu_summary(const FmuPlant& p, rig::Json& j) {
       .value("model_name", md.model_name)
       .value("guid", md.guid)
       .value("do_step_count", static_cast<unsigned long long>(t.steps))
-      .value("do_step_mean_us", t.steps > 0 ? t.sum_us / static_cast<double>(t.steps) : 0.0)
+      .value("do_step_timed", static_cast<unsigned long long>(t.timed))
+      .value("do_step_mean_us", t.timed > 0 ? t.sum_us / static_cast<double>(t.timed) : 0.0)
       .value("do_step_max_us", t.max_us)
       .value("do_step_over_period", static_cast<unsigned long long>(t.over_period))
       .value("warnings", static_cast<unsigned long long>(p.warnings()))
@@ -65,6 +66,8 @@ int run_plant(rig::ProcessContext& ctx) {
     auto fmu = FmuPlant::create(cfg.plant.fmu, rig);
     if (!fmu) return rig::fail_startup(ctx, fmu.error());
     FmuPlant& p = **fmu;
+    // Lock-step times one step in 16, as the controller times its cycles (real time: each).
+    p.set_timing_stride(cfg.mode == rig::RunMode::kLockstep ? 16 : 1);
     ctx.log->info("plant: FMU '{}' ({}, GUID {})", p.path(), p.description().model_name,
                   p.description().guid);
     return run_with(ctx, p, plant_header(p.recorded_names()),

@@ -78,7 +78,7 @@ if(NOT HIL_PYTHON)
 endif()
 foreach(t IN ITEMS rig_runs:integration faults:fault bad_input:fault daq_selftest:integration
                 sweep:integration scope:integration scope_abuse:integration console:integration dds:integration
-                laws:integration scorecard:integration slurm:integration)
+                laws:integration scorecard:integration slurm:integration fmi:integration)
   string(REPLACE ":" ";" parts ${t})
   list(GET parts 0 name)
   list(GET parts 1 label)

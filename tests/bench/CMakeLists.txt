@@ -2,7 +2,9 @@
 add_executable(shm_bench shm_bench.cpp)
 target_link_libraries(shm_bench PRIVATE hil::shm)
 add_executable(bench_step bench_step.cpp)
-target_link_libraries(bench_step PRIVATE hil::plant hil::control hil::daq benchmark::benchmark)
+target_link_libraries(bench_step PRIVATE hil::plant hil::plant_fmu hil::control hil::daq benchmark::benchmark)
+target_compile_definitions(bench_step PRIVATE HIL_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}")
+add_dependencies(bench_step ehs_cylinder_fmu)
 # The iceoryx baseline when Debian's iceoryx is installed (scripts/setup.sh --bench).
 find_package(iceoryx_posh QUIET)
 if(iceoryx_posh_FOUND)

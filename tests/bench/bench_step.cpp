@@ -6,6 +6,7 @@
 
 #include "controller/control_law.hpp"
 #include "daq/adc_model.hpp"
+#include "plant_sim/fmu_plant.hpp"
 #include "plant_sim/plant_simulator.hpp"
 
 using namespace hil;
@@ -24,6 +25,29 @@ static void BM_PlantRk4Step(benchmark::State& state) {
   }
 }
 BENCHMARK(BM_PlantRk4Step)->Arg(1)->Arg(4);
+
+// The same plant through its FMU (ehs_cylinder.fmu): the inputs set, fmi2DoStep, the four
+// outputs read, as the plant process does each period (plant.model = "fmu"); range(1) is the
+// timing stride (16 in lock-step, 1 in real time: two clock reads a step).
+static void BM_FmuPlantStep(benchmark::State& state) {
+  plant::FmuPlantSettings s;
+  s.path = std::string(HIL_BIN_DIR) + "/../fmus/ehs_cylinder.fmu";
+  s.load_force = "load_force_n";
+  s.parameters = {{"substeps", static_cast<long long>(state.range(0))}};
+  auto p = plant::FmuPlant::create(s, plant::RigPlantSide{});
+  if (!p) {
+    state.SkipWithError(p.error().message.c_str());
+    return;
+  }
+  (*p)->set_timing_stride(static_cast<std::uint64_t>(state.range(1)));
+  double t = 0.0;
+  for (auto _ : state) {
+    (*p)->advance(10.0 * std::sin(t));
+    benchmark::DoNotOptimize((*p)->state());
+    t += 1e-3;
+  }
+}
+BENCHMARK(BM_FmuPlantStep)->Args({1, 16})->Args({4, 16})->Args({1, 1})->Args({4, 1});
 
 // One controller period after another: the law's update, then its learning after the command.
 static void run_controller_steps(benchmark::State& state, control::ControlLaw law) {
