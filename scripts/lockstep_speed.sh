@@ -6,17 +6,22 @@
 # after the runs the round trip of one cache line between the two cores (shm_bench --quick):
 # the VM moves that floor between about 0.13 and 0.4 us, and the lock-step speed with it.
 #
-#   scripts/lockstep_speed.sh [--runs N] [--duration S] [--no-bench]
+# --fmu: each run is followed by the same run on the rig's cylinder as an FMU
+# (ehs_cylinder.fmu, plant.model = "fmu"), and the two medians and their ratio are printed.
+#
+#   scripts/lockstep_speed.sh [--runs N] [--duration S] [--no-bench] [--fmu]
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 runs=5
 duration=60
 bench=1
+fmu=0
 while (($#)); do
   case "$1" in
     --runs) runs="$2"; shift ;;
     --duration) duration="$2"; shift ;;
     --no-bench) bench=0 ;;
+    --fmu) fmu=1 ;;
     -h|--help) sed -n '2,/^set /p' "$0" | grep '^#' | sed 's/^# \{0,1\}//'; exit 0 ;;
     *) echo "lockstep_speed.sh: unknown option '$1'" >&2; exit 2 ;;
   esac
@@ -30,25 +35,38 @@ cache_line_floor() {
     awk -v when="$1" '/^cache_line/ {print "cache-line round trip between the cores " when ": p50 " $7 " us"}'
 }
 cache_line_floor "before the runs"
+fmu_sets=(--set 'plant.model="fmu"' --set "plant.fmu.path=\"$root/build/fmus/ehs_cylinder.fmu\""
+          --set plant.fmu.rig_parameters=true)
 for i in $(seq "$runs"); do
   "$root/scripts/run_hil.sh" identification --lockstep --duration "$duration" --no-build \
     --no-plots --out "$tmp/run$i" --set "rig.instance=\"speed-$$\"" >/dev/null
+  if ((fmu)); then
+    "$root/scripts/run_hil.sh" identification --lockstep --duration "$duration" --no-build \
+      --no-plots --out "$tmp/fmu$i" --set "rig.instance=\"speed-$$\"" "${fmu_sets[@]}" >/dev/null
+  fi
 done
-/usr/bin/python3 - "$tmp" "$runs" "$duration" <<'PY'
+/usr/bin/python3 - "$tmp" "$runs" "$duration" "$fmu" <<'PY'
 import json, os, statistics, sys
-tmp, runs, duration = sys.argv[1], int(sys.argv[2]), float(sys.argv[3])
-walls = []
-for i in range(1, runs + 1):
-    p = json.load(open(os.path.join(tmp, f"run{i}", "plant_summary.json")))
-    c = json.load(open(os.path.join(tmp, f"run{i}", "controller_summary.json")))
-    w = p["loop_wall_s"]
-    walls.append(w)
-    print(f"run {i}: {duration:g} s of 1 kHz in {w:.4f} s: {duration / w:6.0f}x real time, "
-          f"{w / (duration * 1000) * 1e6:.2f} us per sample (plant cycle {p['timing']['exec_mean_us']:.2f} us, "
-          f"controller cycle {c['timing']['exec_mean_us']:.2f} us)")
-m = statistics.median(walls)
-print(f"lock-step speed: median {duration / m:.0f}x real time, {m / (duration * 1000) * 1e6:.2f} us "
-      f"per sample ({runs} runs of {duration:g} s, identification)")
+tmp, runs, duration, fmu = sys.argv[1], int(sys.argv[2]), float(sys.argv[3]), sys.argv[4] == "1"
+medians = {}
+for kind in ("run", "fmu") if fmu else ("run",):
+    walls = []
+    label = "ehs_cylinder.fmu" if kind == "fmu" else "built-in plant"
+    for i in range(1, runs + 1):
+        p = json.load(open(os.path.join(tmp, f"{kind}{i}", "plant_summary.json")))
+        c = json.load(open(os.path.join(tmp, f"{kind}{i}", "controller_summary.json")))
+        w = p["loop_wall_s"]
+        walls.append(w)
+        print(f"{label} run {i}: {duration:g} s of 1 kHz in {w:.4f} s: {duration / w:6.0f}x real time, "
+              f"{w / (duration * 1000) * 1e6:.2f} us per sample (plant cycle {p['timing']['exec_mean_us']:.2f} us, "
+              f"controller cycle {c['timing']['exec_mean_us']:.2f} us)")
+    m = statistics.median(walls)
+    medians[kind] = m
+    print(f"lock-step speed ({label}): median {duration / m:.0f}x real time, "
+          f"{m / (duration * 1000) * 1e6:.2f} us per sample ({runs} runs of {duration:g} s, identification)")
+if fmu:
+    print(f"the FMU plant's lock-step speed against the built-in plant's, same minutes: "
+          f"{medians['run'] / medians['fmu']:.2f}x")
 PY
 cache_line_floor "after the runs"
 if ((bench)); then
