@@ -40,26 +40,17 @@ const LawDescription& fmu_law_description() {
 }
 
 Expected<std::unique_ptr<FmuLaw>> FmuLaw::create(const FmuLawSettings& s, const LawContext& ctx) {
-  auto fmu = fmi::Fmu::open(s.path);
+  auto fmu = fmi::open_fmu(s.path, s.guid, "controller.fmu.guid");
   if (!fmu) return fmu.error();
-  const fmi::ModelDescription& md = (*fmu)->description();
-  if (!s.guid.empty() && s.guid != md.guid) {
-    return fail_key("controller.fmu.guid", "the FMU '" + s.path + "' has GUID " + md.guid +
-                                               ", the configuration expects " + s.guid);
-  }
-  auto map = map_fmu_law(md, s);
+  auto map = map_fmu_law((*fmu)->description(), s);
   if (!map) return map.error();
   std::unique_ptr<FmuLaw> law(new FmuLaw());
   law->map_ = std::move(*map);
   law->dt_s_ = ctx.dt_s;
   law->values_.assign(law->map_.input_vrs.size(), 0.0);
-  auto in = fmi::FmuInstance::create(*fmu, "law");
+  auto in = fmi::start_instance(*fmu, "law", law->map_.starts);
   if (!in) return in.error();
   law->fmu_ = std::move(*in);
-  if (auto ok = law->fmu_->enter_initialization(0.0); !ok) return ok.error();
-  for (const auto& [var, value] : law->map_.starts) {
-    if (auto ok = law->fmu_->set_start(*var, value); !ok) return ok.error();
-  }
   if (auto ok = law->fmu_->exit_initialization(); !ok) return ok.error();
   return law;
 }

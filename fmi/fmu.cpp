@@ -263,6 +263,30 @@ Expected<void> FmuInstance::set_start(const Variable& v, const StartValue& value
   return {};
 }
 
+Expected<std::shared_ptr<const Fmu>> open_fmu(const std::string& path, const std::string& guid,
+                                              const std::string& guid_key) {
+  auto fmu = Fmu::open(path);
+  if (!fmu) return fmu.error();
+  const std::string& has = (*fmu)->description().guid;
+  if (!guid.empty() && guid != has) {
+    return fail_key(guid_key, "the FMU '" + path + "' has GUID " + has +
+                                  ", the configuration expects " + guid);
+  }
+  return fmu;
+}
+
+Expected<std::unique_ptr<FmuInstance>> start_instance(
+    std::shared_ptr<const Fmu> fmu, const std::string& instance_name,
+    const std::vector<std::pair<const Variable*, StartValue>>& starts) {
+  auto in = FmuInstance::create(std::move(fmu), instance_name);
+  if (!in) return in.error();
+  if (auto ok = (*in)->enter_initialization(0.0); !ok) return ok.error();
+  for (const auto& [var, value] : starts) {
+    if (auto ok = (*in)->set_start(*var, value); !ok) return ok.error();
+  }
+  return in;
+}
+
 Expected<void> FmuInstance::exit_initialization() {
   const fmi2Status st = fn_.exit_initialization_mode(c_);
   if (st > fmi2Warning) return error_of("fmi2ExitInitializationMode", st);

@@ -8,7 +8,9 @@
 #include <cstdint>
 #include <memory>
 #include <string>
+#include <utility>
 #include <variant>
+#include <vector>
 
 #include "core/expected.hpp"
 #include "fmi/fmi2.h"
@@ -145,5 +147,15 @@ class FmuInstance {
 };
 
 [[nodiscard]] const char* status_name(fmi2Status s) noexcept;
+
+/// @nonrt Fmu::open, and the GUID the configuration pins (empty: any), its key in the message.
+Expected<std::shared_ptr<const Fmu>> open_fmu(const std::string& path, const std::string& guid,
+                                              const std::string& guid_key);
+
+/// @nonrt An instance in initialisation mode (from t = 0) with its start values set; the caller
+/// sets its inputs and calls exit_initialization().
+Expected<std::unique_ptr<FmuInstance>> start_instance(
+    std::shared_ptr<const Fmu> fmu, const std::string& instance_name,
+    const std::vector<std::pair<const Variable*, StartValue>>& starts);
 
 }  // namespace hil::fmi

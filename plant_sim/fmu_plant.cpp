@@ -118,14 +118,9 @@ Expected<FmuMapping> map_fmu(const fmi::ModelDescription& md, const FmuPlantSett
 
 Expected<std::unique_ptr<FmuPlant>> FmuPlant::create(const FmuPlantSettings& s,
                                                      const RigPlantSide& rig) {
-  auto fmu = fmi::Fmu::open(s.path);
+  auto fmu = fmi::open_fmu(s.path, s.guid, "plant.fmu.guid");
   if (!fmu) return fmu.error();
-  const fmi::ModelDescription& md = (*fmu)->description();
-  if (!s.guid.empty() && s.guid != md.guid) {
-    return fail_key("plant.fmu.guid", "the FMU '" + s.path + "' has GUID " + md.guid +
-                                          ", the configuration expects " + s.guid);
-  }
-  auto map = map_fmu(md, s, rig);
+  auto map = map_fmu((*fmu)->description(), s, rig);
   if (!map) return map.error();
   std::unique_ptr<FmuPlant> p(new FmuPlant());
   p->map_ = std::move(*map);
@@ -153,13 +148,9 @@ Expected<std::unique_ptr<FmuPlant>> FmuPlant::create(const FmuPlantSettings& s,
       p->output_vrs_[p->output_count_++] = p->map_.outputs[i];
     }
   }
-  auto in = fmi::FmuInstance::create(*fmu, "plant");
+  auto in = fmi::start_instance(*fmu, "plant", p->map_.starts);
   if (!in) return in.error();
   p->fmu_ = std::move(*in);
-  if (auto ok = p->fmu_->enter_initialization(0.0); !ok) return ok.error();
-  for (const auto& [var, value] : p->map_.starts) {
-    if (auto ok = p->fmu_->set_start(*var, value); !ok) return ok.error();
-  }
   const double u0 = 0.0;
   (void)p->fmu_->set_real(&p->map_.valve_current, 1, &u0);
   if (p->map_.load_force != FmuMapping::kNone) {

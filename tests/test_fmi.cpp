@@ -194,6 +194,15 @@ TEST(FmuArchive, BadFmusAreRefusedNamingWhatIsWrong) {
   EXPECT_NE(open_error(slip).find("would unpack outside its folder"), std::string::npos);
   EXPECT_FALSE(fs::exists(tmp / "../outside.txt"));
   EXPECT_EQ(open_error(kCylinder), "");
+  // A GUID the configuration pins, and the FMU has another.
+  plant::FmuPlantSettings pinned;
+  pinned.path = kCylinder;
+  pinned.guid = "{00000000-0000-0000-0000-000000000000}";
+  auto p = plant::FmuPlant::create(pinned, rig_side());
+  ASSERT_FALSE(p);
+  EXPECT_NE(p.error().message.find("key 'plant.fmu.guid': the FMU"), std::string::npos);
+  pinned.guid = fmi::read_model_description(kCylinder)->guid;
+  EXPECT_TRUE(plant::FmuPlant::create(pinned, rig_side()));
 }
 
 TEST(FmuMapping, NamesTheKeyAndTheVariable) {
