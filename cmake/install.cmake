@@ -25,3 +25,7 @@ install(FILES ${CMAKE_BINARY_DIR}/ehs_hilConfig.cmake ${CMAKE_BINARY_DIR}/ehs_hi
         DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/ehs_hil)
 install(TARGETS controller plant_sim scope_server plant_theta daq_selftest
         RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+# The rig's cylinder and the examples as FMUs, for other FMI tools (docs/fmi.md).
+install(FILES ${CMAKE_BINARY_DIR}/fmus/ehs_cylinder.fmu ${CMAKE_BINARY_DIR}/fmus/single_rod_cylinder.fmu
+              ${CMAKE_BINARY_DIR}/fmus/pid_law.fmu
+        DESTINATION ${CMAKE_INSTALL_DATADIR}/ehs_hil/fmus)

@@ -151,11 +151,10 @@ Expected<std::unique_ptr<FmuPlant>> FmuPlant::create(const FmuPlantSettings& s,
   auto in = fmi::start_instance(*fmu, "plant", p->map_.starts);
   if (!in) return in.error();
   p->fmu_ = std::move(*in);
-  const double u0 = 0.0;
-  (void)p->fmu_->set_real(&p->map_.valve_current, 1, &u0);
-  if (p->map_.load_force != FmuMapping::kNone) {
-    const double f0 = p->load_.force_n(0.0);
-    (void)p->fmu_->set_real(&p->map_.load_force, 1, &f0);
+  const double in0[2] = {0.0, p->load_.force_n(0.0)};  // the valve centred, F_L(0)
+  if (const fmi2Status st = p->fmu_->set_real(p->input_vrs_.data(), p->input_count_, in0);
+      st > fmi2Warning) {
+    return p->fmu_->error_of("fmi2SetReal (the inputs at t = 0)", st);
   }
   if (auto ok = p->fmu_->exit_initialization(); !ok) return ok.error();
   p->theta_.fill(NAN);
@@ -169,6 +168,13 @@ void FmuPlant::read_outputs() noexcept {
   const fmi2Status st = fmu_->get_real(output_vrs_.data(), output_count_, outputs_.data());
   if (st > fmi2Warning) return fail_with("fmi2GetReal (outputs)", st);
   for (int i = 0; i < 4; ++i) signals_[i] = outputs_[static_cast<std::size_t>(output_slot_[i])];
+  // A model that left physics: the run ends, as a diverged built-in plant's does.
+  if (!signals_.allFinite()) {
+    failed_ = true;
+    std::snprintf(failure_, sizeof(failure_),
+                  "FMU outputs not finite at t = %.6f s: plant stopped, run ended", time_s());
+    return;
+  }
   if (!map_.record.empty()) {
     const fmi2Status r = fmu_->get_real(map_.record.data(), map_.record.size(), recorded_.data());
     if (r > fmi2Warning) return fail_with("fmi2GetReal (record)", r);
