@@ -82,6 +82,7 @@ void read_fmu_law(Section f, control::ControlSettings& s) {
   control::FmuLawSettings fmu;
   f.require("path", fmu.path, "missing: controller.law = \"fmu\" needs the FMU's path");
   fmu.path = resolve_against(f, fmu.path);
+  f.table().insert_or_assign("path", fmu.path);  // the resolved file shows where it was found
   f.get("guid", fmu.guid);
   f.get("valve_current", fmu.valve_current);
   Section in = f.sub("inputs");

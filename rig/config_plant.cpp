@@ -57,6 +57,7 @@ void read_changes(Section& p, std::vector<plant::ParameterChange>& changes) {
 void read_fmu(Section f, plant::FmuPlantSettings& fmu) {
   f.require("path", fmu.path, "missing: plant.model = \"fmu\" needs the FMU's path");
   fmu.path = resolve_against(f, fmu.path);
+  f.table().insert_or_assign("path", fmu.path);  // the resolved file shows where it was found
   f.get("guid", fmu.guid);
   f.get("valve_current", fmu.valve_current);
   f.get("load_force", fmu.load_force);
