@@ -159,8 +159,8 @@ struct Instance {
 
   void log(fmi2Status st, const char* msg) const noexcept {
     if (cb.logger != nullptr) {
-      cb.logger(cb.componentEnvironment, name.c_str(), st, st == fmi2OK ? "info" : "error", "%s",
-                msg);
+      const char* category = st == fmi2OK ? "info" : st == fmi2Warning ? "warning" : "error";
+      cb.logger(cb.componentEnvironment, name.c_str(), st, category, "%s", msg);
     }
   }
   fmi2Status fail(const char* msg) noexcept {
