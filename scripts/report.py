@@ -170,7 +170,7 @@ def main(runs, report):
     got = {n: load(runs, n) for n, _ in runs_t2}
     L += ["## Identification (paper Sec. 5.3, Table 2, Fig. 9-10)", "",
           "Relative error of the final estimate against the plant's true theta (20 s, u = 10 sin(2 pi t) mA "
-          "unless two-tone: u = 4 sin(2 pi t) + 3 sin(10 pi t) mA).", "",
+          "unless two-tone: u = 4 sin(2 pi t) + 3 sin(2 pi (3 + sqrt 5) t) mA).", "",
           "| theta | set value | paper | paper, varying load | " + " | ".join(d for _, d in runs_t2) + " |",
           "|---|---|---|---|" + "---|" * len(runs_t2)]
     for k in THETA:
