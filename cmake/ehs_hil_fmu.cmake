@@ -1,5 +1,5 @@
 # ehs_hil_add_fmu(NAME SOURCES... [LINK libs...] [OUTPUT_DIR dir] [LINK_OPTIONS opts...]): a
-# co-simulation FMU written with fmi/fmu_slave.hpp. Builds the binary NAME.so, writes its
+# co-simulation FMU written with fmi/fmu_slave_export.hpp. Builds the binary NAME.so, writes its
 # modelDescription.xml from the binary itself (fmu_describe), and zips both into
 # OUTPUT_DIR/NAME.fmu (default: build/fmus), the archive FMI 2.0 specifies:
 #   modelDescription.xml, binaries/linux64/NAME.so

@@ -10,7 +10,7 @@ target_link_libraries(hil_fmi PUBLIC hil::core PRIVATE PkgConfig::LIBZIP PkgConf
                       ${CMAKE_DL_LIBS})
 hil_folder_includes(hil_fmi fmi)
 
-# hil::fmi_slave - the other side: writing an FMU (fmu_slave.hpp, header only), and the tool
+# hil::fmi_slave - the other side: writing an FMU (fmu_slave*.hpp, header only), and the tool
 # that writes an FMU's modelDescription.xml from its binary at build time.
 add_library(hil_fmi_slave INTERFACE)
 add_library(hil::fmi_slave ALIAS hil_fmi_slave)

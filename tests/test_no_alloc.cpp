@@ -6,127 +6,27 @@
 #include <spdlog/sinks/null_sink.h>
 #include <unistd.h>
 
-#include <atomic>
-#include <cstdlib>
 #include <filesystem>
-#include <new>
 #include <stdexcept>
 
+#include "allocation_counter.hpp"
 #include "controller/control_law.hpp"
 #include "controller/controller_loop.hpp"
 #include "controller/law_library.hpp"
 #include "daq/adc_model.hpp"
-#include "controller/fmu_law.hpp"
-#include "plant_sim/fmu_plant.hpp"
 #include "plant_sim/plant_loop.hpp"
 #include "plant_sim/plant_simulator.hpp"
 #include "shm/sampled_signal.hpp"
 #include "shm/spsc_ring.hpp"
 
-namespace {
-std::atomic<long> g_allocations{0};
-thread_local bool t_counting = false;
-}  // namespace
-
-// Every replaceable allocation function, so that new and delete always pair up.
-namespace {
-void* counted(std::size_t n, std::size_t align = 0) noexcept {
-  if (t_counting) g_allocations.fetch_add(1);
-  if (n == 0) n = 1;
-  if (align == 0) return std::malloc(n);
-  return std::aligned_alloc(align, (n + align - 1) / align * align);
-}
-}  // namespace
-void* operator new(std::size_t n) {
-  if (void* p = counted(n)) return p;
-  throw std::bad_alloc();
-}
-void* operator new[](std::size_t n) {
-  if (void* p = counted(n)) return p;
-  throw std::bad_alloc();
-}
-void* operator new(std::size_t n, const std::nothrow_t&) noexcept { return counted(n); }
-void* operator new[](std::size_t n, const std::nothrow_t&) noexcept { return counted(n); }
-void* operator new(std::size_t n, std::align_val_t a) {
-  if (void* p = counted(n, static_cast<std::size_t>(a))) return p;
-  throw std::bad_alloc();
-}
-void* operator new[](std::size_t n, std::align_val_t a) {
-  if (void* p = counted(n, static_cast<std::size_t>(a))) return p;
-  throw std::bad_alloc();
-}
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete[](void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
-void operator delete(void* p, const std::nothrow_t&) noexcept { std::free(p); }
-void operator delete[](void* p, const std::nothrow_t&) noexcept { std::free(p); }
-void operator delete(void* p, std::align_val_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::align_val_t) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
-
 using namespace hil;
-
-namespace {
-
-// Counts allocations made by fn.
-template <typename F>
-long allocations_in(F&& fn) {
-  g_allocations = 0;
-  t_counting = true;
-  fn();
-  t_counting = false;
-  return g_allocations.load();
-}
-
-}  // namespace
+using hil::test::allocations_in;
 
 TEST(NoAllocation, PlantStep) {
   auto sim = *plant::PlantSimulator::create(plant::CylinderSettings{}, {}, plant::LoadProfile{},
                                             {{0.5, "bulk_modulus_pa", 0.8}}, 1e-3, 2);
   EXPECT_EQ(allocations_in([&] {
               for (int k = 0; k < 1000; ++k) sim.step(5.0);
-            }),
-            0);
-}
-
-// An FMU's own step may allocate (that is the FMU's business, README); the rig's side of it
-// does not: the cylinder's FMU and the PID FMU allocate nothing, so any count here is ours.
-TEST(NoAllocation, FmuPlantAndFmuLawSteps) {
-  const std::string fmus = std::string(HIL_BIN_DIR) + "/../fmus";
-  plant::FmuPlantSettings s;
-  s.path = fmus + "/ehs_cylinder.fmu";
-  s.rig_parameters = true;
-  s.record = {"theta31"};
-  plant::RigPlantSide rig;
-  rig.changes.push_back({0.5, "bulk_modulus_pa", 0.8});
-  auto p = plant::FmuPlant::create(s, rig);
-  ASSERT_TRUE(p) << p.error().message;
-  plant::Plant& plant = **p;
-  plant.set_load(plant::LoadProfile{500.0, 100.0, 1.0, 0.0, 0.0});  // applied in the loop
-  EXPECT_EQ(allocations_in([&] {
-              for (int k = 0; k < 1000; ++k) {
-                plant.advance(5.0);
-                for (plant::PlantMessage m; plant.take_message(m);) {
-                }
-              }
-            }),
-            0);
-  EXPECT_EQ(plant.changes_applied(), 1u);
-  control::FmuLawSettings ls;
-  ls.path = fmus + "/pid_law.fmu";
-  ls.inputs[0] = "position_m";
-  ls.inputs[5] = "reference_m";
-  auto law = control::FmuLaw::create(ls, control::LawContext{});
-  ASSERT_TRUE(law) << law.error().message;
-  control::LawInput in;
-  EXPECT_EQ(allocations_in([&] {
-              for (int k = 0; k < 1000; ++k) {
-                in.t_s = k * 1e-3;
-                in.reference[0] = 1e-3 * k;
-                (void)(*law)->step(in);
-              }
             }),
             0);
 }

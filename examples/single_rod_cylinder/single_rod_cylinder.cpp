@@ -7,7 +7,7 @@
 #include <numbers>
 #include <span>
 
-#include "fmi/fmu_slave.hpp"
+#include "fmi/fmu_slave_export.hpp"
 
 namespace {
 

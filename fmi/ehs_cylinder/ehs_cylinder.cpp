@@ -9,7 +9,7 @@
 #include <span>
 #include <string>
 
-#include "fmi/fmu_slave.hpp"
+#include "fmi/fmu_slave_export.hpp"
 #include "plant_sim/cylinder_model.hpp"
 #include "plant_sim/load_profile.hpp"
 #include "plant_sim/rk4.hpp"

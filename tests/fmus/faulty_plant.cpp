@@ -6,7 +6,7 @@
 #include <cmath>
 #include <span>
 
-#include "fmi/fmu_slave.hpp"
+#include "fmi/fmu_slave_export.hpp"
 
 namespace {
 
