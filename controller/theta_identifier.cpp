@@ -47,7 +47,7 @@ ThetaIdentifier::ThetaIdentifier(const IdentifierSettings& s)
       svf_(SvfCoefficients::make(s.svf_lambda_rad_per_s, s.dt_s)),
       stall_hold_(static_cast<int>(std::lround(s.stall_hold_s / s.dt_s))),
       resume_samples_(std::lround(s.resume_after_s / s.dt_s)) {
-  gains_ = noise_gains(svf_, s.dt_s, s.svf_lambda_rad_per_s);
+  gains_ = noise_gains(svf_, s.dt_s, s.svf_lambda_rad_per_s, std::abs(s.theta_initial[kT41]));
   reset(s.theta_initial);
 }
 
@@ -133,7 +133,7 @@ void ThetaIdentifier::update(const Measurement& m, double u_prev_ma, bool valid,
   const long periods = std::max(1L, std::lround((t_s - t_prev_s_) / s_.dt_s));
   if (periods > 1 && s_.method == DerivativeMethod::kIntervalMeans) {
     // Each interval's equation holds by itself, so the filters may run on across a gap: only
-    // the quadrature needs four samples in a row again.
+    // the quadrature needs its stencil of samples in a row again.
     stencil_n_ = 0;
   } else if (periods > 1) {
     if (s_.method != DerivativeMethod::kStateVariableFilter) {

@@ -76,6 +76,10 @@ class ThetaIdentifier {
   /// @rt True while frozen by invalid data (and until it has been valid for resume_after_s).
   [[nodiscard]] bool frozen() const noexcept { return frozen_; }
 
+  /// kIntervalMeans: each equation is the interval [t_kA, t_kB] between the middle samples of
+  /// a stencil of kStencil; it is complete kStencil - 1 - kB samples after its end.
+  static constexpr int kStencil = 6, kA = kStencil / 2 - 1, kB = kStencil / 2;
+
  private:
   enum Signal { kX1, kX2, kX3, kX4, kF, kU, kRoot, kSignals };
   void restart_filters(const Measurement& m, double u_ma) noexcept;
@@ -98,27 +102,39 @@ class ThetaIdentifier {
   std::array<long, kCurrents> current_k_{};      // the period each slot holds
   std::array<double, kCurrents> current_ma_{};
   void bridge(const Measurement& m, long periods) noexcept;
-  // kIntervalMeans: the last four samples' filter inputs (oldest first), how many are in, the
-  // valve currents of the last two intervals, and the filters of the intervals' mean
+  // kIntervalMeans: the last kStencil samples' filter inputs (oldest first), how many are in,
+  // the valve currents of the last intervals, and the filters of the intervals' mean
   // derivatives of x2, x3, x4. Returns whether an interval's equation is complete.
   bool interval_means(const Measurement& m, double u_prev_ma) noexcept;
-  [[nodiscard]] double orifice_flow_mean() const noexcept;
   // What white noise on one sample does to the filtered sequences (kIntervalMeans): the
-  // variance gain of a regressor from the quadrature, of the orifice regressor, and the
-  // covariance gain of a mean rate with its own signal's regressor.
+  // variance gain of a regressor from the quadrature, of the spool's exponential mean, of the
+  // orifice regressor, and the covariance gains of a mean rate with its own signal's regressor.
+  // The spool's weights are those of theta_initial's theta41: at the rig's theta41 h = 0.02 a
+  // 30 % error moves them by 5e-4 of themselves.
   struct NoiseGains {
-    double mean = 0.0, orifice = 0.0, rate_with_mean = 0.0;
+    double mean = 0.0, spool_mean = 0.0, orifice = 0.0, rate_with_mean = 0.0,
+           rate_with_spool_mean = 0.0;
   } gains_{};
   [[nodiscard]] static NoiseGains noise_gains(const SvfCoefficients& c, double dt_s,
-                                              double lambda_rad_per_s);
+                                              double lambda_rad_per_s, double spool_rate_per_s);
   void learn(const Eigen::Vector4d& phi2, double y2, const Eigen::Vector3d& phi3, double y3,
              const Eigen::Vector2d& phi4, double y4) noexcept;
   [[nodiscard]] bool compensating() const noexcept {
     return s_.compensate_noise && s_.method == DerivativeMethod::kIntervalMeans;
   }
-  std::array<std::array<double, kSignals>, 4> stencil_{};
+  std::array<std::array<double, kSignals>, kStencil> stencil_{};
   int stencil_n_ = 0;
-  std::array<double, 2> interval_ma_{};
+  std::array<double, kStencil - 1> currents_ma_{};  // [i]: the current held over [t_i, t_i+1]
+  // x3's interval mean and its values inside the interval, with the kinks where the current
+  // steps taken out (orifice_flow_mean, interval_means).
+  struct Kinks {
+    std::array<double, kStencil> jump2{};  // the jump of x3's second derivative, Pa/s^2
+    std::array<double, kStencil> jump3{};  // of its third, Pa/s^3
+    // Sample j's kinks at t_periods (sample periods from the stencil's first), Pa.
+    [[nodiscard]] double at(int j, double t_periods, double h) const noexcept;
+  };
+  [[nodiscard]] Kinks kinks() const noexcept;
+  [[nodiscard]] double orifice_flow_mean(const Kinks& k) const noexcept;
   std::array<StateVariableFilter, 3> mean_rate_{};
   // The filters' inputs for a sample, and the valve current held before it.
   std::array<double, kSignals> inputs(const Measurement& m, double u_ma) const noexcept;

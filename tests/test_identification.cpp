@@ -54,10 +54,12 @@ struct Checkpoint {
 };
 
 // Theta's relative error at each of the given times (s), identifying open loop from data.
+// plant_substeps: RK4 steps per sample period of the plant (1 as in the rig's default).
 std::vector<Checkpoint> identify(Data data, const std::vector<double>& at_s,
-                                 IdentifierSettings s = {}) {
+                                 IdentifierSettings s = {}, int plant_substeps = 1) {
   plant::LoadProfile load;
-  auto plant = *plant::PlantSimulator::create(plant::CylinderSettings{}, {}, load, {}, kDt, 1);
+  auto plant =
+      *plant::PlantSimulator::create(plant::CylinderSettings{}, {}, load, {}, kDt, plant_substeps);
   const Theta truth = plant.theta_true();
   s.theta_initial = off_by(truth, 0.3);
   s.dt_s = kDt;
@@ -168,6 +170,25 @@ TEST(IdentificationAccuracy, LeastSquaresOnExactDataFindsThetaAtAnyLength) {
   }
 }
 
+TEST(IdentificationAccuracy, IntervalMeansAreConsistentOnAFinelyIntegratedPlant) {
+  // Exact data of a plant integrated at 0.25 ms: the interval means pair each interval's mean
+  // derivative with the regressors' means exactly (the spool's exponential, the kinks where the
+  // current steps), so theta is found to the prior's pull and better the longer it runs.
+  const std::vector<double> at = {20.0, 200.0, 600.0};
+  const auto fine = identify(Data::kExact, at, {}, 4);
+  print(Data::kExact, fine);
+  // Measured at 600 s: worst 6e-6 (theta31..33), at 20 s 9.7e-5; bound 2e-5 at 600 s. Without
+  // the kinks' correction theta22 is +3.5e-4, with a cubic mean of the spool theta41 -3.6e-5.
+  EXPECT_LT(worst(fine.back().rel), 2e-5);
+  EXPECT_LT(worst(fine.back().rel), worst(fine.front().rel));
+  // The same data from the plant at 1 ms, RK4 once per sample as in the rig's default: the
+  // plant is itself off Eq. 7 by what least squares reads as theta31..33 -0.093 % (measured);
+  // bound: more than 0.05 %. The identification experiments run the plant at 4 substeps.
+  const auto coarse = identify(Data::kExact, {600.0}, {}, 1);
+  print(Data::kExact, coarse);
+  EXPECT_GT(std::abs(coarse.back().rel[kT31]), 5e-4);
+}
+
 TEST(IdentificationAccuracy, ErrorSourcesOneByOne) {
   // The state-variable filter's derivative of held samples against the interval means, each on
   // exact, quantised and noisy data: the table of docs/identification.md.
@@ -189,12 +210,13 @@ TEST(IdentificationAccuracy, ErrorSourcesOneByOne) {
   const auto noisy = identify(Data::kNoisy, at);
   print(Data::kNoisy, noisy);
   // The cause of the drift: on exact data the filter of held samples puts theta31..33 +2.6 %
-  // off at 600 s (measured), growing from +1.5 % at 20 s; the interval means -0.12 % and
-  // falling. Bounds: above 2 % and below 0.2 %.
+  // off at 600 s (measured), growing from +1.5 % at 20 s; the interval means -0.093 % (the
+  // plant's own RK4 error at one substep, see above) and falling from -0.10 %. Bounds: above
+  // 2 % and below 0.2 %.
   EXPECT_GT(svf_exact.back().rel[kT31], 0.02);
   EXPECT_LT(std::abs(exact.back().rel[kT31]), 0.002);
   EXPECT_LT(std::abs(exact.back().rel[kT31]), std::abs(exact.front().rel[kT31]));
-  // Noisy at 600 s: theta22 -0.80 %, theta31 -0.67 % measured; bound 1 %.
+  // Noisy at 600 s: theta22 -0.83 %, theta31 -0.68 % measured; bound 1 %.
   EXPECT_LT(std::abs(noisy.back().rel[kT22]), 0.01);
   EXPECT_LT(std::abs(noisy.back().rel[kT31]), 0.01);
 }

@@ -172,9 +172,9 @@ TEST(ThetaIdentifier, GapsBridgedHeldOrRestartedByTheirLength) {
   EXPECT_GT(feed(10), 0);
 }
 
-TEST(ThetaIdentifier, IntervalMeansLearnOnAcrossAGapOnceFourSamplesAreInARow) {
+TEST(ThetaIdentifier, IntervalMeansLearnOnAcrossAGapOnceTheStencilIsFull) {
   // Each interval's equation holds by itself, so a gap of any length costs only the samples
-  // that refill the quadrature's stencil (four in a row), no bridge and no hold.
+  // that refill the quadrature's stencil (six in a row), no bridge and no hold.
   IdentifierSettings st;
   st.theta_initial = kTable2SetValues;
   ASSERT_EQ(st.method, DerivativeMethod::kIntervalMeans);
@@ -184,8 +184,9 @@ TEST(ThetaIdentifier, IntervalMeansLearnOnAcrossAGapOnceFourSamplesAreInARow) {
   ASSERT_GT(feed(600), 0);
   for (int gap : {1, 4, 300}) {
     k += gap;
-    EXPECT_EQ(feed(3), 0) << gap;  // the sample after the gap and two more
-    EXPECT_EQ(feed(1), 1) << gap;  // the fourth in a row completes an interval
+    constexpr int kStencil = ThetaIdentifier::kStencil;
+    EXPECT_EQ(feed(kStencil - 1), 0) << gap;  // the sample after the gap and four more
+    EXPECT_EQ(feed(1), 1) << gap;             // the sixth in a row completes an interval
   }
 }
 

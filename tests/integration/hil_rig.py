@@ -39,8 +39,18 @@ def start(role, exp, out, sets=(), extra=()):
     return subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
 
 
+_runs = 0
+
+
 def run_hil(exp, out, sets=(), extra=(), timeout=120):
+    """scripts/run_hil.sh; a run given no rig.instance gets one of its own, so that a rig someone
+    else runs on the machine (the default instance) cannot take its shared memory."""
+    global _runs
     cmd = [os.path.join(ROOT, "scripts", "run_hil.sh"), exp, "--out", out, "--no-build", "--no-plots"]
+    sets = list(sets)
+    if not any(s.startswith("rig.instance=") for s in sets):
+        _runs += 1
+        sets.append(f'rig.instance="{instance(f"run{_runs}")}"')
     for s in sets:
         cmd += ["--set", s]
     cmd += list(extra)
