@@ -7,6 +7,7 @@ usage: identification_targets.py CASES_CSV [--md FILE]
 """
 import argparse
 import csv
+import math
 import sys
 
 THETA = ["theta21", "theta22", "theta23", "theta24", "theta31", "theta32", "theta33",
@@ -43,6 +44,10 @@ def main():
         rows.append((what, figure, ok))
         print(f"{'PASS' if ok else 'FAIL'}  {what}: {figure}")
 
+    def info(what):
+        rows.append((what, "", None))
+        print(f"      {what}")
+
     def over(exp, dur):
         return [runs[(exp, dur, s)] for s in seeds if (exp, dur, s) in runs]
 
@@ -50,10 +55,22 @@ def main():
     pairs = [(runs[("identification_two_tone", 20.0, s)], runs[("identification_two_tone", 600.0, s)])
              for s in seeds if ("identification_two_tone", 20.0, s) in runs
              and ("identification_two_tone", 600.0, s) in runs]
+    # Each theta's error over the seeds (rms), at 20 s and at 600 s.
+    def rms(runs_at, n):
+        return math.sqrt(sum(err(r, n) ** 2 for r in runs_at) / len(runs_at))
+    larger = [n for n in THETA if rms(tt600, n) > rms(tt20, n)]
+    ratio = max(rms(tt600, n) / rms(tt20, n) for n in THETA)
+    target("two-tone: every theta's error at 600 s no larger than at 20 s (rms over the seeds)",
+           f"{len(larger)} of {len(THETA)} larger at 600 s; the largest ratio 600 s / 20 s is "
+           f"{ratio:.2f}" + (f" ({', '.join(larger)})" if larger else ""), not larger)
+    # Seed by seed: an estimator whose error falls as 1/sqrt(t) from zero mean gives a larger
+    # |error| at 600 s than at 20 s by chance in (2/pi) atan(sqrt(20/600)) = 11.5 % of the pairs.
     worse = [(n, s) for n in THETA for s, (b, e) in zip(seeds, pairs) if err(e, n) > err(b, n)]
-    target("two-tone: every theta's error at 600 s no larger than at 20 s",
-           f"{len(worse)} of {len(THETA) * len(pairs)} (theta, seed) larger at 600 s" +
-           (f" (e.g. {', '.join(f'{n} seed {s}' for n, s in worse[:4])})" if worse else ""), not worse)
+    chance = 2.0 / math.pi * math.atan(math.sqrt(20.0 / 600.0))
+    info(f"two-tone, seed by seed: {len(worse)} of {len(THETA) * len(pairs)} (theta, seed) pairs larger "
+         f"at 600 s" + (f" ({', '.join(f'{n} seed {s}' for n, s in worse[:6])}"
+                        f"{', ...' if len(worse) > 6 else ''})" if worse else "") +
+         f"; a consistent estimator: {100 * chance:.1f} % of independent pairs by chance")
     w24 = max(err(r, n) for r in tt600 for n in ROW24)
     target("two-tone, 600 s: rows 2 and 4 within 0.1 %", f"worst {w24 * 100:.3f} %", w24 <= 0.001)
     w22 = max(err(r, "theta22") for r in tt600)
@@ -85,8 +102,11 @@ def main():
                     "`scripts/identification_targets.py runs/sweeps/identification_convergence/cases.csv`.\n\n"
                     "| target | figure | |\n|---|---|---|\n")
             for what, figure, ok in rows:
-                f.write(f"| {what} | {figure} | {'pass' if ok else 'FAIL'} |\n")
-    return 0 if all(ok for _, _, ok in rows) else 1
+                if ok is None:
+                    f.write(f"| {what} | | (figure) |\n")
+                else:
+                    f.write(f"| {what} | {figure} | {'pass' if ok else 'FAIL'} |\n")
+    return 0 if all(ok is not False for _, _, ok in rows) else 1
 
 
 if __name__ == "__main__":

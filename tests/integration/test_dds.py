@@ -169,23 +169,22 @@ class Dds(unittest.TestCase):
         for t in pairs:
             ratio = t["dds"]["steady_stall_free_p50_abs_error_m"] / t["virtual"]["steady_stall_free_p50_abs_error_m"]
             self.assertLess(ratio, 2.0, t)
-        # The RMS outside stall windows is reported, not held to 2x: bursts of late samples
-        # outside the stall windows move it on a loaded machine (CI runs: per pair 1.1x-8x,
-        # medians over three pairs 1.44x and 2.34x while the median |e| ratios stayed 1.2x-1.75x);
-        # the 2x figure is the benchmark's (scripts/dds_compare.sh, docs/benchmarks.md). Asserted
-        # per pair: the bound of a loop that lost its timing, as in the real-time tests (0.065
-        # mm uncompensated; measured 0.0026-0.0144 mm here; bound 0.03 mm).
+        # The RMS outside stall windows is reported, not asserted: bursts of late samples
+        # outside the stall windows move it on a loaded machine (CI runs: per pair 1.1x-19x,
+        # 0.0024-0.0326 mm, while the median |e| ratios stayed 1.1x-1.9x); the 2x figure is the
+        # benchmark's (scripts/dds_compare.sh, docs/benchmarks.md). A loop that lost its timing
+        # moves the median (below), which one burst does not.
         ratios = sorted(t["dds"]["steady_stall_free_rms_error_m"] / t["virtual"]["steady_stall_free_rms_error_m"]
                         for t in pairs)
         pooled = {k: (sum(t[k]["steady_stall_free_rms_error_m"] ** 2 for t in pairs) / len(pairs)) ** 0.5
                   for k in ("virtual", "dds")}
         print(f"rms ratio per pair {', '.join(f'{r:.2f}x' for r in ratios)}; pooled "
               f"{pooled['virtual'] * 1e3:.4f} / {pooled['dds'] * 1e3:.4f} mm ({pooled['dds'] / pooled['virtual']:.2f}x)")
+        # And absolutely, in every pair: median |e| measured 0.0013-0.0023 mm; bound 0.008 mm,
+        # far below what a loop that lost its timing does (a half-period time-base error gave
+        # 0.054 mm).
         for t in pairs:
-            self.assertLess(t["dds"]["steady_stall_free_rms_error_m"], 0.03e-3, t)
-        # And absolutely: median |e| measured 0.0013-0.0017 mm; bound 0.008 mm, far below what a
-        # loop that lost its timing does (a half-period time-base error gave 0.054 mm).
-        self.assertLess(pairs[-1]["dds"]["steady_stall_free_p50_abs_error_m"], 0.008e-3)
+            self.assertLess(t["dds"]["steady_stall_free_p50_abs_error_m"], 0.008e-3, t)
 
     def test_controller_killed_plant_safe_within_the_watchdog_and_restart_resumes(self):
         plant = self.start("plant", os.path.join(self.tmp, "plant"), 8)
