@@ -148,16 +148,24 @@ class Recorder {
         events_r_(events_.get()) {
     std::setvbuf(file_, nullptr, _IOFBF, 1 << 20);
   }
+  // Each drain's rows and log lines reach the files at once, so that the record of a process
+  // that is killed (SIGKILL: no exit handlers, its stdio buffer lost) runs to within a drain of
+  // its end; with the 1 MB buffer only, a killed controller's file ended up to 1.4 s early.
   void run() {
     for (;;) {
       const bool last = stop_.load(std::memory_order_acquire);
-      drain();
+      const std::uint64_t before = written_.load(std::memory_order_relaxed);
+      if (drain() || written_.load(std::memory_order_relaxed) != before) {
+        std::fflush(file_);
+        logger_->flush();
+      }
       if (last) break;
       std::this_thread::sleep_for(std::chrono::milliseconds(5));
     }
     drain();
   }
-  void drain() {
+  /// Whether any event was logged.
+  bool drain() {
     records_r_.drain([this](const auto& f) {
       format_(file_, f.payload);
       if (tap_.tap && written_.load(std::memory_order_relaxed) % tap_.every == 0) {
@@ -167,13 +175,16 @@ class Recorder {
       }
       written_.fetch_add(1, std::memory_order_relaxed);
     });
-    events_r_.drain([this](const auto& f) {
+    bool logged = false;
+    events_r_.drain([this, &logged](const auto& f) {
+      logged = true;
       const Event& e = f.payload;
       const auto lvl = e.level == Event::kError  ? spdlog::level::err
                        : e.level == Event::kWarn ? spdlog::level::warn
                                                  : spdlog::level::info;
       logger_->log(lvl, "t={:.6f}s {} ({})", e.t_s, e.text, e.value);
     });
+    return logged;
   }
 
   // Reject when full: a lost record is counted, never overwritten under the writer's feet.

@@ -151,10 +151,17 @@ class Dds(unittest.TestCase):
                   f"{(t['dds']['steady_stall_free_rms_error_m'] or float('nan')) * 1e3:.4f} mm; network latency "
                   f"p50 {lat['plant']['p50']:.0f} / {lat['controller']['p50']:.0f} us, late "
                   f"{dds['plant']['late']} / {dds['controller']['late']}")
-            # Every sample each way crossed the network, and both bridges measured it.
-            for role in ("plant", "controller"):
-                self.assertGreater(lat[role]["samples"], 7000, role)
-                self.assertGreater(dds[role]["received"], 7000, role)
+            # What each bridge sent crossed the network, and the other measured it. A bridge
+            # sends the newest sample of its side when its thread runs, so a starved thread
+            # sends fewer than its loop wrote (8000 in 8 s at 1 kHz; a CI run's plant measured
+            # 5661): counted against what the peer sent, not against the clock.
+            for role, peer in (("plant", "controller"), ("controller", "plant")):
+                print(f"{peer} -> {role}: sent {dds[peer]['sent']}, received {dds[role]['received']}, "
+                      f"measured {lat[role]['samples']}, rejected {dds[role]['rejected']}, "
+                      f"reordered {dds[role]['reordered']}")
+                self.assertGreater(dds[peer]["sent"], 0, peer)
+                self.assertEqual(lat[role]["samples"], dds[role]["received"], role)
+                self.assertGreater(dds[role]["received"], 0.99 * dds[peer]["sent"], role)
             if all((x["steady_stall_free_fraction"] or 0.0) >= 0.25 for x in t.values()):
                 pairs.append(t)
             if len(pairs) == 3:

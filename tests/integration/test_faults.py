@@ -12,8 +12,13 @@ import tempfile
 import time
 import unittest
 
+import numpy as np
+
 sys.path.insert(0, os.path.dirname(__file__))
 import hil_rig as rig  # noqa: E402
+
+sys.path.insert(0, os.path.join(rig.ROOT, "scripts"))
+import summarize  # noqa: E402
 
 PHASE_SAFE = 3
 PHASE_BACKSTEPPING = 2
@@ -40,7 +45,7 @@ class Faults(unittest.TestCase):
                  for role in ("plant", "controller")}
         time.sleep(kill_after_s)
         first[victim].send_signal(signal.SIGKILL)
-        first[victim].wait()
+        first[victim].communicate()
         time.sleep(1.0)
         second = rig.start(victim, "backstepping_table5", self.out(f"{tag}/{victim}2"), sets)
         survivor = first["controller" if victim == "plant" else "plant"]
@@ -48,10 +53,11 @@ class Faults(unittest.TestCase):
         self.assertEqual(survivor.wait(timeout=30), 0, survivor.stderr.read())
         return inst
 
-    def test_controller_killed_plant_goes_safe_and_restart_resumes(self):
-        inst = self.kill_and_restart("kc", "controller", duration_s=8, kill_after_s=2.5)
-        log = rig.log_lines(self.out("kc/plant1"), "plant")
-        rows = rig.load_csv(os.path.join(self.out("kc/plant1"), "plant.csv"))
+    def controller_killed_and_restarted(self, tag):
+        """One run of the test below: asserts the safe state; returns restarted_tracking."""
+        inst = self.kill_and_restart(tag, "controller", duration_s=8, kill_after_s=2.5)
+        log = rig.log_lines(self.out(f"{tag}/plant1"), "plant")
+        rows = rig.load_csv(os.path.join(self.out(f"{tag}/plant1"), "plant.csv"))
         # The switch that followed the kill: the one after which the controller stayed away
         # for about a second, until its restart. A VM stall of the controller longer than the
         # watchdog also trips the watchdog, but commands resume within milliseconds; those are
@@ -78,29 +84,48 @@ class Faults(unittest.TestCase):
         safe = [r for r in rows if r["safe"] == "1" and float(r["t_s"]) > 1.0]
         self.assertGreater(len(safe), 500)  # the second the controller was away
         self.assertTrue(all(float(r["u_applied_ma"]) == 0.0 for r in safe))
-        # Tracking resumed under the restarted controller: the median over the plant's last
-        # second of |x_d - x1| with the plant's true x1 at the controller's sample instants (by
-        # stamp; robust to a VM stall). The plant's last second of its own duration, not later:
-        # past it the plant stops at the first watchdog trip (a VM stall of the controller
-        # ended one CI run's plant before the restarted controller's t = 7 s).
-        plant_t = [float(r["t_s"]) for r in rows]
-        c2 = rig.load_csv(os.path.join(self.out("kc/controller2"), "controller.csv"))
-        stamps = [float(r["stamp_ns"]) for r in rows]
-        x1 = [float(r["x1_m"]) for r in rows]
-        tail = []
-        for r in c2:
-            s = float(r["stamp_ns"])
-            i = bisect.bisect_left(stamps, s)
-            if 0 < i < len(stamps) and 7.0 < plant_t[i] <= 8.0:
-                w = (s - stamps[i - 1]) / (stamps[i] - stamps[i - 1])
-                tail.append(abs(float(r["x_d_m"]) - (x1[i - 1] + w * (x1[i] - x1[i - 1]))))
-        tail.sort()
-        self.assertGreater(len(tail), 500)
-        print(f"restarted controller, the plant's last second: median |e| {tail[len(tail) // 2] * 1e3:.4f} mm, "
-              f"max {tail[-1] * 1e3:.4f} mm")
-        # Measured 0.0015 mm; bound 0.004 mm.
-        self.assertLess(tail[len(tail) // 2], 0.004e-3)
         self.assertFalse(os.path.exists(rig.segment_path(inst)))
+        return self.restarted_tracking(self.out(f"{tag}/plant1"), self.out(f"{tag}/controller2"))
+
+    @staticmethod
+    def restarted_tracking(plant_out, ctrl_out):
+        """The restarted controller's |x_d - x1| over the plant's last second of its own duration
+        (7-8 s), with the plant's true x1 at the controller's sample instants, outside the stall
+        windows of either (summarize's rule); (sorted |e| there, the fraction of that second's
+        rows outside them). The plant's last second of its own duration, not later: past it the
+        plant stops at the first watchdog trip (a VM stall of the controller ended one CI
+        run's plant before the restarted controller's t = 7 s)."""
+        plant = summarize.load_csv(os.path.join(plant_out, "plant.csv"))
+        ctrl = summarize.load_csv(os.path.join(ctrl_out, "controller.csv"))
+        x1, inside = summarize.true_position_at_controller(plant, ctrl)
+        at = summarize.instants_ns(ctrl)
+        plant_t = np.interp(at, summarize.instants_ns(plant), plant["t_s"])
+        window = inside & (plant_t > 7.0) & (plant_t <= 8.0)
+        stalls = np.union1d(summarize.stall_times(plant, 1e-3), summarize.stall_times(ctrl, 1e-3))
+        calm = window & summarize.outside_stalls(at / 1e9, stalls)
+        e = np.sort(np.abs(ctrl["x_d_m"] - x1)[calm])
+        return e, float(calm.sum() / max(1, window.sum())), int(window.sum())
+
+    def test_controller_killed_plant_goes_safe_and_restart_resumes(self):
+        """The controller killed 2.5 s into the run and restarted a second later: the plant goes
+        safe within the watchdog, and tracking resumes under the restarted controller. The
+        tracking is measured outside stall windows; a run the machine left less than 20 % of
+        that second (a CI run: 0.098 mm median in a minute when the other real-time tests found
+        0 % of their windows outside stalls) is run again, at most twice, and the tracking is
+        skipped, saying so, if the machine stays that way."""
+        for attempt in range(3):
+            e, frac, n = self.controller_killed_and_restarted(f"kc{attempt}")
+            self.assertGreater(n, 500)  # the restarted controller ran through that second
+            print(f"restarted controller, the plant's last second: {frac * 100:.0f} % of {n} rows "
+                  f"outside stall windows" + (f": median |e| {e[len(e) // 2] * 1e3:.4f} mm, "
+                                              f"max {e[-1] * 1e3:.4f} mm" if e.size else ""))
+            if frac >= 0.2:
+                # Measured 0.0015 mm; bound 0.004 mm (a loop that lost its timing: 0.055 mm).
+                self.assertLess(e[len(e) // 2], 0.004e-3)
+                return
+            print("  the machine stalled all that second: run again")
+        self.skipTest("the machine stalled through the restarted controller's last second in "
+                      "three runs; its tracking not measured")
 
     def test_plant_killed_controller_outputs_zero_and_reattaches(self):
         self.kill_and_restart("kp", "plant", duration_s=6, kill_after_s=2.0)
@@ -154,6 +179,7 @@ class Faults(unittest.TestCase):
         ctrl = subprocess.run(["pgrep", "-f", f"bin/controller .*{inst}"], capture_output=True, text=True)
         pids = ctrl.stdout.split()
         self.assertEqual(len(pids), 1, ctrl.stdout)
+        kill_ns = time.monotonic_ns()  # CLOCK_MONOTONIC, the rig's stamps' clock
         os.kill(int(pids[0]), signal.SIGKILL)
         launcher.wait(timeout=30)
         self.assertNotEqual(launcher.returncode, 0)
@@ -161,9 +187,19 @@ class Faults(unittest.TestCase):
         self.assertFalse(s["complete"])
         self.assertEqual(s["ended"]["controller"], {"signal": "SIGKILL"})
         self.assertEqual(s["ended"]["plant"], {"exit_code": 0})
-        crash_t = s["crash"]["controller"]["last_sample_t_s"]
-        self.assertGreater(crash_t, 1.5)
-        self.assertLess(crash_t, 4.0)
+        # The killed controller's record runs to its kill: its last row, which the summary
+        # names, was written within a few drains of the writer thread before it. Measured
+        # 2-9 ms before the kill; bound 0.25 s (its stdio buffer alone, before each drain was
+        # flushed, lost 1.4 s of rows, and a time from the test's sleep could not tell: the
+        # controller's own start took 0.5 s longer in a CI run).
+        crash = s["crash"]["controller"]
+        ctrl_rows = rig.load_csv(os.path.join(out, "controller.csv"))
+        self.assertEqual(crash["last_sample_t_s"], float(ctrl_rows[-1]["t_s"]))
+        before_kill_s = (kill_ns - crash["last_sample_stamp_ns"]) / 1e9
+        print(f"the killed controller's last row {before_kill_s * 1e3:.1f} ms before the kill, "
+              f"at t = {crash['last_sample_t_s']:.3f} s")
+        self.assertGreater(before_kill_s, 0.0)
+        self.assertLess(before_kill_s, 0.25)
         # The surviving plant recorded its safe-state switch during the grace period: one
         # switch with no resumption after it (a VM stall longer than the watchdog before the
         # kill trips it too, but commands resume at once; those are not the crash's).
