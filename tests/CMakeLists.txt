@@ -84,12 +84,12 @@ foreach(t IN ITEMS rig_runs:integration faults:fault bad_input:fault daq_selftes
   list(GET parts 0 name)
   list(GET parts 1 label)
   add_test(NAME ${name} COMMAND ${HIL_PYTHON} -W ignore ${CMAKE_CURRENT_SOURCE_DIR}/integration/test_${name}.py)
+  # Skipped, not passed (hil_rig.main: 77): the scope's page without Chromium, a real-time
+  # run on a machine that stalled all the time.
   set_tests_properties(${name} PROPERTIES LABELS ${label} TIMEOUT 300 RUN_SERIAL TRUE
+    SKIP_RETURN_CODE 77
     ENVIRONMENT "HIL_BIN_DIR=${CMAKE_RUNTIME_OUTPUT_DIRECTORY};HIL_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
 endforeach()
-# Skipped, not passed: the scope's page without Chromium, a real-time run on a machine that
-# stalled all the time.
-set_tests_properties(scope console dds rig_runs PROPERTIES SKIP_RETURN_CODE 77)
 
 # A short, bounded libFuzzer pass over the config loader and the shared-memory header
 # validation (a clang build in build-fuzz/; scripts/fuzz.sh --runs 0 --time 600 for a long one).

@@ -1,6 +1,9 @@
 # Benchmarks: figures, not tests (recorded in docs/benchmarks.md).
 add_executable(shm_bench shm_bench.cpp)
 target_link_libraries(shm_bench PRIVATE hil::shm)
+# A VM host's stalls made on purpose, to see the real-time tests in them (docs/benchmarks.md).
+add_executable(host_weather host_weather.cpp)
+target_link_libraries(host_weather PRIVATE CLI11::CLI11 Threads::Threads)
 add_executable(bench_step bench_step.cpp)
 target_link_libraries(bench_step PRIVATE hil::plant hil::plant_fmu hil::control hil::daq benchmark::benchmark)
 target_compile_definitions(bench_step PRIVATE HIL_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}")

@@ -111,3 +111,12 @@ def loop_wall_time_s(out, role):
     start = next(l for l in lines if "loop started" in l)
     stop = next(l for l in lines if "loop stopped" in l)
     return log_time_s(stop) - log_time_s(start)
+
+
+def main():
+    """unittest's main for a test file run by ctest, which reports a skip as a skip
+    (SKIP_RETURN_CODE 77), not as a pass: 1 if any test failed, 77 if any was skipped."""
+    import sys
+    import unittest
+    result = unittest.main(verbosity=2, exit=False).result
+    sys.exit(1 if not result.wasSuccessful() else 77 if result.skipped else 0)

@@ -142,9 +142,44 @@ class BadInput(unittest.TestCase):
         return open(p).read() if os.path.exists(p) else ""
 
     def test_wrong_layout_version_and_live_rig_undisturbed(self):
-        inst = rig.instance("live")
+        # The live rig's tracking needs a steady window the machine did not stall through: a
+        # run that left less than 20 % of it outside stall windows is run again, at most
+        # twice (every check but the tracking is made in each), and the tracking is skipped,
+        # saying so, if the machine stays that way.
+        measured = False
+        for attempt in range(3):
+            s = self.live_rig_beside_bad_starts(f"live{attempt}")
+            tr = s["tracking"]
+            frac = tr["steady_stall_free_fraction"] or 0.0
+            if frac < 0.2:
+                print(f"live rig: only {frac * 100:.0f} % of the steady window outside stall "
+                      f"windows ({tr['steady_stalls']} stalls): run again")
+                continue
+            # It ran to the end and tracked. The processes started beside it are done within
+            # the first 0.1 s; the steady window (4-6 s) holds only the VM's own noise, and in
+            # 2 s one burst of sub-period late wake-ups moves the RMS (measured 0.0022-0.0047
+            # mm here, 0.024 mm once on a loaded machine), so the check is on the median,
+            # which a burst does not move: measured 0.0011-0.0014 mm outside stalls; bound
+            # 0.005 mm (an untracked sine leaves 35 mm).
+            print(f"live rig steady, outside stalls ({frac * 100:.0f} %): rms "
+                  f"{tr['steady_stall_free_rms_error_m'] * 1e3:.4f} mm, "
+                  f"p50 {tr['steady_stall_free_p50_abs_error_m'] * 1e3:.4f} mm, "
+                  f"max {tr['steady_stall_free_max_abs_error_m'] * 1e3:.4f} mm, "
+                  f"{tr['steady_stalls']} stalls")
+            self.assertLess(tr["steady_stall_free_p50_abs_error_m"], 0.005e-3)
+            measured = True
+            break
+        self.layout_version_refused()
+        if not measured:
+            self.skipTest("the live rig's tracking: the machine stalled through its steady "
+                          "window in three runs; not measured (the refusals were checked)")
+
+    def live_rig_beside_bad_starts(self, tag):
+        """A live rig with a second rig of its name and bad configs started beside it: they are
+        refused and it runs to the end undisturbed. Returns its summary."""
+        inst = rig.instance(tag)
         sets = [f'rig.instance="{inst}"', "experiment.duration_s=6"]
-        out = os.path.join(self.tmp.name, "live")
+        out = os.path.join(self.tmp.name, tag)
         plant = rig.start("plant", "backstepping_table5", out, sets)
         ctrl = rig.start("controller", "backstepping_table5", out, sets)
         path = rig.segment_path(inst)
@@ -162,18 +197,6 @@ class BadInput(unittest.TestCase):
         self.assertEqual(ctrl.wait(timeout=30), 0, ctrl.stderr.read())
         s = rig.summarize(out)
         self.assertTrue(s["complete"])
-        # It ran to the end and tracked. The processes started beside it are done within the
-        # first 0.1 s; the steady window (4-6 s) holds only the VM's own noise, and in 2 s one
-        # burst of sub-period late wake-ups moves the RMS (measured 0.0022-0.0047 mm here, 0.024
-        # mm once on a loaded machine), so the check is on the median, which a burst does not
-        # move: measured 0.0011-0.0014 mm outside stalls; bound 0.005 mm (an untracked sine
-        # leaves 35 mm).
-        tr = s["tracking"]
-        print(f"live rig steady, outside stalls: rms {tr['steady_stall_free_rms_error_m'] * 1e3:.4f} mm, "
-              f"p50 {tr['steady_stall_free_p50_abs_error_m'] * 1e3:.4f} mm, "
-              f"max {tr['steady_stall_free_max_abs_error_m'] * 1e3:.4f} mm, "
-              f"{tr['steady_stalls']} stalls")
-        self.assertLess(tr["steady_stall_free_p50_abs_error_m"], 0.005e-3)
         # Besides the initial wait for the controller, the plant left normal operation only
         # when it saw no heartbeat edge for the watchdog's 20 ms because of the VM, not because
         # of the processes beside it: every safe plant row after the start follows 19 ms or
@@ -203,7 +226,9 @@ class BadInput(unittest.TestCase):
         print(f"live rig: {len(late_safe)} safe plant rows after the start, "
               f"{len(blind)} gaps >= 2 ms of either side")
         self.assertEqual(unexplained, [])
+        return s
 
+    def layout_version_refused(self):
         # A segment of another layout version: the opener refuses it.
         inst2 = rig.instance("layout")
         sets2 = [f'rig.instance="{inst2}"', "rig.attach_timeout_s=2"]
@@ -222,4 +247,4 @@ class BadInput(unittest.TestCase):
 
 
 if __name__ == "__main__":
-    unittest.main(verbosity=2)
+    rig.main()

@@ -47,4 +47,4 @@ class DaqSelftest(unittest.TestCase):
 
 
 if __name__ == "__main__":
-    unittest.main(verbosity=2)
+    rig.main()

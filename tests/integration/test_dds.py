@@ -248,6 +248,4 @@ class Dds(unittest.TestCase):
 
 
 if __name__ == "__main__":
-    # ctest reports a skip as a skip (SKIP_RETURN_CODE 77), not as a pass.
-    result = unittest.main(verbosity=2, exit=False).result
-    sys.exit(1 if not result.wasSuccessful() else 77 if result.skipped else 0)
+    rig.main()

@@ -74,9 +74,14 @@ class Faults(unittest.TestCase):
         print(f"plant safe-state switches: {len(silent)} (1 from the kill)")
         # The event carries the command age at the switch, ms: the watchdog of 20 periods at
         # least, and at most one plant period more than it plus that cycle's own lateness.
+        # That cycle's row is the one of the event's t or the one after it; a plant catching up
+        # after a stall runs cycles back to back, each less late than the one before, so the
+        # lateness taken is the larger of the two (the later row's alone gave 23.51 ms against
+        # a bound of 23.02 ms in a run with a stall there, which the age cannot exceed by more
+        # than a period if that row were the switch's).
         age_ms = float(event.rsplit("(", 1)[1].rstrip(")"))
-        row = min(rows, key=lambda r: abs(float(r["t_s"]) - at[kill[0]] - 1e-3))
-        late_ms = float(row["latency_us"]) / 1e3
+        late_ms = max(float(r["latency_us"]) / 1e3 for r in rows
+                      if -0.5e-3 < float(r["t_s"]) - at[kill[0]] < 1.5e-3)
         print(f"command age at the switch {age_ms:.2f} ms (that cycle {late_ms:.3f} ms late)")
         self.assertGreaterEqual(age_ms, 20.0, event)
         self.assertLessEqual(age_ms, 20.0 + 1.0 + late_ms + 0.5, event)
@@ -409,4 +414,4 @@ class Faults(unittest.TestCase):
 
 
 if __name__ == "__main__":
-    unittest.main(verbosity=2)
+    rig.main()

@@ -77,6 +77,15 @@ class RigRuns(unittest.TestCase):
         calm = summarize.outside_stalls(summarize.instants_ns(ctrl_rows) / 1e9, stalls)
         return ctrl_rows, stalls, calm
 
+    @staticmethod
+    def plant_sample_read(ctrl_rows, plant_rows):
+        """For each controller row, the index of the plant row of the sample it read (frame n is
+        plant sample n - 1; the wire's sequence numbers, telemetry), and whether the plant
+        recorded that sample."""
+        want = ctrl_rows["sensor_seq"] - 1
+        read = np.clip(np.searchsorted(plant_rows["k"], want), 0, plant_rows.size - 1)
+        return read, plant_rows["k"][read] == want
+
     def assert_stalls_counted(self, out, s):
         """The summary's stall counts equal the stalls recounted from the telemetry: runs of
         cycles that woke later than one period or follow periods the timer skipped (a gap in
@@ -156,18 +165,30 @@ class RigRuns(unittest.TestCase):
                            plant_rows.size - 1)  # the plant sample after the one read
         plant_late = ((summarize.instants_ns(plant_rows)[after] <= read_ns) &
                       (plant_rows["stamp_ns"][after] > read_ns))
-        calm_held = int(np.sum((step == 0) & calm & ~plant_late))
+        # And a read so late (by more than a quarter period: a burst of late wake-ups between
+        # storms, not a stall, nor the jitter around a slip) that it found a plant sample of
+        # after its own instant: the next read, on time, finds that sample again.
+        read, known = self.plant_sample_read(ctrl_rows, plant_rows)
+        ahead = (known & (ctrl_rows["latency_us"] > 250.0) &
+                 (summarize.instants_ns(plant_rows)[read] > summarize.instants_ns(ctrl_rows)))
+        after_ahead = np.concatenate([[False], ahead[:-1]])
+        calm_reread = (step == 0) & calm
+        calm_held = int(np.sum(calm_reread & ~plant_late & ~after_ahead))
         # A held row repeats the output of the row before exactly.
         same_u = np.concatenate([[False], np.diff(ctrl_rows["u_ma"]) == 0])
         slips = (step == 2) & calm
         slips_held = int(np.sum(slips & same_u))
         print(f"1000 ppm: {held} held samples in {cycles}, {calm_held} outside "
               f"{stalls.size} stall windows ({np.mean(calm) * 100:.0f} % of the run) and late "
-              f"plant writes ({int(np.sum((step == 0) & calm & plant_late))}); "
+              f"plant writes ({int(np.sum(calm_reread & plant_late))}) or reads ahead "
+              f"({int(np.sum(calm_reread & ~plant_late & after_ahead))}); "
               f"{int(np.sum(slips))} reads after a missed sample there, {slips_held} held")
         # Measured outside stall windows: 4-16 (41-179 in all, 217 and 899 in heavy weather),
         # and in a CI run with 254 stall windows in 6 s 84, most of them behind late plant
-        # writes, which the count now leaves out (in a run here 20 of 35 re-reads were);
+        # writes, which the count now leaves out (in a run here 20 of 35 re-reads were); under
+        # bursts of late wake-ups up to 0.6 ms between storms (host_weather) 79 more, most of
+        # them behind reads ahead, which it leaves out too: then 6-36 in five runs (1-11 on a
+        # calm machine);
         # bound 1 % of the samples, 60 (six slips, each read a few times around the edge under
         # wake-up jitter). Reads after a missed sample: measured 0 of 8 and 7 of 19 held (a
         # plant late by a quarter period before one is taken for a stall); by the level alone
@@ -224,9 +245,7 @@ class RigRuns(unittest.TestCase):
         # median sample age, asserted above.)
         ctrl_rows, stalls, calm = self.rows_outside_stalls(out)
         plant_rows = summarize.load_csv(os.path.join(out, "plant.csv"))
-        read = np.clip(np.searchsorted(plant_rows["k"], ctrl_rows["sensor_seq"] - 1), 0,
-                       plant_rows.size - 1)  # frame n is plant sample n - 1
-        known = plant_rows["k"][read] == ctrl_rows["sensor_seq"] - 1
+        read, known = self.plant_sample_read(ctrl_rows, plant_rows)
         newer = known & (plant_rows["stamp_ns"][read] >
                          summarize.instants_ns(ctrl_rows) - 0.5 * 200e3)
         offset = (ctrl_rows["k"] - ctrl_rows["sensor_seq"]).astype(int)[calm & ~newer]
@@ -352,6 +371,4 @@ class RigRuns(unittest.TestCase):
 
 
 if __name__ == "__main__":
-    # ctest reports a skip as a skip (SKIP_RETURN_CODE 77), not as a pass.
-    result = unittest.main(verbosity=2, exit=False).result
-    sys.exit(1 if not result.wasSuccessful() else 77 if result.skipped else 0)
+    rig.main()

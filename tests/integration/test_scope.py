@@ -193,6 +193,4 @@ class Scope(unittest.TestCase):
 LINES_BOUND = 6000  # coloured pixels the plotted lines add, at least (see above)
 
 if __name__ == "__main__":
-    # ctest reports a skip as a skip (SKIP_RETURN_CODE 77), not as a pass.
-    result = unittest.main(verbosity=2, exit=False).result
-    sys.exit(1 if not result.wasSuccessful() else 77 if result.skipped else 0)
+    rig.main()
