@@ -111,9 +111,12 @@ class RigRuns(unittest.TestCase):
         self.assert_stalls_counted(out, s)
         for role in ("plant", "controller"):
             t = s["timing"][role]
-            # 6 s at 1 kHz: 6000 samples, measured 5982-5999 in these runs (periods a stall
-            # skipped); bound 5400, 10 % below (raised from 4500, which allowed a quarter lost).
-            self.assertGreater(t["cycles"], 5400, role)
+            # 6 s at 1 kHz: 6000 periods, each run or skipped (and counted) after a stall:
+            # measured 5982-5999 run in calm runs, 5995 + 5 skipped; the plant runs on a few
+            # tens of periods until the controller has ended. Bound: 10 periods short, the
+            # controller's last stall past its end (a count of run cycles alone, bound 5400,
+            # moved with the machine: a loop skips the periods a stall took).
+            self.assertGreaterEqual(t["cycles"] + t["skipped"], 5990, role)
             lat = t["wakeup_latency_us"]
             self.assertGreater(lat["p50"], 0)
             self.assertLessEqual(lat["p50"], lat["p99"])
