@@ -150,7 +150,8 @@ class Recorder {
   }
   // Each drain's rows and log lines reach the files at once, so that the record of a process
   // that is killed (SIGKILL: no exit handlers, its stdio buffer lost) runs to within a drain of
-  // its end; with the 1 MB buffer only, a killed controller's file ended up to 1.4 s early.
+  // its end; with stdio's buffer only (glibc's 4 kB: given no buffer, setvbuf keeps its own
+  // size) the file ended up to 4 kB early, and the info events since the last warning were lost.
   void run() {
     for (;;) {
       const bool last = stop_.load(std::memory_order_acquire);

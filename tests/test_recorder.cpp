@@ -53,7 +53,7 @@ TEST(Recorder, AKilledProcessKeepsWhatWasDrainedBeforeTheKill) {
   int status = 0;
   ASSERT_EQ(::waitpid(child, &status, 0), child);
   ASSERT_TRUE(WIFSIGNALED(status)) << status;
-  // Header and the hundred rows (with the 1 MB buffer only: nothing, not even the header).
+  // Header and the hundred rows (with stdio's buffer only: nothing, not even the header).
   EXPECT_EQ(count_lines(dir / "rows.csv"), 101);
   EXPECT_EQ(count_lines(dir / "events.log", "a hundred rows"), 1);
   fs::remove_all(dir);

@@ -194,9 +194,9 @@ class Faults(unittest.TestCase):
         self.assertEqual(s["ended"]["plant"], {"exit_code": 0})
         # The killed controller's record runs to its kill: its last row, which the summary
         # names, was written within a few drains of the writer thread before it. Measured
-        # 2-9 ms before the kill; bound 0.25 s (its stdio buffer alone, before each drain was
-        # flushed, lost 1.4 s of rows, and a time from the test's sleep could not tell: the
-        # controller's own start took 0.5 s longer in a CI run).
+        # 1.5-5.7 ms before the kill (also in host_weather); bound 0.25 s. (A bound on its own
+        # t from the test's 2 s sleep, t > 1.5 s, moved with the controller's start-up: 1.422 s
+        # in a CI run.)
         crash = s["crash"]["controller"]
         ctrl_rows = rig.load_csv(os.path.join(out, "controller.csv"))
         self.assertEqual(crash["last_sample_t_s"], float(ctrl_rows[-1]["t_s"]))
