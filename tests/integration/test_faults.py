@@ -1,7 +1,6 @@
 #!/usr/bin/python3
 """The rig under faults: processes killed and restarted, the launcher stopped, sensors that
 return NaN, freeze or saturate, dropped updates."""
-import bisect
 import glob
 import os
 import random
