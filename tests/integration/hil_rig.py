@@ -6,7 +6,9 @@ import json
 import os
 import signal
 import subprocess
+import sys
 import time
+import unittest
 
 ROOT = os.environ.get("HIL_SOURCE_DIR", os.path.abspath(os.path.join(os.path.dirname(__file__), "../..")))
 BIN = os.environ.get("HIL_BIN_DIR", os.path.join(ROOT, "build", "bin"))
@@ -116,7 +118,5 @@ def loop_wall_time_s(out, role):
 def main():
     """unittest's main for a test file run by ctest, which reports a skip as a skip
     (SKIP_RETURN_CODE 77), not as a pass: 1 if any test failed, 77 if any was skipped."""
-    import sys
-    import unittest
     result = unittest.main(verbosity=2, exit=False).result
     sys.exit(1 if not result.wasSuccessful() else 77 if result.skipped else 0)
