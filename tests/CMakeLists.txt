@@ -77,7 +77,8 @@ find_program(HIL_PYTHON NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
 if(NOT HIL_PYTHON)
   find_program(HIL_PYTHON NAMES python3 REQUIRED)
 endif()
-foreach(t IN ITEMS rig_runs:integration faults:fault bad_input:fault daq_selftest:integration
+foreach(t IN ITEMS rig_runs:integration lockstep_runs:integration faults:fault sensor_faults:fault
+                bad_input:fault daq_selftest:integration
                 sweep:integration scope:integration scope_abuse:integration console:integration dds:integration
                 laws:integration scorecard:integration slurm:integration fmi:integration)
   string(REPLACE ":" ";" parts ${t})
