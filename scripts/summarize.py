@@ -95,6 +95,11 @@ def stall_times(rows, period_s):
     return began[late | gap] / 1e9
 
 
+def stalls_of_both(plant, ctrl, period_s):
+    """The stalls of either side, by time (s, CLOCK_MONOTONIC), sorted."""
+    return np.union1d(stall_times(plant, period_s), stall_times(ctrl, period_s))
+
+
 def outside_stalls(t, stalls):
     """Mask of the times t not within STALL_WINDOW_S after a stall."""
     keep = np.ones(t.shape, dtype=bool)
@@ -143,7 +148,7 @@ def tracking(plant, ctrl, mode, steady_from, period_s):
            "steady_from_s": steady_from, "samples": int(e.size)}
     out.update(error_figures(np.abs(e[steady]), "steady_"))
     # What the rig does, beside what this machine let it do: outside the stall windows.
-    stalls = np.union1d(stall_times(plant, period_s), stall_times(ctrl, period_s))
+    stalls = stalls_of_both(plant, ctrl, period_s)
     calm = steady & outside_stalls(stamp_s, stalls)
     stalls = stalls[(stalls >= stamp_s[steady][0] - STALL_WINDOW_S)] if steady.any() else stalls[:0]
     out.update(error_figures(np.abs(e[calm]), "steady_stall_free_"))

@@ -106,7 +106,7 @@ class Faults(unittest.TestCase):
         at = summarize.instants_ns(ctrl)
         plant_t = np.interp(at, summarize.instants_ns(plant), plant["t_s"])
         window = inside & (plant_t > 7.0) & (plant_t <= 8.0)
-        stalls = np.union1d(summarize.stall_times(plant, 1e-3), summarize.stall_times(ctrl, 1e-3))
+        stalls = summarize.stalls_of_both(plant, ctrl, 1e-3)
         calm = window & summarize.outside_stalls(at / 1e9, stalls)
         e = np.sort(np.abs(ctrl["x_d_m"] - x1)[calm])
         return e, float(calm.sum() / max(1, window.sum())), int(window.sum())

@@ -68,14 +68,13 @@ class RigRuns(unittest.TestCase):
 
     @staticmethod
     def rows_outside_stalls(out):
-        """A run's controller rows, its stall windows' starts (either side) and the mask of the
-        controller's rows outside them."""
+        """A run's controller and plant rows, its stall windows' starts (either side) and the
+        mask of the controller's rows outside them."""
         plant_rows = summarize.load_csv(os.path.join(out, "plant.csv"))
         ctrl_rows = summarize.load_csv(os.path.join(out, "controller.csv"))
-        stalls = np.union1d(summarize.stall_times(plant_rows, 1e-3),
-                            summarize.stall_times(ctrl_rows, 1e-3))
+        stalls = summarize.stalls_of_both(plant_rows, ctrl_rows, 1e-3)
         calm = summarize.outside_stalls(summarize.instants_ns(ctrl_rows) / 1e9, stalls)
-        return ctrl_rows, stalls, calm
+        return ctrl_rows, plant_rows, stalls, calm
 
     @staticmethod
     def plant_sample_read(ctrl_rows, plant_rows):
@@ -160,8 +159,7 @@ class RigRuns(unittest.TestCase):
         # windows and those, only the slips of the clocks do. Re-reads are the rows that read
         # the frame of the row before (the wire's sequence numbers and stamps: telemetry, for
         # this analysis; frame n is plant sample n - 1).
-        ctrl_rows, stalls, calm = self.rows_outside_stalls(out)
-        plant_rows = summarize.load_csv(os.path.join(out, "plant.csv"))
+        ctrl_rows, plant_rows, stalls, calm = self.rows_outside_stalls(out)
         step = np.concatenate([[1], np.diff(ctrl_rows["sensor_seq"])])
         read_ns = summarize.instants_ns(ctrl_rows) + ctrl_rows["latency_us"] * 1e3
         after = np.minimum(np.searchsorted(plant_rows["k"], ctrl_rows["sensor_seq"]),
@@ -246,8 +244,7 @@ class RigRuns(unittest.TestCase):
         # 1709, before such reads were left out), every one such a late read, and 0 of the
         # rest; bound 1 % of the rows. (A controller that read late every time would move the
         # median sample age, asserted above.)
-        ctrl_rows, stalls, calm = self.rows_outside_stalls(out)
-        plant_rows = summarize.load_csv(os.path.join(out, "plant.csv"))
+        ctrl_rows, plant_rows, stalls, calm = self.rows_outside_stalls(out)
         read, known = self.plant_sample_read(ctrl_rows, plant_rows)
         newer = known & (plant_rows["stamp_ns"][read] >
                          summarize.instants_ns(ctrl_rows) - 0.5 * 200e3)
