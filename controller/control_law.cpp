@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "controller/builtin_laws.hpp"
+#include "controller/law_library.hpp"
 #include "controller/state_predictor.hpp"
 #include "core/checks.hpp"
 
@@ -106,7 +107,11 @@ Expected<ControlLaw> ControlLaw::create(const ControlSettings& s) {
   } catch (...) {
     return fail("controller.law '" + s.law_name + "': its create() threw");
   }
-  if (made == nullptr) return fail("controller.law '" + s.law_name + "': its create() gave no law");
+  if (made == nullptr) {
+    const std::string why = s.law_factory ? std::string() : law_refusal(d);
+    return fail("controller.law '" + s.law_name + "' refused to start" +
+                (why.empty() ? std::string(" (its create() gave no law)") : ": " + why));
+  }
   return ControlLaw(s, LawPtr(made, LawDeleter{s.law_factory ? nullptr : d.destroy}));
 }
 

@@ -2,6 +2,7 @@
 
 #include <atomic>
 #include <cmath>
+#include <cstdio>
 #include <optional>
 #include <thread>
 
@@ -22,7 +23,17 @@ int ControllerLoop::run() {
                                                         : run_realtime();
   rec_.event(rig::make_event(rig::Event::kInfo, t_last_, "controller loop stopped",
                              static_cast<double>(k_)));
-  return rc;
+  return rc == 0 && law_faults_ > 0 ? kLawFaultExit : rc;
+}
+
+std::string ControllerLoop::law_fault_text() const {
+  if (law_faults_ == 0) return "";
+  char text[200];
+  std::snprintf(text, sizeof text, "the law %s at t = %.3f s (%llu faulted periods): the run "
+                "ended in the safe state",
+                law_threw_ ? "threw" : "returned a non-finite current", first_law_fault_s_,
+                static_cast<unsigned long long>(law_faults_));
+  return text;
 }
 
 void ControllerLoop::summarize(rig::Json& j) const {
@@ -38,6 +49,7 @@ void ControllerLoop::summarize(rig::Json& j) const {
       .value("over_budget", static_cast<unsigned long long>(lt.over_budget))
       .value("faults", static_cast<unsigned long long>(law_faults_))
       .end_object();
+  if (law_faults_ > 0) j.value("ending", law_fault_text());
   const Theta& th = law_.identifier().theta();
   j.begin_object("theta_estimate");
   for (int i = 0; i < kThetaCount; ++i) j.value(kThetaNames[i], th[i]);
@@ -201,7 +213,12 @@ void ControllerLoop::apply_changes(double t) noexcept {
 void ControllerLoop::record_transitions(double t, const ControlOutput& out, const SensorVerdict& v,
                                         std::uint8_t flags) noexcept {
   const bool safe = out.phase == Phase::kSafe;
-  if (out.law_fault != ControlOutput::LawFault::kNone && !safe_) ++law_faults_;
+  if (out.law_fault != ControlOutput::LawFault::kNone && !safe_) {
+    if (law_faults_++ == 0) {
+      first_law_fault_s_ = t;
+      law_threw_ = out.law_fault == ControlOutput::LawFault::kThrew;
+    }
+  }
   if (safe != safe_) {
     safe_ = safe;
     if (safe) {

@@ -66,6 +66,11 @@ class ControllerLoop final : public rig::SideLoop {
   rig::LiveInbox& inbox() override { return inbox_; }
 
   void summarize(rig::Json& j) const override;
+  std::string ending() const override { return law_fault_text(); }
+
+  /// Exit code of a run whose law faulted (threw or returned a non-finite current): the run
+  /// is recorded to its end in the safe state, but it is not a good run (a diverged plant: 4).
+  static constexpr int kLawFaultExit = 5;
 
   // @rt One sample instant of this computer: read the sensors and the plant's heartbeat line,
   // judge the sample, run the law (or hold the output on a sample the heartbeat says is not
@@ -120,8 +125,13 @@ class ControllerLoop final : public rig::SideLoop {
   // Alternate with the plant: its sample k, then ours, on the plant's sample clock k h.
   int run_lockstep();
 
+  // The law's faults in words ("" if none).
+  [[nodiscard]] std::string law_fault_text() const;
+
   const ControllerLoopSettings s_;
   std::uint64_t law_faults_ = 0;  // periods the law threw or gave a non-finite current
+  double first_law_fault_s_ = -1.0;  // own time of the first, -1 if none
+  bool law_threw_ = false;           // the first fault was a throw (else a non-finite current)
   ControlLaw& law_;
   rig::SideIo& io_;
   rig::Recorder<ControllerRecord>& rec_;

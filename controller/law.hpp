@@ -11,6 +11,8 @@
 // differ from its own.
 #include <cstddef>
 #include <cstdint>
+#include <cstdio>
+#include <exception>
 #include <span>
 
 #include "controller/measurement.hpp"
@@ -117,14 +119,46 @@ struct LawDescription {
 
 /// The symbol a law library exports.
 inline constexpr const char* kLawEntryPoint = "ehs_hil_law";
+/// The optional symbol that gives the reason a create() returned nullptr (HIL_EXPORT_LAW
+/// writes it); a library without it refuses without a reason.
+inline constexpr const char* kLawRefusalEntryPoint = "ehs_hil_law_refusal";
+using LawRefusalEntryPoint = const char* (*)();
 using LawEntryPoint = const LawDescription* (*)();
+
+namespace detail {
+/// T::refuse(c) where T declares it, else nullptr (HIL_EXPORT_LAW).
+template <typename T>
+const char* refusal_of(const LawContext& c) noexcept {
+  if constexpr (requires { T::refuse(c); }) {
+    return T::refuse(c);
+  } else {
+    return nullptr;
+  }
+}
+}  // namespace detail
 
 }  // namespace hil::control
 
 /// Exports a law class T (constructible from const LawContext&) with its description fields
 /// (name, summary, keys, signal names, needs), e.g.
 ///   HIL_EXPORT_LAW(SlidingMode, "sliding_mode", "...", kKeys, kSignals, {})
+/// A law refuses to be made in either of two ways, and create() then returns nullptr with the
+/// reason kept for the rig (ehs_hil_law_refusal(), which the controller prints):
+///   - T has `static const char* refuse(const LawContext&) noexcept` returning a reason (nullptr:
+///     it can be made), asked before the constructor;
+///   - T's constructor throws; the exception does not cross into the rig.
 #define HIL_EXPORT_LAW(T, NAME, SUMMARY, KEYS, SIGNALS, NEEDS)                              \
+  namespace {                                                                              \
+  char hil_law_refusal_text[256] = "";                                                    \
+  ::hil::control::Law* hil_law_refused(const char* why) noexcept {                        \
+    std::snprintf(hil_law_refusal_text, sizeof hil_law_refusal_text, "%s",                \
+                  why != nullptr ? why : "refused");                                       \
+    return nullptr;                                                                        \
+  }                                                                                        \
+  }                                                                                        \
+  extern "C" __attribute__((visibility("default"))) const char* ehs_hil_law_refusal() {   \
+    return hil_law_refusal_text;                                                           \
+  }                                                                                        \
   extern "C" __attribute__((visibility("default"))) const ::hil::control::LawDescription* \
   ehs_hil_law() {                                                                          \
     static const ::hil::control::LawDescription d = [] {                                   \
@@ -135,7 +169,17 @@ using LawEntryPoint = const LawDescription* (*)();
       x.signal_names = SIGNALS;                                                            \
       x.needs = NEEDS;                                                                     \
       x.create = [](const ::hil::control::LawContext& c) -> ::hil::control::Law* {         \
-        return new T(c);                                                                   \
+        hil_law_refusal_text[0] = '\0';                                                   \
+        if (const char* why = ::hil::control::detail::refusal_of<T>(c)) {                  \
+          return hil_law_refused(why);                                                     \
+        }                                                                                  \
+        try {                                                                              \
+          return new T(c);                                                                 \
+        } catch (const std::exception& e) {                                                \
+          return hil_law_refused(e.what());                                                \
+        } catch (...) {                                                                    \
+          return hil_law_refused("its constructor threw");                                 \
+        }                                                                                  \
       };                                                                                   \
       x.destroy = [](::hil::control::Law* l) { delete l; };                                \
       return x;                                                                            \

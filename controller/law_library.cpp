@@ -109,6 +109,25 @@ Expected<void> check_description(const LawDescription& d, const std::string& whe
   return {};
 }
 
+namespace {
+// The refusal entry point of each description loaded from a library (load_law fills it).
+std::mutex g_refusal_mutex;
+std::map<const LawDescription*, LawRefusalEntryPoint> g_refusals;
+}  // namespace
+
+std::string law_refusal(const LawDescription& d) {
+  LawRefusalEntryPoint get = nullptr;
+  {
+    const std::lock_guard<std::mutex> lock(g_refusal_mutex);
+    if (auto it = g_refusals.find(&d); it != g_refusals.end()) get = it->second;
+  }
+  const char* why = get != nullptr ? get() : nullptr;
+  // The library's own buffer: bounded before it is trusted as a C string.
+  if (why == nullptr) return "";
+  const std::size_t n = strnlen(why, 512);
+  return std::string(why, n);
+}
+
 Expected<const LawDescription*> load_law(const std::string& name, const std::string& path) {
   const auto refuse = [&](const std::string& what) -> Expected<const LawDescription*> {
     return Error{"controller.law_library '" + path + "': " + what, false, "controller.law_library"};
@@ -145,6 +164,12 @@ Expected<const LawDescription*> load_law(const std::string& name, const std::str
   if (auto ok = check_description(*d, "controller.law_library '" + path + "'"); !ok) return ok.error();
   if (name != d->name) {
     return refuse("holds law '" + std::string(d->name) + "', not '" + name + "' (controller.law)");
+  }
+  if (void* r = dlsym(handle, kLawRefusalEntryPoint); r != nullptr) {
+    LawRefusalEntryPoint why = nullptr;
+    std::memcpy(&why, &r, sizeof(why));
+    const std::lock_guard<std::mutex> lock2(g_refusal_mutex);
+    g_refusals[d] = why;
   }
   return d;
 }

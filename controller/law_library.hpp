@@ -30,6 +30,10 @@ namespace hil::control {
 [[nodiscard]] Expected<const LawDescription*> load_law(const std::string& name,
                                                        const std::string& path);
 
+/// @nonrt Why the library of description d refused to make its law (its create() returned
+/// nullptr): the text its ehs_hil_law_refusal() gives, or "" if it has none.
+[[nodiscard]] std::string law_refusal(const LawDescription& d);
+
 /// @nonrt Checks a description (load_law does; also for a law linked in).
 [[nodiscard]] Expected<void> check_description(const LawDescription& d, const std::string& where);
 

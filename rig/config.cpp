@@ -265,6 +265,15 @@ void read_schedule(toml::array& entries, const std::string& path, ExperimentSett
   if (!sorted.empty()) root.insert_or_assign("schedule", std::move(sorted));
 }
 
+// Whether an override names the law (controller.law or its older spelling controller.mode).
+bool overrides_law(const std::vector<std::string>& overrides) {
+  for (const auto& o : overrides) {
+    const std::string key = o.substr(0, o.find('='));
+    if (key == "controller.law" || key == "controller.mode") return true;
+  }
+  return false;
+}
+
 }  // namespace
 
 Expected<ExperimentSettings> load_experiment(const std::string& path,
@@ -284,6 +293,15 @@ Expected<ExperimentSettings> load_experiment(const std::string& path,
     }
     // --set goes on top of the file, so that it may name another plant file too; the plant
     // file then fills in only what the experiment (and --set) leave open.
+    // A --set of the law replaces the file's choice whichever spelling the file used, and the
+    // library that went with it (unless a --set names one too).
+    if (overrides_law(overrides)) {
+      if (auto* c = root["controller"].as_table()) {
+        c->erase("law");
+        c->erase("mode");
+        c->erase("law_library");
+      }
+    }
     for (const auto& o : overrides) apply_override(root, o);
     const fs::path pf = plant_file_path(root, path);
     toml::table plant_root = parse_plant_file(pf);

@@ -155,6 +155,29 @@ void read_law(Section& c, control::ControlSettings& s) {
   read_law_keys(c.sub(name), s);
 }
 
+// The sections of the rig's other known laws (a law in its laws folder, or the FMU law) that
+// this run does not use: validated as the law declares them, then left aside, so that naming
+// another law with --set does not stop on the file's section of the law it replaced. A
+// section of no known law stays an unknown key.
+void read_unused_law_sections(Section& c, const control::ControlSettings& s) {
+  for (const std::string& name : c.unread()) {
+    if (name == s.law_name || control::is_reserved_law_name(name)) continue;
+    toml::node* n = c.table().get(name);
+    if (n == nullptr || !n->is_table()) continue;
+    control::ControlSettings other;
+    if (name == "fmu") {
+      read_fmu_law(c.sub(name), other);
+      continue;
+    }
+    const std::string path = control::law_library_path(name, "", "");
+    if (!std::filesystem::exists(path)) continue;
+    auto law = control::load_law(name, path);
+    if (!law) c.error(name, law.error().message);
+    other.law = *law;
+    read_law_keys(c.sub(name), other);
+  }
+}
+
 }  // namespace
 
 void read_signal(Section s, control::Signal& g) {
@@ -259,6 +282,7 @@ void read_controller(Section c, control::ControlSettings& s) {
     read_signal(a.sub("probe"), s.probe);
     a.finish();
   }
+  read_unused_law_sections(c, s);
   c.finish();
 }
 

@@ -5,10 +5,14 @@
 #include <spdlog/sinks/stdout_color_sinks.h>
 
 #include <cerrno>
+#include <cstdio>
 #include <csignal>
 #include <cstring>
 #include <filesystem>
+#include <chrono>
+#include <ctime>
 #include <fstream>
+#include <iomanip>
 #include <thread>
 
 #include "daq/comedi_backend.hpp"
@@ -88,6 +92,26 @@ Expected<ProcessContext> start_process(const ProcessOptions& o, const std::strin
     return fail("cannot open the log in " + o.out + ": " + e.what());
   }
   return ProcessContext{std::move(*cfg), o.out, log};
+}
+
+void record_refusal(const ProcessOptions& o, const std::string& role, const std::string& reason) {
+  if (o.out.empty()) return;
+  std::error_code ec;
+  std::filesystem::create_directories(o.out, ec);
+  std::ofstream f(o.out + "/" + role + ".log", std::ios::app);
+  if (!f) return;  // the console has the reason already
+  const auto now = std::chrono::system_clock::now();
+  const std::time_t secs = std::chrono::system_clock::to_time_t(now);
+  const long us = static_cast<long>(
+      std::chrono::duration_cast<std::chrono::microseconds>(now.time_since_epoch()).count() %
+      1000000);
+  std::tm tm{};
+  localtime_r(&secs, &tm);
+  char stamp[40];
+  std::strftime(stamp, sizeof stamp, "%Y-%m-%dT%H:%M:%S", &tm);
+  // The log's own pattern, so that the launcher and summarize.py read it as any error line.
+  f << stamp << "." << std::setw(6) << std::setfill('0') << us << " [" << role << "] error: "
+    << reason << "\n";
 }
 
 void install_stop_handlers() {
@@ -170,7 +194,8 @@ Expected<SideIo> open_side_io(const ExperimentSettings& cfg, shm::Side side,
     out.io = std::move(*w);
     return out;
   }
-  const std::int64_t give_up = monotonic_ns() + SampleClocks::of(cfg).attach_timeout_ns;
+  const std::int64_t began_ns = monotonic_ns();
+  const std::int64_t give_up = began_ns + SampleClocks::of(cfg).attach_timeout_ns;
   for (;;) {
     auto w = daq::VirtualWire::open(name, side, inputs, outputs, cfg.seed, options);
     if (w && cfg.mode == RunMode::kLockstep) {
@@ -186,11 +211,20 @@ Expected<SideIo> open_side_io(const ExperimentSettings& cfg, shm::Side side,
       return out;
     }
     const bool transient = w.error().transient;  // no segment yet, or one being set up
-    if (!transient || monotonic_ns() > give_up || stop_requested()) {
-      return fail(
-          w.error().message +
-          (transient ? " (waited " + std::to_string(cfg.rig.attach_timeout_s) + " s for the plant)"
-                     : ""));
+    if (!transient) return fail(w.error().message);
+    // Say what ended the wait: our own time-out, or a stop (the launcher stops the controller
+    // when the plant was refused), with the time actually waited.
+    const std::int64_t now = monotonic_ns();
+    char waited_text[32];
+    std::snprintf(waited_text, sizeof waited_text, "%.3f s",
+                  static_cast<double>(now - began_ns) * 1e-9);
+    const std::string waited = waited_text;
+    if (stop_requested()) {
+      return fail(w.error().message + " (stopped after waiting " + waited +
+                  " for the plant: the plant never opened the wire)");
+    }
+    if (now > give_up) {
+      return fail(w.error().message + " (waited " + waited + " for the plant, rig.attach_timeout_s)");
     }
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
   }

@@ -43,6 +43,10 @@ struct ProcessContext {
 /// cannot be written), opens <out>/<role>.log, writes <out>/config.<role>.toml.
 Expected<ProcessContext> start_process(const ProcessOptions& opts, const std::string& role);
 
+/// @nonrt A start refused before the log was open (a bad key, a missing law library): the
+/// reason appended to <out>/<role>.log as an error line, so that the run folder holds it.
+void record_refusal(const ProcessOptions& opts, const std::string& role, const std::string& reason);
+
 /// @nonrt Installs SIGINT/SIGTERM handlers that only set a flag.
 void install_stop_handlers();
 /// @rt True once SIGINT or SIGTERM arrived.

@@ -12,6 +12,7 @@ int process_main(int argc, char** argv, const ProcessRole& role) {
     auto ctx = start_process(opts, role.role);
     if (!ctx) {
       std::fprintf(stderr, "%s: %s\n", role.exe, ctx.error().message.c_str());
+      record_refusal(opts, role.role, ctx.error().message);
       return 2;
     }
     install_stop_handlers();

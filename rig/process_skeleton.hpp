@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <functional>
 #include <memory>
+#include <string>
 #include <vector>
 
 #include "core/clock.hpp"
@@ -32,6 +33,9 @@ class SideLoop {
   [[nodiscard]] virtual std::uint64_t safe_events() const = 0;
   /// Where the loop takes its scheduled and live changes from (the console feeds it).
   virtual LiveInbox& inbox() = 0;
+  /// @nonrt After run(): why a run that reached its end is still not a good one ("" if it is),
+  /// logged as the process's error so that the launcher and the sweep report it.
+  [[nodiscard]] virtual std::string ending() const { return ""; }
 };
 
 /// One executable: its name, help text and body.
@@ -130,6 +134,7 @@ int run_side(
   console.reset();
   (*rec)->stop();
   remove_stale();
+  if (const std::string why = loop->ending(); rc != 0 && !why.empty()) ctx.log->error("{}", why);
   return write_summary(ctx, plant ? "plant" : "controller", rc, *loop, loop_wall_s, rt->report(),
                        io->io->counters(), plant ? ctx.cfg.wire.command : ctx.cfg.wire.sensors,
                        {(*rec)->written_records(), (*rec)->lost_records(), (*rec)->lost_events()},

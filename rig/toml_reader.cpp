@@ -193,6 +193,14 @@ void Section::finish() const {
   }
 }
 
+std::vector<std::string> Section::unread() const {
+  std::vector<std::string> keys;
+  for (auto&& [key, node] : t_) {
+    if (!used_.count(std::string(key.str()))) keys.emplace_back(key.str());
+  }
+  return keys;
+}
+
 void check(const Expected<void>& r, const toml::table& root, const std::string& file) {
   if (r) return;
   std::string loc;

@@ -92,6 +92,8 @@ class Section {
   }
   /// Throws on the first key that was never read.
   void finish() const;
+  /// The keys not read so far, in the table's order.
+  [[nodiscard]] std::vector<std::string> unread() const;
   [[nodiscard]] const std::string& file() const { return file_; }
   [[nodiscard]] toml::table& table() { return t_; }
 

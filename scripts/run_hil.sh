@@ -22,6 +22,7 @@ root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 
 experiment="adaptive"
 args=()
+lockstep=0
 out=""
 plots=1
 build=1
@@ -30,7 +31,7 @@ netns=0
 role=""
 while (($#)); do
   case "$1" in
-    --lockstep) args+=(--lockstep) ;;
+    --lockstep) args+=(--lockstep); lockstep=1 ;;
     --duration) args+=(--duration "$2"); shift ;;
     --out) out="$2"; shift ;;
     --set) args+=(--set "$2"); shift ;;
@@ -150,7 +151,10 @@ if [ "$plant_rc" -ne 0 ] || [ "$controller_rc" -ne 0 ]; then
   rc=1
 fi
 
-"$py" "$root/scripts/summarize.py" "$out" --plant-exit "$plant_rc" --controller-exit "$controller_rc" || rc=1
+asked=(--experiment-file "$config")
+if ((lockstep)); then asked+=(--lockstep); fi
+"$py" "$root/scripts/summarize.py" "$out" --plant-exit "$plant_rc" --controller-exit "$controller_rc" \
+  "${asked[@]}" || rc=1
 if ((plots)); then "$py" "$root/scripts/plot.py" "$out" || echo "run_hil.sh: plots failed" >&2; fi
 echo "run folder: $out"
 exit $rc

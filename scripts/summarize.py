@@ -282,14 +282,39 @@ def main():
                     "(default: the experiment's steady_from_s)")
     ap.add_argument("--plant-exit", type=int)
     ap.add_argument("--controller-exit", type=int)
+    ap.add_argument("--experiment-file", help="the experiment file the run was started with: its "
+                    "name and mode stand in when neither process resolved the configuration")
+    ap.add_argument("--lockstep", action="store_true", help="the run was asked for in lock-step")
     a = ap.parse_args()
-    summary, line = summarize_run(a.run, a.steady_from, a.plant_exit, a.controller_exit)
+    asked = asked_for(a.experiment_file, a.lockstep)
+    summary, line = summarize_run(a.run, a.steady_from, a.plant_exit, a.controller_exit, asked)
     print(line)
     return 0 if summary["complete"] else 1
 
 
-def summarize_run(run, steady_from=None, plant_exit=None, controller_exit=None):
-    """Writes RUN/summary.json and events.log; returns the summary and its one-line digest."""
+def asked_for(experiment_file, lockstep):
+    """The experiment's name and mode as the launcher asked for them, for a run refused before
+    either process resolved its configuration: the file's own (when it parses), --lockstep
+    winning over its mode, else the file's name."""
+    if experiment_file is None:
+        return {"mode": "lockstep"} if lockstep else {}
+    experiment = {}
+    try:
+        with open(experiment_file, "rb") as f:
+            experiment = tomllib.load(f).get("experiment", {})
+    except (OSError, tomllib.TOMLDecodeError):
+        pass
+    name = experiment.get("name") if isinstance(experiment.get("name"), str) else None
+    mode = experiment.get("mode") if isinstance(experiment.get("mode"), str) else "realtime"
+    return {"name": name or os.path.splitext(os.path.basename(experiment_file))[0],
+            "mode": "lockstep" if lockstep else mode}
+
+
+def summarize_run(run, steady_from=None, plant_exit=None, controller_exit=None, asked=None):
+    """Writes RUN/summary.json and events.log; returns the summary and its one-line digest.
+    asked: the name and mode the launcher asked for (asked_for), used where no process resolved
+    the configuration."""
+    asked = asked or {}
     side = {r: load_json(os.path.join(run, r + "_summary.json")) for r in ROLES}
     csv = {r: load_csv(os.path.join(run, r + ".csv")) for r in ROLES}
     ps, cs = side["plant"], side["controller"]
@@ -310,7 +335,7 @@ def summarize_run(run, steady_from=None, plant_exit=None, controller_exit=None):
     experiment = config.get("experiment", {})
     if steady_from is None:
         steady_from = experiment.get("steady_from_s", 4.0)
-    mode = experiment.get("mode", "realtime")
+    mode = experiment.get("mode", asked.get("mode", "realtime"))
     controller_cfg = config.get("controller", {})
     ctrl_mode = controller_cfg.get("law", controller_cfg.get("mode"))  # or its older spelling
 
@@ -323,7 +348,7 @@ def summarize_run(run, steady_from=None, plant_exit=None, controller_exit=None):
             "theta32_over_theta33_rel_error": (est["theta32"] / est["theta33"]) / (true["theta32"] / true["theta33"]) - 1.0,
         }
     summary = {
-        "experiment": experiment.get("name", os.path.basename(os.path.normpath(run))),
+        "experiment": experiment.get("name", asked.get("name", os.path.basename(os.path.normpath(run)))),
         "mode": mode,
         "controller_mode": ctrl_mode,
         "seed": experiment.get("seed"),
@@ -346,6 +371,8 @@ def summarize_run(run, steady_from=None, plant_exit=None, controller_exit=None):
         "safe_state_events": {r: side[r]["safe_state_events"] if side[r] else len(safe_events_from_log(run, r))
                               for r in ROLES},
         "telemetry": {r: side[r]["telemetry"] if side[r] else None for r in ROLES},
+        # Why a run that reached its end is not a good one: a diverged plant, a faulted law.
+        "ending": {r: side[r]["ending"] for r in ROLES if side[r] and side[r].get("ending")} or None,
     }
     if ps and cs:
         summary["wire"] = {

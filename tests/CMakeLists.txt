@@ -26,7 +26,7 @@ hil_test(test_fmi LABEL unit SOURCES test_fmi.cpp
 add_dependencies(test_fmi ehs_cylinder_fmu pid_law_fmu faulty_plant_fmu hidden_do_step_fmu)
 hil_test(test_laws LABEL unit SOURCES test_laws.cpp LIBS hil::rig)
 add_dependencies(test_laws faulty_none faulty_allocates faulty_throws faulty_nan faulty_no_symbol
-                 faulty_abi faulty_bad_key sliding_mode adrc)
+                 faulty_abi faulty_bad_key faulty_refuses faulty_ctor_throws sliding_mode adrc)
 
 add_executable(shm_peer shm_peer.cpp)
 target_link_libraries(shm_peer PRIVATE hil::shm)

@@ -132,6 +132,45 @@ TEST_F(LawConfigTest, KeysAreReadCheckedAndSet) {
   EXPECT_NE(reserved.find("is a section of [controller]"), std::string::npos) << reserved;
 }
 
+// A --set of the law replaces the file's choice whichever spelling the file used (mode here,
+// law below), with the library that went with it; the file's section of the law it replaced
+// is still checked, but does not stop the run.
+TEST_F(LawConfigTest, ASetOfTheLawReplacesTheFilesChoice) {
+  const std::vector<std::string> mine = {"controller.law=\"faulty\"",
+                                         "controller.law_library=\"" + test_law("none") + "\""};
+  const auto over_mode = rig::load_experiment(write("mode = \"adaptive\""), mine);
+  ASSERT_TRUE(over_mode) << over_mode.error().message;
+  EXPECT_EQ(over_mode->control.law_name, "faulty");
+  const auto older = rig::load_experiment(
+      write("mode = \"adaptive\""),
+      {"controller.mode=\"faulty\"", "controller.law_library=\"" + test_law("none") + "\""});
+  ASSERT_TRUE(older) << older.error().message;
+  EXPECT_EQ(older->control.law_name, "faulty");
+  // The file names a law of the rig's laws folder with its section; --set names another.
+  const std::string sliding = "\n[controller.sliding_mode]\nlambda_per_s = 150.0\n";
+  const auto over_law = rig::load_experiment(write("law = \"sliding_mode\"", sliding), mine);
+  ASSERT_TRUE(over_law) << over_law.error().message;
+  EXPECT_EQ(over_law->control.law_name, "faulty");
+  // Back to a built-in law: the file's library is not carried over to it.
+  const auto builtin = rig::load_experiment(write(law_lines("none")), {"controller.law=pid"});
+  ASSERT_TRUE(builtin) << builtin.error().message;
+  EXPECT_EQ(builtin->control.mode, ControlMode::kPid);
+  // The section of a known law that the run does not use is still validated ...
+  const auto bad = error_of(rig::load_experiment(
+      write("law = \"sliding_mode\"", "\n[controller.sliding_mode]\nlambda_per_s = -1.0\n"),
+      mine));
+  EXPECT_NE(bad.find("controller.sliding_mode.lambda_per_s"), std::string::npos) << bad;
+  const auto typo = error_of(rig::load_experiment(
+      write("law = \"sliding_mode\"", "\n[controller.sliding_mode]\nlamda_per_s = 150.0\n"),
+      mine));
+  EXPECT_NE(typo.find("unknown key 'controller.sliding_mode.lamda_per_s'"), std::string::npos)
+      << typo;
+  // ... and a section of no known law is an unknown key, as before.
+  const auto none = error_of(rig::load_experiment(
+      write("mode = \"adaptive\"", "\n[controller.no_such_law]\nk = 1.0\n"), mine));
+  EXPECT_NE(none.find("unknown key 'controller.no_such_law'"), std::string::npos) << none;
+}
+
 TEST_F(LawConfigTest, TheLawsLiveKeysChangeWhileItRuns) {
   const auto cfg = rig::load_experiment(write(law_lines("none")), {});
   ASSERT_TRUE(cfg) << cfg.error().message;
@@ -183,6 +222,35 @@ Stepped step_faulty(const std::string& fault, int steps) {
 }
 
 }  // namespace
+
+// HIL_EXPORT_LAW's create() refuses by returning nullptr with the law's reason: asked through
+// T::refuse, or a constructor that throws; the exception never reaches the rig.
+TEST(LawFaults, ALawThatRefusesToStartGivesItsReason) {
+  const auto made = [](const std::string& fault, double gain) {
+    ControlSettings s;
+    s.mode = ControlMode::kExternal;
+    s.law_name = "faulty";
+    auto d = load_law("faulty", test_law(fault));
+    EXPECT_TRUE(d) << d.error().message;
+    s.law = *d;
+    s.law_values[0] = gain;
+    s.identification.theta_initial = kTable2SetValues;
+    return ControlLaw::create(s);
+  };
+  const auto refused = made("refuses", 6000.0);
+  ASSERT_FALSE(refused);
+  EXPECT_EQ(refused.error().message,
+            "controller.law 'faulty' refused to start: gain_ma_per_m above 5000 saturates the "
+            "valve on 2 mm");
+  EXPECT_TRUE(made("refuses", 4000.0)) << "refuse() returned nullptr: the law is made";
+  const auto threw = made("ctor_throws", 1000.0);
+  ASSERT_FALSE(threw);
+  EXPECT_EQ(threw.error().message,
+            "controller.law 'faulty' refused to start: faulty law: a period of 1 ms is not "
+            "supported");
+  // The reason of the last refusal does not stick to the next create() of the same library.
+  EXPECT_TRUE(made("refuses", 1000.0));
+}
 
 TEST(LawFaults, AThrowingLawGivesTheSafeStateForTheRestOfTheRun) {
   const Stepped r = step_faulty("throws", 1500);

@@ -21,7 +21,17 @@ constexpr std::array<const char*, 1> kSignals = {"error_m"};
 // A P law that goes wrong after fault_after_s (allocating, throwing, non-finite).
 class Faulty final : public hil::control::Law {
  public:
-  explicit Faulty(const LawContext& c) : gain_(c.values[0]) {}
+  explicit Faulty(const LawContext& c) : gain_(c.values[0]) {
+#if defined(FAULT_CTOR_THROWS)
+    throw std::invalid_argument("faulty law: a period of 1 ms is not supported");
+#endif
+  }
+#if defined(FAULT_REFUSES)
+  // Refuses without an exception: a gain above the valve's authority over the stroke.
+  static const char* refuse(const LawContext& c) noexcept {
+    return c.values[0] > 5000.0 ? "gain_ma_per_m above 5000 saturates the valve on 2 mm" : nullptr;
+  }
+#endif
   void reset(const hil::control::LawStart&) noexcept override {}
   void retune(std::span<const double> v) noexcept override { gain_ = v[0]; }
   [[nodiscard]] std::span<const double> signals() const noexcept override { return signal_; }
