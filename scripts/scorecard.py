@@ -14,12 +14,17 @@ controller.law_library=... for a law outside the rig's laws folder). The cases:
   plant          mass x1.5 and x0.5, bulk modulus x0.6, supply pressure x0.7, valve time
                  constant x2 (the law keeps what it was tuned for: controller.* unchanged)
   wire           ADC noise x4; one extra period of delay on the sensors' way
-  frequency      stepped sines of 1 mm from 0.1 Hz until |x1/x_d| < -20 dB: the -3 dB
-                 bandwidth and the -90 deg frequency, beside the linearised plant (Eq. 7 at
+  frequency      stepped sines of 1 mm from 0.1 Hz until |x1/x_d| < -20 dB, each run again
+                 smaller (down to 0.05 mm) until its peak command stays below 80 % of the
+                 limit: the -3 dB bandwidth and the -90 deg frequency over the points in that
+                 linear range, each point's harmonic distortion, the frequency from which the
+                 1 mm sine saturates (its own figure), beside the linearised plant (Eq. 7 at
                  rest) and PID's closed loop on it
 Writes DIR (default runs/scorecards/<name>/): scorecard.md, scorecard.json, bode.png,
 errors.png; each case's run folder under cases/ (resumed when run again: a case already done
-with the same settings is not run again). The same law gives the same scorecard.md.
+with the same settings is not run again). The same law gives the same scorecard.md. A case
+that fails (a refused start, a law that faulted) is named with its reason in scorecard.md and
+on the terminal, and the exit status is then 1.
 """
 import argparse
 import json
@@ -41,6 +46,12 @@ from scorecard_figures import (STEP, SETTLE_BAND, figures_of, frequency_response
 BASELINES = ["backstepping_table5", "pid"]  # Table 5 and Table 3
 FREQUENCIES_HZ = [0.1, 0.2, 0.5, 1, 2, 3, 5, 7, 10, 15, 20, 30, 50, 70, 100, 150]
 FR_AMPLITUDE_M = 0.001
+# The linear range: a point counts when its peak command stays below this fraction of the
+# limit; above it the sine is run again smaller, down to MIN_AMPLITUDE_M (about six LSB of the
+# position's ADC), in at most AMPLITUDE_ROUNDS runs a frequency.
+LINEAR_FRACTION = 0.8
+MIN_AMPLITUDE_M = 5e-5
+AMPLITUDE_ROUNDS = 6
 
 
 # ---- the cases -----------------------------------------------------------------------------
@@ -135,11 +146,32 @@ def plan(base_file, sets, folder):
     for name, extra in plant_cases(base_file):
         add(name, "deviation", own, extra)
     for f in FREQUENCIES_HZ:
-        dur = round(max(3.0, 1.0 + 6.0 / f), 3)
-        ref = {"kind": "sine", "amplitude": FR_AMPLITUDE_M, "frequency_hz": float(f)}
-        add(f"{f:g} Hz", "frequency", case_experiment(base_file, folder, f"freq{f:g}", ref, dur),
-            meta={"frequency_hz": float(f)})
+        cases.append(frequency_case(len(cases), base_file, sets, folder, f, FR_AMPLITUDE_M))
     return cases
+
+
+def frequency_case(index, base_file, sets, folder, f, amplitude_m):
+    """A stepped sine of amplitude_m at f (its tag names both, so that a smaller one of a later
+    round is a case of its own)."""
+    dur = round(max(3.0, 1.0 + 6.0 / f), 3)
+    ref = {"kind": "sine", "amplitude": amplitude_m, "frequency_hz": float(f)}
+    tag = f"freq{f:g}" if amplitude_m == FR_AMPLITUDE_M else f"freq{f:g}_a{amplitude_m * 1e6:g}um"
+    return {"case": index, "params": {"name": f"{f:g} Hz, {amplitude_m * 1e3:g} mm", "kind": "frequency",
+                                      "frequency_hz": float(f), "amplitude_m": amplitude_m},
+            "experiment_file": case_experiment(base_file, folder, tag, ref, dur), "sets": list(sets)}
+
+
+def smaller_amplitude(amplitude_m, peak_u_ma, u_limit_ma):
+    """The next amplitude of a point whose command went above LINEAR_FRACTION of the limit:
+    scaled to 90 % of that fraction as a linear loop's command scales (three significant
+    digits, so that a case's name is stable), not below MIN_AMPLITUDE_M; None at the floor."""
+    if amplitude_m <= MIN_AMPLITUDE_M:
+        return None
+    factor = 0.9 * LINEAR_FRACTION * u_limit_ma / max(peak_u_ma, 1e-12)
+    if peak_u_ma >= 0.999 * u_limit_ma:
+        factor = min(factor, 0.25)  # clipped at the limit: the ratio says too little
+    a = float(f"{amplitude_m * factor:.3g}")
+    return max(a, MIN_AMPLITUDE_M)
 
 
 # ---- one law -------------------------------------------------------------------------------
@@ -168,19 +200,7 @@ def score(arg, sets, folder, pairs, fresh):
         doc = tomllib.load(f)
     steady_from = doc["experiment"].get("steady_from_s", 4.0)
     u_limit = doc.get("controller", {}).get("u_limit_ma", 10.0)
-    results, pending = {}, []
-    for c in cases:
-        p = os.path.join(folder, "cases", f"{c['case']:04d}", "scorecard.json")
-        try:
-            with open(p) as f:
-                r = json.load(f)
-            if r.get("params") == c["params"] and r.get("sets") == c["sets"] and \
-                    r.get("experiment") == open(c["experiment_file"]).read():
-                results[c["case"]] = r
-                continue
-        except (OSError, json.JSONDecodeError):
-            pass
-        pending.append(c)
+    results = {}
 
     def record(r):
         c = cases[r["case"]]
@@ -196,16 +216,62 @@ def score(arg, sets, folder, pairs, fresh):
         results[c["case"]] = res
         print(f"  {name}: {c['params']['name']}: {r['status']}", file=sys.stderr)
 
-    if run_cases(pending, folder, pairs, name, [], {}, True, record):
-        raise KeyboardInterrupt
+    def run(batch):
+        pending = [c for c in batch if not done_before(folder, c, results)]
+        if run_cases(pending, folder, pairs, name, [], {}, True, record):
+            raise KeyboardInterrupt
+
+    run(cases)
+    # The frequency points in the linear range: a point whose command went above the fraction
+    # of its limit is run again smaller, round by round.
+    latest = {c["params"]["frequency_hz"]: c for c in cases if c["params"]["kind"] == "frequency"}
+    for _ in range(AMPLITUDE_ROUNDS - 1):
+        batch = []
+        for f, c in latest.items():
+            figs = results[c["case"]]["figures"]
+            if figs is None or figs["peak_u_fraction"] <= LINEAR_FRACTION:
+                continue
+            a = smaller_amplitude(c["params"]["amplitude_m"], figs["peak_u_ma"], u_limit)
+            if a is not None:
+                batch.append(frequency_case(len(cases) + len(batch), exp, sets, folder, f, a))
+        if not batch:
+            break
+        cases += batch
+        run(batch)
+        latest.update({c["params"]["frequency_hz"]: c for c in batch})
     ordered = [results[c["case"]] for c in cases]
-    points = [(r["params"]["frequency_hz"], r["figures"]) for r in ordered
-              if r["params"]["kind"] == "frequency" and r["figures"]]
+    points = [(f, results[c["case"]]["figures"], c["params"]["amplitude_m"],
+               results[c["case"]]["figures"]["peak_u_fraction"] <= LINEAR_FRACTION)
+              for f, c in sorted(latest.items()) if results[c["case"]]["figures"]]
     fr, bw, f90 = frequency_response(points)
-    return {"name": name, "experiment": os.path.relpath(exp, ROOT), "sets": sets,
+    # Where the test sine itself drives the valve beyond the linear range: the lowest
+    # frequency whose first (full-amplitude) run had to be made smaller.
+    first = [r for r in ordered if r["params"]["kind"] == "frequency" and r["figures"] and
+             r["params"]["amplitude_m"] == FR_AMPLITUDE_M]
+    sat = [r["params"]["frequency_hz"] for r in first if r["figures"]["peak_u_fraction"] > LINEAR_FRACTION]
+    return {"name": name, "experiment": os.path.relpath(exp, ROOT), "experiment_file": exp, "sets": sets,
             "cases": [r for r in ordered if r["params"]["kind"] != "frequency"],
+            "failed": [{"case": r["params"]["name"], "status": r["status"], "why": r["why"]}
+                       for r in ordered if r["status"] != "ok"],
             "frequency_response": fr, "bandwidth_hz": bw, "minus_90_deg_hz": f90,
-            "linear": linear_responses(exp, sets, [p[0] for p in fr]) if fr else None}
+            "saturation_limited_hz": min(sat) if sat else None,
+            "linear": linear_responses(exp, sets, [p["frequency_hz"] for p in fr]) if fr else None}
+
+
+def done_before(folder, c, results):
+    """A case already run with the same settings (its scorecard.json): taken into results."""
+    p = os.path.join(folder, "cases", f"{c['case']:04d}", "scorecard.json")
+    try:
+        with open(p) as f:
+            r = json.load(f)
+        with open(c["experiment_file"]) as f:
+            same = r.get("params") == c["params"] and r.get("sets") == c["sets"] and \
+                r.get("experiment") == f.read()
+    except (OSError, json.JSONDecodeError):
+        return False
+    if same:
+        results[c["case"]] = r
+    return same
 
 
 # ---- the outputs ---------------------------------------------------------------------------
@@ -218,14 +284,21 @@ def fmt(v, digits=4):
     return f"{v:.{digits}g}"
 
 
+def bandwidth(card):
+    if card["bandwidth_hz"] is not None:
+        return f"{fmt(card['bandwidth_hz'], 3)} Hz"
+    lin = [r for r in card["frequency_response"] if r["linear"]]
+    return f"not reached by {lin[-1]['frequency_hz']:g} Hz" if lin else "not measured"
+
+
 def minus_90(card):
     if card["minus_90_deg_hz"] is not None:
         return f"at {fmt(card['minus_90_deg_hz'], 3)} Hz"
-    fr = card["frequency_response"]
-    return f"not reached by {fr[-1][0]:g} Hz" if fr else "not measured"
+    lin = [r for r in card["frequency_response"] if r["linear"]]
+    return f"not reached by {lin[-1]['frequency_hz']:g} Hz" if lin else "not measured"
 
 
-def write_md(folder, card, baselines):
+def write_md(folder, card, baselines, u_limit):
     L = [f"# Scorecard: {card['name']}", "",
          f"Lock-step, the experiment `{card['experiment']}`" +
          (f" with `{' '.join(card['sets'])}`" if card["sets"] else "") +
@@ -242,14 +315,28 @@ def write_md(folder, card, baselines):
         L.append(f"| {r['params']['name']} | {fmt(f['steady_rms_error_mm'])} | {fmt(f['steady_max_abs_error_mm'])} | "
                  f"{fmt(f['peak_abs_u_ma'])} | {fmt(f['steady_rms_u_ma'])} | {fmt(f['chatter_ma'])} | "
                  f"{f['saturated_fraction'] * 100:.1f} % | {fmt(f['settling_s'])} |")
-    L += ["", f"**Frequency response** (x1/x_d, stepped sines of {FR_AMPLITUDE_M * 1e3:g} mm): "
-          f"-3 dB bandwidth {fmt(card['bandwidth_hz'], 3)} Hz, -90 deg {minus_90(card)} "
-          "(`bode.png`).", "", "| f (Hz) | magnitude (dB) | phase (deg) | linearised plant x1/u, normalised (dB) |",
-          "|---|---|---|---|"]
+    sat = card["saturation_limited_hz"]
+    L += ["", f"**Frequency response** (x1/x_d, stepped sines of {FR_AMPLITUDE_M * 1e3:g} mm, made "
+          f"smaller at a frequency until the peak command stays below {LINEAR_FRACTION * 100:g} % of "
+          f"the {fmt(u_limit, 3)} mA limit, down to {MIN_AMPLITUDE_M * 1e3:g} mm): -3 dB bandwidth "
+          f"{bandwidth(card)}, -90 deg {minus_90(card)}, over the linear points "
+          f"alone (`bode.png`). Saturation-limited: " +
+          (f"from {sat:g} Hz the {FR_AMPLITUDE_M * 1e3:g} mm sine drives the valve beyond "
+           f"{LINEAR_FRACTION * 100:g} % of its limit." if sat is not None else
+           f"the {FR_AMPLITUDE_M * 1e3:g} mm sine stays in the linear range at every frequency."),
+          "", "| f (Hz) | amplitude (mm) | peak u (mA) | distortion (%) | magnitude (dB) | phase (deg) "
+          "| linearised plant x1/u, normalised (dB) | |",
+          "|---|---|---|---|---|---|---|---|"]
     lin = card["linear"]["plant"] if card["linear"] else None
-    for i, (f, m, p) in enumerate(card["frequency_response"]):
-        L.append(f"| {f:g} | {m:.2f} | {p:.1f} | {20 * math.log10(abs(lin[i])):.2f} |" if lin is not None
-                 else f"| {f:g} | {m:.2f} | {p:.1f} | |")
+    for i, r in enumerate(card["frequency_response"]):
+        plant = f"{20 * math.log10(abs(lin[i])):.2f}" if lin is not None else ""
+        flag = "" if r["linear"] else "saturated: left out"
+        L.append(f"| {r['frequency_hz']:g} | {r['amplitude_mm']:.3g} | {r['peak_u_ma']:.2f} | "
+                 f"{r['distortion'] * 100:.2f} | {r['magnitude_db']:.2f} | {r['phase_deg']:.1f} | "
+                 f"{plant} | {flag} |")
+    if card["failed"]:
+        L += ["", "## Failed cases", "", "| case | status | why |", "|---|---|---|"]
+        L += [f"| {x['case']} | {x['status']} | {x['why']} |" for x in card["failed"]]
     if baselines:
         names = [card["name"]] + [b["name"] for b in baselines]
         L += ["", "## Beside backstepping (Table 5) and PID (Table 3)", "",
@@ -259,7 +346,10 @@ def write_md(folder, card, baselines):
             row = [r] + [b["cases"][i] for b in baselines]
             L.append(f"| {r['params']['name']} | " + " | ".join(
                 fmt(x["figures"]["steady_rms_error_mm"]) if x["figures"] else x["status"] for x in row) + " |")
-        L.append("| -3 dB bandwidth (Hz) | " + " | ".join(fmt(c["bandwidth_hz"], 3) for c in [card] + baselines) + " |")
+        L.append("| -3 dB bandwidth, linear range | " + " | ".join(bandwidth(c) for c in [card] + baselines) + " |")
+        L.append("| saturation-limited from (Hz) | " + " | ".join(
+            fmt(c["saturation_limited_hz"], 3) if c["saturation_limited_hz"] is not None else "not reached"
+            for c in [card] + baselines) + " |")
         L.append("| chatter, the experiment's reference (mA) | " + " | ".join(
             fmt(c["cases"][0]["figures"]["chatter_ma"]) if c["cases"][0]["figures"] else "-"
             for c in [card] + baselines) + " |")
@@ -271,26 +361,52 @@ def write_plots(folder, card, baselines):
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    fig, (am, ap) = plt.subplots(2, 1, figsize=(8, 7), sharex=True)
-    for c, style in zip([card] + baselines, ["-o", "--s", ":^"]):
-        fr = np.array(c["frequency_response"])
-        if fr.size:
-            am.semilogx(fr[:, 0], fr[:, 1], style, label=c["name"])
-            ap.semilogx(fr[:, 0], fr[:, 2], style, label=c["name"])
+    fig, (am, ap) = plt.subplots(2, 1, figsize=(8.5, 7.5), sharex=True)
+    styles = [dict(color="C0", ls="-", marker="o", ms=6, lw=1.8, zorder=4),
+              dict(color="C1", ls="--", marker="s", ms=4, lw=1.4, zorder=3),
+              dict(color="C2", ls="-.", marker="^", ms=4, lw=1.4, zorder=2)]
+    marked = False
+    for c, st in zip([card] + baselines, styles):
+        fr = c["frequency_response"]
+        if not fr:
+            continue
+        f = np.array([r["frequency_hz"] for r in fr])
+        m = np.array([r["magnitude_db"] for r in fr])
+        ph = np.array([r["phase_deg"] for r in fr])
+        ok = np.array([r["linear"] for r in fr])
+        # The curve through the linear points; a saturated point is drawn apart, crossed.
+        am.semilogx(f[ok], m[ok], label=c["name"], **st)
+        ap.semilogx(f[ok], ph[ok], **st)
+        if (~ok).any():
+            kw = dict(color=st["color"], marker="x", ms=9, mew=2, ls="none", zorder=5)
+            am.semilogx(f[~ok], m[~ok], label=None if marked else "saturated (left out)", **kw)
+            ap.semilogx(f[~ok], ph[~ok], **kw)
+            marked = True
     if card["linear"]:
-        f = np.array([p[0] for p in card["frequency_response"]])
-        for key, label in (("plant", "linearised plant x1/u (normalised)"),
-                           ("pid_closed_loop", "PID on the linearised plant")):
+        f = np.array([r["frequency_hz"] for r in card["frequency_response"]])
+        for key, label, color, ls in (("plant", "linearised plant x1/u (normalised)", "0.55", "-"),
+                                      ("pid_closed_loop", "PID on the linearised plant", "k", ":")):
             h = np.asarray(card["linear"][key])
-            am.semilogx(f, 20 * np.log10(np.abs(h)), "k-" if key == "plant" else "k--", lw=0.8, label=label)
-            ap.semilogx(f, np.degrees(np.unwrap(np.angle(h))), "k-" if key == "plant" else "k--", lw=0.8)
-    am.axhline(-3, color="grey", lw=0.5)
-    ap.axhline(-90, color="grey", lw=0.5)
+            am.semilogx(f, 20 * np.log10(np.abs(h)), color=color, ls=ls, lw=1.0, label=label, zorder=1)
+            ap.semilogx(f, np.degrees(np.unwrap(np.angle(h))), color=color, ls=ls, lw=1.0, zorder=1)
+    am.axhline(-3, color="firebrick", lw=0.9, ls="--")
+    am.annotate("-3 dB", xy=(0.01, -3), xycoords=("axes fraction", "data"), va="bottom",
+                color="firebrick", fontsize=8)
+    ap.axhline(-90, color="firebrick", lw=0.9, ls="--")
+    ap.annotate("-90 deg", xy=(0.01, -90), xycoords=("axes fraction", "data"), va="bottom",
+                color="firebrick", fontsize=8)
+    # The closed loops near 0 dB set the scale; the open-loop plant's fall is clipped.
+    am.set_ylim(-25, 6)
+    ap.set_ylim(-300, 30)
+    ap.set_yticks(range(-270, 31, 45))
+    for a in (am, ap):
+        a.grid(True, which="major", lw=0.6, alpha=0.6)
+        a.grid(True, which="minor", lw=0.3, alpha=0.4)
     am.set_ylabel("|x1/x_d| (dB)")
     ap.set_ylabel("phase (deg)")
     ap.set_xlabel("frequency (Hz)")
-    am.legend(fontsize=8)
-    am.set_title(f"Closed-loop frequency response, lock-step ({card['name']})")
+    am.legend(fontsize=8, loc="lower left")
+    am.set_title(f"Closed-loop frequency response in the linear range, lock-step ({card['name']})")
     fig.tight_layout()
     fig.savefig(os.path.join(folder, "bode.png"), dpi=110, metadata={"Software": None})
     plt.close(fig)
@@ -335,16 +451,28 @@ def main():
     except KeyboardInterrupt:
         print("scorecard: interrupted; run again to resume", file=sys.stderr)
         return 130
-    write_md(folder, card, baselines)
+    with open(card["experiment_file"], "rb") as f:
+        u_limit = tomllib.load(f).get("controller", {}).get("u_limit_ma", 10.0)
+    write_md(folder, card, baselines, u_limit)
     with open(os.path.join(folder, "scorecard.json"), "w") as f:
         lin = card["linear"] or {}
-        json.dump({**{k: v for k, v in card.items() if k != "linear"},
+        json.dump({**{k: v for k, v in card.items() if k not in ("linear", "experiment_file")},
                    "linear_db": {k: [20 * math.log10(abs(h)) for h in v] for k, v in lin.items()}},
                   f, indent=1)
     if not a.no_plots:
         write_plots(folder, card, baselines)
-    print(f"scorecard {card['name']}: bandwidth {fmt(card['bandwidth_hz'], 3)} Hz, "
+    sat = card["saturation_limited_hz"]
+    print(f"scorecard {card['name']}: bandwidth {bandwidth(card)} (linear range), "
+          f"saturation-limited {'from ' + fmt(sat, 3) + ' Hz' if sat is not None else 'nowhere'}, "
           f"{time.monotonic() - t0:.1f} s: {os.path.join(folder, 'scorecard.md')}")
+    # A scorecard with a failed case is not a scorecard: each named, and a non-zero exit.
+    failed = [(c["name"], x) for c in [card] + baselines for x in c["failed"]]
+    for law, x in failed:
+        print(f"scorecard: {law}: case '{x['case']}' {x['status']}: {x['why']}", file=sys.stderr)
+    if failed:
+        print(f"scorecard: {len(failed)} case(s) failed (listed in {os.path.join(folder, 'scorecard.md')})",
+              file=sys.stderr)
+        return 1
     return 0
 
 

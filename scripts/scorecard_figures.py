@@ -29,7 +29,7 @@ def figures_of(out, case, u_limit_ma, steady_from):
     e = xd - x1
     p = case["params"]
     if p["kind"] == "frequency":
-        return frequency_point(t, xd, x1, p["frequency_hz"])
+        return frequency_point(t, xd, x1, u, p["frequency_hz"], u_limit_ma)
     steady = t >= steady_from
     es, us = e[steady], u[steady]
     dt = float(np.median(np.diff(t)))
@@ -80,42 +80,61 @@ def settling(t, x1, step):
     return float(t[last + 1] - step["start_s"])
 
 
-def frequency_point(t, xd, x1, f):
+HARMONICS = 5  # the distortion counts the 2nd to the 5th harmonic of the response (below 0.45 fs)
+
+
+def frequency_point(t, xd, x1, u, f, u_limit_ma):
     """x1/x_d at f from least squares over the last whole periods (the first second and the
-    transient left out)."""
+    transient left out), with what says whether the point is linear: the peak valve current in
+    that window (against u_limit_ma) and the harmonic distortion of x1 (the 2nd to the 5th
+    harmonics' amplitude over the fundamental's)."""
     periods = min(5, int((t[-1] - 1.0) * f))
     sel = t >= t[-1] - periods / f
     w = 2 * math.pi * f
-    A = np.column_stack([np.sin(w * t[sel]), np.cos(w * t[sel]), np.ones(sel.sum())])
+    # Harmonics below 0.45 of the sampling rate only: one at Nyquist is zero at every sample.
+    fs = 1.0 / float(np.median(np.diff(t)))
+    harmonics = max(1, min(HARMONICS, int(0.45 * fs / f)))
+    cols = [np.ones(sel.sum())]
+    for k in range(1, harmonics + 1):
+        cols += [np.sin(k * w * t[sel]), np.cos(k * w * t[sel])]
+    A = np.column_stack(cols)
 
-    def phasor(y):
-        a, b, _ = np.linalg.lstsq(A, y[sel], rcond=None)[0]
-        return complex(b, -a)  # y = Re(P e^{i w t})
-    h = phasor(x1) / phasor(xd)
-    return {"magnitude_db": 20 * math.log10(abs(h)), "phase_deg": math.degrees(math.atan2(h.imag, h.real))}
+    def phasors(y):
+        c = np.linalg.lstsq(A, y[sel], rcond=None)[0]
+        return [complex(c[2 * k], -c[2 * k - 1]) for k in range(1, harmonics + 1)]  # Re(P e^{ikwt})
+    px, pd = phasors(x1), phasors(xd)
+    h = px[0] / pd[0]
+    peak_u = float(np.max(np.abs(u[sel])))
+    return {"magnitude_db": 20 * math.log10(abs(h)), "phase_deg": math.degrees(math.atan2(h.imag, h.real)),
+            "peak_u_ma": peak_u, "peak_u_fraction": peak_u / u_limit_ma,
+            "distortion": math.sqrt(sum(abs(p) ** 2 for p in px[1:])) / abs(px[0])}
 
 
 def frequency_response(points):
-    """Points in frequency order, the phase unwrapped, up to the first below -20 dB; and the
-    -3 dB and -90 deg frequencies (log-interpolated)."""
+    """Points (f, figures, amplitude_m, linear) in frequency order, the phase unwrapped, up to
+    the first linear one below -20 dB; and the -3 dB and -90 deg frequencies (log-interpolated)
+    over the linear points alone: a point where the valve saturated measures the valve."""
     fr, last_phase = [], None
-    for f, p in points:
+    for f, p, amplitude_m, linear in points:
         ph = p["phase_deg"]
         if last_phase is not None:
             ph -= 360.0 * round((ph - last_phase) / 360.0)
         last_phase = ph
-        fr.append((f, p["magnitude_db"], ph))
-        if p["magnitude_db"] < -20.0:
+        fr.append({"frequency_hz": f, "magnitude_db": p["magnitude_db"], "phase_deg": ph,
+                   "amplitude_mm": amplitude_m * 1e3, "peak_u_ma": p["peak_u_ma"],
+                   "distortion": p["distortion"], "linear": linear})
+        if linear and p["magnitude_db"] < -20.0:
             break
+    lin = [r for r in fr if r["linear"]]
 
-    def crossing(col, level):
-        for (f0, *v0), (f1, *v1) in zip(fr, fr[1:]):
-            a, b = v0[col], v1[col]
-            if a >= level > b:
-                x = (level - a) / (b - a)
-                return math.exp(math.log(f0) + x * (math.log(f1) - math.log(f0)))
+    def crossing(key, level):
+        for a, b in zip(lin, lin[1:]):
+            if a[key] >= level > b[key]:
+                x = (level - a[key]) / (b[key] - a[key])
+                return math.exp(math.log(a["frequency_hz"]) +
+                                x * (math.log(b["frequency_hz"]) - math.log(a["frequency_hz"])))
         return None
-    return fr, crossing(0, -3.0), crossing(1, -90.0)
+    return fr, crossing("magnitude_db", -3.0), crossing("phase_deg", -90.0)
 
 
 def linear_responses(exp, sets, freqs):

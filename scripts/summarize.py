@@ -417,7 +417,7 @@ def summarize_run(run, steady_from=None, plant_exit=None, controller_exit=None, 
     # Without a resolved configuration (refused before either process wrote it) the mode is not
     # known: say so rather than print a default.
     line = (f"{summary['experiment']} ({summary['mode']}, {ctrl_mode})" if ctrl_mode is not None
-            else f"{summary['experiment']} (configuration not resolved)")
+            else f"{summary['experiment']} ({summary['mode']}; configuration not resolved)")
     if t:
         mm = lambda v, d: "n/a" if v is None else f"{v * 1e3:.{d}f} mm"  # noqa: E731
         line += (f": max |e| {mm(t['max_abs_error_m'], 3)}, steady rms {mm(t['steady_rms_error_m'], 4)}, "

@@ -7,6 +7,7 @@ import struct
 import subprocess
 import sys
 import tempfile
+import time
 import unittest
 
 sys.path.insert(0, os.path.dirname(__file__))
@@ -54,6 +55,38 @@ class BadInput(unittest.TestCase):
                 self.assertNotEqual(r.returncode, 0, sets)
                 self.assertLess(r.returncode, 128, f"crashed: {sets}")
                 self.assertIn(expect, r.stderr, sets)
+
+    def test_a_refused_start_leaves_its_reason_in_the_run_folder(self):
+        """The launcher's run folder of a refused start: the reason the console printed, the
+        mode that was asked for and the experiment's name; the controller says that it was
+        stopped while it waited for a plant that never came, not that it timed out."""
+        lib = os.path.join(self.tmp.name, "no_such_law.so")
+        out = os.path.join(self.tmp.name, "refused")
+        r = rig.run_hil("backstepping_table5", out, extra=["--lockstep"],
+                        sets=['controller.law="mine"', f'controller.law_library="{lib}"'])
+        self.assertEqual(r.returncode, 1, r.stderr)
+        reason = f"controller.law_library '{lib}': no such file"
+        self.assertIn(reason, r.stderr)
+        s = rig.load_json(os.path.join(out, "summary.json"))
+        self.assertEqual(s["experiment"], "backstepping_table5")
+        self.assertEqual(s["mode"], "lockstep")
+        self.assertFalse(s["complete"])
+        for role in ("plant", "controller"):
+            self.assertIn(reason, s["crash"][role]["error"], role)
+        with open(os.path.join(out, "events.log")) as f:
+            self.assertIn(reason, f.read())
+        # A plant that never opens the wire (refused in its own stage): the launcher stops the
+        # controller after its grace; the controller says so, with the time it waited.
+        out = os.path.join(self.tmp.name, "no_plant")
+        c = rig.start("controller", "backstepping_table5", out,
+                      sets=[f'rig.instance="{rig.instance("noplant")}"'], extra=["--lockstep"])
+        time.sleep(0.7)
+        rc = rig.stop(c)
+        err = c.stderr.read()
+        self.assertEqual(rc, 2, err)
+        self.assertIn("stopped after waiting", err)
+        self.assertIn("the plant never opened the wire", err)
+        self.assertNotIn("waited 10", err)
 
     def test_unavailable_core_names_the_cores_available(self):
         r = self.run_exe("plant", ["rig.plant_core=7"])

@@ -159,7 +159,14 @@ class Laws(unittest.TestCase):
         r = rig.run_hil("backstepping_table5", out, extra=["--lockstep", "--duration", "3"],
                         sets=['controller.mode="faulty"',
                               f'controller.law_library="{os.path.join(TEST_LAWS, "libfaulty_throws.so")}"'])
-        self.assertEqual(r.returncode, 0, r.stderr)
+        # Recorded to its end, but not a good run: the controller's own exit code and the
+        # launcher's reason, so that a script or a sweep does not take it for one.
+        self.assertEqual(r.returncode, 1, r.stderr)
+        self.assertIn("run_hil.sh: controller exited 5: the law threw at t = 1.000 s", r.stderr)
+        s = rig.load_json(os.path.join(out, "summary.json"))
+        self.assertEqual(s["exit_codes"], {"plant": 0, "controller": 5})
+        self.assertIn("the law threw at t = 1.000 s", s["ending"]["controller"])
+        self.assertIn("the law threw", s["crash"]["controller"]["error"])
         rows = rig.load_csv(os.path.join(out, "controller.csv"))
         self.assertAlmostEqual(float(rows[-1]["t_s"]), 2.999, places=3)  # recorded to the end
         after = [x for x in rows if float(x["t_s"]) >= 1.0]
