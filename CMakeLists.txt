@@ -98,6 +98,7 @@ add_subdirectory(plant_sim)
 add_subdirectory(fmi/ehs_cylinder)
 add_subdirectory(controller)
 add_subdirectory(rig)
+add_subdirectory(tools)
 add_subdirectory(scope)
 # Control laws of their own, each a shared library the controller loads (laws/README.md), and
 # the CMake package that lets a law outside the tree build against the rig.

@@ -12,3 +12,22 @@ function(ehs_hil_add_law name)
   endif()
   install(TARGETS ${name} LIBRARY DESTINATION lib/ehs_hil/laws)
 endfunction()
+
+# ehs_hil_add_law_check(NAME RUN_FOLDER [SET key=value ...]): a test of the law's own project
+# (enable_testing() first) that runs law_check on lib<NAME>.so through the recorded run in
+# RUN_FOLDER (its config.toml and controller.csv): it fails when the law allocates, throws or
+# returns a non-finite current in the loop, and prints its step time.
+function(ehs_hil_add_law_check name run)
+  cmake_parse_arguments(C "" "" "SET" ${ARGN})
+  if(TARGET law_check)
+    set(exe $<TARGET_FILE:law_check>)  # in the rig's tree
+  else()
+    set(exe ${EHS_HIL_LAW_CHECK})
+  endif()
+  set(sets)
+  foreach(s IN LISTS C_SET)
+    list(APPEND sets --set ${s})
+  endforeach()
+  add_test(NAME ${name}_law_check
+           COMMAND ${exe} --run ${run} --law ${name} --law-library $<TARGET_FILE:${name}> ${sets})
+endfunction()

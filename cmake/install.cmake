@@ -17,13 +17,14 @@ install(FILES ${hil_control_headers} DESTINATION include/ehs_hil/controller)
 install(EXPORT ehs_hil_targets NAMESPACE ehs_hil:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/ehs_hil)
 configure_package_config_file(cmake/ehs_hilConfig.cmake.in
                               ${CMAKE_BINARY_DIR}/ehs_hilConfig.cmake
-                              INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/ehs_hil)
+                              INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/ehs_hil
+                              PATH_VARS CMAKE_INSTALL_BINDIR)
 write_basic_package_version_file(${CMAKE_BINARY_DIR}/ehs_hilConfigVersion.cmake
                                  COMPATIBILITY SameMinorVersion)
 install(FILES ${CMAKE_BINARY_DIR}/ehs_hilConfig.cmake ${CMAKE_BINARY_DIR}/ehs_hilConfigVersion.cmake
               ${PROJECT_SOURCE_DIR}/cmake/ehs_hil_law.cmake
         DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/ehs_hil)
-install(TARGETS controller plant_sim scope_server plant_theta daq_selftest
+install(TARGETS controller plant_sim scope_server plant_theta daq_selftest law_check
         RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 # The rig's cylinder and the examples as FMUs, for other FMI tools (docs/fmi.md).
 install(FILES ${CMAKE_BINARY_DIR}/fmus/ehs_cylinder.fmu ${CMAKE_BINARY_DIR}/fmus/single_rod_cylinder.fmu

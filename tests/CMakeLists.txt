@@ -80,7 +80,8 @@ endif()
 foreach(t IN ITEMS rig_runs:integration lockstep_runs:integration faults:fault sensor_faults:fault
                 bad_input:fault daq_selftest:integration
                 sweep:integration scope:integration scope_abuse:integration console:integration dds:integration
-                laws:integration scorecard:integration slurm:integration fmi:integration)
+                laws:integration law_guide:integration scorecard:integration slurm:integration
+                fmi:integration)
   string(REPLACE ":" ";" parts ${t})
   list(GET parts 0 name)
   list(GET parts 1 label)
@@ -99,13 +100,13 @@ if(HIL_CLANGXX)
   add_test(NAME fuzz_short COMMAND ${PROJECT_SOURCE_DIR}/scripts/fuzz.sh --runs 2000)
   set_tests_properties(fuzz_short PROPERTIES LABELS fault TIMEOUT 900 RUN_SERIAL TRUE)
 endif()
-hil_test(test_no_alloc LABEL unit SOURCES test_no_alloc.cpp allocation_counter.cpp
-         LIBS hil::plant_process hil::controller_process)
+hil_test(test_no_alloc LABEL unit SOURCES test_no_alloc.cpp
+         LIBS hil::plant_process hil::controller_process hil::allocation_counter)
 # The test replaces operator new/delete with malloc/free; GCC 12 then sees its own inlined
 # new beside a free() and warns falsely.
 target_compile_options(test_no_alloc PRIVATE -Wno-mismatched-new-delete)
 add_dependencies(test_no_alloc faulty_none faulty_allocates sliding_mode adrc)
-hil_test(test_no_alloc_fmu LABEL unit SOURCES test_no_alloc_fmu.cpp allocation_counter.cpp
-         LIBS hil::plant_fmu hil::control_fmu)
+hil_test(test_no_alloc_fmu LABEL unit SOURCES test_no_alloc_fmu.cpp
+         LIBS hil::plant_fmu hil::control_fmu hil::allocation_counter)
 target_compile_options(test_no_alloc_fmu PRIVATE -Wno-mismatched-new-delete)
 add_dependencies(test_no_alloc_fmu ehs_cylinder_fmu pid_law_fmu)

@@ -9,7 +9,7 @@
 #include <filesystem>
 #include <stdexcept>
 
-#include "allocation_counter.hpp"
+#include "tools/allocation_counter.hpp"
 #include "controller/control_law.hpp"
 #include "controller/controller_loop.hpp"
 #include "controller/law_library.hpp"
@@ -20,7 +20,7 @@
 #include "shm/spsc_ring.hpp"
 
 using namespace hil;
-using hil::test::allocations_in;
+using hil::tools::allocations_in;
 
 TEST(NoAllocation, PlantStep) {
   auto sim = *plant::PlantSimulator::create(plant::CylinderSettings{}, {}, plant::LoadProfile{},

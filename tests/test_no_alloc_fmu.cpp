@@ -1,15 +1,15 @@
 // The rig's side of an FMU plant and an FMU law allocates nothing in their steps
-// (tests/allocation_counter.hpp counts operator new on this thread).
+// (tools/allocation_counter.hpp counts operator new on this thread).
 #include <gtest/gtest.h>
 
 #include <string>
 
-#include "allocation_counter.hpp"
+#include "tools/allocation_counter.hpp"
 #include "controller/fmu_law.hpp"
 #include "plant_sim/fmu_plant.hpp"
 
 using namespace hil;
-using hil::test::allocations_in;
+using hil::tools::allocations_in;
 
 // An FMU's own step may allocate (that is the FMU's business, README); the rig's side of it
 // does not: the cylinder's FMU and the PID FMU allocate nothing, so any count here is ours.

@@ -1,6 +1,6 @@
 // The replaceable allocation functions, counting on the thread that asked
-// (tests/allocation_counter.hpp). Every form is replaced, so that new and delete always pair up.
-#include "allocation_counter.hpp"
+// (tools/allocation_counter.hpp). Every form is replaced, so that new and delete always pair up.
+#include "tools/allocation_counter.hpp"
 
 #include <atomic>
 #include <cstdlib>
@@ -47,7 +47,7 @@ void operator delete(void* p, std::align_val_t) noexcept { std::free(p); }
 void operator delete[](void* p, std::align_val_t) noexcept { std::free(p); }
 void operator delete(void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
 
-namespace hil::test {
+namespace hil::tools {
 
 void begin_counting_allocations() noexcept {
   g_allocations = 0;
@@ -59,4 +59,4 @@ long end_counting_allocations() noexcept {
   return g_allocations.load();
 }
 
-}  // namespace hil::test
+}  // namespace hil::tools

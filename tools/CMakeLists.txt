@@ -1,0 +1,16 @@
+# hil::allocation_counter - operator new counted on the calling thread (an object library: it
+# replaces the global allocation functions, so only the binaries that link it have them: the
+# no-allocation tests and law_check). It is a folder of its own because it is neither a part of
+# a process nor of a test.
+add_library(hil_allocation_counter OBJECT allocation_counter.cpp)
+add_library(hil::allocation_counter ALIAS hil_allocation_counter)
+hil_folder_includes(hil_allocation_counter tools)
+# Replaced with malloc/free; GCC 12 then sees its own inlined new beside a free() and warns
+# falsely.
+target_compile_options(hil_allocation_counter PRIVATE -Wno-mismatched-new-delete)
+
+# law_check - a law library run through a recorded run's measurements under the allocation
+# counter, each step timed (docs/laws.md); installed beside the rig's executables.
+add_executable(law_check law_check.cpp)
+target_link_libraries(law_check PRIVATE hil::rig hil::allocation_counter CLI11::CLI11)
+target_compile_options(law_check PRIVATE -Wno-mismatched-new-delete)

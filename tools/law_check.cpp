@@ -1,0 +1,180 @@
+// law_check: a control law run through a recorded run's measurements, offline, as the
+// controller runs it (behind ControlLaw, with the run's configuration and the law's keys), under
+// the allocation counter and with each of its steps timed. What it reports is what the real-time
+// contract asks of a law's step(): no allocation, a step time within the budget, no exception
+// and no non-finite current. Exit 0 when the law keeps the contract, 1 when it does not, 2 when
+// it cannot be checked (a bad run folder, a law that does not load).
+#include <CLI/CLI.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "controller/control_law.hpp"
+#include "core/clock.hpp"
+#include "rig/config.hpp"
+#include "tools/allocation_counter.hpp"
+
+namespace {
+
+using hil::control::ControlLaw;
+using hil::control::ControlOutput;
+using hil::control::Measurement;
+using hil::control::SensorVerdict;
+
+// One row of the recording: what the controller measured at its instant, and what it wrote.
+struct Row {
+  double t_s;
+  Measurement m;
+  double u_ma;
+};
+
+// controller.csv's columns the check reads, by name (docs/telemetry.md).
+hil::Expected<std::vector<Row>> read_recording(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) return hil::fail(path + ": cannot be read (a run folder's controller.csv)");
+  std::string line;
+  if (!std::getline(in, line)) return hil::fail(path + ": empty");
+  std::vector<std::string> header;
+  for (std::stringstream ss(line); std::getline(ss, line, ',');) header.push_back(line);
+  const char* names[] = {"t_s", "x1_m", "x2_m_s", "x3_pa", "x4_m", "load_force_n", "u_ma"};
+  std::size_t col[7];
+  for (int i = 0; i < 7; ++i) {
+    const auto it = std::find(header.begin(), header.end(), names[i]);
+    if (it == header.end()) return hil::fail(path + ": no column '" + names[i] + "'");
+    col[i] = static_cast<std::size_t>(it - header.begin());
+  }
+  std::vector<Row> rows;
+  std::vector<double> v;
+  for (std::size_t n = 2; std::getline(in, line); ++n) {
+    v.clear();
+    for (std::stringstream ss(line); std::getline(ss, line, ',');) {
+      // A field that is not a number (nan, inf) stays as strtod reads it: the check's input.
+      v.push_back(std::strtod(line.c_str(), nullptr));
+    }
+    if (v.size() != header.size()) {
+      return hil::fail(path + ":" + std::to_string(n) + ": " + std::to_string(v.size()) +
+                       " fields, the header has " + std::to_string(header.size()));
+    }
+    rows.push_back({v[col[0]], {v[col[1]], v[col[2]], v[col[3]], v[col[4]], v[col[5]]}, v[col[6]]});
+  }
+  if (rows.empty()) return hil::fail(path + ": no rows");
+  return rows;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::string run, law_name, library, json_path;
+  std::vector<std::string> sets;
+  CLI::App app{"Runs a control law through a recorded run's measurements under the allocation "
+               "counter and times each step (the law contract of docs/laws.md)",
+               "law_check"};
+  app.add_option("--run", run, "A run folder (its config.toml and controller.csv)")->required();
+  app.add_option("--law", law_name, "The law's name (controller.law)")->required();
+  app.add_option("--law-library", library,
+                 "The law's library (controller.law_library; omitted: the rig's laws folder)");
+  app.add_option("--set", sets, "Override a key of the run's configuration (repeatable)");
+  app.add_option("--json", json_path, "Also write the report as JSON to this file");
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  }
+  std::vector<std::string> overrides = {"controller.law=\"" + law_name + "\""};
+  // A library named on the command line is relative to where it was typed, not to the run.
+  if (!library.empty()) {
+    overrides.push_back("controller.law_library=\"" + std::filesystem::absolute(library).string() + "\"");
+  }
+  overrides.insert(overrides.end(), sets.begin(), sets.end());
+  auto cfg = hil::rig::load_experiment(run + "/config.toml", overrides);
+  if (!cfg) {
+    std::fprintf(stderr, "law_check: %s\n", cfg.error().message.c_str());
+    return 2;
+  }
+  auto rows = read_recording(run + "/controller.csv");
+  if (!rows) {
+    std::fprintf(stderr, "law_check: %s\n", rows.error().message.c_str());
+    return 2;
+  }
+  auto law = ControlLaw::create(cfg->control);
+  if (!law) {
+    std::fprintf(stderr, "law_check: %s\n", law.error().message.c_str());
+    return 2;
+  }
+  law->time_steps_with(&hil::monotonic_ns);
+
+  long threw = 0, safe_after_throw = 0, non_finite = 0, unfit = 0;
+  double first_fault_s = -1.0, max_du_ma = 0.0;
+  std::vector<double> u(rows->size());  // before the counted region: it allocates nothing
+  const long allocations = hil::tools::allocations_in([&] {
+    for (std::size_t k = 0; k < rows->size(); ++k) {
+      const Row& r = (*rows)[k];
+      const SensorVerdict verdict =
+          r.m.finite() ? SensorVerdict::healthy()
+                       : SensorVerdict{hil::control::SensorFault::kNotANumber, false, false};
+      if (!r.m.finite()) ++unfit;
+      ControlOutput out = law->update(r.t_s, r.m, verdict);
+      law->finish(out);
+      u[k] = out.u_ma;
+      // A throw leaves the safe state for the rest of the run: it is counted once, and the
+      // periods after it as safe ones.
+      if (out.law_fault == ControlOutput::LawFault::kThrew) {
+        if (first_fault_s < 0.0) first_fault_s = r.t_s;
+        threw = 1;
+        ++safe_after_throw;
+      } else if (out.law_fault == ControlOutput::LawFault::kNonFinite) {
+        if (first_fault_s < 0.0) first_fault_s = r.t_s;
+        ++non_finite;
+      }
+    }
+  });
+  for (std::size_t k = 0; k < rows->size(); ++k) {
+    if (std::isfinite((*rows)[k].u_ma)) max_du_ma = std::max(max_du_ma, std::abs(u[k] - (*rows)[k].u_ma));
+  }
+  const auto& lt = law->law_timing();
+  const double mean_us = lt.steps > 0 ? static_cast<double>(lt.total_ns) / lt.steps * 1e-3 : 0.0;
+  const double max_us = static_cast<double>(lt.max_ns) * 1e-3;
+  const bool ok = allocations == 0 && threw == 0 && non_finite == 0;
+
+  std::printf("law_check: law '%s' over %s/controller.csv (%zu rows, %ld unfit to control with)\n",
+              law->law_name(), run.c_str(), rows->size(), unfit);
+  std::printf("  allocations in the loop: %ld\n", allocations);
+  std::printf("  step time: mean %.3f us, max %.3f us over %llu steps (budget %.0f us: %llu over)\n",
+              mean_us, max_us, static_cast<unsigned long long>(lt.steps), cfg->control.law_budget_us,
+              static_cast<unsigned long long>(lt.over_budget));
+  if (threw + non_finite == 0) {
+    std::printf("  faults: none\n");
+  } else {
+    std::printf("  faults: %s%ld non-finite currents (the first fault at t = %.3f s)\n",
+                threw ? "a throw (the safe state for the rest of the run), " : "", non_finite,
+                first_fault_s);
+    if (threw) {
+      std::printf("  (the exception's own allocation is among the loop's; %ld periods safe)\n",
+                  safe_after_throw);
+    }
+  }
+  std::printf("  command against the recorded one: at most %.6g mA apart\n", max_du_ma);
+  std::printf("%s\n", ok ? "law_check: the law keeps the contract"
+                         : "law_check: the law breaks the contract");
+  if (!json_path.empty()) {
+    std::ofstream j(json_path);
+    j << "{\"law\": \"" << law->law_name() << "\", \"rows\": " << rows->size()
+      << ", \"allocations\": " << allocations << ", \"steps\": " << lt.steps
+      << ", \"mean_us\": " << mean_us << ", \"max_us\": " << max_us
+      << ", \"over_budget\": " << lt.over_budget << ", \"threw\": " << threw
+      << ", \"non_finite\": " << non_finite << ", \"first_fault_s\": " << first_fault_s
+      << ", \"max_command_difference_ma\": " << max_du_ma << ", \"ok\": " << (ok ? "true" : "false")
+      << "}\n";
+    if (!j) {
+      std::fprintf(stderr, "law_check: cannot write %s\n", json_path.c_str());
+      return 2;
+    }
+  }
+  return ok ? 0 : 1;
+}
