@@ -87,7 +87,15 @@ Expected<const Variable*> check_real_signal(const ModelDescription& md, const st
                                             Causality wanted, const std::string& key) {
   const Variable* var = md.find(name);
   if (var == nullptr) {
-    return fail_key(key, "the FMU '" + md.model_name + "' has no variable '" + name + "'");
+    // Say what the FMU has of what was wanted: a default name the user never typed is no help.
+    std::string have;
+    for (const Variable& v : md.variables) {
+      if (v.type == VarType::kReal && v.causality == wanted) have += (have.empty() ? "" : ", ") + v.name;
+    }
+    const std::string kind = std::string("Real ") + causality_name(wanted);
+    return fail_key(key, "the FMU '" + md.model_name + "' has no " + kind + " '" + name + "'" +
+                             (have.empty() ? " (it has no " + kind + " at all)"
+                                           : " (its " + kind + "s: " + have + ")"));
   }
   if (var->type != VarType::kReal) {
     return fail_key(key, "variable '" + name + "' is " + type_name(var->type) + ", not Real");

@@ -18,7 +18,11 @@ using ZipPtr = std::unique_ptr<zip_t, decltype(&zip_discard)>;
 using ZipFilePtr = std::unique_ptr<zip_file_t, decltype(&zip_fclose)>;
 
 Expected<ZipPtr> open_zip(const std::string& path) {
-  if (!std::filesystem::is_regular_file(path)) return fail("FMU '" + path + "': no such file");
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec)) {
+    return fail("FMU '" + path + "': is a directory, not an .fmu archive (a zip file)");
+  }
+  if (!std::filesystem::is_regular_file(path, ec)) return fail("FMU '" + path + "': no such file");
   int err = 0;
   zip_t* z = zip_open(path.c_str(), ZIP_RDONLY, &err);
   if (z == nullptr) {

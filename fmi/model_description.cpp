@@ -3,6 +3,8 @@
 #include <expat.h>
 
 #include <charconv>
+#include <cmath>
+#include <cstdlib>
 #include <cstring>
 #include <memory>
 #include <unordered_set>
@@ -99,6 +101,17 @@ void on_co_simulation(ParseState& s, const XML_Char** atts) {
   }
 }
 
+void on_default_experiment(ParseState& s, const XML_Char** atts) {
+  const char* v = attr(atts, "stepSize");
+  if (v == nullptr) return;
+  char* end = nullptr;
+  const double step = std::strtod(v, &end);
+  if (end == v || *end != '\0' || !std::isfinite(step) || step <= 0.0) {
+    return stop(s, std::string("DefaultExperiment stepSize '") + v + "' is not a positive number");
+  }
+  s.md.default_step_size_s = step;
+}
+
 void on_scalar_variable(ParseState& s, const XML_Char** atts) {
   if (s.md.variables.size() >= kMaxVariables) {
     return stop(s, "more than " + std::to_string(kMaxVariables) + " variables");
@@ -160,6 +173,7 @@ void XMLCALL on_start(void* user, const XML_Char* el, const XML_Char** atts) {
     return;
   }
   if (std::strcmp(el, "CoSimulation") == 0) return on_co_simulation(s, atts);
+  if (std::strcmp(el, "DefaultExperiment") == 0) return on_default_experiment(s, atts);
   if (std::strcmp(el, "ModelExchange") == 0) {
     s.md.model_exchange = true;
   } else if (std::strcmp(el, "ModelVariables") == 0) {

@@ -48,6 +48,9 @@ struct ModelDescription {
   bool model_exchange = false;
   std::string model_identifier;  ///< the CoSimulation element's: names the binary
   bool can_handle_variable_step = false;
+  /// DefaultExperiment stepSize, s: the step the model was built for (a fixed-step solver
+  /// inside the FMU moves its outputs only this often); absent: not declared.
+  std::optional<double> default_step_size_s;
   std::vector<Variable> variables;
 
   /// The variable of that name, or nullptr.

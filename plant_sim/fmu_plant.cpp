@@ -125,6 +125,16 @@ Expected<std::unique_ptr<FmuPlant>> FmuPlant::create(const FmuPlantSettings& s,
   std::unique_ptr<FmuPlant> p(new FmuPlant());
   p->map_ = std::move(*map);
   p->period_s_ = rig.period_s;
+  // Stepped faster than it computes: outputs held for several plant periods, a lag the rig
+  // cannot see in the values. Said once, as an event and in the summary.
+  if (const auto step = (*fmu)->description().default_step_size_s;
+      step && *step > rig.period_s * (1.0 + 1e-9)) {
+    std::snprintf(p->step_size_warning_, sizeof(p->step_size_warning_),
+                  "the FMU's DefaultExperiment stepSize %g s is larger than the plant period %g s: "
+                  "an FMU with a fixed internal step moves its outputs only every %g s",
+                  *step, rig.period_s, *step);
+    p->step_size_warning_pending_ = true;
+  }
   p->load_ = rig.load;
   p->rig_load_ = s.rig_parameters;
   p->changes_ = rig.changes;
@@ -253,6 +263,14 @@ void FmuPlant::advance(double valve_current_ma) noexcept {
 }
 
 bool FmuPlant::take_message(PlantMessage& out) noexcept {
+  if (step_size_warning_pending_) {
+    step_size_warning_pending_ = false;
+    out.error = false;
+    // An event's text is short: the summary carries the whole sentence.
+    std::snprintf(out.text, sizeof(out.text), "FMU stepSize %g s > plant period %g s: outputs move every %g s",
+                  *description().default_step_size_s, period_s_, *description().default_step_size_s);
+    return true;
+  }
   fmi::FmuMessage m;
   if (!fmu_->log().pop(m)) return false;
   out.error = m.status > fmi2Warning;

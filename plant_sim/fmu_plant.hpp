@@ -97,6 +97,9 @@ class FmuPlant final : public Plant {
   }
   [[nodiscard]] const std::string& path() const noexcept { return fmu_->fmu().path(); }
   [[nodiscard]] std::uint64_t warnings() const noexcept { return warnings_; }
+  /// @nonrt The FMU's DefaultExperiment stepSize is larger than the plant period: a model with
+  /// a fixed internal step moves its outputs only that often. "" when it is not (or undeclared).
+  [[nodiscard]] const char* step_size_warning() const noexcept { return step_size_warning_; }
 
  private:
   FmuPlant() = default;
@@ -125,6 +128,8 @@ class FmuPlant final : public Plant {
   Theta theta_{};
   bool failed_ = false;
   char failure_[96] = {};
+  char step_size_warning_[200] = {};
+  bool step_size_warning_pending_ = false;  // an event at the first message drain
   std::uint64_t warnings_ = 0;
   StepTiming timing_;
   std::uint64_t timing_stride_ = 1;

@@ -40,6 +40,8 @@ void fmu_summary(const FmuPlant& p, rig::Json& j) {
       .value("do_step_over_period", static_cast<unsigned long long>(t.over_period))
       .value("warnings", static_cast<unsigned long long>(p.warnings()))
       .value("failed", p.failed());
+  if (md.default_step_size_s) j.value("default_step_size_s", *md.default_step_size_s);
+  if (*p.step_size_warning() != '\0') j.value("step_size_warning", p.step_size_warning());
   if (p.failed()) j.value("failure", p.failure());
   j.end_object();
 }

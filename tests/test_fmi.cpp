@@ -152,6 +152,18 @@ TEST(ModelDescription, RefusesWhatTheRigCannotRun) {
                           "<ScalarVariable name=\"a\" valueReference=\"2\"><Real/></ScalarVariable>"
                           "</ModelVariables></fmiModelDescription>";
   EXPECT_NE(err(two).find("variable 'a' twice"), std::string::npos);
+  // DefaultExperiment stepSize: the step the model was built for, read when given.
+  const std::string with_step = head +
+                                "<fmiModelDescription fmiVersion=\"2.0\" guid=\"g\"><CoSimulation "
+                                "modelIdentifier=\"m\"/><DefaultExperiment startTime=\"0\" "
+                                "stepSize=\"1e-2\"/></fmiModelDescription>";
+  auto stepped = fmi::parse_model_description(with_step, "md.xml");
+  ASSERT_TRUE(stepped) << stepped.error().message;
+  EXPECT_EQ(stepped->default_step_size_s.value_or(0.0), 0.01);
+  std::string bad_step = with_step;
+  replace(bad_step, "stepSize=\"1e-2\"", "stepSize=\"-1\"");
+  EXPECT_NE(err(bad_step).find("DefaultExperiment stepSize '-1' is not a positive number"),
+            std::string::npos);
   std::string bad_vr = two;
   replace(bad_vr, "valueReference=\"2\"", "valueReference=\"-2\"");
   EXPECT_NE(err(bad_vr).find("not an unsigned int"), std::string::npos);
@@ -164,6 +176,10 @@ TEST(FmuArchive, BadFmusAreRefusedNamingWhatIsWrong) {
   }
   EXPECT_NE(open_error(tmp / "text.fmu").find("not a zip archive"), std::string::npos);
   EXPECT_NE(open_error(tmp / "absent.fmu").find("no such file"), std::string::npos);
+  fs::create_directories(tmp / "unpacked.fmu");
+  EXPECT_NE(open_error(tmp / "unpacked.fmu").find("is a directory, not an .fmu archive"),
+            std::string::npos)
+      << open_error(tmp / "unpacked.fmu");
   const auto without = edited_cylinder(tmp, "no_md.fmu", [](auto& e) { e.erase("modelDescription.xml"); });
   EXPECT_NE(open_error(without).find("no modelDescription.xml"), std::string::npos);
   const auto fmi1 = edited_cylinder(tmp, "fmi1.fmu", [](auto& e) {
@@ -216,7 +232,18 @@ TEST(FmuMapping, NamesTheKeyAndTheVariable) {
   auto unknown = s;
   unknown.outputs[0] = "x_one";
   EXPECT_EQ(err(unknown),
-            "key 'plant.fmu.outputs.position': the FMU 'ehs_cylinder' has no variable 'x_one'");
+            "key 'plant.fmu.outputs.position': the FMU 'ehs_cylinder' has no Real output 'x_one' "
+            "(its Real outputs: x1_m, x2_m_s, x3_pa, x4_m)");
+  // An FMU without inputs (as the Reference-FMUs' Dahlquist): the default name of the valve's
+  // input is not what to report, but that there is no Real input at all.
+  fmi::ModelDescription no_inputs = md;
+  std::erase_if(no_inputs.variables,
+                [](const fmi::Variable& v) { return v.causality == fmi::Causality::kInput; });
+  auto none = plant::map_fmu(no_inputs, s, rig_side());
+  ASSERT_FALSE(none);
+  EXPECT_EQ(none.error().message,
+            "key 'plant.fmu.valve_current': the FMU 'ehs_cylinder' has no Real input "
+            "'valve_current_ma' (it has no Real input at all)");
   auto type = s;
   type.parameters.emplace_back("start_held", 0.5);
   EXPECT_EQ(err(type),
@@ -290,6 +317,30 @@ TEST(CylinderFmu, StepsBitForBitAsTheBuiltInPlant) {
   expect_identical(rig, named, 3000);
 }
 
+// An FMU built for a larger step than the plant period (as the Reference-FMUs' VanDerPol, 10 ms)
+// moves its outputs only every few periods: said once as an event and in the summary.
+TEST(CylinderFmu, AStepSizeLargerThanThePlantPeriodIsAWarning) {
+  TempDir tmp;
+  plant::FmuPlantSettings s;
+  s.path = kCylinder;
+  auto same = plant::FmuPlant::create(s, rig_side());
+  ASSERT_TRUE(same) << same.error().message;
+  EXPECT_STREQ((*same)->step_size_warning(), "");  // 1 ms for a plant of 1 ms
+  s.path = edited_cylinder(tmp, "slow.fmu", [](auto& e) {
+    replace(e["modelDescription.xml"], "stepSize=\"0.001\"", "stepSize=\"0.01\"");
+  });
+  auto slow = plant::FmuPlant::create(s, rig_side());
+  ASSERT_TRUE(slow) << slow.error().message;
+  EXPECT_STREQ((*slow)->step_size_warning(),
+               "the FMU's DefaultExperiment stepSize 0.01 s is larger than the plant period "
+               "0.001 s: an FMU with a fixed internal step moves its outputs only every 0.01 s");
+  plant::PlantMessage m;
+  ASSERT_TRUE((*slow)->take_message(m));
+  EXPECT_FALSE(m.error);
+  EXPECT_STREQ(m.text, "FMU stepSize 0.01 s > plant period 0.001 s: outputs move every 0.01 s");
+  EXPECT_FALSE((*slow)->take_message(m));  // once
+}
+
 TEST(CylinderFmu, AFailedStepLeavesThePlantFailedWithTheFmusMessages) {
   plant::FmuPlantSettings s;
   s.path = kFmus + "/test/faulty_plant.fmu";
@@ -342,5 +393,6 @@ TEST(PidFmu, CommandsAsTheBuiltInPid) {
   auto m = control::map_fmu_law(md, bad);
   ASSERT_FALSE(m);
   EXPECT_EQ(m.error().message,
-            "key 'controller.fmu.inputs.reference': the FMU 'pid_law' has no variable 'reference'");
+            "key 'controller.fmu.inputs.reference': the FMU 'pid_law' has no Real input 'reference' "
+            "(its Real inputs: position_m, reference_m)");
 }

@@ -141,7 +141,8 @@ class Fmi(unittest.TestCase):
     def test_a_wrong_mapping_is_refused_naming_the_key_and_the_variable(self):
         cases = [
             (['plant.fmu.outputs.position="x_one"'],
-             "key 'plant.fmu.outputs.position': the FMU 'ehs_cylinder' has no variable 'x_one'"),
+             "key 'plant.fmu.outputs.position': the FMU 'ehs_cylinder' has no Real output 'x_one' "
+             "(its Real outputs: x1_m, x2_m_s, x3_pa, x4_m)"),
             (["plant.fmu.parameters.start_held=0.5"],
              "key 'plant.fmu.parameters.start_held': variable 'start_held' is Boolean; the value is a number"),
             (['plant.fmu.record=["valve_current_ma"]'], "variable 'valve_current_ma' is input, not an output"),
@@ -160,7 +161,8 @@ class Fmi(unittest.TestCase):
                             "--set", 'controller.fmu.inputs.reference="x_d"'],
                            capture_output=True, text=True, timeout=30)
         self.assertEqual(p.returncode, 2, p.stderr)
-        self.assertIn("key 'controller.fmu.inputs.reference': the FMU 'pid_law' has no variable 'x_d'", p.stderr)
+        self.assertIn("key 'controller.fmu.inputs.reference': the FMU 'pid_law' has no Real input 'x_d' "
+                      "(its Real inputs: position_m, reference_m)", p.stderr)
 
 
 if __name__ == "__main__":
