@@ -66,7 +66,9 @@ double FmuLaw::step(const LawInput& in) noexcept {
   }
   double u = NAN;
   if (fmu_->set_real(map_.input_vrs.data(), values_.size(), values_.data()) > fmi2Warning ||
-      fmu_->do_step(in.t_s, dt_s_) > fmi2Warning ||
+      // The FMU's own communication points, one period apart: a period the controller held
+      // (or spent in the safe state) is not a gap in the FMU's time, which a strict FMU refuses.
+      fmu_->do_step(static_cast<double>(steps_++) * dt_s_, dt_s_) > fmi2Warning ||
       fmu_->get_real(&map_.valve_current, 1, &u) > fmi2Warning) {
     failed_ = true;  // the rig's safe state: a non-finite current gives 0 mA
     return NAN;

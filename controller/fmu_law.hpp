@@ -7,6 +7,7 @@
 // convention). A failed step leaves the law failed: the rig's safe state (0 mA) for the rest
 // of the run.
 #include <array>
+#include <cstdint>
 #include <memory>
 #include <string>
 #include <utility>
@@ -57,6 +58,7 @@ class FmuLaw final : public Law {
   std::unique_ptr<fmi::FmuInstance> fmu_;
   FmuLawMapping map_;
   double dt_s_ = 1e-3;
+  std::uint64_t steps_ = 0;  // the FMU's communication points: steps_ * dt_s_, never skipped
   std::vector<double> values_;  // sized at set-up
   bool failed_ = false;
 };

@@ -13,7 +13,10 @@
 //   const char* retune(std::span<double> v) noexcept;  // tunable parameters set while stepping
 // and may have a member `const char* warning`: set by a step, it makes the step fmi2Warning.
 // Values of every type live in v as doubles (an Integer or Boolean as its number).
+#include <algorithm>
+#include <cmath>
 #include <cstdint>
+#include <cstdio>
 #include <new>
 #include <span>
 #include <string>
@@ -111,6 +114,15 @@ struct Api {
                         Type type) noexcept {
     I& in = *of(c);
     const auto vars = M::variables();
+    if (in.mode == I::Mode::kInstantiated) {
+      return in.fail("fmi2Get* before fmi2EnterInitializationMode");
+    }
+    // FMI 2.0 lets a master read in Initialization Mode what the start values determine (the
+    // outputs and calculated parameters): computed now from the values set so far. initialize()
+    // is idempotent; exit_initialization() computes them again from the final start values.
+    if (in.mode == I::Mode::kInitializing) {
+      if (const char* err = in.model.initialize(in.v)) return in.fail(err);
+    }
     for (std::size_t i = 0; i < n; ++i) {
       if (vr[i] >= vars.size() || vars[vr[i]].type != type) {
         return in.fail("unknown value reference or another type");
@@ -135,6 +147,14 @@ struct Api {
     I& in = *of(c);
     if (in.mode != I::Mode::kStepping) return in.fail("fmi2DoStep outside the stepping mode");
     if (!(h > 0.0)) return in.fail("communication step size must be > 0");
+    // A step starts where the last one ended (the master's rounding of k h allowed for).
+    if (!(std::abs(t - in.time_s) <= 1e-9 * std::max({1.0, std::abs(t), h * 1e3}))) {
+      char msg[160];
+      std::snprintf(msg, sizeof msg,
+                    "fmi2DoStep at currentCommunicationPoint %.17g s: the FMU is at %.17g s", t,
+                    in.time_s);
+      return in.fail(msg);
+    }
     if (in.retune_pending) {
       in.retune_pending = false;
       if (const char* err = in.model.retune(in.v)) {
@@ -159,7 +179,12 @@ struct Api {
   }
 
   static fmi2Status setup_experiment(fmi2Component c, fmi2Real start_s) noexcept {
-    of(c)->time_s = start_s;
+    I& in = *of(c);
+    if (in.mode != I::Mode::kInstantiated) {
+      return in.fail("fmi2SetupExperiment is allowed only before fmi2EnterInitializationMode");
+    }
+    if (!std::isfinite(start_s)) return in.fail("fmi2SetupExperiment: startTime is not finite");
+    in.time_s = start_s;
     return fmi2OK;
   }
 
@@ -171,7 +196,11 @@ struct Api {
   }
 
   static fmi2Status terminate(fmi2Component c) noexcept {
-    of(c)->mode = I::Mode::kTerminated;
+    I& in = *of(c);
+    if (in.mode != I::Mode::kStepping && in.mode != I::Mode::kFailed) {
+      return in.fail("fmi2Terminate is allowed only after initialisation, once");
+    }
+    in.mode = I::Mode::kTerminated;
     return fmi2OK;
   }
 
