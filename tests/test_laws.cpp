@@ -198,15 +198,21 @@ namespace {
 struct Stepped {
   std::vector<ControlOutput> outputs;
 };
-Stepped step_faulty(const std::string& fault, int steps) {
+// The settings of the faulty library's law `fault` with its gain.
+ControlSettings faulty_settings(const std::string& fault, double gain) {
   ControlSettings s;
   s.mode = ControlMode::kExternal;
   s.law_name = "faulty";
   auto d = load_law("faulty", test_law(fault));
   EXPECT_TRUE(d) << d.error().message;
-  s.law = *d;
-  s.law_values[0] = 1000.0;
+  if (d) s.law = *d;
+  s.law_values[0] = gain;
   s.identification.theta_initial = kTable2SetValues;
+  return s;
+}
+
+Stepped step_faulty(const std::string& fault, int steps) {
+  ControlSettings s = faulty_settings(fault, 1000.0);
   s.reference.kind = SignalKind::kMultiSine;
   s.reference.tone_count = 1;
   s.reference.tones[0] = {0.01, 0.5, 0.0};
@@ -227,15 +233,7 @@ Stepped step_faulty(const std::string& fault, int steps) {
 // T::refuse, or a constructor that throws; the exception never reaches the rig.
 TEST(LawFaults, ALawThatRefusesToStartGivesItsReason) {
   const auto made = [](const std::string& fault, double gain) {
-    ControlSettings s;
-    s.mode = ControlMode::kExternal;
-    s.law_name = "faulty";
-    auto d = load_law("faulty", test_law(fault));
-    EXPECT_TRUE(d) << d.error().message;
-    s.law = *d;
-    s.law_values[0] = gain;
-    s.identification.theta_initial = kTable2SetValues;
-    return ControlLaw::create(s);
+    return ControlLaw::create(faulty_settings(fault, gain));
   };
   const auto refused = made("refuses", 6000.0);
   ASSERT_FALSE(refused);
