@@ -80,11 +80,11 @@ function(hil_folder_includes target folder)
   endif()
 endfunction()
 
-# Dependencies point one way: core <- shm <- daq <- rig; the algorithm libraries hil::plant and
-# hil::control depend on core and Eigen only, never on each other; hil::rig uses both (one
-# loader validates the whole experiment); the process libraries hil::plant_process and
-# hil::controller_process (the loops) sit on rig, and the executables plant_sim and controller
-# on them (all defined in their folders).
+# Dependencies point one way, a folder a target: core <- shm <- daq <- experiment <- rig <-
+# {plant_process, controller_process}, each with its executable; the algorithm libraries
+# plant_sim (hil::plant) and controller (hil::control) depend on core and Eigen only, never on
+# each other; plant_fmu and control_fmu put an FMU behind them (hil::fmi); experiment, the one
+# loader, validates the whole experiment for both processes.
 add_subdirectory(core)
 # FMI 2.0 co-simulation FMUs: the importer (the plant process and the controller use it) and
 # the helper that writes one (the rig's cylinder as an FMU, the examples).
@@ -95,10 +95,15 @@ add_subdirectory(daq)
 find_package(CycloneDDS CONFIG QUIET)
 add_subdirectory(daq/dds)
 add_subdirectory(plant_sim)
-add_subdirectory(fmi/ehs_cylinder)
+add_subdirectory(plant_sim/ehs_cylinder)
+add_subdirectory(plant_fmu)
 add_subdirectory(controller)
+add_subdirectory(control_fmu)
+add_subdirectory(experiment)
 add_subdirectory(rig)
 add_subdirectory(tools)
+add_subdirectory(plant_process)
+add_subdirectory(controller_process)
 add_subdirectory(scope)
 # Control laws of their own, each a shared library the controller loads (laws/README.md), and
 # the CMake package that lets a law outside the tree build against the rig.

@@ -10,9 +10,8 @@ set_target_properties(hil_control PROPERTIES EXPORT_NAME control)
 install(TARGETS hil_core hil_control EXPORT ehs_hil_targets
         ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
 install(DIRECTORY core/ DESTINATION include/ehs_hil/core FILES_MATCHING PATTERN "*.hpp")
-# The control library's headers; the controller process's own (its loop, its record) stay.
+# The control library's headers (the controller process's own are in controller_process/).
 file(GLOB hil_control_headers ${PROJECT_SOURCE_DIR}/controller/*.hpp)
-list(FILTER hil_control_headers EXCLUDE REGEX "controller_(loop|loop_settings|record)\\.hpp$")
 install(FILES ${hil_control_headers} DESTINATION include/ehs_hil/controller)
 install(EXPORT ehs_hil_targets NAMESPACE ehs_hil:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/ehs_hil)
 configure_package_config_file(cmake/ehs_hilConfig.cmake.in

@@ -19,9 +19,9 @@
 #include <thread>
 
 #include "core/expected.hpp"
-#include "rig/config.hpp"
+#include "experiment/config.hpp"
 #include "rig/live_inbox.hpp"
-#include "rig/live_settings.hpp"
+#include "experiment/live_settings.hpp"
 
 namespace hil::rig {
 

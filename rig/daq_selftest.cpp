@@ -14,7 +14,7 @@
 
 #include "daq/comedi_backend.hpp"
 #include "daq/virtual_wire.hpp"
-#include "rig/config.hpp"
+#include "experiment/config.hpp"
 #include "rig/json.hpp"
 #include "rig/process.hpp"
 

@@ -14,7 +14,7 @@
 
 #include "daq/analog_io.hpp"
 #include "rig/json.hpp"
-#include "rig/live_settings.hpp"
+#include "experiment/live_settings.hpp"
 #include "shm/spsc_ring.hpp"
 
 namespace hil::rig {

@@ -8,7 +8,7 @@
 #include <vector>
 
 #include "core/theta.hpp"
-#include "rig/config.hpp"
+#include "experiment/config.hpp"
 
 int main(int argc, char** argv) {
   std::string config;

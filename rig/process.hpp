@@ -10,9 +10,10 @@
 
 #include "core/expected.hpp"
 #include "daq/analog_io.hpp"
+#include "daq/dds/dds_bridge.hpp"
 #include "daq/reattaching_wire.hpp"
 #include "daq/virtual_wire.hpp"
-#include "rig/config.hpp"
+#include "experiment/config.hpp"
 #include "rig/json.hpp"
 #include "rig/realtime.hpp"
 

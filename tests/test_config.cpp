@@ -6,7 +6,8 @@
 #include <fstream>
 #include <string>
 
-#include "rig/config.hpp"
+#include "daq/dds/dds_bridge.hpp"
+#include "experiment/config.hpp"
 #include "rig/realtime.hpp"
 
 using namespace hil;

@@ -12,10 +12,10 @@
 #include <optional>
 #include <string>
 
-#include "controller/fmu_law.hpp"
+#include "control_fmu/fmu_law.hpp"
 #include "controller/pid.hpp"
 #include "fmi/fmu.hpp"
-#include "plant_sim/fmu_plant.hpp"
+#include "plant_fmu/fmu_plant.hpp"
 #include "plant_sim/plant_simulator.hpp"
 
 using namespace hil;

@@ -11,8 +11,8 @@
 #include "controller/bumpless_blend.hpp"
 #include "controller/control_law.hpp"
 #include "controller/law_library.hpp"
-#include "rig/config.hpp"
-#include "rig/live_settings.hpp"
+#include "experiment/config.hpp"
+#include "experiment/live_settings.hpp"
 
 namespace fs = std::filesystem;
 using namespace hil;

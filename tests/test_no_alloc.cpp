@@ -11,10 +11,10 @@
 
 #include "tools/allocation_counter.hpp"
 #include "controller/control_law.hpp"
-#include "controller/controller_loop.hpp"
+#include "controller_process/controller_loop.hpp"
 #include "controller/law_library.hpp"
 #include "daq/adc_model.hpp"
-#include "plant_sim/plant_loop.hpp"
+#include "plant_process/plant_loop.hpp"
 #include "plant_sim/plant_simulator.hpp"
 #include "shm/sampled_signal.hpp"
 #include "shm/spsc_ring.hpp"

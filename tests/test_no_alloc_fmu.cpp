@@ -5,8 +5,8 @@
 #include <string>
 
 #include "tools/allocation_counter.hpp"
-#include "controller/fmu_law.hpp"
-#include "plant_sim/fmu_plant.hpp"
+#include "control_fmu/fmu_law.hpp"
+#include "plant_fmu/fmu_plant.hpp"
 
 using namespace hil;
 using hil::tools::allocations_in;

@@ -1,7 +1,6 @@
 # hil::allocation_counter - operator new counted on the calling thread (an object library: it
 # replaces the global allocation functions, so only the binaries that link it have them: the
-# no-allocation tests and law_check). It is a folder of its own because it is neither a part of
-# a process nor of a test.
+# no-allocation tests and law_check).
 add_library(hil_allocation_counter OBJECT allocation_counter.cpp)
 add_library(hil::allocation_counter ALIAS hil_allocation_counter)
 hil_folder_includes(hil_allocation_counter tools)

@@ -17,7 +17,7 @@
 
 #include "controller/control_law.hpp"
 #include "core/clock.hpp"
-#include "rig/config.hpp"
+#include "experiment/config.hpp"
 #include "tools/allocation_counter.hpp"
 
 namespace {

@@ -1,7 +1,7 @@
 # hil::dds - the wire over the network on Eclipse Cyclone DDS (Debian cyclonedds-dev; types in
 # IDL compiled by its idlc at build time): a bridge that plays the far side of a process's
-# private virtual wire. A folder of its own because it is the one part that needs the DDS
-# engine; without cyclonedds-dev, wire.kind = "dds" is refused with a message naming it.
+# private virtual wire; the one part that needs the DDS engine: without cyclonedds-dev,
+# wire.kind = "dds" is refused with a message naming it.
 add_library(hil_dds dds_bridge.cpp)
 add_library(hil::dds ALIAS hil_dds)
 target_link_libraries(hil_dds PUBLIC hil::daq Threads::Threads)

@@ -6,7 +6,7 @@
 
 #include "controller/control_law.hpp"
 #include "daq/adc_model.hpp"
-#include "plant_sim/fmu_plant.hpp"
+#include "plant_fmu/fmu_plant.hpp"
 #include "plant_sim/plant_simulator.hpp"
 
 using namespace hil;

@@ -8,7 +8,7 @@
 #include <fstream>
 #include <string>
 
-#include "rig/config.hpp"
+#include "experiment/config.hpp"
 
 namespace {
 std::string dir() {

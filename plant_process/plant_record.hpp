@@ -7,7 +7,7 @@
 #include <vector>
 
 #include "core/theta.hpp"
-#include "plant_sim/fmu_plant_settings.hpp"
+#include "plant_fmu/fmu_plant_settings.hpp"
 #include "rig/field_list.hpp"
 
 namespace hil::plant {

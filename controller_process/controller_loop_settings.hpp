@@ -9,8 +9,8 @@
 #include "controller/control_settings.hpp"
 #include "controller/plant_sample_tracker.hpp"
 #include "controller/sensor_guard.hpp"
-#include "rig/config.hpp"
-#include "rig/live_settings.hpp"
+#include "experiment/config.hpp"
+#include "experiment/live_settings.hpp"
 
 namespace hil::control {
 

@@ -1,4 +1,4 @@
-#include "controller/controller_loop.hpp"
+#include "controller_process/controller_loop.hpp"
 
 #include <atomic>
 #include <cmath>

@@ -12,11 +12,11 @@
 #include "controller/control_settings.hpp"
 #include "core/expected.hpp"
 #include "daq/analog_channel.hpp"
-#include "daq/dds/dds_bridge.hpp"
-#include "plant_sim/fmu_plant_settings.hpp"
+#include "daq/dds/dds_settings.hpp"
+#include "plant_fmu/fmu_plant_settings.hpp"
 #include "plant_sim/plant_settings.hpp"
-#include "rig/live_settings.hpp"
-#include "rig/sample_clocks.hpp"
+#include "experiment/live_settings.hpp"
+#include "experiment/sample_clocks.hpp"
 
 namespace hil::rig {
 

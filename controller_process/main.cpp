@@ -1,5 +1,5 @@
 // controller: the controller under test - identification, PID, backstepping or the paper's
 // adaptive loop - seeing the plant only through the wire.
-#include "controller/controller_loop.hpp"
+#include "controller_process/controller_loop.hpp"
 
 int main(int argc, char** argv) { return hil::rig::process_main(argc, argv, hil::control::kRole); }

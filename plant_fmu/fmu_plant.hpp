@@ -16,7 +16,7 @@
 #include "core/expected.hpp"
 #include "fmi/fmu.hpp"
 #include "plant_sim/cylinder_settings.hpp"
-#include "plant_sim/fmu_plant_settings.hpp"
+#include "plant_fmu/fmu_plant_settings.hpp"
 #include "plant_sim/plant.hpp"
 #include "plant_sim/plant_settings.hpp"
 

@@ -3,7 +3,7 @@
 // plant's heartbeat line they start from.
 #include <array>
 
-#include "controller/controller_loop.hpp"
+#include "controller_process/controller_loop.hpp"
 #include "core/cpu_relax.hpp"
 
 namespace hil::control {

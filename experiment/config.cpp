@@ -1,6 +1,6 @@
 // The experiment loader: the experiment file, the plant file it names, --set overrides, then
 // one reader per section (rig/config_*.cpp) and each settings struct's validate().
-#include "rig/config.hpp"
+#include "experiment/config.hpp"
 
 #include <sched.h>
 
@@ -10,7 +10,7 @@
 #include <limits>
 #include <sstream>
 
-#include "rig/config_sections.hpp"
+#include "experiment/config_sections.hpp"
 
 namespace hil::rig {
 namespace {

@@ -7,8 +7,8 @@
 #include <vector>
 
 #include "fmi/model_description.hpp"
-#include "rig/config.hpp"
-#include "rig/toml_reader.hpp"
+#include "experiment/config.hpp"
+#include "experiment/toml_reader.hpp"
 
 namespace hil::rig {
 

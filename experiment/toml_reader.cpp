@@ -1,4 +1,4 @@
-#include "rig/toml_reader.hpp"
+#include "experiment/toml_reader.hpp"
 
 #include <limits>
 #include <sstream>

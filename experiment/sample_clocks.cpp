@@ -1,8 +1,8 @@
-#include "rig/sample_clocks.hpp"
+#include "experiment/sample_clocks.hpp"
 
 #include <cmath>
 
-#include "rig/config.hpp"
+#include "experiment/config.hpp"
 
 namespace hil::rig {
 

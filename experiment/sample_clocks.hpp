@@ -1,5 +1,5 @@
 #pragma once
-// The run's timing in nanoseconds, derived once from the experiment (rig/config.hpp).
+// The run's timing in nanoseconds, derived once from the experiment (experiment/config.hpp).
 #include <cstdint>
 
 namespace hil::rig {

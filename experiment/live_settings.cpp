@@ -1,9 +1,9 @@
-#include "rig/live_settings.hpp"
+#include "experiment/live_settings.hpp"
 
 #include <sstream>
 
-#include "rig/config.hpp"
-#include "rig/config_sections.hpp"
+#include "experiment/config.hpp"
+#include "experiment/config_sections.hpp"
 
 namespace hil::rig {
 namespace {

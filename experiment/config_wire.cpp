@@ -1,5 +1,5 @@
-// [wire]: the backend and the analog channels (rig/config_sections.hpp).
-#include "rig/config_sections.hpp"
+// [wire]: the backend and the analog channels (experiment/config_sections.hpp).
+#include "experiment/config_sections.hpp"
 
 namespace hil::rig {
 namespace {

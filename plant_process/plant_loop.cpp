@@ -1,10 +1,10 @@
-#include "plant_sim/plant_loop.hpp"
+#include "plant_process/plant_loop.hpp"
 
 #include <cmath>
 #include <memory>
 
 #include "plant_sim/command_watchdog.hpp"
-#include "plant_sim/fmu_plant.hpp"
+#include "plant_fmu/fmu_plant.hpp"
 #include "plant_sim/plant_simulator.hpp"
 #include "rig/csv_row.hpp"
 #include "rig/process_skeleton.hpp"

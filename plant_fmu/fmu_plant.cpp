@@ -1,4 +1,4 @@
-#include "plant_sim/fmu_plant.hpp"
+#include "plant_fmu/fmu_plant.hpp"
 
 #include <algorithm>
 #include <cmath>

@@ -1,4 +1,4 @@
-#include "controller/fmu_law.hpp"
+#include "control_fmu/fmu_law.hpp"
 
 #include <cmath>
 

@@ -1,8 +1,8 @@
-// [plant] and [load] (rig/config_sections.hpp).
+// [plant] and [load] (experiment/config_sections.hpp).
 #include <filesystem>
 
-#include "plant_sim/fmu_plant.hpp"
-#include "rig/config_sections.hpp"
+#include "plant_fmu/fmu_plant.hpp"
+#include "experiment/config_sections.hpp"
 
 namespace hil::rig {
 namespace {

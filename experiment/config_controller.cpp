@@ -1,10 +1,10 @@
-// [controller] and its signals (rig/config_sections.hpp).
-#include "rig/config_sections.hpp"
+// [controller] and its signals (experiment/config_sections.hpp).
+#include "experiment/config_sections.hpp"
 
 #include <cmath>
 #include <filesystem>
 
-#include "controller/fmu_law.hpp"
+#include "control_fmu/fmu_law.hpp"
 #include "controller/law_library.hpp"
 
 namespace hil::rig {

@@ -11,8 +11,8 @@
 #include <thread>
 
 #include "controller/control_law.hpp"
-#include "controller/controller_loop_settings.hpp"
-#include "controller/controller_record.hpp"
+#include "controller_process/controller_loop_settings.hpp"
+#include "controller_process/controller_record.hpp"
 #include "controller/edge_phase_lock.hpp"
 #include "controller/plant_sample_tracker.hpp"
 #include "controller/sensor_guard.hpp"
