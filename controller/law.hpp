@@ -13,6 +13,7 @@
 #include <cstdint>
 #include <cstdio>
 #include <exception>
+#include <iterator>
 #include <span>
 
 #include "controller/measurement.hpp"
@@ -28,6 +29,10 @@ inline constexpr int kMaxLawSignals = 4;
 
 /// Which law produced the output of a period (controller.csv's phase column).
 enum class Phase : std::uint8_t { kIdentify, kPid, kBackstepping, kSafe, kLaw };
+/// The phases' names by number: the one table behind every place a phase is shown (the
+/// build writes it into names.json for the scripts, the tests and the page).
+inline constexpr const char* kPhaseNames[] = {"identify", "pid", "backstepping", "safe", "law"};
+static_assert(std::size(kPhaseNames) == static_cast<std::size_t>(Phase::kLaw) + 1);
 
 /// A setting the law declares: a number read from [controller.<law name>] by the rig's loader,
 /// range-checked there (file:line:key in the error), settable by --set and, if live, by the

@@ -13,3 +13,14 @@ target_link_libraries(daq_selftest PRIVATE hil::rig CLI11::CLI11)
 
 add_executable(plant_theta plant_theta.cpp)
 target_link_libraries(plant_theta PRIVATE hil::rig CLI11::CLI11)
+
+# rig_names - theta's and the phases' names (rig/names.hpp); the build writes them into
+# share/ehs_hil/names.json, which the scripts and the tests read (scripts/rig_names.py).
+add_executable(rig_names rig_names.cpp)
+target_link_libraries(rig_names PRIVATE hil::rig)
+set(HIL_NAMES_JSON ${CMAKE_BINARY_DIR}/share/ehs_hil/names.json)
+add_custom_command(OUTPUT ${HIL_NAMES_JSON}
+                   COMMAND ${CMAKE_COMMAND} -E make_directory ${CMAKE_BINARY_DIR}/share/ehs_hil
+                   COMMAND rig_names > ${HIL_NAMES_JSON}
+                   DEPENDS rig_names VERBATIM)
+add_custom_target(rig_names_json ALL DEPENDS ${HIL_NAMES_JSON})

@@ -121,8 +121,8 @@ void TimingStats::record_untimed(std::int64_t latency_ns, std::int64_t period_ns
 std::int64_t TimingStats::count_cycle(std::int64_t latency_ns, std::int64_t period_ns) noexcept {
   ++cycles_;
   const std::int64_t lat = std::max<std::int64_t>(0, latency_ns);
-  const auto bin = static_cast<std::size_t>(std::min<std::int64_t>(lat / 1000, kBins - 1));
-  ++hist_[bin];
+  // Whole microseconds, as the bins are wide: the same bin as the nanoseconds would give.
+  latency_us_.add(static_cast<double>(lat / 1000));
   max_latency_ns_ = std::max(max_latency_ns_, lat);
   if (lat > 100'000) ++late_100us_;
   if (lat > 1'000'000) ++late_1ms_;
@@ -131,17 +131,6 @@ std::int64_t TimingStats::count_cycle(std::int64_t latency_ns, std::int64_t peri
   in_stall_ = stalled;
   skip_pending_ = false;
   return lat;
-}
-
-double TimingStats::latency_percentile_us(double p) const noexcept {
-  if (cycles_ == 0) return 0.0;
-  const auto target = static_cast<std::uint64_t>(std::ceil(p * static_cast<double>(cycles_)));
-  std::uint64_t acc = 0;
-  for (std::size_t i = 0; i < kBins; ++i) {
-    acc += hist_[i];
-    if (acc >= target) return static_cast<double>(i + 1);
-  }
-  return static_cast<double>(kBins);
 }
 
 void sleep_until(std::int64_t t_ns) noexcept {

@@ -8,6 +8,7 @@
 
 #include "core/clock.hpp"
 #include "core/expected.hpp"
+#include "core/histogram.hpp"
 
 namespace hil::rig {
 
@@ -52,7 +53,8 @@ class RtEnvironment {
 };
 
 /// Timing of one loop: wake-up latency against the deadline, execution time, overruns.
-/// A 1 us-bin histogram; percentiles from it. @rt for record().
+/// The wake-up latency in a 1 us-bin histogram (hil::Histogram); percentiles from it. @rt for
+/// record().
 class TimingStats {
  public:
   static constexpr std::size_t kBins = 5000;  ///< 0..4999 us, the last bin holds everything above
@@ -69,7 +71,9 @@ class TimingStats {
     skip_pending_ = true;
   }
   /// Percentile (0..1) of the wake-up latency, us (bin upper edge).
-  [[nodiscard]] double latency_percentile_us(double p) const noexcept;
+  [[nodiscard]] double latency_percentile_us(double p) const noexcept {
+    return latency_us_.percentile(p);
+  }
   [[nodiscard]] double latency_max_us() const noexcept { return max_latency_ns_ / 1e3; }
   [[nodiscard]] double exec_max_us() const noexcept { return max_exec_ns_ / 1e3; }
   [[nodiscard]] double exec_mean_us() const noexcept {
@@ -84,10 +88,12 @@ class TimingStats {
   /// Wake-ups later than 100 us and than 1 ms.
   [[nodiscard]] std::uint64_t late_over_100us() const noexcept { return late_100us_; }
   [[nodiscard]] std::uint64_t late_over_1ms() const noexcept { return late_1ms_; }
-  [[nodiscard]] const std::array<std::uint64_t, kBins>& histogram() const noexcept { return hist_; }
+  [[nodiscard]] const std::array<std::uint64_t, kBins>& histogram() const noexcept {
+    return latency_us_.bins();
+  }
 
  private:
-  std::array<std::uint64_t, kBins> hist_{};
+  Histogram<kBins> latency_us_;
   // Counts a cycle and its latency; returns the latency clamped at 0.
   std::int64_t count_cycle(std::int64_t latency_ns, std::int64_t period_ns) noexcept;
   std::uint64_t cycles_ = 0, timed_ = 0, overruns_ = 0, skipped_ = 0;

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "rig/json.hpp"
+#include "rig/names.hpp"
 #include "scope/change_relay.hpp"
 
 namespace hil::scope {
@@ -127,6 +128,8 @@ Response route(const Request& req, const Options& o, Hub& hub) {
   } else if (file == "dygraph.min.js" || file == "dygraph.min.css" || file == "dygraph.css") {
     if (read_file(fs::path(o.dygraphs) / file, body))
       return reply(http::status::ok, body, mime(file));
+  } else if (file == "api/names") {
+    return reply(http::status::ok, rig::names_json(), "application/json");
   } else if (file == "api/status") {
     return reply(http::status::ok, hub.status(), "application/json");
   } else if (file == "api/live") {

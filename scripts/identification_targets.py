@@ -8,10 +8,11 @@ usage: identification_targets.py CASES_CSV [--md FILE]
 import argparse
 import csv
 import math
+import os
 import sys
 
-THETA = ["theta21", "theta22", "theta23", "theta24", "theta31", "theta32", "theta33",
-         "theta41", "theta42"]
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from rig_names import THETA  # noqa: E402
 ROW24 = ["theta21", "theta23", "theta24", "theta41", "theta42"]
 ROW3 = ["theta31", "theta32", "theta33"]
 

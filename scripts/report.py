@@ -11,8 +11,8 @@ import shutil
 import statistics
 import sys
 
-THETA = ["theta21", "theta22", "theta23", "theta24", "theta31", "theta32", "theta33",
-         "theta41", "theta42"]
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from rig_names import THETA  # noqa: E402
 # Paper, Table 2: set value, estimate, estimate under varying load (theta24 there reads e-5).
 PAPER_T2 = {
     "theta21": (1000, 1.0040e3, 1.002e3), "theta22": (0.1, 0.0846, 0.0801),

@@ -24,8 +24,9 @@ import tomllib
 
 import numpy as np
 
-THETA = ["theta21", "theta22", "theta23", "theta24", "theta31", "theta32", "theta33",
-         "theta41", "theta42"]
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from rig_names import PHASE, THETA  # noqa: E402
+
 ROLES = ("plant", "controller")
 
 
@@ -158,7 +159,6 @@ def tracking(plant, ctrl, mode, steady_from, period_s):
     return out
 
 
-PHASE_BACKSTEPPING = 2  # controller.csv "phase": 0 identify, 1 PID, 2 backstepping, 3 safe
 
 
 def command(ctrl, steady_from):
@@ -167,7 +167,7 @@ def command(ctrl, steady_from):
         return None
     u = np.abs(ctrl["u_ma"])
     steady = ctrl["t_s"] >= steady_from
-    bs = np.nonzero(ctrl["phase"] == PHASE_BACKSTEPPING)[0]
+    bs = np.nonzero(ctrl["phase"] == PHASE["backstepping"])[0]
     return {"max_abs_ma": float(np.max(u)),
             "steady_max_abs_ma": float(np.max(u[steady])) if steady.any() else None,
             "steady_rms_ma": float(np.sqrt(np.mean(u[steady] ** 2))) if steady.any() else None,

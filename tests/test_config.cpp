@@ -6,6 +6,7 @@
 #include <fstream>
 #include <string>
 
+#include "core/histogram.hpp"
 #include "daq/dds/dds_bridge.hpp"
 #include "experiment/config.hpp"
 #include "rig/realtime.hpp"
@@ -407,6 +408,29 @@ TEST(SampleClocks, EachFigureDerivedOnceFromRoundedPeriods) {
 
 // Lock-step times one cycle in kTimedEvery: every cycle counts (latency, stalls), the
 // execution figures are of the timed ones only.
+// The one histogram of the run's latency figures: percentiles are upper bin edges, never below
+// the true percentile; the ends hold what is outside.
+TEST(Histogram, PercentilesAreUpperBinEdgesAndTheEndsHoldTheRest) {
+  Histogram<10> h;
+  EXPECT_EQ(h.percentile(0.5), 0.0);  // no values
+  for (double v : {0.2, 1.5, 1.7, 3.9}) h.add(v);
+  EXPECT_EQ(h.percentile(0.25), 1.0);  // 0.2 lies in [0, 1)
+  EXPECT_EQ(h.percentile(0.5), 2.0);   // the second value, 1.5, in [1, 2)
+  EXPECT_EQ(h.percentile(1.0), 4.0);
+  h.add(-3.0);
+  h.add(1e9);
+  EXPECT_EQ(h.bins()[0], 2u);
+  EXPECT_EQ(h.bins()[9], 1u);
+  EXPECT_EQ(h.count(), 6u);
+  EXPECT_EQ(h.max(), 1e9);
+  EXPECT_EQ(h.percentile(1.0), 10.0);
+  rig::TimingStats stats;  // the loops' latency, in whole microseconds
+  stats.record(1'500, 0, 1'000'000);
+  stats.record(2'999, 0, 1'000'000);
+  EXPECT_EQ(stats.latency_percentile_us(0.5), 2.0);
+  EXPECT_EQ(stats.latency_percentile_us(1.0), 3.0);
+}
+
 TEST(TimingStats, UntimedCyclesCountButLeaveTheExecutionFiguresToTheTimedOnes) {
   rig::TimingStats stats;
   for (int k = 0; k < 32; ++k) {

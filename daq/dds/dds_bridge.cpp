@@ -14,6 +14,7 @@
 
 #include "core/checks.hpp"
 #include "core/clock.hpp"
+#include "core/histogram.hpp"
 #include "daq/dds/playout_clock.hpp"
 #include "daq/virtual_wire.hpp"
 
@@ -82,33 +83,7 @@ namespace {
 using Sample = ehs_hil_msg_dds__AnalogSample_;
 
 // The network latencies of received samples, for percentiles: 1 us bins up to 100 ms.
-class LatencyHistogram {
- public:
-  void add(double us) {
-    const auto b = static_cast<std::size_t>(std::clamp(us, 0.0, double(kBins - 1)));
-    ++bins_[b];
-    ++n_;
-    max_ = std::max(max_, us);
-  }
-  [[nodiscard]] double percentile(double p) const {
-    if (n_ == 0) return 0.0;
-    const auto want = static_cast<std::uint64_t>(std::ceil(p * static_cast<double>(n_)));
-    std::uint64_t seen = 0;
-    for (std::size_t b = 0; b < kBins; ++b) {
-      seen += bins_[b];
-      if (seen >= want) return static_cast<double>(b) + 0.5;
-    }
-    return max_;
-  }
-  [[nodiscard]] double max() const { return max_; }
-  [[nodiscard]] std::uint64_t count() const { return n_; }
-
- private:
-  static constexpr std::size_t kBins = 100000;
-  std::vector<std::uint64_t> bins_ = std::vector<std::uint64_t>(kBins, 0);
-  std::uint64_t n_ = 0;
-  double max_ = 0.0;
-};
+using LatencyHistogram = Histogram<100000>;
 
 }  // namespace
 

@@ -1,11 +1,10 @@
 // The scope page: live strip charts of a running rig (WebSocket /live), or a finished run
 // folder's charts (its CSV files). Charts by dygraphs; time is CLOCK_MONOTONIC (stamp_ns) from
 // the first sample shown, so that both processes' samples share one axis.
-"use strict";
-
-const THETA = ["theta21", "theta22", "theta23", "theta24", "theta31", "theta32", "theta33",
-               "theta41", "theta42"];
-const PHASES = ["identify", "PID", "backstepping", "safe", "law"];
+// A module (strict, and its top level may wait): the names the rig defines once, from the server.
+const NAMES = await (await fetch("api/names")).json();
+const THETA = NAMES.theta;
+const PHASES = Object.entries(NAMES.phases).sort((a, b) => a[1] - b[1]).map(e => e[0]);
 
 // Each chart: its series, each from one side's column, scaled.
 const CHARTS = [
@@ -24,7 +23,7 @@ const CHARTS = [
   {id: "latency", title: "wake-up latency (us)", series: [
     ["plant", "plant", "latency_us", 1], ["controller", "controller", "latency_us", 1]]},
   {id: "histogram", title: "wake-up latency histogram (samples shown; us)", histogram: true},
-  {id: "phase", title: "controller phase (0 identify, 1 PID, 2 backstepping, 3 safe, 4 a law of its own), plant safe state",
+  {id: "phase", title: `controller phase (${PHASES.map((p, i) => `${i} ${p}`).join(", ")}), plant safe state`,
    series: [["phase", "controller", "phase", 1], ["plant safe", "plant", "safe", 1]]},
 ];
 

@@ -13,8 +13,8 @@ import unittest
 ROOT = os.environ.get("HIL_SOURCE_DIR", os.path.abspath(os.path.join(os.path.dirname(__file__), "../..")))
 BIN = os.environ.get("HIL_BIN_DIR", os.path.join(ROOT, "build", "bin"))
 EXPERIMENTS = os.path.join(ROOT, "config", "experiments")
-THETA = ["theta21", "theta22", "theta23", "theta24", "theta31", "theta32", "theta33",
-         "theta41", "theta42"]
+sys.path.insert(0, os.path.join(ROOT, "scripts"))
+from rig_names import PHASE, THETA  # noqa: E402,F401  (the names the rig defines once)
 PY = "/usr/bin/python3" if os.path.exists("/usr/bin/python3") else "python3"
 
 

@@ -20,8 +20,6 @@ import hil_rig as rig  # noqa: E402
 sys.path.insert(0, os.path.join(rig.ROOT, "scripts"))
 import summarize  # noqa: E402
 
-PHASE_SAFE = 3
-PHASE_BACKSTEPPING = 2
 
 
 class Faults(unittest.TestCase):
@@ -141,10 +139,10 @@ class Faults(unittest.TestCase):
                       "valid sensor data: control resumed"):
             self.assertIn(event, log)
         rows = rig.load_csv(os.path.join(self.out("kp/controller1"), "controller.csv"))
-        safe = [r for r in rows if r["phase"] == str(PHASE_SAFE)]
+        safe = [r for r in rows if r["phase"] == str(rig.PHASE["safe"])]
         self.assertGreater(len(safe), 500)
         self.assertTrue(all(float(r["u_ma"]) == 0.0 for r in safe))
-        self.assertEqual(rows[-1]["phase"], str(PHASE_BACKSTEPPING))
+        self.assertEqual(rows[-1]["phase"], str(rig.PHASE["backstepping"]))
         # The restarted plant was commanded from its start (3 s into the controller's run) to
         # the controller's end at 6 s on its own clock: measured 3023 samples; bound 2500 (the
         # restart's own start-up, about 0.1 s, and a VM stall or two).

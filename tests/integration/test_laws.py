@@ -123,9 +123,9 @@ class Laws(unittest.TestCase):
         t = [float(x["t_s"]) for x in rows]
         u = [float(x["u_ma"]) for x in rows]
         phase = [x["phase"] for x in rows]
-        i = phase.index("2")  # the first backstepping sample
+        i = phase.index(str(rig.PHASE["backstepping"]))  # the first backstepping sample
         self.assertAlmostEqual(t[i], 8.0, places=3)
-        self.assertTrue(all(p == "1" for p in phase[1:i]))
+        self.assertTrue(all(p == str(rig.PHASE["pid"]) for p in phase[1:i]))
         before = max(abs(u[k] - u[k - 1]) for k in range(1, i) if t[k] >= t[i] - 0.1)
         step = abs(u[i] - u[i - 1])
         after = [abs(x) for x in u[i:i + 500]]
@@ -170,7 +170,7 @@ class Laws(unittest.TestCase):
         rows = rig.load_csv(os.path.join(out, "controller.csv"))
         self.assertAlmostEqual(float(rows[-1]["t_s"]), 2.999, places=3)  # recorded to the end
         after = [x for x in rows if float(x["t_s"]) >= 1.0]
-        self.assertTrue(all(x["phase"] == "3" and float(x["u_ma"]) == 0.0 for x in after))
+        self.assertTrue(all(x["phase"] == str(rig.PHASE["safe"]) and float(x["u_ma"]) == 0.0 for x in after))
         self.assertTrue(any(float(x["u_ma"]) != 0.0 for x in rows if float(x["t_s"]) < 1.0))
         log = "\n".join(rig.log_lines(out, "controller"))
         self.assertIn("the law threw", log)

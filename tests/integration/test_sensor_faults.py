@@ -9,7 +9,6 @@ import unittest
 sys.path.insert(0, os.path.dirname(__file__))
 import hil_rig as rig  # noqa: E402
 
-PHASE_SAFE = 3
 
 
 class SensorFaults(unittest.TestCase):
@@ -46,7 +45,7 @@ class SensorFaults(unittest.TestCase):
         for text in (event, "estimator frozen", "estimator resumed", "valid sensor data: control resumed"):
             self.assertIn(text, log)
         rows = rig.load_csv(os.path.join(out, "controller.csv"))
-        safe = [r for r in rows if r["phase"] == str(PHASE_SAFE)]
+        safe = [r for r in rows if r["phase"] == str(rig.PHASE["safe"])]
         self.assertTrue(safe)
         t_safe = [float(r["t_s"]) for r in safe]
         # The whole window is safe (a frozen channel is recognised after frozen_samples = 200).
