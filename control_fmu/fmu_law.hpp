@@ -21,13 +21,14 @@ namespace hil::control {
 
 /// What the FMU may be given, by [controller.fmu.inputs] key, in this order.
 inline constexpr std::array<const char*, 9> kFmuLawInputNames = {
-    "position",  "velocity",          "load_pressure",          "spool_position", "load_force",
-    "reference", "reference_velocity", "reference_acceleration", "time"};
+    "position",   "velocity",  "load_pressure",      "spool_position",
+    "load_force", "reference", "reference_velocity", "reference_acceleration",
+    "time"};
 
 struct FmuLawSettings {
   std::string path;  ///< resolved against the file that names it
   std::string guid;  ///< if set, the model description's GUID must be this
-  std::string valve_current = "valve_current_ma";  ///< the FMU output that is u, mA
+  std::string valve_current = "valve_current_ma";              ///< the FMU output that is u, mA
   std::array<std::string, kFmuLawInputNames.size()> inputs{};  ///< "" not given
   std::vector<std::pair<std::string, fmi::StartValue>> parameters;
 };
@@ -58,7 +59,7 @@ class FmuLaw final : public Law {
   std::unique_ptr<fmi::FmuInstance> fmu_;
   FmuLawMapping map_;
   double dt_s_ = 1e-3;
-  std::uint64_t steps_ = 0;  // the FMU's communication points: steps_ * dt_s_, never skipped
+  std::uint64_t steps_ = 0;     // the FMU's communication points: steps_ * dt_s_, never skipped
   std::vector<double> values_;  // sized at set-up
   bool failed_ = false;
 };

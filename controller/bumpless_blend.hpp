@@ -14,9 +14,8 @@ class BumplessBlend {
       : decay_(time_constant_s > 0.0 ? std::exp(-dt_s / time_constant_s) : 0.0) {}
   /// The switch: the new law's first output u_new_ma continues u_in_force_ma.
   void start(double u_in_force_ma, double u_new_ma) noexcept {
-    offset_ma_ = decay_ > 0.0 && std::isfinite(u_in_force_ma - u_new_ma)
-                     ? u_in_force_ma - u_new_ma
-                     : 0.0;
+    offset_ma_ =
+        decay_ > 0.0 && std::isfinite(u_in_force_ma - u_new_ma) ? u_in_force_ma - u_new_ma : 0.0;
   }
   /// The new law's output u_new_ma with what is left of the offset.
   [[nodiscard]] double apply(double u_new_ma) noexcept {

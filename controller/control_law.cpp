@@ -138,8 +138,8 @@ void ControlLaw::retune(const Signal& reference, const PidSettings& pid,
           std::span<const double>(s_.law_values.data(), s_.law->keys.size()));
     }
   }
-  const bool gains_changed = pid.kp != s_.pid.kp || pid.ki != s_.pid.ki ||
-                             pid.kd != s_.pid.kd || gains != s_.gains;
+  const bool gains_changed =
+      pid.kp != s_.pid.kp || pid.ki != s_.pid.ki || pid.kd != s_.pid.kd || gains != s_.gains;
   s_.pid.kp = pid.kp;
   s_.pid.ki = pid.ki;
   s_.pid.kd = pid.kd;
@@ -187,8 +187,8 @@ ControlOutput ControlLaw::update(double t_s, const Measurement& m, const SensorV
   out.trusted = identifier_.trusted();
   out.condition = identifier_.condition();
   // The estimate in use: a fixed model's, or the identifier's (theta_initial until it learns).
-  out.theta = s_.mode == ControlMode::kBackstepping ? s_.identification.theta_initial
-                                                    : identifier_.theta();
+  out.theta =
+      s_.mode == ControlMode::kBackstepping ? s_.identification.theta_initial : identifier_.theta();
 
   if (!verdict.control_ok || !m.finite() || law_failed_) {
     load_started_ = false;
@@ -275,8 +275,8 @@ LawInput ControlLaw::law_input(double t_s, const ReadTiming& read, const Measure
   // The plant reads our command at its first sample after it arrives: whole plant periods
   // after the measured instant.
   in.ahead_s = h * std::max(1.0, std::ceil((age_s + tm.command_delay_s) / h - 1e-9));
-  in.predicted = needs_.prediction ? predict_state(m, *in.theta, s_.identification.valve,
-                                                   u_prev_, in.load_force_rate_n_per_s, in.ahead_s)
+  in.predicted = needs_.prediction ? predict_state(m, *in.theta, s_.identification.valve, u_prev_,
+                                                   in.load_force_rate_n_per_s, in.ahead_s)
                                    : m;
   in.reference_ahead = s_.reference.evaluate(t_s + read.late_s - age_s + in.ahead_s);
   return in;

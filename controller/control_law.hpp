@@ -148,8 +148,8 @@ class ControlLaw {
   BumplessBlend retune_blend_;  // a live change of the law's values
   bool blend_pending_ = false;  // starts at the next step
   bool load_started_ = false;
-  bool restart_ = true;         // the law starts (again) at the next good sample
-  bool law_failed_ = false;     // it threw: the safe state for the rest of the run
+  bool restart_ = true;      // the law starts (again) at the next good sample
+  bool law_failed_ = false;  // it threw: the safe state for the rest of the run
   std::int64_t (*clock_ns_)() noexcept = nullptr;
   LawTimingStats law_timing_{};
   double u_prev_ = 0.0;

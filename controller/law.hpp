@@ -38,12 +38,12 @@ static_assert(std::size(kPhaseNames) == static_cast<std::size_t>(Phase::kLaw) + 
 /// range-checked there (file:line:key in the error), settable by --set and, if live, by the
 /// console and [[schedule]] while the rig runs.
 struct LawKey {
-  const char* name;     ///< e.g. "lambda_per_s": a TOML key, units in the name
-  double initial;       ///< the value when the file does not set it
-  double min, max;      ///< inclusive range
-  bool live;            ///< may change while the rig runs (Law::retune)
-  bool integer;         ///< must be a whole number
-  const char* help;     ///< one line, for the console and the docs
+  const char* name;  ///< e.g. "lambda_per_s": a TOML key, units in the name
+  double initial;    ///< the value when the file does not set it
+  double min, max;   ///< inclusive range
+  bool live;         ///< may change while the rig runs (Law::retune)
+  bool integer;      ///< must be a whole number
+  const char* help;  ///< one line, for the console and the docs
 };
 
 /// What the law asks of the rig.
@@ -54,17 +54,17 @@ struct LawNeeds {
 
 /// Known before the first step.
 struct LawContext {
-  double dt_s = 1e-3;        ///< the controller's period
-  double u_limit_ma = 10.0;  ///< the rig saturates the command here
-  ValveConstants valve{};    ///< the valve constants the controller is given
-  Theta theta_initial{};     ///< the configured model (controller.theta_initial)
+  double dt_s = 1e-3;              ///< the controller's period
+  double u_limit_ma = 10.0;        ///< the rig saturates the command here
+  ValveConstants valve{};          ///< the valve constants the controller is given
+  Theta theta_initial{};           ///< the configured model (controller.theta_initial)
   std::span<const double> values;  ///< the law's keys, in declared order, validated
 };
 
 /// One period's input. Everything here is what the controller computer knows.
 struct LawInput {
-  double t_s = 0.0;        ///< own clock, this sample instant
-  Measurement m{};         ///< the measurement the sensor guard let through (all finite)
+  double t_s = 0.0;         ///< own clock, this sample instant
+  Measurement m{};          ///< the measurement the sensor guard let through (all finite)
   Derivatives reference{};  ///< x_d and its first four derivatives at t_s
   /// x_d and its derivatives at the instant the command acts on the plant, and the state
   /// predicted there (LawNeeds::prediction; else m) from m with the model theta, the command
@@ -152,42 +152,42 @@ const char* refusal_of(const LawContext& c) noexcept {
 ///   - T has `static const char* refuse(const LawContext&) noexcept` returning a reason (nullptr:
 ///     it can be made), asked before the constructor;
 ///   - T's constructor throws; the exception does not cross into the rig.
-#define HIL_EXPORT_LAW(T, NAME, SUMMARY, KEYS, SIGNALS, NEEDS)                              \
-  namespace {                                                                              \
+#define HIL_EXPORT_LAW(T, NAME, SUMMARY, KEYS, SIGNALS, NEEDS)                            \
+  namespace {                                                                             \
   char hil_law_refusal_text[256] = "";                                                    \
   ::hil::control::Law* hil_law_refused(const char* why) noexcept {                        \
     std::snprintf(hil_law_refusal_text, sizeof hil_law_refusal_text, "%s",                \
-                  why != nullptr ? why : "refused");                                       \
-    return nullptr;                                                                        \
-  }                                                                                        \
-  }                                                                                        \
+                  why != nullptr ? why : "refused");                                      \
+    return nullptr;                                                                       \
+  }                                                                                       \
+  }                                                                                       \
   extern "C" __attribute__((visibility("default"))) const char* ehs_hil_law_refusal() {   \
-    return hil_law_refusal_text;                                                           \
-  }                                                                                        \
+    return hil_law_refusal_text;                                                          \
+  }                                                                                       \
   extern "C" __attribute__((visibility("default"))) const ::hil::control::LawDescription* \
-  ehs_hil_law() {                                                                          \
-    static const ::hil::control::LawDescription d = [] {                                   \
-      ::hil::control::LawDescription x;                                                    \
-      x.name = NAME;                                                                       \
-      x.summary = SUMMARY;                                                                 \
-      x.keys = KEYS;                                                                       \
-      x.signal_names = SIGNALS;                                                            \
-      x.needs = NEEDS;                                                                     \
-      x.create = [](const ::hil::control::LawContext& c) -> ::hil::control::Law* {         \
+  ehs_hil_law() {                                                                         \
+    static const ::hil::control::LawDescription d = [] {                                  \
+      ::hil::control::LawDescription x;                                                   \
+      x.name = NAME;                                                                      \
+      x.summary = SUMMARY;                                                                \
+      x.keys = KEYS;                                                                      \
+      x.signal_names = SIGNALS;                                                           \
+      x.needs = NEEDS;                                                                    \
+      x.create = [](const ::hil::control::LawContext& c) -> ::hil::control::Law* {        \
         hil_law_refusal_text[0] = '\0';                                                   \
-        if (const char* why = ::hil::control::detail::refusal_of<T>(c)) {                  \
-          return hil_law_refused(why);                                                     \
-        }                                                                                  \
-        try {                                                                              \
-          return new T(c);                                                                 \
-        } catch (const std::exception& e) {                                                \
-          return hil_law_refused(e.what());                                                \
-        } catch (...) {                                                                    \
-          return hil_law_refused("its constructor threw");                                 \
-        }                                                                                  \
-      };                                                                                   \
-      x.destroy = [](::hil::control::Law* l) { delete l; };                                \
-      return x;                                                                            \
-    }();                                                                                   \
-    return &d;                                                                             \
+        if (const char* why = ::hil::control::detail::refusal_of<T>(c)) {                 \
+          return hil_law_refused(why);                                                    \
+        }                                                                                 \
+        try {                                                                             \
+          return new T(c);                                                                \
+        } catch (const std::exception& e) {                                               \
+          return hil_law_refused(e.what());                                               \
+        } catch (...) {                                                                   \
+          return hil_law_refused("its constructor threw");                                \
+        }                                                                                 \
+      };                                                                                  \
+      x.destroy = [](::hil::control::Law* l) { delete l; };                               \
+      return x;                                                                           \
+    }();                                                                                  \
+    return &d;                                                                            \
   }

@@ -1,10 +1,10 @@
 #include "controller/law_library.hpp"
 
-#include <dlfcn.h>
 #include <unistd.h>
 
 #include <cmath>
 #include <cstring>
+#include <dlfcn.h>
 #include <filesystem>
 #include <map>
 #include <mutex>
@@ -35,9 +35,9 @@ const std::vector<std::string>& builtin_law_names() {
 
 bool is_reserved_law_name(const std::string& name) {
   static const std::vector<std::string> sections = {
-      "identify",     "pid",        "backstepping", "adaptive",   "law",
-      "timing",       "guard",      "valve",        "reference",  "excitation",
-      "theta_initial", "identification", "law_library", "period", "switch"};
+      "identify",    "pid",    "backstepping", "adaptive",   "law",           "timing",
+      "guard",       "valve",  "reference",    "excitation", "theta_initial", "identification",
+      "law_library", "period", "switch"};
   for (const auto& s : sections) {
     if (s == name) return true;
   }
@@ -79,20 +79,24 @@ Expected<void> check_description(const LawDescription& d, const std::string& whe
   if (d.create == nullptr || d.destroy == nullptr) {
     return refuse("law '" + text_of(d.name) + "' has no create/destroy function");
   }
-  if (d.keys.size() > static_cast<std::size_t>(kMaxLawKeys) || (d.keys.data() == nullptr && !d.keys.empty())) {
+  if (d.keys.size() > static_cast<std::size_t>(kMaxLawKeys) ||
+      (d.keys.data() == nullptr && !d.keys.empty())) {
     return refuse("law '" + text_of(d.name) + "' declares " + std::to_string(d.keys.size()) +
                   " keys (at most " + std::to_string(kMaxLawKeys) + ")");
   }
   for (std::size_t i = 0; i < d.keys.size(); ++i) {
     const LawKey& k = d.keys[i];
     const std::string which = "law '" + text_of(d.name) + "' key " + std::to_string(i);
-    if (!is_identifier(k.name)) return refuse(which + ": '" + text_of(k.name) + "' is not a lower-case identifier");
+    if (!is_identifier(k.name))
+      return refuse(which + ": '" + text_of(k.name) + "' is not a lower-case identifier");
     for (std::size_t j = 0; j < i; ++j) {
-      if (std::strcmp(d.keys[j].name, k.name) == 0) return refuse(which + ": '" + k.name + "' declared twice");
+      if (std::strcmp(d.keys[j].name, k.name) == 0)
+        return refuse(which + ": '" + k.name + "' declared twice");
     }
     if (!(std::isfinite(k.min) && std::isfinite(k.max) && k.min <= k.max &&
           std::isfinite(k.initial) && k.initial >= k.min && k.initial <= k.max)) {
-      return refuse(which + " '" + k.name + "': the range must be finite and hold the initial value");
+      return refuse(which + " '" + k.name +
+                    "': the range must be finite and hold the initial value");
     }
     if (k.help == nullptr) return refuse(which + " '" + k.name + "' has no help text");
   }
@@ -103,7 +107,8 @@ Expected<void> check_description(const LawDescription& d, const std::string& whe
   }
   for (const char* s : d.signal_names) {
     if (!is_identifier(s)) {
-      return refuse("law '" + text_of(d.name) + "' signal '" + text_of(s) + "' is not a lower-case identifier");
+      return refuse("law '" + text_of(d.name) + "' signal '" + text_of(s) +
+                    "' is not a lower-case identifier");
     }
   }
   return {};
@@ -134,7 +139,8 @@ Expected<const LawDescription*> load_law(const std::string& name, const std::str
   };
   std::error_code ec;
   if (!fs::is_regular_file(path, ec)) {
-    return refuse("no such file (law '" + name + "'; built-in laws: identify, pid, "
+    return refuse("no such file (law '" + name +
+                  "'; built-in laws: identify, pid, "
                   "backstepping, adaptive)");
   }
   // One handle per path, never closed: a law's code must outlive every object it made.
@@ -161,7 +167,8 @@ Expected<const LawDescription*> load_law(const std::string& name, const std::str
   std::memcpy(&get, &entry, sizeof(get));  // dlsym's object pointer is the function's address
   const LawDescription* d = get();
   if (d == nullptr) return refuse(std::string(kLawEntryPoint) + "() returned no description");
-  if (auto ok = check_description(*d, "controller.law_library '" + path + "'"); !ok) return ok.error();
+  if (auto ok = check_description(*d, "controller.law_library '" + path + "'"); !ok)
+    return ok.error();
   if (name != d->name) {
     return refuse("holds law '" + std::string(d->name) + "', not '" + name + "' (controller.law)");
   }

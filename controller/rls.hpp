@@ -129,7 +129,8 @@ class Rls {
     for (int i = 0; i < N; ++i) {
       const Vec d = es.eigenvectors().col(i);
       const double noise_info = d.dot(noise_.cwiseProduct(d));
-      if (noise_info > 0.0) worst = std::min(worst, (es.eigenvalues()[i] + noise_info) / noise_info);
+      if (noise_info > 0.0)
+        worst = std::min(worst, (es.eigenvalues()[i] + noise_info) / noise_info);
     }
     return worst;
   }

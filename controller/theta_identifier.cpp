@@ -215,11 +215,12 @@ void ThetaIdentifier::publish() noexcept {
   const bool comp = compensating();
   const Theta& t = theta_;
   const double snr = s_.min_direction_snr;
-  const Eigen::Vector4d a =
-      comp ? row2_.theta_compensated({t[kT21], t[kT22], t[kT23], t[kT24]}, snr, &held_directions_[0])
-           : row2_.theta();
+  const Eigen::Vector4d a = comp ? row2_.theta_compensated({t[kT21], t[kT22], t[kT23], t[kT24]},
+                                                           snr, &held_directions_[0])
+                                 : row2_.theta();
   const Eigen::Vector3d b =
-      comp ? row3_.theta_compensated({t[kT31], t[kT32], t[kT33]}, snr, &held_directions_[1]) : row3_.theta();
+      comp ? row3_.theta_compensated({t[kT31], t[kT32], t[kT33]}, snr, &held_directions_[1])
+           : row3_.theta();
   const Eigen::Vector2d c =
       comp ? row4_.theta_compensated({t[kT41], t[kT42]}, snr, &held_directions_[2]) : row4_.theta();
   theta_ = {a[0], a[1], a[2], a[3], b[0], b[1], b[2], c[0], c[1]};

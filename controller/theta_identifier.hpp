@@ -68,7 +68,9 @@ class ThetaIdentifier {
   [[nodiscard]] long updates() const noexcept { return row2_.samples(); }
   /// @rt Directions of rows 2, 3, 4 whose information is too little to tell from the noise's
   /// bias, where the estimate is held (IdentifierSettings::min_direction_snr).
-  [[nodiscard]] const std::array<int, kRows>& held_directions() const noexcept { return held_directions_; }
+  [[nodiscard]] const std::array<int, kRows>& held_directions() const noexcept {
+    return held_directions_;
+  }
   /// @rt The weakest direction's information over the noise's, per row (summary telemetry).
   [[nodiscard]] std::array<double, kRows> weakest_snr() const noexcept {
     return {row2_.weakest_snr(), row3_.weakest_snr(), row4_.weakest_snr()};

@@ -12,7 +12,7 @@ namespace {
 using Id = ThetaIdentifier;
 
 // The mean over the middle interval of six equally spaced samples, exact for quintics.
-constexpr std::array<double, 6> kMeanWeights = {11.0 / 1440, -93.0 / 1440, 802.0 / 1440,
+constexpr std::array<double, 6> kMeanWeights = {11.0 / 1440,  -93.0 / 1440, 802.0 / 1440,
                                                 802.0 / 1440, -93.0 / 1440, 11.0 / 1440};
 static_assert(kMeanWeights.size() == Id::kStencil);
 
@@ -70,8 +70,8 @@ double exponential_mean_weight(double a) {
 }  // namespace
 
 ThetaIdentifier::NoiseGains ThetaIdentifier::noise_gains(const SvfCoefficients& c, double dt_s,
-                                                          double lambda_rad_per_s,
-                                                          double spool_rate_per_s) {
+                                                         double lambda_rad_per_s,
+                                                         double spool_rate_per_s) {
   // A unit impulse on one sample enters the stencils that hold it, with the weights of each
   // use, and then the filter's impulse response: run it to where it has died out.
   const double w = exponential_mean_weight(spool_rate_per_s * dt_s);
@@ -152,8 +152,8 @@ double ThetaIdentifier::orifice_flow_mean(const Kinks& k) const noexcept {
     const double tau = kNode[i];
     const double x4 = x4a + (x4b - x4a) * (-std::expm1(-a * tau)) / span;
     const double t2 = tau * tau, t3 = t2 * tau;
-    double p = (2 * t3 - 3 * t2 + 1) * x3a + (t3 - 2 * t2 + tau) * m3a +
-               (-2 * t3 + 3 * t2) * x3b + (t3 - t2) * m3b;
+    double p = (2 * t3 - 3 * t2 + 1) * x3a + (t3 - 2 * t2 + tau) * m3a + (-2 * t3 + 3 * t2) * x3b +
+               (t3 - t2) * m3b;
     for (int j = 1; j <= kA; ++j) p += k.at(j, kA + tau, h);
     sum += kWeight[i] * s_.valve.orifice_root(p, x4) * x4;
   }
@@ -181,7 +181,8 @@ bool ThetaIdentifier::interval_means(const Measurement& m, double u_prev_ma) noe
     const int order = i == kX3 ? 0 : i == kX2 ? 1 : 2;  // kKinkError's row for x3's jump2
     const double scale = std::pow(h, order + 2) * (i == kX3 ? 1.0 : theta_[kT24]);
     for (int j = 0; j < kStencil; ++j) {
-      sum -= scale * (kKinkError[order][j] * k.jump2[j] + h * kKinkError[order + 1][j] * k.jump3[j]);
+      sum -=
+          scale * (kKinkError[order][j] * k.jump2[j] + h * kKinkError[order + 1][j] * k.jump3[j]);
     }
     return sum;
   };
@@ -220,7 +221,8 @@ void ThetaIdentifier::learn(const Eigen::Vector4d& phi2, double y2, const Eigen:
   const double slope = s_.valve.orifice_root(stencil_[kB][kX3], stencil_[kB][kX4]);
   row2_.update(phi2, y2, Eigen::Vector4d(var(0), var(1), var(4), var(2)),
                Eigen::Vector4d(0.0, cov(1), 0.0, 0.0));
-  row3_.update(phi3, y3, Eigen::Vector3d(var(1), var(2), slope * slope * n[3] * n[3] * gains_.orifice),
+  row3_.update(phi3, y3,
+               Eigen::Vector3d(var(1), var(2), slope * slope * n[3] * n[3] * gains_.orifice),
                Eigen::Vector3d(0.0, cov(2), 0.0));
   row4_.update(phi4, y4, Eigen::Vector2d(n[3] * n[3] * gains_.spool_mean, 0.0),
                Eigen::Vector2d(-n[3] * n[3] * gains_.rate_with_spool_mean, 0.0));

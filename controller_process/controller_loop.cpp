@@ -29,7 +29,8 @@ int ControllerLoop::run() {
 std::string ControllerLoop::law_fault_text() const {
   if (law_faults_ == 0) return "";
   char text[200];
-  std::snprintf(text, sizeof text, "the law %s at t = %.3f s (%llu faulted periods): the run "
+  std::snprintf(text, sizeof text,
+                "the law %s at t = %.3f s (%llu faulted periods): the run "
                 "ended in the safe state",
                 law_threw_ ? "threw" : "returned a non-finite current", first_law_fault_s_,
                 static_cast<unsigned long long>(law_faults_));
@@ -223,13 +224,12 @@ void ControllerLoop::record_transitions(double t, const ControlOutput& out, cons
     safe_ = safe;
     if (safe) {
       ++safe_events_;
-      const char* why =
-          out.law_fault == ControlOutput::LawFault::kThrew
-              ? "the law threw: safe output 0 mA for the rest of the run"
-          : out.law_fault == ControlOutput::LawFault::kNonFinite
-              ? "the law returned a non-finite current: safe output 0 mA"
-          : v.fault == SensorFault::kNone ? "non-finite state: safe output 0 mA"
-                                          : sensor_fault_text(v.fault);
+      const char* why = out.law_fault == ControlOutput::LawFault::kThrew
+                            ? "the law threw: safe output 0 mA for the rest of the run"
+                        : out.law_fault == ControlOutput::LawFault::kNonFinite
+                            ? "the law returned a non-finite current: safe output 0 mA"
+                        : v.fault == SensorFault::kNone ? "non-finite state: safe output 0 mA"
+                                                        : sensor_fault_text(v.fault);
       rec_.event(
           rig::make_event(v.fault == SensorFault::kNoData ? rig::Event::kInfo : rig::Event::kWarn,
                           t, why, static_cast<double>(flags)));

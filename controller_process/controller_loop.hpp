@@ -11,12 +11,12 @@
 #include <thread>
 
 #include "controller/control_law.hpp"
-#include "controller_process/controller_loop_settings.hpp"
-#include "controller_process/controller_record.hpp"
 #include "controller/edge_phase_lock.hpp"
 #include "controller/plant_sample_tracker.hpp"
 #include "controller/sensor_guard.hpp"
 #include "controller/trigger_grid.hpp"
+#include "controller_process/controller_loop_settings.hpp"
+#include "controller_process/controller_record.hpp"
 #include "core/cpu_relax.hpp"
 #include "daq/heartbeat.hpp"
 #include "daq/reattaching_wire.hpp"
@@ -129,7 +129,7 @@ class ControllerLoop final : public rig::SideLoop {
   [[nodiscard]] std::string law_fault_text() const;
 
   const ControllerLoopSettings s_;
-  std::uint64_t law_faults_ = 0;  // periods the law threw or gave a non-finite current
+  std::uint64_t law_faults_ = 0;     // periods the law threw or gave a non-finite current
   double first_law_fault_s_ = -1.0;  // own time of the first, -1 if none
   bool law_threw_ = false;           // the first fault was a throw (else a non-finite current)
   ControlLaw& law_;

@@ -13,10 +13,10 @@
 #include "core/expected.hpp"
 #include "daq/analog_channel.hpp"
 #include "daq/dds/dds_settings.hpp"
-#include "plant_fmu/fmu_plant_settings.hpp"
-#include "plant_sim/plant_settings.hpp"
 #include "experiment/live_settings.hpp"
 #include "experiment/sample_clocks.hpp"
+#include "plant_fmu/fmu_plant_settings.hpp"
+#include "plant_sim/plant_settings.hpp"
 
 namespace hil::rig {
 

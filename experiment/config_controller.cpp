@@ -1,11 +1,10 @@
 // [controller] and its signals (experiment/config_sections.hpp).
-#include "experiment/config_sections.hpp"
-
 #include <cmath>
 #include <filesystem>
 
 #include "control_fmu/fmu_law.hpp"
 #include "controller/law_library.hpp"
+#include "experiment/config_sections.hpp"
 
 namespace hil::rig {
 namespace {
@@ -142,9 +141,12 @@ void read_law(Section& c, control::ControlSettings& s) {
   const std::string dir = std::filesystem::path(c.file()).parent_path().string();
   const std::string path = control::law_library_path(name, s.law_library, dir);
   if (s.law_library.empty() && !std::filesystem::exists(path)) {
-    c.error(key, "'" + name + "' is not one of identify, pid, backstepping, adaptive, nor a law "
-                 "in the rig's laws folder (no " + path + "); controller.law_library names a "
-                 "law's library");
+    c.error(key, "'" + name +
+                     "' is not one of identify, pid, backstepping, adaptive, nor a law "
+                     "in the rig's laws folder (no " +
+                     path +
+                     "); controller.law_library names a "
+                     "law's library");
   }
   auto law = control::load_law(name, path);
   if (!law) c.error(s.law_library.empty() ? key : "law_library", law.error().message);

@@ -1,8 +1,8 @@
 // [plant] and [load] (experiment/config_sections.hpp).
 #include <filesystem>
 
-#include "plant_fmu/fmu_plant.hpp"
 #include "experiment/config_sections.hpp"
+#include "plant_fmu/fmu_plant.hpp"
 
 namespace hil::rig {
 namespace {
@@ -75,9 +75,8 @@ void read_fmu(Section f, plant::FmuPlantSettings& fmu) {
 void check_fmu(Section& p, const PlantSettings& plant) {
   auto md = fmi::read_model_description(plant.fmu.path);
   if (!md) throw ConfigError(p.file() + ": key 'plant.fmu.path': " + md.error().message);
-  const plant::RigPlantSide rig{plant.params,   plant.limits,
-                                plant.load,     plant.changes,
-                                plant.substeps, plant.initial_position_m,
+  const plant::RigPlantSide rig{plant.params,  plant.limits,   plant.load,
+                                plant.changes, plant.substeps, plant.initial_position_m,
                                 1e-3};
   auto m = plant::map_fmu(*md, plant.fmu, rig);
   if (!m) throw ConfigError(p.file() + ": " + m.error().message);
@@ -110,8 +109,9 @@ std::string resolve_against(const Section& s, const std::string& path) {
 }
 
 void read_plant(Section p, PlantSettings& plant) {
-  p.get_choice("model", plant.model,
-               {{"cylinder", plant::PlantModelKind::kCylinder}, {"fmu", plant::PlantModelKind::kFmu}});
+  p.get_choice(
+      "model", plant.model,
+      {{"cylinder", plant::PlantModelKind::kCylinder}, {"fmu", plant::PlantModelKind::kFmu}});
   if (plant.model == plant::PlantModelKind::kFmu) {
     read_fmu(p.sub("fmu"), plant.fmu);
   } else if (p.has("fmu")) {

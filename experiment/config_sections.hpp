@@ -6,9 +6,9 @@
 #include <utility>
 #include <vector>
 
-#include "fmi/model_description.hpp"
 #include "experiment/config.hpp"
 #include "experiment/toml_reader.hpp"
+#include "fmi/model_description.hpp"
 
 namespace hil::rig {
 

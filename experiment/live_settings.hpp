@@ -28,7 +28,7 @@ struct LiveSettings {
   control::Signal reference{};
   control::PidSettings pid{};
   control::BacksteppingGains gains{};
-  std::array<double, control::kMaxLawKeys> law_values{};  ///< a law of its own: its keys
+  std::array<double, control::kMaxLawKeys> law_values{};            ///< a law of its own: its keys
   control::ControlMode law_mode = control::ControlMode::kAdaptive;  ///< controller.law
   plant::LoadProfile load{};
   /// Per input channel of each side's ADC (wire order): noise and faults.

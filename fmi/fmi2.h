@@ -12,8 +12,8 @@
 extern "C" {
 #endif
 
-typedef void* fmi2Component;             /* an instance, the FMU's own state */
-typedef void* fmi2ComponentEnvironment;  /* the importer's pointer, handed back to callbacks */
+typedef void* fmi2Component;            /* an instance, the FMU's own state */
+typedef void* fmi2ComponentEnvironment; /* the importer's pointer, handed back to callbacks */
 typedef void* fmi2FMUstate;
 typedef unsigned int fmi2ValueReference;
 typedef double fmi2Real;
@@ -36,8 +36,7 @@ typedef enum {
 } fmi2StatusKind;
 
 typedef void (*fmi2CallbackLogger)(fmi2ComponentEnvironment, fmi2String instanceName,
-                                   fmi2Status status, fmi2String category, fmi2String message,
-                                   ...);
+                                   fmi2Status status, fmi2String category, fmi2String message, ...);
 typedef void* (*fmi2CallbackAllocateMemory)(size_t nobj, size_t size);
 typedef void (*fmi2CallbackFreeMemory)(void* obj);
 typedef void (*fmi2StepFinished)(fmi2ComponentEnvironment, fmi2Status status);
@@ -53,8 +52,8 @@ typedef struct {
 /* The function types, named as the standard names them (fmi2<Name>TYPE). */
 typedef const char* fmi2GetTypesPlatformTYPE(void);
 typedef const char* fmi2GetVersionTYPE(void);
-typedef fmi2Status fmi2SetDebugLoggingTYPE(fmi2Component, fmi2Boolean loggingOn,
-                                           size_t nCategories, const fmi2String categories[]);
+typedef fmi2Status fmi2SetDebugLoggingTYPE(fmi2Component, fmi2Boolean loggingOn, size_t nCategories,
+                                           const fmi2String categories[]);
 typedef fmi2Component fmi2InstantiateTYPE(fmi2String instanceName, fmi2Type fmuType,
                                           fmi2String fmuGUID, fmi2String fmuResourceLocation,
                                           const fmi2CallbackFunctions* functions,
@@ -89,8 +88,7 @@ typedef fmi2Status fmi2DoStepTYPE(fmi2Component, fmi2Real currentCommunicationPo
                                   fmi2Boolean noSetFMUStatePriorToCurrentPoint);
 typedef fmi2Status fmi2CancelStepTYPE(fmi2Component);
 typedef fmi2Status fmi2GetStatusTYPE(fmi2Component, const fmi2StatusKind s, fmi2Status* value);
-typedef fmi2Status fmi2GetRealStatusTYPE(fmi2Component, const fmi2StatusKind s,
-                                         fmi2Real* value);
+typedef fmi2Status fmi2GetRealStatusTYPE(fmi2Component, const fmi2StatusKind s, fmi2Real* value);
 typedef fmi2Status fmi2GetBooleanStatusTYPE(fmi2Component, const fmi2StatusKind s,
                                             fmi2Boolean* value);
 

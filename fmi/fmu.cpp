@@ -1,10 +1,9 @@
 #include "fmi/fmu.hpp"
 
-#include <dlfcn.h>
-
 #include <cstdarg>
 #include <cstdio>
 #include <cstring>
+#include <dlfcn.h>
 #include <filesystem>
 
 namespace hil::fmi {
@@ -16,8 +15,8 @@ void* alloc_memory(std::size_t n, std::size_t size) { return std::calloc(n, size
 void free_memory(void* p) { std::free(p); }
 
 // The logger the FMU calls: formats into the instance's ring (no I/O).
-void log_message(fmi2ComponentEnvironment env, fmi2String, fmi2Status status,
-                 fmi2String category, fmi2String message, ...) {
+void log_message(fmi2ComponentEnvironment env, fmi2String, fmi2Status status, fmi2String category,
+                 fmi2String message, ...) {
   if (env == nullptr || message == nullptr) return;
   char text[sizeof(FmuMessage::text)];
   va_list args;
@@ -33,12 +32,18 @@ std::string where_of(const std::string& path) { return "FMU '" + path + "'"; }
 
 const char* status_name(fmi2Status s) noexcept {
   switch (s) {
-    case fmi2OK: return "fmi2OK";
-    case fmi2Warning: return "fmi2Warning";
-    case fmi2Discard: return "fmi2Discard";
-    case fmi2Error: return "fmi2Error";
-    case fmi2Fatal: return "fmi2Fatal";
-    case fmi2Pending: return "fmi2Pending";
+    case fmi2OK:
+      return "fmi2OK";
+    case fmi2Warning:
+      return "fmi2Warning";
+    case fmi2Discard:
+      return "fmi2Discard";
+    case fmi2Error:
+      return "fmi2Error";
+    case fmi2Fatal:
+      return "fmi2Fatal";
+    case fmi2Pending:
+      return "fmi2Pending";
   }
   return "an unknown status";
 }
@@ -90,7 +95,8 @@ Expected<const Variable*> check_real_signal(const ModelDescription& md, const st
     // Say what the FMU has of what was wanted: a default name the user never typed is no help.
     std::string have;
     for (const Variable& v : md.variables) {
-      if (v.type == VarType::kReal && v.causality == wanted) have += (have.empty() ? "" : ", ") + v.name;
+      if (v.type == VarType::kReal && v.causality == wanted)
+        have += (have.empty() ? "" : ", ") + v.name;
     }
     const std::string kind = std::string("Real ") + causality_name(wanted);
     return fail_key(key, "the FMU '" + md.model_name + "' has no " + kind + " '" + name + "'" +
@@ -128,11 +134,12 @@ Expected<std::shared_ptr<const Fmu>> Fmu::open(const std::string& path) {
   if (!std::filesystem::is_regular_file(so)) {
     std::string platforms;
     std::error_code ec;
-    for (const auto& e : std::filesystem::directory_iterator(f->unpacked_.dir() + "/binaries", ec)) {
+    for (const auto& e :
+         std::filesystem::directory_iterator(f->unpacked_.dir() + "/binaries", ec)) {
       platforms += (platforms.empty() ? "" : ", ") + e.path().filename().string();
     }
-    return fail(where_of(path) + ": no " + rel + " (binaries for: " +
-                (platforms.empty() ? std::string("none") : platforms) + ")");
+    return fail(where_of(path) + ": no " + rel +
+                " (binaries for: " + (platforms.empty() ? std::string("none") : platforms) + ")");
   }
   f->handle_ = dlopen(so.c_str(), RTLD_NOW | RTLD_LOCAL);
   if (f->handle_ == nullptr) {
@@ -235,8 +242,7 @@ FmuInstance::~FmuInstance() {
 }
 
 Error FmuInstance::error_of(const std::string& call, fmi2Status st) const {
-  return fail(where_of(fmu_->path()) + ": " + call + " returned " + status_name(st) +
-              log_.held());
+  return fail(where_of(fmu_->path()) + ": " + call + " returned " + status_name(st) + log_.held());
 }
 
 Expected<void> FmuInstance::enter_initialization(double start_time_s) {
@@ -277,8 +283,8 @@ Expected<std::shared_ptr<const Fmu>> open_fmu(const std::string& path, const std
   if (!fmu) return fmu.error();
   const std::string& has = (*fmu)->description().guid;
   if (!guid.empty() && guid != has) {
-    return fail_key(guid_key, "the FMU '" + path + "' has GUID " + has +
-                                  ", the configuration expects " + guid);
+    return fail_key(
+        guid_key, "the FMU '" + path + "' has GUID " + has + ", the configuration expects " + guid);
   }
   return fmu;
 }

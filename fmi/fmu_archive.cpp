@@ -1,15 +1,15 @@
 #include "fmi/fmu_archive.hpp"
 
-#include <fcntl.h>
 #include <sys/stat.h>
 #include <unistd.h>
-#include <zip.h>
 
 #include <cstdlib>
+#include <fcntl.h>
 #include <filesystem>
 #include <memory>
 #include <system_error>
 #include <vector>
+#include <zip.h>
 
 namespace hil::fmi {
 namespace {
@@ -86,9 +86,9 @@ Expected<std::string> read_zip_entry(const std::string& zip_path, const std::str
                 std::to_string(max_bytes) + " bytes");
   }
   std::string out;
-  if (auto ok = read_index(z->get(), static_cast<zip_uint64_t>(i),
-                           static_cast<std::size_t>(st.size), "FMU '" + zip_path + "': " + entry,
-                           out);
+  if (auto ok =
+          read_index(z->get(), static_cast<zip_uint64_t>(i), static_cast<std::size_t>(st.size),
+                     "FMU '" + zip_path + "': " + entry, out);
       !ok) {
     return ok.error();
   }
@@ -114,7 +114,8 @@ Expected<UnpackedArchive> unpack_zip(const std::string& zip_path) {
   auto z = open_zip(zip_path);
   if (!z) return z.error();
   const char* tmp = std::getenv("TMPDIR");
-  std::string templ = std::string(tmp != nullptr && *tmp != '\0' ? tmp : "/tmp") + "/ehs_hil_fmu.XXXXXX";
+  std::string templ =
+      std::string(tmp != nullptr && *tmp != '\0' ? tmp : "/tmp") + "/ehs_hil_fmu.XXXXXX";
   std::vector<char> buf(templ.begin(), templ.end());
   buf.push_back('\0');
   if (mkdtemp(buf.data()) == nullptr) {  // mode 0700
@@ -152,9 +153,9 @@ Expected<UnpackedArchive> unpack_zip(const std::string& zip_path) {
     }
     std::filesystem::create_directories(target.parent_path(), ec);
     if (ec) return fail("FMU '" + zip_path + "': cannot create folder for " + name);
-    if (auto ok = read_index(z->get(), static_cast<zip_uint64_t>(i),
-                             static_cast<std::size_t>(st.size), "FMU '" + zip_path + "': " + name,
-                             bytes);
+    if (auto ok =
+            read_index(z->get(), static_cast<zip_uint64_t>(i), static_cast<std::size_t>(st.size),
+                       "FMU '" + zip_path + "': " + name, bytes);
         !ok) {
       return ok.error();
     }

@@ -1,8 +1,7 @@
 // fmu_describe SO OUT: writes the modelDescription.xml of an FMU binary built with EHS_HIL_FMU
 // (its ehs_hil_fmu_model_description()) to OUT. Run by the build (cmake/ehs_hil_fmu.cmake).
-#include <dlfcn.h>
-
 #include <cstdio>
+#include <dlfcn.h>
 #include <fstream>
 
 int main(int argc, char** argv) {

@@ -8,9 +8,9 @@
 //   static constexpr const char* kModelName, kIdentifier, kDescription;
 //   static constexpr double kStepSize;                  // the default experiment's step
 //   static std::span<const VariableSpec> variables();  // value reference = index
-//   const char* initialize(std::span<double> v) noexcept;  // exit initialisation: nullptr or why not
-//   const char* step(std::span<double> v, double t, double h) noexcept;
-//   const char* retune(std::span<double> v) noexcept;  // tunable parameters set while stepping
+//   const char* initialize(std::span<double> v) noexcept;  // exit initialisation: nullptr or why
+//   not const char* step(std::span<double> v, double t, double h) noexcept; const char*
+//   retune(std::span<double> v) noexcept;  // tunable parameters set while stepping
 // and may have a member `const char* warning`: set by a step, it makes the step fmi2Warning.
 // Values of every type live in v as doubles (an Integer or Boolean as its number).
 #include <algorithm>
@@ -69,8 +69,8 @@ struct Api {
         return nullptr;
       }
       if (guid_in == nullptr || guid<M>() != guid_in) {
-        const std::string msg = "GUID mismatch: the binary is " + guid<M>() + ", the importer gave " +
-                                (guid_in != nullptr ? guid_in : "none");
+        const std::string msg = "GUID mismatch: the binary is " + guid<M>() +
+                                ", the importer gave " + (guid_in != nullptr ? guid_in : "none");
         in->log(fmi2Error, msg.c_str());
         delete in;
         return nullptr;

@@ -36,12 +36,12 @@ struct UnitSpec {
 
 /// Every unit the rig's FMUs use.
 inline constexpr UnitSpec kUnits[] = {
-    {"m", 0, 1, 0, 0, 1.0},          {"m/s", 0, 1, -1, 0, 1.0},      {"Pa", 1, -1, -2, 0, 1.0},
-    {"N", 1, 1, -2, 0, 1.0},         {"kg", 1, 0, 0, 0, 1.0},        {"s", 0, 0, 1, 0, 1.0},
-    {"mA", 0, 0, 0, 1, 1e-3},        {"Hz", 0, 0, -1, 0, 1.0},       {"m3", 0, 3, 0, 0, 1.0},
-    {"1/m", 0, -1, 0, 0, 1.0},       {"N/m", 1, 0, -2, 0, 1.0},      {"N.s/m", 1, 0, -1, 0, 1.0},
-    {"kg/m3", 1, -3, 0, 0, 1.0},     {"Pa.s", 1, -1, -1, 0, 1.0},    {"m/mA", 0, 1, 0, -1, 1e3},
-    {"m3/(s.Pa)", -1, 4, 1, 0, 1.0}, {"mA/m", 0, -1, 0, 1, 1e-3},    {"mA/(m.s)", 0, -1, -1, 1, 1e-3},
+    {"m", 0, 1, 0, 0, 1.0},          {"m/s", 0, 1, -1, 0, 1.0},   {"Pa", 1, -1, -2, 0, 1.0},
+    {"N", 1, 1, -2, 0, 1.0},         {"kg", 1, 0, 0, 0, 1.0},     {"s", 0, 0, 1, 0, 1.0},
+    {"mA", 0, 0, 0, 1, 1e-3},        {"Hz", 0, 0, -1, 0, 1.0},    {"m3", 0, 3, 0, 0, 1.0},
+    {"1/m", 0, -1, 0, 0, 1.0},       {"N/m", 1, 0, -2, 0, 1.0},   {"N.s/m", 1, 0, -1, 0, 1.0},
+    {"kg/m3", 1, -3, 0, 0, 1.0},     {"Pa.s", 1, -1, -1, 0, 1.0}, {"m/mA", 0, 1, 0, -1, 1e3},
+    {"m3/(s.Pa)", -1, 4, 1, 0, 1.0}, {"mA/m", 0, -1, 0, 1, 1e-3}, {"mA/(m.s)", 0, -1, -1, 1, 1e-3},
     {"mA.s/m", 0, -1, 1, 1, 1e-3},
 };
 
@@ -51,12 +51,23 @@ constexpr const char* unit_of(const VariableSpec& v) {
   if (v.unit != nullptr) return v.unit;
   if (v.type != Type::kReal) return "";
   constexpr std::pair<const char*, const char*> kSuffixes[] = {
-      {"_m3_per_s_pa", "m3/(s.Pa)"}, {"_n_s_per_m", "N.s/m"}, {"_kg_per_m3", "kg/m3"},
-      {"_m_per_ma", "m/mA"},         {"_n_per_m", "N/m"},     {"_per_m", "1/m"},
-      {"_pa_s", "Pa.s"},             {"_m_s", "m/s"},         {"_m3", "m3"},
-      {"_pa", "Pa"},                 {"_ma", "mA"},           {"_kg", "kg"},
-      {"_hz", "Hz"},                 {"_n", "N"},             {"_s", "s"},
-      {"_m", "m"}};
+      {"_m3_per_s_pa", "m3/(s.Pa)"},
+      {"_n_s_per_m", "N.s/m"},
+      {"_kg_per_m3", "kg/m3"},
+      {"_m_per_ma", "m/mA"},
+      {"_n_per_m", "N/m"},
+      {"_per_m", "1/m"},
+      {"_pa_s", "Pa.s"},
+      {"_m_s", "m/s"},
+      {"_m3", "m3"},
+      {"_pa", "Pa"},
+      {"_ma", "mA"},
+      {"_kg", "kg"},
+      {"_hz", "Hz"},
+      {"_n", "N"},
+      {"_s", "s"},
+      {"_m", "m"},
+  };
   const std::string_view name(v.name);
   for (const auto& [suffix, unit] : kSuffixes) {
     if (name.ends_with(suffix)) return unit;
@@ -70,11 +81,20 @@ inline std::string escape(const char* s) {
   std::string out;
   for (; *s != '\0'; ++s) {
     switch (*s) {
-      case '&': out += "&amp;"; break;
-      case '<': out += "&lt;"; break;
-      case '>': out += "&gt;"; break;
-      case '"': out += "&quot;"; break;
-      default: out += *s;
+      case '&':
+        out += "&amp;";
+        break;
+      case '<':
+        out += "&lt;";
+        break;
+      case '>':
+        out += "&gt;";
+        break;
+      case '"':
+        out += "&quot;";
+        break;
+      default:
+        out += *s;
     }
   }
   return out;
@@ -169,9 +189,9 @@ std::string guid() {
   const std::uint64_t a = detail::fnv1a(text, 14695981039346656037ull);
   const std::uint64_t b = detail::fnv1a(text, a ^ 0x9e3779b97f4a7c15ull);
   char buf[40];
-  std::snprintf(buf, sizeof(buf), "{%08x-%04x-%04x-%04x-%012llx}",
-                static_cast<unsigned>(a >> 32), static_cast<unsigned>((a >> 16) & 0xffff),
-                static_cast<unsigned>(a & 0xffff), static_cast<unsigned>(b >> 48),
+  std::snprintf(buf, sizeof(buf), "{%08x-%04x-%04x-%04x-%012llx}", static_cast<unsigned>(a >> 32),
+                static_cast<unsigned>((a >> 16) & 0xffff), static_cast<unsigned>(a & 0xffff),
+                static_cast<unsigned>(b >> 48),
                 static_cast<unsigned long long>(b & 0xffffffffffffull));
   return buf;
 }
@@ -188,8 +208,9 @@ std::string model_description() {
          "\" canHandleVariableCommunicationStepSize=\"true\" "
          "canNotUseMemoryManagementFunctions=\"true\" canGetAndSetFMUstate=\"false\" "
          "canSerializeFMUstate=\"false\" providesDirectionalDerivative=\"false\"/>\n" +
-         detail::units_xml<M>() + "  <DefaultExperiment startTime=\"0\" stepSize=\"" + detail::number(M::kStepSize) +
-         "\"/>\n" + detail::variables_xml<M>() + "</fmiModelDescription>\n";
+         detail::units_xml<M>() + "  <DefaultExperiment startTime=\"0\" stepSize=\"" +
+         detail::number(M::kStepSize) + "\"/>\n" + detail::variables_xml<M>() +
+         "</fmiModelDescription>\n";
 }
 
 }  // namespace hil::fmi::slave

@@ -1,11 +1,10 @@
 #include "fmi/model_description.hpp"
 
-#include <expat.h>
-
 #include <charconv>
 #include <cmath>
 #include <cstdlib>
 #include <cstring>
+#include <expat.h>
 #include <memory>
 #include <unordered_set>
 
@@ -14,7 +13,7 @@ namespace {
 
 struct ParseState {
   ModelDescription md;
-  std::string error;       // the first problem found; parsing stops there
+  std::string error;  // the first problem found; parsing stops there
   bool in_variables = false;
   bool root_seen = false;
   int variable_depth = 0;  // > 0 inside a ScalarVariable
@@ -37,9 +36,12 @@ void stop(ParseState& s, std::string what) {
 
 bool parse_causality(const char* v, Causality& c) {
   static constexpr std::pair<const char*, Causality> kNames[] = {
-      {"parameter", Causality::kParameter}, {"calculatedParameter", Causality::kCalculatedParameter},
-      {"input", Causality::kInput},         {"output", Causality::kOutput},
-      {"local", Causality::kLocal},         {"independent", Causality::kIndependent}};
+      {"parameter", Causality::kParameter},
+      {"calculatedParameter", Causality::kCalculatedParameter},
+      {"input", Causality::kInput},
+      {"output", Causality::kOutput},
+      {"local", Causality::kLocal},
+      {"independent", Causality::kIndependent}};
   for (const auto& [n, e] : kNames) {
     if (std::strcmp(v, n) == 0) {
       c = e;
@@ -51,8 +53,10 @@ bool parse_causality(const char* v, Causality& c) {
 
 bool parse_variability(const char* v, Variability& r) {
   static constexpr std::pair<const char*, Variability> kNames[] = {
-      {"constant", Variability::kConstant}, {"fixed", Variability::kFixed},
-      {"tunable", Variability::kTunable},   {"discrete", Variability::kDiscrete},
+      {"constant", Variability::kConstant},
+      {"fixed", Variability::kFixed},
+      {"tunable", Variability::kTunable},
+      {"discrete", Variability::kDiscrete},
       {"continuous", Variability::kContinuous}};
   for (const auto& [n, e] : kNames) {
     if (std::strcmp(v, n) == 0) {
@@ -80,8 +84,8 @@ void on_root(ParseState& s, const XML_Char** atts) {
   if (version == nullptr) return stop(s, "fmiModelDescription has no fmiVersion");
   s.md.fmi_version = version;
   if (s.md.fmi_version != "2.0") {
-    return stop(s, "FMI version '" + s.md.fmi_version +
-                       "': the rig takes FMI 2.0 co-simulation FMUs");
+    return stop(s,
+                "FMI version '" + s.md.fmi_version + "': the rig takes FMI 2.0 co-simulation FMUs");
   }
   const char* guid = attr(atts, "guid");
   if (guid == nullptr || *guid == '\0') return stop(s, "fmiModelDescription has no guid");
@@ -135,8 +139,8 @@ void on_scalar_variable(ParseState& s, const XML_Char** atts) {
   if (variability != nullptr && !parse_variability(variability, v.variability)) {
     return stop(s, "variable '" + v.name + "': unknown variability '" + variability + "'");
   }
-  if (variability == nullptr && (v.causality == Causality::kParameter ||
-                                 v.causality == Causality::kCalculatedParameter)) {
+  if (variability == nullptr &&
+      (v.causality == Causality::kParameter || v.causality == Causality::kCalculatedParameter)) {
     v.variability = Variability::kFixed;  // FMI 2.0's default for a parameter is continuous,
   }                                       // which the standard forbids for one: read it as fixed
   s.md.variables.push_back(std::move(v));
@@ -196,23 +200,34 @@ void XMLCALL on_end(void* user, const XML_Char* el) {
 
 const char* type_name(VarType t) noexcept {
   switch (t) {
-    case VarType::kReal: return "Real";
-    case VarType::kInteger: return "Integer";
-    case VarType::kBoolean: return "Boolean";
-    case VarType::kString: return "String";
-    case VarType::kEnumeration: return "Enumeration";
+    case VarType::kReal:
+      return "Real";
+    case VarType::kInteger:
+      return "Integer";
+    case VarType::kBoolean:
+      return "Boolean";
+    case VarType::kString:
+      return "String";
+    case VarType::kEnumeration:
+      return "Enumeration";
   }
   return "?";
 }
 
 const char* causality_name(Causality c) noexcept {
   switch (c) {
-    case Causality::kParameter: return "parameter";
-    case Causality::kCalculatedParameter: return "calculatedParameter";
-    case Causality::kInput: return "input";
-    case Causality::kOutput: return "output";
-    case Causality::kLocal: return "local";
-    case Causality::kIndependent: return "independent";
+    case Causality::kParameter:
+      return "parameter";
+    case Causality::kCalculatedParameter:
+      return "calculatedParameter";
+    case Causality::kInput:
+      return "input";
+    case Causality::kOutput:
+      return "output";
+    case Causality::kLocal:
+      return "local";
+    case Causality::kIndependent:
+      return "independent";
   }
   return "?";
 }
@@ -224,20 +239,18 @@ const Variable* ModelDescription::find(std::string_view name) const noexcept {
   return nullptr;
 }
 
-Expected<ModelDescription> parse_model_description(std::string_view xml,
-                                                   const std::string& where) {
+Expected<ModelDescription> parse_model_description(std::string_view xml, const std::string& where) {
   if (xml.size() > kMaxDescriptionBytes) {
     return fail(where + ": larger than " + std::to_string(kMaxDescriptionBytes >> 20) + " MB");
   }
   std::unique_ptr<XML_ParserStruct, decltype(&XML_ParserFree)> parser(XML_ParserCreate(nullptr),
-                                                                        &XML_ParserFree);
+                                                                      &XML_ParserFree);
   if (!parser) return fail(where + ": cannot create an XML parser");
   ParseState s;
   s.parser = parser.get();
   XML_SetUserData(parser.get(), &s);
   XML_SetElementHandler(parser.get(), on_start, on_end);
-  const auto status =
-      XML_Parse(parser.get(), xml.data(), static_cast<int>(xml.size()), XML_TRUE);
+  const auto status = XML_Parse(parser.get(), xml.data(), static_cast<int>(xml.size()), XML_TRUE);
   if (!s.error.empty()) return fail(where + ": " + s.error);
   if (status != XML_STATUS_OK) {
     return fail(where + ": not well-formed XML at line " +

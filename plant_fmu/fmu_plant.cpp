@@ -9,8 +9,8 @@
 namespace hil::plant {
 namespace {
 
-constexpr const char* kChannelNames[5] = {"position", "velocity", "load_pressure",
-                                          "spool_position", "load_force"};
+constexpr const char* kChannelNames[5] = {"position", "velocity", "load_pressure", "spool_position",
+                                          "load_force"};
 
 // The rig's own settings as start values of the parameters of the same names.
 std::vector<std::pair<std::string, fmi::StartValue>> rig_starts(const RigPlantSide& rig) {
@@ -83,10 +83,12 @@ Expected<FmuMapping> map_fmu(const fmi::ModelDescription& md, const FmuPlantSett
     m.starts.emplace_back(*v, value);
   }
   if (s.rig_parameters) {
-    for (int i = 0; i < 5; ++i) m.load_parameters[i] = md.find(kLoadParameterNames[i])->value_reference;
+    for (int i = 0; i < 5; ++i)
+      m.load_parameters[i] = md.find(kLoadParameterNames[i])->value_reference;
   }
   if (s.record.size() > kMaxFmuRecorded) {
-    return fail_key("plant.fmu.record", "at most " + std::to_string(kMaxFmuRecorded) + " variables");
+    return fail_key("plant.fmu.record",
+                    "at most " + std::to_string(kMaxFmuRecorded) + " variables");
   }
   for (const auto& name : s.record) {
     auto r = signal(md, name, fmi::Causality::kOutput, "plant.fmu.record");
@@ -140,9 +142,8 @@ Expected<std::unique_ptr<FmuPlant>> FmuPlant::create(const FmuPlantSettings& s,
   p->changes_ = rig.changes;
   std::vector<std::size_t> order(p->changes_.size());
   for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
-  std::stable_sort(order.begin(), order.end(), [&](auto a, auto b) {
-    return rig.changes[a].time_s < rig.changes[b].time_s;
-  });
+  std::stable_sort(order.begin(), order.end(),
+                   [&](auto a, auto b) { return rig.changes[a].time_s < rig.changes[b].time_s; });
   std::vector<unsigned> targets;
   for (std::size_t i = 0; i < order.size(); ++i) {
     p->changes_[i] = rig.changes[order[i]];
@@ -203,7 +204,8 @@ void FmuPlant::set_load(const LoadProfile& load) noexcept {
 
 void FmuPlant::fail_with(const char* call, fmi2Status st) noexcept {
   failed_ = true;
-  std::snprintf(failure_, sizeof(failure_), "FMU %s returned %s at t = %.6f s: plant stopped, run ended", call,
+  std::snprintf(failure_, sizeof(failure_),
+                "FMU %s returned %s at t = %.6f s: plant stopped, run ended", call,
                 fmi::status_name(st), time_s());
 }
 
@@ -214,7 +216,8 @@ void FmuPlant::apply_changes(double t) noexcept {
     double v = 0.0;
     if (fmu_->get_real(&vr, 1, &v) <= fmi2Warning) {
       v *= changes_[changes_done_].factor;
-      if (fmu_->set_real(&vr, 1, &v) > fmi2Warning) return fail_with("fmi2SetReal (change)", fmi2Error);
+      if (fmu_->set_real(&vr, 1, &v) > fmi2Warning)
+        return fail_with("fmi2SetReal (change)", fmi2Error);
     }
     ++changes_done_;
     retheta = true;
@@ -267,8 +270,10 @@ bool FmuPlant::take_message(PlantMessage& out) noexcept {
     step_size_warning_pending_ = false;
     out.error = false;
     // An event's text is short: the summary carries the whole sentence.
-    std::snprintf(out.text, sizeof(out.text), "FMU stepSize %g s > plant period %g s: outputs move every %g s",
-                  *description().default_step_size_s, period_s_, *description().default_step_size_s);
+    std::snprintf(out.text, sizeof(out.text),
+                  "FMU stepSize %g s > plant period %g s: outputs move every %g s",
+                  *description().default_step_size_s, period_s_,
+                  *description().default_step_size_s);
     return true;
   }
   fmi::FmuMessage m;

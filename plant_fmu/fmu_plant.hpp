@@ -15,8 +15,8 @@
 
 #include "core/expected.hpp"
 #include "fmi/fmu.hpp"
-#include "plant_sim/cylinder_settings.hpp"
 #include "plant_fmu/fmu_plant_settings.hpp"
+#include "plant_sim/cylinder_settings.hpp"
 #include "plant_sim/plant.hpp"
 #include "plant_sim/plant_settings.hpp"
 
@@ -90,7 +90,9 @@ class FmuPlant final : public Plant {
     std::uint64_t over_period = 0;  ///< timed steps longer than the plant period
   };
   /// @nonrt Time one doStep in stride (1: every one, as real time does; lock-step: 16).
-  void set_timing_stride(std::uint64_t stride) noexcept { timing_stride_ = stride > 0 ? stride : 1; }
+  void set_timing_stride(std::uint64_t stride) noexcept {
+    timing_stride_ = stride > 0 ? stride : 1;
+  }
   [[nodiscard]] const StepTiming& step_timing() const noexcept { return timing_; }
   [[nodiscard]] const fmi::ModelDescription& description() const noexcept {
     return fmu_->fmu().description();
@@ -114,7 +116,7 @@ class FmuPlant final : public Plant {
   LoadProfile load_;
   bool rig_load_ = false;  ///< the load profile goes in by parameters (rig_parameters)
   bool load_pending_ = false;
-  bool pending_theta_ = false;  // a change applied: theta is read after the step
+  bool pending_theta_ = false;            // a change applied: theta is read after the step
   std::vector<ParameterChange> changes_;  // sorted by time
   std::size_t changes_done_ = 0;
   std::array<unsigned, 2> input_vrs_{};  // the valve current, the load force

@@ -3,8 +3,8 @@
 #include <cmath>
 #include <memory>
 
-#include "plant_sim/command_watchdog.hpp"
 #include "plant_fmu/fmu_plant.hpp"
+#include "plant_sim/command_watchdog.hpp"
 #include "plant_sim/plant_simulator.hpp"
 #include "rig/csv_row.hpp"
 #include "rig/process_skeleton.hpp"
@@ -62,8 +62,8 @@ int run_with(rig::ProcessContext& ctx, Plant& plant, const std::string& header,
 int run_plant(rig::ProcessContext& ctx) {
   const auto& cfg = ctx.cfg;
   if (cfg.plant.model == PlantModelKind::kFmu) {
-    const RigPlantSide rig{cfg.plant.params,   cfg.plant.limits,   cfg.plant.load,
-                           cfg.plant.changes,  cfg.plant.substeps, cfg.plant.initial_position_m,
+    const RigPlantSide rig{cfg.plant.params,  cfg.plant.limits,   cfg.plant.load,
+                           cfg.plant.changes, cfg.plant.substeps, cfg.plant.initial_position_m,
                            cfg.plant.period_s};
     auto fmu = FmuPlant::create(cfg.plant.fmu, rig);
     if (!fmu) return rig::fail_startup(ctx, fmu.error());
@@ -83,8 +83,7 @@ int run_plant(rig::ProcessContext& ctx) {
                                                  cfg.plant.load.force_n(0.0), nullptr));
   }
   PlantSimulator& s = *sim;
-  return run_with(ctx, s, PlantFieldList::header(),
-                  [&s](rig::Json& j) { validity_summary(s, j); });
+  return run_with(ctx, s, PlantFieldList::header(), [&s](rig::Json& j) { validity_summary(s, j); });
 }
 
 const rig::ProcessRole kRole{

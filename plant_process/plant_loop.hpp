@@ -11,8 +11,8 @@
 #include <utility>
 
 #include "daq/heartbeat.hpp"
-#include "plant_sim/command_watchdog.hpp"
 #include "plant_process/plant_record.hpp"
+#include "plant_sim/command_watchdog.hpp"
 #include "plant_sim/plant.hpp"
 #include "rig/process.hpp"
 #include "rig/process_skeleton.hpp"

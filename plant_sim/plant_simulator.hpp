@@ -45,13 +45,13 @@ class PlantSimulator final : public Plant {
   /// @nonrt Overrides the state (tests, initial conditions).
   void set_state(const CylinderModel::State& x) noexcept { x_ = x; }
   /// @rt Simulated time, s.
-  [[nodiscard]] double time_s() const noexcept override { return static_cast<double>(steps_) * period_s_; }
+  [[nodiscard]] double time_s() const noexcept override {
+    return static_cast<double>(steps_) * period_s_;
+  }
   /// @rt A live change of the load profile, from the next step on.
   void set_load(const LoadProfile& load) noexcept override { load_ = load; }
   /// @rt Load force at the current time, N.
-  [[nodiscard]] double load_force_n() const noexcept override {
-    return load_.force_n(time_s());
-  }
+  [[nodiscard]] double load_force_n() const noexcept override { return load_.force_n(time_s()); }
   /// @rt True theta of the model in force now (follows scheduled changes).
   [[nodiscard]] const Theta& theta_true() const noexcept override { return model().theta(); }
   /// @rt Number of scheduled changes applied so far.

@@ -20,8 +20,8 @@
 
 #include "core/expected.hpp"
 #include "experiment/config.hpp"
-#include "rig/live_inbox.hpp"
 #include "experiment/live_settings.hpp"
+#include "rig/live_inbox.hpp"
 
 namespace hil::rig {
 

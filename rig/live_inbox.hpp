@@ -13,8 +13,8 @@
 #include <vector>
 
 #include "daq/analog_io.hpp"
-#include "rig/json.hpp"
 #include "experiment/live_settings.hpp"
+#include "rig/json.hpp"
 #include "shm/spsc_ring.hpp"
 
 namespace hil::rig {

@@ -5,12 +5,12 @@
 #include <spdlog/sinks/stdout_color_sinks.h>
 
 #include <cerrno>
-#include <cstdio>
-#include <csignal>
-#include <cstring>
-#include <filesystem>
 #include <chrono>
+#include <csignal>
+#include <cstdio>
+#include <cstring>
 #include <ctime>
+#include <filesystem>
 #include <fstream>
 #include <iomanip>
 #include <thread>
@@ -110,8 +110,8 @@ void record_refusal(const ProcessOptions& o, const std::string& role, const std:
   char stamp[40];
   std::strftime(stamp, sizeof stamp, "%Y-%m-%dT%H:%M:%S", &tm);
   // The log's own pattern, so that the launcher and summarize.py read it as any error line.
-  f << stamp << "." << std::setw(6) << std::setfill('0') << us << " [" << role << "] error: "
-    << reason << "\n";
+  f << stamp << "." << std::setw(6) << std::setfill('0') << us << " [" << role
+    << "] error: " << reason << "\n";
 }
 
 void install_stop_handlers() {
@@ -224,7 +224,8 @@ Expected<SideIo> open_side_io(const ExperimentSettings& cfg, shm::Side side,
                   " for the plant: the plant never opened the wire)");
     }
     if (now > give_up) {
-      return fail(w.error().message + " (waited " + waited + " for the plant, rig.attach_timeout_s)");
+      return fail(w.error().message + " (waited " + waited +
+                  " for the plant, rig.attach_timeout_s)");
     }
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
   }

@@ -265,7 +265,7 @@ TEST_F(ConfigTest, LiveChangesAreCheckedOnTopOfTheOnesBefore) {
   ASSERT_FALSE(negative);
   EXPECT_NE(negative.error().message.find("controller.pid.kd"), std::string::npos);
   EXPECT_FALSE(live->check("controller.u_limit_ma=5.0"));  // not a live key
-  EXPECT_FALSE(live->check("controller.law=\"fuzzy\""));  // no such law
+  EXPECT_FALSE(live->check("controller.law=\"fuzzy\""));   // no such law
   EXPECT_FALSE(live->check("controller.pid.kp"));
   EXPECT_FALSE(live->check("controller.backstepping.k=[1, 2, 3]"));
   EXPECT_FALSE(live->check("controller.reference={kind=\"sine\", amplitude=0.1, colour=3}"));

@@ -2,7 +2,6 @@
 // refused with a message naming what is wrong), the mapping's checks, and the FMU of the rig's
 // cylinder stepping bit for bit as the built-in plant does; the PID FMU as the built-in PID.
 #include <gtest/gtest.h>
-#include <zip.h>
 
 #include <cmath>
 #include <filesystem>
@@ -11,6 +10,7 @@
 #include <map>
 #include <optional>
 #include <string>
+#include <zip.h>
 
 #include "control_fmu/fmu_law.hpp"
 #include "controller/pid.hpp"
@@ -140,8 +140,9 @@ TEST(ModelDescription, RefusesWhatTheRigCannotRun) {
                        "modelIdentifier=\"../evil\"/></fmiModelDescription>")
                 .find("modelIdentifier"),
             std::string::npos);
-  EXPECT_NE(err(head + "<fmiModelDescription fmiVersion=\"2.0\" guid=\"g\">").find("not well-formed"),
-            std::string::npos);
+  EXPECT_NE(
+      err(head + "<fmiModelDescription fmiVersion=\"2.0\" guid=\"g\">").find("not well-formed"),
+      std::string::npos);
   EXPECT_NE(err(head + "<other/>").find("not fmiModelDescription"), std::string::npos);
   EXPECT_NE(err(head + "<fmiModelDescription fmiVersion=\"2.0\"/>").find("no guid"),
             std::string::npos);
@@ -171,16 +172,15 @@ TEST(ModelDescription, RefusesWhatTheRigCannotRun) {
 
 TEST(FmuArchive, BadFmusAreRefusedNamingWhatIsWrong) {
   TempDir tmp;
-  {
-    std::ofstream(tmp / "text.fmu") << "not a zip archive at all";
-  }
+  { std::ofstream(tmp / "text.fmu") << "not a zip archive at all"; }
   EXPECT_NE(open_error(tmp / "text.fmu").find("not a zip archive"), std::string::npos);
   EXPECT_NE(open_error(tmp / "absent.fmu").find("no such file"), std::string::npos);
   fs::create_directories(tmp / "unpacked.fmu");
   EXPECT_NE(open_error(tmp / "unpacked.fmu").find("is a directory, not an .fmu archive"),
             std::string::npos)
       << open_error(tmp / "unpacked.fmu");
-  const auto without = edited_cylinder(tmp, "no_md.fmu", [](auto& e) { e.erase("modelDescription.xml"); });
+  const auto without =
+      edited_cylinder(tmp, "no_md.fmu", [](auto& e) { e.erase("modelDescription.xml"); });
   EXPECT_NE(open_error(without).find("no modelDescription.xml"), std::string::npos);
   const auto fmi1 = edited_cylinder(tmp, "fmi1.fmu", [](auto& e) {
     replace(e["modelDescription.xml"], "fmiVersion=\"2.0\"", "fmiVersion=\"1.0\"");
@@ -190,9 +190,8 @@ TEST(FmuArchive, BadFmusAreRefusedNamingWhatIsWrong) {
     replace(e["modelDescription.xml"], "<CoSimulation", "<ModelExchange");
   });
   EXPECT_NE(open_error(me).find("model exchange only"), std::string::npos);
-  const auto no_binary = edited_cylinder(tmp, "no_binary.fmu", [](auto& e) {
-    e.erase("binaries/linux64/ehs_cylinder.so");
-  });
+  const auto no_binary = edited_cylinder(
+      tmp, "no_binary.fmu", [](auto& e) { e.erase("binaries/linux64/ehs_cylinder.so"); });
   const std::string nb = open_error(no_binary);
   EXPECT_NE(nb.find("no binaries/linux64/ehs_cylinder.so"), std::string::npos) << nb;
   EXPECT_NE(nb.find("binaries for: linux64"), std::string::npos) << nb;
@@ -263,8 +262,9 @@ TEST(FmuMapping, NamesTheKeyAndTheVariable) {
   change.changes.push_back({1.0, "substeps", 2.0});
   auto m = plant::map_fmu(md, s, change);
   ASSERT_FALSE(m);
-  EXPECT_NE(m.error().message.find("'substeps' is not a tunable Real parameter"), std::string::npos);
-  s.parameters.emplace_back("substeps", 2LL);  // an integer for an Integer
+  EXPECT_NE(m.error().message.find("'substeps' is not a tunable Real parameter"),
+            std::string::npos);
+  s.parameters.emplace_back("substeps", 2LL);         // an integer for an Integer
   s.parameters.emplace_back("bulk_modulus_pa", 1LL);  // and for a Real
   EXPECT_EQ(err(s), "");
 }
@@ -276,8 +276,8 @@ void expect_identical(const plant::RigPlantSide& rig, plant::FmuPlantSettings s,
   auto sim = *plant::PlantSimulator::create(rig.params, rig.limits, rig.load, rig.changes,
                                             rig.period_s, rig.substeps);
   if (rig.initial_position_m) {
-    sim.set_state(sim.model().held_equilibrium(*rig.initial_position_m, rig.load.force_n(0.0),
-                                               nullptr));
+    sim.set_state(
+        sim.model().held_equilibrium(*rig.initial_position_m, rig.load.force_n(0.0), nullptr));
   }
   s.path = kCylinder;
   auto fmu = plant::FmuPlant::create(s, rig);
@@ -392,7 +392,8 @@ TEST(PidFmu, CommandsAsTheBuiltInPid) {
   auto md = *fmi::read_model_description(s.path);
   auto m = control::map_fmu_law(md, bad);
   ASSERT_FALSE(m);
-  EXPECT_EQ(m.error().message,
-            "key 'controller.fmu.inputs.reference': the FMU 'pid_law' has no Real input 'reference' "
-            "(its Real inputs: position_m, reference_m)");
+  EXPECT_EQ(
+      m.error().message,
+      "key 'controller.fmu.inputs.reference': the FMU 'pid_law' has no Real input 'reference' "
+      "(its Real inputs: position_m, reference_m)");
 }

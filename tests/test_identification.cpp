@@ -41,7 +41,6 @@ const char* name_of(Data d) {
   return "?";
 }
 
-
 Theta off_by(const Theta& truth, double fraction) {
   Theta t = truth;
   for (int i = 0; i < kThetaCount; ++i) t[i] *= (i % 2 ? 1.0 + fraction : 1.0 - fraction);
@@ -68,9 +67,9 @@ std::vector<Checkpoint> identify(Data data, const std::vector<double>& at_s,
   for (std::size_t i = 0; i < 5; ++i) {
     const double lsb = (channels[i].eng_max - channels[i].eng_min) / 65535.0;
     const double nl = data == Data::kNoisy ? 1.0 : 0.0;
-    s.sensor_noise_rms[i] =
-        data == Data::kOracle || data == Data::kExact ? 0.0 : std::sqrt((nl * nl + 1.0 / 12.0) * lsb * lsb);
-
+    s.sensor_noise_rms[i] = data == Data::kOracle || data == Data::kExact
+                                ? 0.0
+                                : std::sqrt((nl * nl + 1.0 / 12.0) * lsb * lsb);
   }
   ThetaIdentifier id(s);
   // The oracle's rows: least squares on the model's own derivatives.
@@ -80,8 +79,8 @@ std::vector<Checkpoint> identify(Data data, const std::vector<double>& at_s,
   const auto& t0 = s.theta_initial;
   row2.reset({t0[kT21], t0[kT22], t0[kT23], t0[kT24]},
              Eigen::Vector4d(t0[kT21], t0[kT22], t0[kT23], t0[kT24]).cwiseAbs(), s.rls);
-  row3.reset({t0[kT31], t0[kT32], t0[kT33]}, Eigen::Vector3d(t0[kT31], t0[kT32], t0[kT33]).cwiseAbs(),
-             s.rls);
+  row3.reset({t0[kT31], t0[kT32], t0[kT33]},
+             Eigen::Vector3d(t0[kT31], t0[kT32], t0[kT33]).cwiseAbs(), s.rls);
   row4.reset({t0[kT41], t0[kT42]}, Eigen::Vector2d(t0[kT41], t0[kT42]).cwiseAbs(), s.rls);
   const auto sensors = hil::testing::default_sensors(data == Data::kNoisy ? 1.0 : 0.0);
   std::vector<daq::AdcModel> adc;
@@ -142,7 +141,8 @@ std::vector<Checkpoint> identify(Data data, const std::vector<double>& at_s,
 void print(Data d, const std::vector<Checkpoint>& cs) {
   for (const auto& c : cs) {
     std::printf("%-9s %6.0f s:", name_of(d), c.t_s);
-    for (int i = 0; i < kThetaCount; ++i) std::printf(" %s %+.4f%%", kThetaNames[i] + 5, 100 * c.rel[i]);
+    for (int i = 0; i < kThetaCount; ++i)
+      std::printf(" %s %+.4f%%", kThetaNames[i] + 5, 100 * c.rel[i]);
     std::printf("\n");
   }
 }

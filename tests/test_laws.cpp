@@ -76,9 +76,9 @@ TEST(LawLibrary, RefusesEachBrokenLibraryByName) {
       << no_symbol.error().message;
   const auto abi = load_law("faulty", test_law("abi"));
   ASSERT_FALSE(abi);
-  EXPECT_NE(abi.error().message.find("built for law ABI version " +
-                                     std::to_string(kLawAbiVersion + 1)),
-            std::string::npos)
+  EXPECT_NE(
+      abi.error().message.find("built for law ABI version " + std::to_string(kLawAbiVersion + 1)),
+      std::string::npos)
       << abi.error().message;
   const auto bad_key = load_law("faulty", test_law("bad_key"));
   ASSERT_FALSE(bad_key);
@@ -87,8 +87,7 @@ TEST(LawLibrary, RefusesEachBrokenLibraryByName) {
       << bad_key.error().message;
   const auto other = load_law("sliding_mode", test_law("none"));
   ASSERT_FALSE(other);
-  EXPECT_NE(other.error().message.find("holds law 'faulty', not 'sliding_mode'"),
-            std::string::npos)
+  EXPECT_NE(other.error().message.find("holds law 'faulty', not 'sliding_mode'"), std::string::npos)
       << other.error().message;
   const auto good = load_law("faulty", test_law("none"));
   ASSERT_TRUE(good) << good.error().message;
@@ -112,8 +111,8 @@ TEST_F(LawConfigTest, KeysAreReadCheckedAndSet) {
   ASSERT_TRUE(ok) << ok.error().message;
   EXPECT_EQ(ok->control.mode, ControlMode::kExternal);
   EXPECT_EQ(ok->control.law_values[0], 1000.0);  // the key's initial value
-  const auto set = rig::load_experiment(write(law_lines("none")),
-                                        {"controller.faulty.gain_ma_per_m=2500"});
+  const auto set =
+      rig::load_experiment(write(law_lines("none")), {"controller.faulty.gain_ma_per_m=2500"});
   ASSERT_TRUE(set) << set.error().message;
   EXPECT_EQ(set->control.law_values[0], 2500.0);
   const auto path = write(law_lines("none"), "\n[controller.faulty]\ngain_ma_per_m = 1e9\n");
@@ -121,11 +120,11 @@ TEST_F(LawConfigTest, KeysAreReadCheckedAndSet) {
   EXPECT_NE(msg.find(path + ":"), std::string::npos) << msg;
   EXPECT_NE(msg.find("controller.faulty.gain_ma_per_m"), std::string::npos) << msg;
   EXPECT_NE(msg.find("must be in [0.000000, 100000.000000]"), std::string::npos) << msg;
-  const auto unknown = error_of(rig::load_experiment(
-      write(law_lines("none"), "\n[controller.faulty]\ngain = 3\n"), {}));
+  const auto unknown = error_of(
+      rig::load_experiment(write(law_lines("none"), "\n[controller.faulty]\ngain = 3\n"), {}));
   EXPECT_NE(unknown.find("unknown key 'controller.faulty.gain'"), std::string::npos) << unknown;
-  const auto missing = error_of(rig::load_experiment(
-      write("law = \"faulty\"\nlaw_library = \"no/such/libfaulty.so\""), {}));
+  const auto missing = error_of(
+      rig::load_experiment(write("law = \"faulty\"\nlaw_library = \"no/such/libfaulty.so\""), {}));
   EXPECT_NE(missing.find("controller.law_library"), std::string::npos) << missing;
   EXPECT_NE(missing.find("no such file"), std::string::npos) << missing;
   const auto reserved = error_of(rig::load_experiment(write("law = \"timing\""), {}));
@@ -157,12 +156,10 @@ TEST_F(LawConfigTest, ASetOfTheLawReplacesTheFilesChoice) {
   EXPECT_EQ(builtin->control.mode, ControlMode::kPid);
   // The section of a known law that the run does not use is still validated ...
   const auto bad = error_of(rig::load_experiment(
-      write("law = \"sliding_mode\"", "\n[controller.sliding_mode]\nlambda_per_s = -1.0\n"),
-      mine));
+      write("law = \"sliding_mode\"", "\n[controller.sliding_mode]\nlambda_per_s = -1.0\n"), mine));
   EXPECT_NE(bad.find("controller.sliding_mode.lambda_per_s"), std::string::npos) << bad;
   const auto typo = error_of(rig::load_experiment(
-      write("law = \"sliding_mode\"", "\n[controller.sliding_mode]\nlamda_per_s = 150.0\n"),
-      mine));
+      write("law = \"sliding_mode\"", "\n[controller.sliding_mode]\nlamda_per_s = 150.0\n"), mine));
   EXPECT_NE(typo.find("unknown key 'controller.sliding_mode.lamda_per_s'"), std::string::npos)
       << typo;
   // ... and a section of no known law is an unknown key, as before.

@@ -9,15 +9,15 @@
 #include <filesystem>
 #include <stdexcept>
 
-#include "tools/allocation_counter.hpp"
 #include "controller/control_law.hpp"
-#include "controller_process/controller_loop.hpp"
 #include "controller/law_library.hpp"
+#include "controller_process/controller_loop.hpp"
 #include "daq/adc_model.hpp"
 #include "plant_process/plant_loop.hpp"
 #include "plant_sim/plant_simulator.hpp"
 #include "shm/sampled_signal.hpp"
 #include "shm/spsc_ring.hpp"
+#include "tools/allocation_counter.hpp"
 
 using namespace hil;
 using hil::tools::allocations_in;
@@ -66,10 +66,10 @@ long law_allocations(const control::ControlSettings& s) {
   return allocations_in([&] {
     for (int k = 0; k < 2000; ++k) {
       const double t = k * 1e-3;
-      auto out = law.update(t, {0.001 * std::sin(t), 0.0, 1e6, 1e-6, 1000.0},
-                            k % 100 != 50 ? control::SensorVerdict::healthy()
-                                          : control::SensorVerdict{
-                                                control::SensorFault::kNotANumber, false, false});
+      auto out = law.update(
+          t, {0.001 * std::sin(t), 0.0, 1e6, 1e-6, 1000.0},
+          k % 100 != 50 ? control::SensorVerdict::healthy()
+                        : control::SensorVerdict{control::SensorFault::kNotANumber, false, false});
       law.finish(out);
     }
   });
@@ -88,8 +88,9 @@ TEST(NoAllocation, EveryLaw) {
               0)
         << name;
   }
-  EXPECT_EQ(law_allocations(library_law("faulty", (kLibDir / "test_laws/libfaulty_none.so").string())),
-            0);
+  EXPECT_EQ(
+      law_allocations(library_law("faulty", (kLibDir / "test_laws/libfaulty_none.so").string())),
+      0);
 }
 
 TEST(NoAllocation, TheHarnessCatchesALawThatAllocates) {

@@ -4,9 +4,9 @@
 
 #include <string>
 
-#include "tools/allocation_counter.hpp"
 #include "control_fmu/fmu_law.hpp"
 #include "plant_fmu/fmu_plant.hpp"
+#include "tools/allocation_counter.hpp"
 
 using namespace hil;
 using hil::tools::allocations_in;

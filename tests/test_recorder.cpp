@@ -37,8 +37,8 @@ TEST(Recorder, AKilledProcessKeepsWhatWasDrainedBeforeTheKill) {
   ASSERT_GE(child, 0);
   if (child == 0) {
     auto log = std::make_shared<spdlog::logger>(
-        "rec", std::make_shared<spdlog::sinks::basic_file_sink_mt>((dir / "events.log").string(),
-                                                                   true));
+        "rec",
+        std::make_shared<spdlog::sinks::basic_file_sink_mt>((dir / "events.log").string(), true));
     auto rec = hil::rig::Recorder<Row>::open(
         (dir / "rows.csv").string(), "k",
         [](std::FILE* f, const Row& r) { std::fprintf(f, "%d\n", r.k); }, log);

@@ -143,7 +143,8 @@ struct SmoothFeed {
   int k = 0;
   long operator()(int n) {
     const long before = id.updates();
-    for (int i = 0; i < n; ++i, ++k) id.update(smooth_sample(k), std::sin(0.01 * k), true, k * 1e-3);
+    for (int i = 0; i < n; ++i, ++k)
+      id.update(smooth_sample(k), std::sin(0.01 * k), true, k * 1e-3);
     return id.updates() - before;
   }
 };

@@ -72,9 +72,10 @@ hil::Expected<std::vector<Row>> read_recording(const std::string& path) {
 int main(int argc, char** argv) {
   std::string run, law_name, library, json_path;
   std::vector<std::string> sets;
-  CLI::App app{"Runs a control law through a recorded run's measurements under the allocation "
-               "counter and times each step (the law contract of docs/laws.md)",
-               "law_check"};
+  CLI::App app{
+      "Runs a control law through a recorded run's measurements under the allocation "
+      "counter and times each step (the law contract of docs/laws.md)",
+      "law_check"};
   app.add_option("--run", run, "A run folder (its config.toml and controller.csv)")->required();
   app.add_option("--law", law_name, "The law's name (controller.law)")->required();
   app.add_option("--law-library", library,
@@ -89,7 +90,8 @@ int main(int argc, char** argv) {
   std::vector<std::string> overrides = {"controller.law=\"" + law_name + "\""};
   // A library named on the command line is relative to where it was typed, not to the run.
   if (!library.empty()) {
-    overrides.push_back("controller.law_library=\"" + std::filesystem::absolute(library).string() + "\"");
+    overrides.push_back("controller.law_library=\"" + std::filesystem::absolute(library).string() +
+                        "\"");
   }
   overrides.insert(overrides.end(), sets.begin(), sets.end());
   auto cfg = hil::rig::load_experiment(run + "/config.toml", overrides);
@@ -135,7 +137,8 @@ int main(int argc, char** argv) {
     }
   });
   for (std::size_t k = 0; k < rows->size(); ++k) {
-    if (std::isfinite((*rows)[k].u_ma)) max_du_ma = std::max(max_du_ma, std::abs(u[k] - (*rows)[k].u_ma));
+    if (std::isfinite((*rows)[k].u_ma))
+      max_du_ma = std::max(max_du_ma, std::abs(u[k] - (*rows)[k].u_ma));
   }
   const auto& lt = law->law_timing();
   const double mean_us = lt.steps > 0 ? static_cast<double>(lt.total_ns) / lt.steps * 1e-3 : 0.0;
@@ -145,9 +148,10 @@ int main(int argc, char** argv) {
   std::printf("law_check: law '%s' over %s/controller.csv (%zu rows, %ld unfit to control with)\n",
               law->law_name(), run.c_str(), rows->size(), unfit);
   std::printf("  allocations in the loop: %ld\n", allocations);
-  std::printf("  step time: mean %.3f us, max %.3f us over %llu steps (budget %.0f us: %llu over)\n",
-              mean_us, max_us, static_cast<unsigned long long>(lt.steps), cfg->control.law_budget_us,
-              static_cast<unsigned long long>(lt.over_budget));
+  std::printf(
+      "  step time: mean %.3f us, max %.3f us over %llu steps (budget %.0f us: %llu over)\n",
+      mean_us, max_us, static_cast<unsigned long long>(lt.steps), cfg->control.law_budget_us,
+      static_cast<unsigned long long>(lt.over_budget));
   if (threw + non_finite == 0) {
     std::printf("  faults: none\n");
   } else {

@@ -30,7 +30,8 @@ constexpr std::array<VariableSpec, kCount> kVariables = {{
     {"kp", Kind::kParameter, Type::kReal, 1000.0, "mA/m (Table 3)", true, "mA/m"},
     {"ki", Kind::kParameter, Type::kReal, 0.01, "mA/(m s) (Table 3)", true, "mA/(m.s)"},
     {"kd", Kind::kParameter, Type::kReal, 10.0, "mA s/m (Table 3)", true, "mA.s/m"},
-    {"derivative_filter_s", Kind::kParameter, Type::kReal, 0.002, "derivative filter time constant"},
+    {"derivative_filter_s", Kind::kParameter, Type::kReal, 0.002,
+     "derivative filter time constant"},
     {"u_limit_ma", Kind::kParameter, Type::kReal, 10.0, "output saturation, mA"},
 }};
 

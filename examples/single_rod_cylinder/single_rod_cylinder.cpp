@@ -16,20 +16,49 @@ using hil::fmi::slave::Type;
 using hil::fmi::slave::VariableSpec;
 
 enum Vr : unsigned {
-  kU, kLoad,
-  kX1, kX2, kPl, kX4, kPa, kPb,
-  kPistonD, kRodD, kMass, kSpring, kDamping, kBeta, kCd, kSpoolD, kPs, kPt, kRho, kTau, kKv,
-  kLeak, kStroke, kDeadA, kDeadB, kStopK, kStopB, kPtrans, kSubsteps, kInitialPos, kPbStart,
+  kU,
+  kLoad,
+  kX1,
+  kX2,
+  kPl,
+  kX4,
+  kPa,
+  kPb,
+  kPistonD,
+  kRodD,
+  kMass,
+  kSpring,
+  kDamping,
+  kBeta,
+  kCd,
+  kSpoolD,
+  kPs,
+  kPt,
+  kRho,
+  kTau,
+  kKv,
+  kLeak,
+  kStroke,
+  kDeadA,
+  kDeadB,
+  kStopK,
+  kStopB,
+  kPtrans,
+  kSubsteps,
+  kInitialPos,
+  kPbStart,
   kAlpha,
   kCount
 };
 
 constexpr std::array<VariableSpec, kCount> kVariables = {{
     {"valve_current_ma", Kind::kInput, Type::kReal, 0.0, "valve current u, mA"},
-    {"load_force_n", Kind::kInput, Type::kReal, 0.0, "external load force F_L, N (opposes extension)"},
+    {"load_force_n", Kind::kInput, Type::kReal, 0.0,
+     "external load force F_L, N (opposes extension)"},
     {"x1_m", Kind::kOutput, Type::kReal, 0.0, "piston position from mid-stroke, m"},
     {"x2_m_s", Kind::kOutput, Type::kReal, 0.0, "piston velocity, m/s"},
-    {"load_pressure_pa", Kind::kOutput, Type::kReal, 0.0, "load pressure p_A - alpha p_B, Pa (force / A_A)"},
+    {"load_pressure_pa", Kind::kOutput, Type::kReal, 0.0,
+     "load pressure p_A - alpha p_B, Pa (force / A_A)"},
     {"x4_m", Kind::kOutput, Type::kReal, 0.0, "spool position, m"},
     {"p_a_pa", Kind::kOutput, Type::kReal, 0.0, "piston-side chamber pressure, Pa"},
     {"p_b_pa", Kind::kOutput, Type::kReal, 0.0, "rod-side chamber pressure, Pa"},
@@ -48,14 +77,19 @@ constexpr std::array<VariableSpec, kCount> kVariables = {{
     {"valve_gain_m_per_ma", Kind::kParameter, Type::kReal, 0.015e-3, "k_v"},
     {"leakage_m3_per_s_pa", Kind::kParameter, Type::kReal, 2.74e-12, "internal leakage A <-> B"},
     {"stroke_m", Kind::kParameter, Type::kReal, 0.4, "full stroke, centred on x1 = 0"},
-    {"dead_volume_a_m3", Kind::kParameter, Type::kReal, 1.0e-5, "chamber A's volume at x1 = -stroke/2"},
-    {"dead_volume_b_m3", Kind::kParameter, Type::kReal, 1.0e-5, "chamber B's volume at x1 = +stroke/2"},
+    {"dead_volume_a_m3", Kind::kParameter, Type::kReal, 1.0e-5,
+     "chamber A's volume at x1 = -stroke/2"},
+    {"dead_volume_b_m3", Kind::kParameter, Type::kReal, 1.0e-5,
+     "chamber B's volume at x1 = +stroke/2"},
     {"stop_stiffness_n_per_m", Kind::kParameter, Type::kReal, 5e7, "end stop stiffness"},
     {"stop_damping_n_s_per_m", Kind::kParameter, Type::kReal, 2e4, "end stop damping"},
-    {"transition_pressure_pa", Kind::kParameter, Type::kReal, 1e5, "orifice: laminar below this drop"},
-    {"substeps", Kind::kParameter, Type::kInteger, 4.0, "RK4 substeps per communication step", false},
+    {"transition_pressure_pa", Kind::kParameter, Type::kReal, 1e5,
+     "orifice: laminar below this drop"},
+    {"substeps", Kind::kParameter, Type::kInteger, 4.0, "RK4 substeps per communication step",
+     false},
     {"initial_position_m", Kind::kParameter, Type::kReal, 0.0, "start here, at rest", false},
-    {"initial_p_b_pa", Kind::kParameter, Type::kReal, 1.05e7, "p_B at the start; p_A balances the load", false},
+    {"initial_p_b_pa", Kind::kParameter, Type::kReal, 1.05e7,
+     "p_B at the start; p_A balances the load", false},
     {"area_ratio", Kind::kCalculatedParameter, Type::kReal, 0.0, "alpha = A_B / A_A"},
 }};
 
@@ -114,8 +148,8 @@ struct SingleRodCylinder {
     const double u = v[kU], f_load = v[kLoad];
     const double half = 0.5 * v[kStroke];
     const double xv = s[4];
-    const double c = v[kCd] * std::numbers::pi * v[kSpoolD] * std::abs(xv) *
-                     std::sqrt(2.0 / v[kRho]);
+    const double c =
+        v[kCd] * std::numbers::pi * v[kSpoolD] * std::abs(xv) * std::sqrt(2.0 / v[kRho]);
     const double ps = v[kPs], pt = v[kPt], ptr = v[kPtrans];
     const double pa = s[2], pb = s[3];
     // Spool forward: P -> A and B -> T; backward: A -> T and P -> B.

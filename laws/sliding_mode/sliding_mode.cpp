@@ -45,17 +45,17 @@ class SlidingMode final : public hil::control::Law {
     const double x2 = x.velocity_m_per_s;
     const double a2 = -th[kT21] * x.position_m - th[kT22] * x2 - th[kT23] * x.load_force_n +
                       th[kT24] * x.load_pressure_pa;  // x2'
-    const double a3 = -th[kT31] * x2 - th[kT32] * x.load_pressure_pa +
-                      th[kT33] * g * x.spool_position_m;  // x3'
+    const double a3 =
+        -th[kT31] * x2 - th[kT32] * x.load_pressure_pa + th[kT33] * g * x.spool_position_m;  // x3'
     const double j2 = -th[kT21] * x2 - th[kT22] * a2 - th[kT23] * in.load_force_rate_n_per_s +
                       th[kT24] * a3;  // x2''
     const double e0 = x.position_m - r[0], e1 = x2 - r[1], e2 = a2 - r[2], e3 = j2 - r[3];
     const double l = lambda_;
     const double s = e3 + 3 * l * e2 + 3 * l * l * e1 + l * l * l * e0;
     // x2''' = phi + b u.
-    const double phi = -th[kT21] * a2 - th[kT22] * j2 +
-                       th[kT24] * (-th[kT31] * a2 - th[kT32] * a3 -
-                                   th[kT33] * g * th[kT41] * x.spool_position_m);
+    const double phi =
+        -th[kT21] * a2 - th[kT22] * j2 +
+        th[kT24] * (-th[kT31] * a2 - th[kT32] * a3 - th[kT33] * g * th[kT41] * x.spool_position_m);
     const double b = th[kT24] * th[kT33] * g * th[kT42];
     const double surface_rate = 3 * l * e3 + 3 * l * l * e2 + l * l * l * e1;
     const double u_eq = (r[4] - phi - surface_rate - k_ * s) / b;

@@ -7,12 +7,12 @@
 //
 //   host_weather --seconds 900                        # storms and calmer spells (the default)
 //   host_weather --seconds 900 --calm-ms 0,0          # storms only: nothing left to measure
-#include <pthread.h>
+#include <CLI/CLI.hpp>
 #include <sched.h>
 
-#include <CLI/CLI.hpp>
 #include <chrono>
 #include <cstdio>
+#include <pthread.h>
 #include <random>
 #include <string>
 #include <thread>
@@ -66,11 +66,15 @@ void weather_on(int core, const Weather& w) {
   sched_param sp{};
   sp.sched_priority = 99;
   if (pthread_setschedparam(pthread_self(), SCHED_FIFO, &sp) != 0) {
-    std::fprintf(stderr, "host_weather: core %d: no SCHED_FIFO (needs root): its bursts are "
-                         "ordinary time slices, not stalls\n", core);
+    std::fprintf(stderr,
+                 "host_weather: core %d: no SCHED_FIFO (needs root): its bursts are "
+                 "ordinary time slices, not stalls\n",
+                 core);
   }
   std::mt19937_64 rng(w.seed * 1000003u + static_cast<unsigned>(core));
-  auto draw = [&rng](Range r) { return std::uniform_real_distribution<double>(r.lo_ms, r.hi_ms)(rng); };
+  auto draw = [&rng](Range r) {
+    return std::uniform_real_distribution<double>(r.lo_ms, r.hi_ms)(rng);
+  };
   const auto end = Clock::now() + ms(w.seconds * 1e3);
   for (bool storm = true; Clock::now() < end; storm = !storm) {
     const Spell& s = storm ? w.storm : w.calm;
@@ -109,10 +113,11 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "host_weather: bad range: %s\n", e.what());
     return 2;
   }
-  std::printf("host_weather: %d cores for %.0f s, seed %u; storms: gaps %s ms, bursts %s ms, "
-              "lasting %s ms; calmer spells: gaps %s ms, bursts %s ms, lasting %s ms\n",
-              cores, w.seconds, w.seed, storm_gap.c_str(), storm_burst.c_str(), storm_len.c_str(),
-              calm_gap.c_str(), calm_burst.c_str(), calm_len.c_str());
+  std::printf(
+      "host_weather: %d cores for %.0f s, seed %u; storms: gaps %s ms, bursts %s ms, "
+      "lasting %s ms; calmer spells: gaps %s ms, bursts %s ms, lasting %s ms\n",
+      cores, w.seconds, w.seed, storm_gap.c_str(), storm_burst.c_str(), storm_len.c_str(),
+      calm_gap.c_str(), calm_burst.c_str(), calm_len.c_str());
   std::fflush(stdout);
   std::vector<std::thread> threads;
   for (int c = 0; c < cores; ++c) threads.emplace_back([c, &w] { weather_on(c, w); });

@@ -14,8 +14,8 @@ using hil::control::LawContext;
 using hil::control::LawInput;
 using hil::control::LawKey;
 
-constexpr std::array<LawKey, 1> kKeys = {{{"gain_ma_per_m", 1000.0, 0.0, 1e5, true, false,
-                                           "proportional gain, mA/m"}}};
+constexpr std::array<LawKey, 1> kKeys = {
+    {{"gain_ma_per_m", 1000.0, 0.0, 1e5, true, false, "proportional gain, mA/m"}}};
 constexpr std::array<const char*, 1> kSignals = {"error_m"};
 
 // A P law that goes wrong after fault_after_s (allocating, throwing, non-finite).
@@ -75,7 +75,8 @@ ehs_hil_law() {
   return &d;
 }
 #elif defined(FAULT_BAD_KEY)
-constexpr std::array<LawKey, 1> kBadKeys = {{{"gain", 5.0, 10.0, 1.0, true, false, "range upside down"}}};
+constexpr std::array<LawKey, 1> kBadKeys = {
+    {{"gain", 5.0, 10.0, 1.0, true, false, "range upside down"}}};
 HIL_EXPORT_LAW(Faulty, "faulty", "a key whose range does not hold its value", kBadKeys, kSignals,
                hil::control::LawNeeds{})
 #else
