@@ -7,8 +7,8 @@
 // or two new ones (the sampling phase is crossing the plant's instants and this read came
 // late, or the last one found the plant late); a read one beat behind the clock's count found
 // a sample the plant wrote after our instant (its wake-up late), a period older than the
-// timing says. Taking an unchanged level for "the same sample" held half the samples while a
-// 100 ppm phase crossed the plant's instants (0.06 mm of oscillation for a second).
+// timing says. An unchanged level is not simply "the same sample": while a slow phase crosses
+// the plant's instants that reading would hold half the samples (docs/benchmarks.md).
 #include <algorithm>
 #include <cmath>
 #include <cstdint>

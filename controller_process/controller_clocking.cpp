@@ -8,10 +8,6 @@
 
 namespace hil::control {
 
-// Waits (before the loop) for an edge of the plant's heartbeat line, sleeping between reads
-// until the line can be read, then spinning on it (poll_plant_edge); returns the edge's time
-// on our clock and the line's level after it in `level`, or 0 if no edge came within
-// rig.attach_timeout_s.
 std::int64_t ControllerLoop::await_plant_edge(bool& level) noexcept {
   const std::int64_t give_up = monotonic_ns() + clocks_.attach_timeout_ns;
   // The digital line alone: no ADC conversion, no wire counters for a poll.
@@ -23,8 +19,6 @@ std::int64_t ControllerLoop::await_plant_edge(bool& level) noexcept {
   return poll_plant_edge(level, give_up);
 }
 
-// The time of the plant's latest heartbeat edge, locked from EdgePhaseLock::kEdges edges
-// (EdgePhaseLock); 0 if no edge came.
 std::int64_t ControllerLoop::lock_to_plant_edges() noexcept {
   for (int attempt = 0; attempt < 5 && !rig::stop_requested(); ++attempt) {
     bool level = false;
@@ -41,10 +35,6 @@ std::int64_t ControllerLoop::lock_to_plant_edges() noexcept {
   return 0;
 }
 
-// The poll and wake-up jitter here. Over DDS the edges also carry the network's (its p99 was
-// 250-390 us, and a restarted controller failed five locks of 20 us in a row): after three
-// narrow attempts the lock takes a 200 us cluster (its earliest edge is then a less certain
-// phase, so the narrow one goes first).
 std::int64_t ControllerLoop::lock_cluster_ns(int attempt) const noexcept {
   return s_.network_wire && attempt >= 3 ? 200'000 : 20'000;
 }
@@ -56,9 +46,6 @@ int ControllerLoop::no_plant_edge() noexcept {
   return 3;
 }
 
-// Our own clock: start controller_phase of a period after an edge of the plant's heartbeat
-// (as an operator starts the controller computer against a running plant), then every
-// own_period_ns (the nominal period with this computer's rate error). Own time t = k h.
 int ControllerLoop::run_realtime() {
   const std::int64_t edge = lock_to_plant_edges();
   if (edge == 0) return no_plant_edge();
@@ -76,12 +63,6 @@ int ControllerLoop::run_realtime() {
   return 0;
 }
 
-// Like a card with an external trigger: each sample trigger_delay_us after an edge of the
-// plant's heartbeat line (its sample pulse), which we watch by spinning on the digital input.
-// Without an edge for two periods the controller samples on its own period (held; the plant
-// lost after the watchdog time). Own time t = k h counts periods on the grid of the plant's
-// sample instants (TriggerGrid), whose phase comes from the lock (the earliest of the densest
-// cluster of edges, as for free clocks: a first edge seen late would offset the grid).
 int ControllerLoop::run_triggered() {
   const std::int64_t edge = lock_to_plant_edges();
   if (edge == 0) return no_plant_edge();
@@ -108,8 +89,6 @@ int ControllerLoop::run_triggered() {
   return 0;
 }
 
-// @rt Spins on the plant's heartbeat line until it leaves `level` (returns the time on our
-// clock, and the new level in `level`) or until give_up_ns or a stop (returns 0).
 std::int64_t ControllerLoop::poll_plant_edge(bool& level, std::int64_t give_up_ns) noexcept {
   for (std::int64_t now = monotonic_ns(); now < give_up_ns && !rig::stop_requested();
        now = monotonic_ns()) {
@@ -123,7 +102,6 @@ std::int64_t ControllerLoop::poll_plant_edge(bool& level, std::int64_t give_up_n
   return 0;
 }
 
-// Telemetry only: the wire model says when it re-attached to a restarted plant's segment.
 void ControllerLoop::note_reattachment() noexcept {
   if (io_.reattaching == nullptr) return;
   const std::uint64_t n = io_.reattaching->reattachments();
@@ -133,7 +111,6 @@ void ControllerLoop::note_reattachment() noexcept {
                              static_cast<double>(n)));
 }
 
-// Alternate with the plant: its sample k, then ours, on the plant's sample clock k h.
 int ControllerLoop::run_lockstep() {
   daq::VirtualWire& wire = *io_.wire;
   const std::int64_t timeout = clocks_.attach_timeout_ns;

@@ -80,9 +80,6 @@ void ControllerLoop::summarize(rig::Json& j) const {
       .value("phase_lock_attempts", lock_attempts_);
 }
 
-// @rt One sample instant of this computer: read the sensors and the plant's heartbeat line,
-// judge the sample, run the law (or hold the output on a sample the heartbeat says is not
-// new), write the valve current and our heartbeat, record. t: own time; wake_ns: own clock.
 void ControllerLoop::cycle(double t, std::int64_t deadline_ns, std::int64_t wake_ns) noexcept {
   const bool lockstep = s_.mode == rig::RunMode::kLockstep;
   // Lock-step times one cycle in kTimedEvery (its telemetry has no wall-clock columns).
@@ -109,9 +106,9 @@ void ControllerLoop::cycle(double t, std::int64_t deadline_ns, std::int64_t wake
   // When this sample was taken is known only when neither side stalled around it: our read
   // on time one period after the last, one new plant sample that the plant did not write
   // late, and the same for the read before (a plant catching up after a stall, which ours often
-  // coincides with, may not have caught up at the first read: a read 9 ms late saw a 9 ms old
-  // sample and moved theta22 by 18 %). The identifier learns only from such samples and bridges
-  // between them.
+  // coincides with, may not have caught up at the first read, so that read's sample is older
+  // than its timing says). The identifier learns only from such samples and bridges between
+  // them.
   const bool own_stall = wake_ns - deadline_ns > period_ns_ / 2 || (k_ > 0 && k_ != last_k_ + 1);
   const bool clean = (first || (found.new_samples == 1 && found.behind == 0)) && !own_stall;
   const bool timely = clean && last_clean_;
@@ -193,8 +190,6 @@ void ControllerLoop::cycle(double t, std::int64_t deadline_ns, std::int64_t wake
   ++k_;
 }
 
-// @rt The changes due at this sample boundary (scheduled, or live from the console): the
-// reference and the gains go to the law, the sensors' noise and faults to our ADC.
 void ControllerLoop::apply_changes(double t) noexcept {
   for (auto due = inbox_.take(t); due.settings != nullptr; due = inbox_.take(t)) {
     const rig::LiveSettings& s = *due.settings;
@@ -210,7 +205,6 @@ void ControllerLoop::apply_changes(double t) noexcept {
   }
 }
 
-// @rt Events for the changes of this period: safe state, trust, hand-over, estimator.
 void ControllerLoop::record_transitions(double t, const ControlOutput& out, const SensorVerdict& v,
                                         std::uint8_t flags) noexcept {
   const bool safe = out.phase == Phase::kSafe;

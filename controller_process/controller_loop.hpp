@@ -96,10 +96,10 @@ class ControllerLoop final : public rig::SideLoop {
   // (EdgePhaseLock); 0 if no edge came.
   std::int64_t lock_to_plant_edges() noexcept;
   int no_plant_edge() noexcept;
-  // The poll and wake-up jitter here. Over DDS the edges also carry the network's (its p99 was
-  // 250-390 us, and a restarted controller failed five locks of 20 us in a row): after three
-  // narrow attempts the lock takes a 200 us cluster (its earliest edge is then a less certain
-  // phase, so the narrow one goes first).
+  // The cluster an edge lock accepts: the poll and wake-up jitter here (20 us). Over DDS the
+  // edges also carry the network's jitter, wider than that: after three narrow attempts the
+  // lock takes a 200 us cluster (its earliest edge is then a less certain phase, so the narrow
+  // one goes first; docs/benchmarks.md, "Comments' evidence").
   std::int64_t lock_cluster_ns(int attempt) const noexcept;
 
   // Our own clock: start controller_phase of a period after an edge of the plant's heartbeat

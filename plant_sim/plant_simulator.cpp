@@ -51,8 +51,8 @@ Expected<PlantSimulator> PlantSimulator::create(const CylinderSettings& params,
     models.push_back(*m);
     times.push_back(c.time_s);
   }
-  // RK4 outside its stability region grows the fastest mode by |R(h lambda)| a substep: a
-  // light actuator at 1 ms reached 7.5e294 m and NaN. Refuse such a step before the loop.
+  // RK4 outside its stability region grows the fastest mode by |R(h lambda)| a substep, until
+  // the state overflows (docs/benchmarks.md). Refuse such a step before the loop.
   for (std::size_t i = 0; i < models.size(); ++i) {
     const int needed = stable_substeps(models[i], load.force_n(0.0), period_s);
     if (needed == 0 || substeps < needed) {

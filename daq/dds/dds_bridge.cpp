@@ -149,7 +149,7 @@ struct DdsBridge::Impl {
 
   // Waits for the loop's next frame without making the loop pay for a wake-up: a futex wake
   // is a system call in the loop, and in a VM a cross-core wake-up costs tens of microseconds
-  // (measured: the plant's cycle went from 0.9 to 18.5 us). The loop writes once a period, so
+  // (docs/benchmarks.md). The loop writes once a period, so
   // the sender sleeps until just before the next frame is due and polls it in; only a frame
   // that does not come then (a stall, the start) is waited for on the doorbell.
   bool await_frame(std::uint64_t last, std::int64_t& expected_ns) {
