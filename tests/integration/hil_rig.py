@@ -7,6 +7,7 @@ import os
 import signal
 import subprocess
 import sys
+import tempfile
 import time
 import unittest
 
@@ -57,6 +58,25 @@ def run_hil(exp, out, sets=(), extra=(), timeout=120):
         cmd += ["--set", s]
     cmd += list(extra)
     return subprocess.run(cmd, capture_output=True, text=True, timeout=timeout)
+
+
+class RigTestCase(unittest.TestCase):
+    """A test of the real processes with a fresh folder of its own (self.tmp, removed after):
+    path() names a file in it, out() a run folder (made)."""
+
+    def setUp(self):
+        self.tmp = tempfile.TemporaryDirectory(prefix=f"hil_{type(self).__name__.lower()}_")
+
+    def tearDown(self):
+        self.tmp.cleanup()
+
+    def path(self, *p):
+        return os.path.join(self.tmp.name, *p)
+
+    def out(self, name):
+        d = self.path(name)
+        os.makedirs(d, exist_ok=True)
+        return d
 
 
 def summarize(out):

@@ -6,9 +6,7 @@ import os
 import struct
 import subprocess
 import sys
-import tempfile
 import time
-import unittest
 
 sys.path.insert(0, os.path.dirname(__file__))
 import hil_rig as rig  # noqa: E402
@@ -34,13 +32,7 @@ MALFORMED = [
 ]
 
 
-class BadInput(unittest.TestCase):
-    def setUp(self):
-        self.tmp = tempfile.TemporaryDirectory(prefix="hil_btest_")
-
-    def tearDown(self):
-        self.tmp.cleanup()
-
+class BadInput(rig.RigTestCase):
     def run_exe(self, role, sets, exp="backstepping_table5", out=None):
         exe = os.path.join(rig.BIN, "plant_sim" if role == "plant" else "controller")
         cmd = [exe, "--config", rig.experiment(exp), "--out", out or os.path.join(self.tmp.name, "o")]

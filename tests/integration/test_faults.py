@@ -8,9 +8,7 @@ import random
 import signal
 import subprocess
 import sys
-import tempfile
 import time
-import unittest
 
 import numpy as np
 
@@ -22,18 +20,7 @@ import summarize  # noqa: E402
 
 
 
-class Faults(unittest.TestCase):
-    def setUp(self):
-        self.tmp = tempfile.TemporaryDirectory(prefix="hil_ftest_")
-
-    def tearDown(self):
-        self.tmp.cleanup()
-
-    def out(self, name):
-        d = os.path.join(self.tmp.name, name)
-        os.makedirs(d, exist_ok=True)
-        return d
-
+class Faults(rig.RigTestCase):
     def kill_and_restart(self, tag, victim, duration_s, kill_after_s):
         """Starts both processes, SIGKILLs `victim` after kill_after_s, restarts it a second later
         and waits for both to finish. Run folders: <tag>/plant1, <tag>/controller1, <tag>/<victim>2."""

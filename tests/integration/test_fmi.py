@@ -8,8 +8,6 @@ import filecmp
 import os
 import subprocess
 import sys
-import tempfile
-import unittest
 
 sys.path.insert(0, os.path.dirname(__file__))
 import hil_rig as rig  # noqa: E402
@@ -21,16 +19,7 @@ def fmu_set(key, name):
     return f'{key}="{os.path.join(FMUS, name)}"'
 
 
-class Fmi(unittest.TestCase):
-    def setUp(self):
-        self.tmp = tempfile.TemporaryDirectory(prefix="hil_fmi_")
-
-    def tearDown(self):
-        self.tmp.cleanup()
-
-    def path(self, *p):
-        return os.path.join(self.tmp.name, *p)
-
+class Fmi(rig.RigTestCase):
     def run_ok(self, exp, out, sets=(), extra=("--lockstep",)):
         r = rig.run_hil(exp, out, sets=list(sets), extra=list(extra))
         self.assertEqual(r.returncode, 0, f"{exp}\n{r.stdout[-2000:]}\n{r.stderr[-2000:]}")

@@ -8,8 +8,6 @@ import os
 import shutil
 import subprocess
 import sys
-import tempfile
-import unittest
 
 sys.path.insert(0, os.path.dirname(__file__))
 import hil_rig as rig  # noqa: E402
@@ -23,16 +21,7 @@ def steady_rms_mm(out):
     return s, s["tracking"]["steady_rms_error_m"] * 1e3
 
 
-class Laws(unittest.TestCase):
-    def setUp(self):
-        self.tmp = tempfile.TemporaryDirectory(prefix="hil_laws_")
-
-    def tearDown(self):
-        self.tmp.cleanup()
-
-    def path(self, *p):
-        return os.path.join(self.tmp.name, *p)
-
+class Laws(rig.RigTestCase):
     def run_ok(self, cmd, timeout=300):
         r = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout)
         self.assertEqual(r.returncode, 0, f"{' '.join(cmd)}\n{r.stdout[-2000:]}\n{r.stderr[-2000:]}")

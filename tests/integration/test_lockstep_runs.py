@@ -4,8 +4,6 @@ slips as two clocks would take them, the recorded error, identification's accura
 import filecmp
 import os
 import sys
-import tempfile
-import unittest
 
 import numpy as np
 
@@ -16,16 +14,7 @@ sys.path.insert(0, os.path.join(rig.ROOT, "scripts"))
 import summarize  # noqa: E402
 
 
-class LockstepRuns(unittest.TestCase):
-    def setUp(self):
-        self.tmp = tempfile.TemporaryDirectory(prefix="hil_ltest_")
-
-    def tearDown(self):
-        self.tmp.cleanup()
-
-    def out(self, name):
-        return os.path.join(self.tmp.name, name)
-
+class LockstepRuns(rig.RigTestCase):
     def test_lockstep_is_deterministic(self):
         runs = []
         for tag, seed in (("a", 5), ("b", 5), ("c", 6)):

@@ -3,8 +3,6 @@
 wire (lock-step runs: test_lockstep_runs.py)."""
 import os
 import sys
-import tempfile
-import unittest
 
 import numpy as np
 
@@ -15,16 +13,7 @@ sys.path.insert(0, os.path.join(rig.ROOT, "scripts"))
 import summarize  # noqa: E402
 
 
-class RigRuns(unittest.TestCase):
-    def setUp(self):
-        self.tmp = tempfile.TemporaryDirectory(prefix="hil_itest_")
-
-    def tearDown(self):
-        self.tmp.cleanup()
-
-    def out(self, name):
-        return os.path.join(self.tmp.name, name)
-
+class RigRuns(rig.RigTestCase):
     def run_realtime(self, tag, sets, duration=6):
         """A 6 s real-time backstepping_table5 run; returns (out, summary). A run in which the
         machine left the rig less than 20 % of the steady window outside stall windows (once

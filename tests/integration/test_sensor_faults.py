@@ -3,26 +3,13 @@
 freeze the estimator; a fault seen late leaves theta as it was before it; dropped updates."""
 import os
 import sys
-import tempfile
-import unittest
 
 sys.path.insert(0, os.path.dirname(__file__))
 import hil_rig as rig  # noqa: E402
 
 
 
-class SensorFaults(unittest.TestCase):
-    def setUp(self):
-        self.tmp = tempfile.TemporaryDirectory(prefix="hil_stest_")
-
-    def tearDown(self):
-        self.tmp.cleanup()
-
-    def out(self, name):
-        d = os.path.join(self.tmp.name, name)
-        os.makedirs(d, exist_ok=True)
-        return d
-
+class SensorFaults(rig.RigTestCase):
     def run_lockstep_fault(self, tag, sets, duration=4):
         out = self.out(tag)
         r = rig.run_hil("backstepping_table5", out, extra=["--lockstep", "--duration", str(duration)],
