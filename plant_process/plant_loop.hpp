@@ -74,7 +74,11 @@ class PlantLoop final : public rig::SideLoop {
     }
     const double u = watchdog_.applied(in.value[0]);
     const std::int64_t now = write_sensors(k, monotonic_ns());
-    const auto x = sim_.state();
+    // The row of sample k, of x_k and what was true at t_k (built before the step); its timing
+    // columns once the cycle is done.
+    const bool recorded = k % static_cast<std::uint64_t>(cfg_.rig.telemetry_decimation) == 0;
+    PlantRecord r{};
+    if (recorded) r = record_of(k, t, now, deadline_ns, in, have, u, watchdog_.safe());
     const std::size_t changes_before = sim_.changes_applied();
     advance(u);
     if (sim_.changes_applied() != changes_before) {
@@ -84,25 +88,10 @@ class PlantLoop final : public rig::SideLoop {
     }
     const std::int64_t done = monotonic_ns();
     stats_.record(wake_ns - deadline_ns, done - wake_ns, period_ns_);
-    if (k % static_cast<std::uint64_t>(cfg_.rig.telemetry_decimation) == 0) {
-      PlantRecord r{k,
-                    t,
-                    now,
-                    {x[0], x[1], x[2], x[3]},
-                    sim_.load_force_n(),
-                    have ? in.value[0] : NAN,
-                    u,
-                    in.seq,
-                    static_cast<double>(in.age_ns) / 1e3,
-                    static_cast<double>(wake_ns - deadline_ns) / 1e3,
-                    static_cast<double>(done - wake_ns) / 1e3,
-                    static_cast<std::uint8_t>(watchdog_.safe()),
-                    have ? static_cast<double>(deadline_ns - in.source_stamp_ns) / 1e3 : NAN,
-                    sim_.theta_true()};
-      set_wire_counters(r);
-      set_recorded(r);
-      r.changes = inbox_.applied_count();
-      r.instant_ns = deadline_ns;
+    if (recorded) {
+      r.command_age_us = static_cast<double>(in.age_ns) / 1e3;
+      r.latency_us = static_cast<double>(wake_ns - deadline_ns) / 1e3;
+      r.exec_us = static_cast<double>(done - wake_ns) / 1e3;
       rec_.try_push(r);
     }
   }
@@ -178,17 +167,39 @@ class PlantLoop final : public rig::SideLoop {
     }
   }
 
-  void set_recorded(PlantRecord& r) const noexcept {
+  // @rt The row of sample k at time t: the state x_k, F_L and theta there, what the wire
+  // delivered for it (have: a command; u: the current applied), the wire's counters, an FMU's
+  // recorded variables. The write's stamp and the sample instant; the timing columns are 0
+  // (real time sets them when the cycle is done).
+  PlantRecord record_of(std::uint64_t k, double t, std::int64_t stamp_ns, std::int64_t instant_ns,
+                        const daq::InputFrame& in, bool have, double u, bool safe) const noexcept {
+    const auto& x = sim_.state();
+    const daq::WireCounters& wc = io_.io->counters();
+    PlantRecord r{
+        .k = k,
+        .t_s = t,
+        .stamp_ns = stamp_ns,
+        .x = {x[0], x[1], x[2], x[3]},
+        .load_force_n = sim_.load_force_n(),
+        .u_command_ma = have ? in.value[0] : NAN,
+        .u_applied_ma = u,
+        .command_seq = in.seq,
+        .command_age_us = 0.0,
+        .latency_us = 0.0,
+        .exec_us = 0.0,
+        .safe = static_cast<std::uint8_t>(safe),
+        .loop_latency_us = have ? static_cast<double>(instant_ns - in.source_stamp_ns) / 1e3 : NAN,
+        .theta_true = sim_.theta_true(),
+        .wire_stale_reads = wc.stale_reads,
+        .wire_lost_frames = wc.lost_frames,
+        .wire_errors = wc.errors,
+        .changes = inbox_.applied_count(),
+        .instant_ns = instant_ns,
+    };
     const auto v = sim_.recorded();
     r.fmu_count = static_cast<std::uint8_t>(std::min(v.size(), r.fmu.size()));
     for (std::size_t i = 0; i < r.fmu_count; ++i) r.fmu[i] = v[i];
-  }
-
-  void set_wire_counters(PlantRecord& r) const noexcept {
-    const daq::WireCounters& wc = io_.io->counters();
-    r.wire_stale_reads = wc.stale_reads;
-    r.wire_lost_frames = wc.lost_frames;
-    r.wire_errors = wc.errors;
+    return r;
   }
 
   // @rt The sensor signals of the current state and the heartbeat line (toggling once per
@@ -272,24 +283,8 @@ class PlantLoop final : public rig::SideLoop {
                         io_.io->read_inputs(in, t, sample_ns) == daq::IoStatus::kOk &&
                         std::isfinite(in.value[0]);
       const double u = have ? in.value[0] : 0.0;
-      last = {k,
-              t,
-              sample_ns,  // lock-step telemetry is a pure function of the seed
-              {sim_.state()[0], sim_.state()[1], sim_.state()[2], sim_.state()[3]},
-              sim_.load_force_n(),
-              have ? in.value[0] : NAN,
-              u,
-              in.seq,
-              0.0,
-              0.0,
-              0.0,
-              static_cast<std::uint8_t>(!have),
-              have ? static_cast<double>(sample_ns - in.source_stamp_ns) / 1e3 : NAN,
-              sim_.theta_true()};
-      set_wire_counters(last);
-      set_recorded(last);
-      last.changes = inbox_.applied_count();
-      last.instant_ns = sample_ns;
+      // Lock-step telemetry is a pure function of the seed: sample time, no timing columns.
+      last = record_of(k, t, sample_ns, sample_ns, in, have, u, !have);
       last_pending = true;
       advance(u);
       cycles_ = k + 1;
