@@ -98,27 +98,19 @@ void ControllerLoop::cycle(double t, std::int64_t deadline_ns, std::int64_t wake
   // and whether the plant wrote it late.
   const PlantSampleTracker::Read found =
       st == daq::IoStatus::kOk ? tracker_.read(t, late_s, toggled) : PlantSampleTracker::Read{};
-  const bool fresh = first || found.new_samples > 0;
   sampled_ = sampled_ || st == daq::IoStatus::kOk;
   // Plant gone or stalled: its heartbeat stopped. 0 mA and wait.
   const bool plant_lost = st == daq::IoStatus::kOk && heartbeat_.silent_ns(wake_ns) > stall_ns_;
   const SensorVerdict verdict = guard_.assess(sensor_sample(st, in, plant_lost));
-  // When this sample was taken is known only when neither side stalled around it: our read
-  // on time one period after the last, one new plant sample that the plant did not write
-  // late, and the same for the read before (a plant catching up after a stall, which ours often
-  // coincides with, may not have caught up at the first read, so that read's sample is older
-  // than its timing says). The identifier learns only from such samples and bridges between
-  // them.
-  const bool own_stall = wake_ns - deadline_ns > period_ns_ / 2 || (k_ > 0 && k_ != last_k_ + 1);
-  const bool clean = (first || (found.new_samples == 1 && found.behind == 0)) && !own_stall;
-  const bool timely = clean && last_clean_;
-  last_clean_ = clean;
-  last_k_ = k_;
+  // Act on it, or hold; learn from it, or not (ReadJudge).
+  const ReadJudgement judged =
+      judge_.judge(k_, wake_ns - deadline_ns, first, found, verdict.control_ok);
   ControlOutput out;
-  const bool acted = fresh || !verdict.control_ok;
+  const bool acted = judged.acted;
   if (acted) {
-    out = law_.update(t, m, verdict,
-                      {late_s, static_cast<double>(found.behind) * s_.plant_period_s, timely});
+    out =
+        law_.update(t, m, verdict,
+                    {late_s, static_cast<double>(found.behind) * s_.plant_period_s, judged.timely});
   } else {
     // The same plant sample again (the clocks slipped, or the plant stalled). Hold the
     // output rather than act, or learn, twice on one sample.

@@ -13,6 +13,7 @@
 #include "controller/control_law.hpp"
 #include "controller/edge_phase_lock.hpp"
 #include "controller/plant_sample_tracker.hpp"
+#include "controller/read_judge.hpp"
 #include "controller/sensor_guard.hpp"
 #include "controller/trigger_grid.hpp"
 #include "controller_process/controller_loop_settings.hpp"
@@ -58,7 +59,8 @@ class ControllerLoop final : public rig::SideLoop {
         phase_ns_(clocks_.phase_ns),
         total_(clocks_.controller_samples),
         inbox_(s_.schedule),
-        adc_(s_.adc) {}
+        adc_(s_.adc),
+        judge_(clocks_.period_ns) {}
 
   int run() override;
   const rig::TimingStats& stats() const override { return stats_; }
@@ -147,8 +149,8 @@ class ControllerLoop final : public rig::SideLoop {
   rig::LiveInbox inbox_;
   rig::LiveSettings::Adc adc_;  // the sensors' noise and faults in force
   rig::TimingStats stats_;
-  std::uint64_t k_ = 0, last_k_ = 0;
-  bool last_clean_ = true;  // the last read was on time and saw a new plant sample
+  ReadJudge judge_;
+  std::uint64_t k_ = 0;
   double t_last_ = 0.0;
   ControlOutput last_out_{};
   bool beat_ = false, sampled_ = false;

@@ -11,6 +11,7 @@
 
 #include "controller/edge_phase_lock.hpp"
 #include "controller/plant_sample_tracker.hpp"
+#include "controller/read_judge.hpp"
 #include "controller/trigger_grid.hpp"
 
 using namespace hil;
@@ -268,4 +269,44 @@ TEST(PlantSampleTracker, AReadBehindAPlantWritingLateIsAPeriodOlder) {
               s.reads, s.counted, s.aged, s.toggled_only);
   EXPECT_EQ(s.aged, s.reads);
   EXPECT_EQ(s.counted, s.reads);
+}
+
+// The read judgement, case by case: what the law acts on and what the identifier learns from.
+TEST(ReadJudge, CleanAndTimelyReadsAndEachWayToLoseThem) {
+  constexpr std::int64_t kPeriod = 1'000'000;
+  const PlantSampleTracker::Read one{1, 0}, same{0, 0}, two{2, 0}, late_plant{1, 1};
+  ReadJudge j(kPeriod);
+  // The first read: fresh and clean whatever it found; timely (nothing came before it).
+  ReadJudgement r = j.judge(0, 0, true, same, true);
+  EXPECT_TRUE(r.fresh && r.acted && r.clean && r.timely);
+  r = j.judge(1, 10'000, false, one, true);  // on time (10 us late), one new sample
+  EXPECT_TRUE(r.fresh && r.acted && r.clean && r.timely);
+  // Our own wake-up later than half a period: not clean; the next read clean but not timely.
+  r = j.judge(2, kPeriod / 2 + 1, false, one, true);
+  EXPECT_TRUE(r.fresh && r.acted);
+  EXPECT_FALSE(r.clean || r.timely);
+  r = j.judge(3, 0, false, one, true);
+  EXPECT_TRUE(r.clean);
+  EXPECT_FALSE(r.timely);
+  EXPECT_TRUE(j.judge(4, 0, false, one, true).timely);
+  EXPECT_TRUE(j.judge(5, kPeriod / 2, false, one, true).clean);  // exactly half: still on time
+  // A period skipped (our own stall): not clean.
+  EXPECT_FALSE(j.judge(7, 0, false, one, true).clean);
+  EXPECT_TRUE(j.judge(8, 0, false, one, true).clean);
+  // The same plant sample again: held (not acted), unless unfit to control with (safe state).
+  r = j.judge(9, 0, false, same, true);
+  EXPECT_FALSE(r.fresh || r.acted || r.clean);
+  r = j.judge(10, 0, false, same, false);
+  EXPECT_TRUE(r.acted);
+  EXPECT_FALSE(r.fresh);
+  // Two new samples at once, or one the plant wrote late: acted on, not learned from.
+  r = j.judge(11, 0, false, two, true);
+  EXPECT_TRUE(r.fresh && r.acted);
+  EXPECT_FALSE(r.clean);
+  r = j.judge(12, 0, false, late_plant, true);
+  EXPECT_TRUE(r.acted);
+  EXPECT_FALSE(r.clean);
+  r = j.judge(13, 0, false, one, true);
+  EXPECT_TRUE(r.clean);
+  EXPECT_FALSE(r.timely);
 }
