@@ -144,42 +144,47 @@ void ControllerLoop::cycle(double t, std::int64_t deadline_ns, std::int64_t wake
     stats_.record_untimed(wake_ns - deadline_ns, period_ns_);
   }
   if (k_ % static_cast<std::uint64_t>(s_.telemetry_decimation) == 0) {
-    ControllerRecord r{
-        k_,
-        t,
-        now,
-        in.seq,
-        static_cast<double>(in.age_ns) / 1e3,
-        {m.position_m, m.velocity_m_per_s, m.load_pressure_pa, m.spool_position_m, m.load_force_n},
-        out.reference[0],
-        out.measured_error_m,
-        out.u_ma,
-        static_cast<std::uint8_t>(out.phase),
-        static_cast<std::uint8_t>(out.trusted),
-        flags,
-        out.theta,
-        {out.condition[0], out.condition[1], out.condition[2]},
-        static_cast<double>(wake_ns - deadline_ns) / 1e3,
-        static_cast<double>(done - wake_ns) / 1e3};
-    const daq::WireCounters& wc = io_.io->counters();
-    r.wire_stale_reads = wc.stale_reads;
-    r.wire_lost_frames = wc.lost_frames;
-    r.wire_errors = wc.errors;
-    r.changes = inbox_.applied_count();
-    r.law_signal_count = static_cast<std::uint8_t>(law_.signal_names().size());
-    r.law_signals = out.signals;
-    r.instant_ns = deadline_ns;
     if (lockstep) {
-      // Lock-step telemetry is a pure function of the seed: no wall-clock columns.
-      r.stamp_ns = deadline_ns;  // the sample instant on the plant's sample clock
-      r.sensor_age_us = r.latency_us = r.exec_us = 0.0;
-      rec_.push_waiting(r);
+      // Lock-step telemetry is a pure function of the seed: the sample instant on the plant's
+      // sample clock as the stamp, no wall-clock columns.
+      rec_.push_waiting(record_of(t, deadline_ns, deadline_ns, in, 0.0, m, out, flags, 0.0, 0.0));
     } else {
-      rec_.try_push(r);
+      rec_.try_push(record_of(t, now, deadline_ns, in, static_cast<double>(in.age_ns) / 1e3, m, out,
+                              flags, static_cast<double>(wake_ns - deadline_ns) / 1e3,
+                              static_cast<double>(done - wake_ns) / 1e3));
     }
   }
   t_last_ = t;
   ++k_;
+}
+
+ControllerRecord ControllerLoop::record_of(double t, std::int64_t stamp_ns, std::int64_t instant_ns,
+                                           const daq::InputFrame& in, double sensor_age_us,
+                                           const Measurement& m, const ControlOutput& out,
+                                           std::uint8_t flags, double latency_us,
+                                           double exec_us) const noexcept {
+  return {
+      .k = k_,
+      .t_s = t,
+      .stamp_ns = stamp_ns,
+      .sensor_seq = in.seq,
+      .sensor_age_us = sensor_age_us,
+      .meas = {m.position_m, m.velocity_m_per_s, m.load_pressure_pa, m.spool_position_m,
+               m.load_force_n},
+      .x_d = out.reference[0],
+      .error_measured_m = out.measured_error_m,
+      .u_ma = out.u_ma,
+      .phase = static_cast<std::uint8_t>(out.phase),
+      .trusted = static_cast<std::uint8_t>(out.trusted),
+      .flags = flags,
+      .theta = out.theta,
+      .condition = {out.condition[0], out.condition[1], out.condition[2]},
+      .latency_us = latency_us,
+      .exec_us = exec_us,
+      .tail = rig::RecordTail::of(io_.io->counters(), inbox_.applied_count(), instant_ns),
+      .law_signal_count = static_cast<std::uint8_t>(law_.signal_names().size()),
+      .law_signals = out.signals,
+  };
 }
 
 void ControllerLoop::apply_changes(double t) noexcept {

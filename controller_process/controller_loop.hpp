@@ -127,6 +127,13 @@ class ControllerLoop final : public rig::SideLoop {
   // Alternate with the plant: its sample k, then ours, on the plant's sample clock k h.
   int run_lockstep();
 
+  // @rt The row of this period k_ at own time t: stamp (the write; lock-step: the instant),
+  // the sample instant, what was read and computed, the timing columns (lock-step: 0).
+  ControllerRecord record_of(double t, std::int64_t stamp_ns, std::int64_t instant_ns,
+                             const daq::InputFrame& in, double sensor_age_us, const Measurement& m,
+                             const ControlOutput& out, std::uint8_t flags, double latency_us,
+                             double exec_us) const noexcept;
+
   // The law's faults in words ("" if none).
   [[nodiscard]] std::string law_fault_text() const;
 

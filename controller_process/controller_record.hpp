@@ -31,13 +31,9 @@ struct ControllerRecord {
   std::array<double, 3> condition;
   double latency_us;
   double exec_us;
-  // The wire's counters so far (telemetry, for the scope): held reads, frames overwritten
-  // unread, backend errors.
-  std::uint64_t wire_stale_reads = 0, wire_lost_frames = 0, wire_errors = 0;
-  std::uint64_t changes = 0;  ///< scheduled and live changes applied so far
-  /// CLOCK_MONOTONIC of this sample instant (the deadline; own time t_s is of it), before the
-  /// wake-up's lateness and the law's time that stamp_ns includes (lock-step: the same).
-  std::int64_t instant_ns = 0;
+  /// The wire's counters, the changes, and this sample instant (the deadline; own time t_s is
+  /// of it), before the wake-up's lateness and the law's time that stamp_ns includes.
+  rig::RecordTail tail;
   /// A law of its own: its signals (Law::signals), the last columns, law_<name> each.
   std::uint8_t law_signal_count = 0;
   std::array<double, kMaxLawSignals> law_signals{};
@@ -62,10 +58,7 @@ struct ControllerFields {
     for (int i = 0; i < kThetaCount; ++i) row.sci(kThetaNames[i], r.theta[i], 9);
     for (int i = 0; i < 3; ++i) row.sci(kCondition[i], r.condition[i], 4);
     row.fixed("latency_us", r.latency_us, 2).fixed("exec_us", r.exec_us, 2);
-    row.integer("wire_stale_reads", r.wire_stale_reads)
-        .integer("wire_lost_frames", r.wire_lost_frames)
-        .integer("wire_errors", r.wire_errors);
-    row.integer("changes", r.changes).integer("instant_ns", r.instant_ns);
+    r.tail.write(row);
     // Named by the law: the header's names come from law_header() (a Record{} has none).
     for (int i = 0; i < r.law_signal_count && i < kMaxLawSignals; ++i) {
       row.sci("law_signal", r.law_signals[i], 9);

@@ -174,7 +174,6 @@ class PlantLoop final : public rig::SideLoop {
   PlantRecord record_of(std::uint64_t k, double t, std::int64_t stamp_ns, std::int64_t instant_ns,
                         const daq::InputFrame& in, bool have, double u, bool safe) const noexcept {
     const auto& x = sim_.state();
-    const daq::WireCounters& wc = io_.io->counters();
     PlantRecord r{
         .k = k,
         .t_s = t,
@@ -190,11 +189,7 @@ class PlantLoop final : public rig::SideLoop {
         .safe = static_cast<std::uint8_t>(safe),
         .loop_latency_us = have ? static_cast<double>(instant_ns - in.source_stamp_ns) / 1e3 : NAN,
         .theta_true = sim_.theta_true(),
-        .wire_stale_reads = wc.stale_reads,
-        .wire_lost_frames = wc.lost_frames,
-        .wire_errors = wc.errors,
-        .changes = inbox_.applied_count(),
-        .instant_ns = instant_ns,
+        .tail = rig::RecordTail::of(io_.io->counters(), inbox_.applied_count(), instant_ns),
     };
     const auto v = sim_.recorded();
     r.fmu_count = static_cast<std::uint8_t>(std::min(v.size(), r.fmu.size()));

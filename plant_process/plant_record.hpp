@@ -28,13 +28,9 @@ struct PlantRecord {
   std::uint8_t safe;
   double loop_latency_us;  ///< this sample instant - the plant sample the command came from
   Theta theta_true;
-  // The wire's counters so far (telemetry, for the scope): held reads, frames overwritten
-  // unread, backend errors.
-  std::uint64_t wire_stale_reads = 0, wire_lost_frames = 0, wire_errors = 0;
-  std::uint64_t changes = 0;  ///< scheduled and live changes applied so far
-  /// CLOCK_MONOTONIC of the sample instant t_k (its deadline), of which x is the state; the
-  /// write (stamp_ns) comes later by the wake-up's lateness (lock-step: the same).
-  std::int64_t instant_ns = 0;
+  /// The wire's counters, the changes, and the sample instant t_k (its deadline), of which x
+  /// is the state; the write (stamp_ns) comes later by the wake-up's lateness.
+  rig::RecordTail tail;
   /// An FMU plant's recorded variables (plant.fmu.record), the last columns, fmu_<name> each.
   std::uint8_t fmu_count = 0;
   std::array<double, kMaxFmuRecorded> fmu{};
@@ -59,10 +55,7 @@ struct PlantFields {
         .integer("safe", static_cast<unsigned>(r.safe))
         .fixed("loop_latency_us", r.loop_latency_us, 1);
     for (int i = 0; i < kThetaCount; ++i) row.sci(kThetaNames[i], r.theta_true[i], 9);
-    row.integer("wire_stale_reads", r.wire_stale_reads)
-        .integer("wire_lost_frames", r.wire_lost_frames)
-        .integer("wire_errors", r.wire_errors);
-    row.integer("changes", r.changes).integer("instant_ns", r.instant_ns);
+    r.tail.write(row);
     // Named by the configuration: the header's names come from plant_header().
     for (std::size_t i = 0; i < r.fmu_count && i < kMaxFmuRecorded; ++i) {
       row.sci("fmu_value", r.fmu[i], 9);
