@@ -103,8 +103,7 @@ std::int64_t ControllerLoop::poll_plant_edge(bool& level, std::int64_t give_up_n
 }
 
 void ControllerLoop::note_reattachment() noexcept {
-  if (io_.reattaching == nullptr) return;
-  const std::uint64_t n = io_.reattaching->reattachments();
+  const std::uint64_t n = io_.io->reattachments();
   if (n == reattachments_) return;
   reattachments_ = n;
   rec_.event(rig::make_event(rig::Event::kInfo, t_last_, "wire re-attached to a restarted plant",
@@ -112,7 +111,6 @@ void ControllerLoop::note_reattachment() noexcept {
 }
 
 int ControllerLoop::run_lockstep() {
-  daq::VirtualWire& wire = *io_.wire;
   const std::int64_t timeout = clocks_.attach_timeout_ns;
   const rig::SampleClocks& clocks = clocks_;
   for (;;) {
@@ -120,7 +118,7 @@ int ControllerLoop::run_lockstep() {
     // last sample the run is over).
     const std::uint64_t frame = clocks.plant_frame_at(k_);
     if (frame > total_ || rig::stop_requested()) break;
-    const bool got = wire.await_frame(frame, timeout, [] { return rig::stop_requested(); });
+    const bool got = io_.io->await_peer_frame(frame, timeout, [] { return rig::stop_requested(); });
     if (rig::stop_requested()) break;
     if (!got) {
       rec_.event(rig::make_event(rig::Event::kError, t_last_,

@@ -12,6 +12,7 @@
 // loop, control law, identifier or safety logic reads them.
 #include <array>
 #include <cstdint>
+#include <string>
 
 #include "daq/analog_channel.hpp"
 
@@ -86,6 +87,18 @@ class AnalogIo {
   [[nodiscard]] virtual std::size_t output_count() const noexcept = 0;
   /// Counters so far.
   [[nodiscard]] virtual const WireCounters& counters() const noexcept = 0;
+  /// @rt Lock-step: waits until the peer has written its frame number `frame` (counting from
+  /// 1, taken in order), or stop() says to give up, or timeout_ns passes; false if the frame
+  /// did not come. Only the virtual wire hands frames over sample by sample: another backend
+  /// says false at once.
+  virtual bool await_peer_frame(std::uint64_t /*frame*/, std::int64_t /*timeout_ns*/,
+                                bool (* /*stop*/)()) noexcept {
+    return false;
+  }
+  /// @rt Re-attachments to a restarted peer so far (a wire that follows a restarted plant).
+  [[nodiscard]] virtual std::uint64_t reattachments() const noexcept { return 0; }
+  /// @nonrt Where the wire is, for the log: a segment's name ("" if the backend does not say).
+  [[nodiscard]] virtual std::string where() const { return {}; }
 };
 
 }  // namespace hil::daq

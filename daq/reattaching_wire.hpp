@@ -42,7 +42,12 @@ class ReattachingWire final : public AnalogIo {
   /// Counters of the wire in use (a re-attached wire counts from zero).
   [[nodiscard]] const WireCounters& counters() const noexcept override { return wire_->counters(); }
   /// @rt Re-attachments so far.
-  [[nodiscard]] std::uint64_t reattachments() const noexcept { return reattached_; }
+  [[nodiscard]] std::uint64_t reattachments() const noexcept override { return reattached_; }
+  bool await_peer_frame(std::uint64_t n, std::int64_t timeout_ns,
+                        bool (*stop)()) noexcept override {
+    return wire_->await_peer_frame(n, timeout_ns, stop);
+  }
+  [[nodiscard]] std::string where() const override { return wire_->where(); }
   [[nodiscard]] VirtualWire& wire() noexcept { return *wire_; }
 
  private:

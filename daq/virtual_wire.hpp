@@ -142,6 +142,11 @@ class VirtualWire final : public AnalogIo {
   /// Lock-step: waits until the peer has published frame n (frames are awaited in order; one
   /// already awaited is there at once), or stop() is true; false if timeout_ns passes first.
   /// The next read_inputs takes frame n (the same frame again: a read that finds it held).
+  bool await_peer_frame(std::uint64_t n, std::int64_t timeout_ns,
+                        bool (*stop)()) noexcept override {
+    return await_frame(n, timeout_ns, stop);
+  }
+  [[nodiscard]] std::string where() const override { return segment_.name(); }
   template <typename Stop>
   bool await_frame(std::uint64_t n, std::int64_t timeout_ns, Stop&& stop) {
     if (n <= awaited_) return true;

@@ -130,7 +130,7 @@ class PlantLoop final : public rig::SideLoop {
   void log_start() const {
     log_.info("experiment '{}' mode {} period {} s duration {} s seed {}; wire {}", cfg_.name,
               rig::mode_name(cfg_.mode), cfg_.plant.period_s, cfg_.duration_s, cfg_.seed,
-              io_.wire ? io_.wire->segment().name() : cfg_.wire.device);
+              io_.io->where().empty() ? cfg_.wire.device : io_.io->where());
   }
 
   // @rt One period of the plant; its messages (an FMU's log) to the event ring.
@@ -244,7 +244,6 @@ class PlantLoop final : public rig::SideLoop {
   // that the two processes overlap instead of taking turns; the bookkeeping of sample k-1
   // (its record, its timing) is done while the controller computes.
   int run_lockstep() {
-    daq::VirtualWire& wire = *io_.wire;
     const std::int64_t timeout = clocks_.attach_timeout_ns;
     const auto decimation = static_cast<std::uint64_t>(cfg_.rig.telemetry_decimation);
     PlantRecord last{};
@@ -262,7 +261,7 @@ class PlantLoop final : public rig::SideLoop {
         stats_.record(0, wall - last_wall, period_ns_);  // sample k-1, from x_k-1 out to x_k out
         if ((k - 1) % decimation == 0) rec_.push_waiting(last);
         last_pending = false;
-        if (!wire.await_frame(commands, timeout, [] { return rig::stop_requested(); })) {
+        if (!io_.io->await_peer_frame(commands, timeout, [] { return rig::stop_requested(); })) {
           rec_.event(rig::make_event(rig::Event::kError, t,
                                      "lock-step: no answer from the controller, giving up",
                                      cfg_.rig.attach_timeout_s));

@@ -190,7 +190,6 @@ Expected<SideIo> open_side_io(const ExperimentSettings& cfg, shm::Side side,
   if (plant) {
     auto w = daq::VirtualWire::create(name, side, inputs, outputs, cfg.seed, options);
     if (!w) return w.error();
-    out.wire = w->get();
     out.io = std::move(*w);
     return out;
   }
@@ -199,15 +198,12 @@ Expected<SideIo> open_side_io(const ExperimentSettings& cfg, shm::Side side,
   for (;;) {
     auto w = daq::VirtualWire::open(name, side, inputs, outputs, cfg.seed, options);
     if (w && cfg.mode == RunMode::kLockstep) {
-      out.wire = w->get();
       out.io = std::move(*w);
       return out;
     }
     if (w) {  // real time: follow a restarted plant, as a card stays plugged in
-      auto r =
+      out.io =
           std::make_unique<daq::ReattachingWire>(std::move(*w), name, inputs, outputs, cfg.seed);
-      out.reattaching = r.get();
-      out.io = std::move(r);
       return out;
     }
     const bool transient = w.error().transient;  // no segment yet, or one being set up

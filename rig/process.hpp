@@ -62,10 +62,8 @@ std::string wire_segment_name(const ExperimentSettings& cfg);
 /// The analog I/O of one side: the virtual wire (which also carries liveness and doorbells) or
 /// a comedi card.
 struct SideIo {
-  std::unique_ptr<daq::AnalogIo> io;
-  daq::VirtualWire* wire = nullptr;  ///< the virtual wire, when io is one (lock-step, the plant)
-  daq::ReattachingWire* reattaching = nullptr;  ///< the real-time controller's virtual wire
-  std::unique_ptr<daq::DdsBridge> bridge;       ///< wire.kind = "dds": the far side of io, on DDS
+  std::unique_ptr<daq::AnalogIo> io;       ///< the loop's wire, whichever backend it is
+  std::unique_ptr<daq::DdsBridge> bridge;  ///< wire.kind = "dds": the far side of io, on DDS
 };
 
 /// @nonrt Opens this side's I/O. The plant creates the wire segment; the controller opens it,
