@@ -252,21 +252,6 @@ void ControllerLoop::record_transitions(double t, const ControlOutput& out, cons
   }
 }
 
-namespace {
-
-// The plant's heartbeat as the controller knows it: an edge each of our periods, at the
-// configured phase and rate error. The tracker allows a plant sample written up to a quarter
-// period late now and then (later is a stall), and a twentieth of a period read after read:
-// the bounds that counted the most samples right (docs/benchmarks.md, "Which plant sample a
-// read found").
-BeatTiming beat_timing(const rig::ExperimentSettings& cfg) {
-  const LoopTiming& tm = cfg.control.timing;
-  return {cfg.period_s,      tm.beat_age_s,       tm.clock_error,
-          tm.sensor_delay_s, 0.25 * cfg.period_s, 0.05 * cfg.period_s};
-}
-
-}  // namespace
-
 ControllerLoopSettings ControllerLoopSettings::of(const rig::ExperimentSettings& cfg) {
   ControllerLoopSettings s;
   s.control = cfg.control;
@@ -278,7 +263,7 @@ ControllerLoopSettings ControllerLoopSettings::of(const rig::ExperimentSettings&
   s.clock_error_ppm = cfg.wire.clock_error_ppm;
   s.telemetry_decimation = cfg.rig.telemetry_decimation;
   s.clocks = rig::SampleClocks::of(cfg);
-  s.beat = beat_timing(cfg);
+  s.beat = rig::ControllerTiming::of(cfg).beat;
   s.schedule = cfg.schedule;
   s.adc = rig::live_settings_of(cfg).sensors;
   return s;

@@ -189,34 +189,17 @@ ExperimentSettings resolve_root(toml::table& root, const std::string& path) {
   read_controller(top.sub("controller"), cfg.control);
   top.finish();
   // The controller's own card: each sensor channel's noise and quantisation (1 LSB of 16 bits
-  // over its span, uniform: LSB^2 / 12), which the identifier takes out of its sums.
-  static constexpr const char* kNoiseOrder[] = {"position", "velocity", "load_pressure",
-                                                "spool_position", "load_force"};
-  for (int i = 0; i < 5; ++i) {
-    for (const auto& ch : cfg.wire.sensors) {
-      if (ch.name != kNoiseOrder[i]) continue;
-      const double lsb = (ch.eng_max - ch.eng_min) / static_cast<double>(daq::kMaxData16);
-      cfg.control.identification.sensor_noise_rms[i] =
-          std::sqrt(ch.noise_lsb * ch.noise_lsb * lsb * lsb + lsb * lsb / 12.0);
-    }
+  // over its span, uniform: LSB^2 / 12), which the identifier takes out of its sums; channel
+  // i of the sensor table is measurement i.
+  for (std::size_t i = 0;
+       i < cfg.wire.sensors.size() && i < cfg.control.identification.sensor_noise_rms.size(); ++i) {
+    const daq::ChannelSettings& ch = cfg.wire.sensors[i];
+    const double lsb = (ch.eng_max - ch.eng_min) / static_cast<double>(daq::kMaxData16);
+    cfg.control.identification.sensor_noise_rms[i] =
+        std::sqrt(ch.noise_lsb * ch.noise_lsb * lsb * lsb + lsb * lsb / 12.0);
   }
-  // What the controller knows of the loop's timing: it samples controller_phase of a period
-  // after the plant's sample instant (the newest plant sample is that old, modulo the plant's
-  // period), or triggered, trigger_delay_us after it on the plant's clock; and the plant
-  // applies its command from the plant's next sample.
-  const bool triggered = cfg.wire.sync == SyncMode::kTriggered;
-  // Over DDS the heartbeat line arrives with the samples, the network's latency late (the
-  // configured wire.sensor_delay_us), so the controller's phase counts from there.
-  const double line_delay_s =
-      cfg.wire.kind == WireKind::kDds ? cfg.wire.sensor_delay_us * 1e-6 : 0.0;
-  const double phase_s = line_delay_s + (triggered ? cfg.wire.trigger_delay_us * 1e-6
-                                                   : cfg.rig.controller_phase * cfg.period_s);
-  cfg.control.timing.sample_age_s = std::fmod(phase_s, cfg.plant.period_s);
-  cfg.control.timing.beat_age_s = std::fmod(phase_s, cfg.period_s);  // an edge each period
-  cfg.control.timing.apply_after_s = cfg.plant.period_s;
-  cfg.control.timing.clock_error = triggered ? 0.0 : cfg.wire.clock_error_ppm * 1e-6;
-  cfg.control.timing.sensor_delay_s = cfg.wire.sensor_delay_us * 1e-6;
-  cfg.control.timing.command_delay_s = cfg.wire.command_delay_us * 1e-6;
+  // What the controller knows of the loop's timing (ControllerTiming, the one derivation).
+  cfg.control.timing = ControllerTiming::of(cfg).loop;
   check(cfg.validate(), root, path);
   return cfg;
 }

@@ -24,4 +24,30 @@ SampleClocks SampleClocks::of(const ExperimentSettings& cfg) noexcept {
   return c;
 }
 
+ControllerTiming ControllerTiming::of(const ExperimentSettings& cfg) noexcept {
+  const bool triggered = cfg.wire.sync == SyncMode::kTriggered;
+  ControllerTiming t;
+  t.phase_after_edge_s =
+      triggered ? cfg.wire.trigger_delay_us * 1e-6 : cfg.rig.controller_phase * cfg.period_s;
+  const double line_delay_s =
+      cfg.wire.kind == WireKind::kDds ? cfg.wire.sensor_delay_us * 1e-6 : 0.0;
+  t.phase_after_sample_s = line_delay_s + t.phase_after_edge_s;
+  // The newest plant sample is phase_after_sample_s old, modulo the plant's period; the
+  // heartbeat's edge, one a controller period, modulo that; the plant applies the command
+  // from its next sample.
+  t.loop = cfg.control.timing;  // keeps compensate
+  t.loop.sample_age_s = std::fmod(t.phase_after_sample_s, cfg.plant.period_s);
+  t.loop.beat_age_s = std::fmod(t.phase_after_sample_s, cfg.period_s);
+  t.loop.apply_after_s = cfg.plant.period_s;
+  t.loop.clock_error = triggered ? 0.0 : cfg.wire.clock_error_ppm * 1e-6;
+  t.loop.sensor_delay_s = cfg.wire.sensor_delay_us * 1e-6;
+  t.loop.command_delay_s = cfg.wire.command_delay_us * 1e-6;
+  // A plant sample written up to a quarter period late now and then is jitter (later, a
+  // stall), and up to a twentieth read after read (docs/benchmarks.md, "Which plant sample a
+  // read found").
+  t.beat = {cfg.period_s,          t.loop.beat_age_s,   t.loop.clock_error,
+            t.loop.sensor_delay_s, 0.25 * cfg.period_s, 0.05 * cfg.period_s};
+  return t;
+}
+
 }  // namespace hil::rig

@@ -2,9 +2,28 @@
 // The run's timing in nanoseconds, derived once from the experiment (experiment/config.hpp).
 #include <cstdint>
 
+#include "controller/control_settings.hpp"
+#include "controller/plant_sample_tracker.hpp"
+
 namespace hil::rig {
 
 struct ExperimentSettings;
+
+/// What the controller computer knows of the loop's timing, from the experiment, once: its
+/// sampling phase counted from each of two reference points, and from them what the law's
+/// timing compensation (control::LoopTiming) and the heartbeat's tracker (control::BeatTiming)
+/// take. The phase after the plant's heartbeat edge as the controller sees it is the
+/// configured one (rig.controller_phase of a period, or triggered wire.trigger_delay_us);
+/// the phase after the plant's sample instant adds the line's own delay (over DDS the line
+/// travels with the samples, wire.sensor_delay_us late; on a wire or a card it is at once).
+struct ControllerTiming {
+  double phase_after_edge_s = 0.0;    ///< controller instant - the heartbeat edge it sees
+  double phase_after_sample_s = 0.0;  ///< controller instant - the plant's sample instant
+  control::LoopTiming loop;           ///< the law's (compensate is the configuration's)
+  control::BeatTiming beat;           ///< the heartbeat tracker's
+  /// @nonrt
+  static ControllerTiming of(const ExperimentSettings& cfg) noexcept;
+};
 
 /// The run's timing in nanoseconds, derived from the settings once, here, for both loops, the
 /// wire and lock-step (each period rounded to the nearest nanosecond, and every other figure a
@@ -19,8 +38,8 @@ struct SampleClocks {
   std::int64_t plant_period_ns = 1'000'000;       ///< plant.period_s
   std::int64_t period_ns = 1'000'000;             ///< experiment.period_s, the nominal period
   std::int64_t controller_period_ns = 1'000'000;  ///< its clock: with wire.clock_error_ppm (free)
-  std::int64_t phase_ns = 0;                      ///< controller instants after the plant's
-  std::int64_t watchdog_ns = 20'000'000;          ///< rig.watchdog_periods nominal periods
+  std::int64_t phase_ns = 0;  ///< controller instants after the plant's (the phase after the edge)
+  std::int64_t watchdog_ns = 20'000'000;  ///< rig.watchdog_periods nominal periods
   std::int64_t attach_timeout_ns = 10'000'000'000;
   std::int64_t spin_ns = 150'000;        ///< rig.spin_us
   std::uint64_t plant_samples = 20'000;  ///< of the duration

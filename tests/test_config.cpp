@@ -408,6 +408,44 @@ TEST(SampleClocks, EachFigureDerivedOnceFromRoundedPeriods) {
 
 // Lock-step times one cycle in kTimedEvery: every cycle counts (latency, stalls), the
 // execution figures are of the timed ones only.
+// The controller's view of the loop's timing, derived once: the phase after the heartbeat edge
+// it sees is the configured one; the phase after the plant's sample adds the line's delay (over
+// DDS the line comes with the samples); triggered, the trigger's delay and no rate error.
+TEST(ControllerTiming, ThePhasesByTheirReferencePointsAndWhatFollowsFromThem) {
+  const std::string exp = kSource + "/config/experiments/backstepping_table5.toml";
+  const auto free = load_experiment(exp, {"rig.controller_phase=0.5", "wire.clock_error_ppm=100"});
+  ASSERT_TRUE(free) << free.error().message;
+  const ControllerTiming f = ControllerTiming::of(*free);
+  EXPECT_DOUBLE_EQ(f.phase_after_edge_s, 0.5e-3);
+  EXPECT_DOUBLE_EQ(f.phase_after_sample_s, 0.5e-3);
+  EXPECT_DOUBLE_EQ(f.loop.sample_age_s, 0.5e-3);
+  EXPECT_DOUBLE_EQ(f.loop.clock_error, 100e-6);
+  EXPECT_DOUBLE_EQ(f.beat.beat_s, 1e-3);
+  EXPECT_DOUBLE_EQ(f.beat.first_age_s, 0.5e-3);
+  EXPECT_DOUBLE_EQ(f.beat.late_once_s, 0.25e-3);
+  // What the loader gave the law is this derivation.
+  EXPECT_DOUBLE_EQ(free->control.timing.sample_age_s, f.loop.sample_age_s);
+  EXPECT_DOUBLE_EQ(free->control.timing.beat_age_s, f.loop.beat_age_s);
+  const auto dds = load_experiment(
+      exp, {"rig.controller_phase=0.5", "wire.kind=\"dds\"", "wire.sensor_delay_us=200"});
+  ASSERT_TRUE(dds) << dds.error().message;
+  const ControllerTiming d = ControllerTiming::of(*dds);
+  EXPECT_DOUBLE_EQ(d.phase_after_edge_s, 0.5e-3);
+  EXPECT_DOUBLE_EQ(d.phase_after_sample_s, 0.7e-3);
+  EXPECT_DOUBLE_EQ(d.loop.sample_age_s, 0.7e-3);
+  EXPECT_DOUBLE_EQ(d.loop.sensor_delay_s, 200e-6);
+  const auto trig = load_experiment(
+      exp, {"wire.sync=\"triggered\"", "wire.trigger_delay_us=300", "wire.clock_error_ppm=100"});
+  ASSERT_TRUE(trig) << trig.error().message;
+  const ControllerTiming t = ControllerTiming::of(*trig);
+  EXPECT_DOUBLE_EQ(t.phase_after_edge_s, 300e-6);
+  EXPECT_DOUBLE_EQ(t.loop.clock_error, 0.0);
+  // The identifier's noise model from the sensor table: channel i is measurement i.
+  const double lsb = 0.5 / 65535.0;  // position: +-0.25 m over 16 bits, 1 LSB of noise
+  EXPECT_DOUBLE_EQ(free->control.identification.sensor_noise_rms[0],
+                   std::sqrt(lsb * lsb + lsb * lsb / 12.0));
+}
+
 // The one histogram of the run's latency figures: percentiles are upper bin edges, never below
 // the true percentile; the ends hold what is outside.
 TEST(Histogram, PercentilesAreUpperBinEdgesAndTheEndsHoldTheRest) {
