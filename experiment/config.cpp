@@ -1,5 +1,5 @@
 // The experiment loader: the experiment file, the plant file it names, --set overrides, then
-// one reader per section (rig/config_*.cpp) and each settings struct's validate().
+// one reader per section (experiment/config_*.cpp) and each settings struct's validate().
 #include "experiment/config.hpp"
 
 #include <sched.h>
