@@ -10,6 +10,7 @@ import os
 import pwd
 import re
 import shutil
+import signal
 import socket
 import subprocess
 import sys
@@ -227,8 +228,9 @@ class Console(unittest.TestCase):
     def test_beyond_localhost_a_change_needs_the_token(self):
         url, scope = self.start_scope("--listen", "0.0.0.0")
         token = re.search(r"changes need the token ([0-9a-f]{32})", scope.stdout.readline()).group(1)
-        # Long enough that the run is still on after a slow start and the requests below.
-        out, run = self.start_rig("token", 15)
+        # Far longer than the requests below take even on a loaded machine (a slow start and
+        # the relay's time-outs once outlasted a 15 s run); stopped when they are done.
+        out, run = self.start_rig("token", 120)
         self.assertTrue(rig.wait_for(lambda: self.live(url)["controller"] is not None, 20))
         self.assertTrue(self.live(url)["token_required"])
         for bad in (None, "", "local", token[:-1] + ("0" if token[-1] != "0" else "1")):
@@ -251,6 +253,7 @@ class Console(unittest.TestCase):
         status, answer = self.post(url, "controller.pid.kp=2500", token)
         self.assertEqual(status, 200, answer)
         self.assertEqual(changes(), ["controller.pid.kp=2500"])
+        run.send_signal(signal.SIGINT)  # as Ctrl-C: both processes stop cleanly
         self.assertEqual(run.wait(timeout=60), 0, run.stderr.read()[-2000:])
         self.assertEqual(max(c for _, c in changes_column(out)), 1)
 
