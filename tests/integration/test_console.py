@@ -37,9 +37,14 @@ def first_with(rows, n):
 
 
 class Console(unittest.TestCase):
+    tests_started = 0
+
     def setUp(self):
         self.tmp = tempfile.mkdtemp(prefix="hil_console_")
-        self.inst = rig.instance("console")
+        # A rig instance of each test's own: a console socket that outlives its test (the
+        # stand-in's below, a process being stopped) cannot take the next test's name.
+        Console.tests_started += 1
+        self.inst = rig.instance(f"console{Console.tests_started}")
         self.procs = []
 
     def tearDown(self):
@@ -197,7 +202,16 @@ class Console(unittest.TestCase):
                 c.close()
 
         threading.Thread(target=refuse_sets, daemon=True).start()
-        self.addCleanup(fake.close)
+
+        def close_fake():
+            # Closing alone leaves the name bound while the thread waits in accept(): shutting
+            # the listening socket down wakes it (Linux), and the name is free.
+            try:
+                fake.shutdown(socket.SHUT_RDWR)
+            except OSError:
+                pass
+            fake.close()
+        self.addCleanup(close_fake)
         url, _ = self.start_scope()
         def plant_live():
             # Asked again if the plant's console misses the relay's second (a loaded machine).
