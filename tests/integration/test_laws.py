@@ -149,7 +149,8 @@ class Laws(rig.RigTestCase):
                         sets=['controller.mode="faulty"',
                               f'controller.law_library="{os.path.join(TEST_LAWS, "libfaulty_throws.so")}"'])
         # Recorded to its end, but not a good run: the controller's own exit code and the
-        # launcher's reason, so that a script or a sweep does not take it for one.
+        # launcher's reason, so that a script or a sweep does not take it for one. (The launcher
+        # exited 0 on such a run before; measured now: controller 5, launcher 1, exactly.)
         self.assertEqual(r.returncode, 1, r.stderr)
         self.assertIn("run_hil.sh: controller exited 5: the law threw at t = 1.000 s", r.stderr)
         s = rig.load_json(os.path.join(out, "summary.json"))
