@@ -9,10 +9,8 @@
 #include <csignal>
 #include <cstdio>
 #include <cstring>
-#include <ctime>
 #include <filesystem>
 #include <fstream>
-#include <iomanip>
 #include <thread>
 
 #include "daq/comedi_backend.hpp"
@@ -23,6 +21,28 @@ namespace {
 std::atomic<bool> g_stop{false};
 
 void on_signal(int) { g_stop.store(true, std::memory_order_relaxed); }
+
+// <out>/<role>.log in the rig's pattern (truncated, or appended to), flushed at every warning,
+// and the console for warnings and errors when with_console; nullptr if it cannot be opened.
+std::shared_ptr<spdlog::logger> open_log(const std::string& out, const std::string& role,
+                                         bool truncate, bool with_console) {
+  try {
+    auto file =
+        std::make_shared<spdlog::sinks::basic_file_sink_mt>(out + "/" + role + ".log", truncate);
+    std::vector<spdlog::sink_ptr> sinks{file};
+    if (with_console) {
+      auto console = std::make_shared<spdlog::sinks::stderr_color_sink_mt>();
+      console->set_level(spdlog::level::warn);
+      sinks.push_back(console);
+    }
+    auto log = std::make_shared<spdlog::logger>(role, sinks.begin(), sinks.end());
+    log->set_pattern("%Y-%m-%dT%H:%M:%S.%f [%n] %l: %v");
+    log->flush_on(spdlog::level::warn);
+    return log;
+  } catch (const spdlog::spdlog_ex&) {
+    return nullptr;
+  }
+}
 
 }  // namespace
 
@@ -79,18 +99,8 @@ Expected<ProcessContext> start_process(const ProcessOptions& o, const std::strin
   if (auto ok = write_file(o.out + "/config." + role + ".toml", cfg->resolved_toml); !ok) {
     return ok.error();
   }
-  std::shared_ptr<spdlog::logger> log;
-  try {
-    auto file =
-        std::make_shared<spdlog::sinks::basic_file_sink_mt>(o.out + "/" + role + ".log", true);
-    auto console = std::make_shared<spdlog::sinks::stderr_color_sink_mt>();
-    console->set_level(spdlog::level::warn);
-    log = std::make_shared<spdlog::logger>(role, spdlog::sinks_init_list{file, console});
-    log->set_pattern("%Y-%m-%dT%H:%M:%S.%f [%n] %l: %v");
-    log->flush_on(spdlog::level::warn);
-  } catch (const spdlog::spdlog_ex& e) {
-    return fail("cannot open the log in " + o.out + ": " + e.what());
-  }
+  auto log = open_log(o.out, role, true, true);
+  if (!log) return fail("cannot open the log in " + o.out);
   return ProcessContext{std::move(*cfg), o.out, log};
 }
 
@@ -98,20 +108,9 @@ void record_refusal(const ProcessOptions& o, const std::string& role, const std:
   if (o.out.empty()) return;
   std::error_code ec;
   std::filesystem::create_directories(o.out, ec);
-  std::ofstream f(o.out + "/" + role + ".log", std::ios::app);
-  if (!f) return;  // the console has the reason already
-  const auto now = std::chrono::system_clock::now();
-  const std::time_t secs = std::chrono::system_clock::to_time_t(now);
-  const long us = static_cast<long>(
-      std::chrono::duration_cast<std::chrono::microseconds>(now.time_since_epoch()).count() %
-      1000000);
-  std::tm tm{};
-  localtime_r(&secs, &tm);
-  char stamp[40];
-  std::strftime(stamp, sizeof stamp, "%Y-%m-%dT%H:%M:%S", &tm);
-  // The log's own pattern, so that the launcher and summarize.py read it as any error line.
-  f << stamp << "." << std::setw(6) << std::setfill('0') << us << " [" << role
-    << "] error: " << reason << "\n";
+  // The process's own log, without its console (which has the reason already), so that the
+  // launcher and summarize.py read it as any error line.
+  if (auto log = open_log(o.out, role, false, false)) log->error("{}", reason);
 }
 
 void install_stop_handlers() {

@@ -21,7 +21,7 @@ done
 # package check, a CMake configure and a build (a law's developer starts runs all day).
 stamps="$root/build/.stamps"
 # The package list and dpkg's database: the same pair means the same packages installed.
-packages_key="$(cat scripts/packages.txt /var/lib/dpkg/status 2>/dev/null | md5sum | cut -d' ' -f1) bench=$bench"
+packages_key() { echo "$(cat scripts/packages.txt /var/lib/dpkg/status 2>/dev/null | md5sum | cut -d' ' -f1) bench=$bench"; }
 # The build's inputs: any file of the tree (but run folders and builds) newer than the last
 # build, or other build options, means a build.
 werror=OFF
@@ -34,7 +34,7 @@ tree_changed_since() {  # $1: stamp file
   [ -n "$(find . -mindepth 1 \( -path './build*' -o -path ./runs -o -path ./.git -o -name __pycache__ \) \
             -prune -o -newer "$1" -print -quit 2>/dev/null)" ]
 }
-if up_to_date "$stamps/packages" "$packages_key" &&
+if up_to_date "$stamps/packages" "$(packages_key)" &&
    { ((build == 0)) || { up_to_date "$stamps/build" "$build_key" && ! tree_changed_since "$stamps/build" &&
                          [ -x build/bin/plant_sim ]; }; }; then
   exit 0
@@ -60,8 +60,7 @@ fi
 
 mkdir -p "$stamps"
 # Written after the install, so that dpkg's database is the one the check saw.
-echo "$(cat scripts/packages.txt /var/lib/dpkg/status 2>/dev/null | md5sum | cut -d' ' -f1) bench=$bench" \
-  > "$stamps/packages"
+packages_key > "$stamps/packages"
 
 if ((build)); then
   # The stamp is written before the build and moved into place after it (mv keeps its time):
