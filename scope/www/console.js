@@ -1,0 +1,107 @@
+// The scope page's console, a module beside the charts' (app.js): live changes to the running
+// rig (POST /api/change, one "key=value" each). Both processes validate a change like the
+// configuration and apply it at a sample boundary; the answer says when, or why not. Beyond
+// localhost a change needs the token the scope printed.
+const consoleState = {values: null};
+
+function message(text, ok) {
+  const m = document.getElementById("console-msg");
+  m.textContent = text;
+  m.className = ok ? "ok" : "bad";
+}
+
+async function refreshLive() {
+  const r = await fetch("api/live");
+  if (!r.ok) return;
+  const live = await r.json();
+  document.getElementById("token-box").hidden = !live.token_required;
+  const side = live.controller || live.plant;
+  if (!side) {
+    consoleState.values = null;
+    message("no rig of this instance runs in real time: nothing to change", false);
+    return;
+  }
+  const v = consoleState.values = side.values;
+  // The changes this run has taken so far (its schedule's and the console's), in order.
+  document.getElementById("console-log").textContent = side.changes.length
+    ? `changes this run (${side.changes.length}): ${side.changes.join("; ")}` : "no changes this run yet";
+  // A field being edited keeps what is typed in it.
+  const put = (id, key) => {
+    const el = document.getElementById(id);
+    if (el !== document.activeElement) el.value = v[key];
+  };
+  document.getElementById("ref-kind").value = v["controller.reference.kind"] === "constant" ? "constant" : "sine";
+  put("ref-amplitude", "controller.reference.amplitude");
+  put("ref-frequency", "controller.reference.frequency_hz");
+  put("ref-offset", "controller.reference.offset");
+  put("pid-kp", "controller.pid.kp");
+  put("pid-ki", "controller.pid.ki");
+  put("pid-kd", "controller.pid.kd");
+  document.getElementById("bs-k").value = v["controller.backstepping.k"].join(", ");
+  put("load-base", "load.base_n");
+  put("load-amplitude", "load.amplitude_n");
+  put("load-frequency", "load.frequency_hz");
+  put("wire-noise", "wire.sensors.position.noise_lsb");
+}
+
+// Sends the changes in order; stops at the first rejected one. Returns true if all applied.
+// The fields take the rig's new values before the answer shows, so that what is typed after
+// it is not overwritten by a refresh still on its way.
+async function change(...sets) {
+  if (sets.length === 0) {
+    message("nothing to change: the fields hold the rig's values", false);
+    return true;
+  }
+  const answers = [];
+  for (const set of sets) {
+    const r = await fetch("api/change", {
+      method: "POST", body: set,
+      headers: {"Content-Type": "text/plain", "X-Scope-Token": document.getElementById("token").value || "local"},
+    });
+    let a;
+    try { a = await r.json(); } catch (e) { a = {ok: false, answer: {error: `HTTP ${r.status}`}}; }
+    if (!a.ok) {
+      // Refused by one process after the other had applied it: the relay undid it there.
+      const undone = a.undone ? Object.keys(a.undone) : [];
+      const why = `${a.role ? a.role + ": " : ""}${a.answer ? a.answer.error : "?"}`;
+      message(`rejected, nothing changed: ${set}: ${why}` +
+              (undone.length ? ` (undone at ${undone.join(", ")})` : ""), false);
+      return false;
+    }
+    const at = Object.entries(a.sides).map(([side, s]) =>
+      `${side} at t = ${s.applied_s === null ? "(queued)" : s.applied_s.toFixed(3) + " s"}`).join(", ");
+    answers.push(`applied ${set}: ${at}`);
+  }
+  await refreshLive();
+  message(answers.join("; "), true);
+  return true;
+}
+
+// The value of an input as a TOML number; the page sends what was typed (the rig validates).
+const field = id => document.getElementById(id).value.trim();
+// Only the fields that differ from the rig's values become changes.
+function changed(pairs) {
+  const v = consoleState.values || {};
+  return pairs.filter(([key, id]) => String(v[key]) !== field(id)).map(([key, id]) => `${key}=${field(id)}`);
+}
+
+document.getElementById("set-reference").onclick = () => {
+  const kind = field("ref-kind");
+  const table = kind === "constant" ? `{kind="constant", offset=${field("ref-offset")}}`
+    : `{kind="sine", amplitude=${field("ref-amplitude")}, frequency_hz=${field("ref-frequency")}, offset=${field("ref-offset")}}`;
+  change(`controller.reference=${table}`);
+};
+document.getElementById("set-pid").onclick = () =>
+  change(...changed([["controller.pid.kp", "pid-kp"], ["controller.pid.ki", "pid-ki"], ["controller.pid.kd", "pid-kd"]]));
+document.getElementById("set-bs").onclick = () => change(`controller.backstepping.k=[${field("bs-k")}]`);
+document.getElementById("set-load").onclick = () =>
+  change(...changed([["load.base_n", "load-base"], ["load.amplitude_n", "load-amplitude"], ["load.frequency_hz", "load-frequency"]]));
+document.getElementById("set-noise").onclick = () => change(`wire.noise_lsb=${field("wire-noise")}`);
+document.getElementById("set-fault").onclick = () => {
+  const faults = {none: "{}", nan: "{nan_from_s=0.0}", freeze: "{freeze_from_s=0.0}",
+                  spike: "{spike_probability=0.01, spike_lsb=2000.0}"};
+  change(`wire.sensors.${field("fault-sensor")}.faults=${faults[field("fault-kind")]}`);
+};
+document.getElementById("set-free").onclick = () => change(field("free-set"));
+refreshLive();
+setInterval(() => { if (!consoleState.values) refreshLive(); }, 2000);
