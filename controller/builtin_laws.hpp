@@ -1,8 +1,9 @@
 #pragma once
-// The rig's own laws through the law interface (controller/law.hpp): open-loop identification,
-// PID (Table 3), backstepping with a fixed model (Tables 4-5), and the paper's adaptive loop
-// (PID with a probing signal until the identifier is trusted, then backstepping on the live
-// estimate, handed over without a step in the command).
+// The rig's own laws through the law interface (controller/law.hpp), described in the law
+// registry (controller/law_registry.hpp) by the key tables of builtin_laws.cpp: open-loop
+// identification, PID (Table 3), backstepping with a fixed model (Tables 4-5), and the paper's
+// adaptive loop (PID with a probing signal until the identifier is trusted, then backstepping
+// on the live estimate, handed over without a step in the command).
 #include <array>
 #include <memory>
 #include <span>
@@ -11,15 +12,10 @@
 #include "controller/bumpless_blend.hpp"
 #include "controller/control_settings.hpp"
 #include "controller/law.hpp"
+#include "controller/law_registry.hpp"
 #include "controller/pid.hpp"
 
 namespace hil::control {
-
-/// The live values the built-in laws take (Law::retune), in this order.
-enum BuiltinValue : int { kKp, kKi, kKd, kK1, kK2, kK3, kK4, kBuiltinValueCount };
-/// @rt The built-in live values of a PID's settings and backstepping gains.
-[[nodiscard]] std::array<double, kBuiltinValueCount> builtin_values(
-    const PidSettings& pid, const BacksteppingGains& gains) noexcept;
 
 /// u = excitation(t): the identification experiment's open-loop input.
 class IdentifyLaw final : public Law {
@@ -36,7 +32,8 @@ class IdentifyLaw final : public Law {
 /// PID on the error at the controller's own instant (its gains were tuned so).
 class PidLaw final : public Law {
  public:
-  PidLaw(const PidSettings& s, double u_limit_ma, double dt_s) noexcept;
+  /// values: [controller.pid]'s keys, in declared order.
+  PidLaw(std::span<const double> values, double u_limit_ma, double dt_s) noexcept;
   /// A bumpless start keeps the integral and the filter; any other restarts from rest.
   void reset(const LawStart& from) noexcept override {
     if (!from.bumpless) pid_.reset();
@@ -44,9 +41,7 @@ class PidLaw final : public Law {
   double step(const LawInput& in) noexcept override {
     return pid_.update(in.reference[0] - in.m.position_m, dt_s_);
   }
-  void retune(std::span<const double> v) noexcept override {
-    pid_.set_gains(v[kKp], v[kKi], v[kKd]);
-  }
+  void retune(std::span<const double> values) noexcept override;
   [[nodiscard]] Phase phase() const noexcept override { return Phase::kPid; }
 
  private:
@@ -58,17 +53,15 @@ class PidLaw final : public Law {
 /// reference there, with the model it is given (LawInput::theta).
 class BacksteppingLaw final : public Law {
  public:
-  BacksteppingLaw(const BacksteppingGains& k, const ValveConstants& valve,
-                  double u_limit_ma) noexcept
-      : bs_(k, valve, u_limit_ma) {}
+  /// values: [controller.backstepping]'s keys (k1..k4), in declared order.
+  BacksteppingLaw(std::span<const double> values, const ValveConstants& valve,
+                  double u_limit_ma) noexcept;
   void reset(const LawStart&) noexcept override {}
   double step(const LawInput& in) noexcept override {
     return bs_.update(in.reference_ahead, in.predicted, *in.theta, in.load_force_rate_n_per_s,
                       in.u_prev_ma);
   }
-  void retune(std::span<const double> v) noexcept override {
-    bs_.set_gains({v[kK1], v[kK2], v[kK3], v[kK4]});
-  }
+  void retune(std::span<const double> values) noexcept override;
   [[nodiscard]] Phase phase() const noexcept override { return Phase::kBackstepping; }
   [[nodiscard]] const BacksteppingTerms& terms() const noexcept { return bs_.terms(); }
 
@@ -76,33 +69,31 @@ class BacksteppingLaw final : public Law {
   Backstepping bs_;
 };
 
-/// The paper's adaptive loop (Section 5.1): PID plus a probing signal while the identifier
-/// learns; once its estimate is trusted, backstepping on the live estimate every period.
+/// The paper's adaptive loop (Section 5.1): the PID law plus a probing signal while the
+/// identifier learns; once its estimate is trusted, the backstepping law on the live estimate
+/// every period. It runs the rig's PID and backstepping laws (their keys are its gains), which
+/// must outlive it.
 class AdaptiveLaw final : public Law {
  public:
-  explicit AdaptiveLaw(const ControlSettings& s) noexcept;
+  AdaptiveLaw(PidLaw& pid, BacksteppingLaw& backstepping, const ControlSettings& s) noexcept;
   /// The hand-over is kept across a restart (the safe state restarts the PID only).
   void reset(const LawStart& from) noexcept override { pid_.reset(from); }
   double step(const LawInput& in) noexcept override;
-  void retune(std::span<const double> v) noexcept override {
-    pid_.retune(v);
-    backstepping_.retune(v);
-  }
   [[nodiscard]] Phase phase() const noexcept override {
     return handed_over_ ? Phase::kBackstepping : Phase::kPid;
   }
 
  private:
-  PidLaw pid_;
-  BacksteppingLaw backstepping_;
+  PidLaw& pid_;
+  BacksteppingLaw& backstepping_;
   Signal probe_;
   BumplessBlend handover_;
   bool handed_over_ = false;
 };
 
-/// @nonrt The built-in law of s.mode (not kExternal).
-[[nodiscard]] std::unique_ptr<Law> make_builtin_law(const ControlSettings& s);
-/// @nonrt What a built-in law asks of the rig.
-[[nodiscard]] LawNeeds builtin_needs(ControlMode mode) noexcept;
+/// @nonrt The rig's own laws, by slot (ControlMode kIdentify..kAdaptive), with the values of
+/// s.law_values.
+[[nodiscard]] std::array<std::unique_ptr<Law>, slot_of(ControlMode::kExternal)> make_builtin_laws(
+    const ControlSettings& s);
 
 }  // namespace hil::control

@@ -11,25 +11,13 @@
 namespace hil::control {
 
 const char* control_mode_name(ControlMode m) noexcept {
-  switch (m) {
-    case ControlMode::kIdentify:
-      return "identify";
-    case ControlMode::kPid:
-      return "pid";
-    case ControlMode::kBackstepping:
-      return "backstepping";
-    case ControlMode::kAdaptive:
-      return "adaptive";
-    case ControlMode::kExternal:
-      return "law";
-  }
-  return "?";
+  return m == ControlMode::kExternal ? "law" : law_in_slot(m, nullptr)->name;
 }
 
 bool identifies(const ControlSettings& s) noexcept {
-  return s.mode == ControlMode::kIdentify || s.mode == ControlMode::kAdaptive ||
-         (s.mode == ControlMode::kBackstepping && s.identify_in_backstepping) ||
-         (s.mode == ControlMode::kExternal && s.law != nullptr && s.law->needs.live_theta);
+  const LawDescription* d = law_in_slot(s.mode, s.law);
+  return (d != nullptr && d->needs.live_theta) ||
+         (s.mode == ControlMode::kBackstepping && s.identify_in_backstepping);
 }
 
 Expected<void> ControlSettings::validate() const {
@@ -41,15 +29,17 @@ Expected<void> ControlSettings::validate() const {
       .range_open_low("law_budget_us", law_budget_us, 0.0, 1e6);
   c.that(mode != ControlMode::kExternal || law != nullptr, "law",
          "names a law of its own but none was loaded");
-  for (std::size_t i = 0; i < gains.size(); ++i) {
-    // Appended piece by piece: GCC 12 warns falsely (-Wrestrict) on "literal" + std::string.
-    std::string what = "k";
-    what += std::to_string(i + 1);
-    what += " must be > 0";
-    c.that(std::isfinite(gains[i]) && gains[i] > 0.0, "backstepping.k", what);
+  // Every law's values against its keys (the loader checks them where the file has them).
+  for (std::size_t m = 0; m < kLawSlots; ++m) {
+    const LawDescription* d = law_in_slot(static_cast<ControlMode>(m), law);
+    if (d == nullptr || (m == slot_of(ControlMode::kExternal) && mode != ControlMode::kExternal))
+      continue;
+    for (std::size_t i = 0; i < d->keys.size(); ++i) {
+      const auto ok = check_key_value(d->keys[i], law_values[m][i]);
+      if (!ok) c.that(false, std::string(d->name) + "." + d->keys[i].name, ok.error().message);
+    }
   }
-  return c.nested(pid.validate())
-      .nested(identification.validate())
+  return c.nested(identification.validate())
       .nested(reference.validate("controller.reference"))
       .nested(excitation.validate("controller.excitation"))
       .nested(probe.validate("controller.adaptive.probe"))
@@ -73,12 +63,8 @@ ControlLaw::ControlLaw(const ControlSettings& s, LawPtr external)
       checkpoints_(identifier_, std::max(s.guard.frozen_samples + 1, s.guard.max_dropped_run) + 4),
       load_svf_(SvfCoefficients::make(s.load_rate_lambda_rad_per_s, s.dt_s)),
       retune_blend_(s.switch_blend_s, s.dt_s) {
-  for (ControlMode m : {ControlMode::kIdentify, ControlMode::kPid, ControlMode::kBackstepping,
-                        ControlMode::kAdaptive}) {
-    ControlSettings b = s;
-    b.mode = m;
-    laws_[static_cast<int>(m)] = LawPtr(make_builtin_law(b).release(), LawDeleter{});
-  }
+  auto own = make_builtin_laws(s);
+  for (std::size_t m = 0; m < own.size(); ++m) laws_[m] = LawPtr(own[m].release(), LawDeleter{});
   laws_[static_cast<int>(ControlMode::kExternal)] = std::move(external);
   use(s.mode);
 }
@@ -86,7 +72,7 @@ ControlLaw::ControlLaw(const ControlSettings& s, LawPtr external)
 void ControlLaw::use(ControlMode mode) noexcept {
   s_.mode = mode;
   law_ = laws_[static_cast<int>(mode)].get();
-  needs_ = mode == ControlMode::kExternal ? s_.law->needs : builtin_needs(mode);
+  needs_ = law_in_slot(mode, s_.law)->needs;
 }
 
 Expected<ControlLaw> ControlLaw::create(const ControlSettings& s) {
@@ -98,7 +84,8 @@ Expected<ControlLaw> ControlLaw::create(const ControlSettings& s) {
   ctx.u_limit_ma = s.u_limit_ma;
   ctx.valve = s.identification.valve;
   ctx.theta_initial = s.identification.theta_initial;
-  ctx.values = std::span<const double>(s.law_values.data(), d.keys.size());
+  ctx.values =
+      std::span<const double>(s.law_values[slot_of(ControlMode::kExternal)].data(), d.keys.size());
   Law* made = nullptr;
   try {
     made = s.law_factory ? s.law_factory(ctx) : d.create(ctx);
@@ -124,30 +111,21 @@ std::span<const char* const> ControlLaw::signal_names() const noexcept {
   return s_.law->signal_names;
 }
 
-void ControlLaw::retune(const Signal& reference, const PidSettings& pid,
-                        const BacksteppingGains& gains,
-                        const std::array<double, kMaxLawKeys>& law_values,
+void ControlLaw::retune(const Signal& reference, const LawValueTable& values,
                         ControlMode mode) noexcept {
   s_.reference = reference;
-  bool values_changed = false;
-  if (laws_[static_cast<int>(ControlMode::kExternal)]) {
-    values_changed = law_values != s_.law_values;
-    s_.law_values = law_values;
-    if (values_changed) {
-      laws_[static_cast<int>(ControlMode::kExternal)]->retune(
-          std::span<const double>(s_.law_values.data(), s_.law->keys.size()));
-    }
+  // The command blends when the values of the law in use change (the adaptive loop's: the PID's
+  // and backstepping's too).
+  bool changed = false;
+  for (std::size_t m = 0; m < kLawSlots; ++m) {
+    const LawDescription* d = law_in_slot(static_cast<ControlMode>(m), s_.law);
+    if (!laws_[m] || d == nullptr) continue;
+    const std::size_t n = d->keys.size();
+    if (std::equal(values[m].begin(), values[m].begin() + n, s_.law_values[m].begin())) continue;
+    s_.law_values[m] = values[m];
+    laws_[m]->retune(std::span<const double>(s_.law_values[m].data(), n));
+    changed = changed || uses_values_of(s_.mode, static_cast<ControlMode>(m));
   }
-  const bool gains_changed =
-      pid.kp != s_.pid.kp || pid.ki != s_.pid.ki || pid.kd != s_.pid.kd || gains != s_.gains;
-  s_.pid.kp = pid.kp;
-  s_.pid.ki = pid.ki;
-  s_.pid.kd = pid.kd;
-  s_.gains = gains;
-  const auto v = builtin_values(s_.pid, s_.gains);
-  for (int m = 0; m < static_cast<int>(ControlMode::kExternal); ++m) laws_[m]->retune(v);
-  // The command blends when the law in use changes its values.
-  bool changed = s_.mode == ControlMode::kExternal ? values_changed : gains_changed;
   const auto i = static_cast<std::size_t>(mode);
   if (mode != s_.mode && i < laws_.size() && laws_[i]) {
     // A live change of law: the new one starts from the command in force, and the blend

@@ -79,14 +79,13 @@ class ControlLaw {
   /// declared at t_s: the identifier forgets what it learned from those samples. update() does
   /// it for the verdict it is given; the loop calls it for a verdict on a sample it holds.
   void forget_run(double t_s, int samples) noexcept;
-  /// @rt A live change at a sample boundary: the reference, and the law's live values (the
-  /// built-in laws': the PID and backstepping gains; a law of its own: law_values) from the
-  /// next update on (filters, integral and estimates carry over). The command blends from the
-  /// one in force (ControlSettings::switch_blend_s).
+  /// @rt A live change at a sample boundary: the reference, and each law's live values (by
+  /// slot, as ControlSettings::law_values) from the next update on (filters, integral and
+  /// estimates carry over). The command blends from the one in force
+  /// (ControlSettings::switch_blend_s).
   /// mode: the law to run from now on (a live change of controller.law): one of the rig's own,
   /// or the law of its own the run was configured with; the switch is bumpless.
-  void retune(const Signal& reference, const PidSettings& pid, const BacksteppingGains& gains,
-              const std::array<double, kMaxLawKeys>& law_values, ControlMode mode) noexcept;
+  void retune(const Signal& reference, const LawValueTable& values, ControlMode mode) noexcept;
   /// @rt Times each step() of the law with this clock (nullptr: untimed, as in lock-step).
   void time_steps_with(std::int64_t (*clock_ns)() noexcept) noexcept { clock_ns_ = clock_ns; }
   /// @rt The law's execution time so far.
@@ -138,7 +137,7 @@ class ControlLaw {
   // are made at set-up so that a live switch allocates nothing.
   void use(ControlMode mode) noexcept;
   ControlSettings s_;
-  std::array<LawPtr, 5> laws_;
+  std::array<LawPtr, kLawSlots> laws_;
   Law* law_ = nullptr;
   LawNeeds needs_;
   ThetaIdentifier identifier_;

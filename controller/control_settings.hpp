@@ -6,25 +6,15 @@
 #include <functional>
 #include <string>
 
-#include "controller/backstepping_settings.hpp"
 #include "controller/identifier_settings.hpp"
 #include "controller/law.hpp"
-#include "controller/pid_settings.hpp"
+#include "controller/law_registry.hpp"
 #include "controller/reference.hpp"
 #include "controller/sensor_guard_settings.hpp"
 #include "core/checks.hpp"
 #include "core/expected.hpp"
 
 namespace hil::control {
-
-/// What the controller does.
-enum class ControlMode : std::uint8_t {
-  kIdentify,      ///< open loop: u = excitation(t), RLS running
-  kPid,           ///< PID on the reference
-  kBackstepping,  ///< backstepping with theta fixed at identification.theta_initial
-  kAdaptive,      ///< RLS + backstepping with the live estimate, PID until trusted
-  kExternal,      ///< a law of its own from a library (controller.law, controller.law_library)
-};
 
 /// Whether the identifier runs in this configuration: identification and the adaptive loop,
 /// and backstepping when asked to (identify_in_backstepping).
@@ -67,8 +57,9 @@ struct ControlSettings {
   ControlMode mode = ControlMode::kAdaptive;
   double dt_s = 1e-3;
   double u_limit_ma = 10.0;  ///< valve current saturation
-  PidSettings pid{};
-  BacksteppingGains gains{160.0, 160.0, 320.0, 320.0};
+  /// Each law's key values, by slot: the rig's own laws' (their keys' initial values unless
+  /// the file sets them) and, in slot kExternal, the law of its own's.
+  LawValueTable law_values = initial_law_values();
   IdentifierSettings identification{};
   bool identify_in_backstepping = false;  ///< also run RLS (without using it) in kBackstepping
   Signal reference{};                     ///< x_d(t), m
@@ -83,11 +74,10 @@ struct ControlSettings {
   /// A law's step() longer than this is counted (the summary's law_over_budget).
   double law_budget_us = 200.0;
   /// kExternal: the law's name, the library it came from (as resolved) and its description
-  /// (kept loaded for the process's life), and its key values in declared order.
+  /// (kept loaded for the process's life).
   std::string law_name;
   std::string law_library;
   const LawDescription* law = nullptr;
-  std::array<double, kMaxLawKeys> law_values{};
   /// kExternal made by the rig, not a library (controller.law = "fmu"): makes the law in
   /// place of law->create; throws with the reason when it cannot.
   std::function<Law*(const LawContext&)> law_factory;

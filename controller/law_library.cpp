@@ -9,6 +9,8 @@
 #include <map>
 #include <mutex>
 
+#include "controller/law_registry.hpp"
+
 namespace hil::control {
 namespace {
 
@@ -28,16 +30,13 @@ std::string text_of(const char* s) { return s == nullptr ? std::string("(null)")
 
 }  // namespace
 
-const std::vector<std::string>& builtin_law_names() {
-  static const std::vector<std::string> names = {"identify", "pid", "backstepping", "adaptive"};
-  return names;
-}
-
 bool is_reserved_law_name(const std::string& name) {
+  // The rig's own laws' sections, and the rest of [controller]'s.
+  ControlMode mode{};
+  if (builtin_mode(name, mode)) return true;
   static const std::vector<std::string> sections = {
-      "identify",    "pid",    "backstepping", "adaptive",   "law",           "timing",
-      "guard",       "valve",  "reference",    "excitation", "theta_initial", "identification",
-      "law_library", "period", "switch"};
+      "law",           "timing",         "guard",       "valve",  "reference", "excitation",
+      "theta_initial", "identification", "law_library", "period", "switch"};
   for (const auto& s : sections) {
     if (s == name) return true;
   }
@@ -139,9 +138,8 @@ Expected<const LawDescription*> load_law(const std::string& name, const std::str
   };
   std::error_code ec;
   if (!fs::is_regular_file(path, ec)) {
-    return refuse("no such file (law '" + name +
-                  "'; built-in laws: identify, pid, "
-                  "backstepping, adaptive)");
+    return refuse("no such file (law '" + name + "'; the rig's own laws: " + builtin_law_list() +
+                  ")");
   }
   // One handle per path, never closed: a law's code must outlive every object it made.
   static std::mutex m;

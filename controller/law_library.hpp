@@ -11,9 +11,8 @@
 
 namespace hil::control {
 
-/// The names of the built-in laws (controller.law = one of them needs no library).
-[[nodiscard]] const std::vector<std::string>& builtin_law_names();
-/// Section names under [controller] that a law of its own may not take.
+/// Section names under [controller] that a law of its own may not take (the rig's own laws'
+/// among them).
 [[nodiscard]] bool is_reserved_law_name(const std::string& name);
 
 /// @nonrt The library file for law `name`: `library` if given (relative to base_dir when not

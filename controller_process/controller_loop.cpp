@@ -190,7 +190,7 @@ ControllerRecord ControllerLoop::record_of(double t, std::int64_t stamp_ns, std:
 void ControllerLoop::apply_changes(double t) noexcept {
   for (auto due = inbox_.take(t); due.settings != nullptr; due = inbox_.take(t)) {
     const rig::LiveSettings& s = *due.settings;
-    law_.retune(s.reference, s.pid, s.gains, s.law_values, s.law_mode);
+    law_.retune(s.reference, s.law_values, s.law_mode);
     if (!rig::retune_inputs(*io_.io, s.sensors, adc_)) {
       rec_.event(rig::make_event(rig::Event::kWarn, t,
                                  "ADC noise and faults cannot change on this backend", 0.0));

@@ -57,21 +57,35 @@ void read_theta(Section t, Theta& theta) {
   t.finish();
 }
 
-// The law's own keys, [controller.<law>], as the law declares them.
-void read_law_keys(Section l, control::ControlSettings& s) {
-  const auto& keys = s.law->keys;
-  for (std::size_t i = 0; i < keys.size(); ++i) {
-    const control::LawKey& k = keys[i];
-    double v = k.initial;
-    l.get(k.name, v);
-    if (!(v >= k.min && v <= k.max)) {
-      l.error(k.name, "must be in [" + std::to_string(k.min) + ", " + std::to_string(k.max) +
-                          "] (" + k.help + ")");
+// A law's keys, [controller.<law>], as the law declares them, into v. Keys named k1..kN may
+// be written together as one array k (backstepping's k = [k1, k2, k3, k4]); a kN of its own
+// wins over its element. The section stays open for the rig's own keys beside the law's.
+void read_law_keys(Section& l, const control::LawDescription& d, control::LawValues& v) {
+  v = control::initial_values(d);
+  std::vector<std::string> spelled_by(d.keys.size());  // the array a key was read from
+  for (const control::LawKey& k : d.keys) {
+    const std::string base = control::key_array_base(k.name);
+    int n = 0;
+    const int first = base.empty() ? -1 : control::array_keys(d, base, n);
+    if (first < 0 || !l.has(base) || !spelled_by[first].empty()) continue;
+    std::vector<double> a(v.begin() + first, v.begin() + first + n);
+    l.get_numbers(base, a, static_cast<std::size_t>(n));
+    for (int i = 0; i < n; ++i) {
+      v[first + i] = a[i];
+      spelled_by[first + i] = base;
     }
-    if (k.integer && v != std::floor(v)) l.error(k.name, "must be a whole number");
-    s.law_values[i] = v;
   }
-  l.finish();
+  for (std::size_t i = 0; i < d.keys.size(); ++i) {
+    const control::LawKey& k = d.keys[i];
+    if (spelled_by[i].empty() || l.has(k.name)) {
+      l.get(k.name, v[i]);
+      spelled_by[i].clear();
+    }
+    if (auto ok = control::check_key_value(k, v[i]); !ok) {
+      l.error(spelled_by[i].empty() ? k.name : spelled_by[i],
+              (spelled_by[i].empty() ? "" : std::string(k.name) + " ") + ok.error().message);
+    }
+  }
 }
 
 // controller.law = "fmu": [controller.fmu], checked against the FMU's model description here so
@@ -119,20 +133,12 @@ void read_law(Section& c, control::ControlSettings& s) {
   c.get("law_library", s.law_library);
   c.get("switch_blend_s", s.switch_blend_s);
   c.get("law_budget_us", s.law_budget_us);
-  const std::pair<const char*, control::ControlMode> builtin[] = {
-      {"identify", control::ControlMode::kIdentify},
-      {"pid", control::ControlMode::kPid},
-      {"backstepping", control::ControlMode::kBackstepping},
-      {"adaptive", control::ControlMode::kAdaptive}};
-  for (const auto& [n, mode] : builtin) {
-    if (name == n) {
-      if (!s.law_library.empty()) {
-        c.error("law_library", "'" + name + "' is one of the rig's own laws; it takes no library");
-      }
-      s.mode = mode;
-      s.law_name = name;
-      return;
+  if (control::builtin_mode(name, s.mode)) {
+    if (!s.law_library.empty()) {
+      c.error("law_library", "'" + name + "' is one of the rig's own laws; it takes no library");
     }
+    s.law_name = name;
+    return;
   }
   if (name == "fmu") return read_fmu_law(c.sub("fmu"), s);
   if (control::is_reserved_law_name(name)) {
@@ -141,10 +147,8 @@ void read_law(Section& c, control::ControlSettings& s) {
   const std::string dir = std::filesystem::path(c.file()).parent_path().string();
   const std::string path = control::law_library_path(name, s.law_library, dir);
   if (s.law_library.empty() && !std::filesystem::exists(path)) {
-    c.error(key, "'" + name +
-                     "' is not one of identify, pid, backstepping, adaptive, nor a law "
-                     "in the rig's laws folder (no " +
-                     path +
+    c.error(key, "'" + name + "' is not one of " + control::builtin_law_list() +
+                     ", nor a law in the rig's laws folder (no " + path +
                      "); controller.law_library names a "
                      "law's library");
   }
@@ -154,7 +158,9 @@ void read_law(Section& c, control::ControlSettings& s) {
   s.law_name = name;
   s.law_library = path;
   s.law = *law;
-  read_law_keys(c.sub(name), s);
+  Section keys = c.sub(name);
+  read_law_keys(keys, **law, s.law_values[control::slot_of(control::ControlMode::kExternal)]);
+  keys.finish();
 }
 
 // The sections of the rig's other known laws (a law in its laws folder, or the FMU law) that
@@ -175,8 +181,9 @@ void read_unused_law_sections(Section& c, const control::ControlSettings& s) {
     if (!std::filesystem::exists(path)) continue;
     auto law = control::load_law(name, path);
     if (!law) c.error(name, law.error().message);
-    other.law = *law;
-    read_law_keys(c.sub(name), other);
+    Section keys = c.sub(name);
+    read_law_keys(keys, **law, other.law_values[control::slot_of(control::ControlMode::kExternal)]);
+    keys.finish();
   }
 }
 
@@ -251,19 +258,17 @@ void read_controller(Section c, control::ControlSettings& s) {
     v.get("tanh_gain_per_m", s.identification.valve.tanh_gain_per_m);
     v.finish();
   }
-  {
-    Section p = c.sub("pid");
-    p.get("kp", s.pid.kp);
-    p.get("ki", s.pid.ki);
-    p.get("kd", s.pid.kd);
-    p.get("derivative_filter_s", s.pid.derivative_filter_s);
-    p.finish();
-  }
-  {
-    Section b = c.sub("backstepping");
-    b.get("k", s.gains);
-    b.get("identify_online", s.identify_in_backstepping);
-    b.finish();
+  // The rig's own laws' keys (all of them: a run can switch to any), and the rig's own keys
+  // beside them.
+  for (const control::LawDescription& d : control::builtin_laws()) {
+    control::ControlMode m{};
+    (void)control::builtin_mode(d.name, m);
+    Section l = c.sub(d.name);
+    read_law_keys(l, d, s.law_values[control::slot_of(m)]);
+    if (m == control::ControlMode::kBackstepping)
+      l.get("identify_online", s.identify_in_backstepping);
+    if (m == control::ControlMode::kAdaptive) read_signal(l.sub("probe"), s.probe);
+    l.finish();
   }
   {
     Section t = c.sub("timing");  // the rest of the timing follows from [rig] and [plant]
@@ -279,11 +284,6 @@ void read_controller(Section c, control::ControlSettings& s) {
   read_identification(c.sub("identification"), s.identification);
   read_signal(c.sub("reference"), s.reference);
   read_signal(c.sub("excitation"), s.excitation);
-  {
-    Section a = c.sub("adaptive");
-    read_signal(a.sub("probe"), s.probe);
-    a.finish();
-  }
   read_unused_law_sections(c, s);
   c.finish();
 }

@@ -72,8 +72,6 @@ void apply_change(toml::table& root, const std::string& set) {
 LiveSettings live_settings_of(const ExperimentSettings& cfg) {
   LiveSettings s;
   s.reference = cfg.control.reference;
-  s.pid = cfg.control.pid;
-  s.gains = cfg.control.gains;
   s.law_values = cfg.control.law_values;
   s.law_mode = cfg.control.mode;
   s.load = cfg.plant.load;
@@ -82,36 +80,39 @@ LiveSettings live_settings_of(const ExperimentSettings& cfg) {
   return s;
 }
 
-const std::vector<std::string>& live_key_patterns() {
+std::vector<std::string> live_key_patterns(const control::LawDescription* law) {
   // "*" stands for one key component.
-  static const std::vector<std::string> patterns = {"controller.law",
-                                                    "controller.mode",
-                                                    "controller.reference",
-                                                    "controller.reference.*",
-                                                    "controller.pid.kp",
-                                                    "controller.pid.ki",
-                                                    "controller.pid.kd",
-                                                    "controller.backstepping.k",
-                                                    "load",
-                                                    "load.*",
-                                                    "wire.noise_lsb",
-                                                    "wire.sensors.*.noise_lsb",
-                                                    "wire.sensors.*.faults",
-                                                    "wire.sensors.*.faults.*",
-                                                    "wire.command.*.noise_lsb",
-                                                    "wire.command.*.faults",
-                                                    "wire.command.*.faults.*"};
+  std::vector<std::string> patterns = {"controller.law", "controller.mode", "controller.reference",
+                                       "controller.reference.*"};
+  for (const control::LawDescription* d : control::held_laws(law)) {
+    if (d == nullptr) continue;
+    const std::string at = "controller." + std::string(d->name) + ".";
+    for (std::size_t i = 0; i < d->keys.size(); ++i) {
+      const control::LawKey& k = d->keys[i];
+      if (!k.live) continue;
+      patterns.push_back(at + k.name);
+      // k1..kN all live: also the array k.
+      const std::string base = control::key_array_base(k.name);
+      int n = 0;
+      if (!base.empty() && control::array_keys(*d, base, n) == static_cast<int>(i)) {
+        bool all_live = true;
+        for (int j = 0; j < n; ++j) all_live = all_live && d->keys[i + j].live;
+        if (all_live) patterns.push_back(at + base);
+      }
+    }
+  }
+  for (const char* p :
+       {"load", "load.*", "wire.noise_lsb", "wire.sensors.*.noise_lsb", "wire.sensors.*.faults",
+        "wire.sensors.*.faults.*", "wire.command.*.noise_lsb", "wire.command.*.faults",
+        "wire.command.*.faults.*"}) {
+    patterns.emplace_back(p);
+  }
   return patterns;
 }
 
 bool is_live_key(const std::string& key, const control::LawDescription* law) {
   const auto parts = split(key);
-  if (law != nullptr && parts.size() == 3 && parts[0] == "controller" && parts[1] == law->name) {
-    for (const auto& k : law->keys) {
-      if (k.live && parts[2] == k.name) return true;
-    }
-  }
-  for (const auto& pattern : live_key_patterns()) {
+  for (const auto& pattern : live_key_patterns(law)) {
     const auto want = split(pattern);
     if (want.size() != parts.size()) continue;
     bool match = true;
@@ -157,12 +158,7 @@ Expected<LiveSettings> LiveConfig::check(const std::string& set) const {
   }
   if (!is_live_key(key, base_->law)) {
     std::string keys;
-    for (const auto& p : live_key_patterns()) keys += (keys.empty() ? "" : ", ") + p;
-    if (base_->law != nullptr) {
-      for (const auto& k : base_->law->keys) {
-        if (k.live) keys += ", controller." + std::string(base_->law->name) + "." + k.name;
-      }
-    }
+    for (const auto& p : live_key_patterns(base_->law)) keys += (keys.empty() ? "" : ", ") + p;
     return fail("key '" + key + "' cannot change during a run (live keys: " + keys + ")");
   }
   try {
@@ -174,8 +170,8 @@ Expected<LiveSettings> LiveConfig::check(const std::string& set) const {
     // started with; those it can switch to.
     if (cfg.control.mode == control::ControlMode::kExternal &&
         (base_->law == nullptr || cfg.control.law_name != base_->law_name)) {
-      return fail("change '" + set + "': the run can switch to identify, pid, backstepping, " +
-                  "adaptive" + (base_->law != nullptr ? " or " + base_->law_name : std::string()) +
+      return fail("change '" + set + "': the run can switch to " + control::builtin_law_list() +
+                  (base_->law != nullptr ? " or " + base_->law_name : std::string()) +
                   " (a law of its own only if the run was started with it)");
     }
     return live_settings_of(cfg);
@@ -185,6 +181,8 @@ Expected<LiveSettings> LiveConfig::check(const std::string& set) const {
     return fail("change '" + set + "': " + e.what());
   }
 }
+
+const control::LawDescription* LiveConfig::law() const noexcept { return base_->law; }
 
 void LiveConfig::commit(const std::string& set) { changes_.push_back(normalized(set)); }
 

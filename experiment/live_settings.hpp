@@ -1,6 +1,7 @@
 #pragma once
 // What may change while a rig runs (the console, and the [[schedule]] that repeats a run with
-// its live changes): the reference, the PID and backstepping gains, the load force, and each
+// its live changes): the reference, the laws' live keys (the rig's own laws' and the law of its
+// own's, as their key tables declare them), the law in use, the load force, and each
 // input channel's ADC noise and faults. A change is a "key=value" text in --set syntax; it is
 // validated exactly like the configuration (the whole file is resolved again with it on top),
 // and what the loops take is a plain LiveSettings value, copied at a sample boundary.
@@ -10,10 +11,9 @@
 #include <string>
 #include <vector>
 
-#include "controller/backstepping_settings.hpp"
 #include "controller/control_settings.hpp"
 #include "controller/law.hpp"
-#include "controller/pid_settings.hpp"
+#include "controller/law_registry.hpp"
 #include "controller/reference.hpp"
 #include "core/expected.hpp"
 #include "daq/analog_channel.hpp"
@@ -26,9 +26,7 @@ struct ExperimentSettings;
 /// The live part of an experiment's settings; plain data, copied by the loops.
 struct LiveSettings {
   control::Signal reference{};
-  control::PidSettings pid{};
-  control::BacksteppingGains gains{};
-  std::array<double, control::kMaxLawKeys> law_values{};            ///< a law of its own: its keys
+  control::LawValueTable law_values{};  ///< every law's keys, by slot (ControlSettings)
   control::ControlMode law_mode = control::ControlMode::kAdaptive;  ///< controller.law
   plant::LoadProfile load{};
   /// Per input channel of each side's ADC (wire order): noise and faults.
@@ -51,10 +49,11 @@ struct ScheduledChange {
   LiveSettings live;  ///< every change up to and including this one applied
 };
 
-/// @nonrt The keys a change may name, for messages and the console page.
-const std::vector<std::string>& live_key_patterns();
-/// @nonrt Whether a change may name key (dotted, as in --set); law: the law in use, whose
-/// live keys are controller.<law>.<key>.
+/// @nonrt The keys a change may name, for messages and the console page: the rig's, and the
+/// live keys of the rig's own laws and of `law` (the law of its own the run holds, or nullptr)
+/// as controller.<law>.<key> (keys k1..kN also as one array, controller.<law>.k).
+std::vector<std::string> live_key_patterns(const control::LawDescription* law = nullptr);
+/// @nonrt Whether a change may name key (dotted, as in --set).
 bool is_live_key(const std::string& key, const control::LawDescription* law = nullptr);
 
 /// The configuration as a running process holds it, for validating changes. @nonrt throughout.
@@ -74,6 +73,8 @@ class LiveConfig {
   /// Takes back the last change committed and returns the settings without it (the ones
   /// before it); an error if there is none.
   [[nodiscard]] Expected<LiveSettings> revert_last();
+  /// The law of its own the run holds (nullptr: none).
+  [[nodiscard]] const control::LawDescription* law() const noexcept;
   /// The changes committed so far, in order.
   [[nodiscard]] const std::vector<std::string>& changes() const noexcept { return changes_; }
 

@@ -57,6 +57,8 @@ class Section {
     get_numbers(k, d, N);
     for (std::size_t i = 0; i < N; ++i) v[i] = d[i];
   }
+  /// An array of exactly count numbers (absent: v, written back).
+  void get_numbers(const std::string& k, std::vector<double>& v, std::size_t count);
   /// A string key with a fixed set of spellings, each naming an enum value.
   template <typename E>
   void get_choice(const std::string& k, E& v,
@@ -98,7 +100,6 @@ class Section {
   [[nodiscard]] toml::table& table() { return t_; }
 
  private:
-  void get_numbers(const std::string& k, std::vector<double>& v, std::size_t count);
   toml::node* mark(const std::string& k);
   toml::table& t_;
   std::string path_;

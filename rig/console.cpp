@@ -184,13 +184,18 @@ std::string Console::answer(const std::string& line) {
         .value("controller.reference.amplitude", current_.reference.tone_count > 0
                                                      ? current_.reference.tones[0].amplitude
                                                      : current_.reference.amplitude)
-        .value("controller.reference.frequency_hz", current_.reference.tones[0].frequency_hz)
-        .value("controller.pid.kp", current_.pid.kp)
-        .value("controller.pid.ki", current_.pid.ki)
-        .value("controller.pid.kd", current_.pid.kd);
-    j.begin_array("controller.backstepping.k");
-    for (double k : current_.gains) j.value(nullptr, k);
-    j.end_array();
+        .value("controller.reference.frequency_hz", current_.reference.tones[0].frequency_hz);
+    // Every live key of each law the run holds, by the name --set gives it.
+    const control::LawDescription* own = live_.law();
+    const auto held = control::held_laws(own);
+    for (std::size_t m = 0; m < held.size(); ++m) {
+      const control::LawDescription* d = held[m];
+      for (std::size_t i = 0; d != nullptr && i < d->keys.size(); ++i) {
+        if (!d->keys[i].live) continue;
+        const std::string key = "controller." + std::string(d->name) + "." + d->keys[i].name;
+        j.value(key.c_str(), current_.law_values[m][i]);
+      }
+    }
     j.value("load.base_n", current_.load.base_n)
         .value("load.amplitude_n", current_.load.amplitude_n)
         .value("load.frequency_hz", current_.load.frequency_hz);
@@ -207,7 +212,21 @@ std::string Console::answer(const std::string& line) {
     for (const auto& c : live_.changes()) j.value(nullptr, c);
     j.end_array();
     j.begin_array("live_keys");
-    for (const auto& k : live_key_patterns()) j.value(nullptr, k);
+    for (const auto& k : live_key_patterns(own)) j.value(nullptr, k);
+    j.end_array();
+    // The laws and their live keys, for the page's fields.
+    j.begin_array("laws");
+    for (const control::LawDescription* d : held) {
+      if (d == nullptr) continue;
+      j.begin_object().value("name", d->name).value("summary", d->summary);
+      j.begin_array("keys");
+      for (const control::LawKey& k : d->keys) {
+        if (!k.live) continue;
+        j.begin_object().value("name", k.name).value("help", k.help).value("min", k.min);
+        j.value("max", k.max).end_object();
+      }
+      j.end_array().end_object();
+    }
     j.end_array();
     return j.end_object().str();
   }

@@ -99,7 +99,7 @@ Tracking track(ControlMode mode, const BacksteppingGains& k, const Theta& theta0
   p.set_state(p.model().held_equilibrium(0.0, 1000.0, nullptr));  // at rest on x_d(0) = 0
   ControlSettings s;
   s.mode = mode;
-  s.gains = k;
+  std::copy(k.begin(), k.end(), s.law_values[slot_of(ControlMode::kBackstepping)].begin());
   s.identification.theta_initial = theta0;
   s.reference = sine(0.05, 0.5);  // x_d = 0.05 sin(pi t)
   s.probe = two_tone();

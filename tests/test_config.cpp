@@ -2,10 +2,12 @@
 // a message naming the file, line and key. Real files in a temporary folder.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <string>
 
+#include "controller/law_library.hpp"
 #include "experiment/config.hpp"
 
 using namespace hil;
@@ -144,7 +146,7 @@ TEST_F(ConfigTest, SetOverridesAreAppliedAndValidated) {
   auto r = load_experiment(write(), {"controller.pid.kp=800", "controller.mode=pid",
                                      "experiment.seed=7", "wire.sensors.position.noise_lsb=2.5"});
   ASSERT_TRUE(r.has_value()) << r.error().message;
-  EXPECT_DOUBLE_EQ(r->control.pid.kp, 800.0);
+  EXPECT_DOUBLE_EQ(control::law_value(r->control.law_values, "pid", "kp"), 800.0);
   EXPECT_EQ(r->control.mode, control::ControlMode::kPid);
   EXPECT_EQ(r->seed, 7u);
   EXPECT_DOUBLE_EQ(r->wire.sensors[kPosition].noise_lsb, 2.5);
@@ -217,10 +219,11 @@ set = "load.base_n=1500"
   EXPECT_EQ(r->schedule[0].time_s, 3.0);
   EXPECT_EQ(r->schedule[0].set, "load.base_n=1500");
   EXPECT_EQ(r->schedule[0].live.load.base_n, 1500.0);
-  EXPECT_EQ(r->schedule[0].live.pid.kp, r->control.pid.kp);  // not yet
+  EXPECT_EQ(control::law_value(r->schedule[0].live.law_values, "pid", "kp"),
+            control::law_value(r->control.law_values, "pid", "kp"));  // not yet
   // Each entry goes on top of the ones before it.
   EXPECT_EQ(r->schedule[1].live.load.base_n, 1500.0);
-  EXPECT_EQ(r->schedule[1].live.pid.kp, 2500.0);
+  EXPECT_EQ(control::law_value(r->schedule[1].live.law_values, "pid", "kp"), 2500.0);
   // The base configuration is unchanged; the resolved file repeats the schedule.
   EXPECT_EQ(r->plant.load.base_n, 1000.0);
   const auto p = dir_ / "resolved.toml";
@@ -229,7 +232,7 @@ set = "load.base_n=1500"
   ASSERT_TRUE(again) << again.error().message;
   ASSERT_EQ(again->schedule.size(), 2u);
   EXPECT_EQ(again->schedule[1].set, "controller.pid.kp=2500");
-  EXPECT_EQ(again->schedule[1].live.pid.kp, 2500.0);
+  EXPECT_EQ(control::law_value(again->schedule[1].live.law_values, "pid", "kp"), 2500.0);
 }
 
 TEST_F(ConfigTest, BadScheduleEntriesNameTheirKey) {
@@ -326,4 +329,52 @@ TEST_F(ConfigTest, DdsWireSettings) {
             std::string::npos);
   EXPECT_NE(error_of(load_experiment(write(), {"wire.dds.colour=1"})).find("wire.dds.colour"),
             std::string::npos);
+}
+
+// The rig's own laws are described like a law of its own: the loader, --set and the live
+// changes serve their keys from the key tables, and backstepping's k = [...] is the array
+// spelling of its k1..k4.
+TEST_F(ConfigTest, TheRigsOwnLawsKeysComeFromTheirKeyTables) {
+  const auto& laws = control::builtin_laws();
+  ASSERT_EQ(laws.size(), 4u);
+  for (const auto& d : laws) {
+    control::LawDescription checked = d;
+    checked.create = [](const control::LawContext&) -> control::Law* { return nullptr; };
+    checked.destroy = [](control::Law*) {};
+    EXPECT_TRUE(control::check_description(checked, d.name)) << d.name;
+  }
+  const auto value = [](const ExperimentSettings& e, const char* law, const char* key) {
+    return control::law_value(e.control.law_values, law, key);
+  };
+  // adaptive.toml writes k = [160, 160, 320, 320]; a k2 of its own wins over its element.
+  auto r = load_experiment(write(), {"controller.backstepping.k2=90", "controller.pid.ki=0.5"});
+  ASSERT_TRUE(r) << r.error().message;
+  EXPECT_EQ(value(*r, "backstepping", "k1"), 160.0);
+  EXPECT_EQ(value(*r, "backstepping", "k2"), 90.0);
+  EXPECT_EQ(value(*r, "backstepping", "k4"), 320.0);
+  EXPECT_EQ(value(*r, "pid", "ki"), 0.5);
+  EXPECT_EQ(value(*r, "pid", "kd"), 10.0);  // the key's initial value (Table 3)
+  EXPECT_TRUE(std::isnan(value(*r, "pid", "k1")));
+  // A range error names the key as the file spells it, and the key table's range and help.
+  auto msg = error_of(load_experiment(write(), {"controller.backstepping.k=[80, 0, 160, 160]"}));
+  EXPECT_NE(msg.find("key 'controller.backstepping.k': k2 must be in [1e-06, 1e+09]"),
+            std::string::npos)
+      << msg;
+  msg = error_of(load_experiment(write(), {"controller.backstepping.k3=-1"}));
+  EXPECT_NE(msg.find("key 'controller.backstepping.k3': must be in"), std::string::npos) << msg;
+  msg = error_of(load_experiment(write(), {"controller.backstepping.k5=1"}));
+  EXPECT_NE(msg.find("unknown key 'controller.backstepping.k5'"), std::string::npos) << msg;
+  // Live: every live key of every law, one element of the array too; a key that is not live
+  // (the derivative filter) is refused with the list of those that are.
+  auto live = LiveConfig::from(*r);
+  ASSERT_TRUE(live) << live.error().message;
+  auto k3 = live->check("controller.backstepping.k3=400");
+  ASSERT_TRUE(k3) << k3.error().message;
+  EXPECT_EQ(k3->law_values[control::slot_of(control::ControlMode::kBackstepping)][2], 400.0);
+  EXPECT_EQ(k3->law_values[control::slot_of(control::ControlMode::kBackstepping)][1], 90.0);
+  auto filter = live->check("controller.pid.derivative_filter_s=0.01");
+  ASSERT_FALSE(filter);
+  EXPECT_NE(filter.error().message.find("controller.pid.kd, controller.backstepping.k1"),
+            std::string::npos)
+      << filter.error().message;
 }

@@ -194,11 +194,12 @@ TEST(ControlLaw, NonFiniteInputGivesSafeOutputAndFreezesTheEstimator) {
 TEST(ControlLaw, RejectsBadSettings) {
   ControlSettings s;
   s.identification.theta_initial = kTable2SetValues;
-  s.gains[2] = 0.0;
+  auto& gains = s.law_values[slot_of(ControlMode::kBackstepping)];
+  gains[2] = 0.0;
   auto r = ControlLaw::create(s);
   ASSERT_FALSE(r);
   EXPECT_NE(r.error().message.find("k3"), std::string::npos);
-  s.gains[2] = 1.0;
+  gains[2] = 1.0;
   s.identification.theta_initial[kT33] = 0.0;
   r = ControlLaw::create(s);
   ASSERT_FALSE(r);

@@ -19,6 +19,8 @@ using namespace hil;
 using namespace hil::control;
 
 namespace {
+// The slot of a law of its own in a run's law values.
+constexpr std::size_t kOwn = control::slot_of(control::ControlMode::kExternal);
 
 const std::string kSource = HIL_SOURCE_DIR;
 std::string test_law(const std::string& fault) {
@@ -110,16 +112,16 @@ TEST_F(LawConfigTest, KeysAreReadCheckedAndSet) {
   const auto ok = rig::load_experiment(write(law_lines("none")), {});
   ASSERT_TRUE(ok) << ok.error().message;
   EXPECT_EQ(ok->control.mode, ControlMode::kExternal);
-  EXPECT_EQ(ok->control.law_values[0], 1000.0);  // the key's initial value
+  EXPECT_EQ(ok->control.law_values[kOwn][0], 1000.0);  // the key's initial value
   const auto set =
       rig::load_experiment(write(law_lines("none")), {"controller.faulty.gain_ma_per_m=2500"});
   ASSERT_TRUE(set) << set.error().message;
-  EXPECT_EQ(set->control.law_values[0], 2500.0);
+  EXPECT_EQ(set->control.law_values[kOwn][0], 2500.0);
   const auto path = write(law_lines("none"), "\n[controller.faulty]\ngain_ma_per_m = 1e9\n");
   const auto msg = error_of(rig::load_experiment(path, {}));
   EXPECT_NE(msg.find(path + ":"), std::string::npos) << msg;
   EXPECT_NE(msg.find("controller.faulty.gain_ma_per_m"), std::string::npos) << msg;
-  EXPECT_NE(msg.find("must be in [0.000000, 100000.000000]"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("must be in [0, 100000]"), std::string::npos) << msg;
   const auto unknown = error_of(
       rig::load_experiment(write(law_lines("none"), "\n[controller.faulty]\ngain = 3\n"), {}));
   EXPECT_NE(unknown.find("unknown key 'controller.faulty.gain'"), std::string::npos) << unknown;
@@ -175,7 +177,7 @@ TEST_F(LawConfigTest, TheLawsLiveKeysChangeWhileItRuns) {
   ASSERT_TRUE(live) << live.error().message;
   const auto changed = live->check("controller.faulty.gain_ma_per_m=1500");
   ASSERT_TRUE(changed) << changed.error().message;
-  EXPECT_EQ(changed->law_values[0], 1500.0);
+  EXPECT_EQ(changed->law_values[kOwn][0], 1500.0);
   const auto out_of_range = live->check("controller.faulty.gain_ma_per_m=-1");
   ASSERT_FALSE(out_of_range);
   EXPECT_NE(out_of_range.error().message.find("controller.faulty.gain_ma_per_m"),
@@ -186,7 +188,7 @@ TEST_F(LawConfigTest, TheLawsLiveKeysChangeWhileItRuns) {
       {});
   ASSERT_TRUE(schedule) << schedule.error().message;
   ASSERT_EQ(schedule->schedule.size(), 1u);
-  EXPECT_EQ(schedule->schedule[0].live.law_values[0], 3000.0);
+  EXPECT_EQ(schedule->schedule[0].live.law_values[kOwn][0], 3000.0);
 }
 
 namespace {
@@ -203,7 +205,7 @@ ControlSettings faulty_settings(const std::string& fault, double gain) {
   auto d = load_law("faulty", test_law(fault));
   EXPECT_TRUE(d) << d.error().message;
   if (d) s.law = *d;
-  s.law_values[0] = gain;
+  s.law_values[kOwn][0] = gain;
   s.identification.theta_initial = kTable2SetValues;
   return s;
 }

@@ -55,7 +55,8 @@ control::ControlSettings library_law(const std::string& name, const std::string&
   if (!d) return s;
   s.law = *d;
   s.law_name = name;
-  for (std::size_t i = 0; i < s.law->keys.size(); ++i) s.law_values[i] = s.law->keys[i].initial;
+  for (std::size_t i = 0; i < s.law->keys.size(); ++i)
+    s.law_values[control::slot_of(control::ControlMode::kExternal)][i] = s.law->keys[i].initial;
   return s;
 }
 const std::filesystem::path kLibDir = std::filesystem::path(HIL_BIN_DIR).parent_path() / "lib";

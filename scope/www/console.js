@@ -2,7 +2,7 @@
 // rig (POST /api/change, one "key=value" each). Both processes validate a change like the
 // configuration and apply it at a sample boundary; the answer says when, or why not. Beyond
 // localhost a change needs the token the scope printed.
-const consoleState = {values: null};
+const consoleState = {values: null, laws: ""};
 
 function message(text, ok) {
   const m = document.getElementById("console-msg");
@@ -34,14 +34,46 @@ async function refreshLive() {
   put("ref-amplitude", "controller.reference.amplitude");
   put("ref-frequency", "controller.reference.frequency_hz");
   put("ref-offset", "controller.reference.offset");
-  put("pid-kp", "controller.pid.kp");
-  put("pid-ki", "controller.pid.ki");
-  put("pid-kd", "controller.pid.kd");
-  document.getElementById("bs-k").value = v["controller.backstepping.k"].join(", ");
+  lawFields(side.laws || []);
+  for (const law of side.laws || []) {
+    for (const key of law.keys) put(`${law.name}-${key.name}`, `controller.${law.name}.${key.name}`);
+  }
   put("load-base", "load.base_n");
   put("load-amplitude", "load.amplitude_n");
   put("load-frequency", "load.frequency_hz");
   put("wire-noise", "wire.sensors.position.noise_lsb");
+}
+
+// One fieldset per law the run holds, with a field per live key, as the rig describes them
+// (its laws' key tables): rebuilt only when the laws differ.
+function lawFields(laws) {
+  const shape = JSON.stringify(laws.map(l => [l.name, l.keys.map(k => k.name)]));
+  if (shape === consoleState.laws) return;
+  consoleState.laws = shape;
+  const box = document.getElementById("law-keys");
+  box.replaceChildren();
+  for (const law of laws.filter(l => l.keys.length > 0)) {
+    const set = document.createElement("fieldset");
+    const legend = document.createElement("legend");
+    legend.textContent = law.name;
+    legend.title = law.summary;
+    set.append(legend);
+    for (const key of law.keys) {
+      const label = document.createElement("label");
+      const input = document.createElement("input");
+      input.id = `${law.name}-${key.name}`;
+      input.size = 6;
+      input.title = `${key.help}; ${key.min} to ${key.max}`;
+      label.append(`${key.name} `, input);
+      set.append(label);
+    }
+    const button = document.createElement("button");
+    button.id = `set-${law.name}`;
+    button.textContent = "set";
+    button.onclick = () => change(...changed(law.keys.map(k => [`controller.${law.name}.${k.name}`, `${law.name}-${k.name}`])));
+    set.append(button);
+    box.append(set);
+  }
 }
 
 // Sends the changes in order; stops at the first rejected one. Returns true if all applied.
@@ -91,9 +123,6 @@ document.getElementById("set-reference").onclick = () => {
     : `{kind="sine", amplitude=${field("ref-amplitude")}, frequency_hz=${field("ref-frequency")}, offset=${field("ref-offset")}}`;
   change(`controller.reference=${table}`);
 };
-document.getElementById("set-pid").onclick = () =>
-  change(...changed([["controller.pid.kp", "pid-kp"], ["controller.pid.ki", "pid-ki"], ["controller.pid.kd", "pid-kd"]]));
-document.getElementById("set-bs").onclick = () => change(`controller.backstepping.k=[${field("bs-k")}]`);
 document.getElementById("set-load").onclick = () =>
   change(...changed([["load.base_n", "load-base"], ["load.amplitude_n", "load-amplitude"], ["load.frequency_hz", "load-frequency"]]));
 document.getElementById("set-noise").onclick = () => change(`wire.noise_lsb=${field("wire-noise")}`);

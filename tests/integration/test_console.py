@@ -129,8 +129,11 @@ class Console(unittest.TestCase):
         blank = os.path.join(self.tmp, "blank.png")
         page.screenshot(blank)
         out, run = self.start_rig("live", 9)
-        # The page finds the rig, fills in its gains, and the charts fill.
-        self.assertTrue(page.wait(lambda: page.eval("document.getElementById('pid-kp').value") == "1000", 20))
+        # The page finds the rig, makes a field for each live key of its laws (none before), fills
+        # in their values, and the charts fill.
+        self.assertIsNone(page.eval("document.getElementById('pid-kp')"))
+        self.assertTrue(page.wait(lambda: page.eval("(document.getElementById('pid-kp') || {}).value") == "1000", 20))
+        self.assertEqual(page.eval("document.getElementById('backstepping-k3').value"), "320")
         status = lambda: json.loads(urllib.request.urlopen(url + "api/status", timeout=5).read())  # noqa: E731
         self.assertTrue(rig.wait_for(lambda: status()["controller"]["samples"] > 300, 20))
         page.type("pid-kp", "2500")
