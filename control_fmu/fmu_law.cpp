@@ -40,15 +40,24 @@ const LawDescription& fmu_law_description() {
 }
 
 Expected<std::unique_ptr<FmuLaw>> FmuLaw::create(const FmuLawSettings& s, const LawContext& ctx) {
-  auto fmu = fmi::open_fmu(s.path, s.guid, "controller.fmu.guid");
-  if (!fmu) return fmu.error();
-  auto map = map_fmu_law((*fmu)->description(), s);
-  if (!map) return map.error();
+  // The loader's open and mapping where it made them (the controller's process), else made here.
+  std::shared_ptr<const fmi::Fmu> fmu = s.fmu;
+  if (!fmu) {
+    auto opened = fmi::open_fmu(s.path, s.guid, "controller.fmu.guid");
+    if (!opened) return opened.error();
+    fmu = *opened;
+  }
   std::unique_ptr<FmuLaw> law(new FmuLaw());
-  law->map_ = std::move(*map);
+  if (s.mapping) {
+    law->map_ = *s.mapping;
+  } else {
+    auto map = map_fmu_law(fmu->description(), s);
+    if (!map) return map.error();
+    law->map_ = std::move(*map);
+  }
   law->dt_s_ = ctx.dt_s;
   law->values_.assign(law->map_.input_vrs.size(), 0.0);
-  auto in = fmi::start_instance(*fmu, "law", law->map_.starts);
+  auto in = fmi::start_instance(fmu, "law", law->map_.starts);
   if (!in) return in.error();
   law->fmu_ = std::move(*in);
   if (auto ok = law->fmu_->exit_initialization(); !ok) return ok.error();

@@ -25,12 +25,18 @@ inline constexpr std::array<const char*, 9> kFmuLawInputNames = {
     "load_force", "reference", "reference_velocity", "reference_acceleration",
     "time"};
 
+struct FmuLawMapping;
+
 struct FmuLawSettings {
   std::string path;  ///< resolved against the file that names it
   std::string guid;  ///< if set, the model description's GUID must be this
   std::string valve_current = "valve_current_ma";              ///< the FMU output that is u, mA
   std::array<std::string, kFmuLawInputNames.size()> inputs{};  ///< "" not given
   std::vector<std::pair<std::string, fmi::StartValue>> parameters;
+  /// The FMU as the loader opened it and the mapping it checked against it (resolved once, in
+  /// the controller's process; FmuLaw runs them), or null where the loader did not open it.
+  std::shared_ptr<const fmi::Fmu> fmu;
+  std::shared_ptr<const FmuLawMapping> mapping;
 };
 
 /// The settings resolved against a model description.

@@ -27,7 +27,7 @@ Expected<void> ControlSettings::validate() const {
       .range_open_low("load_rate_lambda_rad_per_s", load_rate_lambda_rad_per_s, 0.0, 1e5)
       .range("switch_blend_s", switch_blend_s, 0.0, 10.0)
       .range_open_low("law_budget_us", law_budget_us, 0.0, 1e6);
-  c.that(mode != ControlMode::kExternal || law != nullptr, "law",
+  c.that(mode != ControlMode::kExternal || law != nullptr || law_unresolved, "law",
          "names a law of its own but none was loaded");
   // Every law's values against its keys (the loader checks them where the file has them).
   for (std::size_t m = 0; m < kLawSlots; ++m) {

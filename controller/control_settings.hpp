@@ -78,6 +78,9 @@ struct ControlSettings {
   std::string law_name;
   std::string law_library;
   const LawDescription* law = nullptr;
+  /// kExternal in a process that does not run the law (the plant's): its library was not
+  /// loaded, its keys not checked here (law is then nullptr, or the FMU law's description).
+  bool law_unresolved = false;
   /// kExternal made by the rig, not a library (controller.law = "fmu"): makes the law in
   /// place of law->create; throws with the reason when it cannot.
   std::function<Law*(const LawContext&)> law_factory;

@@ -289,6 +289,6 @@ const rig::ProcessRole kRole{
     "controller", "controller",
     "Controller under test: reads the sensors from the wire each period, runs "
     "identification / PID / backstepping / the adaptive loop, writes the valve current.",
-    run_controller};
+    run_controller, rig::Resolve::kController};
 
 }  // namespace hil::control

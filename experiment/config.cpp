@@ -173,20 +173,21 @@ Expected<void> ExperimentSettings::validate() const {
       .result();
 }
 
-ExperimentSettings resolve_root(toml::table& root, const std::string& path) {
+ExperimentSettings resolve_root(toml::table& root, const std::string& path, Resolve resolve) {
   ExperimentSettings cfg;
   cfg.source_file = path;
+  cfg.resolved_for = resolve;
   cfg.name = fs::path(path).stem().string();
   Section top(root, "", path);
   read_experiment(top.sub("experiment"), cfg);
   read_rig(top.sub("rig"), cfg.rig);
   read_wire(top.sub("wire"), cfg.wire);
   cfg.plant.period_s = cfg.period_s;  // the default: both sides on the experiment's period
-  read_plant(top.sub("plant"), cfg.plant);
+  read_plant(top.sub("plant"), cfg.plant, opens_plant(resolve));
   read_load(top.sub("load"), cfg.plant.load);
   cfg.control.dt_s = cfg.period_s;
   cfg.control.identification.dt_s = cfg.period_s;
-  read_controller(top.sub("controller"), cfg.control);
+  read_controller(top.sub("controller"), cfg.control, opens_law(resolve));
   top.finish();
   // The controller's own card: each sensor channel's noise and quantisation (1 LSB of 16 bits
   // over its span, uniform: LSB^2 / 12), which the identifier takes out of its sums; channel
@@ -260,7 +261,8 @@ bool overrides_law(const std::vector<std::string>& overrides) {
 }  // namespace
 
 Expected<ExperimentSettings> load_experiment(const std::string& path,
-                                             const std::vector<std::string>& overrides) {
+                                             const std::vector<std::string>& overrides,
+                                             Resolve resolve) {
   try {
     std::error_code ec;
     if (!fs::exists(path, ec)) throw ConfigError(path + ": no such experiment file");
@@ -289,7 +291,7 @@ Expected<ExperimentSettings> load_experiment(const std::string& path,
     const fs::path pf = plant_file_path(root, path);
     toml::table plant_root = parse_plant_file(pf);
     fill_missing(root, plant_root);
-    ExperimentSettings cfg = resolve_root(root, path);
+    ExperimentSettings cfg = resolve_root(root, path, resolve);
     // The resolved file must load from wherever it is written (the run folder): point it at
     // the plant file by absolute path. Its own [plant] holds every plant key anyway.
     root["experiment"].as_table()->insert_or_assign("plant_file",

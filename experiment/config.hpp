@@ -117,11 +117,21 @@ struct PlantSettings {
   [[nodiscard]] Expected<void> validate() const;
 };
 
+/// What a process opens of an experiment besides reading and checking every key: the plant's
+/// process its FMU (plant.model = "fmu"), the controller's its law (a library, or an FMU);
+/// kBoth (the tools, the tests) both. Each process so resolves its own part once and carries
+/// it (the opened FMU, the checked mapping, the law's description); the plant's process never
+/// loads the controller's law.
+enum class Resolve : std::uint8_t { kBoth, kPlant, kController };
+[[nodiscard]] constexpr bool opens_plant(Resolve r) noexcept { return r != Resolve::kController; }
+[[nodiscard]] constexpr bool opens_law(Resolve r) noexcept { return r != Resolve::kPlant; }
+
 /// Everything an experiment file says.
 struct ExperimentSettings {
   std::string name;
   std::string description;
   std::string source_file;  ///< the experiment file as given
+  Resolve resolved_for = Resolve::kBoth;
   double duration_s = 20.0;
   double steady_from_s = 4.0;  ///< the summary's steady-state window starts here
   double period_s = 1e-3;      ///< the controller's sample period (and the plant's by default)
@@ -148,7 +158,8 @@ struct ExperimentSettings {
 /// @nonrt Loads an experiment file (and the plant file it names), applies --set overrides
 /// ("section.key=value", value in TOML syntax), validates everything.
 Expected<ExperimentSettings> load_experiment(const std::string& path,
-                                             const std::vector<std::string>& overrides);
+                                             const std::vector<std::string>& overrides,
+                                             Resolve resolve = Resolve::kBoth);
 
 /// @nonrt The CPUs this process may run on (its affinity mask), as "0-1" or "0,2,3".
 std::string available_cores_text();

@@ -88,10 +88,11 @@ void read_law_keys(Section& l, const control::LawDescription& d, control::LawVal
   }
 }
 
-// controller.law = "fmu": [controller.fmu], checked against the FMU's model description here so
-// that a wrong name or type stops the run before it starts; the law itself is made in the
-// controller process (ControlSettings::law_factory).
-void read_fmu_law(Section f, control::ControlSettings& s) {
+// controller.law = "fmu": [controller.fmu]. With open_fmu (the controller's process) the FMU is
+// opened and the mapping checked against its model description here, so that a wrong name or
+// type stops the run before it starts; both go to the law the controller makes
+// (ControlSettings::law_factory).
+void read_fmu_law(Section f, control::ControlSettings& s, bool open_fmu) {
   control::FmuLawSettings fmu;
   f.require("path", fmu.path, "missing: controller.law = \"fmu\" needs the FMU's path");
   fmu.path = resolve_against(f, fmu.path);
@@ -105,15 +106,19 @@ void read_fmu_law(Section f, control::ControlSettings& s) {
   in.finish();
   read_fmu_starts(f.sub("parameters"), fmu.parameters);
   f.finish();
-  auto md = fmi::read_model_description(fmu.path);
-  if (!md) throw ConfigError(f.file() + ": key 'controller.fmu.path': " + md.error().message);
-  if (auto m = control::map_fmu_law(*md, fmu); !m) {
-    throw ConfigError(f.file() + ": " + m.error().message);
-  }
   s.mode = control::ControlMode::kExternal;
   s.law_name = "fmu";
   s.law_library = fmu.path;
   s.law = &control::fmu_law_description();
+  s.law_unresolved = !open_fmu;
+  if (!open_fmu) return;
+  auto opened = fmi::open_fmu(fmu.path, fmu.guid, "controller.fmu.guid");
+  if (!opened)
+    throw ConfigError(f.file() + ": key 'controller.fmu.path': " + opened.error().message);
+  auto m = control::map_fmu_law((*opened)->description(), fmu);
+  if (!m) throw ConfigError(f.file() + ": " + m.error().message);
+  fmu.fmu = *opened;
+  fmu.mapping = std::make_shared<const control::FmuLawMapping>(std::move(*m));
   s.law_factory = [fmu](const control::LawContext& ctx) -> control::Law* {
     auto law = control::FmuLaw::create(fmu, ctx);
     if (!law) throw std::runtime_error(law.error().message);
@@ -122,8 +127,9 @@ void read_fmu_law(Section f, control::ControlSettings& s) {
 }
 
 // controller.law (its older spelling: controller.mode): one of the rig's own, or a law of its
-// own from controller.law_library (or the rig's laws folder).
-void read_law(Section& c, control::ControlSettings& s) {
+// own from controller.law_library (or the rig's laws folder), loaded with open_law (the
+// controller's process; the plant's leaves it and its keys to the controller).
+void read_law(Section& c, control::ControlSettings& s, bool open_law) {
   if (c.has("law") && c.has("mode")) {
     c.error("mode", "give controller.law or its older spelling controller.mode, not both");
   }
@@ -140,7 +146,7 @@ void read_law(Section& c, control::ControlSettings& s) {
     s.law_name = name;
     return;
   }
-  if (name == "fmu") return read_fmu_law(c.sub("fmu"), s);
+  if (name == "fmu") return read_fmu_law(c.sub("fmu"), s, open_law);
   if (control::is_reserved_law_name(name)) {
     c.error(key, "'" + name + "' is a section of [controller], not a law's name");
   }
@@ -152,11 +158,16 @@ void read_law(Section& c, control::ControlSettings& s) {
                      "); controller.law_library names a "
                      "law's library");
   }
-  auto law = control::load_law(name, path);
-  if (!law) c.error(s.law_library.empty() ? key : "law_library", law.error().message);
   s.mode = control::ControlMode::kExternal;
   s.law_name = name;
   s.law_library = path;
+  if (!open_law) {
+    s.law_unresolved = true;
+    if (c.has(name)) c.leave(name);
+    return;
+  }
+  auto law = control::load_law(name, path);
+  if (!law) c.error(s.law_library.empty() ? key : "law_library", law.error().message);
   s.law = *law;
   Section keys = c.sub(name);
   read_law_keys(keys, **law, s.law_values[control::slot_of(control::ControlMode::kExternal)]);
@@ -166,19 +177,24 @@ void read_law(Section& c, control::ControlSettings& s) {
 // The sections of the rig's other known laws (a law in its laws folder, or the FMU law) that
 // this run does not use: validated as the law declares them, then left aside, so that naming
 // another law with --set does not stop on the file's section of the law it replaced. A
-// section of no known law stays an unknown key.
-void read_unused_law_sections(Section& c, const control::ControlSettings& s) {
+// section of no known law stays an unknown key. Without open_law (the plant's process) the
+// sections of the laws in the laws folder are left to the controller.
+void read_unused_law_sections(Section& c, const control::ControlSettings& s, bool open_law) {
   for (const std::string& name : c.unread()) {
     if (name == s.law_name || control::is_reserved_law_name(name)) continue;
     toml::node* n = c.table().get(name);
     if (n == nullptr || !n->is_table()) continue;
     control::ControlSettings other;
     if (name == "fmu") {
-      read_fmu_law(c.sub(name), other);
+      read_fmu_law(c.sub(name), other, false);
       continue;
     }
     const std::string path = control::law_library_path(name, "", "");
     if (!std::filesystem::exists(path)) continue;
+    if (!open_law) {
+      c.leave(name);
+      continue;
+    }
     auto law = control::load_law(name, path);
     if (!law) c.error(name, law.error().message);
     Section keys = c.sub(name);
@@ -244,8 +260,8 @@ void read_signal(Section s, control::Signal& g) {
   s.finish();
 }
 
-void read_controller(Section c, control::ControlSettings& s) {
-  read_law(c, s);
+void read_controller(Section c, control::ControlSettings& s, bool open_law) {
+  read_law(c, s, open_law);
   c.get("u_limit_ma", s.u_limit_ma);
   c.get("load_rate_lambda_rad_per_s", s.load_rate_lambda_rad_per_s);
   if (!c.has("theta_initial")) {
@@ -284,7 +300,7 @@ void read_controller(Section c, control::ControlSettings& s) {
   read_identification(c.sub("identification"), s.identification);
   read_signal(c.sub("reference"), s.reference);
   read_signal(c.sub("excitation"), s.excitation);
-  read_unused_law_sections(c, s);
+  read_unused_law_sections(c, s, open_law);
   c.finish();
 }
 

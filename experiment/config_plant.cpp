@@ -70,16 +70,19 @@ void read_fmu(Section f, plant::FmuPlantSettings& fmu) {
   f.finish();
 }
 
-// The mapping against the FMU's model description, so that a wrong name or type stops the run
-// before either process starts; the message names the key and the variable.
-void check_fmu(Section& p, const PlantSettings& plant) {
-  auto md = fmi::read_model_description(plant.fmu.path);
-  if (!md) throw ConfigError(p.file() + ": key 'plant.fmu.path': " + md.error().message);
+// The FMU opened (its process's one open) and the mapping checked against its model
+// description, so that a wrong name or type stops the run before it starts; the message names
+// the key and the variable. Both go with the settings to the plant that runs them.
+void open_plant_fmu(Section& p, PlantSettings& plant) {
+  auto fmu = fmi::open_fmu(plant.fmu.path, plant.fmu.guid, "plant.fmu.guid");
+  if (!fmu) throw ConfigError(p.file() + ": key 'plant.fmu.path': " + fmu.error().message);
   const plant::RigPlantSide rig{plant.params,  plant.limits,   plant.load,
                                 plant.changes, plant.substeps, plant.initial_position_m,
-                                1e-3};
-  auto m = plant::map_fmu(*md, plant.fmu, rig);
+                                plant.period_s};
+  auto m = plant::map_fmu((*fmu)->description(), plant.fmu, rig);
   if (!m) throw ConfigError(p.file() + ": " + m.error().message);
+  plant.fmu.fmu = *fmu;
+  plant.fmu.mapping = std::make_shared<const plant::FmuMapping>(std::move(*m));
 }
 
 }  // namespace
@@ -108,7 +111,7 @@ std::string resolve_against(const Section& s, const std::string& path) {
   return (std::filesystem::path(s.file()).parent_path() / path).lexically_normal().string();
 }
 
-void read_plant(Section p, PlantSettings& plant) {
+void read_plant(Section p, PlantSettings& plant, bool open_fmu) {
   p.get_choice(
       "model", plant.model,
       {{"cylinder", plant::PlantModelKind::kCylinder}, {"fmu", plant::PlantModelKind::kFmu}});
@@ -126,7 +129,7 @@ void read_plant(Section p, PlantSettings& plant) {
   p.get("initial_position_m", plant.initial_position_m);
   read_limits(p.sub("limits"), plant.limits);
   read_changes(p, plant.changes);
-  if (plant.model == plant::PlantModelKind::kFmu) check_fmu(p, plant);
+  if (plant.model == plant::PlantModelKind::kFmu && open_fmu) open_plant_fmu(p, plant);
   p.finish();
 }
 

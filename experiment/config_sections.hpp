@@ -15,9 +15,9 @@ namespace hil::rig {
 void read_experiment(Section e, ExperimentSettings& cfg);
 void read_rig(Section r, RigSettings& rig);
 void read_wire(Section w, WireSettings& wire);
-void read_plant(Section p, PlantSettings& plant);
+void read_plant(Section p, PlantSettings& plant, bool open_fmu);
 void read_load(Section l, plant::LoadProfile& load);
-void read_controller(Section c, control::ControlSettings& s);
+void read_controller(Section c, control::ControlSettings& s, bool open_law);
 void read_signal(Section s, control::Signal& g);
 
 /// [plant.fmu.parameters], [controller.fmu.parameters]: any keys, each a start value of its
@@ -28,6 +28,6 @@ std::string resolve_against(const Section& s, const std::string& path);
 
 /// Reads every section of root (overrides applied, the plant file filled in), derives the
 /// controller's view of the loop's timing and validates; throws a ConfigError.
-ExperimentSettings resolve_root(toml::table& root, const std::string& path);
+ExperimentSettings resolve_root(toml::table& root, const std::string& path, Resolve resolve);
 
 }  // namespace hil::rig

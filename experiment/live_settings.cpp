@@ -129,6 +129,8 @@ struct LiveConfig::Base {
   std::string file;
   const control::LawDescription* law = nullptr;
   std::string law_name;  // the law the run was started with
+  Resolve resolved_for = Resolve::kBoth;
+  bool law_unresolved = false;  // the law of its own is the other process's (not loaded here)
 };
 
 LiveConfig::LiveConfig(std::unique_ptr<Base> base) : base_(std::move(base)) {}
@@ -143,6 +145,8 @@ Expected<LiveConfig> LiveConfig::from(const ExperimentSettings& cfg) {
     base->file = cfg.source_file;
     base->law = cfg.control.law;
     base->law_name = cfg.control.law_name;
+    base->resolved_for = cfg.resolved_for;
+    base->law_unresolved = cfg.control.law_unresolved;
     return LiveConfig(std::move(base));
   } catch (const toml::parse_error& e) {
     return fail(cfg.source_file +
@@ -156,7 +160,11 @@ Expected<LiveSettings> LiveConfig::check(const std::string& set) const {
   if (eq == std::string::npos || key.empty()) {
     return fail("change '" + set + "': expected key=value (e.g. controller.pid.kp=2000)");
   }
-  if (!is_live_key(key, base_->law)) {
+  // A key of a law of its own this process did not load (the plant's): the controller, which
+  // runs the law, checks it; here it is only carried.
+  const bool others_law =
+      base_->law_unresolved && key.rfind("controller." + base_->law_name + ".", 0) == 0;
+  if (!others_law && !is_live_key(key, base_->law)) {
     std::string keys;
     for (const auto& p : live_key_patterns(base_->law)) keys += (keys.empty() ? "" : ", ") + p;
     return fail("key '" + key + "' cannot change during a run (live keys: " + keys + ")");
@@ -165,13 +173,14 @@ Expected<LiveSettings> LiveConfig::check(const std::string& set) const {
     toml::table root = base_->root;
     for (const auto& c : changes_) apply_change(root, c);
     apply_change(root, normalized(set));
-    const ExperimentSettings cfg = resolve_root(root, base_->file);
+    const ExperimentSettings cfg = resolve_root(root, base_->file, base_->resolved_for);
     // A running controller holds every law of the rig's own and the law of its own it was
     // started with; those it can switch to.
+    const bool holds_own = base_->law != nullptr || base_->law_unresolved;
     if (cfg.control.mode == control::ControlMode::kExternal &&
-        (base_->law == nullptr || cfg.control.law_name != base_->law_name)) {
+        (!holds_own || cfg.control.law_name != base_->law_name)) {
       return fail("change '" + set + "': the run can switch to " + control::builtin_law_list() +
-                  (base_->law != nullptr ? " or " + base_->law_name : std::string()) +
+                  (holds_own ? " or " + base_->law_name : std::string()) +
                   " (a law of its own only if the run was started with it)");
     }
     return live_settings_of(cfg);
@@ -191,7 +200,7 @@ Expected<LiveSettings> LiveConfig::revert_last() {
   try {
     toml::table root = base_->root;
     for (std::size_t i = 0; i + 1 < changes_.size(); ++i) apply_change(root, changes_[i]);
-    LiveSettings before = live_settings_of(resolve_root(root, base_->file));
+    LiveSettings before = live_settings_of(resolve_root(root, base_->file, base_->resolved_for));
     changes_.pop_back();
     return before;
   } catch (const std::exception& e) {

@@ -92,6 +92,9 @@ class Section {
   toml::array* array_of_tables(const std::string& k) {
     return array(k, "an array of tables ([[" + key_path(k) + "]])");
   }
+  /// Leaves k as it is, read by another process (the plant's leaves the controller's law's
+  /// keys to the controller, which checks them).
+  void leave(const std::string& k) { (void)mark(k); }
   /// Throws on the first key that was never read.
   void finish() const;
   /// The keys not read so far, in the table's order.

@@ -1,10 +1,13 @@
 #include "fmi/fmu.hpp"
 
+#include <atomic>
 #include <cstdarg>
 #include <cstdio>
 #include <cstring>
 #include <dlfcn.h>
 #include <filesystem>
+#include <map>
+#include <mutex>
 
 namespace hil::fmi {
 namespace {
@@ -120,7 +123,14 @@ Fmu::~Fmu() {
 
 std::string Fmu::resource_uri() const { return "file://" + unpacked_.dir() + "/resources"; }
 
+namespace {
+std::atomic<std::size_t> g_opened{0};
+}  // namespace
+
+std::size_t opened_count() noexcept { return g_opened.load(); }
+
 Expected<std::shared_ptr<const Fmu>> Fmu::open(const std::string& path) {
+  ++g_opened;
   auto md = read_model_description(path);
   if (!md) return md.error();
   auto unpacked = unpack_zip(path);
@@ -279,9 +289,32 @@ Expected<void> FmuInstance::set_start(const Variable& v, const StartValue& value
 
 Expected<std::shared_ptr<const Fmu>> open_fmu(const std::string& path, const std::string& guid,
                                               const std::string& guid_key) {
-  auto fmu = Fmu::open(path);
-  if (!fmu) return fmu.error();
-  const std::string& has = (*fmu)->description().guid;
+  // Once per process while anything holds it: the loader opens it, and the configuration
+  // resolved again (a live change) or the process that runs it finds the same one, as long as
+  // the file has not changed.
+  static std::mutex m;
+  static std::map<std::string, std::pair<std::weak_ptr<const Fmu>, std::string>> opened;
+  std::error_code ec;
+  const std::string at = std::filesystem::weakly_canonical(path, ec).string();
+  const auto when = std::filesystem::last_write_time(path, ec);
+  const std::string stamp = ec ? std::string()
+                               : std::to_string(when.time_since_epoch().count()) + "/" +
+                                     std::to_string(std::filesystem::file_size(path, ec));
+  std::shared_ptr<const Fmu> fmu;
+  {
+    const std::lock_guard<std::mutex> lock(m);
+    if (auto it = opened.find(at); it != opened.end() && it->second.second == stamp) {
+      fmu = it->second.first.lock();
+    }
+  }
+  if (!fmu) {
+    auto made = Fmu::open(path);
+    if (!made) return made.error();
+    fmu = *made;
+    const std::lock_guard<std::mutex> lock(m);
+    opened[at] = {fmu, stamp};
+  }
+  const std::string& has = fmu->description().guid;
   if (!guid.empty() && guid != has) {
     return fail_key(
         guid_key, "the FMU '" + path + "' has GUID " + has + ", the configuration expects " + guid);

@@ -148,9 +148,14 @@ class FmuInstance {
 
 [[nodiscard]] const char* status_name(fmi2Status s) noexcept;
 
-/// @nonrt Fmu::open, and the GUID the configuration pins (empty: any), its key in the message.
+/// @nonrt Fmu::open, once per process for a file while the FMU is held (the loader's open is
+/// the one its process runs), and the GUID the configuration pins (empty: any), its key in the
+/// message.
 Expected<std::shared_ptr<const Fmu>> open_fmu(const std::string& path, const std::string& guid,
                                               const std::string& guid_key);
+
+/// @nonrt How many FMUs this process has unpacked and loaded (Fmu::open) so far.
+[[nodiscard]] std::size_t opened_count() noexcept;
 
 /// @nonrt An instance in initialisation mode (from t = 0) with its start values set; the caller
 /// sets its inputs and calls exit_initialization().

@@ -120,16 +120,25 @@ Expected<FmuMapping> map_fmu(const fmi::ModelDescription& md, const FmuPlantSett
 
 Expected<std::unique_ptr<FmuPlant>> FmuPlant::create(const FmuPlantSettings& s,
                                                      const RigPlantSide& rig) {
-  auto fmu = fmi::open_fmu(s.path, s.guid, "plant.fmu.guid");
-  if (!fmu) return fmu.error();
-  auto map = map_fmu((*fmu)->description(), s, rig);
-  if (!map) return map.error();
+  // The loader's open and mapping where it made them (the plant's process), else made here.
+  std::shared_ptr<const fmi::Fmu> fmu = s.fmu;
+  if (!fmu) {
+    auto opened = fmi::open_fmu(s.path, s.guid, "plant.fmu.guid");
+    if (!opened) return opened.error();
+    fmu = *opened;
+  }
   std::unique_ptr<FmuPlant> p(new FmuPlant());
-  p->map_ = std::move(*map);
+  if (s.mapping) {
+    p->map_ = *s.mapping;
+  } else {
+    auto map = map_fmu(fmu->description(), s, rig);
+    if (!map) return map.error();
+    p->map_ = std::move(*map);
+  }
   p->period_s_ = rig.period_s;
   // Stepped faster than it computes: outputs held for several plant periods, a lag the rig
   // cannot see in the values. Said once, as an event and in the summary.
-  if (const auto step = (*fmu)->description().default_step_size_s;
+  if (const auto step = fmu->description().default_step_size_s;
       step && *step > rig.period_s * (1.0 + 1e-9)) {
     std::snprintf(p->step_size_warning_, sizeof(p->step_size_warning_),
                   "the FMU's DefaultExperiment stepSize %g s is larger than the plant period %g s: "
@@ -159,7 +168,7 @@ Expected<std::unique_ptr<FmuPlant>> FmuPlant::create(const FmuPlantSettings& s,
       p->output_vrs_[p->output_count_++] = p->map_.outputs[i];
     }
   }
-  auto in = fmi::start_instance(*fmu, "plant", p->map_.starts);
+  auto in = fmi::start_instance(fmu, "plant", p->map_.starts);
   if (!in) return in.error();
   p->fmu_ = std::move(*in);
   const double in0[2] = {0.0, p->load_.force_n(0.0)};  // the valve centred, F_L(0)

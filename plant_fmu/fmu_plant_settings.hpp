@@ -3,13 +3,20 @@
 // the classes so that the loader includes only them.
 #include <array>
 #include <cstdint>
+#include <memory>
 #include <string>
 #include <utility>
 #include <vector>
 
 #include "fmi/model_description.hpp"
 
+namespace hil::fmi {
+class Fmu;
+}
+
 namespace hil::plant {
+
+struct FmuMapping;
 
 enum class PlantModelKind : std::uint8_t { kCylinder, kFmu };
 
@@ -31,6 +38,10 @@ struct FmuPlantSettings {
   /// cylinder's FMU then is the built-in run.
   bool rig_parameters = false;
   std::vector<std::string> record;  ///< further variables into plant.csv
+  /// The FMU as the loader opened it and the mapping it checked against it (resolved once,
+  /// in the plant's process; FmuPlant runs them), or null where the loader did not open it.
+  std::shared_ptr<const fmi::Fmu> fmu;
+  std::shared_ptr<const FmuMapping> mapping;
 };
 
 }  // namespace hil::plant

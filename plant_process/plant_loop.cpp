@@ -312,6 +312,6 @@ const rig::ProcessRole kRole{
     "Real-time plant simulator: integrates the cylinder model (paper Eq. 1-7, Table 1) or "
     "steps a co-simulation FMU each period, reads the valve current from the wire and writes "
     "the sensor signals.",
-    run_plant};
+    run_plant, rig::Resolve::kPlant};
 
 }  // namespace hil::plant

@@ -22,7 +22,7 @@ int main(int argc, char** argv) {
   } catch (const CLI::ParseError& e) {
     return app.exit(e);
   }
-  auto cfg = hil::rig::load_experiment(config, sets);
+  auto cfg = hil::rig::load_experiment(config, sets, hil::rig::Resolve::kPlant);
   if (!cfg) {
     std::fprintf(stderr, "plant_theta: %s\n", cfg.error().message.c_str());
     return 2;

@@ -81,12 +81,13 @@ Expected<void> write_file(const std::string& path, const std::string& text) {
   return {};
 }
 
-Expected<ProcessContext> start_process(const ProcessOptions& o, const std::string& role) {
+Expected<ProcessContext> start_process(const ProcessOptions& o, const std::string& role,
+                                       Resolve resolve) {
   std::vector<std::string> sets = o.sets;
   if (o.lockstep) sets.push_back("experiment.mode=\"lockstep\"");
   if (o.strict_rt) sets.push_back("rig.strict_rt=true");
   if (o.duration_s >= 0.0) sets.push_back("experiment.duration_s=" + std::to_string(o.duration_s));
-  auto cfg = load_experiment(o.config, sets);
+  auto cfg = load_experiment(o.config, sets, resolve);
   if (!cfg) return cfg.error();
   std::error_code ec;
   std::filesystem::create_directories(o.out, ec);

@@ -40,9 +40,11 @@ struct ProcessContext {
   std::shared_ptr<spdlog::logger> log;
 };
 
-/// @nonrt Loads and validates the configuration, prepares the run folder (an error if it
-/// cannot be written), opens <out>/<role>.log, writes <out>/config.<role>.toml.
-Expected<ProcessContext> start_process(const ProcessOptions& opts, const std::string& role);
+/// @nonrt Loads and validates the configuration (opening what `resolve` says: the process's own
+/// FMU or law), prepares the run folder (an error if it cannot be written), opens
+/// <out>/<role>.log, writes <out>/config.<role>.toml.
+Expected<ProcessContext> start_process(const ProcessOptions& opts, const std::string& role,
+                                       Resolve resolve);
 
 /// @nonrt A start refused before the log was open (a bad key, a missing law library): the
 /// reason appended to <out>/<role>.log as an error line, so that the run folder holds it.

@@ -9,7 +9,7 @@ int process_main(int argc, char** argv, const ProcessRole& role) {
     ProcessOptions opts;
     const int rc = parse_command_line(argc, argv, role.exe, role.description, opts);
     if (rc >= 0) return rc;
-    auto ctx = start_process(opts, role.role);
+    auto ctx = start_process(opts, role.role, role.resolve);
     if (!ctx) {
       std::fprintf(stderr, "%s: %s\n", role.exe, ctx.error().message.c_str());
       record_refusal(opts, role.role, ctx.error().message);

@@ -44,6 +44,7 @@ struct ProcessRole {
   const char* role;         ///< "plant": names the log, the summary, the resolved config
   const char* description;  ///< --help text
   int (*run)(ProcessContext& ctx);
+  Resolve resolve;  ///< what of the experiment the process opens (its own part)
 };
 
 /// @nonrt main() of both executables: command line, configuration, stop handlers, then the

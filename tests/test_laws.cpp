@@ -13,6 +13,7 @@
 #include "controller/law_library.hpp"
 #include "experiment/config.hpp"
 #include "experiment/live_settings.hpp"
+#include "fmi/fmu.hpp"
 
 namespace fs = std::filesystem;
 using namespace hil;
@@ -282,4 +283,74 @@ TEST(BumplessBlend, TheSwitchContinuesTheCommandAndTheOffsetDecays) {
   BumplessBlend none(0.0, 1e-3);
   none.start(0.86, -10.0);
   EXPECT_DOUBLE_EQ(none.apply(-10.0), -10.0);
+}
+
+// Each process resolves its own part once: the plant's loader leaves the controller's law
+// unloaded (a library that is no law at all still loads there) and carries its keys to the
+// controller, which checks them; the controller's loader loads the law.
+TEST_F(LawConfigTest, ThePlantsProcessDoesNotLoadTheControllersLaw) {
+  const auto not_a_law = (dir_ / "libnot_a_law.so").string();
+  std::ofstream(not_a_law) << "not an ELF file\n";
+  const std::string lines = "law = \"faulty\"\nlaw_library = \"" + not_a_law + "\"";
+  const auto plant = rig::load_experiment(
+      write(lines, "\n[controller.faulty]\ngain_ma_per_m = -3\n"), {}, rig::Resolve::kPlant);
+  ASSERT_TRUE(plant) << plant.error().message;
+  EXPECT_EQ(plant->control.law, nullptr);
+  EXPECT_TRUE(plant->control.law_unresolved);
+  EXPECT_EQ(plant->control.mode, ControlMode::kExternal);
+  const auto controller =
+      error_of(rig::load_experiment(write(lines), {}, rig::Resolve::kController));
+  EXPECT_NE(controller.find("cannot load"), std::string::npos) << controller;
+  // The plant's console carries a change of the law's keys (the controller judges it) and
+  // still refuses a key of no law the run holds.
+  auto live = rig::LiveConfig::from(*plant);
+  ASSERT_TRUE(live) << live.error().message;
+  EXPECT_TRUE(live->check("controller.faulty.gain_ma_per_m=1500"));
+  EXPECT_TRUE(live->check("controller.pid.kp=900"));
+  EXPECT_FALSE(live->check("controller.other.gain_ma_per_m=1500"));
+  // The controller's side of the same run with a real law: loaded, its keys checked.
+  const auto real = rig::load_experiment(write(law_lines("none")), {}, rig::Resolve::kController);
+  ASSERT_TRUE(real) << real.error().message;
+  ASSERT_NE(real->control.law, nullptr);
+  EXPECT_FALSE(real->control.law_unresolved);
+}
+
+// The FMU law: opened once by the controller's loader, which checks the mapping and hands both
+// to the law; the plant's loader does not open it, and resolving again (as a live change
+// does) finds the process's open FMU instead of opening it anew.
+TEST(FmuResolvedOnce, OnlyTheControllersLoaderOpensTheLawsFmuAndOnlyOnce) {
+  const std::string exp = kSource + "/config/experiments/fmu_pid_law.toml";
+  const std::size_t before = fmi::opened_count();
+  const auto plant = rig::load_experiment(exp, {}, rig::Resolve::kPlant);
+  ASSERT_TRUE(plant) << plant.error().message;
+  EXPECT_TRUE(plant->control.law_unresolved);
+  EXPECT_FALSE(plant->control.law_factory);
+  EXPECT_EQ(fmi::opened_count(), before);
+  const auto ctl = rig::load_experiment(exp, {}, rig::Resolve::kController);
+  ASSERT_TRUE(ctl) << ctl.error().message;
+  ASSERT_TRUE(ctl->control.law_factory);
+  EXPECT_EQ(fmi::opened_count(), before + 1);
+  auto live = rig::LiveConfig::from(*ctl);
+  ASSERT_TRUE(live) << live.error().message;
+  EXPECT_TRUE(live->check("controller.pid.kp=900"));
+  // The law made from the settings runs the loader's FMU.
+  auto law = ControlLaw::create(ctl->control);
+  ASSERT_TRUE(law) << law.error().message;
+  EXPECT_EQ(fmi::opened_count(), before + 1);
+}
+
+// The plant's FMU likewise: the plant's loader opens it and carries the checked mapping, the
+// controller's loader leaves it.
+TEST(FmuResolvedOnce, OnlyThePlantsLoaderOpensThePlantsFmu) {
+  const std::string exp = kSource + "/config/experiments/fmu_cylinder.toml";
+  const std::size_t before = fmi::opened_count();
+  const auto ctl = rig::load_experiment(exp, {}, rig::Resolve::kController);
+  ASSERT_TRUE(ctl) << ctl.error().message;
+  EXPECT_FALSE(ctl->plant.fmu.fmu);
+  EXPECT_EQ(fmi::opened_count(), before);
+  const auto plant = rig::load_experiment(exp, {}, rig::Resolve::kPlant);
+  ASSERT_TRUE(plant) << plant.error().message;
+  ASSERT_TRUE(plant->plant.fmu.fmu);
+  ASSERT_TRUE(plant->plant.fmu.mapping);
+  EXPECT_EQ(fmi::opened_count(), before + 1);
 }

@@ -94,7 +94,8 @@ int main(int argc, char** argv) {
                         "\"");
   }
   overrides.insert(overrides.end(), sets.begin(), sets.end());
-  auto cfg = hil::rig::load_experiment(run + "/config.toml", overrides);
+  auto cfg =
+      hil::rig::load_experiment(run + "/config.toml", overrides, hil::rig::Resolve::kController);
   if (!cfg) {
     std::fprintf(stderr, "law_check: %s\n", cfg.error().message.c_str());
     return 2;

@@ -2,6 +2,7 @@
 """Bad input: malformed configs, a foreign or corrupted segment with the rig's name, a segment
 of the wrong layout version, an unwritable run folder. Each gives a clear message naming the
 problem and a non-zero exit, and a running rig is not disturbed."""
+import json
 import os
 import struct
 import subprocess
@@ -63,8 +64,10 @@ class BadInput(rig.RigTestCase):
         self.assertEqual(s["experiment"], "backstepping_table5")
         self.assertEqual(s["mode"], "lockstep")
         self.assertFalse(s["complete"])
-        for role in ("plant", "controller"):
-            self.assertIn(reason, s["crash"][role]["error"], role)
+        # The law is the controller's alone (the plant's process does not load it): the
+        # controller refuses, and the launcher stops the plant that waited for it.
+        self.assertIn(reason, s["crash"]["controller"]["error"])
+        self.assertNotIn(reason, json.dumps(s["crash"].get("plant", {})))
         with open(os.path.join(out, "events.log")) as f:
             self.assertIn(reason, f.read())
         # A plant that never opens the wire (refused in its own stage): the launcher stops the

@@ -137,14 +137,14 @@ class Fmi(rig.RigTestCase):
             (['plant.fmu.record=["valve_current_ma"]'], "variable 'valve_current_ma' is input, not an output"),
         ]
         for sets, expect in cases:
-            for role in ("plant_sim", "controller"):  # one loader: both refuse
-                cmd = [os.path.join(rig.BIN, role), "--config", rig.experiment("fmu_cylinder"),
-                       "--out", self.path("bad"), "--set", fmu_set("plant.fmu.path", "ehs_cylinder.fmu")]
-                for x in sets:
-                    cmd += ["--set", x]
-                p = subprocess.run(cmd, capture_output=True, text=True, timeout=30)
-                self.assertEqual(p.returncode, 2, (role, sets, p.stderr))
-                self.assertIn(expect, p.stderr, (role, sets))
+            # The plant's FMU is the plant's process's to open and to refuse.
+            cmd = [os.path.join(rig.BIN, "plant_sim"), "--config", rig.experiment("fmu_cylinder"),
+                   "--out", self.path("bad"), "--set", fmu_set("plant.fmu.path", "ehs_cylinder.fmu")]
+            for x in sets:
+                cmd += ["--set", x]
+            p = subprocess.run(cmd, capture_output=True, text=True, timeout=30)
+            self.assertEqual(p.returncode, 2, (sets, p.stderr))
+            self.assertIn(expect, p.stderr, sets)
         p = subprocess.run([os.path.join(rig.BIN, "controller"), "--config", rig.experiment("fmu_pid_law"),
                             "--out", self.path("bad_law"), "--set", fmu_set("controller.fmu.path", "pid_law.fmu"),
                             "--set", 'controller.fmu.inputs.reference="x_d"'],
