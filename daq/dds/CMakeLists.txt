@@ -2,7 +2,11 @@
 # IDL compiled by its idlc at build time): a bridge that plays the far side of a process's
 # private virtual wire; the one part that needs the DDS engine: without cyclonedds-dev,
 # wire.kind = "dds" is refused with a message naming it.
-add_library(hil_dds dds_bridge.cpp)
+if(CycloneDDS_FOUND)
+  add_library(hil_dds dds_settings.cpp dds_bridge.cpp)
+else()
+  add_library(hil_dds dds_settings.cpp dds_bridge_absent.cpp)
+endif()
 add_library(hil::dds ALIAS hil_dds)
 target_link_libraries(hil_dds PUBLIC hil::daq Threads::Threads)
 hil_folder_includes(hil_dds daq/dds)

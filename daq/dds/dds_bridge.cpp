@@ -7,6 +7,7 @@
 #include <cctype>
 #include <cmath>
 #include <cstdio>
+#include <dds/dds.h>
 #include <mutex>
 #include <optional>
 #include <thread>
@@ -17,64 +18,9 @@
 #include "core/histogram.hpp"
 #include "daq/dds/playout_clock.hpp"
 #include "daq/virtual_wire.hpp"
-
-#if HIL_HAVE_DDS
-#include <dds/dds.h>
-
 #include "wire_sample.h"
-#endif
 
 namespace hil::daq {
-
-Expected<void> DdsSettings::validate() const {
-  Checks c("wire.dds");
-  c.range("domain_id", domain_id, 0, 232);  // the RTPS port mapping allows 0..232
-  const bool chars_ok = std::all_of(topic_prefix.begin(), topic_prefix.end(), [](char ch) {
-    return std::isalnum(static_cast<unsigned char>(ch)) || ch == '_' || ch == '/';
-  });
-  c.that(chars_ok && !topic_prefix.empty() && topic_prefix.front() != '/' &&
-             topic_prefix.back() != '/',
-         "topic_prefix", "letters, digits, '_' and '/', without a leading or trailing '/'");
-  for (const auto& p : peers) c.that(!p.empty() && p.size() < 256, "peers", "empty peer address");
-  c.that(interface.size() < 64, "interface", "an interface name");
-  return c.result();
-}
-
-std::string dds_topic(const DdsSettings& dds, const std::string& instance, bool sensors) {
-  // DDS (and ROS 2) names take letters, digits, '_' and '/': an instance's '-' becomes '_'.
-  std::string name = instance;
-  std::replace(name.begin(), name.end(), '-', '_');
-  return dds.topic_prefix + "/" + name + (sensors ? "/sensors" : "/command");
-}
-
-std::string dds_domain_config(const std::string& interface, const std::vector<std::string>& peers,
-                              int realtime_priority) {
-  std::string x = "<CycloneDDS><Domain id=\"any\"><General>";
-  if (!interface.empty()) {
-    x += "<Interfaces><NetworkInterface name=\"" + interface + "\"/></Interfaces>";
-  }
-  x += "</General>";
-  if (realtime_priority > 0) {
-    // One receive thread, recv, takes every socket and delivers best-effort samples to the
-    // reader (with several, their names recvUC/recvMC cannot be configured); dq.user, if used,
-    // and tev (deadline, liveliness) come after it.
-    x += "<Internal><MultipleReceiveThreads>false</MultipleReceiveThreads></Internal><Threads>";
-    for (const char* name : {"recv", "dq.user", "tev"}) {
-      x += std::string("<Thread name=\"") + name +
-           "\"><Scheduling><Class>realtime</Class><Priority>" + std::to_string(realtime_priority) +
-           "</Priority></Scheduling></Thread>";
-    }
-    x += "</Threads>";
-  }
-  if (!peers.empty()) {  // unicast discovery needs a participant index per process
-    x += "<Discovery><ParticipantIndex>auto</ParticipantIndex><Peers>";
-    for (const auto& p : peers) x += "<Peer address=\"" + p + "\"/>";
-    x += "</Peers></Discovery>";
-  }
-  return x + "</Domain></CycloneDDS>";
-}
-
-#if HIL_HAVE_DDS
 
 bool dds_available() noexcept { return true; }
 
@@ -393,27 +339,5 @@ bool DdsBridge::realtime() const { return impl_->realtime; }
 std::string DdsBridge::describe() const {
   return "publishes " + impl_->out_topic + ", subscribes " + impl_->in_topic;
 }
-
-#else  // built without Cyclone DDS
-
-bool dds_available() noexcept { return false; }
-struct DdsBridge::Impl {};
-DdsBridge::DdsBridge(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
-DdsBridge::~DdsBridge() = default;
-Expected<std::unique_ptr<DdsBridge>> DdsBridge::start(const DdsSettings&, const std::string&,
-                                                      const std::string&, shm::Side,
-                                                      const std::vector<ChannelSettings>&,
-                                                      const std::vector<ChannelSettings>&,
-                                                      std::int64_t, std::int64_t, std::int64_t, int,
-                                                      const std::string&) {
-  return fail(
-      "wire.kind = \"dds\": this build has no Cyclone DDS (install Debian's cyclonedds-dev and "
-      "rebuild: scripts/setup.sh)");
-}
-DdsCounters DdsBridge::counters() const { return {}; }
-bool DdsBridge::realtime() const { return false; }
-std::string DdsBridge::describe() const { return ""; }
-
-#endif
 
 }  // namespace hil::daq
