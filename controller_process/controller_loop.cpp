@@ -88,9 +88,11 @@ void ControllerLoop::cycle(double t, std::int64_t deadline_ns, std::int64_t wake
   apply_changes(t);
   daq::InputFrame in;
   const daq::IoStatus st = io_.io->read_inputs(in, t, wake_ns);
-  Measurement m{in.value[0], in.value[1], in.value[2], in.value[3], in.value[4]};
+  const auto& ch = s_.measured;
+  Measurement m{in.value[ch[0]], in.value[ch[1]], in.value[ch[2]], in.value[ch[3]],
+                in.value[ch[4]]};
   std::uint8_t flags = 0;
-  for (int i = 0; i < rig::kSensorCount; ++i) flags |= in.flags[i];
+  for (const std::size_t c : ch) flags |= in.flags[c];
   const bool toggled = st == daq::IoStatus::kOk && heartbeat_.sample(in.heartbeat, wake_ns);
   const bool first = st == daq::IoStatus::kOk && !sampled_;
   const double late_s = static_cast<double>(wake_ns - deadline_ns) * 1e-9;
@@ -101,7 +103,7 @@ void ControllerLoop::cycle(double t, std::int64_t deadline_ns, std::int64_t wake
   sampled_ = sampled_ || st == daq::IoStatus::kOk;
   // Plant gone or stalled: its heartbeat stopped. 0 mA and wait.
   const bool plant_lost = st == daq::IoStatus::kOk && heartbeat_.silent_ns(wake_ns) > stall_ns_;
-  const SensorVerdict verdict = guard_.assess(sensor_sample(st, in, plant_lost));
+  const SensorVerdict verdict = guard_.assess(sensor_sample(st, in, plant_lost, s_.measured));
   // Act on it, or hold; learn from it, or not (ReadJudge).
   const ReadJudgement judged =
       judge_.judge(k_, wake_ns - deadline_ns, first, found, verdict.control_ok);
@@ -184,7 +186,18 @@ ControllerRecord ControllerLoop::record_of(double t, std::int64_t stamp_ns, std:
       .tail = rig::RecordTail::of(io_.io->counters(), inbox_.applied_count(), instant_ns),
       .law_signal_count = static_cast<std::uint8_t>(law_.signal_names().size()),
       .law_signals = out.signals,
+      .other_sensor_count = static_cast<std::uint8_t>(s_.other_sensors.size()),
+      .other_sensors = other_sensors_of(in),
   };
+}
+
+std::array<double, daq::kMaxChannels> ControllerLoop::other_sensors_of(
+    const daq::InputFrame& in) const noexcept {
+  std::array<double, daq::kMaxChannels> v{};
+  for (std::size_t i = 0; i < s_.other_sensors.size() && i < v.size(); ++i) {
+    v[i] = in.value[s_.other_sensors[i]];
+  }
+  return v;
 }
 
 void ControllerLoop::apply_changes(double t) noexcept {
@@ -195,7 +208,7 @@ void ControllerLoop::apply_changes(double t) noexcept {
       rec_.event(rig::make_event(rig::Event::kWarn, t,
                                  "ADC noise and faults cannot change on this backend", 0.0));
     }
-    guard_.set_noisy(noisy_channels(adc_));
+    guard_.set_noisy(noisy_channels(adc_, s_.measured));
     rec_.event(rig::make_event(rig::Event::kInfo, t,
                                due.live ? "live change applied" : "scheduled change applied",
                                static_cast<double>(due.number)));
@@ -266,6 +279,20 @@ ControllerLoopSettings ControllerLoopSettings::of(const rig::ExperimentSettings&
   s.beat = rig::ControllerTiming::of(cfg).beat;
   s.schedule = cfg.schedule;
   s.adc = rig::live_settings_of(cfg).sensors;
+  // Measured signals by name (the loader refused a table without them); the rest recorded.
+  for (std::size_t c = 0; c < cfg.wire.sensors.size(); ++c) {
+    bool measured = false;
+    for (int i = 0; i < kSensorChannels; ++i) {
+      if (cfg.wire.sensors[c].name == rig::kSensorNames[i]) {
+        s.measured[i] = c;
+        measured = true;
+      }
+    }
+    if (!measured) {
+      s.other_sensors.push_back(c);
+      s.other_sensor_names.push_back(cfg.wire.sensors[c].name);
+    }
+  }
   return s;
 }
 
@@ -273,13 +300,14 @@ int run_controller(rig::ProcessContext& ctx) {
   const auto& cfg = ctx.cfg;
   auto law = ControlLaw::create(cfg.control);
   if (!law) return rig::fail_startup(ctx, law.error());
-  const std::string header = controller_header(law->signal_names());
+  const auto settings = ControllerLoopSettings::of(cfg);
+  const std::string header = controller_header(law->signal_names(), settings.other_sensor_names);
   const rig::TelemetrySpec<ControllerRecord> telemetry{
       "controller.csv", header.c_str(), ControllerFieldList::csv, ControllerFieldList::scope};
   const int rc = rig::run_side<ControllerRecord>(
       ctx, shm::Side::kController, cfg.rig.controller_core, telemetry,
       [&](rig::SideIo& io, rig::Recorder<ControllerRecord>& rec) -> std::unique_ptr<rig::SideLoop> {
-        return std::make_unique<ControllerLoop>(ControllerLoopSettings::of(cfg), *law, io, rec);
+        return std::make_unique<ControllerLoop>(settings, *law, io, rec);
       });
   ctx.log->info("controller done");
   return rc;

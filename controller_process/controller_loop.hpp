@@ -27,17 +27,19 @@
 
 namespace hil::control {
 
-// The sensor guard's view of one read: per channel its code and flags.
-inline SensorSample sensor_sample(daq::IoStatus st, const daq::InputFrame& in,
-                                  bool plant_lost) noexcept {
+// The sensor guard's view of one read: per measured signal its channel's code and flags.
+inline SensorSample sensor_sample(
+    daq::IoStatus st, const daq::InputFrame& in, bool plant_lost,
+    const std::array<std::size_t, kSensorChannels>& measured) noexcept {
   SensorSample s;
   s.status = st == daq::IoStatus::kOk       ? ReadStatus::kOk
              : st == daq::IoStatus::kNoData ? ReadStatus::kNoData
                                             : ReadStatus::kError;
   s.plant_lost = plant_lost;
   for (int i = 0; i < kSensorChannels; ++i) {
-    s.channel[i] = {in.code[i], (in.flags[i] & daq::kSaturated) != 0,
-                    (in.flags[i] & daq::kNotANumber) != 0, (in.flags[i] & daq::kDropped) != 0};
+    const std::size_t c = measured[i];
+    s.channel[i] = {in.code[c], (in.flags[c] & daq::kSaturated) != 0,
+                    (in.flags[c] & daq::kNotANumber) != 0, (in.flags[c] & daq::kDropped) != 0};
   }
   return s;
 }
@@ -50,7 +52,7 @@ class ControllerLoop final : public rig::SideLoop {
         law_(law),
         io_(io),
         rec_(rec),
-        guard_(s_.control.guard, noisy_channels(s_.adc)),
+        guard_(s_.control.guard, noisy_channels(s_.adc, s_.measured)),
         tracker_(s_.beat),
         clocks_(s_.clocks),
         period_ns_(clocks_.period_ns),
@@ -129,6 +131,9 @@ class ControllerLoop final : public rig::SideLoop {
 
   // @rt The row of this period k_ at own time t: stamp (the write; lock-step: the instant),
   // the sample instant, what was read and computed, the timing columns (lock-step: 0).
+  // The signal table's other sensors of this read, for the record.
+  [[nodiscard]] std::array<double, daq::kMaxChannels> other_sensors_of(
+      const daq::InputFrame& in) const noexcept;
   ControllerRecord record_of(double t, std::int64_t stamp_ns, std::int64_t instant_ns,
                              const daq::InputFrame& in, double sensor_age_us, const Measurement& m,
                              const ControlOutput& out, std::uint8_t flags, double latency_us,

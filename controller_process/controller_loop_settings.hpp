@@ -4,6 +4,7 @@
 // configured fact of the wire (a card's sample clock is configured, not measured). Never the
 // plant's parameters: it learns the plant through the wire.
 #include <array>
+#include <string>
 #include <vector>
 
 #include "controller/control_settings.hpp"
@@ -27,16 +28,23 @@ struct ControllerLoopSettings {
   BeatTiming beat{};           ///< the plant's heartbeat as we know it
   std::vector<rig::ScheduledChange> schedule;
   rig::LiveSettings::Adc adc{};  ///< our ADC's noise and faults at the start
+  /// The wire channel of each measured signal (Measurement's order, rig::kSensorNames), found
+  /// in the signal table by name; the sensor guard judges these channels only.
+  std::array<std::size_t, kSensorChannels> measured{0, 1, 2, 3, 4};
+  /// The table's other sensor signals' channels and names: sensor_<name> columns.
+  std::vector<std::size_t> other_sensors;
+  std::vector<std::string> other_sensor_names;
 
   /// @nonrt From the experiment: the controller computer's part of it.
   static ControllerLoopSettings of(const rig::ExperimentSettings& cfg);
 };
 
-/// @rt Which sensor channels carry ADC noise (only those can be judged frozen).
+/// @rt Which measured signals' channels carry ADC noise (only those can be judged frozen).
 [[nodiscard]] inline std::array<bool, kSensorChannels> noisy_channels(
-    const rig::LiveSettings::Adc& adc) noexcept {
+    const rig::LiveSettings::Adc& adc,
+    const std::array<std::size_t, kSensorChannels>& measured) noexcept {
   std::array<bool, kSensorChannels> noisy{};
-  for (int i = 0; i < kSensorChannels; ++i) noisy[i] = adc.noise_lsb[i] > 0.0;
+  for (int i = 0; i < kSensorChannels; ++i) noisy[i] = adc.noise_lsb[measured[i]] > 0.0;
   return noisy;
 }
 

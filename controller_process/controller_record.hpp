@@ -6,9 +6,11 @@
 #include <cstdio>
 #include <span>
 #include <string>
+#include <vector>
 
 #include "controller/law.hpp"
 #include "core/theta.hpp"
+#include "daq/analog_channel.hpp"
 #include "rig/field_list.hpp"
 
 namespace hil::control {
@@ -37,6 +39,9 @@ struct ControllerRecord {
   /// A law of its own: its signals (Law::signals), the last columns, law_<name> each.
   std::uint8_t law_signal_count = 0;
   std::array<double, kMaxLawSignals> law_signals{};
+  /// The signal table's sensors beyond the measured ones: sensor_<name>, after the law's.
+  std::uint8_t other_sensor_count = 0;
+  std::array<double, daq::kMaxChannels> other_sensors{};
 };
 
 /// The fields of a controller.csv row, in order, each with its column name.
@@ -63,15 +68,21 @@ struct ControllerFields {
     for (int i = 0; i < r.law_signal_count && i < kMaxLawSignals; ++i) {
       row.sci("law_signal", r.law_signals[i], 9);
     }
+    for (std::size_t i = 0; i < r.other_sensor_count && i < r.other_sensors.size(); ++i) {
+      row.sci("sensor", r.other_sensors[i], 9);
+    }
   }
 };
 
 using ControllerFieldList = rig::FieldList<ControllerRecord, ControllerFields>;
 
-/// @nonrt controller.csv's header with the law's own signals (law_<name>) at the end.
-inline std::string controller_header(std::span<const char* const> law_signals) {
+/// @nonrt controller.csv's header with the law's own signals (law_<name>) and the signal
+/// table's other sensors (sensor_<name>) at the end.
+inline std::string controller_header(std::span<const char* const> law_signals,
+                                     const std::vector<std::string>& other_sensors = {}) {
   std::string h = ControllerFieldList::header();
   for (const char* name : law_signals) h += std::string(",law_") + name;
+  for (const auto& name : other_sensors) h += ",sensor_" + name;
   return h;
 }
 

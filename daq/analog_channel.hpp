@@ -13,7 +13,10 @@
 
 namespace hil::daq {
 
-inline constexpr std::size_t kMaxChannels = 8;
+/// Channels of one direction of the wire at most (the sensors'; the frame carries only those
+/// in use), and of the command direction.
+inline constexpr std::size_t kMaxChannels = 32;
+inline constexpr std::size_t kMaxCommandChannels = 8;
 inline constexpr std::uint32_t kMaxData16 = 65535;
 
 /// The physical signal a channel is wired as.

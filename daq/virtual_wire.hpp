@@ -47,7 +47,7 @@ struct WireLayout {
 
 /// Header description of WireLayout; bump kWireLayoutVersion on any change.
 inline constexpr std::uint32_t kWireLayoutId = 0x57495245;  // "WIRE"
-inline constexpr std::uint32_t kWireLayoutVersion = 4;
+inline constexpr std::uint32_t kWireLayoutVersion = 5;
 shm::LayoutInfo wire_layout_info() noexcept;
 
 /// How one side uses the wire, fixed when it is created or opened.

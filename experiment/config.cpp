@@ -181,23 +181,31 @@ ExperimentSettings resolve_root(toml::table& root, const std::string& path, Reso
   Section top(root, "", path);
   read_experiment(top.sub("experiment"), cfg);
   read_rig(top.sub("rig"), cfg.rig);
-  read_wire(top.sub("wire"), cfg.wire);
   cfg.plant.period_s = cfg.period_s;  // the default: both sides on the experiment's period
-  read_plant(top.sub("plant"), cfg.plant, opens_plant(resolve));
-  read_load(top.sub("load"), cfg.plant.load);
+  {
+    Section plant = top.sub("plant");
+    read_plant(plant, cfg.plant);
+    read_load(top.sub("load"), cfg.plant.load);
+    read_signal_table(top, cfg.wire, cfg.plant);
+    read_wire(top.sub("wire"), cfg.wire);
+    if (cfg.plant.model == plant::PlantModelKind::kFmu && opens_plant(resolve)) {
+      open_plant_fmu(plant, cfg.plant);
+    }
+  }
   cfg.control.dt_s = cfg.period_s;
   cfg.control.identification.dt_s = cfg.period_s;
   read_controller(top.sub("controller"), cfg.control, opens_law(resolve));
   top.finish();
-  // The controller's own card: each sensor channel's noise and quantisation (1 LSB of 16 bits
-  // over its span, uniform: LSB^2 / 12), which the identifier takes out of its sums; channel
-  // i of the sensor table is measurement i.
-  for (std::size_t i = 0;
-       i < cfg.wire.sensors.size() && i < cfg.control.identification.sensor_noise_rms.size(); ++i) {
-    const daq::ChannelSettings& ch = cfg.wire.sensors[i];
-    const double lsb = (ch.eng_max - ch.eng_min) / static_cast<double>(daq::kMaxData16);
-    cfg.control.identification.sensor_noise_rms[i] =
-        std::sqrt(ch.noise_lsb * ch.noise_lsb * lsb * lsb + lsb * lsb / 12.0);
+  // The controller's own card: each measured signal's noise and quantisation (1 LSB of 16 bits
+  // over its span, uniform: LSB^2 / 12), which the identifier takes out of its sums; measurement
+  // i is the table's sensor named kSensorNames[i].
+  for (std::size_t i = 0; i < cfg.control.identification.sensor_noise_rms.size(); ++i) {
+    for (const daq::ChannelSettings& ch : cfg.wire.sensors) {
+      if (ch.name != kSensorNames[i]) continue;
+      const double lsb = (ch.eng_max - ch.eng_min) / static_cast<double>(daq::kMaxData16);
+      cfg.control.identification.sensor_noise_rms[i] =
+          std::sqrt(ch.noise_lsb * ch.noise_lsb * lsb * lsb + lsb * lsb / 12.0);
+    }
   }
   // What the controller knows of the loop's timing (ControllerTiming, the one derivation).
   cfg.control.timing = ControllerTiming::of(cfg).loop;

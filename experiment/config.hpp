@@ -35,18 +35,10 @@ enum class SyncMode : std::uint8_t {
 /// Which analog I/O backend joins the processes.
 enum class WireKind : std::uint8_t { kVirtual, kComedi, kDds };
 
-/// Sensor channels, in wire order.
-enum SensorIndex : int {
-  kPosition,
-  kVelocity,
-  kLoadPressure,
-  kSpoolPosition,
-  kLoadForce,
-  kSensorCount
-};
-/// Config names of the sensor channels.
-inline constexpr const char* kSensorNames[kSensorCount] = {"position", "velocity", "load_pressure",
-                                                           "spool_position", "load_force"};
+/// The paper's sensors, the default signal table's (the plant's outputs, in their order):
+/// the measurement the rig's laws and the identifier read, found in any table by name.
+inline constexpr int kSensorCount = static_cast<int>(plant::kPlantOutputCount);
+inline constexpr const auto& kSensorNames = plant::kPlantOutputNames;
 
 /// Rig-level settings: instance, cores, priorities, watchdog.
 struct RigSettings {
@@ -72,8 +64,8 @@ struct RigSettings {
   [[nodiscard]] Expected<void> validate() const;
 };
 
-/// The default sensor channels (wire order, kSensorNames): 16-bit, +-10 V, 1 LSB noise, with
-/// engineering spans that do not clip the paper's runs.
+/// The default signal table's sensor channels (kSensorNames): 16-bit, +-10 V, 1 LSB noise,
+/// with engineering spans that do not clip the paper's runs.
 std::vector<daq::ChannelSettings> default_sensor_channels();
 /// The default command channel: valve_current, +-12 mA over +-10 V.
 std::vector<daq::ChannelSettings> default_command_channels();
@@ -112,6 +104,8 @@ struct PlantSettings {
   int substeps = 1;
   double period_s = 0.0;  ///< the plant's own sample period; resolved to the experiment's if unset
   std::optional<double> initial_position_m;  ///< held static equilibrium here; else u = 0 rest
+  /// Where each sensor signal of the signal table comes from (wire.sensors order).
+  std::vector<plant::SensorRoute> sensor_routes;
 
   /// @nonrt Rejects bad values, naming the key (plant.*, load.*).
   [[nodiscard]] Expected<void> validate() const;

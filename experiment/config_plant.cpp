@@ -70,21 +70,6 @@ void read_fmu(Section f, plant::FmuPlantSettings& fmu) {
   f.finish();
 }
 
-// The FMU opened (its process's one open) and the mapping checked against its model
-// description, so that a wrong name or type stops the run before it starts; the message names
-// the key and the variable. Both go with the settings to the plant that runs them.
-void open_plant_fmu(Section& p, PlantSettings& plant) {
-  auto fmu = fmi::open_fmu(plant.fmu.path, plant.fmu.guid, "plant.fmu.guid");
-  if (!fmu) throw ConfigError(p.file() + ": key 'plant.fmu.path': " + fmu.error().message);
-  const plant::RigPlantSide rig{plant.params,  plant.limits,   plant.load,
-                                plant.changes, plant.substeps, plant.initial_position_m,
-                                plant.period_s};
-  auto m = plant::map_fmu((*fmu)->description(), plant.fmu, rig);
-  if (!m) throw ConfigError(p.file() + ": " + m.error().message);
-  plant.fmu.fmu = *fmu;
-  plant.fmu.mapping = std::make_shared<const plant::FmuMapping>(std::move(*m));
-}
-
 }  // namespace
 
 void read_fmu_starts(Section s, std::vector<std::pair<std::string, fmi::StartValue>>& out) {
@@ -106,12 +91,27 @@ void read_fmu_starts(Section s, std::vector<std::pair<std::string, fmi::StartVal
   }
 }
 
+// The FMU opened (its process's one open) and the mapping checked against its model
+// description, so that a wrong name or type stops the run before it starts; the message names
+// the key and the variable. Both go with the settings to the plant that runs them.
+void open_plant_fmu(Section& p, PlantSettings& plant) {
+  auto fmu = fmi::open_fmu(plant.fmu.path, plant.fmu.guid, "plant.fmu.guid");
+  if (!fmu) throw ConfigError(p.file() + ": key 'plant.fmu.path': " + fmu.error().message);
+  const plant::RigPlantSide rig{plant.params,  plant.limits,   plant.load,
+                                plant.changes, plant.substeps, plant.initial_position_m,
+                                plant.period_s};
+  auto m = plant::map_fmu((*fmu)->description(), plant.fmu, rig);
+  if (!m) throw ConfigError(p.file() + ": " + m.error().message);
+  plant.fmu.fmu = *fmu;
+  plant.fmu.mapping = std::make_shared<const plant::FmuMapping>(std::move(*m));
+}
+
 std::string resolve_against(const Section& s, const std::string& path) {
   if (path.empty() || std::filesystem::path(path).is_absolute()) return path;
   return (std::filesystem::path(s.file()).parent_path() / path).lexically_normal().string();
 }
 
-void read_plant(Section p, PlantSettings& plant, bool open_fmu) {
+void read_plant(Section p, PlantSettings& plant) {
   p.get_choice(
       "model", plant.model,
       {{"cylinder", plant::PlantModelKind::kCylinder}, {"fmu", plant::PlantModelKind::kFmu}});
@@ -129,7 +129,6 @@ void read_plant(Section p, PlantSettings& plant, bool open_fmu) {
   p.get("initial_position_m", plant.initial_position_m);
   read_limits(p.sub("limits"), plant.limits);
   read_changes(p, plant.changes);
-  if (plant.model == plant::PlantModelKind::kFmu && open_fmu) open_plant_fmu(p, plant);
   p.finish();
 }
 

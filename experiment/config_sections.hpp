@@ -15,7 +15,16 @@ namespace hil::rig {
 void read_experiment(Section e, ExperimentSettings& cfg);
 void read_rig(Section r, RigSettings& rig);
 void read_wire(Section w, WireSettings& wire);
-void read_plant(Section p, PlantSettings& plant, bool open_fmu);
+/// [[signals]] (or the paper's table): wire.sensors and wire.command in table order, with
+/// their names, units and spans, and each sensor's route on the plant's side; after
+/// read_plant (an FMU plant's variables join plant.fmu.record), before read_wire.
+void read_signal_table(Section& top, WireSettings& wire, PlantSettings& plant);
+/// "position, velocity, ...": for messages.
+std::string signal_names(const std::vector<daq::ChannelSettings>& channels);
+/// The plant's FMU opened and its mapping checked against the model description (the plant's
+/// process); after the signal table.
+void open_plant_fmu(Section& p, PlantSettings& plant);
+void read_plant(Section p, PlantSettings& plant);
 void read_load(Section l, plant::LoadProfile& load);
 void read_controller(Section c, control::ControlSettings& s, bool open_law);
 void read_signal(Section s, control::Signal& g);

@@ -36,6 +36,12 @@ void read_channel(Section s, daq::ChannelSettings& c) {
 
 }  // namespace
 
+std::string signal_names(const std::vector<daq::ChannelSettings>& channels) {
+  std::string list;
+  for (const auto& c : channels) list += (list.empty() ? "" : ", ") + c.name;
+  return list.empty() ? "none" : list;
+}
+
 void read_wire(Section w, WireSettings& wire) {
   w.get_choice(
       "kind", wire.kind,
@@ -71,12 +77,18 @@ void read_wire(Section w, WireSettings& wire) {
   }
   for (auto& c : wire.sensors) c.noise_lsb = wire.noise_lsb;
   for (auto& c : wire.command) c.noise_lsb = wire.noise_lsb;
-  Section sensors = w.sub("sensors");
-  for (auto& c : wire.sensors) read_channel(sensors.sub(c.name), c);
-  sensors.finish();
-  Section command = w.sub("command");
-  for (auto& c : wire.command) read_channel(command.sub(c.name), c);
-  command.finish();
+  // Each signal's converter; a section of no signal of the table names the table's signals.
+  for (auto* list : {&wire.sensors, &wire.command}) {
+    const bool sensors = list == &wire.sensors;
+    Section dir = w.sub(sensors ? "sensors" : "command");
+    for (auto& c : *list) read_channel(dir.sub(c.name), c);
+    if (const auto left = dir.unread(); !left.empty()) {
+      dir.error(left.front(), "no " + std::string(sensors ? "sensor" : "command") + " signal '" +
+                                  left.front() + "' in the signal table (its " +
+                                  (sensors ? "sensors" : "commands") + ": " + signal_names(*list) +
+                                  ")");
+    }
+  }
   w.finish();
 }
 
@@ -119,8 +131,25 @@ Expected<void> WireSettings::validate() const {
       .range("heartbeat.in_subdevice", heartbeat_in.subdevice, -1, 255)
       .range("heartbeat.in_channel", heartbeat_in.channel, 0, 255)
       .nested(dds.validate());
-  for (const auto& ch : sensors) c.nested(ch.validate("wire.sensors." + ch.name));
-  for (const auto& ch : command) c.nested(ch.validate("wire.command." + ch.name));
+  c.that(sensors.size() <= daq::kMaxChannels, "sensors",
+         "at most " + std::to_string(daq::kMaxChannels) + " sensor signals");
+  c.that(command.size() <= daq::kMaxCommandChannels, "command",
+         "at most " + std::to_string(daq::kMaxCommandChannels) + " command signals");
+  for (const auto* list : {&sensors, &command}) {
+    const std::string dir = list == &sensors ? "wire.sensors." : "wire.command.";
+    for (std::size_t i = 0; i < list->size(); ++i) {
+      const auto& ch = (*list)[i];
+      c.nested(ch.validate(dir + ch.name));
+      // One card channel carries one signal.
+      for (std::size_t j = 0; j < i; ++j) {
+        const auto& other = (*list)[j];
+        c.that(
+            other.subdevice != ch.subdevice || other.channel != ch.channel,
+            dir.substr(5) + ch.name + ".channel",
+            "card channel " + std::to_string(ch.channel) + " already carries '" + other.name + "'");
+      }
+    }
+  }
   return c.result();
 }
 

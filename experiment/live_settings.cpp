@@ -130,7 +130,8 @@ struct LiveConfig::Base {
   const control::LawDescription* law = nullptr;
   std::string law_name;  // the law the run was started with
   Resolve resolved_for = Resolve::kBoth;
-  bool law_unresolved = false;  // the law of its own is the other process's (not loaded here)
+  bool law_unresolved = false;       // the law of its own is the other process's (not loaded here)
+  std::vector<std::string> sensors;  // the signal table's, in wire order
 };
 
 LiveConfig::LiveConfig(std::unique_ptr<Base> base) : base_(std::move(base)) {}
@@ -147,6 +148,7 @@ Expected<LiveConfig> LiveConfig::from(const ExperimentSettings& cfg) {
     base->law_name = cfg.control.law_name;
     base->resolved_for = cfg.resolved_for;
     base->law_unresolved = cfg.control.law_unresolved;
+    for (const auto& c : cfg.wire.sensors) base->sensors.push_back(c.name);
     return LiveConfig(std::move(base));
   } catch (const toml::parse_error& e) {
     return fail(cfg.source_file +
@@ -192,6 +194,7 @@ Expected<LiveSettings> LiveConfig::check(const std::string& set) const {
 }
 
 const control::LawDescription* LiveConfig::law() const noexcept { return base_->law; }
+const std::vector<std::string>& LiveConfig::sensors() const noexcept { return base_->sensors; }
 
 void LiveConfig::commit(const std::string& set) { changes_.push_back(normalized(set)); }
 

@@ -73,6 +73,8 @@ class LiveConfig {
   /// Takes back the last change committed and returns the settings without it (the ones
   /// before it); an error if there is none.
   [[nodiscard]] Expected<LiveSettings> revert_last();
+  /// The signal table's sensors, in wire order (LiveSettings::Adc's).
+  [[nodiscard]] const std::vector<std::string>& sensors() const noexcept;
   /// The law of its own the run holds (nullptr: none).
   [[nodiscard]] const control::LawDescription* law() const noexcept;
   /// The changes committed so far, in order.

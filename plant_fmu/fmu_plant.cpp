@@ -9,9 +9,6 @@
 namespace hil::plant {
 namespace {
 
-constexpr const char* kChannelNames[5] = {"position", "velocity", "load_pressure", "spool_position",
-                                          "load_force"};
-
 // The rig's own settings as start values of the parameters of the same names.
 std::vector<std::pair<std::string, fmi::StartValue>> rig_starts(const RigPlantSide& rig) {
   std::vector<std::pair<std::string, fmi::StartValue>> out;
@@ -57,16 +54,12 @@ Expected<FmuMapping> map_fmu(const fmi::ModelDescription& md, const FmuPlantSett
     if (!f) return f.error();
     m.load_force = *f;
   }
+  // An output left unmapped is read by no sensor signal (the signal table's routes are checked
+  // against these); load_force unmapped is the rig's load profile.
   for (int i = 0; i < 5; ++i) {
-    if (s.outputs[i].empty()) {
-      if (i < 4) {
-        return fail_key(std::string("plant.fmu.outputs.") + kChannelNames[i],
-                        "every sensor channel but load_force needs an FMU output");
-      }
-      continue;
-    }
+    if (s.outputs[i].empty()) continue;
     auto o = signal(md, s.outputs[i], fmi::Causality::kOutput,
-                    std::string("plant.fmu.outputs.") + kChannelNames[i]);
+                    std::string("plant.fmu.outputs.") + kPlantOutputNames[i]);
     if (!o) return o.error();
     m.outputs[i] = *o;
   }

@@ -153,13 +153,25 @@ PlantRecord PlantLoop::record_of(std::uint64_t k, double t, std::int64_t stamp_n
 }
 
 std::int64_t PlantLoop::write_sensors(std::uint64_t k, std::int64_t now) noexcept {
+  // Each sensor signal from its source (the signal table's routes).
   const auto& x = sim_.state();
+  const auto recorded = sim_.recorded();
   std::array<double, daq::kMaxChannels> out{};
-  out[rig::kPosition] = x[0];
-  out[rig::kVelocity] = x[1];
-  out[rig::kLoadPressure] = x[2];
-  out[rig::kSpoolPosition] = x[3];
-  out[rig::kLoadForce] = sim_.load_force_n();
+  const auto& routes = cfg_.plant.sensor_routes;
+  for (std::size_t j = 0; j < routes.size() && j < out.size(); ++j) {
+    const plant::SensorRoute& r = routes[j];
+    switch (r.kind) {
+      case plant::SensorRoute::Kind::kOutput:
+        out[j] = r.index < 4 ? x[static_cast<Eigen::Index>(r.index)] : sim_.load_force_n();
+        break;
+      case plant::SensorRoute::Kind::kRecorded:
+        out[j] = r.index < recorded.size() ? recorded[r.index] : NAN;
+        break;
+      case plant::SensorRoute::Kind::kConstant:
+        out[j] = r.constant;
+        break;
+    }
+  }
   const bool beat = ((k / per_beat_) & 1u) != 0;
   if (io_.io->write_outputs(out, beat, now) != daq::IoStatus::kOk && write_errors_++ == 0) {
     rec_.event(

@@ -199,10 +199,11 @@ std::string Console::answer(const std::string& line) {
     j.value("load.base_n", current_.load.base_n)
         .value("load.amplitude_n", current_.load.amplitude_n)
         .value("load.frequency_hz", current_.load.frequency_hz);
-    for (int i = 0; i < kSensorCount; ++i) {
-      const std::string at = std::string("wire.sensors.") + kSensorNames[i];
-      const auto& f = current_.sensors.faults[static_cast<std::size_t>(i)];
-      j.value((at + ".noise_lsb").c_str(), current_.sensors.noise_lsb[static_cast<std::size_t>(i)])
+    const auto& sensors = live_.sensors();
+    for (std::size_t i = 0; i < sensors.size() && i < current_.sensors.faults.size(); ++i) {
+      const std::string at = "wire.sensors." + sensors[i];
+      const auto& f = current_.sensors.faults[i];
+      j.value((at + ".noise_lsb").c_str(), current_.sensors.noise_lsb[i])
           .value((at + ".faults.nan_from_s").c_str(), f.nan_from_s)
           .value((at + ".faults.freeze_from_s").c_str(), f.freeze_from_s)
           .value((at + ".faults.spike_probability").c_str(), f.spike_probability);
@@ -210,6 +211,9 @@ std::string Console::answer(const std::string& line) {
     j.end_object();
     j.begin_array("changes");
     for (const auto& c : live_.changes()) j.value(nullptr, c);
+    j.end_array();
+    j.begin_array("sensors");  // the signal table's, in wire order
+    for (const auto& name : live_.sensors()) j.value(nullptr, name);
     j.end_array();
     j.begin_array("live_keys");
     for (const auto& k : live_key_patterns(own)) j.value(nullptr, k);

@@ -6,7 +6,8 @@
 // it. The socket is in the abstract namespace and answers only processes of the same user.
 //
 // Protocol: one request line, one JSON answer line, then the connection closes.
-//   get            -> {"ok":true,"role":..,"values":{key:value..},"changes":[..],"live_keys":[..]}
+//   get            -> {"ok":true,"role":..,"values":{key:value..},"changes":[..],"sensors":[..],
+//                      "live_keys":[..],"laws":[{"name":..,"summary":..,"keys":[..]}..]}
 //   check KEY=VAL  -> {"ok":true} | {"ok":false,"error":".."}
 //   set KEY=VAL    -> {"ok":true,"applied_s":t,"change":n} | {"ok":false,"error":".."}
 //   undo N         -> the same: takes back live change N if it is the last one (the relay

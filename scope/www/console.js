@@ -35,6 +35,7 @@ async function refreshLive() {
   put("ref-frequency", "controller.reference.frequency_hz");
   put("ref-offset", "controller.reference.offset");
   lawFields(side.laws || []);
+  sensorChoices(side.sensors || []);
   for (const law of side.laws || []) {
     for (const key of law.keys) put(`${law.name}-${key.name}`, `controller.${law.name}.${key.name}`);
   }
@@ -74,6 +75,14 @@ function lawFields(laws) {
     set.append(button);
     box.append(set);
   }
+}
+
+// The fault row's sensors: the signal table's, in wire order.
+function sensorChoices(sensors) {
+  const select = document.getElementById("fault-sensor");
+  if (select.options.length === sensors.length &&
+      sensors.every((name, i) => select.options[i].value === name)) return;
+  select.replaceChildren(...sensors.map(name => new Option(name, name)));
 }
 
 // Sends the changes in order; stops at the first rejected one. Returns true if all applied.

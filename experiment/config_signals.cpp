@@ -1,0 +1,175 @@
+// [[signals]]: the experiment's signal table (experiment/config_sections.hpp). Each signal has a
+// name, a direction (sensor: plant to controller; command: controller to plant), a unit, a span
+// and its source or sink on the plant's side; its converter (range, noise, delay, faults, card
+// channel) is its [wire.sensors.<name>] or [wire.command.<name>] section. Without [[signals]] the
+// table is the paper's: five sensors and the valve current.
+#include <algorithm>
+
+#include "experiment/config_sections.hpp"
+
+namespace hil::rig {
+namespace {
+
+bool is_signal_name(const std::string& s) {
+  if (s.empty() || s.size() > 40 || !(s[0] >= 'a' && s[0] <= 'z')) return false;
+  return std::all_of(s.begin(), s.end(), [](char c) {
+    return (c >= 'a' && c <= 'z') || (c >= '0' && c <= '9') || c == '_';
+  });
+}
+
+// One sensor's source, as the table gives it.
+struct SourceSpec {
+  std::string source;  // a plant output, an FMU variable
+  std::optional<double> constant;
+};
+
+// The sensor's route on the plant's side; an FMU plant's variable is read by adding it to the
+// variables it records (plant.fmu.record).
+plant::SensorRoute route_of(Section& entry, const SourceSpec& spec, PlantSettings& plant) {
+  plant::SensorRoute r;
+  if (spec.constant) {
+    r.kind = plant::SensorRoute::Kind::kConstant;
+    r.constant = *spec.constant;
+    return r;
+  }
+  const bool fmu = plant.model == plant::PlantModelKind::kFmu;
+  for (std::size_t i = 0; i < plant::kPlantOutputCount; ++i) {
+    if (spec.source != plant::kPlantOutputNames[i]) continue;
+    // An FMU's load_force output left unmapped is the rig's load profile, as the cylinder's.
+    if (fmu && i + 1 < plant::kPlantOutputCount && plant.fmu.outputs[i].empty()) {
+      entry.error("source", "'" + spec.source +
+                                "' is not mapped to an FMU output (plant.fmu.outputs." +
+                                spec.source + ")");
+    }
+    r.index = i;
+    return r;
+  }
+  std::string outputs;
+  for (const char* n : plant::kPlantOutputNames)
+    outputs += (outputs.empty() ? "" : ", ") + std::string(n);
+  if (!fmu) {
+    entry.error("source", "'" + spec.source + "' is not an output of the cylinder (its outputs: " +
+                              outputs + "); an FMU plant also gives its own variables");
+  }
+  auto& rec = plant.fmu.record;
+  auto at = std::find(rec.begin(), rec.end(), spec.source);
+  if (at == rec.end()) {
+    rec.push_back(spec.source);
+    at = rec.end() - 1;
+  }
+  r.kind = plant::SensorRoute::Kind::kRecorded;
+  r.index = static_cast<std::size_t>(at - rec.begin());
+  return r;
+}
+
+}  // namespace
+
+void read_signal_table(Section& top, WireSettings& wire, PlantSettings& plant) {
+  toml::array* entries = top.array_of_tables("signals");
+  if (entries == nullptr) {
+    // The paper's table, written back so that the resolved file shows it.
+    toml::array table;
+    for (const auto& c : wire.sensors) {
+      table.push_back(toml::table{{"name", c.name}, {"direction", "sensor"}, {"unit", c.unit}});
+    }
+    for (const auto& c : wire.command) {
+      table.push_back(toml::table{{"name", c.name}, {"direction", "command"}, {"unit", c.unit}});
+    }
+    top.table().insert_or_assign("signals", std::move(table));
+    entries = top.array_of_tables("signals");
+  }
+  const auto defaults_s = default_sensor_channels();
+  const auto defaults_c = default_command_channels();
+  std::vector<daq::ChannelSettings> sensors, command;
+  std::vector<SourceSpec> sources;
+  std::vector<std::pair<std::size_t, toml::table*>> sensor_entries;  // entry index, table
+  for (std::size_t i = 0; i < entries->size(); ++i) {
+    toml::table* t = (*entries)[i].as_table();
+    if (t == nullptr) top.error("signals", "expected [[signals]] tables");
+    Section e(*t, "signals[" + std::to_string(i) + "]", top.file());
+    daq::ChannelSettings c;
+    e.require("name", c.name);
+    if (!is_signal_name(c.name)) {
+      e.error("name", "'" + c.name + "' is not a lower-case identifier (a-z, 0-9, _)");
+    }
+    for (const auto* list : {&sensors, &command}) {
+      for (const auto& other : *list) {
+        if (other.name == c.name) e.error("name", "signal '" + c.name + "' is named twice");
+      }
+    }
+    std::string direction;
+    e.require("direction", direction, "missing: \"sensor\" (plant to controller) or \"command\"");
+    if (direction != "sensor" && direction != "command") {
+      e.error("direction", "'" + direction + "' is not \"sensor\" or \"command\"");
+    }
+    const bool sensor = direction == "sensor";
+    // A paper's signal starts from its defaults (span, unit); a new one needs its unit.
+    const auto& known = sensor ? defaults_s : defaults_c;
+    if (auto d = std::find_if(known.begin(), known.end(),
+                              [&](const auto& k) { return k.name == c.name; });
+        d != known.end()) {
+      c = *d;
+    } else if (!e.has("unit")) {
+      e.error("unit", "missing: the signal's engineering unit (e.g. \"Pa\")");
+    }
+    e.get("unit", c.unit);
+    std::vector<double> span{c.eng_min, c.eng_max};
+    e.get_numbers("span", span, 2);
+    c.eng_min = span[0];
+    c.eng_max = span[1];
+    auto& list = sensor ? sensors : command;
+    c.channel = static_cast<int>(list.size());  // the card's channel in table order by default
+    if (sensor) {
+      SourceSpec spec;
+      spec.source = c.name;
+      if (e.has("constant") && e.has("source"))
+        e.error("constant", "give source or constant, not both");
+      if (e.has("constant")) {
+        double v = 0.0;
+        e.get("constant", v);
+        spec.constant = v;
+      } else {
+        e.get("source", spec.source);
+      }
+      sources.push_back(spec);
+      sensor_entries.emplace_back(i, t);
+    } else {
+      std::string sink = "valve_current";
+      e.get("sink", sink);
+      if (sink != "valve_current") {
+        e.error("sink", "'" + sink + "' is not an input of the plant (its input: valve_current)");
+      }
+    }
+    e.finish();
+    list.push_back(c);
+  }
+  if (sensors.size() > daq::kMaxChannels) {
+    top.error("signals", std::to_string(sensors.size()) +
+                             " sensor signals; the wire carries at most " +
+                             std::to_string(daq::kMaxChannels));
+  }
+  if (command.size() != 1) {
+    top.error("signals", std::to_string(command.size()) +
+                             " command signals; the plant takes exactly one (valve_current)");
+  }
+  // The rig's laws and the identifier read the paper's five sensors (a law of its own of
+  // interface version 1 too): the table must have them, by name, in any order.
+  for (const char* needed : plant::kPlantOutputNames) {
+    if (std::none_of(sensors.begin(), sensors.end(),
+                     [&](const auto& c) { return c.name == needed; })) {
+      top.error("signals", "the signal table has no sensor '" + std::string(needed) +
+                               "', which the rig's laws and the identifier read (its sensors: " +
+                               signal_names(sensors) + ")");
+    }
+  }
+  wire.sensors = std::move(sensors);
+  wire.command = std::move(command);
+  plant.sensor_routes.clear();
+  for (std::size_t j = 0; j < sources.size(); ++j) {
+    const auto& [i, t] = sensor_entries[j];
+    Section e(*t, "signals[" + std::to_string(i) + "]", top.file());
+    plant.sensor_routes.push_back(route_of(e, sources[j], plant));
+  }
+}
+
+}  // namespace hil::rig
