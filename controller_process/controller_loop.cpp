@@ -86,7 +86,7 @@ void ControllerLoop::cycle(double t, std::int64_t deadline_ns, std::int64_t wake
   const bool timed = !lockstep || k_ % rig::TimingStats::kTimedEvery == 0;
   const std::int64_t entered_ns = !lockstep ? wake_ns : timed ? monotonic_ns() : 0;
   apply_changes(t);
-  daq::InputFrame in;
+  daq::InputFrame& in = in_;  // a member: 32 channels are not cleared every period
   const daq::IoStatus st = io_.io->read_inputs(in, t, wake_ns);
   const auto& ch = s_.measured;
   Measurement m{in.value[ch[0]], in.value[ch[1]], in.value[ch[2]], in.value[ch[3]],
@@ -123,7 +123,7 @@ void ControllerLoop::cycle(double t, std::int64_t deadline_ns, std::int64_t wake
         t, m, {late_s, static_cast<double>(found.behind) * s_.plant_period_s, false});
     ++held_samples_;
   }
-  std::array<double, daq::kMaxChannels> cmd{};
+  auto& cmd = cmd_;
   cmd[0] = out.u_ma;
   // The write's stamp: our clock, or in lock-step the sample clock (a pure function of k).
   const std::int64_t now = lockstep ? deadline_ns : monotonic_ns();
@@ -191,9 +191,9 @@ ControllerRecord ControllerLoop::record_of(double t, std::int64_t stamp_ns, std:
   };
 }
 
-std::array<double, daq::kMaxChannels> ControllerLoop::other_sensors_of(
+std::array<double, kMaxRecordedSensors> ControllerLoop::other_sensors_of(
     const daq::InputFrame& in) const noexcept {
-  std::array<double, daq::kMaxChannels> v{};
+  std::array<double, kMaxRecordedSensors> v{};
   for (std::size_t i = 0; i < s_.other_sensors.size() && i < v.size(); ++i) {
     v[i] = in.value[s_.other_sensors[i]];
   }

@@ -131,8 +131,12 @@ class ControllerLoop final : public rig::SideLoop {
 
   // @rt The row of this period k_ at own time t: stamp (the write; lock-step: the instant),
   // the sample instant, what was read and computed, the timing columns (lock-step: 0).
+  // This period's read and command, kept between periods: a frame of 32 channels cleared
+  // every period costs the loop more than it reads.
+  daq::InputFrame in_{};
+  std::array<double, daq::kMaxChannels> cmd_{};
   // The signal table's other sensors of this read, for the record.
-  [[nodiscard]] std::array<double, daq::kMaxChannels> other_sensors_of(
+  [[nodiscard]] std::array<double, kMaxRecordedSensors> other_sensors_of(
       const daq::InputFrame& in) const noexcept;
   ControllerRecord record_of(double t, std::int64_t stamp_ns, std::int64_t instant_ns,
                              const daq::InputFrame& in, double sensor_age_us, const Measurement& m,

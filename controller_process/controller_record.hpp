@@ -15,6 +15,10 @@
 
 namespace hil::control {
 
+/// The signal table's sensors beyond the paper's five that controller.csv records at most
+/// (each record carries room for them: more would cost every run's lock-step speed).
+inline constexpr std::size_t kMaxRecordedSensors = 8;
+
 /// One row of controller.csv.
 struct ControllerRecord {
   std::uint64_t k;
@@ -41,7 +45,7 @@ struct ControllerRecord {
   std::array<double, kMaxLawSignals> law_signals{};
   /// The signal table's sensors beyond the measured ones: sensor_<name>, after the law's.
   std::uint8_t other_sensor_count = 0;
-  std::array<double, daq::kMaxChannels> other_sensors{};
+  std::array<double, kMaxRecordedSensors> other_sensors{};
 };
 
 /// The fields of a controller.csv row, in order, each with its column name.

@@ -1,5 +1,6 @@
 #include "daq/virtual_wire.hpp"
 
+#include <cstring>
 #include <new>
 
 namespace hil::daq {
@@ -106,7 +107,7 @@ Expected<std::unique_ptr<VirtualWire>> VirtualWire::open(
 
 void VirtualWire::accept(const AnalogFrame& f, std::uint64_t seq, std::int64_t stamp_ns) noexcept {
   if (have_input_ && seq > last_seq_ + 1) counters_.lost_frames += seq - last_seq_ - 1;
-  last_in_ = f;
+  std::memcpy(&last_in_, &f, analog_frame_bytes(adcs_.size()));  // the channels in use
   have_input_ = true;
   last_seq_ = seq;
   last_stamp_ns_ = stamp_ns;
@@ -114,7 +115,12 @@ void VirtualWire::accept(const AnalogFrame& f, std::uint64_t seq, std::int64_t s
 
 IoStatus VirtualWire::read_inputs(InputFrame& out, double t_s, std::int64_t now_ns) noexcept {
   ++counters_.reads;
-  AnalogFrame frame{};
+  // The channels past the count in use are never read: only the header is cleared (a frame
+  // of 32 channels zeroed on every read costs the loop more than it reads).
+  AnalogFrame frame;
+  frame.count = 0;
+  frame.digital = 0;
+  frame.source_stamp_ns = 0;
   const shm::SampleInfo info =
       lockstep_ && awaited_ > 0 ? reader_.read_at(awaited_, frame, analog_frame_bytes(adcs_.size()))
                                 : reader_.read(frame, analog_frame_bytes(adcs_.size()));
@@ -148,7 +154,7 @@ IoStatus VirtualWire::read_inputs(InputFrame& out, double t_s, std::int64_t now_
       accept(frame, info.seq, info.stamp_ns);
       have_pending_ = false;
     } else if (!have_pending_) {
-      pending_ = frame;
+      std::memcpy(&pending_, &frame, analog_frame_bytes(adcs_.size()));
       pending_seq_ = info.seq;
       pending_stamp_ns_ = info.stamp_ns;
       have_pending_ = true;
@@ -201,7 +207,7 @@ VirtualWire::~VirtualWire() {
 
 IoStatus VirtualWire::write_outputs(const std::array<double, kMaxChannels>& eng, bool heartbeat,
                                     std::int64_t now_ns) noexcept {
-  AnalogFrame frame{};
+  AnalogFrame frame;  // only the channels in use are written and cross
   frame.count = static_cast<std::uint32_t>(dacs_.size());
   frame.digital = heartbeat ? 1u : 0u;
   frame.source_stamp_ns = last_stamp_ns_;

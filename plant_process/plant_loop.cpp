@@ -15,7 +15,7 @@ namespace hil::plant {
 void PlantLoop::cycle(std::uint64_t k, std::int64_t deadline_ns, std::int64_t wake_ns) noexcept {
   const double t = sim_.time_s();
   apply_changes(t);
-  daq::InputFrame in;
+  daq::InputFrame& in = in_;  // a member: not cleared every period
   const daq::IoStatus st = io_.io->read_inputs(in, t, wake_ns);
   const bool have = st == daq::IoStatus::kOk && std::isfinite(in.value[0]);
   if (st == daq::IoStatus::kOk) heartbeat_.sample(in.heartbeat, wake_ns);
@@ -156,7 +156,7 @@ std::int64_t PlantLoop::write_sensors(std::uint64_t k, std::int64_t now) noexcep
   // Each sensor signal from its source (the signal table's routes).
   const auto& x = sim_.state();
   const auto recorded = sim_.recorded();
-  std::array<double, daq::kMaxChannels> out{};
+  auto& out = out_;
   const auto& routes = cfg_.plant.sensor_routes;
   for (std::size_t j = 0; j < routes.size() && j < out.size(); ++j) {
     const plant::SensorRoute& r = routes[j];
@@ -223,7 +223,7 @@ int PlantLoop::run_lockstep() {
     last_wall = wall;
     // Before the controller's first instant no answer exists yet (one that came in since
     // x_0 went out belongs to a later sample).
-    daq::InputFrame in;
+    daq::InputFrame& in = in_;
     const bool have = commands > 0 && io_.io->read_inputs(in, t, sample_ns) == daq::IoStatus::kOk &&
                       std::isfinite(in.value[0]);
     const double u = have ? in.value[0] : 0.0;

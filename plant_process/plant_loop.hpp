@@ -54,6 +54,10 @@ class PlantLoop final : public rig::SideLoop {
   void summarize(rig::Json& j) const override;
 
  private:
+  // This period's read and sensor values, kept between periods: a frame of 32 channels
+  // cleared every period costs the loop more than it reads.
+  daq::InputFrame in_{};
+  std::array<double, daq::kMaxChannels> out_{};
   void log_start() const;
 
   // @rt One period of the plant; its messages (an FMU's log) to the event ring.

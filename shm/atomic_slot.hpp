@@ -48,20 +48,46 @@ struct AtomicSlot {
   /// version that precedes it).
   void store_words(const Frame& f, std::memory_order order = std::memory_order_relaxed,
                    std::size_t count = kWords) noexcept {
-    std::array<std::uint64_t, kWords> raw{};
-    std::memcpy(raw.data(), static_cast<const void*>(&f), sizeof(Frame));
-    for (std::size_t i = 0; i < std::min(count, kWords); ++i) words[i].store(raw[i], order);
+    store(f.seq, f.stamp_ns, f.payload, order, count);
+  }
+  /// @rt The same from its parts, so that a large payload of which only the first words are
+  /// in use is neither copied into a frame nor copied whole.
+  void store(std::uint64_t seq, std::int64_t stamp_ns, const T& payload, std::memory_order order,
+             std::size_t count) noexcept {
+    static_assert(offsetof(Frame, payload) == 2 * sizeof(std::uint64_t));
+    count = std::min(count, kWords);
+    if (count > 0) words[0].store(seq, order);
+    if (count > 1) words[1].store(static_cast<std::uint64_t>(stamp_ns), order);
+    const auto* bytes = reinterpret_cast<const unsigned char*>(&payload);
+    for (std::size_t i = 2; i < count; ++i) {
+      std::uint64_t w = 0;
+      const std::size_t at = 8 * (i - 2);  // the frame's tail padding past T stores zero
+      if (at < sizeof(T)) std::memcpy(&w, bytes + at, std::min<std::size_t>(8, sizeof(T) - at));
+      words[i].store(w, order);
+    }
   }
   /// @rt Loads the frame's first `count` words (the rest of the frame is zero); order as for
   /// store_words (acquire for the seqlock, so the version re-read that follows cannot move
   /// before any word).
   [[nodiscard]] Frame load_words(std::memory_order order = std::memory_order_relaxed,
                                  std::size_t count = kWords) const noexcept {
-    std::array<std::uint64_t, kWords> raw{};
-    for (std::size_t i = 0; i < std::min(count, kWords); ++i) raw[i] = words[i].load(order);
-    Frame f;
-    std::memcpy(static_cast<void*>(&f), raw.data(), sizeof(Frame));
+    Frame f{};
+    load(f.seq, f.stamp_ns, f.payload, order, count);
     return f;
+  }
+  /// @rt The same into its parts; the payload's bytes past the first `count` words are left
+  /// as they are.
+  void load(std::uint64_t& seq, std::int64_t& stamp_ns, T& payload, std::memory_order order,
+            std::size_t count) const noexcept {
+    count = std::min(count, kWords);
+    seq = count > 0 ? words[0].load(order) : 0;
+    stamp_ns = count > 1 ? static_cast<std::int64_t>(words[1].load(order)) : 0;
+    auto* bytes = reinterpret_cast<unsigned char*>(&payload);
+    for (std::size_t i = 2; i < count; ++i) {
+      const std::uint64_t w = words[i].load(order);
+      const std::size_t at = 8 * (i - 2);
+      if (at < sizeof(T)) std::memcpy(bytes + at, &w, std::min<std::size_t>(8, sizeof(T) - at));
+    }
   }
 };
 

@@ -4,9 +4,11 @@
 // Seqlock per slot over a small slot array, so a slow reader is never blocked by the writer.
 // The words are release-stored and acquire-loaded instead of using standalone fences: free on
 // x86, and visible to ThreadSanitizer, which does not model atomic_thread_fence.
+#include <algorithm>
 #include <atomic>
 #include <cstddef>
 #include <cstdint>
+#include <cstring>
 
 #include "core/clock.hpp"
 #include "shm/atomic_slot.hpp"
@@ -30,7 +32,7 @@ struct SampledSignalStorage {
   /// A slot on whole cache lines of its own: a frame read takes as few lines from the
   /// writer's core as its size allows (a 104-byte slot otherwise straddles three every other
   /// slot).
-  struct alignas(kCacheLine) Slot : AtomicSlot<T> {};
+  struct alignas(2 * kCacheLine) Slot : AtomicSlot<T> {};
   Slot slots[Depth];
 };
 
@@ -51,8 +53,8 @@ class SampledSignalWriter {
     const std::uint64_t n = ++seq_;
     auto& slot = s_->slots[n & (Depth - 1)];
     slot.version.store(2 * n - 1, std::memory_order_relaxed);  // odd: being written
-    slot.store_words(typename AtomicSlot<T>::Frame{n, stamp_ns, value}, std::memory_order_release,
-                     AtomicSlot<T>::words_for(payload_bytes));
+    slot.store(n, stamp_ns, value, std::memory_order_release,
+               AtomicSlot<T>::words_for(payload_bytes));
     slot.version.store(2 * n, std::memory_order_release);
     s_->published.store(n, std::memory_order_release);
     // Take the next slot's lines in use for writing now, while the loop computes: its store
@@ -86,7 +88,8 @@ class SampledSignalReader {
   explicit SampledSignalReader(Storage* s) noexcept : s_(s) {}
 
   /// @rt Copies the newest complete frame's payload into out (untouched unless kOk); only its
-  /// first payload_bytes, the rest of out is zero (see the writer's write).
+  /// first payload_bytes (see the writer's write): the rest of out is left as it was, so that
+  /// a frame with room for many channels and few in use costs what those few cost.
   SampleInfo read(T& out, std::size_t payload_bytes = sizeof(T)) noexcept {
     for (int attempt = 0; attempt < 8; ++attempt) {
       const std::uint64_t n = s_->published.load(std::memory_order_acquire);
@@ -131,21 +134,26 @@ class SampledSignalReader {
     SampleInfo info;
     const auto& slot = s_->slots[n & (Depth - 1)];
     const std::uint64_t v1 = slot.version.load(std::memory_order_acquire);
-    const auto frame =
-        slot.load_words(std::memory_order_acquire, AtomicSlot<T>::words_for(payload_bytes));
+    // Only the words in use are loaded, into out's own bytes once the versions agree: a
+    // payload with room for 32 channels and 5 in use is neither cleared nor copied whole.
+    std::uint64_t seq = 0;
+    std::int64_t stamp_ns = 0;
+    T payload;
+    slot.load(seq, stamp_ns, payload, std::memory_order_acquire,
+              AtomicSlot<T>::words_for(payload_bytes));
     const std::uint64_t v2 = slot.version.load(std::memory_order_relaxed);
     if (v1 != v2 || v1 != 2 * n) {  // being written, or already holds a later frame
       info.status = ChannelStatus::kBusy;
       return info;
     }
-    if (frame.seq != n) {
+    if (seq != n) {
       info.status = ChannelStatus::kCorrupt;
       return info;
     }
-    out = frame.payload;
+    std::memcpy(static_cast<void*>(&out), &payload, std::min(payload_bytes, sizeof(T)));
     info.status = ChannelStatus::kOk;
     info.seq = n;
-    info.stamp_ns = frame.stamp_ns;
+    info.stamp_ns = stamp_ns;
     info.fresh = n != last_seq_;
     // A restarted writer may begin below what we saw; never report a negative gap.
     info.skipped = (n > last_seq_ + 1) ? n - last_seq_ - 1 : 0;

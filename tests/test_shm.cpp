@@ -138,7 +138,7 @@ TEST(SampledSignal, OnlyTheHeadOfAFrameCrossesWhenThatIsAllItCarries) {
   EXPECT_EQ(got.n, 7u);
   EXPECT_EQ(got.data[0], 0xABCDu);
   EXPECT_EQ(got.data[1], 0xABCDu);
-  EXPECT_EQ(got.data[2], 0u);  // not carried
+  EXPECT_EQ(got.data[2], 0x1111u);  // not carried: left as it was
   // A reader of the whole frame sees the head and zeros, consistently (same version).
   TestFrame whole{};
   ASSERT_EQ(r.read(whole).status, ChannelStatus::kOk);
