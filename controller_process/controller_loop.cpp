@@ -191,9 +191,9 @@ ControllerRecord ControllerLoop::record_of(double t, std::int64_t stamp_ns, std:
   };
 }
 
-std::array<double, kMaxRecordedSensors> ControllerLoop::other_sensors_of(
+std::array<double, rig::kMaxOtherSensors> ControllerLoop::other_sensors_of(
     const daq::InputFrame& in) const noexcept {
-  std::array<double, kMaxRecordedSensors> v{};
+  std::array<double, rig::kMaxOtherSensors> v{};
   for (std::size_t i = 0; i < s_.other_sensors.size() && i < v.size(); ++i) {
     v[i] = in.value[s_.other_sensors[i]];
   }

@@ -136,7 +136,7 @@ class ControllerLoop final : public rig::SideLoop {
   daq::InputFrame in_{};
   std::array<double, daq::kMaxChannels> cmd_{};
   // The signal table's other sensors of this read, for the record.
-  [[nodiscard]] std::array<double, kMaxRecordedSensors> other_sensors_of(
+  [[nodiscard]] std::array<double, rig::kMaxOtherSensors> other_sensors_of(
       const daq::InputFrame& in) const noexcept;
   ControllerRecord record_of(double t, std::int64_t stamp_ns, std::int64_t instant_ns,
                              const daq::InputFrame& in, double sensor_age_us, const Measurement& m,

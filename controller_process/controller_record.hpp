@@ -10,14 +10,10 @@
 
 #include "controller/law.hpp"
 #include "core/theta.hpp"
-#include "daq/analog_channel.hpp"
+#include "experiment/config.hpp"
 #include "rig/field_list.hpp"
 
 namespace hil::control {
-
-/// The signal table's sensors beyond the paper's five that controller.csv records at most
-/// (each record carries room for them: more would cost every run's lock-step speed).
-inline constexpr std::size_t kMaxRecordedSensors = 8;
 
 /// One row of controller.csv.
 struct ControllerRecord {
@@ -45,7 +41,7 @@ struct ControllerRecord {
   std::array<double, kMaxLawSignals> law_signals{};
   /// The signal table's sensors beyond the measured ones: sensor_<name>, after the law's.
   std::uint8_t other_sensor_count = 0;
-  std::array<double, kMaxRecordedSensors> other_sensors{};
+  std::array<double, rig::kMaxOtherSensors> other_sensors{};
 };
 
 /// The fields of a controller.csv row, in order, each with its column name.

@@ -39,6 +39,9 @@ enum class WireKind : std::uint8_t { kVirtual, kComedi, kDds };
 /// the measurement the rig's laws and the identifier read, found in any table by name.
 inline constexpr int kSensorCount = static_cast<int>(plant::kPlantOutputCount);
 inline constexpr const auto& kSensorNames = plant::kPlantOutputNames;
+/// The signal table's sensors beyond the paper's five that controller.csv records at most
+/// (each record carries room for them: more would cost every run's lock-step speed).
+inline constexpr std::size_t kMaxOtherSensors = 8;
 
 /// Rig-level settings: instance, cores, priorities, watchdog.
 struct RigSettings {

@@ -162,6 +162,13 @@ void read_signal_table(Section& top, WireSettings& wire, PlantSettings& plant) {
                                signal_names(sensors) + ")");
     }
   }
+  if (const std::size_t other = sensors.size() - plant::kPlantOutputCount;
+      other > kMaxOtherSensors) {
+    top.error("signals",
+              std::to_string(other) +
+                  " sensor signals beyond the paper's five; controller.csv records at most " +
+                  std::to_string(kMaxOtherSensors) + " of them for now");
+  }
   wire.sensors = std::move(sensors);
   wire.command = std::move(command);
   plant.sensor_routes.clear();

@@ -1,11 +1,18 @@
 // Google Benchmarks of the loop bodies: one RK4 step of the plant model, one controller step
-// (identification + backstepping, the adaptive loop's per-period work), one ADC sample.
+// (identification + backstepping, the adaptive loop's per-period work), one ADC sample, one
+// sensor frame through the virtual wire.
 #include <benchmark/benchmark.h>
+#include <unistd.h>
 
 #include <cmath>
+#include <memory>
+#include <string>
+#include <vector>
 
 #include "controller/control_law.hpp"
+#include "core/clock.hpp"
 #include "daq/adc_model.hpp"
+#include "daq/virtual_wire.hpp"
 #include "plant_fmu/fmu_plant.hpp"
 #include "plant_sim/plant_simulator.hpp"
 
@@ -101,5 +108,55 @@ static void BM_AdcSample(benchmark::State& state) {
   }
 }
 BENCHMARK(BM_AdcSample);
+
+// One sensor frame of N channels through the virtual wire: the plant's write (DAC model) and
+// the controller's read (ADC model with noise), both in this process (the cross-core transfer
+// is shm_bench's): the signal table's cost as it grows from the paper's five sensors.
+static void BM_WireFrame(benchmark::State& state) {
+  const auto n = static_cast<std::size_t>(state.range(0));
+  std::vector<daq::ChannelSettings> sensors(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    sensors[i].name = "s" + std::to_string(i);
+    sensors[i].channel = static_cast<int>(i);
+  }
+  daq::ChannelSettings valve;
+  valve.name = "valve_current";
+  const std::string name = "ehs-hil-bench-" + std::to_string(::getpid()) + "-frame";
+  auto plant = daq::VirtualWire::create(name, shm::Side::kPlant, {valve}, sensors, 1);
+  auto ctl = daq::VirtualWire::open(name, shm::Side::kController, sensors, {valve}, 2);
+  if (!plant || !ctl) {
+    state.SkipWithError("the wire's segment cannot be made");
+    return;
+  }
+  std::array<double, daq::kMaxChannels> out{};
+  daq::InputFrame in;
+  double t = 0.0;
+  for (auto _ : state) {
+    for (std::size_t i = 0; i < n; ++i) out[i] = 0.01 * static_cast<double>(i) + t;
+    (void)(*plant)->write_outputs(out, true, monotonic_ns());
+    benchmark::DoNotOptimize((*ctl)->read_inputs(in, t, monotonic_ns()));
+    t += 1e-3;
+  }
+}
+BENCHMARK(BM_WireFrame)->Arg(6)->Arg(32);
+
+// The same frame through the ring alone (the shared-memory slot's write and read of the
+// channels in use, no conversion): what the frame's size costs the transport.
+static void BM_RingFrame(benchmark::State& state) {
+  const auto n = static_cast<std::size_t>(state.range(0));
+  auto storage = std::make_unique<daq::WireSignal>();
+  shm::SampledSignalWriter<daq::AnalogFrame, daq::kWireDepth> w(storage.get());
+  shm::SampledSignalReader<daq::AnalogFrame, daq::kWireDepth> r(storage.get());
+  daq::AnalogFrame f{};
+  f.count = static_cast<std::uint32_t>(n);
+  daq::AnalogFrame got{};
+  std::int64_t stamp = 0;
+  for (auto _ : state) {
+    f.physical[0] = static_cast<double>(stamp);
+    (void)w.write(f, ++stamp, daq::analog_frame_bytes(n));
+    benchmark::DoNotOptimize(r.read(got, daq::analog_frame_bytes(n)));
+  }
+}
+BENCHMARK(BM_RingFrame)->Arg(6)->Arg(32);
 
 BENCHMARK_MAIN();
