@@ -51,7 +51,12 @@ int write_summary(const ProcessContext& ctx, const char* role, int rc, SideLoop&
         .value("reordered", static_cast<unsigned long long>(c.reordered))
         .value("deadline_missed", static_cast<unsigned long long>(c.deadline_missed))
         .value("liveliness_lost", static_cast<unsigned long long>(c.liveliness_lost))
-        .value("inconsistent_topic", static_cast<unsigned long long>(c.inconsistent_topic));
+        .value("inconsistent_topic", static_cast<unsigned long long>(c.inconsistent_topic))
+        .value("table_mismatch", static_cast<unsigned long long>(c.table_mismatch));
+    if (const std::string why = bridge->refusal(); !why.empty()) {
+      ctx.log->error("{}", why);
+      j.value("refusal", why);
+    }
     j.begin_object("network_latency_us")
         .value("p50", c.latency_p50_us)
         .value("p99", c.latency_p99_us)

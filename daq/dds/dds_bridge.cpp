@@ -1,7 +1,5 @@
 #include "daq/dds/dds_bridge.hpp"
 
-#include <sched.h>
-
 #include <algorithm>
 #include <array>
 #include <cctype>
@@ -16,6 +14,7 @@
 #include "core/checks.hpp"
 #include "core/clock.hpp"
 #include "core/histogram.hpp"
+#include "core/thread_priority.hpp"
 #include "daq/dds/playout_clock.hpp"
 #include "daq/virtual_wire.hpp"
 #include "wire_sample.h"
@@ -36,6 +35,7 @@ using LatencyHistogram = Histogram<100000>;
 struct DdsBridge::Impl {
   std::unique_ptr<VirtualWire> wire;     // the far side of the loop's private wire
   std::vector<ChannelSettings> inbound;  // the channels of the samples we receive
+  std::uint64_t table = 0;               // our signal table's fingerprint
   bool quantize = true;
   std::string out_topic, in_topic;
   dds_entity_t domain = 0, participant = 0, writer = 0, reader = 0, waitset = 0;
@@ -136,6 +136,7 @@ struct DdsBridge::Impl {
       s.source_stamp_ns = f.source_stamp_ns != 0 ? remote_stamp_of(f.source_stamp_ns) : 0;
       s.count = f.count;
       s.digital = f.digital;
+      s.table = table;
       for (std::size_t i = 0; i < kMaxChannels; ++i) s.physical[i] = f.physical[i];
       if (dds_write(writer, &s) == DDS_RETCODE_OK) {
         std::lock_guard<std::mutex> l(m);
@@ -170,6 +171,12 @@ struct DdsBridge::Impl {
         if (!info[0].valid_data) continue;
         const std::int64_t arrived = monotonic_ns();
         const double latency_us = static_cast<double>(dds_time() - info[0].source_timestamp) * 1e-3;
+        if (sample.table != table) {  // another table: its channels mean other signals
+          std::lock_guard<std::mutex> l(m);
+          ++counts.table_mismatch;
+          counts.peer_table = sample.table;
+          continue;
+        }
         if (!valid(sample)) {
           std::lock_guard<std::mutex> l(m);
           ++counts.rejected;
@@ -210,28 +217,6 @@ struct DdsBridge::Impl {
 
 namespace {
 constexpr std::int32_t kReaderDepth = 8;  // samples: 8 periods of a late reader thread
-
-// The calling thread onto its priority (0: left as it is); refused, it stays as it was.
-void set_priority(int priority) {
-  if (priority <= 0) return;
-  sched_param sp{};
-  sp.sched_priority = priority;
-  (void)pthread_setschedparam(pthread_self(), SCHED_FIFO, &sp);
-}
-
-// Whether this process may run threads SCHED_FIFO at that priority: tried on the calling
-// thread and undone. The engine's threads are only asked for it when it would be granted (a
-// thread the engine cannot schedule as configured fails the domain).
-bool fifo_allowed(int priority) {
-  int policy = 0;
-  sched_param was{};
-  if (pthread_getschedparam(pthread_self(), &policy, &was) != 0) return false;
-  sched_param sp{};
-  sp.sched_priority = priority;
-  if (pthread_setschedparam(pthread_self(), SCHED_FIFO, &sp) != 0) return false;
-  (void)pthread_setschedparam(pthread_self(), policy, &was);
-  return true;
-}
 }  // namespace
 
 DdsBridge::DdsBridge(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
@@ -244,7 +229,10 @@ Expected<std::unique_ptr<DdsBridge>> DdsBridge::start(
     std::int64_t watchdog_ns, std::int64_t playout_delay_ns, int thread_priority,
     const std::string& latency_csv) {
   auto impl = std::make_unique<Impl>();
-  const int priority = thread_priority > 0 && fifo_allowed(thread_priority) ? thread_priority : 0;
+  // The engine's threads are only asked for it when it would be granted (a thread the engine
+  // cannot schedule as configured fails the domain).
+  const int priority =
+      thread_priority > 0 && fifo_priority_allowed(thread_priority) ? thread_priority : 0;
   impl->realtime = priority > 0;
   impl->period_ns = period_ns;
   if (dds.playout) impl->playout.emplace(dds.synchronized_clocks, playout_delay_ns);
@@ -261,6 +249,8 @@ Expected<std::unique_ptr<DdsBridge>> DdsBridge::start(
   if (!wire) return wire.error();
   impl->wire = std::move(*wire);
   impl->inbound = loop_inputs;
+  impl->table = loop_is_plant ? signal_table_fingerprint(loop_outputs, loop_inputs)
+                              : signal_table_fingerprint(loop_inputs, loop_outputs);
   impl->quantize = dds.quantize;
   impl->out_topic = dds_topic(dds, instance, loop_is_plant);
   impl->in_topic = dds_topic(dds, instance, !loop_is_plant);
@@ -314,11 +304,11 @@ Expected<std::unique_ptr<DdsBridge>> DdsBridge::start(
   }
   Impl* p = impl.get();
   impl->sender = std::thread([p, priority] {
-    set_priority(priority);
+    set_fifo_priority(priority);
     p->send_loop();
   });
   impl->receiver = std::thread([p, priority] {
-    set_priority(priority);
+    set_fifo_priority(priority);
     p->receive_loop();
   });
   return std::unique_ptr<DdsBridge>(new DdsBridge(std::move(impl)));
@@ -335,6 +325,15 @@ DdsCounters DdsBridge::counters() const {
 }
 
 bool DdsBridge::realtime() const { return impl_->realtime; }
+
+std::string DdsBridge::refusal() const {
+  const DdsCounters c = counters();
+  if (c.table_mismatch == 0) return "";
+  return "wire.dds: " + std::to_string(c.table_mismatch) +
+         " samples refused from a peer with another signal table (its fingerprint " +
+         fingerprint_text(c.peer_table) + ", this host's " + fingerprint_text(impl_->table) +
+         "): both hosts need the same [[signals]] (docs/signals.md)";
+}
 
 std::string DdsBridge::describe() const {
   return "publishes " + impl_->out_topic + ", subscribes " + impl_->in_topic;

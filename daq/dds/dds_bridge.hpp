@@ -35,7 +35,18 @@ struct DdsCounters {
   std::uint64_t deadline_missed = 0, liveliness_lost = 0, inconsistent_topic = 0;
   double latency_p50_us = 0.0, latency_p99_us = 0.0, latency_max_us = 0.0;
   std::uint64_t latency_samples = 0;
+  /// Samples refused because the writer's host has another signal table, and its fingerprint.
+  std::uint64_t table_mismatch = 0;
+  std::uint64_t peer_table = 0;
 };
+
+/// The signal table's fingerprint both hosts of a DDS wire carry in every sample (FNV-1a over
+/// each signal's direction, name, unit, span and range, in wire order): a sample of a host
+/// whose table differs is refused, since its channels would mean other signals.
+[[nodiscard]] std::uint64_t signal_table_fingerprint(const std::vector<ChannelSettings>& sensors,
+                                                     const std::vector<ChannelSettings>& command);
+/// "0x..." of a fingerprint, for messages.
+[[nodiscard]] std::string fingerprint_text(std::uint64_t f);
 
 class DdsBridge {
  public:
@@ -66,6 +77,9 @@ class DdsBridge {
   DdsBridge& operator=(const DdsBridge&) = delete;
   ~DdsBridge();
 
+  /// @nonrt Why samples were refused as a whole host's ("" : none were): a peer with another
+  /// signal table, naming both fingerprints.
+  [[nodiscard]] std::string refusal() const;
   /// @nonrt Counters so far (after stop: final).
   [[nodiscard]] DdsCounters counters() const;
   /// @nonrt The topic names, for the log.

@@ -19,6 +19,7 @@ Expected<std::unique_ptr<DdsBridge>> DdsBridge::start(const DdsSettings&, const 
       "rebuild: scripts/setup.sh)");
 }
 DdsCounters DdsBridge::counters() const { return {}; }
+std::string DdsBridge::refusal() const { return ""; }
 bool DdsBridge::realtime() const { return false; }
 std::string DdsBridge::describe() const { return ""; }
 

@@ -7,6 +7,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <dds/dds.h>
 #include <string>
@@ -20,6 +21,7 @@ int main(int argc, char** argv) {
   hil::daq::DdsSettings dds;
   std::string instance = "default", inject, direction = "command";
   double seconds = 1.0, rate_hz = 1000.0, deadline_ms = 20.0;
+  std::string table_text = "0";  // the signal table's fingerprint the injected samples carry
   CLI::App app{"A third participant on a rig's DDS domain: counts its samples, or injects bad ones",
                "dds_probe"};
   app.add_option("--instance", instance, "Rig instance (rig.instance)")->capture_default_str();
@@ -28,8 +30,14 @@ int main(int argc, char** argv) {
   app.add_option("--interface", dds.interface, "Network interface");
   app.add_option("--peer", dds.peers, "Unicast peer (repeatable)");
   app.add_option("--seconds", seconds, "How long")->capture_default_str();
-  app.add_option("--inject", inject, "Publish bad samples: nan, range, count or type")
-      ->check(CLI::IsMember({"nan", "range", "count", "type"}));
+  app.add_option("--inject", inject,
+                 "Publish bad samples: nan, range, count, type, or table (good values under "
+                 "another signal table's fingerprint)")
+      ->check(CLI::IsMember({"nan", "range", "count", "type", "table"}));
+  app.add_option("--table", table_text,
+                 "The rig's signal table fingerprint for the injected samples (as a counting "
+                 "run prints it)")
+      ->capture_default_str();
   app.add_option("--topic", direction, "Which topic to inject on: command or sensors")
       ->check(CLI::IsMember({"command", "sensors"}))
       ->capture_default_str();
@@ -42,6 +50,14 @@ int main(int argc, char** argv) {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     return app.exit(e);
+  }
+  std::uint64_t table = 0;
+  try {
+    table = std::stoull(table_text, nullptr, 0);
+  } catch (const std::exception&) {
+    std::fprintf(stderr, "dds_probe: --table '%s': expected a number such as 0x1f\n",
+                 table_text.c_str());
+    return 2;
   }
   const dds_entity_t domain =
       dds_create_domain(static_cast<dds_domainid_t>(dds.domain_id),
@@ -92,6 +108,7 @@ int main(int argc, char** argv) {
         if (inject == "nan") s.physical[0] = std::nan("");
         if (inject == "range") s.physical[0] = 1e6;
         if (inject == "count") s.count = 7;
+        s.table = inject == "table" ? table ^ 1u : table;
         dds_write(writer, &s);
       }
       ++sent;
@@ -110,17 +127,22 @@ int main(int argc, char** argv) {
       readers[i] = dds_create_reader(pp, t, qos, nullptr);
     }
     ehs_hil_msg_dds__AnalogSample_ sample{};
+    std::uint64_t seen_table = 0;
     void* buf[1] = {&sample};
     dds_sample_info_t info[1];
     while (std::chrono::steady_clock::now() < until) {
       for (int i = 0; i < 2; ++i) {
         while (dds_take(readers[i], buf, info, 1, 1) > 0) {
-          if (info[0].valid_data) ++counts[i];
+          if (info[0].valid_data) {
+            ++counts[i];
+            seen_table = sample.table;
+          }
         }
       }
       std::this_thread::sleep_for(std::chrono::microseconds(200));
     }
-    std::printf("{\"sensors\":%llu,\"command\":%llu}\n", counts[0], counts[1]);
+    std::printf("{\"sensors\":%llu,\"command\":%llu,\"table\":\"%s\"}\n", counts[0], counts[1],
+                hil::daq::fingerprint_text(seen_table).c_str());
   }
   dds_delete_qos(qos);
   dds_delete(pp);

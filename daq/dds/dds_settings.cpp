@@ -2,6 +2,8 @@
 // configuration (built with or without Cyclone DDS).
 #include <algorithm>
 #include <cctype>
+#include <cstdint>
+#include <cstdio>
 #include <string>
 #include <vector>
 
@@ -56,6 +58,37 @@ std::string dds_domain_config(const std::string& interface, const std::vector<st
     x += "</Peers></Discovery>";
   }
   return x + "</Domain></CycloneDDS>";
+}
+
+std::uint64_t signal_table_fingerprint(const std::vector<ChannelSettings>& sensors,
+                                       const std::vector<ChannelSettings>& command) {
+  std::uint64_t h = 0xcbf29ce484222325ull;  // FNV-1a, 64 bits
+  const auto mix = [&](const std::string& text) {
+    for (unsigned char c : text) {
+      h ^= c;
+      h *= 0x100000001b3ull;
+    }
+    h ^= 0xff;  // a field separator no text holds
+    h *= 0x100000001b3ull;
+  };
+  char span[64];
+  for (const auto* list : {&sensors, &command}) {
+    mix(list == &sensors ? "sensor" : "command");
+    for (const auto& c : *list) {
+      mix(c.name);
+      mix(c.unit);
+      std::snprintf(span, sizeof span, "%.17g/%.17g", c.eng_min, c.eng_max);
+      mix(span);
+      mix(range_name(c.range));
+    }
+  }
+  return h;
+}
+
+std::string fingerprint_text(std::uint64_t f) {
+  char text[24];
+  std::snprintf(text, sizeof text, "0x%016llx", static_cast<unsigned long long>(f));
+  return text;
 }
 
 }  // namespace hil::daq

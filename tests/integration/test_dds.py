@@ -238,9 +238,15 @@ class Dds(unittest.TestCase):
         # 1000 samples a second each way; measured 950-960 (start-up, keep-last 1); bound 500.
         self.assertGreater(seen["sensors"], 500)
         self.assertGreater(seen["command"], 500)
+        # The rig's samples carry its signal table's fingerprint; the injector carries it too
+        # (else every sample would be refused as another host's), or, for "table", another.
+        self.assertRegex(seen["table"], r"^0x[0-9a-f]{16}$")
+        self.assertNotEqual(int(seen["table"], 16), 0)
         injected = {}
-        for kind, topic in (("nan", "command"), ("range", "command"), ("count", "sensors"), ("type", "command")):
-            injected[kind] = self.probe("--inject", kind, "--topic", topic, "--seconds", "0.5")["sent"]
+        for kind, topic in (("nan", "command"), ("range", "command"), ("count", "sensors"), ("type", "command"),
+                            ("table", "command")):
+            injected[kind] = self.probe("--inject", kind, "--topic", topic, "--seconds", "0.5",
+                                        "--table", seen["table"])["sent"]
         self.assertEqual(plant.wait(timeout=60), 0, plant.stderr.read()[-2000:])
         self.assertEqual(ctrl.wait(timeout=60), 0, ctrl.stderr.read()[-2000:])
         ps = rig.load_json(os.path.join(self.tmp, "plant", "plant_summary.json"))["dds"]
@@ -255,6 +261,14 @@ class Dds(unittest.TestCase):
         self.assertGreater(cs["rejected"], injected["count"] * 3 / 4)
         # The foreign type never reaches the rig's readers: nothing beyond the bad samples.
         self.assertLessEqual(ps["rejected"], injected["nan"] + injected["range"])
+        # Samples under another signal table are refused as such, and the summary says why.
+        # Measured 200 of 200; bound three quarters, as for the rejected ones above.
+        print(f"another table: {injected['table']} injected, {ps['table_mismatch']} refused by the plant")
+        self.assertGreater(ps["table_mismatch"], injected["table"] * 3 / 4)
+        self.assertLessEqual(ps["table_mismatch"], injected["table"])
+        self.assertIn("another signal table", ps["refusal"])
+        self.assertIn(seen["table"], ps["refusal"])
+        self.assertEqual(cs["table_mismatch"], 0)
 
 
 if __name__ == "__main__":
