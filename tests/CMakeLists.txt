@@ -16,6 +16,7 @@ hil_test(test_control LABEL unit SOURCES test_control.cpp LIBS hil::control)
 hil_test(test_loop_timing LABEL unit SOURCES test_loop_timing.cpp LIBS hil::control)
 hil_test(test_sensor_guard LABEL unit SOURCES test_sensor_guard.cpp LIBS hil::control)
 hil_test(test_config LABEL unit SOURCES test_config.cpp LIBS hil::rig)
+hil_test(test_signal_table LABEL unit SOURCES test_signal_table.cpp LIBS hil::rig)
 hil_test(test_run_timing LABEL unit SOURCES test_run_timing.cpp LIBS hil::rig)
 hil_test(test_dds_config LABEL unit SOURCES test_dds_config.cpp LIBS hil::dds hil::experiment)
 hil_test(test_recorder LABEL unit SOURCES test_recorder.cpp LIBS hil::rig)
@@ -24,10 +25,10 @@ add_subdirectory(laws)
 # FMUs that break the contract on purpose, for test_fmi and the integration tests.
 add_subdirectory(fmus)
 hil_test(test_fmi LABEL unit SOURCES test_fmi.cpp
-         LIBS hil::plant_fmu hil::control_fmu PkgConfig::LIBZIP)
+         LIBS hil::plant_fmu hil::control_fmu hil::experiment PkgConfig::LIBZIP)
 add_dependencies(test_fmi ehs_cylinder_fmu pid_law_fmu faulty_plant_fmu hidden_do_step_fmu)
 hil_test(test_rig_fmus LABEL unit SOURCES test_rig_fmus.cpp
-         LIBS hil::plant_fmu hil::control_fmu PkgConfig::LIBZIP)
+         LIBS hil::plant_fmu hil::control_fmu hil::experiment PkgConfig::LIBZIP)
 add_dependencies(test_rig_fmus ehs_cylinder_fmu pid_law_fmu faulty_plant_fmu)
 hil_test(test_laws LABEL unit SOURCES test_laws.cpp LIBS hil::rig)
 add_dependencies(test_laws faulty_none faulty_allocates faulty_throws faulty_nan faulty_no_symbol

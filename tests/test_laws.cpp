@@ -13,7 +13,6 @@
 #include "controller/law_library.hpp"
 #include "experiment/config.hpp"
 #include "experiment/live_settings.hpp"
-#include "fmi/fmu.hpp"
 
 namespace fs = std::filesystem;
 using namespace hil;
@@ -313,44 +312,4 @@ TEST_F(LawConfigTest, ThePlantsProcessDoesNotLoadTheControllersLaw) {
   ASSERT_TRUE(real) << real.error().message;
   ASSERT_NE(real->control.law, nullptr);
   EXPECT_FALSE(real->control.law_unresolved);
-}
-
-// The FMU law: opened once by the controller's loader, which checks the mapping and hands both
-// to the law; the plant's loader does not open it, and resolving again (as a live change
-// does) finds the process's open FMU instead of opening it anew.
-TEST(FmuResolvedOnce, OnlyTheControllersLoaderOpensTheLawsFmuAndOnlyOnce) {
-  const std::string exp = kSource + "/config/experiments/fmu_pid_law.toml";
-  const std::size_t before = fmi::opened_count();
-  const auto plant = rig::load_experiment(exp, {}, rig::Resolve::kPlant);
-  ASSERT_TRUE(plant) << plant.error().message;
-  EXPECT_TRUE(plant->control.law_unresolved);
-  EXPECT_FALSE(plant->control.law_factory);
-  EXPECT_EQ(fmi::opened_count(), before);
-  const auto ctl = rig::load_experiment(exp, {}, rig::Resolve::kController);
-  ASSERT_TRUE(ctl) << ctl.error().message;
-  ASSERT_TRUE(ctl->control.law_factory);
-  EXPECT_EQ(fmi::opened_count(), before + 1);
-  auto live = rig::LiveConfig::from(*ctl);
-  ASSERT_TRUE(live) << live.error().message;
-  EXPECT_TRUE(live->check("controller.pid.kp=900"));
-  // The law made from the settings runs the loader's FMU.
-  auto law = ControlLaw::create(ctl->control);
-  ASSERT_TRUE(law) << law.error().message;
-  EXPECT_EQ(fmi::opened_count(), before + 1);
-}
-
-// The plant's FMU likewise: the plant's loader opens it and carries the checked mapping, the
-// controller's loader leaves it.
-TEST(FmuResolvedOnce, OnlyThePlantsLoaderOpensThePlantsFmu) {
-  const std::string exp = kSource + "/config/experiments/fmu_cylinder.toml";
-  const std::size_t before = fmi::opened_count();
-  const auto ctl = rig::load_experiment(exp, {}, rig::Resolve::kController);
-  ASSERT_TRUE(ctl) << ctl.error().message;
-  EXPECT_FALSE(ctl->plant.fmu.fmu);
-  EXPECT_EQ(fmi::opened_count(), before);
-  const auto plant = rig::load_experiment(exp, {}, rig::Resolve::kPlant);
-  ASSERT_TRUE(plant) << plant.error().message;
-  ASSERT_TRUE(plant->plant.fmu.fmu);
-  ASSERT_TRUE(plant->plant.fmu.mapping);
-  EXPECT_EQ(fmi::opened_count(), before + 1);
 }
