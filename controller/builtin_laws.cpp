@@ -39,7 +39,7 @@ const std::array<LawDescription, slot_of(ControlMode::kExternal)>& registry() {
   static const std::array<LawDescription, slot_of(ControlMode::kExternal)> laws = {
       described("identify", "open loop: the excitation's current, the identifier learning", {},
                 {.live_theta = true}),
-      described("pid", "PID on the position error (Table 3)", kPidKeys, {}),
+      described("pid", "PID on the position error (Table 3)", kPidKeys, {.model = false}),
       described("backstepping", "4-step backstepping on the fixed model (Tables 4-5)",
                 kBacksteppingKeys, {.live_theta = false, .prediction = true}),
       described("adaptive",

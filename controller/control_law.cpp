@@ -86,6 +86,10 @@ Expected<ControlLaw> ControlLaw::create(const ControlSettings& s) {
   ctx.theta_initial = s.identification.theta_initial;
   ctx.values =
       std::span<const double>(s.law_values[slot_of(ControlMode::kExternal)].data(), d.keys.size());
+  const LawWiring& w = s.wiring[slot_of(ControlMode::kExternal)];
+  const SignalRange valve{-s.u_limit_ma, s.u_limit_ma};
+  ctx.write_range = w.resolved ? std::span<const SignalRange>(w.range.data(), w.write_count)
+                               : std::span<const SignalRange>(&valve, 1);
   Law* made = nullptr;
   try {
     made = s.law_factory ? s.law_factory(ctx) : d.create(ctx);
@@ -138,7 +142,8 @@ void ControlLaw::retune(const Signal& reference, const LawValueTable& values,
 }
 
 ControlOutput ControlLaw::update(double t_s, const Measurement& m, const SensorVerdict& verdict,
-                                 const ReadTiming& read) noexcept {
+                                 const ReadTiming& read,
+                                 std::span<const double> sensors) noexcept {
   ControlOutput out;
   out.reference = s_.reference.evaluate(t_s);
   out.measured_error_m = measured_error(t_s, m, read);
@@ -168,7 +173,8 @@ ControlOutput ControlLaw::update(double t_s, const Measurement& m, const SensorV
   out.theta =
       s_.mode == ControlMode::kBackstepping ? s_.identification.theta_initial : identifier_.theta();
 
-  if (!verdict.control_ok || !m.finite() || law_failed_) {
+  const bool read_ok = gather_reads(m, sensors);
+  if (!verdict.control_ok || !m.finite() || !read_ok || law_failed_) {
     load_started_ = false;
     restart_ = true;
     out.phase = Phase::kSafe;
@@ -189,10 +195,52 @@ ControlOutput ControlLaw::update(double t_s, const Measurement& m, const SensorV
     restart_ = false;
   }
   double u = step_law(law_input(t_s, read, m, out.reference), out);
-  u = std::clamp(u, -s_.u_limit_ma, s_.u_limit_ma);
+  const SignalRange r =
+      wiring().resolved ? wiring().range[0] : SignalRange{-s_.u_limit_ma, s_.u_limit_ma};
+  u = std::clamp(u, r.min, r.max);
   out.u_ma = u;
+  out.commands[wiring().resolved ? wiring().writes[0] : 0] = u;
+  if (!gather_writes(out)) {
+    out.phase = Phase::kSafe;
+    out.law_fault = ControlOutput::LawFault::kNonFinite;
+    out.commands = {};
+    out.u_ma = u = 0.0;
+  }
   note_command(t_s, u);
   return out;
+}
+
+bool ControlLaw::gather_reads(const Measurement& m, std::span<const double> sensors) noexcept {
+  if (!wiring().resolved || sensors.empty()) {
+    read_[0] = m.position_m;
+    read_[1] = m.velocity_m_per_s;
+    read_[2] = m.load_pressure_pa;
+    read_[3] = m.spool_position_m;
+    read_[4] = m.load_force_n;
+    read_count_ = kSensorChannels;
+    return true;
+  }
+  read_count_ = wiring().read_count;
+  bool finite = true;
+  for (std::size_t i = 0; i < read_count_; ++i) {
+    const std::size_t c = wiring().reads[i];
+    read_[i] = c < sensors.size() ? sensors[c] : 0.0;
+    finite = finite && std::isfinite(read_[i]);
+  }
+  return finite;
+}
+
+bool ControlLaw::gather_writes(ControlOutput& out) const noexcept {
+  const LawWiring& w = wiring();
+  const std::size_t n = w.resolved ? w.write_count : 1;
+  if (n <= 1) return true;
+  const auto all = law_->commands();
+  if (all.size() != n) return false;
+  for (std::size_t i = 1; i < n; ++i) {
+    if (!std::isfinite(all[i])) return false;
+    out.commands[w.writes[i]] = std::clamp(all[i], w.range[i].min, w.range[i].max);
+  }
+  return true;
 }
 
 double ControlLaw::step_law(const LawInput& in, ControlOutput& out) noexcept {
@@ -239,6 +287,7 @@ LawInput ControlLaw::law_input(double t_s, const ReadTiming& read, const Measure
   in.theta_trusted = identifier_.trusted();
   in.load_force_rate_n_per_s = load_filter_.derivative();
   in.u_prev_ma = u_prev_;
+  in.read = std::span<const double>(read_.data(), read_count_);
   const LoopTiming& tm = s_.timing;
   if (!tm.compensate || !(tm.apply_after_s > 0.0)) {
     in.reference_ahead = reference;

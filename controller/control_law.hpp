@@ -45,6 +45,9 @@ struct ControlOutput {
   /// The law's fault this period (the output is then the safe 0 mA).
   enum class LawFault : std::uint8_t { kNone, kNonFinite, kThrew } law_fault = LawFault::kNone;
   std::array<double, kMaxLawSignals> signals{};  ///< the law's own signals (Law::signals)
+  /// The command channels' values, by wire channel (LawWiring::writes): the law's writes,
+  /// saturated (its first is u_ma), 0 on a channel it does not write and in the safe state.
+  std::array<double, kMaxLawWrites> commands{};
 };
 
 /// The law's execution time (real time only; lock-step does not time it).
@@ -68,8 +71,11 @@ class ControlLaw {
   /// read.behind_s older. read.timely: the loop knows when this sample was taken (no stall of
   /// either side around it); the identifier learns only from such samples and bridges the
   /// time between them.
+  /// sensors: every sensor channel's value (the wire's frame), from which the law in use is
+  /// handed its declared reads (ControlSettings::wiring); empty: the paper's five from m.
   ControlOutput update(double t_s, const Measurement& m, const SensorVerdict& verdict,
-                       const ReadTiming& read = {}) noexcept;
+                       const ReadTiming& read = {},
+                       std::span<const double> sensors = {}) noexcept;
   /// @rt After update(), once its command is out: the learning that the command did not need
   /// (identification and PID modes), and the estimate it gave into out (theta, trust,
   /// condition). Call it before using the identifier (the next update() does it otherwise);
@@ -131,6 +137,11 @@ class ControlLaw {
   // at the instant the command acts, with the state predicted there.
   [[nodiscard]] LawInput law_input(double t_s, const ReadTiming& read, const Measurement& m,
                                    const Derivatives& reference) const noexcept;
+  // The law in use's declared reads from the frame (or the paper's five from m); false if one
+  // is not finite.
+  bool gather_reads(const Measurement& m, std::span<const double> sensors) noexcept;
+  // Its writes beyond the first (Law::commands), saturated; false if they do not fit.
+  bool gather_writes(ControlOutput& out) const noexcept;
   // The law's step, timed, with a throw or a non-finite current caught.
   double step_law(const LawInput& in, ControlOutput& out) noexcept;
   // The law in use becomes laws_[mode]: every built-in law, and the configured one of its own,
@@ -140,6 +151,10 @@ class ControlLaw {
   std::array<LawPtr, kLawSlots> laws_;
   Law* law_ = nullptr;
   LawNeeds needs_;
+  // The law in use's signals (an index, not a pointer: ControlLaw moves).
+  [[nodiscard]] const LawWiring& wiring() const noexcept { return s_.wiring[slot_of(s_.mode)]; }
+  std::array<double, kMaxLawReads> read_{};
+  std::size_t read_count_ = 0;
   ThetaIdentifier identifier_;
   IdentifierCheckpoints checkpoints_;  // what it knew before a fault's suspect run
   SvfCoefficients load_svf_;

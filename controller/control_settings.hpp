@@ -9,6 +9,7 @@
 #include "controller/identifier_settings.hpp"
 #include "controller/law.hpp"
 #include "controller/law_registry.hpp"
+#include "controller/law_wiring.hpp"
 #include "controller/reference.hpp"
 #include "controller/sensor_guard_settings.hpp"
 #include "core/checks.hpp"
@@ -84,6 +85,10 @@ struct ControlSettings {
   /// kExternal made by the rig, not a library (controller.law = "fmu"): makes the law in
   /// place of law->create; throws with the reason when it cannot.
   std::function<Law*(const LawContext&)> law_factory;
+  /// Each law slot's signals on the wire, resolved by the loader against the signal table
+  /// (unresolved: a law the table cannot serve, which a live switch is refused; or settings
+  /// made without a table, whose laws read the paper's five from Measurement).
+  std::array<LawWiring, kLawSlots> wiring{};
 
   /// @nonrt Rejects bad settings, naming the config key.
   [[nodiscard]] Expected<void> validate() const;

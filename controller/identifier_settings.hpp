@@ -30,6 +30,9 @@ enum class DerivativeMethod {
 /// Settings of the identifier.
 struct IdentifierSettings {
   Theta theta_initial{};  ///< starting estimate; its magnitudes also scale the estimator
+  /// The experiment gives theta_initial (a model-free law without the identifier needs none;
+  /// the identifier is then never run).
+  bool model_given = true;
   RlsSettings rls{};
   DerivativeMethod method = DerivativeMethod::kIntervalMeans;
   double svf_lambda_rad_per_s = 30.0;  ///< corner of the state-variable filter

@@ -9,6 +9,13 @@
 // HIL_EXPORT_LAW writes it). The description carries kLawAbiVersion and the sizes of the
 // structs below as they were when the law was compiled; the rig refuses a library whose figures
 // differ from its own.
+//
+// Version 2: a law names the signals of the experiment's signal table it reads and writes
+// (LawNeeds::reads, ::writes, with their units); the rig resolves them at set-up and hands the
+// values in declared order (LawInput::read). A law that names none reads the paper's five
+// sensors and writes the valve current (kPaperReads, kPaperWrites), as every version-1 law did:
+// its source builds unchanged against these headers; a version-1 binary is refused with a
+// message that says to rebuild it.
 #include <cstddef>
 #include <cstdint>
 #include <cstdio>
@@ -23,9 +30,11 @@
 namespace hil::control {
 
 /// Raised whenever a struct below or Law's virtual functions change.
-inline constexpr std::uint32_t kLawAbiVersion = 1;
+inline constexpr std::uint32_t kLawAbiVersion = 2;
 inline constexpr int kMaxLawKeys = 16;
-inline constexpr int kMaxLawSignals = 4;
+inline constexpr int kMaxLawSignals = 8;
+inline constexpr int kMaxLawReads = 32;  ///< the wire's sensor channels
+inline constexpr int kMaxLawWrites = 8;  ///< the wire's command channels
 
 /// Which law produced the output of a period (controller.csv's phase column).
 enum class Phase : std::uint8_t { kIdentify, kPid, kBackstepping, kSafe, kLaw };
@@ -46,10 +55,46 @@ struct LawKey {
   const char* help;  ///< one line, for the console and the docs
 };
 
+/// A signal of the experiment's signal table ([[signals]]) that a law reads or writes, by
+/// name, with the unit it expects: the rig refuses a table without it or with another unit.
+struct SignalClaim {
+  const char* name;  ///< e.g. "p_a"
+  const char* unit;  ///< e.g. "Pa"; compared with the table's as written
+};
+
+/// The paper's five sensors, in Measurement's order, and its one command: what a law that
+/// names no signals reads and writes (every version-1 law).
+inline constexpr SignalClaim kPaperReads[] = {{"position", "m"},
+                                              {"velocity", "m/s"},
+                                              {"load_pressure", "Pa"},
+                                              {"spool_position", "m"},
+                                              {"load_force", "N"}};
+inline constexpr SignalClaim kPaperWrites[] = {{"valve_current", "mA"}};
+
 /// What the law asks of the rig.
 struct LawNeeds {
   bool live_theta = false;  ///< the identifier runs; LawInput::theta is its live estimate
   bool prediction = false;  ///< LawInput::predicted: the state at the instant the command acts
+  /// The sensor signals read (LawInput::read, in this order) and the command signals written
+  /// (step()'s return, then commands()); empty: the paper's (kPaperReads, kPaperWrites).
+  std::span<const SignalClaim> reads{};
+  std::span<const SignalClaim> writes{};
+  /// The law uses the hydraulic model theta (LawContext::theta_initial, LawInput::theta): the
+  /// experiment must give controller.theta_initial. A model-free law sets it false.
+  bool model = true;
+};
+
+/// @rt The signals a law reads and writes, the paper's where it names none.
+[[nodiscard]] inline std::span<const SignalClaim> reads_of(const LawNeeds& n) noexcept {
+  return n.reads.empty() ? std::span<const SignalClaim>(kPaperReads) : n.reads;
+}
+[[nodiscard]] inline std::span<const SignalClaim> writes_of(const LawNeeds& n) noexcept {
+  return n.writes.empty() ? std::span<const SignalClaim>(kPaperWrites) : n.writes;
+}
+
+/// A command signal's range: the rig saturates each write into it.
+struct SignalRange {
+  double min = 0.0, max = 0.0;
 };
 
 /// Known before the first step.
@@ -59,6 +104,8 @@ struct LawContext {
   ValveConstants valve{};          ///< the valve constants the controller is given
   Theta theta_initial{};           ///< the configured model (controller.theta_initial)
   std::span<const double> values;  ///< the law's keys, in declared order, validated
+  /// Each declared write's range (the table's span; the valve current's +-u_limit_ma).
+  std::span<const SignalRange> write_range;
 };
 
 /// One period's input. Everything here is what the controller computer knows.
@@ -77,6 +124,9 @@ struct LawInput {
   bool theta_trusted = false;    ///< the identifier's excitation monitor trusts it
   double load_force_rate_n_per_s = 0.0;  ///< dF_L/dt, filtered
   double u_prev_ma = 0.0;                ///< the command in force (the last one written)
+  /// The declared reads' values (LawNeeds::reads, or the paper's five), in declared order,
+  /// in the table's units, as the sensor guard let them through (all finite).
+  std::span<const double> read;
 };
 
 /// Where a (re)start begins.
@@ -95,8 +145,12 @@ class Law {
   virtual ~Law() = default;
   /// @rt Restart from `from`.
   virtual void reset(const LawStart& from) noexcept = 0;
-  /// @rt The valve current in mA for this period (the rig saturates it at u_limit_ma).
+  /// @rt The first declared write for this period: the valve current in mA for a law that
+  /// names no writes (the rig saturates each write into LawContext::write_range).
   virtual double step(const LawInput& in) = 0;
+  /// @rt A law that declares more than one write: all of them after the last step, in
+  /// declared order (its [0] is step()'s return). Unused for a single write.
+  [[nodiscard]] virtual std::span<const double> commands() const noexcept { return {}; }
   /// @rt New values of the live keys (all keys, in declared order) from the next step on.
   virtual void retune(std::span<const double> values) noexcept { (void)values; }
   /// @rt The law's own signals of the last step, named by LawDescription::signal_names

@@ -10,6 +10,7 @@
 #include <mutex>
 
 #include "controller/law_registry.hpp"
+#include "controller/law_wiring.hpp"
 
 namespace hil::control {
 namespace {
@@ -63,9 +64,14 @@ Expected<void> check_description(const LawDescription& d, const std::string& whe
     return Error{where + ": " + what, false, "controller.law_library"};
   };
   if (d.abi_version != kLawAbiVersion) {
+    // Version 1 differs only by the signals a law may name (version 2 adds them; a law that
+    // names none reads the paper's five): its source rebuilds unchanged.
     return refuse("built for law ABI version " + std::to_string(d.abi_version) +
                   ", this rig has version " + std::to_string(kLawAbiVersion) +
-                  " (rebuild the law against this rig's headers)");
+                  " (rebuild the law against this rig's headers" +
+                  (d.abi_version == 1 ? std::string("; a version-1 law's source builds unchanged")
+                                      : std::string()) +
+                  ")");
   }
   if (d.input_size != sizeof(LawInput) || d.context_size != sizeof(LawContext) ||
       d.key_size != sizeof(LawKey)) {
@@ -109,6 +115,9 @@ Expected<void> check_description(const LawDescription& d, const std::string& whe
       return refuse("law '" + text_of(d.name) + "' signal '" + text_of(s) +
                     "' is not a lower-case identifier");
     }
+  }
+  if (auto ok = check_claims(d); !ok) {
+    return refuse(ok.error().message);
   }
   return {};
 }

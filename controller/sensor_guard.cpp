@@ -52,7 +52,8 @@ SensorVerdict SensorGuard::assess(const SensorSample& in) noexcept {
   bool nan = false, saturated = false, frozen = false, dropped = false;
   // The longest run that a fault declared on this sample reaches back over.
   int suspect = 0;
-  for (int i = 0; i < kSensorChannels; ++i) {
+  const int n = std::clamp(in.count, 0, kMaxGuardedChannels);
+  for (int i = 0; i < n; ++i) {
     const ChannelReading& c = in.channel[i];
     nan = nan || c.not_a_number;
     saturated = saturated || c.saturated;

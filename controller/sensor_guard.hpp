@@ -3,7 +3,9 @@
 // to identify from? A pure class (no I/O), so that every transition is unit-tested; the loop
 // turns its verdict into the safe state and events.
 #include <array>
+#include <cstddef>
 #include <cstdint>
+#include <span>
 
 #include "controller/sensor_guard_settings.hpp"
 #include "core/expected.hpp"
@@ -11,6 +13,8 @@
 namespace hil::control {
 
 inline constexpr int kSensorChannels = 5;  ///< position, velocity, load pressure, spool, force
+/// The guard judges the channels the laws read, at most the wire's sensor channels.
+inline constexpr int kMaxGuardedChannels = 32;
 
 /// One sensor channel as the ADC delivered it.
 struct ChannelReading {
@@ -23,11 +27,12 @@ struct ChannelReading {
 /// What the read of one period returned.
 enum class ReadStatus : std::uint8_t { kOk, kNoData, kError };
 
-/// One period's sample of every sensor channel.
+/// One period's sample of the judged sensor channels (the signals the laws read).
 struct SensorSample {
   ReadStatus status = ReadStatus::kOk;
   bool plant_lost = false;  ///< the plant's liveness says it is gone or stalled
-  std::array<ChannelReading, kSensorChannels> channel{};
+  std::array<ChannelReading, kMaxGuardedChannels> channel{};
+  int count = kSensorChannels;  ///< channel[0, count) are judged
 };
 
 /// Why a sample is not fit for use, in order of precedence.
@@ -61,12 +66,16 @@ struct SensorVerdict {
 /// Watches the sensor samples of one controller. @rt for assess().
 class SensorGuard {
  public:
-  /// noisy: which channels carry ADC noise; only those can be judged frozen (a noiseless
-  /// channel may legitimately hold one code).
-  SensorGuard(const SensorGuardSettings& s, const std::array<bool, kSensorChannels>& noisy) noexcept
-      : s_(s), noisy_(noisy) {}
+  /// noisy: which judged channels carry ADC noise (SensorSample's order); only those can be
+  /// judged frozen (a noiseless channel may legitimately hold one code).
+  SensorGuard(const SensorGuardSettings& s, std::span<const bool> noisy) noexcept : s_(s) {
+    set_noisy(noisy);
+  }
   /// @rt Which channels carry ADC noise now (a live change of the wire's noise).
-  void set_noisy(const std::array<bool, kSensorChannels>& noisy) noexcept { noisy_ = noisy; }
+  void set_noisy(std::span<const bool> noisy) noexcept {
+    noisy_ = {};
+    for (std::size_t i = 0; i < noisy.size() && i < noisy_.size(); ++i) noisy_[i] = noisy[i];
+  }
 
   /// @rt Judges one period's sample.
   SensorVerdict assess(const SensorSample& sample) noexcept;
@@ -75,10 +84,10 @@ class SensorGuard {
 
  private:
   SensorGuardSettings s_;
-  std::array<bool, kSensorChannels> noisy_;
-  std::array<std::uint32_t, kSensorChannels> last_code_{};
-  std::array<int, kSensorChannels> same_run_{};
-  std::array<int, kSensorChannels> dropped_run_{};
+  std::array<bool, kMaxGuardedChannels> noisy_{};
+  std::array<std::uint32_t, kMaxGuardedChannels> last_code_{};
+  std::array<int, kMaxGuardedChannels> same_run_{};
+  std::array<int, kMaxGuardedChannels> dropped_run_{};
   int fit_run_ = 0;  // samples in a row judged fit to identify from, before this one
 };
 

@@ -9,7 +9,7 @@ namespace hil::control {
 
 Expected<void> IdentifierSettings::validate() const {
   Checks theta("controller.theta_initial");
-  for (int i = 0; i < kThetaCount; ++i) {
+  for (int i = 0; i < kThetaCount && model_given; ++i) {
     theta.finite(kThetaNames[i], theta_initial[i])
         .that(theta_initial[i] != 0.0, kThetaNames[i],
               "must be non-zero (it also scales the estimator)");

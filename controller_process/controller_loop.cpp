@@ -89,10 +89,10 @@ void ControllerLoop::cycle(double t, std::int64_t deadline_ns, std::int64_t wake
   daq::InputFrame& in = in_;  // a member: 32 channels are not cleared every period
   const daq::IoStatus st = io_.io->read_inputs(in, t, wake_ns);
   const auto& ch = s_.measured;
-  Measurement m{in.value[ch[0]], in.value[ch[1]], in.value[ch[2]], in.value[ch[3]],
-                in.value[ch[4]]};
+  const auto value = [&in](int c) { return c >= 0 ? in.value[c] : 0.0; };
+  const Measurement m{value(ch[0]), value(ch[1]), value(ch[2]), value(ch[3]), value(ch[4])};
   std::uint8_t flags = 0;
-  for (const std::size_t c : ch) flags |= in.flags[c];
+  for (const std::size_t c : s_.guarded) flags |= in.flags[c];
   const bool toggled = st == daq::IoStatus::kOk && heartbeat_.sample(in.heartbeat, wake_ns);
   const bool first = st == daq::IoStatus::kOk && !sampled_;
   const double late_s = static_cast<double>(wake_ns - deadline_ns) * 1e-9;
@@ -103,16 +103,17 @@ void ControllerLoop::cycle(double t, std::int64_t deadline_ns, std::int64_t wake
   sampled_ = sampled_ || st == daq::IoStatus::kOk;
   // Plant gone or stalled: its heartbeat stopped. 0 mA and wait.
   const bool plant_lost = st == daq::IoStatus::kOk && heartbeat_.silent_ns(wake_ns) > stall_ns_;
-  const SensorVerdict verdict = guard_.assess(sensor_sample(st, in, plant_lost, s_.measured));
+  const SensorVerdict verdict = guard_.assess(sensor_sample(st, in, plant_lost, s_.guarded));
   // Act on it, or hold; learn from it, or not (ReadJudge).
   const ReadJudgement judged =
       judge_.judge(k_, wake_ns - deadline_ns, first, found, verdict.control_ok);
   ControlOutput out;
   const bool acted = judged.acted;
   if (acted) {
-    out =
-        law_.update(t, m, verdict,
-                    {late_s, static_cast<double>(found.behind) * s_.plant_period_s, judged.timely});
+    out = law_.update(
+        t, m, verdict,
+        {late_s, static_cast<double>(found.behind) * s_.plant_period_s, judged.timely},
+        std::span<const double>(in.value.data(), s_.sensor_count));
   } else {
     // The same plant sample again (the clocks slipped, or the plant stalled). Hold the
     // output rather than act, or learn, twice on one sample.
@@ -124,7 +125,7 @@ void ControllerLoop::cycle(double t, std::int64_t deadline_ns, std::int64_t wake
     ++held_samples_;
   }
   auto& cmd = cmd_;
-  cmd[0] = out.u_ma;
+  for (std::size_t c = 0; c < s_.command_count; ++c) cmd[c] = out.commands[c];
   // The write's stamp: our clock, or in lock-step the sample clock (a pure function of k).
   const std::int64_t now = lockstep ? deadline_ns : monotonic_ns();
   beat_ = !beat_;
@@ -171,8 +172,7 @@ ControllerRecord ControllerLoop::record_of(double t, std::int64_t stamp_ns, std:
       .stamp_ns = stamp_ns,
       .sensor_seq = in.seq,
       .sensor_age_us = sensor_age_us,
-      .meas = {m.position_m, m.velocity_m_per_s, m.load_pressure_pa, m.spool_position_m,
-               m.load_force_n},
+      .meas = recorded(m),
       .x_d = out.reference[0],
       .error_measured_m = out.measured_error_m,
       .u_ma = out.u_ma,
@@ -208,7 +208,7 @@ void ControllerLoop::apply_changes(double t) noexcept {
       rec_.event(rig::make_event(rig::Event::kWarn, t,
                                  "ADC noise and faults cannot change on this backend", 0.0));
     }
-    guard_.set_noisy(noisy_channels(adc_, s_.measured));
+    guard_.set_noisy(noisy_channels(adc_, s_.guarded));
     rec_.event(rig::make_event(rig::Event::kInfo, t,
                                due.live ? "live change applied" : "scheduled change applied",
                                static_cast<double>(due.number)));
@@ -279,18 +279,36 @@ ControllerLoopSettings ControllerLoopSettings::of(const rig::ExperimentSettings&
   s.beat = rig::ControllerTiming::of(cfg).beat;
   s.schedule = cfg.schedule;
   s.adc = rig::live_settings_of(cfg).sensors;
-  // Measured signals by name (the loader refused a table without them); the rest recorded.
+  s.sensor_count = cfg.wire.sensors.size();
+  s.command_count = cfg.wire.command.size();
+  // The paper's signals by name; the rest recorded as sensor_<name>.
+  s.measured.fill(-1);
   for (std::size_t c = 0; c < cfg.wire.sensors.size(); ++c) {
     bool measured = false;
     for (int i = 0; i < kSensorChannels; ++i) {
       if (cfg.wire.sensors[c].name == rig::kSensorNames[i]) {
-        s.measured[i] = c;
+        s.measured[i] = static_cast<int>(c);
         measured = true;
       }
     }
     if (!measured) {
       s.other_sensors.push_back(c);
       s.other_sensor_names.push_back(cfg.wire.sensors[c].name);
+    }
+  }
+  // The guard judges what the laws that can run read (the rig's own laws', in Measurement's
+  // order, first), and nothing else: an unused channel may hold one code.
+  s.guarded.clear();
+  for (const LawWiring& w : cfg.control.wiring) {
+    if (!w.resolved) continue;
+    for (std::size_t i = 0; i < w.read_count; ++i) {
+      if (std::find(s.guarded.begin(), s.guarded.end(), w.reads[i]) == s.guarded.end())
+        s.guarded.push_back(w.reads[i]);
+    }
+  }
+  if (s.guarded.empty()) {
+    for (const int c : s.measured) {
+      if (c >= 0) s.guarded.push_back(static_cast<std::size_t>(c));
     }
   }
   return s;

@@ -7,6 +7,7 @@
 #include <atomic>
 #include <cmath>
 #include <cstdint>
+#include <limits>
 #include <optional>
 #include <thread>
 
@@ -27,17 +28,17 @@
 
 namespace hil::control {
 
-// The sensor guard's view of one read: per measured signal its channel's code and flags.
-inline SensorSample sensor_sample(
-    daq::IoStatus st, const daq::InputFrame& in, bool plant_lost,
-    const std::array<std::size_t, kSensorChannels>& measured) noexcept {
+// The sensor guard's view of one read: per judged signal its channel's code and flags.
+inline SensorSample sensor_sample(daq::IoStatus st, const daq::InputFrame& in, bool plant_lost,
+                                  const std::vector<std::size_t>& guarded) noexcept {
   SensorSample s;
   s.status = st == daq::IoStatus::kOk       ? ReadStatus::kOk
              : st == daq::IoStatus::kNoData ? ReadStatus::kNoData
                                             : ReadStatus::kError;
   s.plant_lost = plant_lost;
-  for (int i = 0; i < kSensorChannels; ++i) {
-    const std::size_t c = measured[i];
+  s.count = static_cast<int>(std::min<std::size_t>(guarded.size(), kMaxGuardedChannels));
+  for (int i = 0; i < s.count; ++i) {
+    const std::size_t c = guarded[i];
     s.channel[i] = {in.code[c], (in.flags[c] & daq::kSaturated) != 0,
                     (in.flags[c] & daq::kNotANumber) != 0, (in.flags[c] & daq::kDropped) != 0};
   }
@@ -52,7 +53,7 @@ class ControllerLoop final : public rig::SideLoop {
         law_(law),
         io_(io),
         rec_(rec),
-        guard_(s_.control.guard, noisy_channels(s_.adc, s_.measured)),
+        guard_(s_.control.guard, noisy_channels(s_.adc, s_.guarded)),
         tracker_(s_.beat),
         clocks_(s_.clocks),
         period_ns_(clocks_.period_ns),
@@ -136,6 +137,15 @@ class ControllerLoop final : public rig::SideLoop {
   daq::InputFrame in_{};
   std::array<double, daq::kMaxChannels> cmd_{};
   // The signal table's other sensors of this read, for the record.
+  // The paper's five as recorded: NaN where the table has no such signal.
+  [[nodiscard]] std::array<double, kSensorChannels> recorded(const Measurement& m) const noexcept {
+    std::array<double, kSensorChannels> v{m.position_m, m.velocity_m_per_s, m.load_pressure_pa,
+                                          m.spool_position_m, m.load_force_n};
+    for (int i = 0; i < kSensorChannels; ++i) {
+      if (s_.measured[i] < 0) v[i] = std::numeric_limits<double>::quiet_NaN();
+    }
+    return v;
+  }
   [[nodiscard]] std::array<double, rig::kMaxOtherSensors> other_sensors_of(
       const daq::InputFrame& in) const noexcept;
   ControllerRecord record_of(double t, std::int64_t stamp_ns, std::int64_t instant_ns,

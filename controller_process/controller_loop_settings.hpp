@@ -28,23 +28,29 @@ struct ControllerLoopSettings {
   BeatTiming beat{};           ///< the plant's heartbeat as we know it
   std::vector<rig::ScheduledChange> schedule;
   rig::LiveSettings::Adc adc{};  ///< our ADC's noise and faults at the start
-  /// The wire channel of each measured signal (Measurement's order, rig::kSensorNames), found
-  /// in the signal table by name; the sensor guard judges these channels only.
-  std::array<std::size_t, kSensorChannels> measured{0, 1, 2, 3, 4};
+  /// The wire channel of each of the paper's signals (Measurement's order, rig::kSensorNames),
+  /// found in the signal table by name; -1 where the table has none (Measurement holds 0, the
+  /// record NaN).
+  std::array<int, kSensorChannels> measured{0, 1, 2, 3, 4};
+  /// The channels the sensor guard judges: those the laws read (ControlSettings::wiring).
+  std::vector<std::size_t> guarded{0, 1, 2, 3, 4};
   /// The table's other sensor signals' channels and names: sensor_<name> columns.
   std::vector<std::size_t> other_sensors;
   std::vector<std::string> other_sensor_names;
+  std::size_t sensor_count = kSensorChannels;  ///< the table's sensors (the wire's frame)
+  std::size_t command_count = 1;               ///< the table's commands
 
   /// @nonrt From the experiment: the controller computer's part of it.
   static ControllerLoopSettings of(const rig::ExperimentSettings& cfg);
 };
 
-/// @rt Which measured signals' channels carry ADC noise (only those can be judged frozen).
-[[nodiscard]] inline std::array<bool, kSensorChannels> noisy_channels(
-    const rig::LiveSettings::Adc& adc,
-    const std::array<std::size_t, kSensorChannels>& measured) noexcept {
-  std::array<bool, kSensorChannels> noisy{};
-  for (int i = 0; i < kSensorChannels; ++i) noisy[i] = adc.noise_lsb[measured[i]] > 0.0;
+/// @rt Which judged channels carry ADC noise (only those can be judged frozen).
+[[nodiscard]] inline std::array<bool, kMaxGuardedChannels> noisy_channels(
+    const rig::LiveSettings::Adc& adc, const std::vector<std::size_t>& guarded) noexcept {
+  std::array<bool, kMaxGuardedChannels> noisy{};
+  for (std::size_t i = 0; i < guarded.size() && i < noisy.size(); ++i) {
+    noisy[i] = adc.noise_lsb[guarded[i]] > 0.0;
+  }
   return noisy;
 }
 

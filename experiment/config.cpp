@@ -194,7 +194,7 @@ ExperimentSettings resolve_root(toml::table& root, const std::string& path, Reso
   }
   cfg.control.dt_s = cfg.period_s;
   cfg.control.identification.dt_s = cfg.period_s;
-  read_controller(top.sub("controller"), cfg.control, opens_law(resolve));
+  read_controller(top.sub("controller"), cfg.control, opens_law(resolve), cfg.wire);
   top.finish();
   // The controller's own card: each measured signal's noise and quantisation (1 LSB of 16 bits
   // over its span, uniform: LSB^2 / 12), which the identifier takes out of its sums; measurement

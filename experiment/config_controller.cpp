@@ -203,6 +203,38 @@ void read_unused_law_sections(Section& c, const control::ControlSettings& s, boo
   }
 }
 
+// Each law slot's signals against the signal table: the configured law's must resolve (the
+// refusal names the law and the signal), the identifier's too where it runs; another slot that
+// cannot is left unresolved (a live switch to it is refused by this check on the new file).
+void wire_laws(Section& c, control::ControlSettings& s, const WireSettings& wire) {
+  const auto table = [](const std::vector<daq::ChannelSettings>& list) {
+    std::vector<control::TableSignal> out;
+    for (const auto& ch : list) out.push_back({ch.name, ch.unit, ch.eng_min, ch.eng_max});
+    return out;
+  };
+  const auto sensors = table(wire.sensors);
+  const auto commands = table(wire.command);
+  const std::string key = c.has("mode") ? "mode" : "law";
+  for (std::size_t m = 0; m < control::kLawSlots; ++m) {
+    const auto mode = static_cast<control::ControlMode>(m);
+    const control::LawDescription* d = control::law_in_slot(mode, s.law);
+    if (d == nullptr || (mode == control::ControlMode::kExternal && s.law_unresolved)) continue;
+    auto w = control::wire_law(*d, sensors, commands, s.u_limit_ma);
+    if (w) {
+      s.wiring[m] = *w;
+    } else if (mode == s.mode) {
+      c.error(key, "controller.law '" + s.law_name + "': " + w.error().message);
+    }
+  }
+  if (control::identifies(s)) {
+    const auto& identify = *control::law_in_slot(control::ControlMode::kIdentify, nullptr);
+    if (auto w = control::wire_law(identify, sensors, commands, s.u_limit_ma); !w) {
+      c.error(key, "the identifier (controller.law '" + s.law_name + "') needs the paper's five "
+                   "sensors: " + w.error().message);
+    }
+  }
+}
+
 }  // namespace
 
 void read_signal(Section s, control::Signal& g) {
@@ -260,14 +292,21 @@ void read_signal(Section s, control::Signal& g) {
   s.finish();
 }
 
-void read_controller(Section c, control::ControlSettings& s, bool open_law) {
+void read_controller(Section c, control::ControlSettings& s, bool open_law,
+                     const WireSettings& wire) {
   read_law(c, s, open_law);
   c.get("u_limit_ma", s.u_limit_ma);
   c.get("load_rate_lambda_rad_per_s", s.load_rate_lambda_rad_per_s);
-  if (!c.has("theta_initial")) {
-    c.error("theta_initial", "missing (required): the starting estimate theta21..theta42");
+  // The model is asked of a law that uses it and of the identifier; a law of its own in the
+  // other process is that process's to judge.
+  const control::LawDescription* used = control::law_in_slot(s.mode, s.law);
+  if (!c.has("theta_initial") &&
+      ((used != nullptr && used->needs.model) || control::identifies(s))) {
+    c.error("theta_initial", "missing (required by controller.law '" + s.law_name +
+                                 "'): the starting estimate theta21..theta42");
   }
-  read_theta(c.sub("theta_initial"), s.identification.theta_initial);
+  s.identification.model_given = c.has("theta_initial");
+  if (s.identification.model_given) read_theta(c.sub("theta_initial"), s.identification.theta_initial);
   {
     Section v = c.sub("valve");
     v.get("supply_pressure_pa", s.identification.valve.supply_pressure_pa);
@@ -298,6 +337,7 @@ void read_controller(Section c, control::ControlSettings& s, bool open_law) {
     g.finish();
   }
   read_identification(c.sub("identification"), s.identification);
+  wire_laws(c, s, wire);
   read_signal(c.sub("reference"), s.reference);
   read_signal(c.sub("excitation"), s.excitation);
   read_unused_law_sections(c, s, open_law);

@@ -26,7 +26,10 @@ std::string signal_names(const std::vector<daq::ChannelSettings>& channels);
 void open_plant_fmu(Section& p, PlantSettings& plant);
 void read_plant(Section p, PlantSettings& plant);
 void read_load(Section l, plant::LoadProfile& load);
-void read_controller(Section c, control::ControlSettings& s, bool open_law);
+/// [controller]; after the signal table, against which the laws' signals are resolved
+/// (ControlSettings::wiring).
+void read_controller(Section c, control::ControlSettings& s, bool open_law,
+                     const WireSettings& wire);
 void read_signal(Section s, control::Signal& g);
 
 /// [plant.fmu.parameters], [controller.fmu.parameters]: any keys, each a start value of its

@@ -152,22 +152,18 @@ void read_signal_table(Section& top, WireSettings& wire, PlantSettings& plant) {
     top.error("signals", std::to_string(command.size()) +
                              " command signals; the plant takes exactly one (valve_current)");
   }
-  // The rig's laws and the identifier read the paper's five sensors (a law of its own of
-  // interface version 1 too): the table must have them, by name, in any order.
-  for (const char* needed : plant::kPlantOutputNames) {
-    if (std::none_of(sensors.begin(), sensors.end(),
-                     [&](const auto& c) { return c.name == needed; })) {
-      top.error("signals", "the signal table has no sensor '" + std::string(needed) +
-                               "', which the rig's laws and the identifier read (its sensors: " +
-                               signal_names(sensors) + ")");
-    }
-  }
-  if (const std::size_t other = sensors.size() - plant::kPlantOutputCount;
-      other > kMaxOtherSensors) {
+  // Which sensors a law reads is the law's to say (ControlSettings::wiring, resolved with
+  // [controller]); the record keeps every other one.
+  const std::size_t other = static_cast<std::size_t>(
+      std::count_if(sensors.begin(), sensors.end(), [](const auto& c) {
+        return std::find(std::begin(plant::kPlantOutputNames), std::end(plant::kPlantOutputNames),
+                         c.name) == std::end(plant::kPlantOutputNames);
+      }));
+  if (other > kMaxOtherSensors) {
     top.error("signals",
               std::to_string(other) +
                   " sensor signals beyond the paper's five; controller.csv records at most " +
-                  std::to_string(kMaxOtherSensors) + " of them for now");
+                  std::to_string(kMaxOtherSensors) + " of them (each record carries room for them)");
   }
   wire.sensors = std::move(sensors);
   wire.command = std::move(command);

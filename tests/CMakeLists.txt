@@ -17,6 +17,7 @@ hil_test(test_loop_timing LABEL unit SOURCES test_loop_timing.cpp LIBS hil::cont
 hil_test(test_sensor_guard LABEL unit SOURCES test_sensor_guard.cpp LIBS hil::control)
 hil_test(test_config LABEL unit SOURCES test_config.cpp LIBS hil::rig)
 hil_test(test_signal_table LABEL unit SOURCES test_signal_table.cpp LIBS hil::rig)
+hil_test(test_law_wiring LABEL unit SOURCES test_law_wiring.cpp LIBS hil::rig)
 hil_test(test_run_timing LABEL unit SOURCES test_run_timing.cpp LIBS hil::rig)
 hil_test(test_dds_config LABEL unit SOURCES test_dds_config.cpp LIBS hil::dds hil::experiment)
 hil_test(test_recorder LABEL unit SOURCES test_recorder.cpp LIBS hil::rig)

@@ -91,8 +91,6 @@ TEST_F(ConfigTest, ASignalTablesMistakesAreRefusedByKey) {
       {paper_table(too_many), "33 sensor signals; the wire carries at most 32"},
       {paper_table(too_many.substr(0, too_many.find("\n[[signals]]\nname = \"extra_9\""))),
        "9 sensor signals beyond the paper's five; controller.csv records at most 8"},
-      {signal_entry("position", "sensor") + signal_entry("valve_current", "command"),
-       "the signal table has no sensor 'velocity', which the rig's laws and the identifier read"},
       {paper_table() + signal_entry("valve_2", "command", "unit = \"mA\"\n"),
        "2 command signals; the plant takes exactly one"},
   };
