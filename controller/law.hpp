@@ -31,7 +31,7 @@ namespace hil::control {
 
 /// Raised whenever a struct below or Law's virtual functions change.
 inline constexpr std::uint32_t kLawAbiVersion = 2;
-inline constexpr int kMaxLawKeys = 16;
+inline constexpr int kMaxLawKeys = 32;
 inline constexpr int kMaxLawSignals = 8;
 inline constexpr int kMaxLawReads = 32;  ///< the wire's sensor channels
 inline constexpr int kMaxLawWrites = 8;  ///< the wire's command channels

@@ -173,6 +173,14 @@ void read_signal_table(Section& top, WireSettings& wire, PlantSettings& plant) {
     Section e(*t, "signals[" + std::to_string(i) + "]", top.file());
     plant.sensor_routes.push_back(route_of(e, sources[j], plant));
   }
+  // An FMU output of the paper's set that no signal reads is not asked of the FMU (a
+  // single-rod FMU need not compute a load pressure for a table without one).
+  for (std::size_t i = 0; i < plant::kPlantOutputCount; ++i) {
+    plant.fmu.output_read[i] =
+        std::any_of(plant.sensor_routes.begin(), plant.sensor_routes.end(), [i](const auto& r) {
+          return r.kind == plant::SensorRoute::Kind::kOutput && r.index == i;
+        });
+  }
 }
 
 }  // namespace hil::rig

@@ -58,6 +58,10 @@ Expected<FmuMapping> map_fmu(const fmi::ModelDescription& md, const FmuPlantSett
   // against these); load_force unmapped is the rig's load profile.
   for (int i = 0; i < 5; ++i) {
     if (s.outputs[i].empty()) continue;
+    if (!s.output_read[i]) {
+      const fmi::Variable* v = md.find(s.outputs[i]);
+      if (v == nullptr || v->causality != fmi::Causality::kOutput) continue;
+    }
     auto o = signal(md, s.outputs[i], fmi::Causality::kOutput,
                     std::string("plant.fmu.outputs.") + kPlantOutputNames[i]);
     if (!o) return o.error();

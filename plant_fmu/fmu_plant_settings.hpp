@@ -31,6 +31,10 @@ struct FmuPlantSettings {
   /// The FMU output behind each sensor channel, in wire order (position, velocity,
   /// load_pressure, spool_position, load_force); "" for load_force: the rig's F_L(t).
   std::array<std::string, 5> outputs{"x1_m", "x2_m_s", "x3_pa", "x4_m", ""};
+  /// A signal of the table reads output i: it must exist. One that none reads is mapped if
+  /// the FMU has it (plant.csv's x columns) and left out if not (a single-rod FMU need not
+  /// compute a load pressure for a table without one).
+  std::array<bool, 5> output_read{true, true, true, true, false};
   /// Start values set by name before initialisation (types checked against the description).
   std::vector<std::pair<std::string, fmi::StartValue>> parameters;
   /// Hand the FMU the rig's own [plant], [plant.limits] and [load] keys as parameters of the
