@@ -211,7 +211,7 @@ ControlOutput ControlLaw::update(double t_s, const Measurement& m, const SensorV
 }
 
 bool ControlLaw::gather_reads(const Measurement& m, std::span<const double> sensors) noexcept {
-  if (!wiring().resolved || sensors.empty()) {
+  if (!wiring().resolved) {
     read_[0] = m.position_m;
     read_[1] = m.velocity_m_per_s;
     read_[2] = m.load_pressure_pa;
@@ -221,6 +221,7 @@ bool ControlLaw::gather_reads(const Measurement& m, std::span<const double> sens
     return true;
   }
   read_count_ = wiring().read_count;
+  if (sensors.empty()) return false;  // resolved against a table, called without its frame
   bool finite = true;
   for (std::size_t i = 0; i < read_count_; ++i) {
     const std::size_t c = wiring().reads[i];

@@ -48,12 +48,11 @@ struct ControllerRecord {
 struct ControllerFields {
   template <typename Row>
   static void write(Row& row, const ControllerRecord& r) {
-    static constexpr const char* kMeasured[] = {"x1_m", "x2_m_s", "x3_pa", "x4_m"};
     static constexpr const char* kCondition[] = {"cond2", "cond3", "cond4"};
     row.integer("k", r.k).fixed("t_s", r.t_s, 6).integer("stamp_ns", r.stamp_ns);
     row.integer("sensor_seq", r.sensor_seq).fixed("sensor_age_us", r.sensor_age_us, 1);
-    for (int i = 0; i < 4; ++i) row.sci(kMeasured[i], r.meas[i], 9);
-    row.fixed("load_force_n", r.meas[4], 6)
+    for (int i = 0; i < 4; ++i) row.sci(rig::kSensorColumns[i], r.meas[i], 9);
+    row.fixed(rig::kSensorColumns[4], r.meas[4], 6)
         .sci("x_d_m", r.x_d, 9)
         .sci("error_measured_m", r.error_measured_m, 9)
         .fixed("u_ma", r.u_ma, 6);

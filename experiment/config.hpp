@@ -39,6 +39,18 @@ enum class WireKind : std::uint8_t { kVirtual, kComedi, kDds };
 /// the measurement the rig's laws and the identifier read, found in any table by name.
 inline constexpr int kSensorCount = static_cast<int>(plant::kPlantOutputCount);
 inline constexpr const auto& kSensorNames = plant::kPlantOutputNames;
+/// controller.csv's columns of the paper's five sensors (kSensorNames' order); every other
+/// sensor signal's column is sensor_<name> (sensor_column).
+inline constexpr const char* kSensorColumns[] = {"x1_m", "x2_m_s", "x3_pa", "x4_m",
+                                                 "load_force_n"};
+static_assert(std::size(kSensorColumns) == std::size(plant::kPlantOutputNames));
+/// @nonrt The controller.csv column of sensor signal `name` (docs/telemetry.md).
+[[nodiscard]] inline std::string sensor_column(const std::string& name) {
+  for (std::size_t i = 0; i < std::size(kSensorColumns); ++i) {
+    if (name == kSensorNames[i]) return kSensorColumns[i];
+  }
+  return "sensor_" + name;
+}
 /// The signal table's sensors beyond the paper's five that controller.csv records at most
 /// (each record carries room for them: more would cost every run's lock-step speed).
 inline constexpr std::size_t kMaxOtherSensors = 8;

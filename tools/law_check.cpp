@@ -7,6 +7,8 @@
 #include <CLI/CLI.hpp>
 
 #include <algorithm>
+#include <array>
+#include <span>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -27,27 +29,44 @@ using hil::control::ControlOutput;
 using hil::control::Measurement;
 using hil::control::SensorVerdict;
 
-// One row of the recording: what the controller measured at its instant, and what it wrote.
+// One row of the recording: what the controller measured at its instant (every sensor signal
+// of the table, in wire order, and the paper's five of them), and what it wrote.
 struct Row {
   double t_s;
+  std::array<double, hil::daq::kMaxChannels> frame;
   Measurement m;
   double u_ma;
+  bool finite;
 };
 
-// controller.csv's columns the check reads, by name (docs/telemetry.md).
-hil::Expected<std::vector<Row>> read_recording(const std::string& path) {
+// controller.csv's columns the check reads, by name (docs/telemetry.md): the time, each
+// sensor signal of the run's table, the command.
+hil::Expected<std::vector<Row>> read_recording(const std::string& path,
+                                               const std::vector<hil::daq::ChannelSettings>& table) {
   std::ifstream in(path);
   if (!in) return hil::fail(path + ": cannot be read (a run folder's controller.csv)");
   std::string line;
   if (!std::getline(in, line)) return hil::fail(path + ": empty");
   std::vector<std::string> header;
   for (std::stringstream ss(line); std::getline(ss, line, ',');) header.push_back(line);
-  const char* names[] = {"t_s", "x1_m", "x2_m_s", "x3_pa", "x4_m", "load_force_n", "u_ma"};
-  std::size_t col[7];
-  for (int i = 0; i < 7; ++i) {
-    const auto it = std::find(header.begin(), header.end(), names[i]);
-    if (it == header.end()) return hil::fail(path + ": no column '" + names[i] + "'");
-    col[i] = static_cast<std::size_t>(it - header.begin());
+  const auto column = [&](const std::string& name) -> hil::Expected<std::size_t> {
+    const auto it = std::find(header.begin(), header.end(), name);
+    if (it == header.end()) return hil::fail(path + ": no column '" + name + "'");
+    return static_cast<std::size_t>(it - header.begin());
+  };
+  auto t_col = column("t_s");
+  auto u_col = column("u_ma");
+  if (!t_col) return t_col.error();
+  if (!u_col) return u_col.error();
+  std::vector<std::size_t> sensor_col;
+  std::array<int, hil::control::kSensorChannels> paper{-1, -1, -1, -1, -1};
+  for (std::size_t c = 0; c < table.size(); ++c) {
+    auto i = column(hil::rig::sensor_column(table[c].name));
+    if (!i) return i.error();
+    sensor_col.push_back(*i);
+    for (int p = 0; p < hil::control::kSensorChannels; ++p) {
+      if (table[c].name == hil::rig::kSensorNames[p]) paper[p] = static_cast<int>(c);
+    }
   }
   std::vector<Row> rows;
   std::vector<double> v;
@@ -61,7 +80,14 @@ hil::Expected<std::vector<Row>> read_recording(const std::string& path) {
       return hil::fail(path + ":" + std::to_string(n) + ": " + std::to_string(v.size()) +
                        " fields, the header has " + std::to_string(header.size()));
     }
-    rows.push_back({v[col[0]], {v[col[1]], v[col[2]], v[col[3]], v[col[4]], v[col[5]]}, v[col[6]]});
+    Row r{v[*t_col], {}, {}, v[*u_col], true};
+    for (std::size_t c = 0; c < sensor_col.size(); ++c) {
+      r.frame[c] = v[sensor_col[c]];
+      r.finite = r.finite && std::isfinite(r.frame[c]);
+    }
+    const auto at = [&](int p) { return paper[p] >= 0 ? r.frame[paper[p]] : 0.0; };
+    r.m = {at(0), at(1), at(2), at(3), at(4)};
+    rows.push_back(r);
   }
   if (rows.empty()) return hil::fail(path + ": no rows");
   return rows;
@@ -100,7 +126,7 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "law_check: %s\n", cfg.error().message.c_str());
     return 2;
   }
-  auto rows = read_recording(run + "/controller.csv");
+  auto rows = read_recording(run + "/controller.csv", cfg->wire.sensors);
   if (!rows) {
     std::fprintf(stderr, "law_check: %s\n", rows.error().message.c_str());
     return 2;
@@ -115,14 +141,16 @@ int main(int argc, char** argv) {
   long threw = 0, safe_after_throw = 0, non_finite = 0, unfit = 0;
   double first_fault_s = -1.0, max_du_ma = 0.0;
   std::vector<double> u(rows->size());  // before the counted region: it allocates nothing
+  const std::size_t sensors = cfg->wire.sensors.size();
   const long allocations = hil::tools::allocations_in([&] {
     for (std::size_t k = 0; k < rows->size(); ++k) {
       const Row& r = (*rows)[k];
       const SensorVerdict verdict =
-          r.m.finite() ? SensorVerdict::healthy()
-                       : SensorVerdict{hil::control::SensorFault::kNotANumber, false, false};
-      if (!r.m.finite()) ++unfit;
-      ControlOutput out = law->update(r.t_s, r.m, verdict);
+          r.finite ? SensorVerdict::healthy()
+                   : SensorVerdict{hil::control::SensorFault::kNotANumber, false, false};
+      if (!r.finite) ++unfit;
+      ControlOutput out = law->update(r.t_s, r.m, verdict, {},
+                                      std::span<const double>(r.frame.data(), sensors));
       law->finish(out);
       u[k] = out.u_ma;
       // A throw leaves the safe state for the rest of the run: it is counted once, and the

@@ -1,0 +1,98 @@
+#!/usr/bin/env python3
+"""Laws that name their signals (law interface version 2) through the real processes, in
+lock-step, on the single-rod cylinder's FMU: backstepping on both chamber pressures with the full
+sensor set, the same law with an observer on position and the pressures only, a rig law on a
+table without the signals it reads refused by name, and a sensor no law reads left unjudged."""
+import hashlib
+import math
+import os
+
+import hil_rig as rig
+
+
+def md5(path):
+    with open(path, "rb") as f:
+        return hashlib.md5(f.read()).hexdigest()
+
+
+def column(rows, key):
+    return [float(r[key]) for r in rows]
+
+
+class SignalLaws(rig.RigTestCase):
+    def lockstep(self, name, out, sets=()):
+        r = rig.run_hil(rig.experiment(name), out, sets=sets, extra=["--lockstep"])
+        self.assertEqual(r.returncode, 0, r.stderr[-2000:])
+        return rig.load_json(os.path.join(out, "summary.json"))
+
+    def test_single_rod_backstepping_on_both_pressures_tracks_the_papers_sine(self):
+        out = self.out("pressures")
+        s = self.lockstep("single_rod_pressures", out)
+        rms = s["tracking"]["steady_rms_error_m"]
+        print(f"single_rod_backstepping: steady rms {rms * 1e3:.4f} mm")
+        # Measured 0.0020 mm (the paper's adaptive loop on the symmetric plant: 0.0018 mm; the
+        # paper's loop on this FMU: 1.151 mm); bound 0.0030 mm.
+        self.assertLess(rms, 0.0030e-3)
+        rows = rig.load_csv(os.path.join(out, "controller.csv"))
+        # No load-pressure sensor in the table: its column says so; the pressures are read.
+        self.assertTrue(all(math.isnan(v) for v in column(rows, "x3_pa")))
+        self.assertIn("sensor_p_a", rows[0])
+        self.assertEqual(list(rows[0])[-5:-2], ["law_z1_m", "law_spool_demand_m", "law_force_error_n"])
+
+    def test_the_observer_law_tracks_on_position_and_pressures_only(self):
+        out = self.out("observer")
+        s = self.lockstep("single_rod_observer", out)
+        rms = s["tracking"]["steady_rms_error_m"]
+        print(f"single_rod_observer: steady rms {rms * 1e3:.4f} mm")
+        # Measured 0.0078 mm; bound 0.012 mm.
+        self.assertLess(rms, 0.012e-3)
+        c = rig.load_csv(os.path.join(out, "controller.csv"))
+        p = rig.load_csv(os.path.join(out, "plant.csv"))
+        steady = [i for i, r in enumerate(c) if float(r["t_s"]) >= 10.0]
+        err = [float(c[i]["law_velocity_m_s"]) - float(p[i]["x2_m_s"]) for i in steady]
+        v_rms = math.sqrt(sum(e * e for e in err) / len(err))
+        print(f"observed velocity against the plant's: {v_rms * 1e3:.3f} mm/s rms")
+        # Measured 1.52 mm/s rms (of 111 mm/s rms); bound 2.5 mm/s.
+        self.assertLess(v_rms, 2.5e-3)
+        for key in ("x2_m_s", "x4_m", "load_force_n"):
+            self.assertTrue(all(math.isnan(v) for v in column(c, key)), key)
+
+    def test_a_law_on_a_table_without_its_signals_is_refused_by_name(self):
+        out = self.out("refused")
+        r = rig.run_hil(rig.experiment("single_rod_observer"), out,
+                        sets=["controller.law=pid"], extra=["--lockstep"])
+        self.assertNotEqual(r.returncode, 0)
+        self.assertIn("controller.law 'pid': law 'pid' reads sensor 'velocity' [m/s], which the "
+                      "signal table does not have (its sensors: position [m], p_a [Pa], p_b [Pa])",
+                      r.stderr)
+
+    def test_a_sensor_no_law_reads_is_not_judged(self):
+        # The observer's table with a dead velocity sensor (a constant beyond its span:
+        # saturated, one code): the law does not read it, so the guard does not judge it (the
+        # paper's five were all judged before law interface version 2), and the run is the run
+        # without it (plant.csv byte-identical: each card channel has its own noise stream).
+        with open(rig.experiment("single_rod_observer")) as f:
+            text = f.read()
+        for rel in ("../plant/table1.toml", "../../build/fmus/single_rod_cylinder.fmu"):
+            text = text.replace(f'"{rel}"', '"' + os.path.normpath(os.path.join(rig.EXPERIMENTS, rel)) + '"')
+        dead = '[[signals]]\nname = "velocity"\ndirection = "sensor"\nconstant = 5.0\n'
+        at = text.index('[[signals]]\nname = "valve_current"')
+        exp = self.path("with_dead.toml")
+        with open(exp, "w") as f:
+            f.write(text[:at] + dead + text[at:])
+        base, mine = self.out("base"), self.out("dead")
+        self.lockstep("single_rod_observer", base)
+        r = rig.run_hil(exp, mine, extra=["--lockstep"])
+        self.assertEqual(r.returncode, 0, r.stderr[-2000:])
+        s = rig.load_json(os.path.join(mine, "summary.json"))
+        self.assertEqual(s["safe_state_events"]["controller"], 0)
+        self.assertEqual(md5(os.path.join(mine, "plant.csv")), md5(os.path.join(base, "plant.csv")))
+        rows = rig.load_csv(os.path.join(mine, "controller.csv"))
+        # At the span's end (2 m/s), the ADC's noise clipped there: measured within 5 LSB, 69 %
+        # of the samples at the end code itself.
+        lsb = 4.0 / 65535
+        self.assertTrue(all(float(r["x2_m_s"]) > 2.0 - 6 * lsb for r in rows))
+        self.assertGreater(sum(float(r["x2_m_s"]) == 2.0 for r in rows), len(rows) // 2)
+
+if __name__ == "__main__":
+    rig.main()
