@@ -24,6 +24,8 @@ enum Vr : unsigned {
   kX4,
   kPa,
   kPb,
+  kAcc,
+  kRodForce,
   kPistonD,
   kRodD,
   kMass,
@@ -62,6 +64,10 @@ constexpr std::array<VariableSpec, kCount> kVariables = {{
     {"x4_m", Kind::kOutput, Type::kReal, 0.0, "spool position, m"},
     {"p_a_pa", Kind::kOutput, Type::kReal, 0.0, "piston-side chamber pressure, Pa"},
     {"p_b_pa", Kind::kOutput, Type::kReal, 0.0, "rod-side chamber pressure, Pa"},
+    {"acceleration_m_s2", Kind::kOutput, Type::kReal, 0.0,
+     "piston acceleration, m/s^2 (an accelerometer on the load)"},
+    {"rod_force_n", Kind::kOutput, Type::kReal, 0.0,
+     "force the rod transmits, p_A A_A - p_B A_B, N (a load cell at the rod end)"},
     {"piston_diameter_m", Kind::kParameter, Type::kReal, 0.032, "D: piston area A_A = pi D^2/4"},
     {"rod_diameter_m", Kind::kParameter, Type::kReal, 0.020, "d: annulus A_B = pi (D^2 - d^2)/4"},
     {"load_mass_kg", Kind::kParameter, Type::kReal, 100.0, "m"},
@@ -188,6 +194,8 @@ struct SingleRodCylinder {
   }
 
   void publish(std::span<double> v) const noexcept {
+    v[kAcc] = derivative(v, x_)[1];
+    v[kRodForce] = x_[2] * a_a_ - x_[3] * a_b_;
     v[kX1] = x_[0];
     v[kX2] = x_[1];
     v[kPa] = x_[2];

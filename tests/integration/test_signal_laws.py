@@ -57,6 +57,29 @@ class SignalLaws(rig.RigTestCase):
         for key in ("x2_m_s", "x4_m", "load_force_n"):
             self.assertTrue(all(math.isnan(v) for v in column(c, key)), key)
 
+    def test_an_accelerometer_and_a_load_cell_of_the_fmu_reach_the_controller(self):
+        out, base = self.out("sensors"), self.out("base")
+        self.lockstep("fmu_single_rod_sensors", out)
+        self.lockstep("single_rod_pressures", base)
+        p = rig.load_csv(os.path.join(out, "plant.csv"))
+        c = rig.load_csv(os.path.join(out, "controller.csv"))
+        q = rig.load_csv(os.path.join(base, "plant.csv"))
+        # Two more sensors change nothing of the run: the plant's state columns as without them.
+        self.assertEqual([r["x1_m"] for r in p], [r["x1_m"] for r in q])
+        # Each read through the wire against the FMU's value of the same sample, after the
+        # start's transient (13 m/s^2 for 10 ms, beyond the accelerometer's +-10 m/s^2: clipped,
+        # and not judged, for no law reads it). Measured 1.08 LSB rms, at most 4.5 LSB, both
+        # signals (the ADC's 1 LSB rms of noise and its quantization); bounds 1.3 and 6 LSB.
+        for sensor, fmu, span in (("sensor_acceleration", "fmu_acceleration_m_s2", 20.0),
+                                  ("sensor_rod_force", "fmu_rod_force_n", 40000.0)):
+            lsb = span / 65535
+            d = [float(a[sensor]) - float(b[fmu]) for a, b in zip(c, p) if float(a["t_s"]) >= 0.5]
+            rms = math.sqrt(sum(x * x for x in d) / len(d)) / lsb
+            worst = max(abs(x) for x in d) / lsb
+            print(f"{sensor}: {rms:.2f} LSB rms, at most {worst:.1f} LSB off the FMU's value")
+            self.assertLess(rms, 1.3)
+            self.assertLess(worst, 6.0)
+
     def test_a_law_on_a_table_without_its_signals_is_refused_by_name(self):
         out = self.out("refused")
         r = rig.run_hil(rig.experiment("single_rod_observer"), out,
