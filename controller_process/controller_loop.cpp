@@ -175,7 +175,8 @@ ControllerRecord ControllerLoop::record_of(double t, std::int64_t stamp_ns, std:
       .meas = recorded(m),
       .x_d = out.reference[0],
       .error_measured_m = out.measured_error_m,
-      .u_ma = out.u_ma,
+      .u_ma = s_.valve_channel >= 0 ? out.commands[s_.valve_channel]
+                                    : std::numeric_limits<double>::quiet_NaN(),
       .phase = static_cast<std::uint8_t>(out.phase),
       .trusted = static_cast<std::uint8_t>(out.trusted),
       .flags = flags,
@@ -188,6 +189,8 @@ ControllerRecord ControllerLoop::record_of(double t, std::int64_t stamp_ns, std:
       .law_signals = out.signals,
       .other_sensor_count = static_cast<std::uint8_t>(s_.other_sensors.size()),
       .other_sensors = other_sensors_of(in),
+      .other_command_count = static_cast<std::uint8_t>(s_.other_commands.size()),
+      .other_commands = other_commands_of(out),
   };
 }
 
@@ -196,6 +199,15 @@ std::array<double, rig::kMaxOtherSensors> ControllerLoop::other_sensors_of(
   std::array<double, rig::kMaxOtherSensors> v{};
   for (std::size_t i = 0; i < s_.other_sensors.size() && i < v.size(); ++i) {
     v[i] = in.value[s_.other_sensors[i]];
+  }
+  return v;
+}
+
+std::array<double, daq::kMaxCommandChannels> ControllerLoop::other_commands_of(
+    const ControlOutput& out) const noexcept {
+  std::array<double, daq::kMaxCommandChannels> v{};
+  for (std::size_t i = 0; i < s_.other_commands.size() && i < v.size(); ++i) {
+    v[i] = out.commands[s_.other_commands[i]];
   }
   return v;
 }
@@ -281,6 +293,12 @@ ControllerLoopSettings ControllerLoopSettings::of(const rig::ExperimentSettings&
   s.adc = rig::live_settings_of(cfg).sensors;
   s.sensor_count = cfg.wire.sensors.size();
   s.command_count = cfg.wire.command.size();
+  s.valve_channel = cfg.plant.valve_channel;
+  for (std::size_t c = 0; c < cfg.wire.command.size(); ++c) {
+    if (static_cast<int>(c) == s.valve_channel) continue;
+    s.other_commands.push_back(c);
+    s.other_command_names.push_back(cfg.wire.command[c].name);
+  }
   // The paper's signals by name; the rest recorded as sensor_<name>.
   s.measured.fill(-1);
   for (std::size_t c = 0; c < cfg.wire.sensors.size(); ++c) {
@@ -319,7 +337,8 @@ int run_controller(rig::ProcessContext& ctx) {
   auto law = ControlLaw::create(cfg.control);
   if (!law) return rig::fail_startup(ctx, law.error());
   const auto settings = ControllerLoopSettings::of(cfg);
-  const std::string header = controller_header(law->signal_names(), settings.other_sensor_names);
+  const std::string header = controller_header(law->signal_names(), settings.other_sensor_names,
+                                               settings.other_command_names);
   const rig::TelemetrySpec<ControllerRecord> telemetry{
       "controller.csv", header.c_str(), ControllerFieldList::csv, ControllerFieldList::scope};
   const int rc = rig::run_side<ControllerRecord>(

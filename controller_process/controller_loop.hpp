@@ -146,6 +146,8 @@ class ControllerLoop final : public rig::SideLoop {
     }
     return v;
   }
+  [[nodiscard]] std::array<double, daq::kMaxCommandChannels> other_commands_of(
+      const ControlOutput& out) const noexcept;
   [[nodiscard]] std::array<double, rig::kMaxOtherSensors> other_sensors_of(
       const daq::InputFrame& in) const noexcept;
   ControllerRecord record_of(double t, std::int64_t stamp_ns, std::int64_t instant_ns,

@@ -39,6 +39,10 @@ struct ControllerLoopSettings {
   std::vector<std::string> other_sensor_names;
   std::size_t sensor_count = kSensorChannels;  ///< the table's sensors (the wire's frame)
   std::size_t command_count = 1;               ///< the table's commands
+  int valve_channel = 0;  ///< the command channel of valve_current (u_ma; -1: none)
+  /// The table's other commands' channels and names: command_<name> columns.
+  std::vector<std::size_t> other_commands;
+  std::vector<std::string> other_command_names;
 
   /// @nonrt From the experiment: the controller computer's part of it.
   static ControllerLoopSettings of(const rig::ExperimentSettings& cfg);

@@ -42,6 +42,9 @@ struct ControllerRecord {
   /// The signal table's sensors beyond the measured ones: sensor_<name>, after the law's.
   std::uint8_t other_sensor_count = 0;
   std::array<double, rig::kMaxOtherSensors> other_sensors{};
+  /// The table's commands other than the valve current (u_ma): command_<name>, at the end.
+  std::uint8_t other_command_count = 0;
+  std::array<double, daq::kMaxCommandChannels> other_commands{};
 };
 
 /// The fields of a controller.csv row, in order, each with its column name.
@@ -70,18 +73,23 @@ struct ControllerFields {
     for (std::size_t i = 0; i < r.other_sensor_count && i < r.other_sensors.size(); ++i) {
       row.sci("sensor", r.other_sensors[i], 9);
     }
+    for (std::size_t i = 0; i < r.other_command_count && i < r.other_commands.size(); ++i) {
+      row.sci("command", r.other_commands[i], 9);
+    }
   }
 };
 
 using ControllerFieldList = rig::FieldList<ControllerRecord, ControllerFields>;
 
-/// @nonrt controller.csv's header with the law's own signals (law_<name>) and the signal
-/// table's other sensors (sensor_<name>) at the end.
+/// @nonrt controller.csv's header with the law's own signals (law_<name>), the signal
+/// table's other sensors (sensor_<name>) and other commands (command_<name>) at the end.
 inline std::string controller_header(std::span<const char* const> law_signals,
-                                     const std::vector<std::string>& other_sensors = {}) {
+                                     const std::vector<std::string>& other_sensors = {},
+                                     const std::vector<std::string>& other_commands = {}) {
   std::string h = ControllerFieldList::header();
   for (const char* name : law_signals) h += std::string(",law_") + name;
   for (const auto& name : other_sensors) h += ",sensor_" + name;
+  for (const auto& name : other_commands) h += ",command_" + name;
   return h;
 }
 

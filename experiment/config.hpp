@@ -121,6 +121,11 @@ struct PlantSettings {
   std::optional<double> initial_position_m;  ///< held static equilibrium here; else u = 0 rest
   /// Where each sensor signal of the signal table comes from (wire.sensors order).
   std::vector<plant::SensorRoute> sensor_routes;
+  /// The wire's command channel of the valve current (-1: no command drives it, an FMU plant's
+  /// valve input stays 0), and those of the other commands, each to an FMU input
+  /// (plant.fmu.command_inputs, same order).
+  int valve_channel = 0;
+  std::vector<std::size_t> command_channels;
 
   /// @nonrt Rejects bad values, naming the key (plant.*, load.*).
   [[nodiscard]] Expected<void> validate() const;

@@ -81,6 +81,9 @@ void read_signal_table(Section& top, WireSettings& wire, PlantSettings& plant) {
   const auto defaults_s = default_sensor_channels();
   const auto defaults_c = default_command_channels();
   std::vector<daq::ChannelSettings> sensors, command;
+  int valve = -1;
+  std::vector<std::size_t> command_channels;
+  std::vector<std::string> command_inputs;
   std::vector<SourceSpec> sources;
   std::vector<std::pair<std::size_t, toml::table*>> sensor_entries;  // entry index, table
   for (std::size_t i = 0; i < entries->size(); ++i) {
@@ -134,10 +137,20 @@ void read_signal_table(Section& top, WireSettings& wire, PlantSettings& plant) {
       sources.push_back(spec);
       sensor_entries.emplace_back(i, t);
     } else {
-      std::string sink = "valve_current";
+      // The valve current, or an FMU plant's input by name (the signal's own name by default).
+      std::string sink = c.name;
       e.get("sink", sink);
-      if (sink != "valve_current") {
-        e.error("sink", "'" + sink + "' is not an input of the plant (its input: valve_current)");
+      const std::size_t channel = command.size();
+      if (sink == "valve_current") {
+        if (valve >= 0) e.error("sink", "a second command drives the valve current");
+        valve = static_cast<int>(channel);
+      } else if (plant.model != plant::PlantModelKind::kFmu) {
+        e.error("sink", "'" + sink +
+                            "' is not an input of the cylinder (its input: valve_current); an FMU "
+                            "plant also takes its own inputs");
+      } else {
+        command_inputs.push_back(sink);
+        command_channels.push_back(channel);
       }
     }
     e.finish();
@@ -148,9 +161,22 @@ void read_signal_table(Section& top, WireSettings& wire, PlantSettings& plant) {
                              " sensor signals; the wire carries at most " +
                              std::to_string(daq::kMaxChannels));
   }
-  if (command.size() != 1) {
+  if (command.size() > daq::kMaxCommandChannels) {
     top.error("signals", std::to_string(command.size()) +
-                             " command signals; the plant takes exactly one (valve_current)");
+                             " command signals; the wire carries at most " +
+                             std::to_string(daq::kMaxCommandChannels));
+  }
+  if (valve < 0 && plant.model != plant::PlantModelKind::kFmu) {
+    top.error("signals", "no command drives the cylinder's valve_current");
+  }
+  plant.valve_channel = valve;
+  plant.command_channels = std::move(command_channels);
+  plant.fmu.command_inputs = std::move(command_inputs);
+  for (const auto& name : plant.fmu.command_inputs) {
+    if (std::find(plant.fmu.record.begin(), plant.fmu.record.end(), name) ==
+        plant.fmu.record.end()) {
+      plant.fmu.record.push_back(name);  // plant.csv shows each command as the FMU took it
+    }
   }
   // Which sensors a law reads is the law's to say (ControlSettings::wiring, resolved with
   // [controller]); the record keeps every other one.

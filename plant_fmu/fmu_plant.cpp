@@ -67,6 +67,17 @@ Expected<FmuMapping> map_fmu(const fmi::ModelDescription& md, const FmuPlantSett
     if (!o) return o.error();
     m.outputs[i] = *o;
   }
+  if (s.command_inputs.size() > kMaxFmuCommands) {
+    return fail_key("signals", "at most " + std::to_string(kMaxFmuCommands) + " FMU command inputs");
+  }
+  for (const auto& name : s.command_inputs) {
+    auto c = signal(md, name, fmi::Causality::kInput, "signals.sink");
+    if (!c) return c.error();
+    if (*c == m.valve_current || *c == m.load_force) {
+      return fail_key("signals.sink", "'" + name + "' is the FMU's valve current or load input");
+    }
+    m.command_inputs.push_back(*c);
+  }
   std::vector<std::pair<std::string, fmi::StartValue>> starts;
   if (s.rig_parameters) starts = rig_starts(rig);
   const std::size_t rig_count = starts.size();
@@ -88,7 +99,11 @@ Expected<FmuMapping> map_fmu(const fmi::ModelDescription& md, const FmuPlantSett
                     "at most " + std::to_string(kMaxFmuRecorded) + " variables");
   }
   for (const auto& name : s.record) {
-    auto r = signal(md, name, fmi::Causality::kOutput, "plant.fmu.record");
+    // An input of a command signal is recorded as it was set; else the FMU's outputs.
+    const bool command = std::find(s.command_inputs.begin(), s.command_inputs.end(), name) !=
+                         s.command_inputs.end();
+    auto r = signal(md, name, command ? fmi::Causality::kInput : fmi::Causality::kOutput,
+                    "plant.fmu.record");
     if (!r) return r.error();
     m.record_names.push_back(name);
     m.record.push_back(*r);
@@ -156,8 +171,11 @@ Expected<std::unique_ptr<FmuPlant>> FmuPlant::create(const FmuPlantSettings& s,
     targets.push_back(p->map_.change_targets[order[i]]);
   }
   p->map_.change_targets = targets;
-  p->input_vrs_ = {p->map_.valve_current, p->map_.load_force};
+  p->input_vrs_[0] = p->map_.valve_current;
+  p->input_vrs_[1] = p->map_.load_force;
   p->input_count_ = p->map_.load_force != FmuMapping::kNone ? 2 : 1;
+  p->command_at_ = p->input_count_;
+  for (const unsigned vr : p->map_.command_inputs) p->input_vrs_[p->input_count_++] = vr;
   for (int i = 0; i < 5; ++i) {
     p->output_slot_[i] = -1;
     if (p->map_.outputs[i] != FmuMapping::kNone) {
@@ -168,8 +186,11 @@ Expected<std::unique_ptr<FmuPlant>> FmuPlant::create(const FmuPlantSettings& s,
   auto in = fmi::start_instance(fmu, "plant", p->map_.starts);
   if (!in) return in.error();
   p->fmu_ = std::move(*in);
-  const double in0[2] = {0.0, p->load_.force_n(0.0)};  // the valve centred, F_L(0)
-  if (const fmi2Status st = p->fmu_->set_real(p->input_vrs_.data(), p->input_count_, in0);
+  // The valve centred, F_L(0), every other command 0.
+  p->input_values_.fill(0.0);
+  p->input_values_[1] = p->load_.force_n(0.0);
+  if (const fmi2Status st =
+          p->fmu_->set_real(p->input_vrs_.data(), p->input_count_, p->input_values_.data());
       st > fmi2Warning) {
     return p->fmu_->error_of("fmi2SetReal (the inputs at t = 0)", st);
   }
@@ -239,14 +260,21 @@ void FmuPlant::apply_changes(double t) noexcept {
   if (retheta) pending_theta_ = true;
 }
 
+void FmuPlant::set_commands(std::span<const double> values) noexcept {
+  for (std::size_t i = 0; i < values.size() && command_at_ + i < input_count_; ++i) {
+    input_values_[command_at_ + i] = values[i];
+  }
+}
+
 void FmuPlant::advance(double valve_current_ma) noexcept {
   if (failed_) return;
   const double t0 = time_s();
   apply_changes(t0);
   if (failed_) return;
-  // The valve current, and the load force if the rig drives it, in one call.
-  const double in[2] = {valve_current_ma, input_count_ > 1 ? load_.force_n(t0) : 0.0};
-  fmi2Status st = fmu_->set_real(input_vrs_.data(), input_count_, in);
+  // The valve current, the load force if the rig drives it, the other commands, in one call.
+  input_values_[0] = valve_current_ma;
+  if (command_at_ > 1) input_values_[1] = load_.force_n(t0);
+  fmi2Status st = fmu_->set_real(input_vrs_.data(), input_count_, input_values_.data());
   if (st > fmi2Warning) return fail_with("fmi2SetReal (inputs)", st);
   // Two clock reads cost a third of the cylinder's step here: one step in timing_stride_.
   if (static_cast<std::uint64_t>(steps_) % timing_stride_ == 0) {

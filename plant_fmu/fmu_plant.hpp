@@ -46,6 +46,7 @@ struct FmuMapping {
   std::optional<std::array<unsigned, kThetaCount>> theta;  ///< theta21.. if the FMU has them
   std::vector<unsigned> change_targets;                    ///< per scheduled change
   std::array<unsigned, 5> load_parameters{kNone, kNone, kNone, kNone, kNone};  ///< load_*
+  std::vector<unsigned> command_inputs;  ///< FmuPlantSettings::command_inputs
 };
 
 /// @nonrt Checks every name of the settings against md; an error names the key and variable.
@@ -63,6 +64,7 @@ class FmuPlant final : public Plant {
                                                     const RigPlantSide& rig);
 
   void advance(double valve_current_ma) noexcept override;
+  void set_commands(std::span<const double> values) noexcept override;
   [[nodiscard]] double time_s() const noexcept override {
     return static_cast<double>(steps_) * period_s_;
   }
@@ -119,8 +121,11 @@ class FmuPlant final : public Plant {
   bool pending_theta_ = false;            // a change applied: theta is read after the step
   std::vector<ParameterChange> changes_;  // sorted by time
   std::size_t changes_done_ = 0;
-  std::array<unsigned, 2> input_vrs_{};  // the valve current, the load force
+  // The valve current, the load force if the rig drives it, the other commands; their values.
+  std::array<unsigned, 2 + kMaxFmuCommands> input_vrs_{};
+  std::array<double, 2 + kMaxFmuCommands> input_values_{};
   std::size_t input_count_ = 1;
+  std::size_t command_at_ = 1;  // input_vrs_'s index of the first other command
   std::array<unsigned, 5> output_vrs_{};
   std::size_t output_count_ = 0;
   std::array<int, 5> output_slot_{};  // per channel: index into outputs_, -1 none

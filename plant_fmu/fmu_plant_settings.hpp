@@ -20,6 +20,8 @@ struct FmuMapping;
 
 enum class PlantModelKind : std::uint8_t { kCylinder, kFmu };
 
+/// FMU inputs driven by command signals other than the valve current, at most (the wire's).
+inline constexpr std::size_t kMaxFmuCommands = 8;
 /// Variables of the FMU recorded in plant.csv (fmu_<name> columns), at most.
 inline constexpr std::size_t kMaxFmuRecorded = 8;
 
@@ -42,6 +44,9 @@ struct FmuPlantSettings {
   /// cylinder's FMU then is the built-in run.
   bool rig_parameters = false;
   std::vector<std::string> record;  ///< further variables into plant.csv
+  /// The FMU inputs of the table's command signals other than the valve current, in
+  /// PlantSettings::command_channels' order (the signal table's sinks).
+  std::vector<std::string> command_inputs;
   /// The FMU as the loader opened it and the mapping it checked against it (resolved once,
   /// in the plant's process; FmuPlant runs them), or null where the loader did not open it.
   std::shared_ptr<const fmi::Fmu> fmu;

@@ -17,7 +17,7 @@ void PlantLoop::cycle(std::uint64_t k, std::int64_t deadline_ns, std::int64_t wa
   apply_changes(t);
   daq::InputFrame& in = in_;  // a member: not cleared every period
   const daq::IoStatus st = io_.io->read_inputs(in, t, wake_ns);
-  const bool have = st == daq::IoStatus::kOk && std::isfinite(in.value[0]);
+  const bool have = st == daq::IoStatus::kOk && commands_finite(in);
   if (st == daq::IoStatus::kOk) heartbeat_.sample(in.heartbeat, wake_ns);
   // No command, garbage, or a controller whose heartbeat stopped: the valve is centred.
   switch (watchdog_.update(have, heartbeat_.silent_ns(wake_ns))) {
@@ -41,7 +41,8 @@ void PlantLoop::cycle(std::uint64_t k, std::int64_t deadline_ns, std::int64_t wa
     rec_.event(
         rig::make_event(rig::Event::kError, t, "wire read error (corrupt frame or driver)", 0.0));
   }
-  const double u = watchdog_.applied(in.value[0]);
+  const double u = watchdog_.applied(valve_of(in));
+  hand_commands(in, watchdog_.safe());
   const std::int64_t now = write_sensors(k, monotonic_ns());
   // The row of sample k, of x_k and what was true at t_k (built before the step); its timing
   // columns once the cycle is done.
@@ -135,7 +136,7 @@ PlantRecord PlantLoop::record_of(std::uint64_t k, double t, std::int64_t stamp_n
       .stamp_ns = stamp_ns,
       .x = {x[0], x[1], x[2], x[3]},
       .load_force_n = sim_.load_force_n(),
-      .u_command_ma = have ? in.value[0] : NAN,
+      .u_command_ma = have ? valve_of(in) : NAN,
       .u_applied_ma = u,
       .command_seq = in.seq,
       .command_age_us = 0.0,
@@ -225,8 +226,9 @@ int PlantLoop::run_lockstep() {
     // x_0 went out belongs to a later sample).
     daq::InputFrame& in = in_;
     const bool have = commands > 0 && io_.io->read_inputs(in, t, sample_ns) == daq::IoStatus::kOk &&
-                      std::isfinite(in.value[0]);
-    const double u = have ? in.value[0] : 0.0;
+                      commands_finite(in);
+    const double u = have ? valve_of(in) : 0.0;
+    hand_commands(in, !have);
     // Lock-step telemetry is a pure function of the seed: sample time, no timing columns.
     last = record_of(k, t, sample_ns, sample_ns, in, have, u, !have);
     last_pending = true;

@@ -57,11 +57,31 @@ class PlantLoop final : public rig::SideLoop {
   // This period's read and sensor values, kept between periods: a frame of 32 channels
   // cleared every period costs the loop more than it reads.
   daq::InputFrame in_{};
+  std::array<double, daq::kMaxCommandChannels> other_commands_{};
   std::array<double, daq::kMaxChannels> out_{};
   void log_start() const;
 
   // @rt One period of the plant; its messages (an FMU's log) to the event ring.
   void advance(double u) noexcept;
+  // The command channels as the plant takes them: all finite (else no command this period),
+  // the valve current's (0 without one), and the others handed to the plant (0 when safe).
+  [[nodiscard]] bool commands_finite(const daq::InputFrame& in) const noexcept {
+    for (std::size_t c = 0; c < cfg_.wire.command.size(); ++c) {
+      if (!std::isfinite(in.value[c])) return false;
+    }
+    return true;
+  }
+  [[nodiscard]] double valve_of(const daq::InputFrame& in) const noexcept {
+    return cfg_.plant.valve_channel >= 0 ? in.value[cfg_.plant.valve_channel] : 0.0;
+  }
+  void hand_commands(const daq::InputFrame& in, bool safe) noexcept {
+    const auto& channels = cfg_.plant.command_channels;
+    if (channels.empty()) return;
+    for (std::size_t i = 0; i < channels.size() && i < other_commands_.size(); ++i) {
+      other_commands_[i] = safe ? 0.0 : in.value[channels[i]];
+    }
+    sim_.set_commands(std::span<const double>(other_commands_.data(), channels.size()));
+  }
 
   // @rt The plant failed (its integration diverged, its FMU returned an error): an event and an
   // exit code of its own; the summary says why. The valve input is no longer stepped: the

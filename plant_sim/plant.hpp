@@ -25,6 +25,9 @@ class Plant {
 
   /// @rt Integrates one period with the valve current held.
   virtual void advance(double valve_current_ma) noexcept = 0;
+  /// @rt The table's other command signals for the next advance() (an FMU plant's inputs,
+  /// FmuPlantSettings::command_inputs' order); the cylinder has none.
+  virtual void set_commands(std::span<const double> values) noexcept { (void)values; }
   /// @rt Simulated time, s.
   [[nodiscard]] virtual double time_s() const noexcept = 0;
   /// @rt The four sensor signals now.

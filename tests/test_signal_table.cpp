@@ -92,7 +92,15 @@ TEST_F(ConfigTest, ASignalTablesMistakesAreRefusedByKey) {
       {paper_table(too_many.substr(0, too_many.find("\n[[signals]]\nname = \"extra_9\""))),
        "9 sensor signals beyond the paper's five; controller.csv records at most 8"},
       {paper_table() + signal_entry("valve_2", "command", "unit = \"mA\"\n"),
-       "2 command signals; the plant takes exactly one"},
+       "signals[6].sink': 'valve_2' is not an input of the cylinder (its input: valve_current)"},
+      {paper_table() + signal_entry("valve_2", "command", "unit = \"mA\"\nsink = \"valve_current\"\n"),
+       "signals[6].sink': a second command drives the valve current"},
+      {[] {
+         std::string t;
+         for (const char* n : kSensorNames) t += signal_entry(n, "sensor");
+         return t;
+       }(),
+       "no command drives the cylinder's valve_current"},
   };
   for (const auto& [table, expect] : cases) {
     const auto msg = error_of(load_experiment(write("", table), {}));

@@ -18,6 +18,7 @@ using hil::fmi::slave::VariableSpec;
 enum Vr : unsigned {
   kU,
   kLoad,
+  kSpoolSetpoint,
   kX1,
   kX2,
   kPl,
@@ -57,6 +58,8 @@ constexpr std::array<VariableSpec, kCount> kVariables = {{
     {"valve_current_ma", Kind::kInput, Type::kReal, 0.0, "valve current u, mA"},
     {"load_force_n", Kind::kInput, Type::kReal, 0.0,
      "external load force F_L, N (opposes extension)"},
+    {"spool_setpoint_m", Kind::kInput, Type::kReal, 0.0,
+     "spool position command, m, added to k_v u (a servo-valve driven in metres)"},
     {"x1_m", Kind::kOutput, Type::kReal, 0.0, "piston position from mid-stroke, m"},
     {"x2_m_s", Kind::kOutput, Type::kReal, 0.0, "piston velocity, m/s"},
     {"load_pressure_pa", Kind::kOutput, Type::kReal, 0.0,
@@ -176,7 +179,7 @@ struct SingleRodCylinder {
            v[kMass];
     d[2] = v[kBeta] / std::max(va, 1e-9) * (qa - a_a_ * s[1] - ql);
     d[3] = v[kBeta] / std::max(vb, 1e-9) * (a_b_ * s[1] + ql - qb);
-    d[4] = (v[kKv] * u - xv) / v[kTau];
+    d[4] = (v[kKv] * u + v[kSpoolSetpoint] - xv) / v[kTau];
     return d;
   }
 

@@ -20,6 +20,14 @@ def column(rows, key):
 
 
 class SignalLaws(rig.RigTestCase):
+    def absolute(self, name):
+        # An experiment's text with its relative paths made absolute (for a copy elsewhere).
+        with open(rig.experiment(name)) as f:
+            text = f.read()
+        for rel in ("../plant/table1.toml", "../../build/fmus/single_rod_cylinder.fmu"):
+            text = text.replace(f'"{rel}"', '"' + os.path.normpath(os.path.join(rig.EXPERIMENTS, rel)) + '"')
+        return text
+
     def lockstep(self, name, out, sets=()):
         r = rig.run_hil(rig.experiment(name), out, sets=sets, extra=["--lockstep"])
         self.assertEqual(r.returncode, 0, r.stderr[-2000:])
@@ -80,6 +88,41 @@ class SignalLaws(rig.RigTestCase):
             self.assertLess(rms, 1.3)
             self.assertLess(worst, 6.0)
 
+    def test_a_second_command_in_metres_reaches_its_fmu_input_saturated_at_its_span(self):
+        # The test law two_commands writes the valve current (0) and a spool command in metres
+        # (the single-rod FMU's spool_setpoint_m input) from a P law on the position error.
+        text = self.absolute("single_rod_pressures")
+        text = text.replace('law = "single_rod_backstepping"\n[controller.single_rod_backstepping]\n'
+                            'k = [100.0, 100.0, 200.0, 200.0]',
+                            'law = "two_commands"\nlaw_library = "' +
+                            os.path.join(os.path.dirname(rig.BIN), "lib", "test_laws", "libtwo_commands.so") + '"')
+        text += ('[[signals]]\nname = "spool_command"\ndirection = "command"\nunit = "m"\n'
+                 'span = [-1.0e-4, 1.0e-4]\nsink = "spool_setpoint_m"\n')
+        exp = self.path("two.toml")
+        with open(exp, "w") as f:
+            f.write(text)
+        out = self.out("two")
+        r = rig.run_hil(exp, out, extra=["--lockstep"])
+        self.assertEqual(r.returncode, 0, r.stderr[-2000:])
+        c = rig.load_csv(os.path.join(out, "controller.csv"))
+        p = rig.load_csv(os.path.join(out, "plant.csv"))
+        cmd = column(c, "command_spool_command")
+        # Saturated at its own span (1e-4 m), not at the valve's 10: the law asks up to 1.3e-4.
+        asked = max(abs(0.05 * v) for v in column(c, "law_error_m"))
+        self.assertGreater(asked, 1.2e-4)
+        self.assertEqual(max(abs(v) for v in cmd), 1.0e-4)
+        self.assertTrue(all(float(r["u_ma"]) == 0.0 for r in c))
+        # The FMU's input as set, two rows later (the plant applies the command written before
+        # its sample, and records an FMU variable as it was before the step): measured 1.08 LSB
+        # rms, at most 5.4 LSB off the command written; bounds 1.3 and 7 LSB.
+        lsb = 2.0e-4 / 65535
+        d = [float(p[k + 2]["fmu_spool_setpoint_m"]) - cmd[k] for k in range(len(c) - 2)]
+        rms = math.sqrt(sum(x * x for x in d) / len(d)) / lsb
+        print(f"spool command through the wire: {rms:.2f} LSB rms, at most "
+              f"{max(abs(x) for x in d) / lsb:.1f} LSB off")
+        self.assertLess(rms, 1.3)
+        self.assertLess(max(abs(x) for x in d) / lsb, 7.0)
+
     def test_a_law_on_a_table_without_its_signals_is_refused_by_name(self):
         out = self.out("refused")
         r = rig.run_hil(rig.experiment("single_rod_observer"), out,
@@ -94,10 +137,7 @@ class SignalLaws(rig.RigTestCase):
         # saturated, one code): the law does not read it, so the guard does not judge it (the
         # paper's five were all judged before law interface version 2), and the run is the run
         # without it (plant.csv byte-identical: each card channel has its own noise stream).
-        with open(rig.experiment("single_rod_observer")) as f:
-            text = f.read()
-        for rel in ("../plant/table1.toml", "../../build/fmus/single_rod_cylinder.fmu"):
-            text = text.replace(f'"{rel}"', '"' + os.path.normpath(os.path.join(rig.EXPERIMENTS, rel)) + '"')
+        text = self.absolute("single_rod_observer")
         dead = '[[signals]]\nname = "velocity"\ndirection = "sensor"\nconstant = 5.0\n'
         at = text.index('[[signals]]\nname = "valve_current"')
         exp = self.path("with_dead.toml")

@@ -9,3 +9,8 @@ foreach(fault none allocates throws nan no_symbol abi bad_key refuses ctor_throw
   set_target_properties(faulty_${fault} PROPERTIES CXX_VISIBILITY_PRESET hidden
                                                    LIBRARY_OUTPUT_DIRECTORY ${HIL_TEST_LAWS_DIR})
 endforeach()
+# A law writing two command signals (tests/integration/test_signal_laws.py).
+add_library(two_commands MODULE two_commands.cpp)
+target_link_libraries(two_commands PRIVATE ehs_hil::control)
+set_target_properties(two_commands PROPERTIES CXX_VISIBILITY_PRESET hidden
+                                              LIBRARY_OUTPUT_DIRECTORY ${HIL_TEST_LAWS_DIR})
