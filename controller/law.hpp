@@ -59,7 +59,7 @@ struct LawKey {
 /// name, with the unit it expects: the rig refuses a table without it or with another unit.
 struct SignalClaim {
   const char* name;  ///< e.g. "p_a"
-  const char* unit;  ///< e.g. "Pa"; compared with the table's as written
+  const char* unit;  ///< e.g. "Pa"; compared with the table's as written ("": any, the table's)
 };
 
 /// The paper's five sensors, in Measurement's order, and its one command: what a law that

@@ -18,7 +18,7 @@ Expected<std::size_t> find(const LawDescription& d, const SignalClaim& c, const 
                            std::span<const TableSignal> list) {
   for (std::size_t i = 0; i < list.size(); ++i) {
     if (list[i].name != c.name) continue;
-    if (list[i].unit != c.unit) {
+    if (*c.unit != '\0' && list[i].unit != c.unit) {  // "": the table's unit, whatever it is
       return Error{"law '" + text_of(d.name) + "' " + direction + " '" + c.name + "' in [" +
                        c.unit + "]; the signal table's '" + c.name + "' is in [" + list[i].unit +
                        "]",
@@ -26,8 +26,9 @@ Expected<std::size_t> find(const LawDescription& d, const SignalClaim& c, const 
     }
     return i;
   }
-  return Error{"law '" + text_of(d.name) + "' " + direction + " '" + c.name + "' [" + c.unit +
-                   "], which the signal table does not have (its " +
+  const std::string unit = *c.unit != '\0' ? std::string(" [") + c.unit + "]" : std::string();
+  return Error{"law '" + text_of(d.name) + "' " + direction + " '" + c.name + "'" + unit +
+                   ", which the signal table does not have (its " +
                    (std::strcmp(direction, "reads sensor") == 0 ? "sensors" : "commands") + ": " +
                    names_of(list) + ")",
                false, "signals"};

@@ -99,11 +99,21 @@ void read_fmu_law(Section f, control::ControlSettings& s, bool open_fmu) {
   f.table().insert_or_assign("path", fmu.path);  // the resolved file shows where it was found
   f.get("guid", fmu.guid);
   f.get("valve_current", fmu.valve_current);
-  Section in = f.sub("inputs");
-  for (std::size_t i = 0; i < fmu.inputs.size(); ++i) {
-    in.get(control::kFmuLawInputNames[i], fmu.inputs[i]);
-  }
-  in.finish();
+  // Keys: a sensor signal of the table or a rig input; the table judges the signals' names.
+  const auto pairs = [](Section sec, std::vector<std::pair<std::string, std::string>>& out) {
+    for (const std::string& key : sec.unread()) {
+      std::string name;
+      sec.get(key, name);
+      out.emplace_back(key, name);
+    }
+    sec.finish();
+  };
+  pairs(f.sub("inputs"), fmu.inputs);
+  const bool outputs = f.has("outputs");
+  pairs(f.sub("outputs"), fmu.outputs);
+  // With [controller.fmu.outputs] the valve current is one of them only if named there or by
+  // controller.fmu.valve_current.
+  if (outputs && !f.has("valve_current")) fmu.valve_current.clear();
   read_fmu_starts(f.sub("parameters"), fmu.parameters);
   f.finish();
   s.mode = control::ControlMode::kExternal;
@@ -118,7 +128,8 @@ void read_fmu_law(Section f, control::ControlSettings& s, bool open_fmu) {
   auto m = control::map_fmu_law((*opened)->description(), fmu);
   if (!m) throw ConfigError(f.file() + ": " + m.error().message);
   fmu.fmu = *opened;
-  fmu.mapping = std::make_shared<const control::FmuLawMapping>(std::move(*m));
+  fmu.mapping = *m;
+  s.law = &fmu.mapping->description;  // the signals it is mapped to (kept by law_factory)
   s.law_factory = [fmu](const control::LawContext& ctx) -> control::Law* {
     auto law = control::FmuLaw::create(fmu, ctx);
     if (!law) throw std::runtime_error(law.error().message);

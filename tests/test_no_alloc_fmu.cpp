@@ -36,11 +36,12 @@ TEST(NoAllocation, FmuPlantAndFmuLawSteps) {
   EXPECT_EQ(plant.changes_applied(), 1u);
   control::FmuLawSettings ls;
   ls.path = fmus + "/pid_law.fmu";
-  ls.inputs[0] = "position_m";
-  ls.inputs[5] = "reference_m";
+  ls.inputs = {{"position", "position_m"}, {"reference", "reference_m"}};
   auto law = control::FmuLaw::create(ls, control::LawContext{});
   ASSERT_TRUE(law) << law.error().message;
   control::LawInput in;
+  const double position = 0.0;
+  in.read = std::span<const double>(&position, 1);
   EXPECT_EQ(allocations_in([&] {
               for (int k = 0; k < 1000; ++k) {
                 in.t_s = k * 1e-3;

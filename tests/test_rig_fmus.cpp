@@ -127,8 +127,7 @@ TEST(CylinderFmu, AFailedStepLeavesThePlantFailedWithTheFmusMessages) {
 TEST(PidFmu, CommandsAsTheBuiltInPid) {
   control::FmuLawSettings s;
   s.path = kFmus + "/pid_law.fmu";
-  s.inputs[0] = "position_m";
-  s.inputs[5] = "reference_m";
+  s.inputs = {{"position", "position_m"}, {"reference", "reference_m"}};
   s.parameters = {{"kp", 1000.0}, {"ki", 0.01}, {"kd", 10.0}};
   control::LawContext ctx;
   ctx.dt_s = 1e-3;
@@ -139,11 +138,12 @@ TEST(PidFmu, CommandsAsTheBuiltInPid) {
     control::LawInput in;
     in.t_s = k * 1e-3;
     in.reference[0] = 0.05 * std::sin(std::numbers::pi * in.t_s);
-    in.m.position_m = 0.049 * std::sin(std::numbers::pi * (in.t_s - 0.01)) + (k % 7) * 1e-6;
-    ASSERT_EQ((*law)->step(in), pid.update(in.reference[0] - in.m.position_m, 1e-3)) << k;
+    const double x = 0.049 * std::sin(std::numbers::pi * (in.t_s - 0.01)) + (k % 7) * 1e-6;
+    in.read = std::span<const double>(&x, 1);  // its one declared read: position
+    ASSERT_EQ((*law)->step(in), pid.update(in.reference[0] - x, 1e-3)) << k;
   }
   auto bad = s;
-  bad.inputs[5] = "reference";
+  bad.inputs[1].second = "reference";
   auto md = *fmi::read_model_description(s.path);
   auto m = control::map_fmu_law(md, bad);
   ASSERT_FALSE(m);
@@ -151,6 +151,14 @@ TEST(PidFmu, CommandsAsTheBuiltInPid) {
       m.error().message,
       "key 'controller.fmu.inputs.reference': the FMU 'pid_law' has no Real input 'reference' "
       "(its Real inputs: position_m, reference_m)");
+  // The signals it is mapped to are the law's claims: position read, the valve written.
+  auto mapped = control::map_fmu_law(md, s);
+  ASSERT_TRUE(mapped) << mapped.error().message;
+  const auto& needs = (*mapped)->description.needs;
+  ASSERT_EQ(needs.reads.size(), 1u);
+  EXPECT_STREQ(needs.reads[0].name, "position");
+  ASSERT_EQ(needs.writes.size(), 1u);
+  EXPECT_STREQ(needs.writes[0].name, "valve_current");
 }
 
 // The FMU law: opened once by the controller's loader, which checks the mapping and hands both

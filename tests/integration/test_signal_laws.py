@@ -132,6 +132,24 @@ class SignalLaws(rig.RigTestCase):
                       "signal table does not have (its sensors: position [m], p_a [Pa], p_b [Pa])",
                       r.stderr)
 
+    def test_an_fmu_law_reads_the_signals_it_is_mapped_to(self):
+        # The PID FMU mapped to position and the reference runs on the reduced table (no
+        # velocity, spool or load cell): its claims are its mapping. Mapped to a signal the
+        # table lacks, it is refused by name.
+        fmu = ["controller.law=fmu",
+               'controller.fmu.path="' + os.path.join(os.path.dirname(rig.BIN), "fmus", "pid_law.fmu") + '"',
+               'controller.fmu.inputs.reference="reference_m"']
+        out = self.out("fmu")
+        s = self.lockstep("single_rod_observer", out, sets=fmu + ['controller.fmu.inputs.position="position_m"'])
+        rms = s["tracking"]["steady_rms_error_m"]
+        print(f"the PID FMU on position alone: steady rms {rms * 1e3:.3f} mm")
+        # Measured 2.009 mm (the paper's PID on the symmetric plant: 1.251 mm); bound 3 mm.
+        self.assertLess(rms, 3.0e-3)
+        r = rig.run_hil(rig.experiment("single_rod_observer"), self.out("fmu_refused"),
+                        sets=fmu + ['controller.fmu.inputs.velocity="position_m"'], extra=["--lockstep"])
+        self.assertNotEqual(r.returncode, 0)
+        self.assertIn("law 'fmu' reads sensor 'velocity', which the signal table does not have", r.stderr)
+
     def test_a_sensor_no_law_reads_is_not_judged(self):
         # The observer's table with a dead velocity sensor (a constant beyond its span:
         # saturated, one code): the law does not read it, so the guard does not judge it (the
