@@ -95,6 +95,10 @@ void read_signal_table(Section& top, WireSettings& wire, PlantSettings& plant) {
     if (!is_signal_name(c.name)) {
       e.error("name", "'" + c.name + "' is not a lower-case identifier (a-z, 0-9, _)");
     }
+    // controller.csv's sensor_seq and sensor_age_us are the record's own columns.
+    if (c.name == "seq" || c.name == "age_us") {
+      e.error("name", "'" + c.name + "' is reserved (controller.csv's sensor_" + c.name + ")");
+    }
     for (const auto* list : {&sensors, &command}) {
       for (const auto& other : *list) {
         if (other.name == c.name) e.error("name", "signal '" + c.name + "' is named twice");

@@ -7,11 +7,13 @@
 
 #include "controller/law.hpp"
 #include "core/theta.hpp"
+#include "experiment/config.hpp"
 #include "rig/json.hpp"
 
 namespace hil::rig {
 
-/// @nonrt {"theta": [...], "phases": {"identify": 0, ...}}
+/// @nonrt {"theta": [...], "phases": {"identify": 0, ...}, "sensor_columns": {"position":
+/// "x1_m", ...}} (the paper's sensors' controller.csv columns; any other's is sensor_<name>)
 inline std::string names_json() {
   Json j;
   j.begin_object().begin_array("theta");
@@ -19,6 +21,8 @@ inline std::string names_json() {
   j.end_array().begin_object("phases");
   int n = 0;
   for (const char* p : control::kPhaseNames) j.value(p, n++);
+  j.end_object().begin_object("sensor_columns");
+  for (std::size_t i = 0; i < std::size(kSensorColumns); ++i) j.value(kSensorNames[i], kSensorColumns[i]);
   j.end_object().end_object();
   return j.str();
 }

@@ -77,6 +77,8 @@ TEST_F(ConfigTest, ASignalTablesMistakesAreRefusedByKey) {
       {paper_table(signal_entry("p_a", "sensor", "constant = 1.0\n")), "signals[5].unit': missing"},
       {paper_table(signal_entry("Pa", "sensor", more_units)),
        "'Pa' is not a lower-case identifier"},
+      {paper_table(signal_entry("seq", "sensor", more_units + "constant = 1.0\n")),
+       "signals[5].name': 'seq' is reserved (controller.csv's sensor_seq)"},
       {paper_table(signal_entry("p_a", "sensor", more_units + "source = \"p_a_pa\"\n")),
        "signals[5].source': 'p_a_pa' is not an output of the cylinder (its outputs: position,"},
       {paper_table(

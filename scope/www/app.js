@@ -34,6 +34,7 @@ const state = {
   thetaTrue: null, counts: {plant: 0, controller: 0}, changeTimes: [],
 };
 const charts = {};
+const panels = {};  // each chart's panel, by its id
 
 function col(side, name) { return state.columns[side].indexOf(name); }
 
@@ -50,6 +51,66 @@ function addLawChart() {
   buildChart(c);
 }
 
+// The signal table's signals, from the controller's columns (docs/telemetry.md): the paper's
+// sensors where the table has them (a column of NaN where it has not), sensor_<name>, the valve
+// current u_ma and command_<name>. A box per signal; a chart of each one chosen, the table's
+// signals beyond the paper's chosen at first.
+function tableSignals() {
+  const cols = state.columns.controller, rows = state.rows.controller;
+  const last = rows.length ? rows[rows.length - 1] : null;
+  const has = c => cols.includes(c) && (!last || last[cols.indexOf(c)] !== null);
+  const out = [];
+  for (const [name, column] of Object.entries(NAMES.sensor_columns)) {
+    if (has(column)) out.push({name, column, kind: "sensor", paper: true});
+  }
+  // (sensor_seq and sensor_age_us are the record's own: no signal takes those names)
+  const own = ["sensor_seq", "sensor_age_us"];
+  for (const c of cols.filter(c => c.startsWith("sensor_") && !own.includes(c))) {
+    out.push({name: c.slice(7), column: c, kind: "sensor"});
+  }
+  if (has("u_ma")) out.push({name: "valve_current", column: "u_ma", kind: "command", paper: true});
+  for (const c of cols.filter(c => c.startsWith("command_"))) out.push({name: c.slice(8), column: c, kind: "command"});
+  return out;
+}
+
+function addSignalCharts() {
+  const signals = tableSignals();
+  const box = document.getElementById("signals");
+  const key = signals.map(s => s.column).join(",");
+  if (!signals.length || box.dataset.key === key) return;
+  box.dataset.key = key;
+  box.replaceChildren();
+  // The load pressure's chart only where the table has a load pressure.
+  if (panels.pressure) panels.pressure.hidden = !signals.some(s => s.name === "load_pressure");
+  const legend = document.createElement("b");
+  legend.textContent = `signal table (${signals.length}): `;
+  box.appendChild(legend);
+  for (const s of signals) {
+    const l = document.createElement("label");
+    l.innerHTML = `<input type="checkbox"> ${s.name} <small>(${s.kind})</small>`;
+    const input = l.querySelector("input");
+    input.dataset.signal = s.name;
+    input.onchange = e => showSignal(s, e.target.checked);
+    box.appendChild(l);
+    if (!s.paper) {
+      input.checked = true;
+      showSignal(s, true);
+    }
+  }
+}
+
+function showSignal(s, on) {
+  const id = `signal-${s.name}`;
+  if (on && !charts[id]) {
+    const c = {id, title: `${s.kind} ${s.name} (controller's ${s.column})`,
+               series: [[s.name, "controller", s.column, 1]]};
+    CHARTS.push(c);
+    buildChart(c);
+  }
+  if (panels[id]) panels[id].hidden = !on;
+  schedule();
+}
+
 function buildChart(c) {
   const main = document.getElementById("charts");
   {
@@ -57,11 +118,13 @@ function buildChart(c) {
     panel.className = "panel";
     panel.innerHTML = `<h2>${c.title}</h2><div class="chart" id="c-${c.id}"></div><div class="pick"></div>`;
     main.appendChild(panel);
+    panels[c.id] = panel;
     const labels = c.histogram ? ["latency_us", "plant", "controller"] : ["t_s"].concat(c.series.map(s => s[0]));
     const g = new Dygraph(panel.querySelector(".chart"), [[0].concat(labels.slice(1).map(() => null))], {
       labels, connectSeparatedPoints: true, legend: "always", labelsSeparateLines: false,
       stepPlot: !!c.histogram, logscale: !!c.histogram, strokeWidth: 1.5, drawPoints: false,
       xlabel: c.histogram ? "latency (us)" : "time (s)", animatedZooms: false,
+      axes: {y: {axisLabelWidth: 64}},
       // A dashed line where a live or scheduled change was applied (the controller's column).
       underlayCallback: c.histogram ? undefined : (ctx, area, g) => {
         ctx.save();
@@ -258,6 +321,7 @@ function onMessage(m) {
     }
     state.base = null;
     addLawChart();
+    addSignalCharts();
   } else if (m.type === "data") {
     for (const side of ["plant", "controller"]) {
       for (const r of m[side]) state.rows[side].push(r);
@@ -308,6 +372,7 @@ async function showRun(name) {
     state.counts[side] = csv.rows.length;
   }
   addLawChart();
+  addSignalCharts();
   state.base = null;
   for (const side of ["plant", "controller"]) {
     if (state.rows[side].length) {

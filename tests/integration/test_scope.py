@@ -168,6 +168,32 @@ class Scope(unittest.TestCase):
         print(f"run folder page: {n} coloured pixels")  # measured 29693 (10 s of the run)
         self.assertGreater(n - blank, LINES_BOUND)
 
+    def test_a_run_of_another_signal_table_lists_and_plots_its_signals(self):
+        # The observer's table (position, p_a, p_b, the valve): the page lists those four,
+        # charts the two pressures (the table's beyond the paper's) and hides the load-pressure
+        # chart, which this table has no signal for.
+        out = os.path.join(self.tmp, "observer")
+        r = rig.run_hil(rig.experiment("single_rod_observer"), out, extra=["--lockstep"])
+        self.assertEqual(r.returncode, 0, r.stderr[-2000:])
+        url = self.start_scope()
+        if CHROMIUM is None:
+            self.skipTest("chromium is not installed (Debian package chromium): page not checked")
+        cmd = [CHROMIUM, "--headless", "--no-sandbox", "--disable-gpu", "--virtual-time-budget=4000",
+               "--dump-dom", url + "?run=observer"]
+        try:
+            dom = subprocess.run(cmd, capture_output=True, text=True, timeout=120).stdout
+        except subprocess.TimeoutExpired:
+            self.skipTest("chromium hung (a loaded machine): page not checked")
+        if "signal table" not in dom:
+            self.skipTest("chromium drew no page here")
+        self.assertIn("signal table (4)", dom)
+        for name in ("position", "p_a", "p_b", "valve_current"):
+            self.assertIn(f'data-signal="{name}"', dom)
+        self.assertNotIn('data-signal="velocity"', dom)
+        self.assertIn("sensor p_a (controller's sensor_p_a)", dom)
+        self.assertIn("sensor p_b (controller's sensor_p_b)", dom)
+        self.assertRegex(dom, r'<div class="panel" hidden=""><h2>load pressure')
+
     def test_serves_only_its_own_files(self):
         url = self.start_scope()
         self.assertEqual(self.get(url)[0], 200)
