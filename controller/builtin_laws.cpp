@@ -106,6 +106,7 @@ int key_index(const LawDescription& d, std::string_view name) noexcept {
 }
 
 Expected<void> check_key_value(const LawKey& k, double v) {
+  if (k.kind != KeyKind::kNumber) return {};  // a string's value is its text
   char range[96];
   std::snprintf(range, sizeof range, "[%.9g, %.9g]", k.min, k.max);
   if (!(v >= k.min && v <= k.max)) {

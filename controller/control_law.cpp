@@ -90,6 +90,11 @@ Expected<ControlLaw> ControlLaw::create(const ControlSettings& s) {
   const SignalRange valve{-s.u_limit_ma, s.u_limit_ma};
   ctx.write_range = w.resolved ? std::span<const SignalRange>(w.range.data(), w.write_count)
                                : std::span<const SignalRange>(&valve, 1);
+  std::vector<const char*> texts(d.keys.size(), "");
+  for (std::size_t i = 0; i < texts.size() && i < s.law_texts.size(); ++i) {
+    texts[i] = s.law_texts[i].c_str();
+  }
+  ctx.texts = texts;
   Law* made = nullptr;
   try {
     made = s.law_factory ? s.law_factory(ctx) : d.create(ctx);

@@ -5,6 +5,7 @@
 #include <cstdint>
 #include <functional>
 #include <string>
+#include <vector>
 
 #include "controller/identifier_settings.hpp"
 #include "controller/law.hpp"
@@ -85,6 +86,8 @@ struct ControlSettings {
   /// kExternal made by the rig, not a library (controller.law = "fmu"): makes the law in
   /// place of law->create; throws with the reason when it cannot.
   std::function<Law*(const LawContext&)> law_factory;
+  /// kExternal: its string keys' values, per key ("" for a number key), paths resolved.
+  std::vector<std::string> law_texts;
   /// Each law slot's signals on the wire, resolved by the loader against the signal table
   /// (unresolved: a law the table cannot serve, which a live switch is refused; or settings
   /// made without a table, whose laws read the paper's five from Measurement).

@@ -43,9 +43,18 @@ enum class Phase : std::uint8_t { kIdentify, kPid, kBackstepping, kSafe, kLaw };
 inline constexpr const char* kPhaseNames[] = {"identify", "pid", "backstepping", "safe", "law"};
 static_assert(std::size(kPhaseNames) == static_cast<std::size_t>(Phase::kLaw) + 1);
 
+/// What a key holds.
+enum class KeyKind : std::uint8_t {
+  kNumber,  ///< a number in [min, max] (LawContext::values)
+  kText,    ///< a string (LawContext::texts)
+  kPath,    ///< a file's path, relative to the experiment file that gives it; the law gets it
+            ///< resolved (LawContext::texts), and reads the file at set-up if it wants it
+};
+
 /// A setting the law declares: a number read from [controller.<law name>] by the rig's loader,
 /// range-checked there (file:line:key in the error), settable by --set and, if live, by the
-/// console and [[schedule]] while the rig runs.
+/// console and [[schedule]] while the rig runs; or a string (kind kText, kPath), set before
+/// the run only.
 struct LawKey {
   const char* name;  ///< e.g. "lambda_per_s": a TOML key, units in the name
   double initial;    ///< the value when the file does not set it
@@ -53,6 +62,7 @@ struct LawKey {
   bool live;         ///< may change while the rig runs (Law::retune)
   bool integer;      ///< must be a whole number
   const char* help;  ///< one line, for the console and the docs
+  KeyKind kind = KeyKind::kNumber;  ///< a string key's initial is "" (initial, min, max unused)
 };
 
 /// A signal of the experiment's signal table ([[signals]]) that a law reads or writes, by
@@ -106,6 +116,9 @@ struct LawContext {
   std::span<const double> values;  ///< the law's keys, in declared order, validated
   /// Each declared write's range (the table's span; the valve current's +-u_limit_ma).
   std::span<const SignalRange> write_range;
+  /// Per key, in declared order: a string key's value ("" for a number key), valid while the
+  /// law is made (copy what is kept).
+  std::span<const char* const> texts;
 };
 
 /// One period's input. Everything here is what the controller computer knows.

@@ -98,7 +98,14 @@ Expected<void> check_description(const LawDescription& d, const std::string& whe
       if (std::strcmp(d.keys[j].name, k.name) == 0)
         return refuse(which + ": '" + k.name + "' declared twice");
     }
-    if (!(std::isfinite(k.min) && std::isfinite(k.max) && k.min <= k.max &&
+    if (k.kind != KeyKind::kNumber && k.kind != KeyKind::kText && k.kind != KeyKind::kPath) {
+      return refuse(which + " '" + k.name + "': an unknown kind");
+    }
+    if (k.kind != KeyKind::kNumber && (k.live || k.integer)) {
+      return refuse(which + " '" + k.name + "': a string key is neither live nor an integer");
+    }
+    if (k.kind == KeyKind::kNumber &&
+        !(std::isfinite(k.min) && std::isfinite(k.max) && k.min <= k.max &&
           std::isfinite(k.initial) && k.initial >= k.min && k.initial <= k.max)) {
       return refuse(which + " '" + k.name +
                     "': the range must be finite and hold the initial value");

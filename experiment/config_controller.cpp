@@ -60,8 +60,22 @@ void read_theta(Section t, Theta& theta) {
 // A law's keys, [controller.<law>], as the law declares them, into v. Keys named k1..kN may
 // be written together as one array k (backstepping's k = [k1, k2, k3, k4]); a kN of its own
 // wins over its element. The section stays open for the rig's own keys beside the law's.
-void read_law_keys(Section& l, const control::LawDescription& d, control::LawValues& v) {
+void read_law_keys(Section& l, const control::LawDescription& d, control::LawValues& v,
+                   std::vector<std::string>* texts = nullptr) {
   v = control::initial_values(d);
+  // String keys: their text (a path resolved against the file, written back resolved so
+  // that the run folder's config.toml holds where it was found).
+  std::vector<std::string> text(d.keys.size());
+  for (std::size_t i = 0; i < d.keys.size(); ++i) {
+    const control::LawKey& k = d.keys[i];
+    if (k.kind == control::KeyKind::kNumber || !l.has(k.name)) continue;
+    l.get(k.name, text[i]);
+    if (k.kind == control::KeyKind::kPath && !text[i].empty()) {
+      text[i] = resolve_against(l, text[i]);
+      l.table().insert_or_assign(k.name, text[i]);
+    }
+  }
+  if (texts != nullptr) *texts = std::move(text);
   std::vector<std::string> spelled_by(d.keys.size());  // the array a key was read from
   for (const control::LawKey& k : d.keys) {
     const std::string base = control::key_array_base(k.name);
@@ -77,6 +91,7 @@ void read_law_keys(Section& l, const control::LawDescription& d, control::LawVal
   }
   for (std::size_t i = 0; i < d.keys.size(); ++i) {
     const control::LawKey& k = d.keys[i];
+    if (k.kind != control::KeyKind::kNumber) continue;
     if (spelled_by[i].empty() || l.has(k.name)) {
       l.get(k.name, v[i]);
       spelled_by[i].clear();
@@ -181,7 +196,8 @@ void read_law(Section& c, control::ControlSettings& s, bool open_law) {
   if (!law) c.error(s.law_library.empty() ? key : "law_library", law.error().message);
   s.law = *law;
   Section keys = c.sub(name);
-  read_law_keys(keys, **law, s.law_values[control::slot_of(control::ControlMode::kExternal)]);
+  read_law_keys(keys, **law, s.law_values[control::slot_of(control::ControlMode::kExternal)],
+                &s.law_texts);
   keys.finish();
 }
 

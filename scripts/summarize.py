@@ -184,9 +184,10 @@ def summarize_run(run, steady_from=None, plant_exit=None, controller_exit=None, 
         if exits[r] is None and side[r]:
             exits[r] = side[r]["exit_code"]
     complete = all(side[r] is not None for r in ROLES) and all(exits[r] == 0 for r in ROLES)
-    # The resolved configuration either process wrote (each writes it before it starts).
+    # The resolved configuration either process wrote (each writes it before it starts): the
+    # controller's first, which resolved its law's keys too (a path key to where it was found).
     config = {}
-    for name in ("config.plant.toml", "config.controller.toml"):
+    for name in ("config.controller.toml", "config.plant.toml"):
         if os.path.exists(os.path.join(run, name)):
             shutil.copyfile(os.path.join(run, name), os.path.join(run, "config.toml"))
             with open(os.path.join(run, name), "rb") as f:

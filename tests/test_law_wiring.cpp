@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include "config_test_fixture.hpp"
+#include "controller/law_library.hpp"
 #include "controller/law_wiring.hpp"
 
 using namespace hil;
@@ -141,4 +142,27 @@ TEST_F(ConfigTest, TheModelIsAskedOnlyOfALawThatUsesIt) {
   ASSERT_TRUE(pid) << pid.error().message;
   EXPECT_FALSE(pid->control.identification.model_given);
   EXPECT_FALSE(load_experiment(write(), {"controller.law=backstepping"}));
+}
+
+// A string key (a text, or a path resolved against the experiment file) is set before the run
+// only: a description that makes one live or an integer is refused.
+TEST(LawWiring, AStringKeyIsNeitherLiveNorAnInteger) {
+  static constexpr LawKey kLive[] = {
+      {"table_file", 0.0, 0.0, 0.0, true, false, "a data file", KeyKind::kPath}};
+  static constexpr LawKey kFine[] = {
+      {"table_file", 0.0, 0.0, 0.0, false, false, "a data file", KeyKind::kPath},
+      {"label", 0.0, 0.0, 0.0, false, false, "a name", KeyKind::kText}};
+  LawDescription d;
+  d.name = "my_law";
+  d.summary = "";
+  d.create = [](const LawContext&) -> Law* { return nullptr; };
+  d.destroy = [](Law*) {};
+  d.keys = kLive;
+  const auto refused = check_description(d, "lib");
+  ASSERT_FALSE(refused);
+  EXPECT_NE(refused.error().message.find("'table_file': a string key is neither live nor an integer"),
+            std::string::npos)
+      << refused.error().message;
+  d.keys = kFine;
+  EXPECT_TRUE(check_description(d, "lib"));
 }

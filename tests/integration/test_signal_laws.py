@@ -98,12 +98,21 @@ class SignalLaws(rig.RigTestCase):
                             os.path.join(os.path.dirname(rig.BIN), "lib", "test_laws", "libtwo_commands.so") + '"')
         text += ('[[signals]]\nname = "spool_command"\ndirection = "command"\nunit = "m"\n'
                  'span = [-1.0e-4, 1.0e-4]\nsink = "spool_setpoint_m"\n')
+        # Its gain from a data file beside the experiment: a path key, relative to the file.
+        text += '[controller.two_commands]\ngain_file = "gain.txt"\n'
         exp = self.path("two.toml")
         with open(exp, "w") as f:
             f.write(text)
         out = self.out("two")
         r = rig.run_hil(exp, out, extra=["--lockstep"])
+        self.assertNotEqual(r.returncode, 0)  # no such file: the law refuses to start
+        self.assertIn("gain_file '" + self.path("gain.txt") + "' holds no number", r.stderr)
+        with open(self.path("gain.txt"), "w") as f:
+            f.write("0.05\n")
+        r = rig.run_hil(exp, out, extra=["--lockstep"])
         self.assertEqual(r.returncode, 0, r.stderr[-2000:])
+        with open(os.path.join(out, "config.toml")) as f:  # resolved where it was found
+            self.assertIn("gain_file = '" + self.path("gain.txt") + "'", f.read())
         c = rig.load_csv(os.path.join(out, "controller.csv"))
         p = rig.load_csv(os.path.join(out, "plant.csv"))
         cmd = column(c, "command_spool_command")
