@@ -63,3 +63,38 @@ TEST(SignalTableFingerprint, DiffersWithAnyDifferenceOfTheTable) {
   for (std::size_t i = 0; i < others.size(); ++i) EXPECT_NE(others[i], f) << i;
   EXPECT_EQ(hil::daq::fingerprint_text(0x1f), "0x000000000000001f");
 }
+
+// The table text each host publishes, and what a peer's differs in, signal by signal.
+TEST(DdsTable, TheDifferenceNamesEachSignalThatDiffers) {
+  std::vector<hil::daq::ChannelSettings> s(2), c(1);
+  s[0].name = "position";
+  s[0].unit = "m";
+  s[0].eng_min = -0.25;
+  s[0].eng_max = 0.25;
+  s[1].name = "p_a";
+  s[1].unit = "Pa";
+  s[1].eng_min = 0.0;
+  s[1].eng_max = 3e7;
+  c[0].name = "valve_current";
+  c[0].unit = "mA";
+  c[0].eng_min = -12.0;
+  c[0].eng_max = 12.0;
+  const std::string ours = hil::daq::signal_table_text(s, c);
+  EXPECT_EQ(ours,
+            "sensor position [m] -0.25..0.25 pm10v\nsensor p_a [Pa] 0..30000000 pm10v\n"
+            "command valve_current [mA] -12..12 pm10v\n");
+  EXPECT_EQ(hil::daq::signal_table_difference(ours, ours), "");
+  auto wider = s;
+  wider[1].eng_max = 4e7;
+  EXPECT_EQ(hil::daq::signal_table_difference(ours, hil::daq::signal_table_text(wider, c)),
+            "sensor 'p_a': here [Pa] 0..30000000 pm10v, on the peer [Pa] 0..40000000 pm10v");
+  const std::vector<hil::daq::ChannelSettings> swapped = {s[1], s[0]};
+  EXPECT_EQ(hil::daq::signal_table_difference(ours, hil::daq::signal_table_text(swapped, c)),
+            "sensor 'position' in another place (here 1, on the peer 2); sensor 'p_a' in another "
+            "place (here 2, on the peer 1)");
+  const std::vector<hil::daq::ChannelSettings> fewer = {s[0]};
+  EXPECT_EQ(hil::daq::signal_table_difference(ours, hil::daq::signal_table_text(fewer, c)),
+            "sensor 'p_a' only here");
+  EXPECT_EQ(hil::daq::signal_table_difference(hil::daq::signal_table_text(fewer, c), ours),
+            "sensor 'p_a' only on the peer");
+}

@@ -26,6 +26,7 @@ bool dds_available() noexcept { return true; }
 namespace {
 
 using Sample = ehs_hil_msg_dds__AnalogSample_;
+using TableSample = ehs_hil_msg_dds__SignalTable_;
 
 // The network latencies of received samples, for percentiles: 1 us bins up to 100 ms.
 using LatencyHistogram = Histogram<100000>;
@@ -36,6 +37,10 @@ struct DdsBridge::Impl {
   std::unique_ptr<VirtualWire> wire;     // the far side of the loop's private wire
   std::vector<ChannelSettings> inbound;  // the channels of the samples we receive
   std::uint64_t table = 0;               // our signal table's fingerprint
+  std::string table_text;                // and its text (signal_table_text)
+  std::string peer_table_text;           // a peer's of another fingerprint, once read (m)
+  dds_entity_t table_writer = 0, table_reader = 0;
+  std::unique_ptr<TableSample> peer_sample = std::make_unique<TableSample>();  // the receiver's
   bool quantize = true;
   std::string out_topic, in_topic;
   dds_entity_t domain = 0, participant = 0, writer = 0, reader = 0, waitset = 0;
@@ -82,6 +87,28 @@ struct DdsBridge::Impl {
       if (v < std::min(lo, hi) - slack || v > std::max(lo, hi) + slack) return false;
     }
     return true;
+  }
+
+  // The peer's published table of fingerprint f, taken when it is there (reliable and
+  // transient-local: it came at discovery), to name what differs.
+  void read_peer_table(std::uint64_t f) {
+    {
+      std::lock_guard<std::mutex> l(m);
+      if (!peer_table_text.empty() || table_reader <= 0) return;
+    }
+    TableSample& got = *peer_sample;  // 4 kB: not on the receiver's stack
+    void* samples[1] = {&got};
+    dds_sample_info_t info[1];
+    while (dds_read(table_reader, samples, info, 1, 1) > 0) {
+      if (!info[0].valid_data || got.fingerprint != f) {
+        (void)dds_take(table_reader, samples, info, 1, 1);
+        continue;
+      }
+      got.text[sizeof got.text - 1] = '\0';  // the peer's bytes: bounded before use
+      std::lock_guard<std::mutex> l(m);
+      peer_table_text = got.text;
+      return;
+    }
   }
 
   std::int64_t remote_stamp_of(std::int64_t local) const {
@@ -172,6 +199,7 @@ struct DdsBridge::Impl {
         const std::int64_t arrived = monotonic_ns();
         const double latency_us = static_cast<double>(dds_time() - info[0].source_timestamp) * 1e-3;
         if (sample.table != table) {  // another table: its channels mean other signals
+          read_peer_table(sample.table);
           std::lock_guard<std::mutex> l(m);
           ++counts.table_mismatch;
           counts.peer_table = sample.table;
@@ -251,6 +279,8 @@ Expected<std::unique_ptr<DdsBridge>> DdsBridge::start(
   impl->inbound = loop_inputs;
   impl->table = loop_is_plant ? signal_table_fingerprint(loop_outputs, loop_inputs)
                               : signal_table_fingerprint(loop_inputs, loop_outputs);
+  impl->table_text = loop_is_plant ? signal_table_text(loop_outputs, loop_inputs)
+                                   : signal_table_text(loop_inputs, loop_outputs);
   impl->quantize = dds.quantize;
   impl->out_topic = dds_topic(dds, instance, loop_is_plant);
   impl->in_topic = dds_topic(dds, instance, !loop_is_plant);
@@ -293,6 +323,24 @@ Expected<std::unique_ptr<DdsBridge>> DdsBridge::start(
   dds_delete_qos(qos);
   if (impl->writer < 0) return dds_fail("writer", impl->writer);
   if (impl->reader < 0) return dds_fail("reader", impl->reader);
+  // Each host's table, once, for a peer with another to name what differs.
+  {
+    dds_qos_t* tq = dds_create_qos();
+    dds_qset_reliability(tq, DDS_RELIABILITY_RELIABLE, DDS_MSECS(100));
+    dds_qset_durability(tq, DDS_DURABILITY_TRANSIENT_LOCAL);
+    dds_qset_history(tq, DDS_HISTORY_KEEP_LAST, 1);
+    const dds_entity_t out_t = dds_create_topic(impl->participant, &ehs_hil_msg_dds__SignalTable__desc,
+                                                (impl->out_topic + "_table").c_str(), tq, nullptr);
+    const dds_entity_t in_t = dds_create_topic(impl->participant, &ehs_hil_msg_dds__SignalTable__desc,
+                                               (impl->in_topic + "_table").c_str(), tq, nullptr);
+    if (out_t > 0) impl->table_writer = dds_create_writer(impl->participant, out_t, tq, nullptr);
+    if (in_t > 0) impl->table_reader = dds_create_reader(impl->participant, in_t, tq, nullptr);
+    dds_delete_qos(tq);
+    auto mine = std::make_unique<TableSample>();
+    mine->fingerprint = impl->table;
+    std::snprintf(mine->text, sizeof mine->text, "%s", impl->table_text.c_str());
+    if (impl->table_writer > 0) (void)dds_write(impl->table_writer, mine.get());
+  }
   impl->waitset = dds_create_waitset(impl->participant);
   const dds_entity_t data = dds_create_readcondition(impl->reader, DDS_ANY_STATE);
   dds_set_status_mask(impl->reader, DDS_DATA_AVAILABLE_STATUS |
@@ -329,10 +377,17 @@ bool DdsBridge::realtime() const { return impl_->realtime; }
 std::string DdsBridge::refusal() const {
   const DdsCounters c = counters();
   if (c.table_mismatch == 0) return "";
+  std::string peer;
+  {
+    std::lock_guard<std::mutex> l(impl_->m);
+    peer = impl_->peer_table_text;
+  }
+  const std::string differs = peer.empty() ? "the peer published no table to compare"
+                                           : signal_table_difference(impl_->table_text, peer);
   return "wire.dds: " + std::to_string(c.table_mismatch) +
          " samples refused from a peer with another signal table (its fingerprint " +
          fingerprint_text(c.peer_table) + ", this host's " + fingerprint_text(impl_->table) +
-         "): both hosts need the same [[signals]] (docs/signals.md)";
+         "; " + differs + "): both hosts need the same [[signals]] (docs/signals.md)";
 }
 
 std::string DdsBridge::describe() const {

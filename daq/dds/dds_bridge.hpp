@@ -47,6 +47,16 @@ struct DdsCounters {
                                                      const std::vector<ChannelSettings>& command);
 /// "0x..." of a fingerprint, for messages.
 [[nodiscard]] std::string fingerprint_text(std::uint64_t f);
+/// The table as each host publishes it once on its table topic (<topic>_table, reliable,
+/// transient-local), one line a signal in wire order: "sensor load_force [N] -5000..5000
+/// pm10v", the fingerprint's fields; for a peer to name what differs.
+[[nodiscard]] std::string signal_table_text(const std::vector<ChannelSettings>& sensors,
+                                            const std::vector<ChannelSettings>& command);
+/// What differs between this host's table text and a peer's, signal by signal ("sensor
+/// 'load_force': here [N] -5000..5000 pm10v, on the peer [N] -5000..6000 pm10v"; "only
+/// here", "only on the peer", "in another place"); "" if nothing does.
+[[nodiscard]] std::string signal_table_difference(const std::string& ours,
+                                                  const std::string& theirs);
 
 class DdsBridge {
  public:

@@ -85,6 +85,71 @@ std::uint64_t signal_table_fingerprint(const std::vector<ChannelSettings>& senso
   return h;
 }
 
+std::string signal_table_text(const std::vector<ChannelSettings>& sensors,
+                              const std::vector<ChannelSettings>& command) {
+  std::string out;
+  char span[80];
+  for (const auto* list : {&sensors, &command}) {
+    for (const auto& c : *list) {
+      std::snprintf(span, sizeof span, "%.9g..%.9g", c.eng_min, c.eng_max);
+      out += std::string(list == &sensors ? "sensor " : "command ") + c.name + " [" + c.unit +
+             "] " + span + " " + range_name(c.range) + "\n";
+    }
+  }
+  return out;
+}
+
+namespace {
+// "sensor load_force" -> "[N] -5000..5000 pm10v", in order.
+std::vector<std::pair<std::string, std::string>> table_lines(const std::string& text) {
+  std::vector<std::pair<std::string, std::string>> out;
+  std::size_t at = 0;
+  while (at < text.size()) {
+    const std::size_t end = std::min(text.find('\n', at), text.size());
+    const std::string line = text.substr(at, end - at);
+    const std::size_t name_end = line.find(' ', line.find(' ') + 1);
+    if (name_end != std::string::npos) out.emplace_back(line.substr(0, name_end), line.substr(name_end + 1));
+    at = end + 1;
+  }
+  return out;
+}
+}  // namespace
+
+std::string signal_table_difference(const std::string& ours, const std::string& theirs) {
+  const auto a = table_lines(ours), b = table_lines(theirs);
+  std::string out;
+  const auto add = [&out](const std::string& what) { out += (out.empty() ? "" : "; ") + what; };
+  // A signal's place among its direction's, from 1 (the wire channel's order).
+  const auto place = [](const auto& lines, auto at) {
+    const std::string dir = at->first.substr(0, at->first.find(' '));
+    return std::count_if(lines.begin(), at, [&](const auto& l) {
+             return l.first.compare(0, dir.size() + 1, dir + " ") == 0;
+           }) + 1;
+  };
+  const auto quoted = [](const std::string& key) {
+    const std::size_t sp = key.find(' ');
+    return key.substr(0, sp) + " '" + key.substr(sp + 1) + "'";
+  };
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    const auto it = std::find_if(b.begin(), b.end(), [&](const auto& l) { return l.first == a[i].first; });
+    if (it == b.end()) {
+      add(quoted(a[i].first) + " only here");
+    } else if (it->second != a[i].second) {
+      add(quoted(a[i].first) + ": here " + a[i].second + ", on the peer " + it->second);
+    } else if (place(a, a.begin() + static_cast<long>(i)) != place(b, it)) {
+      add(quoted(a[i].first) + " in another place (here " +
+          std::to_string(place(a, a.begin() + static_cast<long>(i))) + ", on the peer " +
+          std::to_string(place(b, it)) + ")");
+    }
+  }
+  for (const auto& l : b) {
+    if (std::none_of(a.begin(), a.end(), [&](const auto& m) { return m.first == l.first; })) {
+      add(quoted(l.first) + " only on the peer");
+    }
+  }
+  return out;
+}
+
 std::string fingerprint_text(std::uint64_t f) {
   char text[24];
   std::snprintf(text, sizeof text, "0x%016llx", static_cast<unsigned long long>(f));

@@ -110,10 +110,10 @@ class Dds(unittest.TestCase):
         self.ns.remove()
         shutil.rmtree(self.tmp, ignore_errors=True)
 
-    def start(self, role, out, duration, exp="backstepping_table5"):
+    def start(self, role, out, duration, exp="backstepping_table5", sets=()):
         exe = os.path.join(rig.BIN, "plant_sim" if role == "plant" else "controller")
         cmd = [*self.ns.exec(role), exe, "--config", rig.experiment(exp), "--out", out]
-        for s in [f'rig.instance="{self.inst}"', f"experiment.duration_s={duration}", *self.ns.sets(role)]:
+        for s in [f'rig.instance="{self.inst}"', f"experiment.duration_s={duration}", *self.ns.sets(role), *sets]:
             cmd += ["--set", s]
         p = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
         self.procs.append(p)
@@ -228,6 +228,25 @@ class Dds(unittest.TestCase):
         rows = rig.load_csv(os.path.join(self.tmp, "plant", "plant.csv"))
         late = [r for r in rows if float(r["t_s"]) > 5.0 and r["safe"] == "0"]
         self.assertGreater(len(late), 1000)
+
+    def test_hosts_with_different_tables_refuse_each_other_naming_the_signal(self):
+        # The controller's load cell on a wider span: the same names, another table. The
+        # controller refuses every sample of the plant and says which signal differs, from the
+        # table the plant published (it never sends: it waits for a sample it can read).
+        plant = self.start("plant", os.path.join(self.tmp, "plant"), 2)
+        ctrl = self.start("controller", os.path.join(self.tmp, "ctrl"), 2,
+                          sets=["wire.sensors.load_force.eng_max=6000.0"])
+        plant.wait(timeout=60)
+        ctrl.wait(timeout=60)
+        ps = rig.load_json(os.path.join(self.tmp, "plant", "plant_summary.json"))["dds"]
+        cs = rig.load_json(os.path.join(self.tmp, "ctrl", "controller_summary.json"))["dds"]
+        print(f"controller: {cs.get('refusal')}")
+        # Measured 1995 of the plant's 1995 samples refused; bound: half of them.
+        self.assertGreater(cs["table_mismatch"], ps["sent"] / 2)
+        self.assertEqual(cs["received"], 0)
+        self.assertIn("sensor 'load_force': here [N] -5000..6000 pm10v, on the peer [N] -5000..5000 pm10v",
+                      cs["refusal"])
+        self.assertEqual(ps["received"], 0)
 
     def test_a_third_participant_sees_the_topics_and_bad_samples_are_rejected(self):
         plant = self.start("plant", os.path.join(self.tmp, "plant"), 7)
