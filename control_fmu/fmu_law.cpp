@@ -27,8 +27,8 @@ Expected<std::shared_ptr<const FmuLawMapping>> map_fmu_law(const fmi::ModelDescr
     m->write_names.push_back(signal);
   }
   for (const auto& [source, name] : s.inputs) {
-    auto v = fmi::check_real_signal(md, name, fmi::Causality::kInput,
-                                    "controller.fmu.inputs." + source);
+    auto v =
+        fmi::check_real_signal(md, name, fmi::Causality::kInput, "controller.fmu.inputs." + source);
     if (!v) return v.error();
     m->input_vrs.push_back((*v)->value_reference);
     const auto rig = std::find(kFmuLawRigInputs.begin(), kFmuLawRigInputs.end(), source);

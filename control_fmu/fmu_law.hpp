@@ -21,8 +21,8 @@ namespace hil::control {
 
 /// What the rig gives the FMU besides the signal table's sensors, by [controller.fmu.inputs]
 /// key; any other key there is a sensor signal of the table, by name.
-inline constexpr std::array<const char*, 4> kFmuLawRigInputs = {
-    "reference", "reference_velocity", "reference_acceleration", "time"};
+inline constexpr std::array<const char*, 4> kFmuLawRigInputs = {"reference", "reference_velocity",
+                                                                "reference_acceleration", "time"};
 
 struct FmuLawMapping;
 

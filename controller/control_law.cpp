@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 
 #include "controller/builtin_laws.hpp"
 #include "controller/law_library.hpp"
@@ -63,6 +64,17 @@ ControlLaw::ControlLaw(const ControlSettings& s, LawPtr external)
       checkpoints_(identifier_, std::max(s.guard.frozen_samples + 1, s.guard.max_dropped_run) + 4),
       load_svf_(SvfCoefficients::make(s.load_rate_lambda_rad_per_s, s.dt_s)),
       retune_blend_(s.switch_blend_s, s.dt_s) {
+  if (s.law != nullptr && s.mode == ControlMode::kExternal) {
+    const LawNeeds& n = s.law->needs;
+    for (std::size_t i = 0; n.reference != nullptr && i < s.law->signal_names.size(); ++i) {
+      if (std::strcmp(s.law->signal_names[i], n.reference) == 0)
+        reference_signal_ = static_cast<int>(i);
+    }
+    const auto reads = reads_of(n);
+    for (std::size_t i = 0; n.output != nullptr && i < reads.size(); ++i) {
+      if (std::strcmp(reads[i].name, n.output) == 0) output_read_ = static_cast<int>(i);
+    }
+  }
   auto own = make_builtin_laws(s);
   for (std::size_t m = 0; m < own.size(); ++m) laws_[m] = LawPtr(own[m].release(), LawDeleter{});
   laws_[static_cast<int>(ControlMode::kExternal)] = std::move(external);
@@ -147,8 +159,7 @@ void ControlLaw::retune(const Signal& reference, const LawValueTable& values,
 }
 
 ControlOutput ControlLaw::update(double t_s, const Measurement& m, const SensorVerdict& verdict,
-                                 const ReadTiming& read,
-                                 std::span<const double> sensors) noexcept {
+                                 const ReadTiming& read, std::span<const double> sensors) noexcept {
   ControlOutput out;
   out.reference = s_.reference.evaluate(t_s);
   out.measured_error_m = measured_error(t_s, m, read);
@@ -210,6 +221,13 @@ ControlOutput ControlLaw::update(double t_s, const Measurement& m, const SensorV
     out.law_fault = ControlOutput::LawFault::kNonFinite;
     out.commands = {};
     out.u_ma = u = 0.0;
+  }
+  if (tracks_its_own()) {
+    // The law's own reference against the output it declares, at this sample.
+    if (reference_signal_ >= 0)
+      out.reference = {out.signals[reference_signal_], 0.0, 0.0, 0.0, 0.0};
+    const double y = output_read_ >= 0 ? read_[output_read_] : m.position_m;
+    out.measured_error_m = out.reference[0] - y;
   }
   note_command(t_s, u);
   return out;

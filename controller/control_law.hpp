@@ -74,8 +74,7 @@ class ControlLaw {
   /// sensors: every sensor channel's value (the wire's frame), from which the law in use is
   /// handed its declared reads (ControlSettings::wiring); empty: the paper's five from m.
   ControlOutput update(double t_s, const Measurement& m, const SensorVerdict& verdict,
-                       const ReadTiming& read = {},
-                       std::span<const double> sensors = {}) noexcept;
+                       const ReadTiming& read = {}, std::span<const double> sensors = {}) noexcept;
   /// @rt After update(), once its command is out: the learning that the command did not need
   /// (identification and PID modes), and the estimate it gave into out (theta, trust,
   /// condition). Call it before using the identifier (the next update() does it otherwise);
@@ -109,6 +108,10 @@ class ControlLaw {
                                       const ReadTiming& read) const noexcept {
     return s_.reference.evaluate(t_s + std::max(0.0, read.late_s) - sample_age(t_s, read))[0] -
            m.position_m;
+  }
+  /// @rt The law in use tracks its own reference and output (LawNeeds::reference, ::output).
+  [[nodiscard]] bool tracks_its_own() const noexcept {
+    return s_.mode == ControlMode::kExternal && (reference_signal_ >= 0 || output_read_ >= 0);
   }
   /// @rt The reference in force.
   [[nodiscard]] const Signal& reference() const noexcept { return s_.reference; }
@@ -155,6 +158,10 @@ class ControlLaw {
   [[nodiscard]] const LawWiring& wiring() const noexcept { return s_.wiring[slot_of(s_.mode)]; }
   std::array<double, kMaxLawReads> read_{};
   std::size_t read_count_ = 0;
+  // The law of its own's declared reference (its signal's index) and output (its read's
+  // index): -1 for the rig's x_d and position.
+  int reference_signal_ = -1;
+  int output_read_ = -1;
   ThetaIdentifier identifier_;
   IdentifierCheckpoints checkpoints_;  // what it knew before a fault's suspect run
   SvfCoefficients load_svf_;

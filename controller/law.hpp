@@ -56,12 +56,12 @@ enum class KeyKind : std::uint8_t {
 /// console and [[schedule]] while the rig runs; or a string (kind kText, kPath), set before
 /// the run only.
 struct LawKey {
-  const char* name;  ///< e.g. "lambda_per_s": a TOML key, units in the name
-  double initial;    ///< the value when the file does not set it
-  double min, max;   ///< inclusive range
-  bool live;         ///< may change while the rig runs (Law::retune)
-  bool integer;      ///< must be a whole number
-  const char* help;  ///< one line, for the console and the docs
+  const char* name;                 ///< e.g. "lambda_per_s": a TOML key, units in the name
+  double initial;                   ///< the value when the file does not set it
+  double min, max;                  ///< inclusive range
+  bool live;                        ///< may change while the rig runs (Law::retune)
+  bool integer;                     ///< must be a whole number
+  const char* help;                 ///< one line, for the console and the docs
   KeyKind kind = KeyKind::kNumber;  ///< a string key's initial is "" (initial, min, max unused)
 };
 
@@ -92,6 +92,12 @@ struct LawNeeds {
   /// The law uses the hydraulic model theta (LawContext::theta_initial, LawInput::theta): the
   /// experiment must give controller.theta_initial. A model-free law sets it false.
   bool model = true;
+  /// What the law tracks, for the record (x_d_m, error_measured_m) and the summary's tracking
+  /// figures: `reference` names one of its own signals (Law::signals) that holds its
+  /// reference (nullptr: the rig's reference generator's x_d), `output` the sensor signal it
+  /// reads that should follow it (nullptr: position).
+  const char* reference = nullptr;
+  const char* output = nullptr;
 };
 
 /// @rt The signals a law reads and writes, the paper's where it names none.

@@ -2,6 +2,7 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <dlfcn.h>
@@ -125,6 +126,21 @@ Expected<void> check_description(const LawDescription& d, const std::string& whe
   }
   if (auto ok = check_claims(d); !ok) {
     return refuse(ok.error().message);
+  }
+  if (d.needs.reference != nullptr &&
+      std::none_of(d.signal_names.begin(), d.signal_names.end(),
+                   [&](const char* n) { return std::strcmp(n, d.needs.reference) == 0; })) {
+    return refuse("law '" + text_of(d.name) + "': its reference '" + text_of(d.needs.reference) +
+                  "' is not one of its signals");
+  }
+  if (d.needs.output != nullptr) {
+    const auto reads = reads_of(d.needs);
+    if (std::none_of(reads.begin(), reads.end(), [&](const SignalClaim& c) {
+          return std::strcmp(c.name, d.needs.output) == 0;
+        })) {
+      return refuse("law '" + text_of(d.name) + "': its output '" + text_of(d.needs.output) +
+                    "' is not a signal it reads");
+    }
   }
   return {};
 }

@@ -37,17 +37,16 @@ Expected<std::size_t> find(const LawDescription& d, const SignalClaim& c, const 
 Expected<void> check_list(const LawDescription& d, std::span<const SignalClaim> list,
                           const char* what, int most) {
   const std::string law = "law '" + text_of(d.name) + "'";
-  if (list.size() > static_cast<std::size_t>(most) ||
-      (list.data() == nullptr && !list.empty())) {
+  if (list.size() > static_cast<std::size_t>(most) || (list.data() == nullptr && !list.empty())) {
     return Error{law + " declares " + std::to_string(list.size()) + " " + what + " (at most " +
                      std::to_string(most) + ")",
                  false, "controller.law_library"};
   }
   for (std::size_t i = 0; i < list.size(); ++i) {
     const SignalClaim& c = list[i];
-    const bool named = c.name != nullptr && *c.name != '\0' && std::strlen(c.name) <= 40 &&
-                       std::strspn(c.name, "abcdefghijklmnopqrstuvwxyz0123456789_") ==
-                           std::strlen(c.name);
+    const bool named =
+        c.name != nullptr && *c.name != '\0' && std::strlen(c.name) <= 40 &&
+        std::strspn(c.name, "abcdefghijklmnopqrstuvwxyz0123456789_") == std::strlen(c.name);
     if (!named) {
       return Error{law + " " + what + " " + std::to_string(i) + ": '" + text_of(c.name) +
                        "' is not a lower-case signal name",

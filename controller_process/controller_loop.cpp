@@ -50,6 +50,16 @@ void ControllerLoop::summarize(rig::Json& j) const {
       .value("over_budget", static_cast<unsigned long long>(lt.over_budget))
       .value("faults", static_cast<unsigned long long>(law_faults_))
       .end_object();
+  // What the tracking figures compare (the summary's): x_d_m (the rig's reference, or the
+  // law's own) against the true value of the output signal.
+  const LawDescription* own = s_.control.law;
+  const bool declared = own != nullptr && s_.control.mode == ControlMode::kExternal;
+  j.begin_object("tracks")
+      .value("reference", declared && own->needs.reference != nullptr
+                              ? ("law_" + std::string(own->needs.reference)).c_str()
+                              : "x_d")
+      .value("output", declared && own->needs.output != nullptr ? own->needs.output : "position")
+      .end_object();
   if (law_faults_ > 0) j.value("ending", law_fault_text());
   const Theta& th = law_.identifier().theta();
   j.begin_object("theta_estimate");
@@ -110,18 +120,20 @@ void ControllerLoop::cycle(double t, std::int64_t deadline_ns, std::int64_t wake
   ControlOutput out;
   const bool acted = judged.acted;
   if (acted) {
-    out = law_.update(
-        t, m, verdict,
-        {late_s, static_cast<double>(found.behind) * s_.plant_period_s, judged.timely},
-        std::span<const double>(in.value.data(), s_.sensor_count));
+    out =
+        law_.update(t, m, verdict,
+                    {late_s, static_cast<double>(found.behind) * s_.plant_period_s, judged.timely},
+                    std::span<const double>(in.value.data(), s_.sensor_count));
   } else {
     // The same plant sample again (the clocks slipped, or the plant stalled). Hold the
     // output rather than act, or learn, twice on one sample.
     if (verdict.suspect_samples > 0) law_.forget_run(t, verdict.suspect_samples);
     out = last_out_;
-    out.reference = law_.reference().evaluate(t);
-    out.measured_error_m = law_.measured_error(
-        t, m, {late_s, static_cast<double>(found.behind) * s_.plant_period_s, false});
+    if (!law_.tracks_its_own()) {  // a law's own reference holds with its output
+      out.reference = law_.reference().evaluate(t);
+      out.measured_error_m = law_.measured_error(
+          t, m, {late_s, static_cast<double>(found.behind) * s_.plant_period_s, false});
+    }
     ++held_samples_;
   }
   auto& cmd = cmd_;

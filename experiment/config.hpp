@@ -41,8 +41,7 @@ inline constexpr int kSensorCount = static_cast<int>(plant::kPlantOutputCount);
 inline constexpr const auto& kSensorNames = plant::kPlantOutputNames;
 /// controller.csv's columns of the paper's five sensors (kSensorNames' order); every other
 /// sensor signal's column is sensor_<name> (sensor_column).
-inline constexpr const char* kSensorColumns[] = {"x1_m", "x2_m_s", "x3_pa", "x4_m",
-                                                 "load_force_n"};
+inline constexpr const char* kSensorColumns[] = {"x1_m", "x2_m_s", "x3_pa", "x4_m", "load_force_n"};
 static_assert(std::size(kSensorColumns) == std::size(plant::kPlantOutputNames));
 /// @nonrt The controller.csv column of sensor signal `name` (docs/telemetry.md).
 [[nodiscard]] inline std::string sensor_column(const std::string& name) {

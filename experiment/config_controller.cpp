@@ -256,8 +256,10 @@ void wire_laws(Section& c, control::ControlSettings& s, const WireSettings& wire
   if (control::identifies(s)) {
     const auto& identify = *control::law_in_slot(control::ControlMode::kIdentify, nullptr);
     if (auto w = control::wire_law(identify, sensors, commands, s.u_limit_ma); !w) {
-      c.error(key, "the identifier (controller.law '" + s.law_name + "') needs the paper's five "
-                   "sensors: " + w.error().message);
+      c.error(key, "the identifier (controller.law '" + s.law_name +
+                       "') needs the paper's five "
+                       "sensors: " +
+                       w.error().message);
     }
   }
 }
@@ -333,7 +335,8 @@ void read_controller(Section c, control::ControlSettings& s, bool open_law,
                                  "'): the starting estimate theta21..theta42");
   }
   s.identification.model_given = c.has("theta_initial");
-  if (s.identification.model_given) read_theta(c.sub("theta_initial"), s.identification.theta_initial);
+  if (s.identification.model_given)
+    read_theta(c.sub("theta_initial"), s.identification.theta_initial);
   {
     Section v = c.sub("valve");
     v.get("supply_pressure_pa", s.identification.valve.supply_pressure_pa);

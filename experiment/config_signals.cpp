@@ -184,8 +184,8 @@ void read_signal_table(Section& top, WireSettings& wire, PlantSettings& plant) {
   }
   // Which sensors a law reads is the law's to say (ControlSettings::wiring, resolved with
   // [controller]); the record keeps every other one.
-  const std::size_t other = static_cast<std::size_t>(
-      std::count_if(sensors.begin(), sensors.end(), [](const auto& c) {
+  const std::size_t other =
+      static_cast<std::size_t>(std::count_if(sensors.begin(), sensors.end(), [](const auto& c) {
         return std::find(std::begin(plant::kPlantOutputNames), std::end(plant::kPlantOutputNames),
                          c.name) == std::end(plant::kPlantOutputNames);
       }));
@@ -193,7 +193,8 @@ void read_signal_table(Section& top, WireSettings& wire, PlantSettings& plant) {
     top.error("signals",
               std::to_string(other) +
                   " sensor signals beyond the paper's five; controller.csv records at most " +
-                  std::to_string(kMaxOtherSensors) + " of them (each record carries room for them)");
+                  std::to_string(kMaxOtherSensors) +
+                  " of them (each record carries room for them)");
   }
   wire.sensors = std::move(sensors);
   wire.command = std::move(command);
@@ -206,10 +207,9 @@ void read_signal_table(Section& top, WireSettings& wire, PlantSettings& plant) {
   // An FMU output of the paper's set that no signal reads is not asked of the FMU (a
   // single-rod FMU need not compute a load pressure for a table without one).
   for (std::size_t i = 0; i < plant::kPlantOutputCount; ++i) {
-    plant.fmu.output_read[i] =
-        std::any_of(plant.sensor_routes.begin(), plant.sensor_routes.end(), [i](const auto& r) {
-          return r.kind == plant::SensorRoute::Kind::kOutput && r.index == i;
-        });
+    plant.fmu.output_read[i] = std::any_of(
+        plant.sensor_routes.begin(), plant.sensor_routes.end(),
+        [i](const auto& r) { return r.kind == plant::SensorRoute::Kind::kOutput && r.index == i; });
   }
 }
 

@@ -68,7 +68,8 @@ Expected<FmuMapping> map_fmu(const fmi::ModelDescription& md, const FmuPlantSett
     m.outputs[i] = *o;
   }
   if (s.command_inputs.size() > kMaxFmuCommands) {
-    return fail_key("signals", "at most " + std::to_string(kMaxFmuCommands) + " FMU command inputs");
+    return fail_key("signals",
+                    "at most " + std::to_string(kMaxFmuCommands) + " FMU command inputs");
   }
   for (const auto& name : s.command_inputs) {
     auto c = signal(md, name, fmi::Causality::kInput, "signals.sink");
@@ -100,8 +101,8 @@ Expected<FmuMapping> map_fmu(const fmi::ModelDescription& md, const FmuPlantSett
   }
   for (const auto& name : s.record) {
     // An input of a command signal is recorded as it was set; else the FMU's outputs.
-    const bool command = std::find(s.command_inputs.begin(), s.command_inputs.end(), name) !=
-                         s.command_inputs.end();
+    const bool command =
+        std::find(s.command_inputs.begin(), s.command_inputs.end(), name) != s.command_inputs.end();
     auto r = signal(md, name, command ? fmi::Causality::kInput : fmi::Causality::kOutput,
                     "plant.fmu.record");
     if (!r) return r.error();

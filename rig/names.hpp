@@ -22,7 +22,8 @@ inline std::string names_json() {
   int n = 0;
   for (const char* p : control::kPhaseNames) j.value(p, n++);
   j.end_object().begin_object("sensor_columns");
-  for (std::size_t i = 0; i < std::size(kSensorColumns); ++i) j.value(kSensorNames[i], kSensorColumns[i]);
+  for (std::size_t i = 0; i < std::size(kSensorColumns); ++i)
+    j.value(kSensorNames[i], kSensorColumns[i]);
   j.end_object().end_object();
   return j.str();
 }

@@ -116,11 +116,36 @@ def true_position_at_controller(plant, ctrl):
     return np.interp(ct, pt, plant["x1_m"]), (ct >= pt[0]) & (ct <= pt[-1])
 
 
-def tracking(plant, ctrl, mode, steady_from, period_s):
+# The plant.csv column of the paper's outputs, by signal source (docs/telemetry.md).
+PLANT_COLUMNS = {"position": "x1_m", "velocity": "x2_m_s", "load_pressure": "x3_pa",
+                 "spool_position": "x4_m", "load_force": "load_force_n"}
+
+
+def output_column(config, output):
+    """The plant.csv column of the true value of sensor signal `output`: its source's (a
+    paper's output, or an FMU variable recorded as fmu_<name>), from the run's signal table."""
+    for s in config.get("signals", []):
+        if s.get("name") == output and s.get("direction") == "sensor":
+            source = s.get("source", output)
+            return PLANT_COLUMNS.get(source, "fmu_" + source)
+    return PLANT_COLUMNS.get(output)
+
+
+def tracking(plant, ctrl, mode, steady_from, period_s, output="position", config=None):
+    """The tracking figures: x_d_m (the rig's reference, or a law's own: its controller summary's
+    `tracks`) against the true value of the output signal it is for (position: x1), in that
+    signal's unit (the keys keep _m)."""
     if ctrl is None or plant is None or ctrl.size == 0 or plant.size == 0:
         return None
-    # The reference at the controller's sample instants against the true position there.
-    x1, ok = true_position_at_controller(plant, ctrl)
+    if output != "position":
+        col = output_column(config or {}, output)
+        if col is None or col not in plant.dtype.names:
+            return None
+        pt, ct = instants_ns(plant), instants_ns(ctrl)
+        x1, ok = np.interp(ct, pt, plant[col]), (ct >= pt[0]) & (ct <= pt[-1])
+    else:
+        # The reference at the controller's sample instants against the true position there.
+        x1, ok = true_position_at_controller(plant, ctrl)
     xd = ctrl["x_d_m"]
     t = ctrl["t_s"]
     x1, xd, t = x1[ok], xd[ok], t[ok]
@@ -128,7 +153,7 @@ def tracking(plant, ctrl, mode, steady_from, period_s):
     e = xd - x1
     steady = t >= steady_from
     out = {"max_abs_error_m": float(np.max(np.abs(e))) if e.size else None,
-           "steady_from_s": steady_from, "samples": int(e.size)}
+           "steady_from_s": steady_from, "samples": int(e.size), "output": output}
     out.update(error_figures(np.abs(e[steady]), "steady_"))
     # What the rig does, beside what this machine let it do: outside the stall windows.
     stalls = stalls_of_both(plant, ctrl, period_s)

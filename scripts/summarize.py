@@ -222,7 +222,8 @@ def summarize_run(run, steady_from=None, plant_exit=None, controller_exit=None, 
         "theta_rel_error": rel,
         "theta_ratios": ratios,
         "identification": cs["identification"] if cs else None,
-        "tracking": tracking(plant, ctrl, mode, steady_from, experiment.get("period_s", 1e-3))
+        "tracking": tracking(plant, ctrl, mode, steady_from, experiment.get("period_s", 1e-3),
+                             ((cs or {}).get("tracks") or {}).get("output", "position"), config)
         if ctrl_mode != "identify" else None,
         "command": command(ctrl, steady_from),
         "timing": {r: side[r]["timing"] if side[r] else None for r in ROLES},
@@ -280,7 +281,12 @@ def summarize_run(run, steady_from=None, plant_exit=None, controller_exit=None, 
     line = (f"{summary['experiment']} ({summary['mode']}, {ctrl_mode})" if ctrl_mode is not None
             else f"{summary['experiment']} ({summary['mode']}; configuration not resolved)")
     if t:
-        mm = lambda v, d: "n/a" if v is None else f"{v * 1e3:.{d}f} mm"  # noqa: E731
+        if t.get("output", "position") == "position":
+            mm = lambda v, d: "n/a" if v is None else f"{v * 1e3:.{d}f} mm"  # noqa: E731
+        else:  # a law's own output, in its signal's unit
+            unit = next((s.get("unit", "") for s in config.get("signals", [])
+                         if s.get("name") == t["output"]), "")
+            mm = lambda v, d: "n/a" if v is None else f"{v:.4g} {unit} of {t['output']}"  # noqa: E731
         line += (f": max |e| {mm(t['max_abs_error_m'], 3)}, steady rms {mm(t['steady_rms_error_m'], 4)}, "
                  f"p99 {mm(t['steady_p99_abs_error_m'], 4)}, max {mm(t['steady_max_abs_error_m'], 4)}")
         if mode == "realtime":

@@ -14,9 +14,9 @@ using namespace hil::testing;
 namespace {
 
 std::vector<TableSignal> paper_sensors() {
-  return {{"position", "m", -0.25, 0.25},  {"velocity", "m/s", -2, 2},
+  return {{"position", "m", -0.25, 0.25},     {"velocity", "m/s", -2, 2},
           {"load_pressure", "Pa", -5e7, 5e7}, {"spool_position", "m", -3e-4, 3e-4},
-          {"load_force", "N", -5e3, 5e3},  {"p_a", "Pa", -1e7, 3e7}};
+          {"load_force", "N", -5e3, 5e3},     {"p_a", "Pa", -1e7, 3e7}};
 }
 const std::vector<TableSignal> kValve = {{"valve_current", "mA", -12, 12}};
 
@@ -160,8 +160,9 @@ TEST(LawWiring, AStringKeyIsNeitherLiveNorAnInteger) {
   d.keys = kLive;
   const auto refused = check_description(d, "lib");
   ASSERT_FALSE(refused);
-  EXPECT_NE(refused.error().message.find("'table_file': a string key is neither live nor an integer"),
-            std::string::npos)
+  EXPECT_NE(
+      refused.error().message.find("'table_file': a string key is neither live nor an integer"),
+      std::string::npos)
       << refused.error().message;
   d.keys = kFine;
   EXPECT_TRUE(check_description(d, "lib"));

@@ -95,7 +95,8 @@ TEST_F(ConfigTest, ASignalTablesMistakesAreRefusedByKey) {
        "9 sensor signals beyond the paper's five; controller.csv records at most 8"},
       {paper_table() + signal_entry("valve_2", "command", "unit = \"mA\"\n"),
        "signals[6].sink': 'valve_2' is not an input of the cylinder (its input: valve_current)"},
-      {paper_table() + signal_entry("valve_2", "command", "unit = \"mA\"\nsink = \"valve_current\"\n"),
+      {paper_table() +
+           signal_entry("valve_2", "command", "unit = \"mA\"\nsink = \"valve_current\"\n"),
        "signals[6].sink': a second command drives the valve current"},
       {[] {
          std::string t;

@@ -8,11 +8,11 @@
 
 #include <algorithm>
 #include <array>
-#include <span>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <span>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -41,8 +41,8 @@ struct Row {
 
 // controller.csv's columns the check reads, by name (docs/telemetry.md): the time, each
 // sensor signal of the run's table, the command.
-hil::Expected<std::vector<Row>> read_recording(const std::string& path,
-                                               const std::vector<hil::daq::ChannelSettings>& table) {
+hil::Expected<std::vector<Row>> read_recording(
+    const std::string& path, const std::vector<hil::daq::ChannelSettings>& table) {
   std::ifstream in(path);
   if (!in) return hil::fail(path + ": cannot be read (a run folder's controller.csv)");
   std::string line;
@@ -149,8 +149,8 @@ int main(int argc, char** argv) {
           r.finite ? SensorVerdict::healthy()
                    : SensorVerdict{hil::control::SensorFault::kNotANumber, false, false};
       if (!r.finite) ++unfit;
-      ControlOutput out = law->update(r.t_s, r.m, verdict, {},
-                                      std::span<const double>(r.frame.data(), sensors));
+      ControlOutput out =
+          law->update(r.t_s, r.m, verdict, {}, std::span<const double>(r.frame.data(), sensors));
       law->finish(out);
       u[k] = out.u_ma;
       // A throw leaves the safe state for the rest of the run: it is counted once, and the

@@ -329,10 +329,12 @@ Expected<std::unique_ptr<DdsBridge>> DdsBridge::start(
     dds_qset_reliability(tq, DDS_RELIABILITY_RELIABLE, DDS_MSECS(100));
     dds_qset_durability(tq, DDS_DURABILITY_TRANSIENT_LOCAL);
     dds_qset_history(tq, DDS_HISTORY_KEEP_LAST, 1);
-    const dds_entity_t out_t = dds_create_topic(impl->participant, &ehs_hil_msg_dds__SignalTable__desc,
-                                                (impl->out_topic + "_table").c_str(), tq, nullptr);
-    const dds_entity_t in_t = dds_create_topic(impl->participant, &ehs_hil_msg_dds__SignalTable__desc,
-                                               (impl->in_topic + "_table").c_str(), tq, nullptr);
+    const dds_entity_t out_t =
+        dds_create_topic(impl->participant, &ehs_hil_msg_dds__SignalTable__desc,
+                         (impl->out_topic + "_table").c_str(), tq, nullptr);
+    const dds_entity_t in_t =
+        dds_create_topic(impl->participant, &ehs_hil_msg_dds__SignalTable__desc,
+                         (impl->in_topic + "_table").c_str(), tq, nullptr);
     if (out_t > 0) impl->table_writer = dds_create_writer(impl->participant, out_t, tq, nullptr);
     if (in_t > 0) impl->table_reader = dds_create_reader(impl->participant, in_t, tq, nullptr);
     dds_delete_qos(tq);
@@ -386,8 +388,8 @@ std::string DdsBridge::refusal() const {
                                            : signal_table_difference(impl_->table_text, peer);
   return "wire.dds: " + std::to_string(c.table_mismatch) +
          " samples refused from a peer with another signal table (its fingerprint " +
-         fingerprint_text(c.peer_table) + ", this host's " + fingerprint_text(impl_->table) +
-         "; " + differs + "): both hosts need the same [[signals]] (docs/signals.md)";
+         fingerprint_text(c.peer_table) + ", this host's " + fingerprint_text(impl_->table) + "; " +
+         differs + "): both hosts need the same [[signals]] (docs/signals.md)";
 }
 
 std::string DdsBridge::describe() const {

@@ -108,7 +108,8 @@ std::vector<std::pair<std::string, std::string>> table_lines(const std::string& 
     const std::size_t end = std::min(text.find('\n', at), text.size());
     const std::string line = text.substr(at, end - at);
     const std::size_t name_end = line.find(' ', line.find(' ') + 1);
-    if (name_end != std::string::npos) out.emplace_back(line.substr(0, name_end), line.substr(name_end + 1));
+    if (name_end != std::string::npos)
+      out.emplace_back(line.substr(0, name_end), line.substr(name_end + 1));
     at = end + 1;
   }
   return out;
@@ -122,16 +123,18 @@ std::string signal_table_difference(const std::string& ours, const std::string& 
   // A signal's place among its direction's, from 1 (the wire channel's order).
   const auto place = [](const auto& lines, auto at) {
     const std::string dir = at->first.substr(0, at->first.find(' '));
-    return std::count_if(lines.begin(), at, [&](const auto& l) {
-             return l.first.compare(0, dir.size() + 1, dir + " ") == 0;
-           }) + 1;
+    return std::count_if(
+               lines.begin(), at,
+               [&](const auto& l) { return l.first.compare(0, dir.size() + 1, dir + " ") == 0; }) +
+           1;
   };
   const auto quoted = [](const std::string& key) {
     const std::size_t sp = key.find(' ');
     return key.substr(0, sp) + " '" + key.substr(sp + 1) + "'";
   };
   for (std::size_t i = 0; i < a.size(); ++i) {
-    const auto it = std::find_if(b.begin(), b.end(), [&](const auto& l) { return l.first == a[i].first; });
+    const auto it =
+        std::find_if(b.begin(), b.end(), [&](const auto& l) { return l.first == a[i].first; });
     if (it == b.end()) {
       add(quoted(a[i].first) + " only here");
     } else if (it->second != a[i].second) {

@@ -63,11 +63,11 @@ constexpr std::array<LawKey, kKeyCount> kKeys = {{
 #ifdef SINGLE_ROD_OBSERVER
 constexpr bool kObserved = true;
 constexpr SignalClaim kReads[] = {{"position", "m"}, {"p_a", "Pa"}, {"p_b", "Pa"}};
-constexpr std::array<const char*, 6> kSignals = {"z1_m",    "spool_demand_m", "velocity_m_s",
+constexpr std::array<const char*, 6> kSignals = {"z1_m",   "spool_demand_m", "velocity_m_s",
                                                  "load_n", "spool_m",        "force_error_n"};
 #else
 constexpr bool kObserved = false;
-constexpr SignalClaim kReads[] = {{"position", "m"}, {"velocity", "m/s"},   {"p_a", "Pa"},
+constexpr SignalClaim kReads[] = {{"position", "m"}, {"velocity", "m/s"},     {"p_a", "Pa"},
                                   {"p_b", "Pa"},     {"spool_position", "m"}, {"load_force", "N"}};
 constexpr std::array<const char*, 3> kSignals = {"z1_m", "spool_demand_m", "force_error_n"};
 #endif
@@ -125,7 +125,8 @@ class SingleRod final : public hil::control::Law {
     l_ = {3.0 * w, 3.0 * w * w, w * w * w};
   }
   static const char* refuse(const LawContext& c) noexcept {
-    if (!(c.values[kModel + 1] < c.values[kModel])) return "rod_diameter_m must be below piston_diameter_m";
+    if (!(c.values[kModel + 1] < c.values[kModel]))
+      return "rod_diameter_m must be below piston_diameter_m";
     return nullptr;
   }
   void reset(const LawStart& from) noexcept override {
@@ -169,8 +170,8 @@ class SingleRod final : public hil::control::Law {
          xv_d) /
         h;
     // Step 4: the spool's lag inverted, x_v' = x_v_d' - k4 (x_v - x_v_d).
-    const double u = (s[kXv] + model_.tau * (xv_d_rate - g_.k4 * (s[kXv] - xv_d))) /
-                     model_.valve_gain;
+    const double u =
+        (s[kXv] + model_.tau * (xv_d_rate - g_.k4 * (s[kXv] - xv_d))) / model_.valve_gain;
     signals_[0] = s[kX] - r[0];
     signals_[1] = xv_d;
     if constexpr (kObserved) {

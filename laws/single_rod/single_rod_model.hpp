@@ -83,8 +83,7 @@ struct Cylinder {
     const double qa = xv >= 0.0 ? c * psi(supply - s[kPa]) : -c * psi(s[kPa] - tank);
     const double qb = xv >= 0.0 ? c * psi(s[kPb] - tank) : -c * psi(supply - s[kPb]);
     const double ql = leakage * (s[kPa] - s[kPb]);
-    return {s[kV], acceleration(s, f_load),
-            beta / volume_a(s[kX]) * (qa - area_a * s[kV] - ql),
+    return {s[kV], acceleration(s, f_load), beta / volume_a(s[kX]) * (qa - area_a * s[kV] - ql),
             beta / volume_b(s[kX]) * (area_b * s[kV] + ql - qb), (valve_gain * u_ma - xv) / tau};
   }
   /// The state after time h under u_ma held (RK4 in steps of at most 0.25 ms).

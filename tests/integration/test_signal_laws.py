@@ -132,6 +132,34 @@ class SignalLaws(rig.RigTestCase):
         self.assertLess(rms, 1.3)
         self.assertLess(max(abs(x) for x in d) / lsb, 7.0)
 
+    def test_the_tracking_figures_are_of_what_the_law_declares_it_tracks(self):
+        # The test law pressure_tracker holds p_a at a reference of its own (a key, 8 MPa) and
+        # declares both: controller.csv's x_d_m is its reference, error_measured_m its error
+        # on p_a, and the summary's tracking figures compare x_d_m with the FMU's true p_a.
+        out = self.out("pressure")
+        lib = os.path.join(os.path.dirname(rig.BIN), "lib", "test_laws", "libpressure_tracker.so")
+        s = self.lockstep("single_rod_pressures", out,
+                          sets=["controller.law=pressure_tracker", f'controller.law_library="{lib}"'])
+        t = s["tracking"]
+        self.assertEqual(t["output"], "p_a")
+        c = rig.load_csv(os.path.join(out, "controller.csv"))
+        p = rig.load_csv(os.path.join(out, "plant.csv"))
+        self.assertTrue(all(r["x_d_m"] == r["law_reference_pa"] for r in c))
+        # The measured error is on the law's read of p_a.
+        worst = max(abs(float(r["x_d_m"]) - float(r["sensor_p_a"]) - float(r["error_measured_m"]))
+                    for r in c)
+        self.assertLess(worst, 1.0)  # Pa: the CSV's nine digits of 8e6
+        # The steady RMS, computed here from the CSV files row by row, is the summary's (which
+        # takes p_a at the controller's instants and leaves out the rows past the plant's run):
+        # measured 8.5e-5 apart, relatively; bound 1e-3. A figure of the position would be
+        # some micrometres, not megapascals.
+        steady = [(float(a["x_d_m"]) - float(b["fmu_p_a_pa"]))
+                  for a, b in zip(c, p) if float(a["t_s"]) >= 10.0]
+        rms = math.sqrt(sum(e * e for e in steady) / len(steady))
+        print(f"pressure_tracker: steady rms {t['steady_rms_error_m']:.6g} Pa (from the CSV {rms:.6g})")
+        self.assertLess(abs(rms - t["steady_rms_error_m"]) / rms, 1e-3)
+        self.assertGreater(t["steady_rms_error_m"], 1e3)
+
     def test_a_law_on_a_table_without_its_signals_is_refused_by_name(self):
         out = self.out("refused")
         r = rig.run_hil(rig.experiment("single_rod_observer"), out,

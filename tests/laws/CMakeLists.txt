@@ -14,3 +14,8 @@ add_library(two_commands MODULE two_commands.cpp)
 target_link_libraries(two_commands PRIVATE ehs_hil::control)
 set_target_properties(two_commands PROPERTIES CXX_VISIBILITY_PRESET hidden
                                               LIBRARY_OUTPUT_DIRECTORY ${HIL_TEST_LAWS_DIR})
+# A law tracking a reference of its own on p_a (tests/integration/test_signal_laws.py).
+add_library(pressure_tracker MODULE pressure_tracker.cpp)
+target_link_libraries(pressure_tracker PRIVATE ehs_hil::control)
+set_target_properties(pressure_tracker PROPERTIES CXX_VISIBILITY_PRESET hidden
+                                                  LIBRARY_OUTPUT_DIRECTORY ${HIL_TEST_LAWS_DIR})

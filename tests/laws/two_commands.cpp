@@ -53,4 +53,5 @@ class TwoCommands final : public hil::control::Law {
 }  // namespace
 
 HIL_EXPORT_LAW(TwoCommands, "two_commands", "valve at 0, the spool commanded in metres", kKeys,
-               kSignals, (hil::control::LawNeeds{.reads = kReads, .writes = kWrites, .model = false}))
+               kSignals,
+               (hil::control::LawNeeds{.reads = kReads, .writes = kWrites, .model = false}))
