@@ -13,7 +13,9 @@ Expected<std::shared_ptr<const FmuLawMapping>> map_fmu_law(const fmi::ModelDescr
   if (outputs.empty()) {
     return fail_key("controller.fmu.outputs", "map at least one command (valve_current ...)");
   }
-  for (const auto& [signal, name] : outputs) {
+  for (const auto& output : outputs) {
+    const std::string& signal = output.first;  // (a lambda below takes it: not a binding)
+    const std::string& name = output.second;
     const std::string key = signal == "valve_current" && name == s.valve_current
                                 ? "controller.fmu.valve_current"
                                 : "controller.fmu.outputs." + signal;

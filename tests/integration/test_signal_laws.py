@@ -33,11 +33,14 @@ class SignalLaws(rig.RigTestCase):
         self.assertEqual(r.returncode, 0, r.stderr[-2000:])
         return rig.load_json(os.path.join(out, "summary.json"))
 
+    def steady_rms(self, name, out):
+        rms = self.lockstep(name, out)["tracking"]["steady_rms_error_m"]
+        print(f"{name}: steady rms {rms * 1e3:.4f} mm")
+        return rms
+
     def test_single_rod_backstepping_on_both_pressures_tracks_the_papers_sine(self):
         out = self.out("pressures")
-        s = self.lockstep("single_rod_pressures", out)
-        rms = s["tracking"]["steady_rms_error_m"]
-        print(f"single_rod_backstepping: steady rms {rms * 1e3:.4f} mm")
+        rms = self.steady_rms("single_rod_pressures", out)
         # Measured 0.0020 mm (the paper's adaptive loop on the symmetric plant: 0.0018 mm; the
         # paper's loop on this FMU: 1.151 mm); bound 0.0030 mm.
         self.assertLess(rms, 0.0030e-3)
@@ -49,9 +52,7 @@ class SignalLaws(rig.RigTestCase):
 
     def test_the_observer_law_tracks_on_position_and_pressures_only(self):
         out = self.out("observer")
-        s = self.lockstep("single_rod_observer", out)
-        rms = s["tracking"]["steady_rms_error_m"]
-        print(f"single_rod_observer: steady rms {rms * 1e3:.4f} mm")
+        rms = self.steady_rms("single_rod_observer", out)
         # Measured 0.0078 mm; bound 0.012 mm.
         self.assertLess(rms, 0.012e-3)
         c = rig.load_csv(os.path.join(out, "controller.csv"))
