@@ -11,44 +11,6 @@
 
 namespace hil::control {
 
-const char* control_mode_name(ControlMode m) noexcept {
-  return m == ControlMode::kExternal ? "law" : law_in_slot(m, nullptr)->name;
-}
-
-bool identifies(const ControlSettings& s) noexcept {
-  const LawDescription* d = law_in_slot(s.mode, s.law);
-  return (d != nullptr && d->needs.live_theta) ||
-         (s.mode == ControlMode::kBackstepping && s.identify_in_backstepping);
-}
-
-Expected<void> ControlSettings::validate() const {
-  Checks c("controller");
-  c.above("period", dt_s, 0.0)
-      .range_open_low("u_limit_ma", u_limit_ma, 0.0, 1e3)
-      .range_open_low("load_rate_lambda_rad_per_s", load_rate_lambda_rad_per_s, 0.0, 1e5)
-      .range("switch_blend_s", switch_blend_s, 0.0, 10.0)
-      .range_open_low("law_budget_us", law_budget_us, 0.0, 1e6);
-  c.that(mode != ControlMode::kExternal || law != nullptr || law_unresolved, "law",
-         "names a law of its own but none was loaded");
-  // Every law's values against its keys (the loader checks them where the file has them).
-  for (std::size_t m = 0; m < kLawSlots; ++m) {
-    const LawDescription* d = law_in_slot(static_cast<ControlMode>(m), law);
-    if (d == nullptr || (m == slot_of(ControlMode::kExternal) && mode != ControlMode::kExternal))
-      continue;
-    for (std::size_t i = 0; i < d->keys.size(); ++i) {
-      const auto ok = check_key_value(d->keys[i], law_values[m][i]);
-      if (!ok) c.that(false, std::string(d->name) + "." + d->keys[i].name, ok.error().message);
-    }
-  }
-  return c.nested(identification.validate())
-      .nested(reference.validate("controller.reference"))
-      .nested(excitation.validate("controller.excitation"))
-      .nested(probe.validate("controller.adaptive.probe"))
-      .nested(guard.validate())
-      .nested(timing.validate())
-      .result();
-}
-
 void ControlLaw::LawDeleter::operator()(Law* l) const noexcept {
   if (destroy != nullptr) {
     destroy(l);
@@ -231,40 +193,6 @@ ControlOutput ControlLaw::update(double t_s, const Measurement& m, const SensorV
   }
   note_command(t_s, u);
   return out;
-}
-
-bool ControlLaw::gather_reads(const Measurement& m, std::span<const double> sensors) noexcept {
-  if (!wiring().resolved) {
-    read_[0] = m.position_m;
-    read_[1] = m.velocity_m_per_s;
-    read_[2] = m.load_pressure_pa;
-    read_[3] = m.spool_position_m;
-    read_[4] = m.load_force_n;
-    read_count_ = kSensorChannels;
-    return true;
-  }
-  read_count_ = wiring().read_count;
-  if (sensors.empty()) return false;  // resolved against a table, called without its frame
-  bool finite = true;
-  for (std::size_t i = 0; i < read_count_; ++i) {
-    const std::size_t c = wiring().reads[i];
-    read_[i] = c < sensors.size() ? sensors[c] : 0.0;
-    finite = finite && std::isfinite(read_[i]);
-  }
-  return finite;
-}
-
-bool ControlLaw::gather_writes(ControlOutput& out) const noexcept {
-  const LawWiring& w = wiring();
-  const std::size_t n = w.resolved ? w.write_count : 1;
-  if (n <= 1) return true;
-  const auto all = law_->commands();
-  if (all.size() != n) return false;
-  for (std::size_t i = 1; i < n; ++i) {
-    if (!std::isfinite(all[i])) return false;
-    out.commands[w.writes[i]] = std::clamp(all[i], w.range[i].min, w.range[i].max);
-  }
-  return true;
 }
 
 double ControlLaw::step_law(const LawInput& in, ControlOutput& out) noexcept {

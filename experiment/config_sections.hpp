@@ -31,6 +31,9 @@ void read_load(Section l, plant::LoadProfile& load);
 void read_controller(Section c, control::ControlSettings& s, bool open_law,
                      const WireSettings& wire);
 void read_signal(Section s, control::Signal& g);
+/// Each law slot's signals against the signal table (ControlSettings::wiring); the configured
+/// law's, and the identifier's where it runs, must resolve: else an error at controller.law.
+void wire_laws(Section& c, control::ControlSettings& s, const WireSettings& wire);
 
 /// [plant.fmu.parameters], [controller.fmu.parameters]: any keys, each a start value of its
 /// TOML type (number, integer, boolean, string).

@@ -5,6 +5,8 @@
 // table is the paper's: five sensors and the valve current.
 #include <algorithm>
 
+#include "controller/control_settings.hpp"
+#include "controller/law_wiring.hpp"
 #include "experiment/config_sections.hpp"
 
 namespace hil::rig {
@@ -210,6 +212,40 @@ void read_signal_table(Section& top, WireSettings& wire, PlantSettings& plant) {
     plant.fmu.output_read[i] = std::any_of(
         plant.sensor_routes.begin(), plant.sensor_routes.end(),
         [i](const auto& r) { return r.kind == plant::SensorRoute::Kind::kOutput && r.index == i; });
+  }
+}
+
+// Each law slot's signals against the signal table: the configured law's must resolve (the
+// refusal names the law and the signal), the identifier's too where it runs; another slot that
+// cannot is left unresolved (a live switch to it is refused by this check on the new file).
+void wire_laws(Section& c, control::ControlSettings& s, const WireSettings& wire) {
+  const auto table = [](const std::vector<daq::ChannelSettings>& list) {
+    std::vector<control::TableSignal> out;
+    for (const auto& ch : list) out.push_back({ch.name, ch.unit, ch.eng_min, ch.eng_max});
+    return out;
+  };
+  const auto sensors = table(wire.sensors);
+  const auto commands = table(wire.command);
+  const std::string key = c.has("mode") ? "mode" : "law";
+  for (std::size_t m = 0; m < control::kLawSlots; ++m) {
+    const auto mode = static_cast<control::ControlMode>(m);
+    const control::LawDescription* d = control::law_in_slot(mode, s.law);
+    if (d == nullptr || (mode == control::ControlMode::kExternal && s.law_unresolved)) continue;
+    auto w = control::wire_law(*d, sensors, commands, s.u_limit_ma);
+    if (w) {
+      s.wiring[m] = *w;
+    } else if (mode == s.mode) {
+      c.error(key, "controller.law '" + s.law_name + "': " + w.error().message);
+    }
+  }
+  if (control::identifies(s)) {
+    const auto& identify = *control::law_in_slot(control::ControlMode::kIdentify, nullptr);
+    if (auto w = control::wire_law(identify, sensors, commands, s.u_limit_ma); !w) {
+      c.error(key, "the identifier (controller.law '" + s.law_name +
+                       "') needs the paper's five "
+                       "sensors: " +
+                       w.error().message);
+    }
   }
 }
 

@@ -3,7 +3,7 @@
 # private virtual wire; the one part that needs the DDS engine: without cyclonedds-dev,
 # wire.kind = "dds" is refused with a message naming it.
 if(CycloneDDS_FOUND)
-  add_library(hil_dds dds_settings.cpp dds_bridge.cpp)
+  add_library(hil_dds dds_settings.cpp dds_bridge.cpp dds_table.cpp)
 else()
   add_library(hil_dds dds_settings.cpp dds_bridge_absent.cpp)
 endif()

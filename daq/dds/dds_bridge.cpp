@@ -15,6 +15,7 @@
 #include "core/clock.hpp"
 #include "core/histogram.hpp"
 #include "core/thread_priority.hpp"
+#include "daq/dds/dds_table.hpp"
 #include "daq/dds/playout_clock.hpp"
 #include "daq/virtual_wire.hpp"
 #include "wire_sample.h"
@@ -26,7 +27,6 @@ bool dds_available() noexcept { return true; }
 namespace {
 
 using Sample = ehs_hil_msg_dds__AnalogSample_;
-using TableSample = ehs_hil_msg_dds__SignalTable_;
 
 // The network latencies of received samples, for percentiles: 1 us bins up to 100 ms.
 using LatencyHistogram = Histogram<100000>;
@@ -39,8 +39,7 @@ struct DdsBridge::Impl {
   std::uint64_t table = 0;               // our signal table's fingerprint
   std::string table_text;                // and its text (signal_table_text)
   std::string peer_table_text;           // a peer's of another fingerprint, once read (m)
-  dds_entity_t table_writer = 0, table_reader = 0;
-  std::unique_ptr<TableSample> peer_sample = std::make_unique<TableSample>();  // the receiver's
+  TableTopics tables;                    // ours published; a peer's read by the receiver
   bool quantize = true;
   std::string out_topic, in_topic;
   dds_entity_t domain = 0, participant = 0, writer = 0, reader = 0, waitset = 0;
@@ -72,43 +71,15 @@ struct DdsBridge::Impl {
   }
 
   bool valid(const Sample& s) const {
-    if (s.count != inbound.size() || (s.digital & ~1u) != 0) return false;
-    for (std::size_t i = 0; i < inbound.size(); ++i) {
-      const double v = s.physical[i];
-      if (!std::isfinite(v)) return false;
-      // Beyond what the peer's DAC can hold (a quantized wire) or its channel's span (not).
-      double lo = inbound[i].eng_min, hi = inbound[i].eng_max;
-      if (quantize) {
-        const PhysicalSpan p = span_of(inbound[i].range);
-        lo = p.min;
-        hi = p.max;
-      }
-      const double slack = 1e-9 * (hi - lo);
-      if (v < std::min(lo, hi) - slack || v > std::max(lo, hi) + slack) return false;
-    }
-    return true;
+    return sample_fits(s.count, s.digital, s.physical, inbound, quantize);
   }
 
-  // The peer's published table of fingerprint f, taken when it is there (reliable and
-  // transient-local: it came at discovery), to name what differs.
+  // The peer's published table of fingerprint f, once it is there, to name what differs.
   void read_peer_table(std::uint64_t f) {
-    {
-      std::lock_guard<std::mutex> l(m);
-      if (!peer_table_text.empty() || table_reader <= 0) return;
-    }
-    TableSample& got = *peer_sample;  // 4 kB: not on the receiver's stack
-    void* samples[1] = {&got};
-    dds_sample_info_t info[1];
-    while (dds_read(table_reader, samples, info, 1, 1) > 0) {
-      if (!info[0].valid_data || got.fingerprint != f) {
-        (void)dds_take(table_reader, samples, info, 1, 1);
-        continue;
-      }
-      got.text[sizeof got.text - 1] = '\0';  // the peer's bytes: bounded before use
-      std::lock_guard<std::mutex> l(m);
-      peer_table_text = got.text;
-      return;
-    }
+    if (std::lock_guard<std::mutex> l(m); !peer_table_text.empty()) return;
+    std::string text = tables.read_peer(f);
+    std::lock_guard<std::mutex> l(m);
+    peer_table_text = std::move(text);
   }
 
   std::int64_t remote_stamp_of(std::int64_t local) const {
@@ -324,25 +295,8 @@ Expected<std::unique_ptr<DdsBridge>> DdsBridge::start(
   if (impl->writer < 0) return dds_fail("writer", impl->writer);
   if (impl->reader < 0) return dds_fail("reader", impl->reader);
   // Each host's table, once, for a peer with another to name what differs.
-  {
-    dds_qos_t* tq = dds_create_qos();
-    dds_qset_reliability(tq, DDS_RELIABILITY_RELIABLE, DDS_MSECS(100));
-    dds_qset_durability(tq, DDS_DURABILITY_TRANSIENT_LOCAL);
-    dds_qset_history(tq, DDS_HISTORY_KEEP_LAST, 1);
-    const dds_entity_t out_t =
-        dds_create_topic(impl->participant, &ehs_hil_msg_dds__SignalTable__desc,
-                         (impl->out_topic + "_table").c_str(), tq, nullptr);
-    const dds_entity_t in_t =
-        dds_create_topic(impl->participant, &ehs_hil_msg_dds__SignalTable__desc,
-                         (impl->in_topic + "_table").c_str(), tq, nullptr);
-    if (out_t > 0) impl->table_writer = dds_create_writer(impl->participant, out_t, tq, nullptr);
-    if (in_t > 0) impl->table_reader = dds_create_reader(impl->participant, in_t, tq, nullptr);
-    dds_delete_qos(tq);
-    auto mine = std::make_unique<TableSample>();
-    mine->fingerprint = impl->table;
-    std::snprintf(mine->text, sizeof mine->text, "%s", impl->table_text.c_str());
-    if (impl->table_writer > 0) (void)dds_write(impl->table_writer, mine.get());
-  }
+  impl->tables.open(impl->participant, impl->out_topic, impl->in_topic, impl->table,
+                    impl->table_text);
   impl->waitset = dds_create_waitset(impl->participant);
   const dds_entity_t data = dds_create_readcondition(impl->reader, DDS_ANY_STATE);
   dds_set_status_mask(impl->reader, DDS_DATA_AVAILABLE_STATUS |
@@ -384,12 +338,7 @@ std::string DdsBridge::refusal() const {
     std::lock_guard<std::mutex> l(impl_->m);
     peer = impl_->peer_table_text;
   }
-  const std::string differs = peer.empty() ? "the peer published no table to compare"
-                                           : signal_table_difference(impl_->table_text, peer);
-  return "wire.dds: " + std::to_string(c.table_mismatch) +
-         " samples refused from a peer with another signal table (its fingerprint " +
-         fingerprint_text(c.peer_table) + ", this host's " + fingerprint_text(impl_->table) + "; " +
-         differs + "): both hosts need the same [[signals]] (docs/signals.md)";
+  return table_refusal(c.table_mismatch, c.peer_table, impl_->table, impl_->table_text, peer);
 }
 
 std::string DdsBridge::describe() const {

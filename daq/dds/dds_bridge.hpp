@@ -57,6 +57,15 @@ struct DdsCounters {
 /// here", "only on the peer", "in another place"); "" if nothing does.
 [[nodiscard]] std::string signal_table_difference(const std::string& ours,
                                                   const std::string& theirs);
+/// The summary's and the log's refusal of `count` samples of a peer's other table (its text
+/// "" if it published none).
+[[nodiscard]] std::string table_refusal(std::uint64_t count, std::uint64_t peer_fingerprint,
+                                        std::uint64_t fingerprint, const std::string& ours,
+                                        const std::string& theirs);
+/// A received sample the peer can have sent: its channel count, digital lines and each value
+/// finite and within what the peer's DAC holds (quantize) or the channel's span.
+[[nodiscard]] bool sample_fits(std::uint32_t count, std::uint32_t digital, const double* physical,
+                               const std::vector<ChannelSettings>& inbound, bool quantize);
 
 class DdsBridge {
  public:

@@ -2,6 +2,7 @@
 // configuration (built with or without Cyclone DDS).
 #include <algorithm>
 #include <cctype>
+#include <cmath>
 #include <cstdint>
 #include <cstdio>
 #include <string>
@@ -151,6 +152,36 @@ std::string signal_table_difference(const std::string& ours, const std::string& 
     }
   }
   return out;
+}
+
+std::string table_refusal(std::uint64_t count, std::uint64_t peer_fingerprint,
+                          std::uint64_t fingerprint, const std::string& ours,
+                          const std::string& theirs) {
+  const std::string differs = theirs.empty() ? "the peer published no table to compare"
+                                             : signal_table_difference(ours, theirs);
+  return "wire.dds: " + std::to_string(count) +
+         " samples refused from a peer with another signal table (its fingerprint " +
+         fingerprint_text(peer_fingerprint) + ", this host's " + fingerprint_text(fingerprint) +
+         "; " + differs + "): both hosts need the same [[signals]] (docs/signals.md)";
+}
+
+bool sample_fits(std::uint32_t count, std::uint32_t digital, const double* physical,
+                 const std::vector<ChannelSettings>& inbound, bool quantize) {
+  if (count != inbound.size() || (digital & ~1u) != 0) return false;
+  for (std::size_t i = 0; i < inbound.size(); ++i) {
+    const double v = physical[i];
+    if (!std::isfinite(v)) return false;
+    // Beyond what the peer's DAC can hold (a quantized wire) or its channel's span (not).
+    double lo = inbound[i].eng_min, hi = inbound[i].eng_max;
+    if (quantize) {
+      const PhysicalSpan p = span_of(inbound[i].range);
+      lo = p.min;
+      hi = p.max;
+    }
+    const double slack = 1e-9 * (hi - lo);
+    if (v < std::min(lo, hi) - slack || v > std::max(lo, hi) + slack) return false;
+  }
+  return true;
 }
 
 std::string fingerprint_text(std::uint64_t f) {
