@@ -113,7 +113,7 @@ class Scope(unittest.TestCase):
         if CHROMIUM is None:
             self.skipTest("chromium is not installed (Debian package chromium): page not checked")
         cmd = [CHROMIUM, "--headless", "--no-sandbox", "--disable-gpu", "--hide-scrollbars",
-               "--window-size=1400,1100", "--virtual-time-budget=3000", f"--screenshot={path}",
+               "--window-size=1400,1800", "--virtual-time-budget=3000", f"--screenshot={path}",
                url]
         try:
             r = subprocess.run(cmd, capture_output=True, text=True, timeout=120)
@@ -146,8 +146,10 @@ class Scope(unittest.TestCase):
         self.assertTrue(rig.wait_for(lambda: self.status(url)["controller"]["samples"] > 700, 15))
         shot = os.path.join(self.tmp, "live.png")
         self.screenshot(url, shot)
-        # The lines add coloured pixels to the page without data: measured +12000 with 7 s of
-        # backstepping (8537 without data), +20000 with 9 s of the adaptive loop; bound +6000.
+        # The lines add coloured pixels to the page without data: measured +8100..+9300 with
+        # 7 s of backstepping (15584 without data) in a window of 1400 x 1800, which holds every
+        # chart (in 1400 x 1100 the lowest charts fell below it once the signal table's row
+        # came above them: +5700..+6200); bound +6000.
         n = colored_pixels(shot)
         print(f"live page: {n} coloured pixels, {blank} without data")
         self.assertGreater(n - blank, LINES_BOUND)
