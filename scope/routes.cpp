@@ -123,7 +123,8 @@ Response route(const Request& req, const Options& o, Hub& hub) {
   }
   std::string body;
   const std::string file = path == "/" ? "index.html" : path.substr(1);
-  if (file == "index.html" || file == "app.js" || file == "console.js" || file == "style.css") {
+  if (file == "index.html" || file == "app.js" || file == "console.js" || file == "signals.js" ||
+      file == "style.css") {
     if (read_file(fs::path(o.www) / file, body)) return reply(http::status::ok, body, mime(file));
   } else if (file == "dygraph.min.js" || file == "dygraph.min.css" || file == "dygraph.css") {
     if (read_file(fs::path(o.dygraphs) / file, body))

@@ -2,6 +2,8 @@
 // CSV files), by dygraphs; time is CLOCK_MONOTONIC (stamp_ns) from the first sample shown, so
 // that both processes' samples share one axis. Its console: console.js. A module (its top
 // level may wait): the names the rig defines once, from the server.
+import {signalCharts} from "./signals.js";
+
 const NAMES = await (await fetch("api/names")).json();
 const THETA = NAMES.theta;
 const PHASES = Object.entries(NAMES.phases).sort((a, b) => a[1] - b[1]).map(e => e[0]);
@@ -34,81 +36,14 @@ const state = {
   thetaTrue: null, counts: {plant: 0, controller: 0}, changeTimes: [],
 };
 const charts = {};
-const panels = {};  // each chart's panel, by its id
+const panels = {};  // each chart's panel, by its id; the run's own signals' charts: signals.js
+const {addLawChart, addSignalCharts} = signalCharts({state, charts, panels, CHARTS, buildChart, schedule,
+                                                     sensorColumns: NAMES.sensor_columns});
 
 function col(side, name) { return state.columns[side].indexOf(name); }
 
 function build() {
   for (const c of CHARTS) buildChart(c);
-}
-
-// A law of its own publishes signals, the controller's law_* columns: a chart of them.
-function addLawChart() {
-  const names = state.columns.controller.filter(n => n.startsWith("law_"));
-  if (charts.law || !names.length) return;
-  const c = {id: "law", title: "the law's own signals", series: names.map(n => [n.slice(4), "controller", n, 1])};
-  CHARTS.push(c);
-  buildChart(c);
-}
-
-// The signal table's signals, from the controller's columns (docs/telemetry.md): the paper's
-// sensors where the table has them (a column of NaN where it has not), sensor_<name>, the valve
-// current u_ma and command_<name>. A box per signal; a chart of each one chosen, the table's
-// signals beyond the paper's chosen at first.
-function tableSignals() {
-  const cols = state.columns.controller, rows = state.rows.controller;
-  const last = rows.length ? rows[rows.length - 1] : null;
-  const has = c => cols.includes(c) && (!last || last[cols.indexOf(c)] !== null);
-  const out = [];
-  for (const [name, column] of Object.entries(NAMES.sensor_columns)) {
-    if (has(column)) out.push({name, column, kind: "sensor", paper: true});
-  }
-  // (sensor_seq and sensor_age_us are the record's own: no signal takes those names)
-  const own = ["sensor_seq", "sensor_age_us"];
-  for (const c of cols.filter(c => c.startsWith("sensor_") && !own.includes(c))) {
-    out.push({name: c.slice(7), column: c, kind: "sensor"});
-  }
-  if (has("u_ma")) out.push({name: "valve_current", column: "u_ma", kind: "command", paper: true});
-  for (const c of cols.filter(c => c.startsWith("command_"))) out.push({name: c.slice(8), column: c, kind: "command"});
-  return out;
-}
-
-function addSignalCharts() {
-  const signals = tableSignals();
-  const box = document.getElementById("signals");
-  const key = signals.map(s => s.column).join(",");
-  if (!signals.length || box.dataset.key === key) return;
-  box.dataset.key = key;
-  box.replaceChildren();
-  // The load pressure's chart only where the table has a load pressure.
-  if (panels.pressure) panels.pressure.hidden = !signals.some(s => s.name === "load_pressure");
-  const legend = document.createElement("b");
-  legend.textContent = `signal table (${signals.length}): `;
-  box.appendChild(legend);
-  for (const s of signals) {
-    const l = document.createElement("label");
-    l.innerHTML = `<input type="checkbox"> ${s.name} <small>(${s.kind})</small>`;
-    const input = l.querySelector("input");
-    input.dataset.signal = s.name;
-    input.onchange = e => showSignal(s, e.target.checked);
-    box.appendChild(l);
-    if (!s.paper) {
-      input.checked = true;
-      showSignal(s, true);
-    }
-  }
-}
-
-function showSignal(s, on) {
-  const id = `signal-${s.name}`;
-  if (on && !charts[id]) {
-    const c = {id, title: `${s.kind} ${s.name} (controller's ${s.column})`,
-               series: [[s.name, "controller", s.column, 1]]};
-    CHARTS.push(c);
-    buildChart(c);
-  }
-  if (panels[id]) panels[id].hidden = !on;
-  schedule();
 }
 
 function buildChart(c) {
