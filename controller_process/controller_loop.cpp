@@ -296,8 +296,13 @@ int run_controller(rig::ProcessContext& ctx) {
   const auto settings = ControllerLoopSettings::of(cfg);
   const std::string header = controller_header(law->signal_names(), settings.other_sensor_names,
                                                settings.other_command_names);
-  const rig::TelemetrySpec<ControllerRecord> telemetry{
-      "controller.csv", header.c_str(), ControllerFieldList::csv, ControllerFieldList::scope};
+  const rig::TelemetrySpec<ControllerRecord> telemetry{"controller.csv",
+                                                       header.c_str(),
+                                                       ControllerFieldList::csv,
+                                                       ControllerFieldList::scope,
+                                                       ControllerFieldList::words,
+                                                       ControllerFieldList::types(),
+                                                       controller_group};
   const int rc = rig::run_side<ControllerRecord>(
       ctx, shm::Side::kController, cfg.rig.controller_core, telemetry,
       [&](rig::SideIo& io, rig::Recorder<ControllerRecord>& rec) -> std::unique_ptr<rig::SideLoop> {

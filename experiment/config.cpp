@@ -112,6 +112,8 @@ void read_rig(Section r, RigSettings& g) {
   r.get("telemetry_decimation", g.telemetry_decimation);
   r.get("scope_decimation", g.scope_decimation);
   r.get("spin_us", g.spin_us);
+  r.get_strings("recordings", g.recordings);
+  r.get("mcap_compression", g.mcap_compression);
   r.finish();
 }
 
@@ -132,6 +134,17 @@ Expected<void> RigSettings::validate() const {
                "(available: " +
                available_cores_text() + "; -1: not pinned)");
   }
+  c.that(!recordings.empty(), "recordings", "at least one format (\"csv\", \"mcap\", \"hdf5\")");
+  for (std::size_t i = 0; i < recordings.size(); ++i) {
+    const auto& f = recordings[i];
+    c.that(f == "csv" || f == "mcap" || f == "hdf5", "recordings",
+           "'" + f + "' is not a format: \"csv\", \"mcap\" or \"hdf5\"");
+    c.that(std::find(recordings.begin(), recordings.begin() + static_cast<long>(i), f) ==
+               recordings.begin() + static_cast<long>(i),
+           "recordings", "'" + f + "' is named twice");
+  }
+  c.that(mcap_compression == "zstd" || mcap_compression == "none", "mcap_compression",
+         "\"zstd\" or \"none\", not '" + mcap_compression + "'");
   c.that(
       plant_core < 0 || plant_core != controller_core, "controller_core",
       "plant and controller must run on different cores (both " + std::to_string(plant_core) + ")");

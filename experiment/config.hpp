@@ -3,6 +3,7 @@
 // is typed and range-checked, unknown keys are errors, and each message names the file, line
 // and key. The resolved table (defaults filled in, --set overrides applied) is written into the
 // run folder so that a run can be repeated exactly.
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <optional>
@@ -72,6 +73,17 @@ struct RigSettings {
   /// Each loop spins this long before its deadline instead of sleeping through it, so that it
   /// samples on time rather than a wake-up latency late (0: sleep only).
   double spin_us = 150.0;
+  /// The formats of each process's record, written by its non-real-time drain: "csv"
+  /// (plant.csv, controller.csv: the plots and summaries read them), "mcap" (plant.mcap,
+  /// controller.mcap: Foxglove, Lichtblick, PlotJuggler), "hdf5" (plant.h5, controller.h5:
+  /// h5py, MATLAB). docs/recordings.md.
+  std::vector<std::string> recordings = {"csv"};
+  std::string mcap_compression = "zstd";  ///< the MCAP chunks': "zstd" or "none"
+
+  /// Whether the record is written in this format.
+  [[nodiscard]] bool records(const std::string& format) const {
+    return std::find(recordings.begin(), recordings.end(), format) != recordings.end();
+  }
 
   /// @nonrt Rejects bad values, naming the key (rig.*); the cores must exist and be allowed
   /// to this process (its CPU affinity mask).

@@ -283,8 +283,9 @@ void fmu_summary(const FmuPlant& p, rig::Json& j) {
 
 int run_with(rig::ProcessContext& ctx, Plant& plant, const std::string& header,
              std::function<void(rig::Json&)> summary) {
-  const rig::TelemetrySpec<PlantRecord> telemetry{"plant.csv", header.c_str(), PlantFieldList::csv,
-                                                  PlantFieldList::scope};
+  const rig::TelemetrySpec<PlantRecord> telemetry{
+      "plant.csv",           header.c_str(),          PlantFieldList::csv, PlantFieldList::scope,
+      PlantFieldList::words, PlantFieldList::types(), plant_group};
   return rig::run_side<PlantRecord>(
       ctx, shm::Side::kPlant, ctx.cfg.rig.plant_core, telemetry,
       [&](rig::SideIo& io, rig::Recorder<PlantRecord>& rec) -> std::unique_ptr<rig::SideLoop> {

@@ -3,7 +3,7 @@
 # with their writer thread, summaries, the live console and the scope's tap.
 add_library(hil_rig realtime.cpp process.cpp process_skeleton.cpp scope_tap.cpp console.cpp)
 add_library(hil::rig ALIAS hil_rig)
-target_link_libraries(hil_rig PUBLIC hil::experiment spdlog::spdlog Threads::Threads
+target_link_libraries(hil_rig PUBLIC hil::experiment hil::recording spdlog::spdlog Threads::Threads
                               PRIVATE CLI11::CLI11)
 hil_folder_includes(hil_rig rig)
 

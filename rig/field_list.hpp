@@ -2,11 +2,15 @@
 // The three uses of one telemetry field list (Fields::write<Row>(row, record), naming each field):
 // a CSV row, the live scope's numbers and the CSV header, so that a file's header and its rows
 // cannot disagree.
+#include <bit>
 #include <cstdint>
 #include <cstdio>
 #include <string>
+#include <type_traits>
+#include <vector>
 
 #include "daq/analog_io.hpp"
+#include "recording/record_layout.hpp"
 #include "rig/csv_row.hpp"
 #include "rig/scope_tap.hpp"
 
@@ -39,6 +43,52 @@ struct RecordTail {
   }
 };
 
+/// A record's fields as 8-byte words, for the recordings (MCAP, HDF5): a double's bits, an
+/// integer as int64 or uint64, so that every value is the one the loop had.
+class WordRow {
+ public:
+  explicit WordRow(recording::RecordWords& w) noexcept : w_(w) { w_.count = 0; }
+  WordRow& sci(const char*, double v, int) noexcept { return put(std::bit_cast<std::uint64_t>(v)); }
+  WordRow& fixed(const char*, double v, int) noexcept {
+    return put(std::bit_cast<std::uint64_t>(v));
+  }
+  template <typename Int>
+  WordRow& integer(const char*, Int v) noexcept {
+    if constexpr (std::is_signed_v<Int>) {
+      return put(static_cast<std::uint64_t>(static_cast<std::int64_t>(v)));
+    } else {
+      return put(static_cast<std::uint64_t>(v));
+    }
+  }
+
+ private:
+  WordRow& put(std::uint64_t v) noexcept {
+    if (w_.count < w_.word.size()) w_.word[w_.count++] = v;
+    return *this;
+  }
+  recording::RecordWords& w_;
+};
+
+/// The fields' types, in order.
+class TypeRow {
+ public:
+  TypeRow& sci(const char*, double, int) { return put(recording::ColumnType::kFloat64); }
+  TypeRow& fixed(const char*, double, int) { return put(recording::ColumnType::kFloat64); }
+  template <typename Int>
+  TypeRow& integer(const char*, Int) {
+    return put(std::is_signed_v<Int> ? recording::ColumnType::kInt64
+                                     : recording::ColumnType::kUint64);
+  }
+  [[nodiscard]] const std::vector<recording::ColumnType>& types() const noexcept { return t_; }
+
+ private:
+  TypeRow& put(recording::ColumnType t) {
+    t_.push_back(t);
+    return *this;
+  }
+  std::vector<recording::ColumnType> t_;
+};
+
 template <typename Record, typename Fields>
 struct FieldList {
   /// @nonrt One row of the CSV (on the recorder's writer thread).
@@ -51,6 +101,17 @@ struct FieldList {
   static void scope(ScopeFrame& f, const Record& r) {
     ValueRow row(f);
     Fields::write(row, r);
+  }
+  /// @nonrt The same fields as words, for the recordings.
+  static void words(recording::RecordWords& w, const Record& r) {
+    WordRow row(w);
+    Fields::write(row, r);
+  }
+  /// The types of the fixed fields (those of a Record{}), for the recordings' layout.
+  static std::vector<recording::ColumnType> types() {
+    TypeRow row;
+    Fields::write(row, Record{});
+    return row.types();
   }
   /// The CSV header, from the same list.
   static const char* header() {

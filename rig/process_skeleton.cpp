@@ -1,6 +1,11 @@
 #include "rig/process_skeleton.hpp"
 
 #include <exception>
+#include <fstream>
+#include <sstream>
+
+#include "recording/hdf5_writer.hpp"
+#include "recording/mcap_writer.hpp"
 
 namespace hil::rig {
 
@@ -69,6 +74,58 @@ int write_summary(const ProcessContext& ctx, const char* role, int rc, SideLoop&
   const std::string path = ctx.out_dir + "/" + role + "_summary.json";
   if (auto ok = write_file(path, j.str() + "\n"); !ok) return fail_startup(ctx, ok.error());
   return rc;
+}
+
+Expected<std::vector<std::unique_ptr<recording::RecordSink>>> open_recordings(
+    const ProcessContext& ctx, const std::string& stream, const std::string& header,
+    const std::vector<recording::ColumnType>& types,
+    std::string (*group_of)(const std::string& column)) {
+  std::vector<std::unique_ptr<recording::RecordSink>> sinks;
+  const auto& rig = ctx.cfg.rig;
+  if (!rig.records("mcap") && !rig.records("hdf5")) return sinks;
+  // A table signal's column carries the table's unit; the others' follow from their names.
+  const auto unit_of = [&ctx](const std::string& column) -> std::string {
+    for (const auto* table : {&ctx.cfg.wire.sensors, &ctx.cfg.wire.command}) {
+      for (const auto& ch : *table) {
+        if (column == "sensor_" + ch.name || column == "command_" + ch.name) return ch.unit;
+      }
+    }
+    return "";
+  };
+  auto layout = recording::make_layout(stream, header, types, unit_of, group_of);
+  if (!layout) return layout.error();
+  const std::vector<recording::Attachment> config = {
+      {"config", "config." + stream + ".toml", "application/toml", ctx.cfg.resolved_toml}};
+  if (rig.records("mcap")) {
+    recording::McapOptions options;
+    options.compression = rig.mcap_compression == "none" ? recording::Compression::kNone
+                                                         : recording::Compression::kZstd;
+    auto w =
+        recording::McapWriter::open(ctx.out_dir + "/" + stream + ".mcap", *layout, options, config);
+    if (!w) return w.error();
+    sinks.push_back(std::move(*w));
+  }
+  if (rig.records("hdf5")) {
+    auto w = recording::Hdf5Writer::open(ctx.out_dir + "/" + stream + ".h5", *layout, config);
+    if (!w) return w.error();
+    sinks.push_back(std::move(*w));
+  }
+  return sinks;
+}
+
+std::vector<recording::Attachment> summary_attachments(const ProcessContext& ctx,
+                                                       const std::string& stream) {
+  const std::string name = stream + "_summary.json";
+  std::ifstream in(ctx.out_dir + "/" + name);
+  if (!in.is_open()) return {};
+  std::stringstream text;
+  text << in.rdbuf();
+  return {{"summary", name, "application/json", text.str()}};
+}
+
+void close_recordings(const ProcessContext& ctx, const std::string& stream,
+                      std::vector<Error> errors) {
+  for (const auto& e : errors) ctx.log->error("recording of {}: {}", stream, e.message);
 }
 
 }  // namespace hil::rig

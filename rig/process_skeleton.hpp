@@ -58,7 +58,27 @@ struct TelemetrySpec {
   const char* header;
   void (*format)(std::FILE*, const Record&);
   void (*values)(ScopeFrame&, const Record&);  ///< the same fields as numbers, for the scope
+  /// The recordings' view of the same fields (rig.recordings): their words, the fixed fields'
+  /// types, each column's signal group.
+  void (*words)(recording::RecordWords&, const Record&) = nullptr;
+  std::vector<recording::ColumnType> types;
+  std::string (*group_of)(const std::string& column) = nullptr;
 };
+
+/// @nonrt The recordings rig.recordings asks of a side beyond its CSV (<stream>.mcap,
+/// <stream>.h5), each opened with the resolved configuration; an error names the file.
+Expected<std::vector<std::unique_ptr<recording::RecordSink>>> open_recordings(
+    const ProcessContext& ctx, const std::string& stream, const std::string& header,
+    const std::vector<recording::ColumnType>& types,
+    std::string (*group_of)(const std::string& column));
+
+/// @nonrt The run's summary (<stream>_summary.json) as an attachment.
+std::vector<recording::Attachment> summary_attachments(const ProcessContext& ctx,
+                                                       const std::string& stream);
+
+/// @nonrt After the summary: the recordings get it and close; a failure is logged.
+void close_recordings(const ProcessContext& ctx, const std::string& stream,
+                      std::vector<Error> errors);
 
 /// @nonrt Logs an error and returns exit code 2.
 int fail_startup(const ProcessContext& ctx, const Error& e);
@@ -103,8 +123,17 @@ int run_side(
     if (!s) return fail_startup(ctx, s.error());
     tap = {std::move(*s), t.values, static_cast<std::uint64_t>(ctx.cfg.rig.scope_decimation)};
   }
-  auto rec = Recorder<Record>::open(ctx.out_dir + "/" + t.csv_name, t.header, t.format, ctx.log,
-                                    std::move(tap));
+  const char* stream = plant ? "plant" : "controller";
+  typename Recorder<Record>::Recordings recordings;
+  if (t.words != nullptr) {
+    auto sinks = open_recordings(ctx, stream, t.header, t.types, t.group_of);
+    if (!sinks) return fail_startup(ctx, sinks.error());
+    recordings = {std::move(*sinks), t.words};
+  }
+  const std::string csv =
+      ctx.cfg.rig.records("csv") ? ctx.out_dir + "/" + t.csv_name : std::string();
+  auto rec = Recorder<Record>::open(csv, t.header, t.format, ctx.log, std::move(tap),
+                                    std::move(recordings));
   if (!rec) return fail_startup(ctx, rec.error());
   if (ctx.cfg.mode == RunMode::kLockstep) {
     // Lock-step formats its telemetry after the loop (both periods are equal there).
@@ -136,10 +165,12 @@ int run_side(
   (*rec)->stop();
   remove_stale();
   if (const std::string why = loop->ending(); rc != 0 && !why.empty()) ctx.log->error("{}", why);
-  return write_summary(ctx, plant ? "plant" : "controller", rc, *loop, loop_wall_s, rt->report(),
-                       io->io->counters(), plant ? ctx.cfg.wire.command : ctx.cfg.wire.sensors,
-                       {(*rec)->written_records(), (*rec)->lost_records(), (*rec)->lost_events()},
-                       io->bridge.get());
+  const int code = write_summary(
+      ctx, stream, rc, *loop, loop_wall_s, rt->report(), io->io->counters(),
+      plant ? ctx.cfg.wire.command : ctx.cfg.wire.sensors,
+      {(*rec)->written_records(), (*rec)->lost_records(), (*rec)->lost_events()}, io->bridge.get());
+  close_recordings(ctx, stream, (*rec)->close_recordings(summary_attachments(ctx, stream)));
+  return code;
 }
 
 }  // namespace hil::rig

@@ -13,8 +13,10 @@
 #include <memory>
 #include <string>
 #include <thread>
+#include <vector>
 
 #include "core/expected.hpp"
+#include "recording/record_layout.hpp"
 #include "rig/scope_tap.hpp"
 #include "shm/spsc_ring.hpp"
 
@@ -60,19 +62,32 @@ class Recorder {
     std::uint64_t every = 10;
   };
 
-  /// @nonrt csv_path gets header then one line per record; events go to logger.
+  /// The recordings beside (or instead of) the CSV, and how a record becomes their words.
+  struct Recordings {
+    std::vector<std::unique_ptr<recording::RecordSink>> sinks;
+    void (*words)(recording::RecordWords&, const Record&) = nullptr;
+  };
+
+  /// @nonrt csv_path gets header then one line per record ("": no CSV); events go to logger
+  /// and to the recordings.
   static Expected<std::unique_ptr<Recorder>> open(const std::string& csv_path,
                                                   const std::string& header, Format format,
                                                   std::shared_ptr<spdlog::logger> logger,
-                                                  Tap tap = {}) {
-    std::FILE* f = std::fopen(csv_path.c_str(), "w");
-    if (f == nullptr) {
-      return fail("cannot write telemetry file " + csv_path + ": " + std::strerror(errno));
+                                                  Tap tap = {}, Recordings recordings = {}) {
+    std::FILE* f = nullptr;
+    if (!csv_path.empty()) {
+      f = std::fopen(csv_path.c_str(), "w");
+      if (f == nullptr) {
+        return fail("cannot write telemetry file " + csv_path + ": " + std::strerror(errno));
+      }
     }
     std::unique_ptr<Recorder> r(new Recorder(f, std::move(format), std::move(logger)));
     r->tap_ = std::move(tap);
-    std::fputs(header.c_str(), f);
-    std::fputc('\n', f);
+    r->recordings_ = std::move(recordings);
+    if (f != nullptr) {
+      std::fputs(header.c_str(), f);
+      std::fputc('\n', f);
+    }
     r->thread_ = std::thread([p = r.get()] { p->run(); });
     return r;
   }
@@ -119,17 +134,31 @@ class Recorder {
     lost_events_.fetch_add(1, std::memory_order_relaxed);
     return false;
   }
-  /// @nonrt Drains everything, flushes and closes; idempotent.
+  /// @nonrt Drains everything, flushes and closes the CSV; idempotent. The recordings stay
+  /// open for what comes after the loop (close_recordings: the summary).
   void stop() {
     if (!thread_.joinable()) return;
     stop_.store(true, std::memory_order_release);
     thread_.join();
-    for (std::size_t i = 0; i < batch_size_; ++i) format_(file_, batch_[i]);
+    for (std::size_t i = 0; i < batch_size_; ++i) write_record(batch_[i]);
     written_.fetch_add(batch_size_, std::memory_order_relaxed);
     batch_.reset();
     batch_size_ = batch_capacity_ = 0;
-    std::fclose(file_);
+    for (auto& s : recordings_.sinks) s->flush();
+    if (file_ != nullptr) std::fclose(file_);
+    file_ = nullptr;
     logger_->flush();
+  }
+  /// @nonrt After stop(): the recordings get the attachments (the summary) and their index,
+  /// and close. Each failure is returned, naming its file.
+  std::vector<Error> close_recordings(const std::vector<recording::Attachment>& attachments) {
+    stop();
+    std::vector<Error> errors;
+    for (auto& s : recordings_.sinks) {
+      if (auto ok = s->close(attachments); !ok) errors.push_back(ok.error());
+    }
+    recordings_.sinks.clear();
+    return errors;
   }
   [[nodiscard]] std::uint64_t lost_records() const noexcept { return lost_records_.load(); }
   [[nodiscard]] std::uint64_t lost_events() const noexcept { return lost_events_.load(); }
@@ -146,7 +175,7 @@ class Recorder {
         records_r_(records_.get()),
         events_w_(events_.get()),
         events_r_(events_.get()) {
-    std::setvbuf(file_, nullptr, _IOFBF, 1 << 20);
+    if (file_ != nullptr) std::setvbuf(file_, nullptr, _IOFBF, 1 << 20);
   }
   // Each drain's rows and log lines reach the files at once, so that the record of a process
   // that is killed (SIGKILL: no exit handlers, its stdio buffer lost) runs to within a drain of
@@ -157,7 +186,8 @@ class Recorder {
       const bool last = stop_.load(std::memory_order_acquire);
       const std::uint64_t before = written_.load(std::memory_order_relaxed);
       if (drain() || written_.load(std::memory_order_relaxed) != before) {
-        std::fflush(file_);
+        if (file_ != nullptr) std::fflush(file_);
+        for (auto& s : recordings_.sinks) s->flush();
         logger_->flush();
       }
       if (last) break;
@@ -168,7 +198,7 @@ class Recorder {
   /// Whether any event was logged.
   bool drain() {
     records_r_.drain([this](const auto& f) {
-      format_(file_, f.payload);
+      write_record(f.payload);
       if (tap_.tap && written_.load(std::memory_order_relaxed) % tap_.every == 0) {
         ScopeFrame s;
         tap_.values(s, f.payload);
@@ -184,8 +214,16 @@ class Recorder {
                        : e.level == Event::kWarn ? spdlog::level::warn
                                                  : spdlog::level::info;
       logger_->log(lvl, "t={:.6f}s {} ({})", e.t_s, e.text, e.value);
+      for (auto& s : recordings_.sinks) s->event(e.t_s, e.level, e.value, e.text);
     });
     return logged;
+  }
+  void write_record(const Record& rec) {
+    if (file_ != nullptr) format_(file_, rec);
+    if (!recordings_.sinks.empty() && recordings_.words != nullptr) {
+      recordings_.words(words_, rec);
+      for (auto& s : recordings_.sinks) s->record(words_.word.data());
+    }
   }
 
   // Reject when full: a lost record is counted, never overwritten under the writer's feet.
@@ -201,6 +239,8 @@ class Recorder {
   shm::RingWriter<EventRing> events_w_;
   shm::RingReader<EventRing> events_r_;
   Tap tap_;
+  Recordings recordings_;
+  recording::RecordWords words_;
   std::unique_ptr<Record[]> batch_;  // lock-step: the loop thread fills it, stop() formats it
   std::size_t batch_size_ = 0, batch_capacity_ = 0;
   std::atomic<bool> stop_{false};

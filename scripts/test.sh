@@ -18,5 +18,19 @@ if git rev-parse --is-inside-work-tree >/dev/null 2>&1; then
     exit 1
   fi
 fi
+# The readers that the rig did not write (tests/node/package.json: @mcap/core, the Foxglove
+# WebSocket client), pinned by its lock file, installed into build/node from the npm registry.
+node_dir="$root/build/node"
+if ! cmp -s "$root/tests/node/package-lock.json" "$node_dir/package-lock.json" ||
+   [ ! -d "$node_dir/node_modules" ]; then
+  if ! command -v npm >/dev/null; then
+    sudo_cmd=()
+    [ "$(id -u)" -ne 0 ] && sudo_cmd=(sudo)
+    DEBIAN_FRONTEND=noninteractive "${sudo_cmd[@]}" apt-get install -y -qq --no-install-recommends npm
+  fi
+  mkdir -p "$node_dir"
+  cp "$root/tests/node/package.json" "$root/tests/node/package-lock.json" "$node_dir/"
+  (cd "$node_dir" && npm ci --no-audit --no-fund --loglevel=error)
+fi
 cd "$root/build"
 ctest --output-on-failure --timeout 600 "$@"
