@@ -23,7 +23,7 @@ write_basic_package_version_file(${CMAKE_BINARY_DIR}/ehs_hilConfigVersion.cmake
 install(FILES ${CMAKE_BINARY_DIR}/ehs_hilConfig.cmake ${CMAKE_BINARY_DIR}/ehs_hilConfigVersion.cmake
               ${PROJECT_SOURCE_DIR}/cmake/ehs_hil_law.cmake
         DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/ehs_hil)
-install(TARGETS controller plant_sim scope_server plant_theta daq_selftest law_check
+install(TARGETS controller plant_sim scope_server plant_theta daq_selftest law_check replay
         RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 # The rig's cylinder and the examples as FMUs, for other FMI tools (docs/fmi.md).
 install(FILES ${CMAKE_BINARY_DIR}/fmus/ehs_cylinder.fmu ${CMAKE_BINARY_DIR}/fmus/single_rod_cylinder.fmu

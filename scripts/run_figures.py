@@ -13,9 +13,11 @@ from rig_names import PHASE  # noqa: E402
 
 
 def load_csv(path):
-    """The rows of a telemetry file; a last line cut short by a crash is dropped."""
+    """The rows of a telemetry file; a last line cut short by a crash is dropped. A run
+    recorded without its CSV (rig.recordings) is read from its HDF5 file of the same name."""
     if not os.path.exists(path):
-        return None
+        h5 = os.path.splitext(path)[0] + ".h5"
+        return load_hdf5(h5) if os.path.exists(h5) else None
     with open(path) as f:
         lines = f.read().splitlines()
     if len(lines) < 2:
@@ -33,6 +35,21 @@ def load_csv(path):
         if values.size == 0:
             return None
     return np.rec.fromarrays(values.T, names=names)
+
+
+def load_hdf5(path):
+    """The rows of a recording's HDF5 file (recording/hdf5_writer.hpp), as load_csv's: its
+    columns in the CSV's order, as doubles."""
+    import h5py  # only where a run has no CSV
+    try:
+        with h5py.File(path, "r") as f:
+            names = f.attrs["columns"].split(",")
+            values = [np.asarray(f[n][()], dtype=float) for n in names]
+    except (OSError, KeyError):  # a killed writer's file: nothing of it can be trusted
+        return None
+    if not values or len(values[0]) == 0:
+        return None
+    return np.rec.fromarrays(values, names=names)
 
 
 def _parse_row(line):

@@ -13,3 +13,13 @@ target_compile_options(hil_allocation_counter PRIVATE -Wno-mismatched-new-delete
 add_executable(law_check law_check.cpp)
 target_link_libraries(law_check PRIVATE hil::rig hil::allocation_counter CLI11::CLI11)
 target_compile_options(law_check PRIVATE -Wno-mismatched-new-delete)
+
+# The recorded runs law_check and replay read (recording/recording_reader.hpp, by the table).
+add_library(hil_recorded_run STATIC recorded_run.cpp)
+target_link_libraries(hil_recorded_run PUBLIC hil::rig)
+hil_folder_includes(hil_recorded_run tools)
+target_link_libraries(law_check PRIVATE hil_recorded_run)
+
+# replay - a law through a recording's sensor values, offline (scripts/replay.sh).
+add_executable(replay replay.cpp)
+target_link_libraries(replay PRIVATE hil_recorded_run CLI11::CLI11)

@@ -21,6 +21,7 @@
 #include "core/clock.hpp"
 #include "experiment/config.hpp"
 #include "tools/allocation_counter.hpp"
+#include "tools/recorded_run.hpp"
 
 namespace {
 
@@ -29,68 +30,13 @@ using hil::control::ControlOutput;
 using hil::control::Measurement;
 using hil::control::SensorVerdict;
 
-// One row of the recording: what the controller measured at its instant (every sensor signal
-// of the table, in wire order, and the paper's five of them), and what it wrote.
-struct Row {
-  double t_s;
-  std::array<double, hil::daq::kMaxChannels> frame;
-  Measurement m;
-  double u_ma;
-  bool finite;
-};
-
-// controller.csv's columns the check reads, by name (docs/telemetry.md): the time, each
-// sensor signal of the run's table, the command.
-hil::Expected<std::vector<Row>> read_recording(
-    const std::string& path, const std::vector<hil::daq::ChannelSettings>& table) {
-  std::ifstream in(path);
-  if (!in) return hil::fail(path + ": cannot be read (a run folder's controller.csv)");
-  std::string line;
-  if (!std::getline(in, line)) return hil::fail(path + ": empty");
-  std::vector<std::string> header;
-  for (std::stringstream ss(line); std::getline(ss, line, ',');) header.push_back(line);
-  const auto column = [&](const std::string& name) -> hil::Expected<std::size_t> {
-    const auto it = std::find(header.begin(), header.end(), name);
-    if (it == header.end()) return hil::fail(path + ": no column '" + name + "'");
-    return static_cast<std::size_t>(it - header.begin());
-  };
-  auto t_col = column("t_s");
-  auto u_col = column("u_ma");
-  if (!t_col) return t_col.error();
-  if (!u_col) return u_col.error();
-  std::vector<std::size_t> sensor_col;
-  std::array<int, hil::control::kSensorChannels> paper{-1, -1, -1, -1, -1};
-  for (std::size_t c = 0; c < table.size(); ++c) {
-    auto i = column(hil::rig::sensor_column(table[c].name));
-    if (!i) return i.error();
-    sensor_col.push_back(*i);
-    for (int p = 0; p < hil::control::kSensorChannels; ++p) {
-      if (table[c].name == hil::rig::kSensorNames[p]) paper[p] = static_cast<int>(c);
-    }
+// A run folder's controller record: its CSV, else its MCAP, else its HDF5 file.
+std::string recording_of(const std::string& run) {
+  namespace fs = std::filesystem;
+  for (const char* f : {"controller.csv", "controller.mcap", "controller.h5"}) {
+    if (fs::exists(fs::path(run) / f)) return (fs::path(run) / f).string();
   }
-  std::vector<Row> rows;
-  std::vector<double> v;
-  for (std::size_t n = 2; std::getline(in, line); ++n) {
-    v.clear();
-    for (std::stringstream ss(line); std::getline(ss, line, ',');) {
-      // A field that is not a number (nan, inf) stays as strtod reads it: the check's input.
-      v.push_back(std::strtod(line.c_str(), nullptr));
-    }
-    if (v.size() != header.size()) {
-      return hil::fail(path + ":" + std::to_string(n) + ": " + std::to_string(v.size()) +
-                       " fields, the header has " + std::to_string(header.size()));
-    }
-    Row r{v[*t_col], {}, {}, v[*u_col], true};
-    for (std::size_t c = 0; c < sensor_col.size(); ++c) {
-      r.frame[c] = v[sensor_col[c]];
-      r.finite = r.finite && std::isfinite(r.frame[c]);
-    }
-    const auto at = [&](int p) { return paper[p] >= 0 ? r.frame[paper[p]] : 0.0; };
-    r.m = {at(0), at(1), at(2), at(3), at(4)};
-    rows.push_back(r);
-  }
-  if (rows.empty()) return hil::fail(path + ": no rows");
-  return rows;
+  return (fs::path(run) / "controller.csv").string();
 }
 
 }  // namespace
@@ -126,11 +72,22 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "law_check: %s\n", cfg.error().message.c_str());
     return 2;
   }
-  auto rows = read_recording(run + "/controller.csv", cfg->wire.sensors);
-  if (!rows) {
-    std::fprintf(stderr, "law_check: %s\n", rows.error().message.c_str());
+  auto columns = hil::recording::read_recording(recording_of(run));
+  if (!columns) {
+    std::fprintf(stderr, "law_check: %s\n", columns.error().message.c_str());
     return 2;
   }
+  auto recorded = hil::tools::recorded_run(std::move(*columns), cfg->wire.sensors,
+                                           cfg->wire.command, cfg->plant.valve_channel);
+  if (!recorded) {
+    std::fprintf(stderr, "law_check: %s\n", recorded.error().message.c_str());
+    return 2;
+  }
+  const auto* rows = &recorded->rows;
+  const int u_col = recorded->command_column.empty() ? -1 : recorded->command_column[0];
+  const auto recorded_u = [&](std::size_t k) {
+    return u_col >= 0 ? recorded->columns.values[static_cast<std::size_t>(u_col)][k] : NAN;
+  };
   auto law = ControlLaw::create(cfg->control);
   if (!law) {
     std::fprintf(stderr, "law_check: %s\n", law.error().message.c_str());
@@ -144,7 +101,7 @@ int main(int argc, char** argv) {
   const std::size_t sensors = cfg->wire.sensors.size();
   const long allocations = hil::tools::allocations_in([&] {
     for (std::size_t k = 0; k < rows->size(); ++k) {
-      const Row& r = (*rows)[k];
+      const hil::tools::RecordedRow& r = (*rows)[k];
       const SensorVerdict verdict =
           r.finite ? SensorVerdict::healthy()
                    : SensorVerdict{hil::control::SensorFault::kNotANumber, false, false};
@@ -166,16 +123,16 @@ int main(int argc, char** argv) {
     }
   });
   for (std::size_t k = 0; k < rows->size(); ++k) {
-    if (std::isfinite((*rows)[k].u_ma))
-      max_du_ma = std::max(max_du_ma, std::abs(u[k] - (*rows)[k].u_ma));
+    if (std::isfinite(recorded_u(k)))
+      max_du_ma = std::max(max_du_ma, std::abs(u[k] - recorded_u(k)));
   }
   const auto& lt = law->law_timing();
   const double mean_us = lt.steps > 0 ? static_cast<double>(lt.total_ns) / lt.steps * 1e-3 : 0.0;
   const double max_us = static_cast<double>(lt.max_ns) * 1e-3;
   const bool ok = allocations == 0 && threw == 0 && non_finite == 0;
 
-  std::printf("law_check: law '%s' over %s/controller.csv (%zu rows, %ld unfit to control with)\n",
-              law->law_name(), run.c_str(), rows->size(), unfit);
+  std::printf("law_check: law '%s' over %s (%zu rows, %ld unfit to control with)\n",
+              law->law_name(), recorded->columns.path.c_str(), rows->size(), unfit);
   std::printf("  allocations in the loop: %ld\n", allocations);
   std::printf(
       "  step time: mean %.3f us, max %.3f us over %llu steps (budget %.0f us: %llu over)\n",
