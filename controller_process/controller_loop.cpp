@@ -8,6 +8,7 @@
 
 #include "rig/csv_row.hpp"
 #include "rig/process_skeleton.hpp"
+#include "rig/record_groups.hpp"
 #include "rig/recorder.hpp"
 #include "rig/scope_tap.hpp"
 
@@ -296,13 +297,11 @@ int run_controller(rig::ProcessContext& ctx) {
   const auto settings = ControllerLoopSettings::of(cfg);
   const std::string header = controller_header(law->signal_names(), settings.other_sensor_names,
                                                settings.other_command_names);
-  const rig::TelemetrySpec<ControllerRecord> telemetry{"controller.csv",
-                                                       header.c_str(),
-                                                       ControllerFieldList::csv,
-                                                       ControllerFieldList::scope,
-                                                       ControllerFieldList::words,
-                                                       ControllerFieldList::types(),
-                                                       controller_group};
+  const rig::TelemetrySpec<ControllerRecord> telemetry{
+      "controller.csv",           header.c_str(),
+      ControllerFieldList::csv,   ControllerFieldList::scope,
+      ControllerFieldList::words, ControllerFieldList::types(),
+      rig::controller_group};
   const int rc = rig::run_side<ControllerRecord>(
       ctx, shm::Side::kController, cfg.rig.controller_core, telemetry,
       [&](rig::SideIo& io, rig::Recorder<ControllerRecord>& rec) -> std::unique_ptr<rig::SideLoop> {

@@ -81,22 +81,6 @@ struct ControllerFields {
 
 using ControllerFieldList = rig::FieldList<ControllerRecord, ControllerFields>;
 
-/// @nonrt A controller.csv column's signal group in the recordings (an MCAP channel each):
-/// sensors, reference, commands, state (phase, trust, flags), theta, law, timing.
-inline std::string controller_group(const std::string& column) {
-  const auto starts = [&column](const char* p) { return column.rfind(p, 0) == 0; };
-  for (const char* c : rig::kSensorColumns) {
-    if (column == c) return "sensors";
-  }
-  if (starts("sensor_") && column != "sensor_seq" && column != "sensor_age_us") return "sensors";
-  if (column == "x_d_m" || column == "error_measured_m") return "reference";
-  if (column == "u_ma" || starts("command_")) return "commands";
-  if (column == "phase" || column == "trusted" || column == "flags") return "state";
-  if (starts("theta") || starts("cond")) return "theta";
-  if (starts("law_")) return "law";
-  return "timing";
-}
-
 /// @nonrt controller.csv's header with the law's own signals (law_<name>), the signal
 /// table's other sensors (sensor_<name>) and other commands (command_<name>) at the end.
 inline std::string controller_header(std::span<const char* const> law_signals,

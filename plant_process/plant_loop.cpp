@@ -8,6 +8,7 @@
 #include "plant_sim/plant_simulator.hpp"
 #include "rig/csv_row.hpp"
 #include "rig/process_skeleton.hpp"
+#include "rig/record_groups.hpp"
 #include "rig/scope_tap.hpp"
 
 namespace hil::plant {
@@ -285,7 +286,7 @@ int run_with(rig::ProcessContext& ctx, Plant& plant, const std::string& header,
              std::function<void(rig::Json&)> summary) {
   const rig::TelemetrySpec<PlantRecord> telemetry{
       "plant.csv",           header.c_str(),          PlantFieldList::csv, PlantFieldList::scope,
-      PlantFieldList::words, PlantFieldList::types(), plant_group};
+      PlantFieldList::words, PlantFieldList::types(), rig::plant_group};
   return rig::run_side<PlantRecord>(
       ctx, shm::Side::kPlant, ctx.cfg.rig.plant_core, telemetry,
       [&](rig::SideIo& io, rig::Recorder<PlantRecord>& rec) -> std::unique_ptr<rig::SideLoop> {

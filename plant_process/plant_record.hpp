@@ -65,20 +65,6 @@ struct PlantFields {
 
 using PlantFieldList = rig::FieldList<PlantRecord, PlantFields>;
 
-/// @nonrt A plant.csv column's signal group in the recordings (an MCAP channel each): state
-/// (the true state and load), valve (the current read, applied, the safe state), theta, fmu,
-/// timing.
-inline std::string plant_group(const std::string& column) {
-  static const char* const kState[] = {"x1_m", "x2_m_s", "x3_pa", "x4_m", "load_force_n"};
-  for (const char* c : kState) {
-    if (column == c) return "state";
-  }
-  if (column == "u_command_ma" || column == "u_applied_ma" || column == "safe") return "valve";
-  if (column.rfind("theta", 0) == 0) return "theta";
-  if (column.rfind("fmu_", 0) == 0) return "fmu";
-  return "timing";
-}
-
 /// @nonrt plant.csv's header with an FMU plant's recorded variables (fmu_<name>) at the end.
 inline std::string plant_header(const std::vector<std::string>& fmu_recorded) {
   std::string h = PlantFieldList::header();

@@ -116,6 +116,11 @@ constexpr const char* kEventSchema =
 
 }  // namespace
 
+std::string McapWriter::schema_name(const std::string& stream, const std::string& group,
+                                    const std::string& suffix) {
+  return "ehs_hil/msg/" + capitalized(stream) + capitalized(group) + suffix;
+}
+
 std::string McapWriter::group_definition(const RecordLayout& layout, const std::string& group) {
   std::string d = "# ehs-hil " + layout.stream + " record, signal group '" + group +
                   "' (docs/telemetry.md); units in the comments\n";
@@ -139,7 +144,7 @@ McapWriter::McapWriter(std::FILE* f, std::string path, RecordLayout layout,
     for (std::size_t i = 0; i < layout_.columns.size(); ++i) {
       if (layout_.columns[i].group == g) c.columns.push_back(static_cast<std::uint32_t>(i));
     }
-    schema_names_.push_back("ehs_hil/msg/" + capitalized(layout_.stream) + capitalized(g));
+    schema_names_.push_back(schema_name(layout_.stream, g));
     schema_encodings_.push_back("ros2msg");
     schema_data_.push_back(group_definition(layout_, g));
     channels_.push_back(std::move(c));

@@ -48,6 +48,9 @@ class McapWriter final : public RecordSink {
   Expected<void> close(const std::vector<Attachment>& attachments) override;
   [[nodiscard]] const std::string& path() const override { return path_; }
 
+  /// A group's schema name: ehs_hil/msg/<Stream><Group><suffix>.
+  static std::string schema_name(const std::string& stream, const std::string& group,
+                                 const std::string& suffix = "");
   /// The message definition of a group (ros2msg), as written in its schema.
   static std::string group_definition(const RecordLayout& layout, const std::string& group);
 

@@ -1,16 +1,15 @@
 #include "recording/recording_reader.hpp"
 
-#include <hdf5.h>
-#include <zstd.h>
-
 #include <algorithm>
 #include <bit>
 #include <cstdint>
 #include <cstdlib>
 #include <cstring>
 #include <fstream>
+#include <hdf5.h>
 #include <map>
 #include <sstream>
+#include <zstd.h>
 
 namespace hil::recording {
 namespace {
@@ -154,9 +153,9 @@ class McapParse {
         for (std::size_t i = 0; i < ch.fields.size(); ++i) {
           const auto w = c.get<std::uint64_t>();
           const std::string& t = ch.fields[i].type;
-          const double v = t == "float64"  ? std::bit_cast<double>(w)
+          const double v = t == "float64" ? std::bit_cast<double>(w)
                            : t == "int64" ? static_cast<double>(static_cast<std::int64_t>(w))
-                                           : static_cast<double>(w);
+                                          : static_cast<double>(w);
           out_.values[static_cast<std::size_t>(ch.column[i])].push_back(v);
         }
         break;
@@ -280,8 +279,8 @@ Expected<RecordedColumns> read_hdf5(const std::string& path) {
     const bool one_d = H5Sget_simple_extent_ndims(space) == 1;
     if (one_d) H5Sget_simple_extent_dims(space, &n, nullptr);
     std::vector<double> v(static_cast<std::size_t>(n));
-    const bool ok = one_d && (n == 0 || H5Dread(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL,
-                                                H5P_DEFAULT, v.data()) >= 0);
+    const bool ok = one_d && (n == 0 || H5Dread(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT,
+                                                v.data()) >= 0);
     H5Sclose(space);
     H5Dclose(d);
     if (!ok) {

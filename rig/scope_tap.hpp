@@ -17,7 +17,9 @@
 
 namespace hil::rig {
 
-inline constexpr std::size_t kScopeColumns = 40;
+/// A record's every column: the controller's 38 and its law's, table's sensors' and commands'
+/// (8 each) fit; a tap of more columns than this is refused by its readers.
+inline constexpr std::size_t kScopeColumns = 64;
 inline constexpr std::size_t kScopeDepth = 2048;  // 20 s at 100 samples a second
 
 /// One sample: the numbers of one CSV row, in column order.
@@ -31,7 +33,7 @@ using ScopeRing = shm::SpscRingStorage<ScopeFrame, kScopeDepth, shm::FullPolicy:
 
 /// Payload of a tap segment.
 struct ScopeLayout {
-  std::array<char, 1024> columns;  ///< the CSV header, NUL-terminated
+  std::array<char, 2048> columns;  ///< the CSV header, NUL-terminated
   std::uint32_t column_count;
   ScopeRing ring;
 };

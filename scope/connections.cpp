@@ -9,6 +9,7 @@
 #include <string>
 
 #include "core/clock.hpp"
+#include "scope/foxglove_session.hpp"
 #include "scope/routes.hpp"
 
 namespace hil::scope {
@@ -18,6 +19,27 @@ namespace http = beast::http;
 namespace websocket = beast::websocket;
 namespace net = boost::asio;
 using tcp = net::ip::tcp;
+
+namespace {
+
+// The upgrade asks for the Foxglove protocol among its subprotocols.
+bool offers_foxglove(const Request& req) {
+  const auto it = req.find(http::field::sec_websocket_protocol);
+  if (it == req.end()) return false;
+  const std::string_view offered(it->value().data(), it->value().size());
+  for (std::size_t at = 0; at <= offered.size();) {
+    std::size_t end = offered.find(',', at);
+    if (end == std::string_view::npos) end = offered.size();
+    std::string_view p = offered.substr(at, end - at);
+    while (!p.empty() && p.front() == ' ') p.remove_prefix(1);
+    while (!p.empty() && p.back() == ' ') p.remove_suffix(1);
+    if (p == FoxgloveSession::kSubprotocol) return true;
+    at = end + 1;
+  }
+  return false;
+}
+
+}  // namespace
 
 Connections::Connections(const Options& o, Hub& hub)
     : o_(o), hub_(hub), watchdog_([this] { watch(); }) {}
@@ -113,6 +135,10 @@ void Connections::serve(tcp::socket& socket, Watched& w) {
     }
     Request req = parser.release();
     if (websocket::is_upgrade(req)) {
+      if (offers_foxglove(req)) {
+        serve_foxglove(socket, w, &req);
+        return;
+      }
       if (req.target() != "/live") {
         arm(w, o_.send_timeout_s);
         auto res = plain_answer(http::status::not_found, req.version(), "no such WebSocket\n");
@@ -164,6 +190,50 @@ void Connections::serve_websocket(tcp::socket& socket, Watched& w, const void* r
     if (ec) break;
   }
   hub_.leave(box);
+  socket.shutdown(tcp::socket::shutdown_both, ec);
+  reader.join();
+}
+
+void Connections::serve_foxglove(tcp::socket& socket, Watched& w, const void* request) {
+  const Request& req = *static_cast<const Request*>(request);
+  websocket::stream<tcp::socket&> ws(socket);
+  ws.set_option(websocket::stream_base::decorator([](websocket::response_type& res) {
+    res.set(http::field::sec_websocket_protocol, FoxgloveSession::kSubprotocol);
+  }));
+  ws.read_message_max(64 * 1024);  // a subscribe of many channels is a few kB
+  beast::error_code ec;
+  arm(w, o_.send_timeout_s);
+  ws.accept(req, ec);
+  if (ec) return;
+  arm(w, 0.0);
+  auto session = std::make_shared<FoxgloveSession>(o_.instance);
+  hub_.listen(session);
+  std::thread reader([&] {
+    beast::flat_buffer b;
+    beast::error_code rec;
+    for (;;) {
+      ws.read(b, rec);
+      if (rec) break;
+      if (ws.got_text()) {
+        const auto data = b.data();
+        session->client_text(std::string_view(static_cast<const char*>(data.data()), data.size()));
+      } else {
+        session->client_binary();
+      }
+      b.consume(b.size());
+    }
+    session->close();
+  });
+  FoxgloveSession::Message m;
+  while (session->next(m)) {
+    ws.binary(m.binary);
+    arm(w, o_.send_timeout_s);  // a client that never reads is cut off
+    ws.write(net::buffer(m.data), ec);
+    arm(w, 0.0);
+    if (ec) break;
+  }
+  hub_.unlisten(session);
+  session->close();
   socket.shutdown(tcp::socket::shutdown_both, ec);
   reader.join();
 }

@@ -37,6 +37,8 @@ class Connections {
  private:
   void serve(boost::asio::ip::tcp::socket& socket, Watched& w);
   void serve_websocket(boost::asio::ip::tcp::socket& socket, Watched& w, const void* request);
+  /// A client of the Foxglove WebSocket protocol (scope/foxglove_session.hpp), on any path.
+  void serve_foxglove(boost::asio::ip::tcp::socket& socket, Watched& w, const void* request);
   void watch();
   void arm(Watched& w, double seconds) const;
 

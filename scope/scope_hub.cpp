@@ -61,6 +61,19 @@ void Hub::leave(const std::shared_ptr<Outbox>& box) {
   clients_.erase(box);
 }
 
+void Hub::listen(const std::shared_ptr<HubListener>& listener) {
+  std::lock_guard<std::mutex> l(m_);
+  for (std::size_t r = 0; r < 2; ++r) {
+    if (side_[r].reader) listener->columns(r, side_[r].reader->columns());
+  }
+  listeners_.insert(listener);
+}
+
+void Hub::unlisten(const std::shared_ptr<HubListener>& listener) {
+  std::lock_guard<std::mutex> l(m_);
+  listeners_.erase(listener);
+}
+
 std::string Hub::status() {
   std::lock_guard<std::mutex> l(m_);
   rig::Json j;
@@ -100,7 +113,14 @@ void Hub::attach() {
       }
     }
   }
-  if (changed) broadcast_locked(hello_locked());
+  if (!changed) return;
+  broadcast_locked(hello_locked());
+  for (const auto& listener : listeners_) {
+    for (std::size_t r = 0; r < 2; ++r) {
+      listener->columns(r,
+                        side_[r].reader ? side_[r].reader->columns() : std::vector<std::string>{});
+    }
+  }
 }
 
 void Hub::tick() {
@@ -113,6 +133,9 @@ void Hub::tick() {
     std::vector<std::vector<double>> drained;
     if (s.reader) s.reader->drain(drained, hil::rig::kScopeDepth);
     s.total += drained.size();
+    if (!drained.empty()) {
+      for (const auto& listener : listeners_) listener->rows(r, drained);
+    }
     std::deque<std::vector<double>> rows;
     for (auto& row : drained) {
       s.history.push_back(row);

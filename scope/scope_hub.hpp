@@ -26,6 +26,16 @@ struct Outbox {
   void push(std::string msg);
 };
 
+/// A live stream of the taps in another protocol (the Foxglove WebSocket's): told each side's
+/// columns when they change (empty: the side's process went) and handed each tick's new rows,
+/// both under the hub's lock.
+class HubListener {
+ public:
+  virtual ~HubListener() = default;
+  virtual void columns(std::size_t side, const std::vector<std::string>& columns) = 0;
+  virtual void rows(std::size_t side, const std::vector<std::vector<double>>& rows) = 0;
+};
+
 class Hub {
  public:
   static constexpr std::size_t kHistoryRows = 2000;  ///< 20 s at 100 samples a second
@@ -35,6 +45,9 @@ class Hub {
   /// A new client, whose outbox starts with the columns and the history.
   std::shared_ptr<Outbox> join();
   void leave(const std::shared_ptr<Outbox>& box);
+  /// A stream's client: told the columns of the sides attached now, then fed as they change.
+  void listen(const std::shared_ptr<HubListener>& listener);
+  void unlisten(const std::shared_ptr<HubListener>& listener);
   /// {instance, plant:{attached,samples,dropped,generation}, controller:{..}, clients}
   std::string status();
 
@@ -54,6 +67,7 @@ class Hub {
   std::mutex m_;
   Side side_[2];
   std::set<std::shared_ptr<Outbox>> clients_;
+  std::set<std::shared_ptr<HubListener>> listeners_;
 };
 
 }  // namespace hil::scope

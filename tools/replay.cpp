@@ -92,8 +92,9 @@ int main(int argc, char** argv) {
     } else if (fs::exists(fs::path(file).parent_path() / "config.toml")) {
       config = (fs::path(file).parent_path() / "config.toml").string();
     } else {
-      return refuse(file + " carries no configuration and has no config.toml beside it: give "
-                           "--config EXPERIMENT (its signal table names the columns)");
+      return refuse(file +
+                    " carries no configuration and has no config.toml beside it: give "
+                    "--config EXPERIMENT (its signal table names the columns)");
     }
   }
   std::vector<std::string> overrides = {"controller.law=\"" + law_name + "\""};
@@ -122,8 +123,8 @@ int main(int argc, char** argv) {
   if (csv == nullptr) return refuse("cannot write " + csv_path);
   std::fputs("t_s", csv);
   for (const auto& f : figures) {
-    std::fprintf(csv, ",recorded_%s,replayed_%s,difference_%s", f.column.c_str(),
-                 f.column.c_str(), f.column.c_str());
+    std::fprintf(csv, ",recorded_%s,replayed_%s,difference_%s", f.column.c_str(), f.column.c_str(),
+                 f.column.c_str());
   }
   std::fputs(",phase", csv);
   for (const char* s : signal_names) std::fprintf(csv, ",law_%s", s);
@@ -149,9 +150,8 @@ int main(int argc, char** argv) {
       CommandFigures& f = figures[c];
       const double replayed = o.commands[c];
       const double recorded =
-          f.recorded
-              ? run->columns.values[static_cast<std::size_t>(run->command_column[c])][k]
-              : NAN;
+          f.recorded ? run->columns.values[static_cast<std::size_t>(run->command_column[c])][k]
+                     : NAN;
       const double d = replayed - recorded;
       if (f.recorded && !std::isnan(recorded)) {
         ++f.compared;
