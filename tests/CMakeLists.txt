@@ -21,6 +21,8 @@ hil_test(test_law_wiring LABEL unit SOURCES test_law_wiring.cpp LIBS hil::rig)
 hil_test(test_run_timing LABEL unit SOURCES test_run_timing.cpp LIBS hil::rig)
 hil_test(test_dds_config LABEL unit SOURCES test_dds_config.cpp LIBS hil::dds hil::experiment)
 hil_test(test_recorder LABEL unit SOURCES test_recorder.cpp LIBS hil::rig)
+hil_test(test_recording LABEL unit SOURCES test_recording.cpp LIBS hil::recording)
+hil_test(test_foxglove_session LABEL unit SOURCES test_foxglove_session.cpp LIBS hil_scope_stream)
 # Laws that break the contract on purpose, for test_laws and test_no_alloc.
 add_subdirectory(laws)
 # FMUs that break the contract on purpose, for test_fmi and the integration tests.
