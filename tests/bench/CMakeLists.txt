@@ -19,3 +19,6 @@ if(TARGET hil_wire_idl)
   add_executable(dds_bench dds_bench.cpp)
   target_link_libraries(dds_bench PRIVATE hil::dds hil_wire_idl CycloneDDS::ddsc CLI11::CLI11)
 endif()
+# The recordings' cost per record on the drain (docs/benchmarks.md).
+add_executable(bench_recordings bench_recordings.cpp)
+target_link_libraries(bench_recordings PRIVATE hil::rig hil::recording benchmark::benchmark)
