@@ -174,7 +174,12 @@ class McapParse {
           return fail(out_.path + ": a chunk compressed with '" + compression +
                       "' (this reader: zstd or none)");
         }
-        if (size > (std::uint64_t{1} << 32)) return fail(out_.path + ": a chunk of over 4 GB");
+        // The rig's chunks are 1 MiB; a stated size beyond this is damage, not a reason to
+        // allocate it.
+        if (size > (std::uint64_t{256} << 20)) {
+          return fail(out_.path + ": a chunk of " + std::to_string(size) +
+                      " bytes uncompressed (over 256 MiB)");
+        }
         std::string plain(size, '\0');
         const std::size_t n = ZSTD_decompress(plain.data(), plain.size(), data.data(), data.size());
         if (ZSTD_isError(n) != 0 || n != size) {
@@ -227,7 +232,10 @@ Expected<RecordedColumns> read_mcap(const std::string& path) {
   if (!in) return fail(path + ": cannot be read");
   std::stringstream ss;
   ss << in.rdbuf();
-  const std::string file = ss.str();
+  return parse_mcap(ss.str(), path);
+}
+
+Expected<RecordedColumns> parse_mcap(const std::string& file, const std::string& path) {
   if (file.size() < 8 || file.compare(0, 8, "\x89MCAP0\r\n", 8) != 0) {
     return fail(path + ": not an MCAP file (no magic)");
   }

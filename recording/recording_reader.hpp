@@ -28,6 +28,8 @@ struct RecordedColumns {
 Expected<RecordedColumns> read_recording(const std::string& path);
 
 Expected<RecordedColumns> read_mcap(const std::string& path);
+/// An MCAP file's bytes (path names it in errors).
+Expected<RecordedColumns> parse_mcap(const std::string& bytes, const std::string& path);
 Expected<RecordedColumns> read_hdf5(const std::string& path);
 Expected<RecordedColumns> read_csv(const std::string& path);
 

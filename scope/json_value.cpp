@@ -152,7 +152,8 @@ class Parser {
       if (at_ >= s_.size() || s_[at_++] != ':') return false;
       JsonValue member;
       if (!value(member, depth + 1)) return false;
-      v.members.emplace_back(std::move(key), std::move(member));
+      v.keys.push_back(std::move(key));
+      v.values.push_back(std::move(member));
       space();
       if (at_ >= s_.size()) return false;
       if (s_[at_] == '}') return ++at_, true;
@@ -168,8 +169,8 @@ class Parser {
 }  // namespace
 
 const JsonValue* JsonValue::get(std::string_view key) const {
-  for (const auto& [k, v] : members) {
-    if (k == key) return &v;
+  for (std::size_t i = 0; i < keys.size(); ++i) {
+    if (keys[i] == key) return &values[i];
   }
   return nullptr;
 }

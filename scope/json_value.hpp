@@ -15,8 +15,10 @@ struct JsonValue {
   bool boolean = false;
   double number = 0.0;
   std::string text;
-  std::vector<JsonValue> items;                            ///< an array's
-  std::vector<std::pair<std::string, JsonValue>> members;  ///< an object's, in order
+  std::vector<JsonValue> items;  ///< an array's
+  /// An object's members, in order (two vectors: a pair would need JsonValue complete here).
+  std::vector<std::string> keys;
+  std::vector<JsonValue> values;
 
   /// An object's member, or nullptr.
   [[nodiscard]] const JsonValue* get(std::string_view key) const;

@@ -40,7 +40,7 @@ Synthetic synthetic(int signals, int commands) {
   auto l = make_layout("controller", s.header, s.types, nullptr, [](const std::string& c) {
     return c.rfind("sensor_", 0) == 0    ? std::string("sensors")
            : c.rfind("command_", 0) == 0 ? std::string("commands")
-                                          : std::string("timing");
+                                         : std::string("timing");
   });
   s.layout = *l;
   return s;
@@ -69,7 +69,8 @@ template <typename Write>
 void run(benchmark::State& state, const Synthetic& s, Write&& write) {
   std::mt19937_64 rng(42);  // seeded: the same records every run
   std::vector<RecordWords> records(8192);
-  for (std::size_t i = 0; i < records.size(); ++i) fill(records[i], s.layout.columns.size(), i, rng);
+  for (std::size_t i = 0; i < records.size(); ++i)
+    fill(records[i], s.layout.columns.size(), i, rng);
   std::uint64_t n = 0;
   for (auto _ : state) {
     RecordWords& w = records[n % records.size()];
@@ -92,8 +93,8 @@ void BM_Csv(benchmark::State& state) {
     row.write(f);
   });
   std::fclose(f);
-  state.counters["bytes_per_record"] = static_cast<double>(fs::file_size(p)) /
-                                       static_cast<double>(state.iterations());
+  state.counters["bytes_per_record"] =
+      static_cast<double>(fs::file_size(p)) / static_cast<double>(state.iterations());
   fs::remove(p);
 }
 
@@ -103,8 +104,8 @@ void BM_Mcap(benchmark::State& state) {
   auto w = McapWriter::open(p, s.layout, {}, {});
   run(state, s, [&](const RecordWords& r) { (*w)->record(r.word.data()); });
   (void)(*w)->close({});
-  state.counters["bytes_per_record"] = static_cast<double>(fs::file_size(p)) /
-                                       static_cast<double>(state.iterations());
+  state.counters["bytes_per_record"] =
+      static_cast<double>(fs::file_size(p)) / static_cast<double>(state.iterations());
   fs::remove(p);
 }
 
@@ -114,8 +115,8 @@ void BM_Hdf5(benchmark::State& state) {
   auto w = Hdf5Writer::open(p, s.layout, {});
   run(state, s, [&](const RecordWords& r) { (*w)->record(r.word.data()); });
   (void)(*w)->close({});
-  state.counters["bytes_per_record"] = static_cast<double>(fs::file_size(p)) /
-                                       static_cast<double>(state.iterations());
+  state.counters["bytes_per_record"] =
+      static_cast<double>(fs::file_size(p)) / static_cast<double>(state.iterations());
   fs::remove(p);
 }
 
