@@ -10,6 +10,8 @@
 #include <zlib.h>
 #include <zstd.h>
 
+#include "recording/little_endian.hpp"
+
 namespace hil::recording {
 namespace {
 
@@ -36,9 +38,7 @@ enum Op : std::uint8_t {
 // Little-endian fields appended to a record's content (the spec's serialization).
 template <typename Int>
 void put(std::string& s, Int v) {
-  for (std::size_t i = 0; i < sizeof(Int); ++i) {
-    s.push_back(static_cast<char>((static_cast<std::uint64_t>(v) >> (8 * i)) & 0xFF));
-  }
+  put_le(s, v);
 }
 void put_string(std::string& s, const std::string& v) {
   put(s, static_cast<std::uint32_t>(v.size()));

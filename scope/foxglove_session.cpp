@@ -3,6 +3,7 @@
 #include <bit>
 #include <cmath>
 
+#include "recording/little_endian.hpp"
 #include "recording/mcap_writer.hpp"
 #include "rig/json.hpp"
 #include "rig/record_groups.hpp"
@@ -11,16 +12,7 @@
 
 namespace hil::scope {
 
-namespace {
-
-template <typename Int>
-void put(std::string& s, Int v) {
-  for (std::size_t i = 0; i < sizeof(Int); ++i) {
-    s.push_back(static_cast<char>((static_cast<std::uint64_t>(v) >> (8 * i)) & 0xFF));
-  }
-}
-
-}  // namespace
+using recording::put_le;
 
 FoxgloveSession::FoxgloveSession(std::string instance) : instance_(std::move(instance)) {
   rig::Json j;
@@ -109,11 +101,12 @@ void FoxgloveSession::rows(std::size_t side, const std::vector<std::vector<doubl
                 : 0.0;
         Message m{true, {}};
         m.data.push_back('\x01');  // message data
-        put(m.data, subscription);
-        put(m.data, std::uint64_t(std::isfinite(t_s) && t_s > 0.0 ? std::llround(t_s * 1e9) : 0));
+        put_le(m.data, subscription);
+        put_le(m.data,
+               std::uint64_t(std::isfinite(t_s) && t_s > 0.0 ? std::llround(t_s * 1e9) : 0));
         m.data.append("\x00\x01\x00\x00", 4);  // CDR, little endian
         for (const std::size_t i : c.columns) {
-          put(m.data, std::bit_cast<std::uint64_t>(i < row.size() ? row[i] : NAN));
+          put_le(m.data, std::bit_cast<std::uint64_t>(i < row.size() ? row[i] : NAN));
         }
         push_locked(std::move(m));
       }

@@ -30,15 +30,6 @@ using hil::control::ControlOutput;
 using hil::control::Measurement;
 using hil::control::SensorVerdict;
 
-// A run folder's controller record: its CSV, else its MCAP, else its HDF5 file.
-std::string recording_of(const std::string& run) {
-  namespace fs = std::filesystem;
-  for (const char* f : {"controller.csv", "controller.mcap", "controller.h5"}) {
-    if (fs::exists(fs::path(run) / f)) return (fs::path(run) / f).string();
-  }
-  return (fs::path(run) / "controller.csv").string();
-}
-
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -72,7 +63,8 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "law_check: %s\n", cfg.error().message.c_str());
     return 2;
   }
-  auto columns = hil::recording::read_recording(recording_of(run));
+  auto columns = hil::recording::read_recording(
+      hil::tools::record_in(run, {"controller.csv", "controller.mcap", "controller.h5"}));
   if (!columns) {
     std::fprintf(stderr, "law_check: %s\n", columns.error().message.c_str());
     return 2;

@@ -1,10 +1,20 @@
 #include "tools/recorded_run.hpp"
 
 #include <cmath>
+#include <filesystem>
 
 #include "experiment/config.hpp"
 
 namespace hil::tools {
+
+std::string record_in(const std::string& folder_or_file, std::initializer_list<const char*> names) {
+  namespace fs = std::filesystem;
+  if (!fs::is_directory(folder_or_file)) return folder_or_file;
+  for (const char* f : names) {
+    if (fs::exists(fs::path(folder_or_file) / f)) return (fs::path(folder_or_file) / f).string();
+  }
+  return (fs::path(folder_or_file) / *names.begin()).string();
+}
 
 std::string command_column_name(const std::string& signal, bool valve) {
   return valve ? "u_ma" : "command_" + signal;

@@ -4,6 +4,7 @@
 // (docs/telemetry.md): t_s, each sensor signal's column (the paper's five in theirs,
 // sensor_<name> for the others), and the recorded commands (u_ma, command_<name>) where present.
 #include <array>
+#include <initializer_list>
 #include <string>
 #include <vector>
 
@@ -33,6 +34,10 @@ Expected<RecordedRun> recorded_run(recording::RecordedColumns columns,
                                    const std::vector<daq::ChannelSettings>& sensors,
                                    const std::vector<daq::ChannelSettings>& commands,
                                    int valve_channel);
+
+/// @nonrt A run folder's controller record: the first of `names` that exists in it (a path
+/// that is not a folder names the file itself; none there: the first name).
+std::string record_in(const std::string& folder_or_file, std::initializer_list<const char*> names);
 
 /// The column a command signal is recorded in: u_ma for the valve current, command_<name>.
 std::string command_column_name(const std::string& signal, bool valve);

@@ -34,15 +34,6 @@ int refuse(const std::string& why) {
   return 2;
 }
 
-// A run folder's controller record: its MCAP, else its HDF5, else its CSV file.
-std::string recording_in(const std::string& path) {
-  if (!fs::is_directory(path)) return path;
-  for (const char* f : {"controller.mcap", "controller.h5", "controller.csv"}) {
-    if (fs::exists(fs::path(path) / f)) return (fs::path(path) / f).string();
-  }
-  return (fs::path(path) / "controller.mcap").string();
-}
-
 bool same_bits(double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; }
 
 struct CommandFigures {
@@ -77,7 +68,9 @@ int main(int argc, char** argv) {
   } catch (const CLI::ParseError& e) {
     return app.exit(e);
   }
-  const std::string file = recording_in(recording);
+  // A run folder's record with the loop's own values first: MCAP, HDF5, then the CSV.
+  const std::string file =
+      hil::tools::record_in(recording, {"controller.mcap", "controller.h5", "controller.csv"});
   auto columns = hil::recording::read_recording(file);
   if (!columns) return refuse(columns.error().message);
   std::error_code ec;

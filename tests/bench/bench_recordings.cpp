@@ -11,6 +11,7 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <memory>
 #include <random>
 #include <string>
 
@@ -98,26 +99,29 @@ void BM_Csv(benchmark::State& state) {
   fs::remove(p);
 }
 
-void BM_Mcap(benchmark::State& state) {
+// A recording writer (RecordSink) over the records, into a real file.
+template <typename Open>
+void sink(benchmark::State& state, const char* name, Open&& open) {
   const Synthetic s = synthetic(static_cast<int>(state.range(0)), static_cast<int>(state.range(1)));
-  const fs::path p = scratch("a.mcap");
-  auto w = McapWriter::open(p, s.layout, {}, {});
-  run(state, s, [&](const RecordWords& r) { (*w)->record(r.word.data()); });
-  (void)(*w)->close({});
+  const fs::path p = scratch(name);
+  std::unique_ptr<RecordSink> w = open(p, s.layout);
+  run(state, s, [&](const RecordWords& r) { w->record(r.word.data()); });
+  (void)w->close({});
   state.counters["bytes_per_record"] =
       static_cast<double>(fs::file_size(p)) / static_cast<double>(state.iterations());
   fs::remove(p);
 }
 
+void BM_Mcap(benchmark::State& state) {
+  sink(state, "a.mcap", [](const fs::path& p, const RecordLayout& l) {
+    return std::unique_ptr<RecordSink>(std::move(*McapWriter::open(p, l, {}, {})));
+  });
+}
+
 void BM_Hdf5(benchmark::State& state) {
-  const Synthetic s = synthetic(static_cast<int>(state.range(0)), static_cast<int>(state.range(1)));
-  const fs::path p = scratch("a.h5");
-  auto w = Hdf5Writer::open(p, s.layout, {});
-  run(state, s, [&](const RecordWords& r) { (*w)->record(r.word.data()); });
-  (void)(*w)->close({});
-  state.counters["bytes_per_record"] =
-      static_cast<double>(fs::file_size(p)) / static_cast<double>(state.iterations());
-  fs::remove(p);
+  sink(state, "a.h5", [](const fs::path& p, const RecordLayout& l) {
+    return std::unique_ptr<RecordSink>(std::move(*Hdf5Writer::open(p, l, {})));
+  });
 }
 
 }  // namespace
