@@ -12,6 +12,7 @@ function(hil_test name)
 endfunction()
 
 hil_test(test_plant LABEL unit SOURCES test_plant.cpp LIBS hil::plant)
+hil_test(test_multi_axis LABEL unit SOURCES test_multi_axis.cpp LIBS hil::multi_axis)
 hil_test(test_control LABEL unit SOURCES test_control.cpp LIBS hil::control)
 hil_test(test_loop_timing LABEL unit SOURCES test_loop_timing.cpp LIBS hil::control)
 hil_test(test_sensor_guard LABEL unit SOURCES test_sensor_guard.cpp LIBS hil::control)
