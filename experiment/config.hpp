@@ -16,6 +16,7 @@
 #include "daq/dds/dds_settings.hpp"
 #include "experiment/live_settings.hpp"
 #include "experiment/sample_clocks.hpp"
+#include "multi_axis/multi_axis_settings.hpp"
 #include "plant_fmu/fmu_plant_settings.hpp"
 #include "plant_sim/plant_settings.hpp"
 
@@ -52,8 +53,8 @@ static_assert(std::size(kSensorColumns) == std::size(plant::kPlantOutputNames));
   return "sensor_" + name;
 }
 /// The signal table's sensors beyond the paper's five that controller.csv records at most
-/// (each record carries room for them: more would cost every run's lock-step speed).
-inline constexpr std::size_t kMaxOtherSensors = 8;
+/// (each record carries room for them): a six-axis platform's four per leg.
+inline constexpr std::size_t kMaxOtherSensors = 24;
 
 /// Rig-level settings: instance, cores, priorities, watchdog.
 struct RigSettings {
@@ -123,6 +124,11 @@ struct WireSettings {
 struct PlantSettings {
   plant::PlantModelKind model = plant::PlantModelKind::kCylinder;
   plant::FmuPlantSettings fmu{};  ///< model = "fmu"
+  /// model = "multi_axis": the body, its legs (each its cylinder and end stops), the pose it
+  /// starts held at; each command channel's leg (command_channels' order).
+  multi_axis::MultiAxisSettings multi_axis{};
+  multi_axis::Pose start_pose = multi_axis::Pose::Zero();
+  std::vector<int> command_legs;
   plant::CylinderSettings params{};
   plant::LimitSettings limits{};
   plant::LoadProfile load{};

@@ -5,7 +5,6 @@
 #include "plant_fmu/fmu_plant.hpp"
 
 namespace hil::rig {
-namespace {
 
 void read_params(Section& p, plant::CylinderSettings& c) {
   p.get("spring_stiffness_n_per_m", c.spring_stiffness_n_per_m);
@@ -37,6 +36,8 @@ void read_limits(Section l, plant::LimitSettings& lim) {
   l.get("sign_gain_per_m", lim.sign_gain_per_m);
   l.finish();
 }
+
+namespace {
 
 void read_changes(Section& p, std::vector<plant::ParameterChange>& changes) {
   auto* arr = p.array_of_tables("changes");
@@ -112,9 +113,10 @@ std::string resolve_against(const Section& s, const std::string& path) {
 }
 
 void read_plant(Section p, PlantSettings& plant) {
-  p.get_choice(
-      "model", plant.model,
-      {{"cylinder", plant::PlantModelKind::kCylinder}, {"fmu", plant::PlantModelKind::kFmu}});
+  p.get_choice("model", plant.model,
+               {{"cylinder", plant::PlantModelKind::kCylinder},
+                {"fmu", plant::PlantModelKind::kFmu},
+                {"multi_axis", plant::PlantModelKind::kMultiAxis}});
   if (plant.model == plant::PlantModelKind::kFmu) {
     read_fmu(p.sub("fmu"), plant.fmu);
   } else if (p.has("fmu")) {
@@ -128,6 +130,13 @@ void read_plant(Section p, PlantSettings& plant) {
   p.get("period_s", plant.period_s);
   p.get("initial_position_m", plant.initial_position_m);
   read_limits(p.sub("limits"), plant.limits);
+  if (plant.model == plant::PlantModelKind::kMultiAxis) {
+    read_multi_axis(p, plant);
+  } else {
+    for (const char* k : {"body", "geometry", "legs", "start_pose"}) {
+      if (p.has(k)) p.error(k, "read only with plant.model = \"multi_axis\"");
+    }
+  }
   read_changes(p, plant.changes);
   p.finish();
 }

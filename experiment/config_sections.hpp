@@ -25,6 +25,13 @@ std::string signal_names(const std::vector<daq::ChannelSettings>& channels);
 /// process); after the signal table.
 void open_plant_fmu(Section& p, PlantSettings& plant);
 void read_plant(Section p, PlantSettings& plant);
+/// A cylinder's keys (Table 1's names) and its end stops' ([plant.limits]).
+void read_params(Section& p, plant::CylinderSettings& c);
+void read_limits(Section l, plant::LimitSettings& lim);
+/// plant.model = "multi_axis": [plant.geometry], [plant.body], plant.start_pose and the legs'
+/// own tables ([plant.legs.<name>]), from [plant]'s cylinder and limits; the start pose
+/// checked (held, within every stroke).
+void read_multi_axis(Section& p, PlantSettings& plant);
 void read_load(Section l, plant::LoadProfile& load);
 /// [controller]; after the signal table, against which the laws' signals are resolved
 /// (ControlSettings::wiring).

@@ -8,6 +8,7 @@
 #include "controller/control_settings.hpp"
 #include "controller/law_wiring.hpp"
 #include "experiment/config_sections.hpp"
+#include "multi_axis/multi_axis_plant.hpp"
 
 namespace hil::rig {
 namespace {
@@ -32,6 +33,22 @@ plant::SensorRoute route_of(Section& entry, const SourceSpec& spec, PlantSetting
   if (spec.constant) {
     r.kind = plant::SensorRoute::Kind::kConstant;
     r.constant = *spec.constant;
+    return r;
+  }
+  if (plant.model == plant::PlantModelKind::kMultiAxis) {
+    // The multi-axis plant's outputs by name (multi_axis_plant.hpp): its record's columns.
+    const auto names = multi_axis::output_names(plant.multi_axis);
+    const auto at = std::find(names.begin(), names.end(), spec.source);
+    if (at == names.end()) {
+      std::string list;
+      for (const auto& n : names) list += (list.empty() ? "" : ", ") + n;
+      entry.error("source", "'" + spec.source +
+                                "' is not an output of the multi-axis plant (its "
+                                "outputs: " +
+                                list + ")");
+    }
+    r.kind = plant::SensorRoute::Kind::kRecorded;
+    r.index = static_cast<std::size_t>(at - names.begin());
     return r;
   }
   const bool fmu = plant.model == plant::PlantModelKind::kFmu;
@@ -86,6 +103,7 @@ void read_signal_table(Section& top, WireSettings& wire, PlantSettings& plant) {
   int valve = -1;
   std::vector<std::size_t> command_channels;
   std::vector<std::string> command_inputs;
+  std::vector<int> command_legs;  // a multi-axis plant's: each command channel's leg
   std::vector<SourceSpec> sources;
   std::vector<std::pair<std::size_t, toml::table*>> sensor_entries;  // entry index, table
   for (std::size_t i = 0; i < entries->size(); ++i) {
@@ -147,7 +165,22 @@ void read_signal_table(Section& top, WireSettings& wire, PlantSettings& plant) {
       std::string sink = c.name;
       e.get("sink", sink);
       const std::size_t channel = command.size();
-      if (sink == "valve_current") {
+      if (plant.model == plant::PlantModelKind::kMultiAxis) {
+        const auto valves = multi_axis::valve_names(plant.multi_axis);
+        const auto at = std::find(valves.begin(), valves.end(), sink);
+        if (at == valves.end()) {
+          std::string list;
+          for (const auto& n : valves) list += (list.empty() ? "" : ", ") + n;
+          e.error("sink", "'" + sink + "' is not a valve of the multi-axis plant (its valves: " +
+                              list + ")");
+        }
+        const int leg = static_cast<int>(at - valves.begin());
+        if (std::find(command_legs.begin(), command_legs.end(), leg) != command_legs.end()) {
+          e.error("sink", "a second command drives " + sink);
+        }
+        command_legs.push_back(leg);
+        command_channels.push_back(channel);
+      } else if (sink == "valve_current") {
         if (valve >= 0) e.error("sink", "a second command drives the valve current");
         valve = static_cast<int>(channel);
       } else if (plant.model != plant::PlantModelKind::kFmu) {
@@ -172,9 +205,25 @@ void read_signal_table(Section& top, WireSettings& wire, PlantSettings& plant) {
                              " command signals; the wire carries at most " +
                              std::to_string(daq::kMaxCommandChannels));
   }
-  if (valve < 0 && plant.model != plant::PlantModelKind::kFmu) {
+  if (valve < 0 && plant.model == plant::PlantModelKind::kCylinder) {
     top.error("signals", "no command drives the cylinder's valve_current");
   }
+  if (plant.model == plant::PlantModelKind::kMultiAxis) {
+    // One valve command per actuator: a leg without one could not be controlled.
+    const auto valves = multi_axis::valve_names(plant.multi_axis);
+    for (std::size_t leg = 0; leg < valves.size(); ++leg) {
+      if (std::find(command_legs.begin(), command_legs.end(), static_cast<int>(leg)) ==
+          command_legs.end()) {
+        top.error("signals", std::to_string(command_legs.size()) + " valve commands for " +
+                                 std::to_string(valves.size()) +
+                                 " actuators: no command signal "
+                                 "has sink '" +
+                                 valves[leg] + "' (plant.legs." + plant.multi_axis.legs[leg].name +
+                                 ")");
+      }
+    }
+  }
+  plant.command_legs = std::move(command_legs);
   plant.valve_channel = valve;
   plant.command_channels = std::move(command_channels);
   plant.fmu.command_inputs = std::move(command_inputs);

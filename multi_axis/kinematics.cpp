@@ -2,7 +2,6 @@
 
 #include <Eigen/Geometry>
 #include <Eigen/LU>
-#include <Eigen/QR>
 
 #include <algorithm>
 #include <cmath>
@@ -68,36 +67,32 @@ LegJacobian Kinematics::jacobian(const Eigen::Vector3d& t, const Matrix3& r) con
   return j;
 }
 
-bool Kinematics::forward(const LegVector& target, Pose& pose, int iterations) const {
-  const int n = static_cast<int>(free_.size());
-  Eigen::MatrixXd jac(legs_, n);
-  Eigen::VectorXd err(legs_);
-  // The legs' misfit at a pose, into err; its largest magnitude.
-  const auto misfit = [&](const Pose& p) {
-    const LegVector l = lengths(p);
-    double worst = 0.0;
-    for (int i = 0; i < legs_; ++i) {
-      err[i] = l[i] - target[i];
-      worst = std::max(worst, std::abs(err[i]));
-    }
-    return worst;
-  };
-  for (int it = 0; it < iterations; ++it) {
-    if (misfit(pose) < 1e-12) return true;
-    // A numerical Jacobian on the free pose coordinates: central differences of the closed
-    // form are exact to 1e-10 here, and Newton converges in a few steps from a near guess.
-    for (int c = 0; c < n; ++c) {
+bool Kinematics::forward(const LegVector& target, Pose& pose, int iterations) const noexcept {
+  // Gauss-Newton on the free pose coordinates with fixed-size matrices (the controller's loop
+  // calls it): a constrained coordinate's column is zero, its row of the normal equations the
+  // identity, so that it stays where it is.
+  Eigen::Matrix<double, 6, 6> constrained = Eigen::Matrix<double, 6, 6>::Identity();
+  for (const int f : free_) constrained(f, f) = 0.0;
+  LegJacobian jac;
+  for (int it = 0; it <= iterations; ++it) {
+    const LegVector err = lengths(pose) - target;
+    if (err.head(legs_).cwiseAbs().maxCoeff() < 1e-12) return true;
+    if (it == iterations) break;
+    // A numerical Jacobian in pose coordinates: central differences of the closed form are
+    // exact to 1e-10 here, and Newton converges in a few steps from a near guess.
+    jac.setZero();
+    for (const int c : free_) {
       Pose up = pose, down = pose;
-      up[free_[static_cast<std::size_t>(c)]] += 1e-7;
-      down[free_[static_cast<std::size_t>(c)]] -= 1e-7;
-      const LegVector lu = lengths(up), ld = lengths(down);
-      for (int i = 0; i < legs_; ++i) jac(i, c) = (lu[i] - ld[i]) / 2e-7;
+      up[c] += 1e-7;
+      down[c] -= 1e-7;
+      jac.col(c) = (lengths(up) - lengths(down)) / 2e-7;
     }
-    const Eigen::VectorXd step = jac.colPivHouseholderQr().solve(err);
+    const Eigen::Matrix<double, 6, 6> normal = jac.transpose() * jac + constrained;
+    const Pose step = normal.partialPivLu().solve(jac.transpose() * err);
     if (!step.allFinite()) return false;
-    for (int c = 0; c < n; ++c) pose[free_[static_cast<std::size_t>(c)]] -= step[c];
+    pose -= step;
   }
-  return misfit(pose) < 1e-12;
+  return false;
 }
 
 }  // namespace hil::multi_axis

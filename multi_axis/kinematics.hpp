@@ -30,9 +30,9 @@ class Kinematics {
   [[nodiscard]] LegVector lengths(const Pose& pose) const noexcept;
   /// @rt Leg rates = J [v; omega]; J^T f is the legs' wrench about the body origin.
   [[nodiscard]] LegJacobian jacobian(const Eigen::Vector3d& t, const Matrix3& r) const noexcept;
-  /// @nonrt The pose whose legs have these lengths, from `guess` (Newton on the free pose
-  /// coordinates); false if it does not converge to 1e-12 m.
-  bool forward(const LegVector& lengths, Pose& pose, int iterations = 50) const;
+  /// @rt The pose whose legs have these lengths, from the guess in `pose` (Gauss-Newton on
+  /// the free pose coordinates); false if it does not converge to 1e-12 m in `iterations`.
+  bool forward(const LegVector& lengths, Pose& pose, int iterations = 50) const noexcept;
   /// The legs' lengths at home (their springs' free lengths, the strokes' centres).
   [[nodiscard]] const LegVector& home_lengths() const noexcept { return home_lengths_; }
   /// The pose coordinates the body's guides leave free (indices into Pose), in order.

@@ -6,20 +6,9 @@
 
 #include <cmath>
 
+#include "multi_axis/body_dynamics.hpp"
+
 namespace hil::multi_axis {
-
-namespace {
-
-using Vector6 = Eigen::Matrix<double, 6, 1>;
-using Matrix6 = Eigen::Matrix<double, 6, 6>;
-
-Matrix3 skew(const Eigen::Vector3d& a) {
-  Matrix3 m;
-  m << 0, -a.z(), a.y(), a.z(), 0, -a.x(), -a.y(), a.x(), 0;
-  return m;
-}
-
-}  // namespace
 
 MultiAxisModel::MultiAxisModel(const MultiAxisSettings& s) : s_(s), kin_(s) {
   area_m2_.setZero();
@@ -83,23 +72,8 @@ LegVector MultiAxisModel::leg_forces(const State& x, const LegSignals& l) const 
 
 Vector6 MultiAxisModel::accelerations(const State& x, const Vector6& wrench) const noexcept {
   const Matrix3 rot = orientation(x);
-  const Eigen::Vector3d r = rot * s_.body.centre_of_mass_m;
-  const Eigen::Vector3d w = x.segment<3>(kTwist + 3);
-  const double m = s_.body.mass_kg;
-  const Matrix3 ic = rot * s_.body.inertia_kg_m2.asDiagonal() * rot.transpose();
-  const Matrix3 io = ic + m * (r.dot(r) * Matrix3::Identity() - r * r.transpose());
-  // Newton-Euler about the body origin O (r: O to the centre of mass):
-  //   m a_O - m [r]x alpha          = F   - m w x (w x r)
-  //   m [r]x a_O + I_O alpha        = M_O - w x (I_c w) - m r x (w x (w x r))
-  Matrix6 mm;
-  mm.topLeftCorner<3, 3>() = m * Matrix3::Identity();
-  mm.topRightCorner<3, 3>() = -m * skew(r);
-  mm.bottomLeftCorner<3, 3>() = m * skew(r);
-  mm.bottomRightCorner<3, 3>() = io;
-  const Eigen::Vector3d centripetal = w.cross(w.cross(r));
-  Vector6 rhs;
-  rhs.head<3>() = wrench.head<3>() - m * centripetal;
-  rhs.tail<3>() = wrench.tail<3>() - w.cross(ic * w) - m * r.cross(centripetal);
+  const Matrix6 mm = mass_matrix(s_.body, rot);
+  const Vector6 rhs = wrench - velocity_products(s_.body, rot, x.segment<3>(kTwist + 3));
   // The guides: the constrained directions' accelerations are zero, their rows the identity
   // (the guides' reactions take the rest of the wrench).
   const Matrix6 p = select_;
@@ -113,10 +87,7 @@ State MultiAxisModel::derivative(const State& x, const LegVector& u_ma) const no
   const Eigen::Vector3d t = x.head<3>();
   const Matrix3 rot = orientation(x);
   const LegJacobian j = kin_.jacobian(t, rot);
-  Vector6 wrench = j.transpose() * l.force_n;
-  const Eigen::Vector3d weight(0.0, 0.0, -s_.body.mass_kg * s_.body.gravity_m_s2);
-  wrench.head<3>() += weight;
-  wrench.tail<3>() += (rot * s_.body.centre_of_mass_m).cross(weight);
+  const Vector6 wrench = j.transpose() * l.force_n + gravity_wrench(s_.body, rot);
   State dx = State::Zero();
   const Vector6 twist = select_ * x.segment<6>(kTwist);
   dx.head<3>() = twist.head<3>();
@@ -171,10 +142,7 @@ bool MultiAxisModel::held_at(const Pose& pose, State& x, LegVector* holding_ma) 
   x[6] = q.z();
   const Matrix3 rot = orientation(x);
   const LegJacobian j = kin_.jacobian(x.head<3>(), rot);
-  const Eigen::Vector3d weight(0.0, 0.0, -s_.body.mass_kg * s_.body.gravity_m_s2);
-  Vector6 w;
-  w.head<3>() = weight;
-  w.tail<3>() = (rot * s_.body.centre_of_mass_m).cross(weight);
+  const Vector6 w = gravity_wrench(s_.body, rot);
   // The free directions' statics: S^T J^T f = -S^T W_g.
   const int n = static_cast<int>(kin_.free().size()), legs = kin_.legs();
   Eigen::MatrixXd a(n, legs);

@@ -42,11 +42,11 @@ Expected<MultiAxisPlant> MultiAxisPlant::create(const MultiAxisSettings& s, cons
   for (int i = 0; i < m->legs(); ++i) {
     const auto& leg = s.legs[static_cast<std::size_t>(i)];
     const double stretch = length[i] - m->kinematics().home_lengths()[i];
-    if (leg.limits.end_stops && std::abs(stretch) > 0.5 * leg.limits.stroke_m) {
+    if (std::abs(stretch) > 0.5 * leg.limits.stroke_m) {  // its travel, stops modelled or not
       return fail("plant.start_pose: leg '" + leg.name + "' would be " + std::to_string(stretch) +
                   " m from its middle, beyond its stroke of +-" +
-                  std::to_string(0.5 * leg.limits.stroke_m) + " m (plant.legs[" +
-                  std::to_string(i) + "].stroke_m)");
+                  std::to_string(0.5 * leg.limits.stroke_m) + " m (plant.legs." + leg.name +
+                  ".limits.stroke_m)");
     }
   }
   MultiAxisPlant p(std::move(*m), x, period_s, substeps);
@@ -56,8 +56,17 @@ Expected<MultiAxisPlant> MultiAxisPlant::create(const MultiAxisSettings& s, cons
 }
 
 void MultiAxisPlant::set_commands(std::span<const double> values) noexcept {
-  for (int i = 0; i < model_.legs(); ++i) {
-    u_[i] = static_cast<std::size_t>(i) < values.size() ? values[static_cast<std::size_t>(i)] : 0.0;
+  u_.setZero();
+  for (std::size_t i = 0; i < values.size() && i < command_leg_.size(); ++i) {
+    const int leg = command_leg_[i];
+    if (leg >= 0 && leg < model_.legs()) u_[leg] = values[i];
+  }
+}
+
+void MultiAxisPlant::set_command_legs(const std::vector<int>& legs) {
+  command_leg_.fill(-1);
+  for (std::size_t i = 0; i < legs.size() && i < command_leg_.size(); ++i) {
+    command_leg_[i] = legs[i];
   }
 }
 

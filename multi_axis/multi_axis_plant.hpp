@@ -33,8 +33,12 @@ class MultiAxisPlant final : public plant::Plant {
 
   /// @rt One period; each leg's current from set_commands() (the table's valve_current_<leg>).
   void advance(double valve_current_ma) noexcept override;
-  /// @rt The legs' currents in leg order, for the next advance().
+  /// @rt The valve currents for the next advance(), in the order set_command_legs() gives
+  /// (leg order until then).
   void set_commands(std::span<const double> values) noexcept override;
+  /// @nonrt Which leg each value of set_commands() drives (the signal table's command
+  /// channels in their order); a leg without one is held at 0 mA.
+  void set_command_legs(const std::vector<int>& legs);
   [[nodiscard]] double time_s() const noexcept override {
     return static_cast<double>(steps_) * period_s_;
   }
@@ -82,6 +86,7 @@ class MultiAxisPlant final : public plant::Plant {
   std::array<std::size_t, kOutputs> recorded_index_{};
   std::array<double, kOutputs> recorded_{};
   std::size_t recorded_count_ = 0;
+  std::array<int, kMaxLegs> command_leg_{0, 1, 2, 3, 4, 5};
 };
 
 }  // namespace hil::multi_axis

@@ -23,11 +23,13 @@ Expected<void> MultiAxisSettings::validate() const {
   if (auto ok = c.result(); !ok) return ok;
   for (int i = 0; i < n; ++i) {
     const LegSettings& l = legs[static_cast<std::size_t>(i)];
-    const std::string key = "plant.legs[" + std::to_string(i) + "]";
-    if (l.name.empty()) return fail(key + ".name: empty (it names the axis's signals)");
+    if (l.name.empty()) {
+      return fail("plant.legs[" + std::to_string(i) + "]: no name (it names the axis's signals)");
+    }
+    const std::string key = "plant.legs." + l.name;
     for (int j = 0; j < i; ++j) {
       if (legs[static_cast<std::size_t>(j)].name == l.name) {
-        return fail(key + ".name: '" + l.name + "' twice");
+        return fail(key + ": the name '" + l.name + "' twice");
       }
     }
     const double home_length = (body.home_m + l.platform_m - l.base_m).norm();

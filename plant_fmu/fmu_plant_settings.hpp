@@ -18,12 +18,15 @@ namespace hil::plant {
 
 struct FmuMapping;
 
-enum class PlantModelKind : std::uint8_t { kCylinder, kFmu };
+/// The built-in cylinder, a plant in an FMU, or several cylinders on one rigid body
+/// (multi_axis/).
+enum class PlantModelKind : std::uint8_t { kCylinder, kFmu, kMultiAxis };
 
 /// FMU inputs driven by command signals other than the valve current, at most (the wire's).
 inline constexpr std::size_t kMaxFmuCommands = 8;
-/// Variables of the FMU recorded in plant.csv (fmu_<name> columns), at most.
-inline constexpr std::size_t kMaxFmuRecorded = 8;
+/// Variables recorded in plant.csv beyond the cylinder's columns, at most: an FMU's
+/// (fmu_<name>), or a multi-axis plant's outputs (six legs' five and the pose: 36).
+inline constexpr std::size_t kMaxFmuRecorded = 40;
 
 struct FmuPlantSettings {
   std::string path;  ///< the .fmu, resolved against the file that names it

@@ -3,6 +3,7 @@
 #include <cmath>
 #include <memory>
 
+#include "multi_axis/multi_axis_plant.hpp"
 #include "plant_fmu/fmu_plant.hpp"
 #include "plant_sim/command_watchdog.hpp"
 #include "plant_sim/plant_simulator.hpp"
@@ -294,10 +295,41 @@ int run_with(rig::ProcessContext& ctx, Plant& plant, const std::string& header,
       });
 }
 
+// The multi-axis plant's summary: its legs, where it started and ended, what held it there.
+void multi_axis_summary(const multi_axis::MultiAxisPlant& p, rig::Json& j) {
+  const multi_axis::Pose pose = p.model().pose(p.full_state());
+  j.begin_object("multi_axis").value("legs", p.model().legs());
+  j.begin_object("pose_end");
+  for (int i = 0; i < 6; ++i) j.value(multi_axis::kPoseNames[static_cast<std::size_t>(i)], pose[i]);
+  j.end_object().begin_object("holding_current_ma");
+  for (int i = 0; i < p.model().legs(); ++i) {
+    j.value(p.model().settings().legs[static_cast<std::size_t>(i)].name.c_str(),
+            p.holding_currents()[i]);
+  }
+  j.end_object().end_object();
+}
+
+int run_multi_axis(rig::ProcessContext& ctx) {
+  const auto& cfg = ctx.cfg;
+  auto plant = multi_axis::MultiAxisPlant::create(cfg.plant.multi_axis, cfg.plant.start_pose,
+                                                  cfg.plant.period_s, cfg.plant.substeps);
+  if (!plant) return rig::fail_startup(ctx, plant.error());
+  multi_axis::MultiAxisPlant& p = *plant;
+  p.set_command_legs(cfg.plant.command_legs);
+  const auto names = multi_axis::output_names(cfg.plant.multi_axis);
+  std::vector<std::size_t> every(names.size());
+  for (std::size_t i = 0; i < every.size(); ++i) every[i] = i;
+  p.set_recorded(every);  // plant.csv: every output (the sensor routes index them)
+  ctx.log->info("plant: multi-axis, {} legs", p.model().legs());
+  return run_with(ctx, p, plant_header(names, ""),
+                  [&p](rig::Json& j) { multi_axis_summary(p, j); });
+}
+
 }  // namespace
 
 int run_plant(rig::ProcessContext& ctx) {
   const auto& cfg = ctx.cfg;
+  if (cfg.plant.model == PlantModelKind::kMultiAxis) return run_multi_axis(ctx);
   if (cfg.plant.model == PlantModelKind::kFmu) {
     const RigPlantSide rig{cfg.plant.params,  cfg.plant.limits,   cfg.plant.load,
                            cfg.plant.changes, cfg.plant.substeps, cfg.plant.initial_position_m,

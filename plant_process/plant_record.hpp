@@ -65,10 +65,12 @@ struct PlantFields {
 
 using PlantFieldList = rig::FieldList<PlantRecord, PlantFields>;
 
-/// @nonrt plant.csv's header with an FMU plant's recorded variables (fmu_<name>) at the end.
-inline std::string plant_header(const std::vector<std::string>& fmu_recorded) {
+/// @nonrt plant.csv's header with the recorded values at the end: an FMU plant's variables
+/// (fmu_<name>), a multi-axis plant's outputs (prefix "": position_a1, pose_z, ...).
+inline std::string plant_header(const std::vector<std::string>& recorded,
+                                const std::string& prefix = "fmu_") {
   std::string h = PlantFieldList::header();
-  for (const auto& name : fmu_recorded) h += ",fmu_" + name;
+  for (const auto& name : recorded) h += "," + prefix + name;
   return h;
 }
 

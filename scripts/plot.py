@@ -13,10 +13,12 @@ import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
+import tomllib  # noqa: E402
 import numpy as np  # noqa: E402
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from summarize import THETA, load_csv, true_position_at_controller  # noqa: E402
+from axes_figures import plot as plot_axes  # noqa: E402
 
 
 def main(run):
@@ -97,6 +99,10 @@ def main(run):
     fig.tight_layout()
     fig.savefig(os.path.join(run, "timing.png"), dpi=110)
     plt.close(fig)
+    if s.get("axes"):  # a multi-axis run: each actuator and the pose (axes_figures.py)
+        with open(os.path.join(run, "config.toml"), "rb") as f:
+            config = tomllib.load(f)
+        plot_axes(os.path.join(run, "axes.png"), plant, ctrl, config, s["axes"]["steady_from_s"])
     return 0
 
 

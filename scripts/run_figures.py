@@ -144,6 +144,8 @@ def output_column(config, output):
     for s in config.get("signals", []):
         if s.get("name") == output and s.get("direction") == "sensor":
             source = s.get("source", output)
+            if config.get("plant", {}).get("model") == "multi_axis":
+                return source  # a multi-axis plant's outputs are plant.csv's columns by name
             return PLANT_COLUMNS.get(source, "fmu_" + source)
     return PLANT_COLUMNS.get(output)
 

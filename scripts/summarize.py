@@ -30,6 +30,7 @@ from rig_names import THETA  # noqa: E402
 from run_figures import (STALL_WINDOW_S, command, ended, instants_ns, load_csv,  # noqa: E402,F401
                          load_json, outside_stalls, stalls_of_both, tracking,
                          true_position_at_controller)
+from axes_figures import axes  # noqa: E402
 
 ROLES = ("plant", "controller")
 
@@ -226,6 +227,7 @@ def summarize_run(run, steady_from=None, plant_exit=None, controller_exit=None, 
                              ((cs or {}).get("tracks") or {}).get("output", "position"), config)
         if ctrl_mode != "identify" else None,
         "command": command(ctrl, steady_from),
+        "axes": axes(plant, ctrl, config, steady_from),
         "timing": {r: side[r]["timing"] if side[r] else None for r in ROLES},
         "realtime": {r: side[r]["realtime"] if side[r] else None for r in ROLES},
         "validity": ps.get("validity") if ps else None,

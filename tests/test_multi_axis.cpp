@@ -9,6 +9,7 @@
 #include <numbers>
 #include <random>
 
+#include "multi_axis/geometry.hpp"
 #include "multi_axis/multi_axis_model.hpp"
 #include "plant_sim/cylinder_model.hpp"
 #include "plant_sim/rk4.hpp"
@@ -17,43 +18,21 @@ using namespace hil::multi_axis;
 
 namespace {
 
-// A 6-6 Stewart platform: base joints on a 1.0 m circle at 120k -+ 15 deg, platform joints on
-// a 0.5 m circle at 120k -+ 45 deg, the platform's home 1.0 m above the base.
+// The tree's two geometries at their defaults (multi_axis/geometry.hpp): a 6-6 Stewart
+// platform of 500 kg, a beam of 200 kg.
 MultiAxisSettings stewart() {
   MultiAxisSettings s;
-  s.body.freedom = Freedom::kPlatform;
+  apply(StewartGeometry{}, s);
   s.body.mass_kg = 500.0;
   s.body.inertia_kg_m2 = {40.0, 40.0, 70.0};
-  s.body.home_m = {0.0, 0.0, 1.0};
-  const double deg = std::numbers::pi / 180.0;
-  for (int k = 0; k < 3; ++k) {
-    for (int side = 0; side < 2; ++side) {
-      const double sign = side == 0 ? -1.0 : 1.0;
-      const double b = (120.0 * k + sign * 15.0) * deg, p = (120.0 * k + sign * 45.0) * deg;
-      LegSettings l;
-      l.name = "a" + std::to_string(2 * k + side + 1);
-      l.base_m = {std::cos(b), std::sin(b), 0.0};
-      l.platform_m = {0.5 * std::cos(p), 0.5 * std::sin(p), 0.0};
-      s.legs.push_back(l);
-    }
-  }
   return s;
 }
 
 MultiAxisSettings beam() {
   MultiAxisSettings s;
-  s.body.freedom = Freedom::kBeam;
+  apply(BeamGeometry{}, s);
   s.body.mass_kg = 200.0;
   s.body.inertia_kg_m2 = {10.0, 24.0, 24.0};
-  s.body.home_m = {0.0, 0.0, 0.8};
-  for (int side = 0; side < 2; ++side) {
-    LegSettings l;
-    l.name = side == 0 ? "left" : "right";
-    const double x = side == 0 ? -0.6 : 0.6;
-    l.base_m = {x, 0.0, 0.0};
-    l.platform_m = {x, 0.0, 0.0};
-    s.legs.push_back(l);
-  }
   return s;
 }
 
@@ -202,7 +181,8 @@ TEST(MultiAxisSettings, BadBodiesAndLegsAreRefusedByKey) {
             std::string::npos);
   s = stewart();
   s.legs[3].name = "a1";
-  EXPECT_NE(s.validate().error().message.find("plant.legs[3].name: 'a1' twice"), std::string::npos);
+  EXPECT_NE(s.validate().error().message.find("plant.legs.a1: the name 'a1' twice"),
+            std::string::npos);
   s = stewart();
   s.body.mass_kg = 0.0;
   EXPECT_NE(s.validate().error().message.find("plant.body"), std::string::npos);

@@ -91,8 +91,8 @@ TEST_F(ConfigTest, ASignalTablesMistakesAreRefusedByKey) {
            "\n[wire.sensors.p_a]\nchannel = 2\n",
        "wire.sensors.p_a.channel': card channel 2 already carries 'load_pressure'"},
       {paper_table(too_many), "33 sensor signals; the wire carries at most 32"},
-      {paper_table(too_many.substr(0, too_many.find("\n[[signals]]\nname = \"extra_9\""))),
-       "9 sensor signals beyond the paper's five; controller.csv records at most 8"},
+      {paper_table(too_many.substr(0, too_many.find("\n[[signals]]\nname = \"extra_25\""))),
+       "25 sensor signals beyond the paper's five; controller.csv records at most 24"},
       {paper_table() + signal_entry("valve_2", "command", "unit = \"mA\"\n"),
        "signals[6].sink': 'valve_2' is not an input of the cylinder (its input: valve_current)"},
       {paper_table() +

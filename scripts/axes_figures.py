@@ -1,0 +1,100 @@
+"""The figures of a multi-axis run (plant.model = "multi_axis"): each actuator's length error
+and the body's pose error per degree of freedom, steady state, for summary.json's "axes" and
+the run's axes.png.
+
+A leg's error is its law's reference for it at the controller's sample instant (law_ref_leg<i>)
+against the leg's true length there (plant.csv's position_<leg>, interpolated between the
+plant's samples); the pose's is the law's pose reference, its direction d (the law's d_x ..
+d_yaw) times the rig's reference x_d (law_x_d), against the plant's true pose (pose_*)."""
+import numpy as np
+
+from run_figures import instants_ns
+
+POSE = ["x", "y", "z", "roll", "pitch", "yaw"]
+POSE_UNITS = ["m", "m", "m", "rad", "rad", "rad"]
+
+
+def legs_of(config):
+    """The legs' names in plant order, from the run's signal table (position_<leg> sensors)."""
+    legs = []
+    for s in config.get("signals", []):
+        n = s.get("name", "")
+        if s.get("direction") == "sensor" and n.startswith("position_"):
+            legs.append(n[len("position_"):])
+    return legs
+
+
+def free_dofs(config):
+    kind = config.get("plant", {}).get("geometry", {}).get("kind", "stewart")
+    return [2, 4] if kind == "beam" else list(range(6))
+
+
+def axes(plant, ctrl, config, steady_from):
+    """None unless the run is a multi-axis one whose law records its legs' references."""
+    if plant is None or ctrl is None or config.get("plant", {}).get("model") != "multi_axis":
+        return None
+    legs = legs_of(config)
+    if not legs or "law_ref_leg1" not in ctrl.dtype.names:
+        return None
+    pt, ct = instants_ns(plant), instants_ns(ctrl)
+    ok = (ct >= pt[0]) & (ct <= pt[-1])
+    steady = ok & (ctrl["t_s"] >= steady_from)
+    out = {"legs": {}, "pose": {}, "steady_from_s": steady_from, "samples": int(steady.sum())}
+    for i, leg in enumerate(legs):
+        ref = f"law_ref_leg{i + 1}"
+        if ref not in ctrl.dtype.names or f"position_{leg}" not in plant.dtype.names:
+            continue
+        e = ctrl[ref] - np.interp(ct, pt, plant[f"position_{leg}"])
+        out["legs"][leg] = {"steady_rms_error_m": float(np.sqrt(np.mean(e[steady] ** 2))),
+                            "steady_max_abs_error_m": float(np.max(np.abs(e[steady])))}
+    if out["legs"]:
+        worst = max(out["legs"], key=lambda k: out["legs"][k]["steady_rms_error_m"])
+        out["worst_leg"] = worst
+        out["worst_leg_steady_rms_error_m"] = out["legs"][worst]["steady_rms_error_m"]
+    law = config.get("controller", {}).get("law", "")
+    keys = config.get("controller", {}).get(law, {})
+    if "law_x_d" in ctrl.dtype.names:
+        for d in free_dofs(config):
+            name = POSE[d]
+            ref = keys.get(f"d_{name}", 1.0 if name == "z" else 0.0) * ctrl["law_x_d"]
+            e = ref - np.interp(ct, pt, plant[f"pose_{name}"])
+            out["pose"][name] = {"unit": POSE_UNITS[d],
+                                 "steady_rms_error": float(np.sqrt(np.mean(e[steady] ** 2))),
+                                 "steady_max_abs_error": float(np.max(np.abs(e[steady])))}
+    return out
+
+
+def plot(fig_path, plant, ctrl, config, steady_from):
+    """axes.png: each leg's length error, and the pose error per degree of freedom."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    legs = legs_of(config)
+    pt, ct = instants_ns(plant), instants_ns(ctrl)
+    t = ctrl["t_s"]
+    fig, ax = plt.subplots(2, 1, figsize=(9, 6), sharex=True)
+    for i, leg in enumerate(legs):
+        ref = f"law_ref_leg{i + 1}"
+        if ref in ctrl.dtype.names:
+            ax[0].plot(t, 1e3 * (ctrl[ref] - np.interp(ct, pt, plant[f"position_{leg}"])),
+                       lw=0.7, label=leg)
+    ax[0].set_ylabel("length error, mm")
+    ax[0].legend(ncol=6, fontsize=8)
+    a = axes(plant, ctrl, config, steady_from)
+    law = config.get("controller", {}).get("law", "")
+    keys = config.get("controller", {}).get(law, {})
+    for d in free_dofs(config):
+        name = POSE[d]
+        ref = keys.get(f"d_{name}", 1.0 if name == "z" else 0.0) * ctrl["law_x_d"]
+        scale = 1e3
+        ax[1].plot(t, scale * (ref - np.interp(ct, pt, plant[f"pose_{name}"])), lw=0.7,
+                   label=f"{name} [{'mm' if POSE_UNITS[d] == 'm' else 'mrad'}]")
+    ax[1].set_ylabel("pose error")
+    ax[1].set_xlabel("t, s")
+    ax[1].legend(ncol=6, fontsize=8)
+    if a and a.get("worst_leg"):
+        fig.suptitle(f"{law}: worst leg {a['worst_leg']} "
+                     f"{1e3 * a['worst_leg_steady_rms_error_m']:.4f} mm rms (steady)")
+    fig.tight_layout()
+    fig.savefig(fig_path, dpi=110)
+    plt.close(fig)
