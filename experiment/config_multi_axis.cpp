@@ -80,9 +80,14 @@ void read_multi_axis(Section& p, PlantSettings& plant) {
   }
   // The body and the pose checked here, before anything starts: a geometry that cannot hold
   // the start pose (singular) or cannot reach it (a leg beyond its stroke) names its key.
-  if (auto ok = ma.validate(); !ok) p.error("legs", ok.error().message);
+  if (auto ok = ma.validate(); !ok) throw ConfigError(p.file() + ": " + ok.error().message);
   auto probe = multi_axis::MultiAxisPlant::create(ma, plant.start_pose, 1e-3, 1);
-  if (!probe) p.error("start_pose", probe.error().message);
+  if (!probe) {
+    std::string why = probe.error().message;
+    const std::string key = "plant.start_pose: ";
+    if (why.rfind(key, 0) == 0) why = why.substr(key.size());
+    p.error("start_pose", why);
+  }
 }
 
 }  // namespace hil::rig

@@ -37,8 +37,16 @@ Expected<void> MultiAxisSettings::validate() const {
       return fail(key + ": its joints coincide at home (a leg of length " +
                   std::to_string(home_length) + " m)");
     }
-    if (auto ok = l.cylinder.validate(); !ok) return fail(key + "." + ok.error().message);
-    if (auto ok = l.limits.validate(); !ok) return fail(key + "." + ok.error().message);
+    // The cylinder's own checks name plant.<key>: here it is this leg's.
+    const auto leg_key = [&](std::string m) {
+      for (std::size_t at = m.find("'plant."); at != std::string::npos;
+           at = m.find("'plant.", at + key.size())) {
+        m.replace(at + 1, 6, key + ".");
+      }
+      return m;
+    };
+    if (auto ok = l.cylinder.validate(); !ok) return fail(leg_key(ok.error().message));
+    if (auto ok = l.limits.validate(); !ok) return fail(leg_key(ok.error().message));
   }
   return {};
 }

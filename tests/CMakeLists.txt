@@ -92,7 +92,8 @@ foreach(t IN ITEMS rig_runs:integration lockstep_runs:integration faults:fault s
                 sweep:integration scope:integration scope_abuse:integration console:integration dds:integration
                 laws:integration law_guide:integration scorecard:integration slurm:integration
                 fmi:integration fmu_master:integration signals:integration signal_laws:integration
-                recordings:integration replay:integration foxglove:integration)
+                recordings:integration replay:integration foxglove:integration
+                multi_axis:integration)
   string(REPLACE ":" ";" parts ${t})
   list(GET parts 0 name)
   list(GET parts 1 label)

@@ -15,6 +15,7 @@
 
 #include <array>
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 #include <string>
 
@@ -198,8 +199,13 @@ class MultiAxisLaw final : public hil::control::Law {
       // The pose from the measured lengths (from the last one: a few Gauss-Newton steps).
       if (!kin_.forward(length, pose_, 8)) pose_.setZero();
       ls = ma::leg_space(kin_, rig_.body, pose_);
-      if (!(ls.conditioning > singular_below_)) {
-        throw std::runtime_error("the measured pose is near singular");
+      // Near a singular pose the legs cannot steer the body: no command from here on (the
+      // rig's safe state, an event, exit 5), rather than forces that grow without bound.
+      if (!(ls.conditioning > singular_below_)) singular_ = true;
+      if (singular_) {
+        signals_[kLegs] = ls.conditioning;
+        u_.fill(std::numeric_limits<double>::quiet_NaN());
+        return u_[0];
       }
     }
     std::array<hil::control::Measurement, kLegs> x{};
@@ -364,6 +370,7 @@ class MultiAxisLaw final : public hil::control::Law {
   ma::Pose pose_ = ma::Pose::Zero();
   hil::control::BacksteppingGains gains_{};
   double singular_below_ = 0.0;
+  bool singular_ = false;  // the pose came near a singular one: latched for the run
   std::array<hil::control::Backstepping, kLegs> legs_ = make_legs();
   std::array<double, kLegs> home_mass_{}, home_load_{}, low_{}, high_{}, u_{};
   // Table 1's cylinder, every leg's (the law's model of it).

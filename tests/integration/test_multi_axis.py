@@ -1,0 +1,140 @@
+#!/usr/bin/python3
+"""Many axes through the real processes, in lock-step: the two-actuator beam and the six-axis
+Stewart platform (config/experiments/beam.toml, stewart.toml), each actuator its own Eq. 1-7
+cylinder on one rigid body, its four sensors and its valve through the wire. The coupled law
+tracks as single-axis backstepping does; with the payload off the centre the decentralised law
+(the paper's backstepping per leg) is far worse and the coupled one is not. Bad rigs and tables
+are refused by key before anything starts; a pose the coupled law finds singular puts the rig
+in its safe state with an event."""
+import os
+import re
+import subprocess
+import sys
+
+sys.path.insert(0, os.path.dirname(__file__))
+import hil_rig as rig  # noqa: E402
+
+
+def worst_leg_mm(out):
+    axes = rig.summarize(out)["axes"]
+    return max(v["steady_rms_error_m"] for v in axes["legs"].values()) * 1e3, axes
+
+
+class MultiAxis(rig.RigTestCase):
+    def run_case(self, exp, name, sets):
+        out = self.out(name)
+        r = rig.run_hil(exp, out, sets=sets, extra=["--lockstep"])
+        self.assertEqual(r.returncode, 0, r.stderr[-2000:])
+        worst, axes = worst_leg_mm(out)
+        print(f"{exp} {name}: worst leg {worst:.4f} mm rms, pose "
+              + ", ".join(f"{k} {v['steady_rms_error']:.3g}" for k, v in axes["pose"].items()))
+        return worst, axes
+
+    def test_beam_coupled_law_tracks_and_wins_with_the_payload_off_the_centre(self):
+        off = ["plant.body.centre_of_mass_m=[0.3, 0.0, 0.0]"]
+        decentral, _ = self.run_case("beam", "decentral", [])
+        coupled, axes = self.run_case("beam", "coupled", ["controller.law=beam_coupled"])
+        decentral_off, _ = self.run_case("beam", "decentral_off", off)
+        coupled_off, _ = self.run_case(
+            "beam", "coupled_off", off + ["controller.law=beam_coupled",
+                                          "controller.beam_coupled.centre_x_m=0.3"])
+        # Measured 0.0029 mm (single-axis backstepping_table5: 0.0018 mm); bound 0.0045 mm.
+        self.assertLess(coupled, 0.0045)
+        # Measured 0.0196 mm; bound 0.03 mm.
+        self.assertLess(decentral, 0.03)
+        self.assertEqual(set(axes["pose"]), {"z", "pitch"})
+        # Off the centre: measured 0.0061 mm coupled (bound 0.009 mm), 1.185 mm decentralised,
+        # a ratio of 195 (bound 50).
+        self.assertLess(coupled_off, 0.009)
+        self.assertGreater(decentral_off / coupled_off, 50.0)
+
+    def test_stewart_platform_heave_and_roll(self):
+        both = ["controller.stewart_backstepping.d_roll=1.0", "controller.stewart_coupled.d_roll=1.0"]
+        off = ["plant.body.centre_of_mass_m=[0.2, 0.1, 0.0]"]
+        coupled, axes = self.run_case("stewart", "coupled", both + ["controller.law=stewart_coupled"])
+        decentral_off, _ = self.run_case("stewart", "decentral_off", both + off)
+        coupled_off, _ = self.run_case(
+            "stewart", "coupled_off",
+            both + off + ["controller.law=stewart_coupled", "controller.stewart_coupled.centre_x_m=0.2",
+                          "controller.stewart_coupled.centre_y_m=0.1"])
+        self.assertEqual(len(axes["legs"]), 6)
+        self.assertEqual(len(axes["pose"]), 6)
+        # Measured 0.0017 mm (heave and roll together); bound 0.0026 mm.
+        self.assertLess(coupled, 0.0026)
+        # Off the centre: measured 0.0020 mm coupled (bound 0.003 mm), 0.271 mm decentralised
+        # (a ratio of 136; bound 40).
+        self.assertLess(coupled_off, 0.003)
+        self.assertGreater(decentral_off / coupled_off, 40.0)
+        # The pose follows: heave and roll each within 0.01 mm / 0.01 mrad (measured 0.0008 mm,
+        # 0.0027 mrad).
+        self.assertLess(axes["pose"]["z"]["steady_rms_error"], 1e-5)
+        self.assertLess(axes["pose"]["roll"]["steady_rms_error"], 1e-5)
+
+    def refused(self, role, exp, sets, expect):
+        exe = os.path.join(rig.BIN, "plant_sim" if role == "plant" else "controller")
+        cmd = [exe, "--config", exp, "--out", self.path("refused")]
+        for s in sets:
+            cmd += ["--set", s]
+        r = subprocess.run(cmd, capture_output=True, text=True, timeout=30)
+        self.assertNotEqual(r.returncode, 0, (sets, r.stderr))
+        self.assertLess(r.returncode, 128, f"crashed: {sets}")
+        self.assertIn(expect, r.stderr, sets)
+        self.assertFalse(os.path.exists(os.path.join(self.path("refused"), "plant.csv")))
+
+    def table_without(self, name):
+        """stewart.toml with the signal `name` taken out of its table."""
+        with open(rig.experiment("stewart")) as f:
+            text = f.read().replace('"../plant/', '"' + os.path.join(rig.ROOT, "config", "plant") + "/")
+        text, n = re.subn(r'\[\[signals\]\]\nname = "' + name + r'"\n(?:[^\[\n].*\n)*', "", text)
+        self.assertEqual(n, 1)
+        path = self.path(f"without_{name}.toml")
+        with open(path, "w") as f:
+            f.write(text)
+        return path
+
+    def test_bad_rigs_are_refused_by_key_before_anything_starts(self):
+        stewart = rig.experiment("stewart")
+        for role in ("plant", "controller"):
+            # A start pose beyond a leg's stroke.
+            self.refused(role, stewart, ["plant.start_pose=[0, 0, 0.2, 0, 0, 0]"],
+                         "key 'plant.start_pose': leg 'a1' would be 0.174122 m from its middle, "
+                         "beyond its stroke of +-0.150000 m (plant.legs.a1.limits.stroke_m)")
+            # A geometry that cannot hold its start pose: every leg vertical.
+            self.refused(role, stewart, ["plant.geometry.platform_radius_m=1.0",
+                                         "plant.geometry.platform_spread_deg=15"],
+                         "key 'plant.start_pose': a singular pose")
+            self.refused(role, stewart, ["plant.legs.a9.bulk_modulus_pa=1e9"],
+                         "key 'plant.legs.a9': no leg 'a9' in this geometry (its legs: a1, a2,")
+            self.refused(role, stewart, ["plant.legs.a4.bulk_modulus_pa=-1"],
+                         "key 'plant.legs.a4.bulk_modulus_pa': -1.000000 is out of range")
+            # Five valves for six actuators.
+            self.refused(role, self.table_without("valve_current_a6"), [],
+                         "5 valve commands for 6 actuators: no command signal has sink "
+                         "'valve_current_a6' (plant.legs.a6)")
+        # An axis without its signals: the law reads a leg the table lacks.
+        self.refused("controller", self.table_without("position_a3"), [],
+                     "reads sensor 'position_a3' [m], which the signal table does not have")
+        # A geometry the law's own view finds singular at home.
+        self.refused("controller", stewart,
+                     ["controller.law=stewart_coupled", "controller.stewart_coupled.singular_below=0.5"],
+                     "the geometry is singular at home")
+
+    def test_a_singular_pose_on_the_path_ends_in_the_safe_state_with_an_event(self):
+        # The coupled law's threshold just below the platform's Hadamard ratio at home (0.1728):
+        # the first pose below it stops the law, the rig's safe state holds to the end.
+        out = self.out("singular")
+        r = rig.run_hil("stewart", out, extra=["--lockstep"],
+                        sets=["controller.law=stewart_coupled",
+                              "controller.stewart_coupled.singular_below=0.172"])
+        self.assertNotEqual(r.returncode, 0)
+        s = rig.load_json(os.path.join(out, "summary.json"))
+        self.assertIn("non-finite current", s["ending"]["controller"])
+        events = open(os.path.join(out, "events.log")).read()
+        self.assertIn("the law returned a non-finite current: safe output 0 mA", events)
+        rows = rig.load_csv(os.path.join(out, "controller.csv"))
+        late = [r for r in rows if float(r["t_s"]) > 1.0]
+        self.assertTrue(all(float(r["command_valve_current_a1"]) == 0.0 for r in late))
+
+
+if __name__ == "__main__":
+    rig.main()
