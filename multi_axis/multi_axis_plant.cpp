@@ -15,6 +15,20 @@ std::vector<std::string> output_names(const MultiAxisSettings& s) {
   return names;
 }
 
+std::string output_unit(const std::string& name) {
+  static const char* const kUnits[][2] = {{"position_", "m"},
+                                          {"velocity_", "m/s"},
+                                          {"load_pressure_", "Pa"},
+                                          {"spool_", "m"},
+                                          {"force_", "N"}};
+  for (const auto& [prefix, unit] : kUnits) {
+    if (name.rfind(prefix, 0) == 0) return unit;
+  }
+  if (name == "pose_x" || name == "pose_y" || name == "pose_z") return "m";
+  if (name == "pose_roll" || name == "pose_pitch" || name == "pose_yaw") return "rad";
+  return "";
+}
+
 std::vector<std::string> valve_names(const MultiAxisSettings& s) {
   std::vector<std::string> names;
   for (const auto& l : s.legs) names.push_back("valve_current_" + l.name);

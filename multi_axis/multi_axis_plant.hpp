@@ -21,6 +21,8 @@ inline constexpr std::size_t kOutputs = 5 * kMaxLegs + 6;
 
 /// Every output's name of a rig, in the order of outputs().
 std::vector<std::string> output_names(const MultiAxisSettings& s);
+/// An output's unit by its name ("" for no output of a multi-axis plant).
+std::string output_unit(const std::string& name);
 /// Every valve's command name (valve_current_<leg>), in leg order.
 std::vector<std::string> valve_names(const MultiAxisSettings& s);
 

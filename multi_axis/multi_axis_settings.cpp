@@ -27,6 +27,12 @@ Expected<void> MultiAxisSettings::validate() const {
       return fail("plant.legs[" + std::to_string(i) + "]: no name (it names the axis's signals)");
     }
     const std::string key = "plant.legs." + l.name;
+    // It ends the leg's signal names (position_<leg>): letters and digits, no underscore.
+    for (const char ch : l.name) {
+      if (!((ch >= 'a' && ch <= 'z') || (ch >= '0' && ch <= '9'))) {
+        return fail(key + ": a leg's name is lower-case letters and digits");
+      }
+    }
     for (int j = 0; j < i; ++j) {
       if (legs[static_cast<std::size_t>(j)].name == l.name) {
         return fail(key + ": the name '" + l.name + "' twice");

@@ -4,6 +4,7 @@
 #include <fstream>
 #include <sstream>
 
+#include "multi_axis/multi_axis_plant.hpp"
 #include "recording/hdf5_writer.hpp"
 #include "recording/mcap_writer.hpp"
 
@@ -84,11 +85,15 @@ Expected<std::vector<std::unique_ptr<recording::RecordSink>>> open_recordings(
   const auto& rig = ctx.cfg.rig;
   if (!rig.records("mcap") && !rig.records("hdf5")) return sinks;
   // A table signal's column carries the table's unit; the others' follow from their names.
-  const auto unit_of = [&ctx](const std::string& column) -> std::string {
+  const auto unit_of = [&ctx, &stream](const std::string& column) -> std::string {
     for (const auto* table : {&ctx.cfg.wire.sensors, &ctx.cfg.wire.command}) {
       for (const auto& ch : *table) {
         if (column == "sensor_" + ch.name || column == "command_" + ch.name) return ch.unit;
       }
+    }
+    // A multi-axis plant's outputs are plant.csv's columns by their own names.
+    if (stream == "plant" && ctx.cfg.plant.model == plant::PlantModelKind::kMultiAxis) {
+      return multi_axis::output_unit(column);
     }
     return "";
   };

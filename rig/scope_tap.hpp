@@ -17,9 +17,10 @@
 
 namespace hil::rig {
 
-/// A record's every column: the controller's 38 and its law's, table's sensors' and commands'
-/// (8 each) fit; a tap of more columns than this is refused by its readers.
-inline constexpr std::size_t kScopeColumns = 64;
+/// A record's every column: a six-axis platform's controller (73 with its 24 sensors, 6
+/// commands and 8 law signals) and plant (66 with its 36 outputs) fit; a tap of more columns
+/// than this is refused by its readers.
+inline constexpr std::size_t kScopeColumns = 96;
 inline constexpr std::size_t kScopeDepth = 2048;  // 20 s at 100 samples a second
 
 /// One sample: the numbers of one CSV row, in column order.
@@ -33,7 +34,7 @@ using ScopeRing = shm::SpscRingStorage<ScopeFrame, kScopeDepth, shm::FullPolicy:
 
 /// Payload of a tap segment.
 struct ScopeLayout {
-  std::array<char, 2048> columns;  ///< the CSV header, NUL-terminated
+  std::array<char, 4096> columns;  ///< the CSV header, NUL-terminated
   std::uint32_t column_count;
   ScopeRing ring;
 };

@@ -8,7 +8,7 @@ plant's samples); the pose's is the law's pose reference, its direction d (the l
 d_yaw) times the rig's reference x_d (law_x_d), against the plant's true pose (pose_*)."""
 import numpy as np
 
-from run_figures import instants_ns
+from run_figures import instants_ns, outside_stalls, stalls_of_both
 
 POSE = ["x", "y", "z", "roll", "pitch", "yaw"]
 POSE_UNITS = ["m", "m", "m", "rad", "rad", "rad"]
@@ -39,18 +39,27 @@ def axes(plant, ctrl, config, steady_from):
     pt, ct = instants_ns(plant), instants_ns(ctrl)
     ok = (ct >= pt[0]) & (ct <= pt[-1])
     steady = ok & (ctrl["t_s"] >= steady_from)
-    out = {"legs": {}, "pose": {}, "steady_from_s": steady_from, "samples": int(steady.sum())}
+    # What the rig does outside this machine's stall windows (real time), as tracking's.
+    period_s = config.get("experiment", {}).get("period_s", 1e-3)
+    calm = steady & outside_stalls(ct / 1e9, stalls_of_both(plant, ctrl, period_s))
+    out = {"legs": {}, "pose": {}, "steady_from_s": steady_from, "samples": int(steady.sum()),
+           "stall_free_samples": int(calm.sum())}
+    if not calm.any():  # a run shorter than its steady window's start
+        return out
     for i, leg in enumerate(legs):
         ref = f"law_ref_leg{i + 1}"
         if ref not in ctrl.dtype.names or f"position_{leg}" not in plant.dtype.names:
             continue
         e = ctrl[ref] - np.interp(ct, pt, plant[f"position_{leg}"])
         out["legs"][leg] = {"steady_rms_error_m": float(np.sqrt(np.mean(e[steady] ** 2))),
-                            "steady_max_abs_error_m": float(np.max(np.abs(e[steady])))}
+                            "steady_max_abs_error_m": float(np.max(np.abs(e[steady]))),
+                            "steady_stall_free_rms_error_m": float(np.sqrt(np.mean(e[calm] ** 2)))}
     if out["legs"]:
         worst = max(out["legs"], key=lambda k: out["legs"][k]["steady_rms_error_m"])
         out["worst_leg"] = worst
         out["worst_leg_steady_rms_error_m"] = out["legs"][worst]["steady_rms_error_m"]
+        out["worst_leg_steady_stall_free_rms_error_m"] = max(
+            v["steady_stall_free_rms_error_m"] for v in out["legs"].values())
     law = config.get("controller", {}).get("law", "")
     keys = config.get("controller", {}).get(law, {})
     if "law_x_d" in ctrl.dtype.names:
@@ -60,7 +69,8 @@ def axes(plant, ctrl, config, steady_from):
             e = ref - np.interp(ct, pt, plant[f"pose_{name}"])
             out["pose"][name] = {"unit": POSE_UNITS[d],
                                  "steady_rms_error": float(np.sqrt(np.mean(e[steady] ** 2))),
-                                 "steady_max_abs_error": float(np.max(np.abs(e[steady])))}
+                                 "steady_max_abs_error": float(np.max(np.abs(e[steady]))),
+                                 "steady_stall_free_rms_error": float(np.sqrt(np.mean(e[calm] ** 2)))}
     return out
 
 

@@ -7,6 +7,7 @@
 #include <cstring>
 #include <string>
 
+#include "rig/record_groups.hpp"
 #include "scope/foxglove_session.hpp"
 #include "scope/json_value.hpp"
 
@@ -116,4 +117,20 @@ TEST(FoxgloveSession, RefusesWhatItDoesNotServeAndBoundsItsQueue) {
   EXPECT_EQ(text, 2u);
   s.close();
   EXPECT_FALSE(s.next(x));
+}
+
+TEST(RecordGroups, AMultiAxisRunsSignalsGoOnAChannelPerAxisAndThePoseOnItsOwn) {
+  using hil::rig::controller_group;
+  using hil::rig::plant_group;
+  EXPECT_EQ(plant_group("position_a1"), "axis_a1");
+  EXPECT_EQ(plant_group("load_pressure_left"), "axis_left");
+  EXPECT_EQ(plant_group("force_a6"), "axis_a6");
+  EXPECT_EQ(plant_group("pose_roll"), "pose");
+  EXPECT_EQ(plant_group("x1_m"), "state");
+  EXPECT_EQ(controller_group("sensor_spool_a3"), "axis_a3");
+  EXPECT_EQ(controller_group("command_valve_current_right"), "axis_right");
+  // the single-axis tables' signals stay where they were
+  EXPECT_EQ(controller_group("sensor_p_a"), "sensors");
+  EXPECT_EQ(controller_group("command_spool_setpoint_m"), "commands");
+  EXPECT_EQ(controller_group("sensor_position_"), "sensors");  // no leg name
 }

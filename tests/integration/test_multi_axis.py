@@ -70,6 +70,27 @@ class MultiAxis(rig.RigTestCase):
         self.assertLess(axes["pose"]["z"]["steady_rms_error"], 1e-5)
         self.assertLess(axes["pose"]["roll"]["steady_rms_error"], 1e-5)
 
+    def test_the_recording_has_a_channel_per_axis_and_the_pose(self):
+        from recordings import mcap_columns, read_mcap
+        out = self.out("recorded")
+        r = rig.run_hil("stewart", out, extra=["--lockstep"],
+                        sets=["experiment.duration_s=2", 'rig.recordings=["csv", "mcap"]'])
+        self.assertEqual(r.returncode, 0, r.stderr[-2000:])
+        plant = read_mcap(os.path.join(out, "plant.mcap"))
+        ctrl = read_mcap(os.path.join(out, "controller.mcap"))
+        legs = [f"a{i}" for i in range(1, 7)]
+        for data, side in ((plant, "plant"), (ctrl, "controller")):
+            topics = set(data["channels"])
+            for leg in legs:
+                self.assertIn(f"/{side}/axis_{leg}", topics)
+        self.assertIn("/plant/pose", plant["channels"])
+        columns, units = mcap_columns(ctrl)
+        self.assertEqual(units["sensor_load_pressure_a4"], "Pa")
+        self.assertEqual(units["command_valve_current_a6"], "mA")
+        columns, units = mcap_columns(plant)
+        self.assertEqual(len(columns["pose_z"]), 2000)
+        self.assertEqual(units["pose_roll"], "rad")
+
     def refused(self, role, exp, sets, expect):
         exe = os.path.join(rig.BIN, "plant_sim" if role == "plant" else "controller")
         cmd = [exe, "--config", exp, "--out", self.path("refused")]
