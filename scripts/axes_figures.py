@@ -29,9 +29,44 @@ def free_dofs(config):
     return [2, 4] if kind == "beam" else list(range(6))
 
 
+def column(plant, name):
+    """plant.csv's column of a multi-axis output: its own name (the built-in plant), or
+    fmu_<name> (the platform as an FMU); None if recorded under neither."""
+    for c in (name, "fmu_" + name):
+        if c in plant.dtype.names:
+            return c
+    return None
+
+
+def leg_errors(plant, ctrl, config):
+    """(leg, its length error at the controller's instants) for each leg the run records."""
+    pt, ct = instants_ns(plant), instants_ns(ctrl)
+    for i, leg in enumerate(legs_of(config)):
+        ref, col = f"law_ref_leg{i + 1}", column(plant, f"position_{leg}")
+        if ref in ctrl.dtype.names and col is not None:
+            yield leg, ctrl[ref] - np.interp(ct, pt, plant[col])
+
+
+def pose_errors(plant, ctrl, config):
+    """(degree of freedom, its unit, the pose error at the controller's instants) for each free
+    one the run records: the law's pose reference d x_d against the plant's pose."""
+    if "law_x_d" not in ctrl.dtype.names:
+        return
+    pt, ct = instants_ns(plant), instants_ns(ctrl)
+    law = config.get("controller", {}).get("law", "")
+    keys = config.get("controller", {}).get(law, {})
+    for d in free_dofs(config):
+        name = POSE[d]
+        col = column(plant, f"pose_{name}")
+        if col is not None:
+            ref = keys.get(f"d_{name}", 1.0 if name == "z" else 0.0) * ctrl["law_x_d"]
+            yield name, POSE_UNITS[d], ref - np.interp(ct, pt, plant[col])
+
+
 def axes(plant, ctrl, config, steady_from):
-    """None unless the run is a multi-axis one whose law records its legs' references."""
-    if plant is None or ctrl is None or config.get("plant", {}).get("model") != "multi_axis":
+    """None unless the run is a multi-axis one (the built-in plant, or an FMU of one) whose law
+    records its legs' references."""
+    if plant is None or ctrl is None:
         return None
     legs = legs_of(config)
     if not legs or "law_ref_leg1" not in ctrl.dtype.names:
@@ -46,11 +81,7 @@ def axes(plant, ctrl, config, steady_from):
            "stall_free_samples": int(calm.sum())}
     if not calm.any():  # a run shorter than its steady window's start
         return out
-    for i, leg in enumerate(legs):
-        ref = f"law_ref_leg{i + 1}"
-        if ref not in ctrl.dtype.names or f"position_{leg}" not in plant.dtype.names:
-            continue
-        e = ctrl[ref] - np.interp(ct, pt, plant[f"position_{leg}"])
+    for leg, e in leg_errors(plant, ctrl, config):
         out["legs"][leg] = {"steady_rms_error_m": float(np.sqrt(np.mean(e[steady] ** 2))),
                             "steady_max_abs_error_m": float(np.max(np.abs(e[steady]))),
                             "steady_stall_free_rms_error_m": float(np.sqrt(np.mean(e[calm] ** 2)))}
@@ -60,17 +91,11 @@ def axes(plant, ctrl, config, steady_from):
         out["worst_leg_steady_rms_error_m"] = out["legs"][worst]["steady_rms_error_m"]
         out["worst_leg_steady_stall_free_rms_error_m"] = max(
             v["steady_stall_free_rms_error_m"] for v in out["legs"].values())
-    law = config.get("controller", {}).get("law", "")
-    keys = config.get("controller", {}).get(law, {})
-    if "law_x_d" in ctrl.dtype.names:
-        for d in free_dofs(config):
-            name = POSE[d]
-            ref = keys.get(f"d_{name}", 1.0 if name == "z" else 0.0) * ctrl["law_x_d"]
-            e = ref - np.interp(ct, pt, plant[f"pose_{name}"])
-            out["pose"][name] = {"unit": POSE_UNITS[d],
-                                 "steady_rms_error": float(np.sqrt(np.mean(e[steady] ** 2))),
-                                 "steady_max_abs_error": float(np.max(np.abs(e[steady]))),
-                                 "steady_stall_free_rms_error": float(np.sqrt(np.mean(e[calm] ** 2)))}
+    for name, unit, e in pose_errors(plant, ctrl, config):
+        out["pose"][name] = {"unit": unit,
+                             "steady_rms_error": float(np.sqrt(np.mean(e[steady] ** 2))),
+                             "steady_max_abs_error": float(np.max(np.abs(e[steady]))),
+                             "steady_stall_free_rms_error": float(np.sqrt(np.mean(e[calm] ** 2)))}
     return out
 
 
@@ -79,26 +104,16 @@ def plot(fig_path, plant, ctrl, config, steady_from):
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    legs = legs_of(config)
-    pt, ct = instants_ns(plant), instants_ns(ctrl)
     t = ctrl["t_s"]
     fig, ax = plt.subplots(2, 1, figsize=(9, 6), sharex=True)
-    for i, leg in enumerate(legs):
-        ref = f"law_ref_leg{i + 1}"
-        if ref in ctrl.dtype.names:
-            ax[0].plot(t, 1e3 * (ctrl[ref] - np.interp(ct, pt, plant[f"position_{leg}"])),
-                       lw=0.7, label=leg)
+    for leg, e in leg_errors(plant, ctrl, config):
+        ax[0].plot(t, 1e3 * e, lw=0.7, label=leg)
     ax[0].set_ylabel("length error, mm")
     ax[0].legend(ncol=6, fontsize=8)
     a = axes(plant, ctrl, config, steady_from)
     law = config.get("controller", {}).get("law", "")
-    keys = config.get("controller", {}).get(law, {})
-    for d in free_dofs(config):
-        name = POSE[d]
-        ref = keys.get(f"d_{name}", 1.0 if name == "z" else 0.0) * ctrl["law_x_d"]
-        scale = 1e3
-        ax[1].plot(t, scale * (ref - np.interp(ct, pt, plant[f"pose_{name}"])), lw=0.7,
-                   label=f"{name} [{'mm' if POSE_UNITS[d] == 'm' else 'mrad'}]")
+    for name, unit, e in pose_errors(plant, ctrl, config):
+        ax[1].plot(t, 1e3 * e, lw=0.7, label=f"{name} [{'mm' if unit == 'm' else 'mrad'}]")
     ax[1].set_ylabel("pose error")
     ax[1].set_xlabel("t, s")
     ax[1].legend(ncol=6, fontsize=8)

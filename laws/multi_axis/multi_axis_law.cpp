@@ -185,7 +185,7 @@ class MultiAxisLaw final : public hil::control::Law {
   [[nodiscard]] std::span<const double> signals() const noexcept override { return signals_; }
   [[nodiscard]] std::span<const double> commands() const noexcept override { return u_; }
 
-  double step(const LawInput& in) override {
+  double step(const LawInput& in) noexcept override {
     // The legs' references at the instant the command acts (in.ahead_s after the measured
     // one), and each leg's state predicted there with its own model, as the rig's
     // backstepping does; the record keeps the references at the measured instant.

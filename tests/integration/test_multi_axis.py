@@ -91,6 +91,64 @@ class MultiAxis(rig.RigTestCase):
         self.assertEqual(len(columns["pose_z"]), 2000)
         self.assertEqual(units["pose_roll"], "rad")
 
+    def test_the_platform_as_an_fmu_is_the_built_in_plant(self):
+        # stewart_platform.fmu, built from the same sources, through plant.model = "fmu": the
+        # plant's outputs are the built-in plant's bit for bit, so the controller sees the same
+        # samples and computes the same commands. Its first valve is the FMU plant's valve input,
+        # which controller.csv records as u_ma (6 decimals) instead of command_valve_current_a1.
+        runs = {}
+        for exp in ("stewart", "fmu_stewart"):
+            out = self.out(exp)
+            r = rig.run_hil(exp, out, extra=["--lockstep"],
+                            sets=["experiment.duration_s=5", "controller.law=stewart_coupled"])
+            self.assertEqual(r.returncode, 0, r.stderr[-2000:])
+            runs[exp] = (rig.load_csv(os.path.join(out, "plant.csv")),
+                         rig.load_csv(os.path.join(out, "controller.csv")))
+        (pa, ca), (pb, cb) = runs["stewart"], runs["fmu_stewart"]
+        self.assertEqual(len(pa), 5000)
+        outputs = [c for c in pa[0] if c.startswith(("position_", "velocity_", "load_pressure_",
+                                                     "spool_", "force_", "pose_"))]
+        self.assertEqual(len(outputs), 36)
+        differing = sum(1 for x, y in zip(pa, pb) for c in outputs
+                        if ("fmu_" + c) in y and x[c] != y["fmu_" + c])
+        self.assertEqual(differing, 0)
+        self.assertEqual(sum(1 for c in outputs if "fmu_" + c in pb[0]), 30)  # 24 read, 6 pose
+        common = [c for c in ca[0] if c in cb[0] and c != "u_ma"]
+        self.assertGreater(len(common), 60)
+        self.assertEqual(sum(1 for x, y in zip(ca, cb) for c in common if x[c] != y[c]), 0)
+        # u_ma's 6 decimals: measured 5.0000000007e-7 (half a unit of the last digit, and the
+        # two texts' parsing); bound 5.01e-7
+        worst = max(abs(float(x["command_valve_current_a1"]) - float(y["u_ma"]))
+                    for x, y in zip(ca, cb))
+        self.assertLessEqual(worst, 5.01e-7)
+
+    def test_the_fmus_description_under_another_master(self):
+        # The tests' own FMI master (fmi_master.py), not the rig's importer: the standard's
+        # rules, the units, the dependencies, a step from the held start pose.
+        from fmi_master import OK, Fmu
+        f = Fmu(os.path.join(os.path.dirname(rig.BIN), "fmus", "stewart_platform.fmu"))
+        self.addCleanup(f.close)
+        md = f.md
+        self.assertEqual(md.problems(), [])
+        self.assertEqual(len(md.outputs), 36)
+        self.assertTrue(all(o.get("dependencies") == "" for o in md.outputs))
+        self.assertEqual(md.by_name["valve_current_a3"]["unit"], "mA")
+        self.assertEqual(md.by_name["pose_roll"]["unit"], "rad")
+        self.assertEqual(md.by_name["load_pressure_a6"]["unit"], "Pa")
+        self.assertAlmostEqual(float(md.units["deg"]["factor"]), 3.141592653589793 / 180, places=15)
+        i = f.instantiate()
+        self.assertEqual(i.setup(0.0), OK)
+        self.assertEqual(i.enter_init(), OK)
+        self.assertEqual(i.exit_init(), OK)
+        st, held = i.get(["load_pressure_a1", "pose_z"])
+        self.assertEqual(st, OK)
+        # Held at home: each leg's share of 600 kg (1.15 kN; measured 2.355 MPa), no heave.
+        self.assertAlmostEqual(held[0] / 1e6, 2.355, delta=0.01)
+        self.assertEqual(held[1], 0.0)
+        self.assertEqual(i.step(0.0, md.step_size), OK)
+        self.assertEqual(i.terminate(), OK)
+        i.free()
+
     def refused(self, role, exp, sets, expect):
         exe = os.path.join(rig.BIN, "plant_sim" if role == "plant" else "controller")
         cmd = [exe, "--config", exp, "--out", self.path("refused")]
