@@ -22,6 +22,8 @@
 #include "controller/backstepping.hpp"
 #include "controller/law.hpp"
 #include "controller/state_predictor.hpp"
+#include "coupled_backstepping.hpp"
+#include "leg_reference.hpp"
 #include "multi_axis/body_dynamics.hpp"
 #include "multi_axis/geometry.hpp"
 
@@ -190,8 +192,8 @@ class MultiAxisLaw final : public hil::control::Law {
     // one), and each leg's state predicted there with its own model, as the rig's
     // backstepping does; the record keeps the references at the measured instant.
     std::array<hil::control::Derivatives, kLegs> ref{}, now{};
-    leg_references(in.reference_ahead, ref);
-    leg_references(in.reference, now);
+    multi_axis_law::leg_references<kLegs>(kin_, direction_, in.reference_ahead, ref);
+    multi_axis_law::leg_references<kLegs>(kin_, direction_, in.reference, now);
     ma::LegVector length = ma::LegVector::Zero();
     for (int i = 0; i < kLegs; ++i) length[i] = kin_.home_lengths()[i] + in.read[4 * i];
     ma::LegSpace ls;
@@ -222,8 +224,8 @@ class MultiAxisLaw final : public hil::control::Law {
           kCoupled ? m : hil::control::predict_state(m, theta[i], valve_, u_[i], 0.0, in.ahead_s);
     }
     if constexpr (kCoupled) {
-      predict(x, ls, theta[0], in.ahead_s);
-      coupled(ref, x, ls, theta[0]);
+      coupled_.predict(x, ls, theta[0], u_, in.ahead_s);
+      coupled_.update(ref, x, ls, theta[0], gains_, low_, high_, u_);
     } else {
       for (int i = 0; i < kLegs; ++i) {
         u_[i] = std::clamp(legs_[i].update(ref[i], x[i], theta[i], 0.0, u_[i]), low_[i], high_[i]);
@@ -236,131 +238,10 @@ class MultiAxisLaw final : public hil::control::Law {
   }
 
  private:
-  using Vec = Eigen::Matrix<double, kLegs, 1>;
-
-  // The paper's four steps (controller/backstepping.cpp) with the single cylinder's mass and
-  // load replaced by the body's through the Jacobian: steps 1-2 as one vector equation,
-  //   M_L L'' = A p - k x - b L' - f_g     (the model's leg accelerations)
-  //   a2 = (M_L (k1k2 (r - x1) + (k1 + k2)(r' - x2) + r'') + k x1 + b x2 + f_g) / A
-  // (the load pressures that give every leg its asked acceleration together), its first two
-  // derivatives along the model; steps 3-4 per leg's chamber and valve, as the paper's.
-  void coupled(const std::array<hil::control::Derivatives, kLegs>& r,
-               const std::array<hil::control::Measurement, kLegs>& m, const ma::LegSpace& ls,
-               const hil::Theta& th) noexcept {
-    const auto [k1, k2, k3, k4] = gains_;
-    const double kk = k1 * k2, ks = k1 + k2, a = area_m2_, kc = spring_n_m_, bc = damper_n_s_m_;
-    const double ps = valve_.supply_pressure_pa, ka = valve_.tanh_gain_per_m;
-    const Eigen::Matrix<double, kLegs, kLegs> ml = ls.mass.topLeftCorner<kLegs, kLegs>();
-    const auto solve = ml.partialPivLu();
-    Vec x1, x2, x3, x4, hold, g, tanh4, dx3, dx4, r0, r1, r2, r3, r4;
-    for (int i = 0; i < kLegs; ++i) {
-      x1[i] = m[i].position_m;
-      x2[i] = m[i].velocity_m_per_s;
-      x3[i] = m[i].load_pressure_pa;
-      x4[i] = m[i].spool_position_m;
-      hold[i] = ls.holding_n[i];
-      tanh4[i] = std::tanh(ka * x4[i]);
-      g[i] = std::max(std::sqrt(std::abs(ps - tanh4[i] * x3[i])), 1e-3 * std::sqrt(ps));
-      dx3[i] = -th[hil::kT31] * x2[i] - th[hil::kT32] * x3[i] + th[hil::kT33] * g[i] * x4[i];
-      dx4[i] = -th[hil::kT41] * x4[i] + th[hil::kT42] * u_[i];
-      r0[i] = r[i][0];
-      r1[i] = r[i][1];
-      r2[i] = r[i][2];
-      r3[i] = r[i][3];
-      r4[i] = r[i][4];
-    }
-    const Vec dx2 = solve.solve(a * x3 - kc * x1 - bc * x2 - hold);
-    const Vec ddx2 = solve.solve(a * dx3 - kc * x2 - bc * dx2);
-    const Vec a2 = (ml * (kk * (r0 - x1) + ks * (r1 - x2) + r2) + kc * x1 + bc * x2 + hold) / a;
-    const Vec da2 = (ml * (kk * (r1 - x2) + ks * (r2 - dx2) + r3) + kc * x2 + bc * dx2) / a;
-    const Vec dda2 = (ml * (kk * (r2 - dx2) + ks * (r3 - ddx2) + r4) + kc * dx2 + bc * ddx2) / a;
-    for (int i = 0; i < kLegs; ++i) {
-      const double e3 = x3[i] - a2[i];
-      const double n = -k3 * e3 + da2[i] + th[hil::kT31] * x2[i] + th[hil::kT32] * x3[i];
-      const double dn =
-          -k3 * (dx3[i] - da2[i]) + dda2[i] + th[hil::kT31] * dx2[i] + th[hil::kT32] * dx3[i];
-      const double a3 = n / (th[hil::kT33] * g[i]);
-      const double s = ps - tanh4[i] * x3[i];
-      const double ds = -ka * (1.0 - tanh4[i] * tanh4[i]) * dx4[i] * x3[i] - tanh4[i] * dx3[i];
-      const double dg = (s >= 0.0 ? 1.0 : -1.0) * ds / (2.0 * g[i]);
-      const double da3 = (dn * g[i] - n * dg) / (th[hil::kT33] * g[i] * g[i]);
-      const double u = (-k4 * (x4[i] - a3) + da3 + th[hil::kT41] * x4[i]) / th[hil::kT42];
-      u_[i] = std::isfinite(u) ? std::clamp(u, low_[i], high_[i]) : 0.0;
-    }
-  }
-
-  // The legs' states carried ahead_s forward together on the body's model (M_L), each valve's
-  // command in force held (RK4, steps of at most 0.25 ms): the measured states, not the
-  // single-leg predictions (the legs move each other).
-  void predict(std::array<hil::control::Measurement, kLegs>& m, const ma::LegSpace& ls,
-               const hil::Theta& th, double horizon_s) const noexcept {
-    if (!(horizon_s > 0.0)) return;
-    using State = Eigen::Matrix<double, 4 * kLegs, 1>;
-    const Eigen::Matrix<double, kLegs, kLegs> ml = ls.mass.topLeftCorner<kLegs, kLegs>();
-    const auto solve = ml.partialPivLu();
-    const double ps = valve_.supply_pressure_pa, ka = valve_.tanh_gain_per_m;
-    const auto f = [&](const State& x) {
-      State d;
-      Vec net;
-      for (int i = 0; i < kLegs; ++i) {
-        const double x1 = x[4 * i], x2 = x[4 * i + 1], x3 = x[4 * i + 2], x4 = x[4 * i + 3];
-        net[i] = area_m2_ * x3 - spring_n_m_ * x1 - damper_n_s_m_ * x2 - ls.holding_n[i];
-        const double g = std::sqrt(std::abs(ps - std::tanh(ka * x4) * x3));
-        d[4 * i] = x2;
-        d[4 * i + 2] = -th[hil::kT31] * x2 - th[hil::kT32] * x3 + th[hil::kT33] * g * x4;
-        d[4 * i + 3] = -th[hil::kT41] * x4 + th[hil::kT42] * u_[i];
-      }
-      const Vec acc = solve.solve(net);
-      for (int i = 0; i < kLegs; ++i) d[4 * i + 1] = acc[i];
-      return d;
-    };
-    State x;
-    for (int i = 0; i < kLegs; ++i) {
-      x.segment<4>(4 * i) << m[i].position_m, m[i].velocity_m_per_s, m[i].load_pressure_pa,
-          m[i].spool_position_m;
-    }
-    const int steps = std::max(1, static_cast<int>(std::ceil(horizon_s / 0.25e-3)));
-    const double h = horizon_s / steps;
-    for (int k = 0; k < steps; ++k) {
-      const State a = f(x), b = f(x + 0.5 * h * a), c = f(x + 0.5 * h * b), d = f(x + h * c);
-      x += h / 6.0 * (a + 2.0 * b + 2.0 * c + d);
-    }
-    for (int i = 0; i < kLegs; ++i) {
-      m[i].position_m = x[4 * i];
-      m[i].velocity_m_per_s = x[4 * i + 1];
-      m[i].load_pressure_pa = x[4 * i + 2];
-      m[i].spool_position_m = x[4 * i + 3];
-    }
-  }
-
   void take(std::span<const double> v) noexcept {
     gains_ = {v[kK1], v[kK2], v[kK3], v[kK4]};
     singular_below_ = v[kSingular];
     for (auto& l : legs_) l.set_gains(gains_);
-  }
-
-  // Leg i's length reference (less its length at home) and its first four derivatives, from
-  // x_d's: L_i(d x_d) by the chain rule, g = L_i(d s) differentiated in s by central
-  // differences (a known smooth function of the geometry, not a measured signal).
-  void leg_references(const hil::control::Derivatives& s,
-                      std::array<hil::control::Derivatives, kLegs>& ref) const noexcept {
-    constexpr double h = 1e-2;
-    std::array<ma::LegVector, 5> g;
-    for (int j = 0; j < 5; ++j) g[j] = kin_.lengths(ma::Pose(direction_ * (s[0] + (j - 2) * h)));
-    const double s1 = s[1], s2 = s[2], s3 = s[3], s4 = s[4];
-    for (int i = 0; i < kLegs; ++i) {
-      const double fm2 = g[0][i], fm1 = g[1][i], f0 = g[2][i], f1 = g[3][i], f2 = g[4][i];
-      const double d1 = (-f2 + 8.0 * f1 - 8.0 * fm1 + fm2) / (12.0 * h);
-      const double d2 = (f1 - 2.0 * f0 + fm1) / (h * h);
-      const double d3 = (f2 - 2.0 * f1 + 2.0 * fm1 - fm2) / (2.0 * h * h * h);
-      const double d4 = (f2 - 4.0 * f1 + 6.0 * f0 - 4.0 * fm1 + fm2) / (h * h * h * h);
-      ref[i][0] = f0 - kin_.home_lengths()[i];
-      ref[i][1] = d1 * s1;
-      ref[i][2] = d2 * s1 * s1 + d1 * s2;
-      ref[i][3] = d3 * s1 * s1 * s1 + 3.0 * d2 * s1 * s2 + d1 * s3;
-      ref[i][4] = d4 * s1 * s1 * s1 * s1 + 6.0 * d3 * s1 * s1 * s2 +
-                  d2 * (3.0 * s2 * s2 + 4.0 * s1 * s3) + d1 * s4;
-    }
   }
 
   ma::MultiAxisSettings rig_;
@@ -373,10 +254,7 @@ class MultiAxisLaw final : public hil::control::Law {
   bool singular_ = false;  // the pose came near a singular one: latched for the run
   std::array<hil::control::Backstepping, kLegs> legs_ = make_legs();
   std::array<double, kLegs> home_mass_{}, home_load_{}, low_{}, high_{}, u_{};
-  // Table 1's cylinder, every leg's (the law's model of it).
-  const double area_m2_ = hil::plant::CylinderSettings{}.piston_area_m2();
-  const double spring_n_m_ = hil::plant::CylinderSettings{}.spring_stiffness_n_per_m;
-  const double damper_n_s_m_ = hil::plant::CylinderSettings{}.damping_n_s_per_m;
+  multi_axis_law::CoupledBackstepping<kLegs> coupled_{valve_};
   std::array<double, kSignals.size()> signals_{};
 
   std::array<hil::control::Backstepping, kLegs> make_legs() const noexcept {
