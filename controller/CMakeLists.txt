@@ -1,6 +1,6 @@
 # hil::control - identification, PID, backstepping and the adaptive loop (Eigen + std only).
 add_library(hil_control reference.cpp theta_identifier.cpp theta_identifier_interval_means.cpp
-                        backstepping.cpp sensor_guard.cpp
+                        backstepping.cpp sensor_guard.cpp axis_identifiers.cpp
                         builtin_laws.cpp law_library.cpp law_wiring.cpp control_settings.cpp
                         control_law.cpp control_law_signals.cpp)
 add_library(hil::control ALIAS hil_control)

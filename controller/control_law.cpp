@@ -22,6 +22,7 @@ void ControlLaw::LawDeleter::operator()(Law* l) const noexcept {
 ControlLaw::ControlLaw(const ControlSettings& s, LawPtr external)
     : s_(s),
       identifier_(s.identification),
+      axes_(s.identification, s.axes),
       // Far enough back for the guard's slowest detector, and a few samples more.
       checkpoints_(identifier_, std::max(s.guard.frozen_samples + 1, s.guard.max_dropped_run) + 4),
       load_svf_(SvfCoefficients::make(s.load_rate_lambda_rad_per_s, s.dt_s)),
@@ -132,7 +133,12 @@ ControlOutput ControlLaw::update(double t_s, const Measurement& m, const SensorV
   // Identification and PID do not use the estimate: their learning waits for finish(), after
   // the command is out (off the hand-off's critical path in lock-step).
   learn_deferred();  // a caller that did not call finish() still learns, one call later
+  axes_.flush();
   if (verdict.suspect_samples > 0) forget_run(t_s, verdict.suspect_samples);
+  // Each axis's identifier learns as the rig's does, whatever the law (after the command).
+  if (read.timely || !verdict.identify_ok) {
+    axes_.learn_later(sensors, verdict.identify_ok, t_s, commands_act_next_sample());
+  }
   if (identify && (read.timely || !verdict.identify_ok)) {
     const double acted = commands_act_next_sample() ? u_prev2_ : u_prev_;
     if (defers_learning()) {
@@ -160,6 +166,7 @@ ControlOutput ControlLaw::update(double t_s, const Measurement& m, const SensorV
     out.theta = identifier_.theta();
     out.law_fault = law_failed_ ? ControlOutput::LawFault::kThrew : ControlOutput::LawFault::kNone;
     note_command(t_s, 0.0);
+    axes_.note_later(out.commands, acts_until(t_s));
     return out;
   }
   if (!load_started_) {
@@ -192,6 +199,7 @@ ControlOutput ControlLaw::update(double t_s, const Measurement& m, const SensorV
     out.measured_error_m = out.reference[0] - y;
   }
   note_command(t_s, u);
+  axes_.note_later(out.commands, acts_until(t_s));
   return out;
 }
 
@@ -273,7 +281,7 @@ void ControlLaw::note_command(double t_s, double u_ma) noexcept {
   // For the identifier's bridge across samples it does not learn from: this command acts
   // over the period ending one period (the plant applying it from its next sample: two) from
   // now, and over every later one until the next command.
-  const double acts_until_s = t_s + (commands_act_next_sample() ? 2.0 : 1.0) * s_.dt_s;
+  const double acts_until_s = acts_until(t_s);
   if (defers_learning()) {
     deferred_.note = true;
     deferred_.note_t_s = acts_until_s;
@@ -293,6 +301,7 @@ void ControlLaw::learn_deferred() noexcept {
 }
 
 void ControlLaw::finish(ControlOutput& out) noexcept {
+  axes_.flush();
   if (!defers_learning()) return;
   learn_deferred();
   out.trusted = identifier_.trusted();

@@ -117,6 +117,8 @@ class ControlLaw {
   [[nodiscard]] const Signal& reference() const noexcept { return s_.reference; }
   /// @rt The identifier (estimates, excitation monitor).
   [[nodiscard]] const ThetaIdentifier& identifier() const noexcept { return identifier_; }
+  /// @rt The identifiers per axis (identification.per_axis; none otherwise).
+  [[nodiscard]] const AxisIdentifiers& axis_identifiers() const noexcept { return axes_; }
   /// @rt The previous period's output.
   [[nodiscard]] double last_u_ma() const noexcept { return u_prev_; }
 
@@ -163,6 +165,7 @@ class ControlLaw {
   int reference_signal_ = -1;
   int output_read_ = -1;
   ThetaIdentifier identifier_;
+  AxisIdentifiers axes_;  // identification.per_axis: learn and note after the command is out
   IdentifierCheckpoints checkpoints_;  // what it knew before a fault's suspect run
   SvfCoefficients load_svf_;
   StateVariableFilter load_filter_;
@@ -181,6 +184,11 @@ class ControlLaw {
     return s_.mode == ControlMode::kIdentify || s_.mode == ControlMode::kPid;
   }
   void learn_deferred() noexcept;
+  // The end of the period a command written at t_s acts over (the plant applying it from its
+  // next sample: one period later).
+  [[nodiscard]] double acts_until(double t_s) const noexcept {
+    return t_s + (commands_act_next_sample() ? 2.0 : 1.0) * s_.dt_s;
+  }
   // The identifier learns one sample, and the checkpoints see it.
   void learn(const Measurement& m, double u_ma, bool valid, double t_s) noexcept {
     identifier_.update(m, u_ma, valid, t_s);

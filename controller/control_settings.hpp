@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "controller/axis_identifiers.hpp"
 #include "controller/identifier_settings.hpp"
 #include "controller/law.hpp"
 #include "controller/law_registry.hpp"
@@ -92,6 +93,9 @@ struct ControlSettings {
   /// (unresolved: a law the table cannot serve, which a live switch is refused; or settings
   /// made without a table, whose laws read the paper's five from Measurement).
   std::array<LawWiring, kLawSlots> wiring{};
+  /// identification.per_axis: each actuator's signals, resolved by the loader against the
+  /// signal table.
+  std::vector<AxisWiring> axes;
 
   /// @nonrt Rejects bad settings, naming the config key.
   [[nodiscard]] Expected<void> validate() const;

@@ -51,6 +51,9 @@ struct IdentifierSettings {
   /// out of the least-squares sums (Rls::theta_compensated).
   std::array<double, 5> sensor_noise_rms{};
   bool compensate_noise = true;
+  /// A multi-axis rig: an identifier per actuator as well (controller/axis_identifiers.hpp),
+  /// on each leg's signals found in the signal table (ControlSettings::axes).
+  bool per_axis = false;
   /// A direction of a row's information less than this many times the noise's is held (its
   /// estimate is not moved by data that cannot tell it from the noise's bias).
   double min_direction_snr = 50.0;

@@ -84,6 +84,21 @@ void ControllerLoop::summarize(rig::Json& j) const {
       .value("weakest_snr_row3", snr[1])
       .value("weakest_snr_row4", snr[2])
       .end_object();
+  // identification.per_axis: each actuator's estimate and monitor.
+  const auto& axes = law_.axis_identifiers();
+  if (axes.size() > 0) j.begin_object("identification_axes");
+  for (std::size_t a = 0; a < axes.size(); ++a) {
+    const auto& id = axes.identifier(a);
+    j.begin_object(axes.axis(a).name.c_str());
+    for (int i = 0; i < kThetaCount; ++i) j.value(kThetaNames[i], id.theta()[i]);
+    j.value("updates", static_cast<long long>(id.updates()))
+        .value("trusted", id.trusted())
+        .value("cond2", id.condition()[0])
+        .value("cond3", id.condition()[1])
+        .value("cond4", id.condition()[2])
+        .end_object();
+  }
+  if (axes.size() > 0) j.end_object();
   j.value("write_errors", static_cast<unsigned long long>(write_errors_))
       .value("held_samples", static_cast<unsigned long long>(held_samples_))
       .value("clock_error_ppm", s_.clock_error_ppm)

@@ -214,16 +214,19 @@ ExperimentSettings resolve_root(toml::table& root, const std::string& path, Reso
   // i is the table's sensor named kSensorNames[i].
   for (std::size_t i = 0; i < cfg.control.identification.sensor_noise_rms.size(); ++i) {
     for (const daq::ChannelSettings& ch : cfg.wire.sensors) {
-      if (ch.name != kSensorNames[i]) continue;
-      const double lsb = (ch.eng_max - ch.eng_min) / static_cast<double>(daq::kMaxData16);
-      cfg.control.identification.sensor_noise_rms[i] =
-          std::sqrt(ch.noise_lsb * ch.noise_lsb * lsb * lsb + lsb * lsb / 12.0);
+      if (ch.name == kSensorNames[i])
+        cfg.control.identification.sensor_noise_rms[i] = noise_rms(ch);
     }
   }
   // What the controller knows of the loop's timing (ControllerTiming, the one derivation).
   cfg.control.timing = ControllerTiming::of(cfg).loop;
   check(cfg.validate(), root, path);
   return cfg;
+}
+
+double noise_rms(const daq::ChannelSettings& ch) {
+  const double lsb = (ch.eng_max - ch.eng_min) / static_cast<double>(daq::kMaxData16);
+  return std::sqrt(ch.noise_lsb * ch.noise_lsb * lsb * lsb + lsb * lsb / 12.0);
 }
 
 namespace {

@@ -49,6 +49,7 @@ void read_identification(Section i, control::IdentifierSettings& id) {
   i.get("stall_hold_s", id.stall_hold_s);
   i.get("compensate_noise", id.compensate_noise);
   i.get("min_direction_snr", id.min_direction_snr);
+  i.get("per_axis", id.per_axis);
   i.finish();
 }
 
@@ -295,8 +296,10 @@ void read_controller(Section c, control::ControlSettings& s, bool open_law,
   // The model is asked of a law that uses it and of the identifier; a law of its own in the
   // other process is that process's to judge.
   const control::LawDescription* used = control::law_in_slot(s.mode, s.law);
+  const bool per_axis = c.has("identification") && c.sub("identification").has("per_axis") &&
+                        c.sub("identification").table()["per_axis"].value_or(false);
   if (!c.has("theta_initial") &&
-      ((used != nullptr && used->needs.model) || control::identifies(s))) {
+      ((used != nullptr && used->needs.model) || control::identifies(s) || per_axis)) {
     c.error("theta_initial", "missing (required by controller.law '" + s.law_name +
                                  "'): the starting estimate theta21..theta42");
   }
@@ -334,10 +337,50 @@ void read_controller(Section c, control::ControlSettings& s, bool open_law,
   }
   read_identification(c.sub("identification"), s.identification);
   wire_laws(c, s, wire);
+  wire_axes(c, s, wire);
   read_signal(c.sub("reference"), s.reference);
   read_signal(c.sub("excitation"), s.excitation);
   read_unused_law_sections(c, s, open_law);
   c.finish();
+}
+
+void wire_axes(Section& c, control::ControlSettings& s, const WireSettings& wire) {
+  s.axes.clear();
+  if (!s.identification.per_axis) return;
+  const auto sensor = [&](const std::string& name, const char* unit) -> std::optional<std::size_t> {
+    for (std::size_t i = 0; i < wire.sensors.size(); ++i) {
+      if (wire.sensors[i].name == name && wire.sensors[i].unit == unit) return i;
+    }
+    return std::nullopt;
+  };
+  for (const auto& ch : wire.sensors) {
+    const std::string prefix = "position_";
+    if (ch.name.rfind(prefix, 0) != 0 || ch.name.size() == prefix.size()) continue;
+    const std::string leg = ch.name.substr(prefix.size());
+    control::AxisWiring a;
+    a.name = leg;
+    const auto p = sensor("position_" + leg, "m"), v = sensor("velocity_" + leg, "m/s");
+    const auto pl = sensor("load_pressure_" + leg, "Pa"), x = sensor("spool_" + leg, "m");
+    std::optional<std::size_t> u;
+    for (std::size_t i = 0; i < wire.command.size(); ++i) {
+      if (wire.command[i].name == "valve_current_" + leg && wire.command[i].unit == "mA") u = i;
+    }
+    if (!p || !v || !pl || !x || !u) {
+      c.error("identification.per_axis",
+              "axis '" + leg + "' needs position_" + leg + " [m], velocity_" + leg +
+                  " [m/s], load_pressure_" + leg + " [Pa], spool_" + leg +
+                  " [m] and the command valve_current_" + leg + " [mA] in the signal table");
+    }
+    a.sensors = {*p, *v, *pl, *x};
+    a.command = *u;
+    for (std::size_t k = 0; k < 4; ++k) a.noise_rms[k] = noise_rms(wire.sensors[a.sensors[k]]);
+    s.axes.push_back(a);
+  }
+  if (s.axes.empty()) {
+    c.error("identification.per_axis",
+            "the signal table has no axis (position_<leg>, velocity_<leg>, load_pressure_<leg>, "
+            "spool_<leg> and valve_current_<leg>)");
+  }
 }
 
 }  // namespace hil::rig

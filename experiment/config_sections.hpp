@@ -41,6 +41,12 @@ void read_signal(Section s, control::Signal& g);
 /// Each law slot's signals against the signal table (ControlSettings::wiring); the configured
 /// law's, and the identifier's where it runs, must resolve: else an error at controller.law.
 void wire_laws(Section& c, control::ControlSettings& s, const WireSettings& wire);
+/// identification.per_axis: each actuator's signals in the table (position_<leg>,
+/// velocity_<leg>, load_pressure_<leg>, spool_<leg>, valve_current_<leg>), into s.axes.
+void wire_axes(Section& c, control::ControlSettings& s, const WireSettings& wire);
+/// A sensor channel's noise and quantisation at the controller's card, rms: 1 LSB of 16 bits
+/// over its span, uniform (LSB^2 / 12), and its ADC noise.
+double noise_rms(const daq::ChannelSettings& ch);
 
 /// [plant.fmu.parameters], [controller.fmu.parameters]: any keys, each a start value of its
 /// TOML type (number, integer, boolean, string).

@@ -223,6 +223,7 @@ def summarize_run(run, steady_from=None, plant_exit=None, controller_exit=None, 
         "theta_rel_error": rel,
         "theta_ratios": ratios,
         "identification": cs["identification"] if cs else None,
+        "identification_axes": cs.get("identification_axes") if cs else None,
         "tracking": tracking(plant, ctrl, mode, steady_from, experiment.get("period_s", 1e-3),
                              ((cs or {}).get("tracks") or {}).get("output", "position"), config)
         if ctrl_mode != "identify" else None,

@@ -84,9 +84,14 @@ class FoxgloveLive(RigTestCase):
         stamps = [int(s) for s in timing["timestamps"]]
         self.assertEqual(stamps, sorted(stamps))
         self.assertEqual(stamps[5], round(timing["rows"][5][t_col] * 1e9))
-        x1 = [r[0] for r in d["messages"]["/plant/state"]["rows"]]
-        self.assertLess(max(abs(v) for v in x1), 0.05)  # the sine's 10 mm amplitude
-        self.assertGreater(max(x1) - min(x1), 1e-3)
+        x1 = sorted(abs(r[0]) for r in d["messages"]["/plant/state"]["rows"])
+        # The sine's 50 mm amplitude, tracked: the 90th percentile of |x1|, 0.988 of it on a
+        # sine (a stall's transient moves a few samples: the largest was once 52.5 mm); measured
+        # 49.3-49.4 mm, bounds 45 and 52 mm.
+        p90 = x1[int(0.9 * (len(x1) - 1))]
+        print(f"|x1| over the stream: p90 {p90 * 1e3:.2f} mm, max {x1[-1] * 1e3:.2f} mm")
+        self.assertLess(p90, 0.052)
+        self.assertGreater(p90, 0.045)
 
     def test_a_bad_client_message_gets_a_status_and_the_stream_goes_on(self):
         url = self.start_scope()

@@ -149,6 +149,37 @@ class MultiAxis(rig.RigTestCase):
         self.assertEqual(i.terminate(), OK)
         i.free()
 
+    def test_the_identifier_runs_per_axis_and_finds_the_leg_that_differs(self):
+        # stewart_identification: an identifier per actuator under a two-tone heave; leg a3's
+        # bulk modulus 20 % low, which moves its theta31..33 (4 beta / V_t) and no other leg's.
+        out = self.out("per_axis")
+        r = rig.run_hil("stewart_identification", out, extra=["--lockstep"],
+                        sets=["plant.legs.a3.bulk_modulus_pa=1.36e9"])
+        self.assertEqual(r.returncode, 0, r.stderr[-2000:])
+        axes = rig.load_json(os.path.join(out, "summary.json"))["identification_axes"]
+        self.assertEqual(sorted(axes), [f"a{i}" for i in range(1, 7)])
+        true = {"theta31": 6.6652029738561043e10, "theta32": 372.33690709212374,
+                "theta33": 8.8794377564046738e10, "theta41": 20.0, "theta42": 3e-4}
+        worst3 = worst4 = 0.0
+        for leg, est in axes.items():
+            self.assertGreater(est["updates"], 59000)
+            scale = 0.8 if leg == "a3" else 1.0
+            for k, v in true.items():
+                rel = abs(est[k] / (v * (scale if k < "theta4" else 1.0)) - 1.0)
+                if k < "theta4":
+                    worst3 = max(worst3, rel)
+                else:
+                    worst4 = max(worst4, rel)
+        print(f"per axis: theta31..33 within {100 * worst3:.3f} %, theta41..42 within "
+              f"{100 * worst4:.4f} % of each leg's own")
+        # Measured 0.63 % (bound 1 %) and 0.002 % (bound 0.01 %).
+        self.assertLess(worst3, 0.01)
+        self.assertLess(worst4, 1e-4)
+        # The leg that differs, against the others: measured 0.7981 of their mean theta31.
+        others = [axes[leg]["theta31"] for leg in axes if leg != "a3"]
+        ratio = axes["a3"]["theta31"] / (sum(others) / len(others))
+        self.assertAlmostEqual(ratio, 0.8, delta=0.008)
+
     def refused(self, role, exp, sets, expect):
         exe = os.path.join(rig.BIN, "plant_sim" if role == "plant" else "controller")
         cmd = [exe, "--config", exp, "--out", self.path("refused")]
@@ -193,6 +224,10 @@ class MultiAxis(rig.RigTestCase):
         # An axis without its signals: the law reads a leg the table lacks.
         self.refused("controller", self.table_without("position_a3"), [],
                      "reads sensor 'position_a3' [m], which the signal table does not have")
+        # Identification per axis on a table without axes.
+        self.refused("controller", rig.experiment("backstepping_table5"),
+                     ["controller.identification.per_axis=true"],
+                     "key 'controller.identification.per_axis': the signal table has no axis")
         # A geometry the law's own view finds singular at home.
         self.refused("controller", stewart,
                      ["controller.law=stewart_coupled", "controller.stewart_coupled.singular_below=0.5"],
