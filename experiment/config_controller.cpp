@@ -344,43 +344,4 @@ void read_controller(Section c, control::ControlSettings& s, bool open_law,
   c.finish();
 }
 
-void wire_axes(Section& c, control::ControlSettings& s, const WireSettings& wire) {
-  s.axes.clear();
-  if (!s.identification.per_axis) return;
-  const auto sensor = [&](const std::string& name, const char* unit) -> std::optional<std::size_t> {
-    for (std::size_t i = 0; i < wire.sensors.size(); ++i) {
-      if (wire.sensors[i].name == name && wire.sensors[i].unit == unit) return i;
-    }
-    return std::nullopt;
-  };
-  for (const auto& ch : wire.sensors) {
-    const std::string prefix = "position_";
-    if (ch.name.rfind(prefix, 0) != 0 || ch.name.size() == prefix.size()) continue;
-    const std::string leg = ch.name.substr(prefix.size());
-    control::AxisWiring a;
-    a.name = leg;
-    const auto p = sensor("position_" + leg, "m"), v = sensor("velocity_" + leg, "m/s");
-    const auto pl = sensor("load_pressure_" + leg, "Pa"), x = sensor("spool_" + leg, "m");
-    std::optional<std::size_t> u;
-    for (std::size_t i = 0; i < wire.command.size(); ++i) {
-      if (wire.command[i].name == "valve_current_" + leg && wire.command[i].unit == "mA") u = i;
-    }
-    if (!p || !v || !pl || !x || !u) {
-      c.error("identification.per_axis",
-              "axis '" + leg + "' needs position_" + leg + " [m], velocity_" + leg +
-                  " [m/s], load_pressure_" + leg + " [Pa], spool_" + leg +
-                  " [m] and the command valve_current_" + leg + " [mA] in the signal table");
-    }
-    a.sensors = {*p, *v, *pl, *x};
-    a.command = *u;
-    for (std::size_t k = 0; k < 4; ++k) a.noise_rms[k] = noise_rms(wire.sensors[a.sensors[k]]);
-    s.axes.push_back(a);
-  }
-  if (s.axes.empty()) {
-    c.error("identification.per_axis",
-            "the signal table has no axis (position_<leg>, velocity_<leg>, load_pressure_<leg>, "
-            "spool_<leg> and valve_current_<leg>)");
-  }
-}
-
 }  // namespace hil::rig

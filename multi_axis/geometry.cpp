@@ -5,6 +5,21 @@
 
 namespace hil::multi_axis {
 
+StewartGeometry stewart_of(std::span<const double, 5> v) noexcept {
+  return {.base_radius_m = v[0],
+          .platform_radius_m = v[1],
+          .base_spread_deg = v[2],
+          .platform_spread_deg = v[3],
+          .height_m = v[4]};
+}
+
+void set_mass(std::span<const double, 8> v, BodySettings& b) noexcept {
+  b.mass_kg = v[0];
+  b.inertia_kg_m2 = {v[1], v[2], v[3]};
+  b.centre_of_mass_m = {v[4], v[5], v[6]};
+  b.gravity_m_s2 = v[7];
+}
+
 void apply(const StewartGeometry& g, MultiAxisSettings& s) {
   s.body.freedom = Freedom::kPlatform;
   s.body.home_m = {0.0, 0.0, g.height_m};

@@ -2,6 +2,7 @@
 // The attachment geometries the rig configures by a few numbers (plant.geometry, and a law's
 // view of the same rig): a 6-6 Stewart platform (joints in pairs on two circles) and a beam on
 // two vertical actuators. The plant and the laws build their legs from the same numbers.
+#include <span>
 #include <string>
 
 #include "multi_axis/multi_axis_settings.hpp"
@@ -26,6 +27,13 @@ struct BeamGeometry {
   double half_span_m = 0.6;
   double height_m = 0.8;
 };
+
+/// A Stewart geometry from its five numbers in StewartGeometry's order (an FMU's parameters,
+/// a law's keys).
+[[nodiscard]] StewartGeometry stewart_of(std::span<const double, 5> v) noexcept;
+/// A body's mass and inertia from eight numbers: mass_kg, inertia x y z, centre of mass x y z,
+/// gravity (its freedom and home are the geometry's: apply()).
+void set_mass(std::span<const double, 8> v, BodySettings& b) noexcept;
 
 /// @nonrt The platform's legs (their joints; cylinders and limits left at their defaults) and
 /// the body's freedom and home.

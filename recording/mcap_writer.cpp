@@ -10,127 +10,19 @@
 #include <zlib.h>
 #include <zstd.h>
 
-#include "recording/little_endian.hpp"
+#include "recording/mcap_format.hpp"
 
 namespace hil::recording {
 namespace {
 
-constexpr char kMagic[] = "\x89MCAP0\r\n";
-constexpr std::size_t kMagicSize = 8;
-enum Op : std::uint8_t {
-  kHeader = 0x01,
-  kFooter = 0x02,
-  kSchema = 0x03,
-  kChannel = 0x04,
-  kMessage = 0x05,
-  kChunk = 0x06,
-  kMessageIndex = 0x07,
-  kChunkIndex = 0x08,
-  kAttachment = 0x09,
-  kAttachmentIndex = 0x0A,
-  kStatistics = 0x0B,
-  kMetadata = 0x0C,
-  kMetadataIndex = 0x0D,
-  kSummaryOffset = 0x0E,
-  kDataEnd = 0x0F,
-};
+using namespace mcap;  // the format's records and fields
 
-// Little-endian fields appended to a record's content (the spec's serialization).
-template <typename Int>
-void put(std::string& s, Int v) {
-  put_le(s, v);
-}
-void put_string(std::string& s, const std::string& v) {
-  put(s, static_cast<std::uint32_t>(v.size()));
-  s += v;
-}
-void put_map(std::string& s, const std::vector<std::pair<std::string, std::string>>& m) {
-  std::string body;
-  for (const auto& [k, v] : m) {
-    put_string(body, k);
-    put_string(body, v);
-  }
-  put_string(s, body);
-}
-std::string record_bytes(std::uint8_t op, const std::string& content) {
-  std::string r;
-  r.push_back(static_cast<char>(op));
-  put(r, static_cast<std::uint64_t>(content.size()));
-  return r + content;
-}
-std::uint64_t nanoseconds(double t_s) {
-  if (!(t_s > 0.0)) return 0;
-  return static_cast<std::uint64_t>(std::llround(t_s * 1e9));
-}
 std::int64_t wall_ns() {
   return std::chrono::duration_cast<std::chrono::nanoseconds>(
              std::chrono::steady_clock::now().time_since_epoch())
       .count();
 }
-std::string json_escaped(const char* text) {
-  std::string out;
-  for (const char* p = text; *p != '\0'; ++p) {
-    const auto c = static_cast<unsigned char>(*p);
-    if (c == '"' || c == '\\') {
-      out += '\\';
-      out += static_cast<char>(c);
-    } else if (c < 0x20) {
-      char u[8];
-      std::snprintf(u, sizeof u, "\\u%04x", c);
-      out += u;
-    } else {
-      out += static_cast<char>(c);
-    }
-  }
-  return out;
-}
-// A field name as ROS 2's message language allows it: lower case, digits, '_', a letter first.
-std::string field_name(const std::string& column) {
-  std::string f;
-  for (char ch : column) {
-    const auto c = static_cast<unsigned char>(ch);
-    f += std::isalnum(c) ? static_cast<char>(std::tolower(c)) : '_';
-  }
-  if (f.empty() || !std::isalpha(static_cast<unsigned char>(f[0]))) f = "f_" + f;
-  return f;
-}
-std::string capitalized(const std::string& s) {
-  std::string out;
-  bool up = true;
-  for (char ch : s) {
-    if (!std::isalnum(static_cast<unsigned char>(ch))) {
-      up = true;
-      continue;
-    }
-    out += up ? static_cast<char>(std::toupper(static_cast<unsigned char>(ch))) : ch;
-    up = false;
-  }
-  return out;
-}
-constexpr const char* kEventSchema =
-    R"({"type":"object","title":"ehs_hil event","properties":{)"
-    R"("t_s":{"type":"number","description":"rig time [s]"},)"
-    R"("level":{"type":"string","enum":["info","warn","error"]},)"
-    R"("value":{"type":"number","description":"the event's number"},)"
-    R"("text":{"type":"string"}}})";
-
 }  // namespace
-
-std::string McapWriter::schema_name(const std::string& stream, const std::string& group,
-                                    const std::string& suffix) {
-  return "ehs_hil/msg/" + capitalized(stream) + capitalized(group) + suffix;
-}
-
-std::string McapWriter::group_definition(const RecordLayout& layout, const std::string& group) {
-  std::string d = "# ehs-hil " + layout.stream + " record, signal group '" + group +
-                  "' (docs/telemetry.md); units in the comments\n";
-  for (const auto& c : layout.columns) {
-    if (c.group != group) continue;
-    d += std::string(ros2_type(c.type)) + " " + field_name(c.name);
-    d += c.unit.empty() ? "\n" : "  # [" + c.unit + "]\n";
-  }
-  return d;
-}
 
 McapWriter::McapWriter(std::FILE* f, std::string path, RecordLayout layout,
                        const McapOptions& options)
@@ -154,7 +46,7 @@ McapWriter::McapWriter(std::FILE* f, std::string path, RecordLayout layout,
   events.topic = "/" + layout_.stream + "/events";
   schema_names_.push_back("ehs_hil/Event");
   schema_encodings_.push_back("jsonschema");
-  schema_data_.push_back(kEventSchema);
+  schema_data_.push_back(event_schema());
   channels_.push_back(std::move(events));
   chunk_index_.resize(channels_.size());
 }
@@ -275,19 +167,6 @@ void McapWriter::record(const std::uint64_t* words) {
     put_message(c, log_time, message_);
   }
   if (chunk_.size() >= options_.chunk_bytes) cut_chunk();
-}
-
-void McapWriter::event(double t_s, int level, double value, const char* text) {
-  if (closed_) return;
-  static constexpr const char* kLevels[] = {"info", "warn", "error"};
-  char number[64];
-  std::snprintf(number, sizeof number, "%.17g", std::isfinite(value) ? value : 0.0);
-  char time[64];
-  std::snprintf(time, sizeof time, "%.9f", t_s);
-  const std::string json = std::string("{\"t_s\":") + time + ",\"level\":\"" +
-                           kLevels[level < 0 || level > 2 ? 0 : level] + "\",\"value\":" + number +
-                           ",\"text\":\"" + json_escaped(text) + "\"}";
-  put_message(channels_.back(), nanoseconds(t_s), json);
 }
 
 void McapWriter::flush() {

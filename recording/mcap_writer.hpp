@@ -53,6 +53,8 @@ class McapWriter final : public RecordSink {
                                  const std::string& suffix = "");
   /// The message definition of a group (ros2msg), as written in its schema.
   static std::string group_definition(const RecordLayout& layout, const std::string& group);
+  /// The events' channel's JSON schema (t_s, level, value, text).
+  static const char* event_schema() noexcept;
 
  private:
   struct Channel {

@@ -11,6 +11,8 @@
 #include <sstream>
 #include <zstd.h>
 
+#include "recording/mcap_format.hpp"
+
 namespace hil::recording {
 namespace {
 
@@ -98,7 +100,7 @@ class McapParse {
         return fail(out_.path + ": a chunk's record at " + std::to_string(at) + " runs past it");
       }
       if (auto ok = record(op, body); !ok) return ok;
-      if (op == 0x02) return {};  // the footer
+      if (op == mcap::kFooter) return {};
     }
     return {};
   }
@@ -108,7 +110,7 @@ class McapParse {
   Expected<void> record(std::uint8_t op, const std::string& body) {
     Cursor c(body.data(), body.size());
     switch (op) {
-      case 0x03: {  // schema
+      case mcap::kSchema: {
         const auto id = c.get<std::uint16_t>();
         c.string();  // name
         const std::string encoding = c.string();
@@ -116,7 +118,7 @@ class McapParse {
         if (c.ok() && encoding == "ros2msg") schemas_[id] = ros2_fields(data);
         break;
       }
-      case 0x04: {  // channel
+      case mcap::kChannel: {
         const auto id = c.get<std::uint16_t>();
         const auto schema = c.get<std::uint16_t>();
         c.string();  // topic
@@ -132,7 +134,7 @@ class McapParse {
         channels_[id] = std::move(ch);
         break;
       }
-      case 0x05: {  // message
+      case mcap::kMessage: {
         const auto id = c.get<std::uint16_t>();
         c.get<std::uint32_t>();
         c.get<std::uint64_t>();
@@ -160,7 +162,7 @@ class McapParse {
         }
         break;
       }
-      case 0x06: {  // chunk
+      case mcap::kChunk: {
         c.get<std::uint64_t>();
         c.get<std::uint64_t>();
         const auto size = c.get<std::uint64_t>();
@@ -187,7 +189,7 @@ class McapParse {
         }
         return records(plain.data(), plain.size(), true);
       }
-      case 0x09: {  // attachment
+      case mcap::kAttachment: {
         c.get<std::uint64_t>();
         c.get<std::uint64_t>();
         const std::string name = c.string();
@@ -236,7 +238,8 @@ Expected<RecordedColumns> read_mcap(const std::string& path) {
 }
 
 Expected<RecordedColumns> parse_mcap(const std::string& file, const std::string& path) {
-  if (file.size() < 8 || file.compare(0, 8, "\x89MCAP0\r\n", 8) != 0) {
+  if (file.size() < mcap::kMagicSize ||
+      file.compare(0, mcap::kMagicSize, mcap::kMagic, mcap::kMagicSize) != 0) {
     return fail(path + ": not an MCAP file (no magic)");
   }
   McapParse parse(path);

@@ -130,17 +130,9 @@ ma::MultiAxisSettings rig_of(std::span<const double> v) {
 #ifdef MULTI_AXIS_BEAM
   apply(ma::BeamGeometry{.half_span_m = v[kHalfSpan], .height_m = v[kHeight]}, s);
 #else
-  apply(ma::StewartGeometry{.base_radius_m = v[kBaseRadius],
-                            .platform_radius_m = v[kPlatformRadius],
-                            .base_spread_deg = v[kBaseSpread],
-                            .platform_spread_deg = v[kPlatformSpread],
-                            .height_m = v[kHeight]},
-        s);
+  apply(ma::stewart_of(v.subspan<kBaseRadius, 5>()), s);
 #endif
-  s.body.mass_kg = v[kMass];
-  s.body.inertia_kg_m2 = {v[kInertia], v[kInertia + 1], v[kInertia + 2]};
-  s.body.centre_of_mass_m = {v[kCentre], v[kCentre + 1], v[kCentre + 2]};
-  s.body.gravity_m_s2 = v[kGravity];
+  ma::set_mass(v.subspan<kMass, 8>(), s.body);
   return s;
 }
 

@@ -174,16 +174,8 @@ class StewartPlatform {
 
   const char* initialize(std::span<double> v) noexcept {
     ma::MultiAxisSettings s;
-    apply(ma::StewartGeometry{.base_radius_m = v[kBaseRadius],
-                              .platform_radius_m = v[kPlatformRadius],
-                              .base_spread_deg = v[kBaseSpread],
-                              .platform_spread_deg = v[kPlatformSpread],
-                              .height_m = v[kHeight]},
-          s);
-    s.body.mass_kg = v[kMass];
-    s.body.inertia_kg_m2 = {v[kInertia], v[kInertia + 1], v[kInertia + 2]};
-    s.body.centre_of_mass_m = {v[kCentre], v[kCentre + 1], v[kCentre + 2]};
-    s.body.gravity_m_s2 = v[kGravity];
+    apply(ma::stewart_of(std::span<const double, 5>(&v[kBaseRadius], 5)), s);
+    ma::set_mass(std::span<const double, 8>(&v[kMass], 8), s.body);
     for (auto& leg : s.legs) {
       std::size_t i = kParams;
       for (const auto& [name, member] : plant::cylinder_fields()) leg.cylinder.*member = v[i++];
