@@ -6,7 +6,7 @@ the body's model through the Jacobian), with the payload centred and off the cen
 each actuator's steady RMS length error (the worst leg's), the pose error RMS per degree of
 freedom, and single-axis backstepping (backstepping_table5) on the same kind of reference.
 
-  scripts/multi_axis_figures.py [--out DIR] [--rig beam|stewart] [--json FILE]
+  scripts/multi_axis_figures.py [--out DIR (runs/multi_axis_figures)] [--rig beam|stewart] [--json FILE]
 """
 import argparse
 import json
@@ -39,7 +39,7 @@ def run(experiment, out, sets):
 
 def main():
     ap = argparse.ArgumentParser()
-    ap.add_argument("--out", default="/tmp/ehs_hil_multi_axis")
+    ap.add_argument("--out", default=os.path.join(ROOT, "runs", "multi_axis_figures"))
     ap.add_argument("--rig", choices=["beam", "stewart"], action="append")
     ap.add_argument("--json")
     a = ap.parse_args()
