@@ -5,7 +5,7 @@ pkg_check_modules(ZSTD REQUIRED IMPORTED_TARGET libzstd)
 find_package(ZLIB REQUIRED)
 find_package(HDF5 REQUIRED COMPONENTS C)
 add_library(hil_recording record_layout.cpp mcap_writer.cpp mcap_schema.cpp hdf5_writer.cpp
-                          recording_reader.cpp)
+                          recording_reader.cpp hdf5_reader.cpp)
 add_library(hil::recording ALIAS hil_recording)
 target_link_libraries(hil_recording PUBLIC hil::core PRIVATE PkgConfig::ZSTD ZLIB::ZLIB
                                                               ${HDF5_C_LIBRARIES})

@@ -6,7 +6,6 @@
 #include <cstdlib>
 #include <cstring>
 #include <fstream>
-#include <hdf5.h>
 #include <map>
 #include <sstream>
 #include <zstd.h>
@@ -211,9 +210,11 @@ class McapParse {
   std::map<std::uint16_t, McapChannel> channels_;
 };
 
+}  // namespace
+
 // Columns of unequal length (a killed file's last record, cut between its groups): the rows
 // that every column has.
-Expected<RecordedColumns> even(RecordedColumns r) {
+Expected<RecordedColumns> even_columns(RecordedColumns r) {
   if (r.names.empty()) return fail(r.path + ": no columns the rig wrote");
   std::size_t rows = r.values[0].size();
   for (const auto& v : r.values) rows = std::min(rows, v.size());
@@ -221,8 +222,6 @@ Expected<RecordedColumns> even(RecordedColumns r) {
   r.rows = rows;
   return r;
 }
-
-}  // namespace
 
 int RecordedColumns::column(const std::string& name) const {
   const auto it = std::find(names.begin(), names.end(), name);
@@ -244,70 +243,7 @@ Expected<RecordedColumns> parse_mcap(const std::string& file, const std::string&
   }
   McapParse parse(path);
   if (auto ok = parse.records(file.data() + 8, file.size() - 8, false); !ok) return ok.error();
-  return even(std::move(parse.result()));
-}
-
-Expected<RecordedColumns> read_hdf5(const std::string& path) {
-  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
-  const hid_t f = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
-  if (f < 0) return fail(path + ": not an HDF5 file HDF5 can open");
-  RecordedColumns r;
-  r.path = path;
-  r.format = "hdf5";
-  const auto read_string = [](hid_t object, bool attribute) -> std::string {
-    const hid_t type = attribute ? H5Aget_type(object) : H5Dget_type(object);
-    std::string s;
-    if (type >= 0 && H5Tis_variable_str(type) > 0) {
-      // Read as stored (its character set: HDF5 converts none between ASCII and UTF-8).
-      char* p = nullptr;
-      const herr_t e = attribute ? H5Aread(object, type, &p)
-                                 : H5Dread(object, type, H5S_ALL, H5S_ALL, H5P_DEFAULT, &p);
-      if (e >= 0 && p != nullptr) s = p;
-      if (p != nullptr) H5free_memory(p);
-    }
-    if (type >= 0) H5Tclose(type);
-    return s;
-  };
-  std::string columns;
-  if (H5Aexists(f, "columns") > 0) {
-    const hid_t a = H5Aopen(f, "columns", H5P_DEFAULT);
-    columns = read_string(a, true);
-    H5Aclose(a);
-  }
-  if (columns.empty()) {
-    H5Fclose(f);
-    return fail(path + ": no 'columns' attribute (not a recording of the rig)");
-  }
-  std::stringstream ss(columns);
-  for (std::string name; std::getline(ss, name, ',');) {
-    const hid_t d = H5Dopen2(f, name.c_str(), H5P_DEFAULT);
-    if (d < 0) {
-      H5Fclose(f);
-      return fail(path + ": column '" + name + "' has no dataset");
-    }
-    const hid_t space = H5Dget_space(d);
-    hsize_t n = 0;
-    const bool one_d = H5Sget_simple_extent_ndims(space) == 1;
-    if (one_d) H5Sget_simple_extent_dims(space, &n, nullptr);
-    std::vector<double> v(static_cast<std::size_t>(n));
-    const bool ok = one_d && (n == 0 || H5Dread(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT,
-                                                v.data()) >= 0);
-    H5Sclose(space);
-    H5Dclose(d);
-    if (!ok) {
-      H5Fclose(f);
-      return fail(path + ": column '" + name + "' is not a 1-D dataset of numbers");
-    }
-    r.names.push_back(name);
-    r.values.push_back(std::move(v));
-  }
-  if (H5Lexists(f, "config", H5P_DEFAULT) > 0) {
-    const hid_t d = H5Dopen2(f, "config", H5P_DEFAULT);
-    r.config_toml = read_string(d, false);
-    H5Dclose(d);
-  }
-  H5Fclose(f);
-  return even(std::move(r));
+  return even_columns(std::move(parse.result()));
 }
 
 Expected<RecordedColumns> read_csv(const std::string& path) {
@@ -345,7 +281,7 @@ Expected<RecordedColumns> read_csv(const std::string& path) {
                   " fields, the header has " + std::to_string(r.names.size()));
     }
   }
-  auto e = even(std::move(r));
+  auto e = even_columns(std::move(r));
   if (e && e->rows == 0) return fail(path + ": no rows");
   return e;
 }

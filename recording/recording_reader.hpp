@@ -32,5 +32,8 @@ Expected<RecordedColumns> read_mcap(const std::string& path);
 Expected<RecordedColumns> parse_mcap(const std::string& bytes, const std::string& path);
 Expected<RecordedColumns> read_hdf5(const std::string& path);
 Expected<RecordedColumns> read_csv(const std::string& path);
+/// @nonrt Columns of unequal length (a killed file's last record, cut between its groups) cut
+/// to the rows every column has; an error if there are none.
+Expected<RecordedColumns> even_columns(RecordedColumns r);
 
 }  // namespace hil::recording

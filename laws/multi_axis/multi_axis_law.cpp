@@ -165,7 +165,7 @@ class MultiAxisLaw final : public hil::control::Law {
                                std::to_string(home.conditioning) + ")");
     }
     for (int i = 0; i < kLegs; ++i) {
-      home_mass_[i] = home.mass(i, i);
+      home_theta_[i] = leg_theta(home.mass(i, i));
       home_load_[i] = home.holding_n[i];
     }
     take(c.values);
@@ -205,9 +205,9 @@ class MultiAxisLaw final : public hil::control::Law {
     std::array<hil::control::Measurement, kLegs> x{};
     std::array<hil::Theta, kLegs> theta{};
     for (int i = 0; i < kLegs; ++i) {
-      const double mass = kCoupled ? ls.mass(i, i) : home_mass_[i];
       const double load = kCoupled ? ls.holding_n[i] : home_load_[i];
-      theta[i] = leg_theta(mass);
+      // The decentralised legs' model is fixed; the coupled law's mass moves with the pose.
+      theta[i] = kCoupled ? leg_theta(ls.mass(i, i)) : home_theta_[i];
       const hil::control::Measurement m{in.read[4 * i], in.read[4 * i + 1], in.read[4 * i + 2],
                                         in.read[4 * i + 3], load};
       // Decentralised: each leg ahead on its own single-axis model (the coupled law carries
@@ -245,7 +245,8 @@ class MultiAxisLaw final : public hil::control::Law {
   double singular_below_ = 0.0;
   bool singular_ = false;  // the pose came near a singular one: latched for the run
   std::array<hil::control::Backstepping, kLegs> legs_ = make_legs();
-  std::array<double, kLegs> home_mass_{}, home_load_{}, low_{}, high_{}, u_{};
+  std::array<hil::Theta, kLegs> home_theta_{};
+  std::array<double, kLegs> home_load_{}, low_{}, high_{}, u_{};
   multi_axis_law::CoupledBackstepping<kLegs> coupled_{valve_};
   std::array<double, kSignals.size()> signals_{};
 
