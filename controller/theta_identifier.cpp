@@ -48,6 +48,7 @@ ThetaIdentifier::ThetaIdentifier(const IdentifierSettings& s)
       stall_hold_(static_cast<int>(std::lround(s.stall_hold_s / s.dt_s))),
       resume_samples_(std::lround(s.resume_after_s / s.dt_s)) {
   gains_ = noise_gains(svf_, s.dt_s, s.svf_lambda_rad_per_s, std::abs(s.theta_initial[kT41]));
+  for (int i = 0; i < 3; ++i) kink_h_power_[i] = std::pow(s.dt_s, i + 2);
   reset(s.theta_initial);
 }
 

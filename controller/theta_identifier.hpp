@@ -126,6 +126,15 @@ class ThetaIdentifier {
   }
   std::array<std::array<double, kSignals>, kStencil> stencil_{};
   int stencil_n_ = 0;
+  // The orifice flow root x4's gains in x4 and in x3 at each stencil sample: computed once, as
+  // the sample enters the stencil (a tanh and a sqrt each).
+  struct FlowGains {
+    double per_x4 = 0.0, per_x3 = 0.0;
+  };
+  std::array<FlowGains, kStencil> flow_gains_{};
+  [[nodiscard]] static FlowGains orifice_flow_gains(const ValveConstants& v, double x3,
+                                                    double x4) noexcept;
+  std::array<double, 3> kink_h_power_{};            // h^2, h^3, h^4: the kinks' scale in x3, x2, x1
   std::array<double, kStencil - 1> currents_ma_{};  // [i]: the current held over [t_i, t_i+1]
   // x3's interval mean and its values inside the interval, with the kinks where the current
   // steps taken out (orifice_flow_mean, interval_means).

@@ -46,20 +46,6 @@ constexpr std::array<double, Id::kStencil> kink_errors() {
 constexpr std::array<std::array<double, Id::kStencil>, 4> kKinkError = {
     kink_errors<2>(), kink_errors<3>(), kink_errors<4>(), kink_errors<5>()};
 
-// The orifice flow root x4's gains in x4 and in x3 at (x3, x4).
-struct FlowGains {
-  double per_x4 = 0.0, per_x3 = 0.0;
-};
-FlowGains orifice_flow_gains(const ValveConstants& v, double x3, double x4) {
-  const double th = std::tanh(v.tanh_gain_per_m * x4);
-  const double dp = v.supply_pressure_pa - th * x3;
-  const double root = std::sqrt(std::abs(dp));
-  if (!(root > 0.0)) return {};
-  const double sign = std::copysign(1.0, dp);
-  const double d_dp_dx4 = -v.tanh_gain_per_m * (1.0 - th * th) * x3;
-  return {root + x4 * sign * d_dp_dx4 / (2.0 * root), -x4 * sign * th / (2.0 * root)};
-}
-
 // The weight of the later sample in the mean of an exponential through two samples, e^-a apart
 // in rate: x(tau) = x_a + (x_b - x_a) (1 - e^(-a tau)) / (1 - e^-a), tau in [0, 1], has the mean
 // x_a + (x_b - x_a) (1 / (1 - e^-a) - 1 / a). Near a = 0 its series (the difference cancels).
@@ -103,6 +89,17 @@ ThetaIdentifier::NoiseGains ThetaIdentifier::noise_gains(const SvfCoefficients& 
   return g;
 }
 
+ThetaIdentifier::FlowGains ThetaIdentifier::orifice_flow_gains(const ValveConstants& v, double x3,
+                                                               double x4) noexcept {
+  const double th = std::tanh(v.tanh_gain_per_m * x4);
+  const double dp = v.supply_pressure_pa - th * x3;
+  const double root = std::sqrt(std::abs(dp));
+  if (!(root > 0.0)) return {};
+  const double sign = std::copysign(1.0, dp);
+  const double d_dp_dx4 = -v.tanh_gain_per_m * (1.0 - th * th) * x3;
+  return {root + x4 * sign * d_dp_dx4 / (2.0 * root), -x4 * sign * th / (2.0 * root)};
+}
+
 ThetaIdentifier::Kinks ThetaIdentifier::kinks() const noexcept {
   // At sample j the current steps by du: the spool's rate jumps by theta42 du and its
   // acceleration by -theta41 times that. x3's second derivative jumps by theta33 d(root x4)/dx4
@@ -113,7 +110,7 @@ ThetaIdentifier::Kinks ThetaIdentifier::kinks() const noexcept {
   const Theta& t = theta_;
   for (int j = 1; j + 1 < kStencil; ++j) {
     const double du = currents_ma_[j] - currents_ma_[j - 1];
-    const FlowGains g = orifice_flow_gains(s_.valve, stencil_[j][kX3], stencil_[j][kX4]);
+    const FlowGains& g = flow_gains_[j];
     k.jump2[j] = t[kT33] * t[kT42] * g.per_x4 * du;
     k.jump3[j] = k.jump2[j] * (-t[kT32] - t[kT41] + t[kT33] * g.per_x3);
   }
@@ -165,6 +162,8 @@ bool ThetaIdentifier::interval_means(const Measurement& m, double u_prev_ma) noe
   // [t_k-1, t_k], the interval's current over [t_k-3, t_k-2].
   for (int j = 0; j + 1 < kStencil; ++j) stencil_[j] = stencil_[j + 1];
   stencil_[kStencil - 1] = inputs(m, u_prev_ma);
+  for (int j = 0; j + 1 < kStencil; ++j) flow_gains_[j] = flow_gains_[j + 1];
+  flow_gains_[kStencil - 1] = orifice_flow_gains(s_.valve, m.load_pressure_pa, m.spool_position_m);
   for (std::size_t j = 0; j + 1 < currents_ma_.size(); ++j) currents_ma_[j] = currents_ma_[j + 1];
   currents_ma_.back() = u_prev_ma;
   stencil_n_ = std::min(stencil_n_ + 1, kStencil);
@@ -179,7 +178,7 @@ bool ThetaIdentifier::interval_means(const Measurement& m, double u_prev_ma) noe
     for (int j = 0; j < kStencil; ++j) sum += kMeanWeights[j] * f[j][i];
     if (i != kX1 && i != kX2 && i != kX3) return sum;
     const int order = i == kX3 ? 0 : i == kX2 ? 1 : 2;  // kKinkError's row for x3's jump2
-    const double scale = std::pow(h, order + 2) * (i == kX3 ? 1.0 : theta_[kT24]);
+    const double scale = kink_h_power_[order] * (i == kX3 ? 1.0 : theta_[kT24]);
     for (int j = 0; j < kStencil; ++j) {
       sum -=
           scale * (kKinkError[order][j] * k.jump2[j] + h * kKinkError[order + 1][j] * k.jump3[j]);
