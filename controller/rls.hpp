@@ -4,7 +4,6 @@
 // S = diag(scale): the estimator works on theta_s ~ 1, and each sample (x = S phi, y) is
 // divided by m = max(|x|, 1e-3 of the largest |x| seen), so that P stays well conditioned
 // whether theta is 1e-5 or 1e11 and small samples are not blown up to unit size.
-#include <Eigen/Cholesky>
 #include <Eigen/Core>
 #include <Eigen/Eigenvalues>
 
@@ -13,6 +12,39 @@
 #include "controller/identifier_settings.hpp"
 
 namespace hil::control {
+
+/// @rt The lower Cholesky factor l of a symmetric positive definite a (a = l l'); false where
+/// a pivot is not positive (a is not). Written out for the fixed small sizes of theta's rows.
+template <int N>
+bool cholesky(const Eigen::Matrix<double, N, N>& a, Eigen::Matrix<double, N, N>& l) noexcept {
+  for (int j = 0; j < N; ++j) {
+    double d = a(j, j);
+    for (int k = 0; k < j; ++k) d -= l(j, k) * l(j, k);
+    if (!(d > 0.0)) return false;
+    l(j, j) = std::sqrt(d);
+    for (int i = j + 1; i < N; ++i) {
+      double v = a(i, j);
+      for (int k = 0; k < j; ++k) v -= l(i, k) * l(j, k);
+      l(i, j) = v / l(j, j);
+    }
+  }
+  return true;
+}
+
+/// @rt x of l l' x = b, l from cholesky().
+template <int N>
+Eigen::Matrix<double, N, 1> cholesky_solve(const Eigen::Matrix<double, N, N>& l,
+                                           Eigen::Matrix<double, N, 1> b) noexcept {
+  for (int i = 0; i < N; ++i) {
+    for (int k = 0; k < i; ++k) b[i] -= l(i, k) * b[k];
+    b[i] /= l(i, i);
+  }
+  for (int i = N - 1; i >= 0; --i) {
+    for (int k = i + 1; k < N; ++k) b[i] -= l(k, i) * b[k];
+    b[i] /= l(i, i);
+  }
+  return b;
+}
 
 /// One RLS estimator of N scaled parameters. @rt for update().
 template <int N>
@@ -98,15 +130,25 @@ class Rls {
     Mat a = info_;
     a.diagonal() += Vec::Constant(prior_weight_) - noise_;
     const Vec b = xy_ + prior_weight_ * theta0_s_ - noise_y_;
-    const Eigen::SelfAdjointEigenSolver<Mat> es(a);
-    *held = 0;
-    if (es.info() != Eigen::Success) return theta();
-    const Vec ev = es.eigenvalues();
-    const Mat& v = es.eigenvectors();
     const Vec anchor_s = anchor.cwiseQuotient(scale_);
     // theta = anchor + the full solution's step from it, along the directions the data tell
     // (a direction the noise's share leaves with no information of its own is held too).
     const Vec residual = b - a * anchor_s;
+    *held = 0;
+    // Where a - (min_snr - 1) diag(noise) is positive definite, every direction d has
+    // d'ad > (min_snr - 1) d'Nd: none is held, and the step is a^-1 residual, which two
+    // Cholesky factorisations give for a fifth of an eigen-decomposition's cost.
+    if (min_snr >= 1.0) {
+      Mat margin = a, l;
+      margin.diagonal() -= (min_snr - 1.0) * noise_;
+      if (cholesky(margin, l) && cholesky(a, l)) {
+        return (anchor_s + cholesky_solve(l, residual)).cwiseProduct(scale_);
+      }
+    }
+    const Eigen::SelfAdjointEigenSolver<Mat> es(a);
+    if (es.info() != Eigen::Success) return theta();
+    const Vec ev = es.eigenvalues();
+    const Mat& v = es.eigenvectors();
     Vec told = Vec::Zero();
     for (int i = 0; i < N; ++i) {
       const Vec d = v.col(i);

@@ -9,19 +9,24 @@
 # --fmu: each run is followed by the same run on the rig's cylinder as an FMU
 # (ehs_cylinder.fmu, plant.model = "fmu"), and the two medians and their ratio are printed.
 #
-#   scripts/lockstep_speed.sh [--runs N] [--duration S] [--no-bench] [--fmu]
+# --set key=value: passed to every run (e.g. --set plant.substeps=1: the plant's RK4 at one
+# step a period, against the experiment's own 4).
+#
+#   scripts/lockstep_speed.sh [--runs N] [--duration S] [--no-bench] [--fmu] [--set K=V]...
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 runs=5
 duration=60
 bench=1
 fmu=0
+sets=()
 while (($#)); do
   case "$1" in
     --runs) runs="$2"; shift ;;
     --duration) duration="$2"; shift ;;
     --no-bench) bench=0 ;;
     --fmu) fmu=1 ;;
+    --set) sets+=(--set "$2"); shift ;;
     -h|--help) sed -n '2,/^set /p' "$0" | grep '^#' | sed 's/^# \{0,1\}//'; exit 0 ;;
     *) echo "lockstep_speed.sh: unknown option '$1'" >&2; exit 2 ;;
   esac
@@ -39,10 +44,10 @@ fmu_sets=(--set 'plant.model="fmu"' --set "plant.fmu.path=\"$root/build/fmus/ehs
           --set plant.fmu.rig_parameters=true)
 for i in $(seq "$runs"); do
   "$root/scripts/run_hil.sh" identification --lockstep --duration "$duration" --no-build \
-    --no-plots --out "$tmp/run$i" --set "rig.instance=\"speed-$$\"" >/dev/null
+    --no-plots --out "$tmp/run$i" --set "rig.instance=\"speed-$$\"" "${sets[@]}" >/dev/null
   if ((fmu)); then
     "$root/scripts/run_hil.sh" identification --lockstep --duration "$duration" --no-build \
-      --no-plots --out "$tmp/fmu$i" --set "rig.instance=\"speed-$$\"" "${fmu_sets[@]}" >/dev/null
+      --no-plots --out "$tmp/fmu$i" --set "rig.instance=\"speed-$$\"" "${fmu_sets[@]}" "${sets[@]}" >/dev/null
   fi
 done
 /usr/bin/python3 - "$tmp" "$runs" "$duration" "$fmu" <<'PY'
