@@ -13,35 +13,43 @@
 
 namespace hil::control {
 
-/// @rt The lower Cholesky factor l of a symmetric positive definite a (a = l l'); false where
-/// a pivot is not positive (a is not). Written out for the fixed small sizes of theta's rows.
+/// @rt The factors of a symmetric a = l diag(d) l' (l unit lower triangular), with 1 / d;
+/// false where a pivot d is not positive (a is not positive definite). Written out, without
+/// square roots, for the fixed small sizes of theta's rows.
 template <int N>
-bool cholesky(const Eigen::Matrix<double, N, N>& a, Eigen::Matrix<double, N, N>& l) noexcept {
+bool ldlt(const Eigen::Matrix<double, N, N>& a, Eigen::Matrix<double, N, N>& l,
+          Eigen::Matrix<double, N, 1>& inv_d) noexcept {
+  double pivot[N];
   for (int j = 0; j < N; ++j) {
+    double ld[N];  // l(j, k) d(k)
     double d = a(j, j);
-    for (int k = 0; k < j; ++k) d -= l(j, k) * l(j, k);
+    for (int k = 0; k < j; ++k) {
+      ld[k] = l(j, k) * pivot[k];
+      d -= l(j, k) * ld[k];
+    }
     if (!(d > 0.0)) return false;
-    l(j, j) = std::sqrt(d);
+    pivot[j] = d;
+    inv_d[j] = 1.0 / d;
     for (int i = j + 1; i < N; ++i) {
       double v = a(i, j);
-      for (int k = 0; k < j; ++k) v -= l(i, k) * l(j, k);
-      l(i, j) = v / l(j, j);
+      for (int k = 0; k < j; ++k) v -= l(i, k) * ld[k];
+      l(i, j) = v * inv_d[j];
     }
   }
   return true;
 }
 
-/// @rt x of l l' x = b, l from cholesky().
+/// @rt x of l diag(d) l' x = b, from ldlt().
 template <int N>
-Eigen::Matrix<double, N, 1> cholesky_solve(const Eigen::Matrix<double, N, N>& l,
-                                           Eigen::Matrix<double, N, 1> b) noexcept {
+Eigen::Matrix<double, N, 1> ldlt_solve(const Eigen::Matrix<double, N, N>& l,
+                                       const Eigen::Matrix<double, N, 1>& inv_d,
+                                       Eigen::Matrix<double, N, 1> b) noexcept {
   for (int i = 0; i < N; ++i) {
     for (int k = 0; k < i; ++k) b[i] -= l(i, k) * b[k];
-    b[i] /= l(i, i);
   }
+  for (int i = 0; i < N; ++i) b[i] *= inv_d[i];
   for (int i = N - 1; i >= 0; --i) {
     for (int k = i + 1; k < N; ++k) b[i] -= l(k, i) * b[k];
-    b[i] /= l(i, i);
   }
   return b;
 }
@@ -73,50 +81,23 @@ class Rls {
   /// of each regressor's measurement noise, noise_cov: the covariance of each one's noise with
   /// y's (both unscaled), for theta_compensated().
   void update(const Vec& phi, double y, const Vec& noise_var, const Vec& noise_cov) noexcept {
-    const double norm = phi.cwiseProduct(scale_).norm();
+    const Vec x = phi.cwiseProduct(scale_);
+    const double norm = x.norm();
     if (!(norm > 0.0)) return;
     const double m = std::max(norm, 1e-3 * std::max(peak_norm_, norm));
     const double w = 1.0 / (m * m);  // the weight update() gives this sample
     const double lambda = settings_.forgetting;
     noise_ = lambda * noise_ + w * noise_var.cwiseProduct(scale_).cwiseProduct(scale_);
     noise_y_ = lambda * noise_y_ + w * noise_cov.cwiseProduct(scale_);
-    update(phi, y);
+    update_scaled(x, norm, y);
   }
 
   /// @rt One update with regressor phi and measurement y (unscaled).
   void update(const Vec& phi, double y) noexcept {
-    Vec x = phi.cwiseProduct(scale_);
+    const Vec x = phi.cwiseProduct(scale_);
     const double norm = x.norm();
     if (!(norm > 0.0)) return;  // no information in this sample
-    peak_norm_ = std::max(peak_norm_, norm);
-    const double m = std::max(norm, 1e-3 * peak_norm_);
-    x /= m;
-    const double ys = y / m;
-    const double lambda = settings_.forgetting;
-    const Vec px = p_ * x;
-    const double denom = lambda + x.dot(px);
-    const Vec k = px / denom;
-    const double err = ys - x.dot(theta_s_);
-    theta_s_ += k * err;
-    // Without forgetting the divisions by lambda and the products with it are skipped: they
-    // change no bit, and a row of four parameters had sixteen divisions by 1 here.
-    if (lambda == 1.0) {
-      p_ -= k * px.transpose();
-    } else {
-      p_ = (p_ - k * px.transpose()) / lambda;
-    }
-    p_ = 0.5 * (p_ + p_.transpose());  // keep it symmetric against rounding
-    const double tr = p_.trace();
-    if (tr > settings_.max_trace) p_ *= settings_.max_trace / tr;
-    if (lambda == 1.0) {
-      info_ += x * x.transpose();
-      xy_ += x * ys;
-    } else {
-      info_ = lambda * info_ + x * x.transpose();
-      xy_ = lambda * xy_ + x * ys;
-      prior_weight_ *= lambda;
-    }
-    ++samples_;
+    update_scaled(x, norm, y);
   }
 
   /// @rt The least-squares estimate with the regressors' measurement noise taken out of the
@@ -137,12 +118,13 @@ class Rls {
     *held = 0;
     // Where a - (min_snr - 1) diag(noise) is positive definite, every direction d has
     // d'ad > (min_snr - 1) d'Nd: none is held, and the step is a^-1 residual, which two
-    // Cholesky factorisations give for a fifth of an eigen-decomposition's cost.
+    // LDL' factorisations give for a fifth of an eigen-decomposition's cost.
     if (min_snr >= 1.0) {
       Mat margin = a, l;
+      Vec inv_d;
       margin.diagonal() -= (min_snr - 1.0) * noise_;
-      if (cholesky(margin, l) && cholesky(a, l)) {
-        return (anchor_s + cholesky_solve(l, residual)).cwiseProduct(scale_);
+      if (ldlt(margin, l, inv_d) && ldlt(a, l, inv_d)) {
+        return (anchor_s + ldlt_solve(l, inv_d, residual)).cwiseProduct(scale_);
       }
     }
     const Eigen::SelfAdjointEigenSolver<Mat> es(a);
@@ -193,6 +175,39 @@ class Rls {
   [[nodiscard]] long samples() const noexcept { return samples_; }
 
  private:
+  // The update with x = S phi (norm: |x| > 0), scaled by m into x / m.
+  void update_scaled(Vec x, double norm, double y) noexcept {
+    peak_norm_ = std::max(peak_norm_, norm);
+    const double m = std::max(norm, 1e-3 * peak_norm_);
+    x /= m;
+    const double ys = y / m;
+    const double lambda = settings_.forgetting;
+    const Vec px = p_ * x;
+    const double denom = lambda + x.dot(px);
+    const Vec k = px / denom;
+    const double err = ys - x.dot(theta_s_);
+    theta_s_ += k * err;
+    // Without forgetting the divisions by lambda and the products with it are skipped: they
+    // change no bit, and a row of four parameters had sixteen divisions by 1 here.
+    if (lambda == 1.0) {
+      p_ -= k * px.transpose();
+    } else {
+      p_ = (p_ - k * px.transpose()) / lambda;
+    }
+    p_ = 0.5 * (p_ + p_.transpose());  // keep it symmetric against rounding
+    const double tr = p_.trace();
+    if (tr > settings_.max_trace) p_ *= settings_.max_trace / tr;
+    if (lambda == 1.0) {
+      info_ += x * x.transpose();
+      xy_ += x * ys;
+    } else {
+      info_ = lambda * info_ + x * x.transpose();
+      xy_ = lambda * xy_ + x * ys;
+      prior_weight_ *= lambda;
+    }
+    ++samples_;
+  }
+
   Vec scale_ = Vec::Ones();
   Vec theta_s_ = Vec::Zero();
   Mat p_ = Mat::Identity();

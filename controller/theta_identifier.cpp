@@ -49,6 +49,7 @@ ThetaIdentifier::ThetaIdentifier(const IdentifierSettings& s)
       resume_samples_(std::lround(s.resume_after_s / s.dt_s)) {
   gains_ = noise_gains(svf_, s.dt_s, s.svf_lambda_rad_per_s, std::abs(s.theta_initial[kT41]));
   for (int i = 0; i < 3; ++i) kink_h_power_[i] = std::pow(s.dt_s, i + 2);
+  row_noise_ = row_noise(s.sensor_noise_rms, gains_);
   reset(s.theta_initial);
 }
 
@@ -68,7 +69,12 @@ void ThetaIdentifier::reset(const Theta& t0) noexcept {
 
 std::array<double, ThetaIdentifier::kSignals> ThetaIdentifier::inputs(const Measurement& m,
                                                                       double u_ma) const noexcept {
-  const double root = s_.valve.orifice_root(m.load_pressure_pa, m.spool_position_m);
+  return inputs(m, u_ma, s_.valve.orifice_root(m.load_pressure_pa, m.spool_position_m));
+}
+
+std::array<double, ThetaIdentifier::kSignals> ThetaIdentifier::inputs(const Measurement& m,
+                                                                      double u_ma,
+                                                                      double root) const noexcept {
   return {m.position_m,
           m.velocity_m_per_s,
           m.load_pressure_pa,

@@ -117,6 +117,16 @@ class ThetaIdentifier {
     double mean = 0.0, spool_mean = 0.0, orifice = 0.0, rate_with_mean = 0.0,
            rate_with_spool_mean = 0.0;
   } gains_{};
+  // What each row's regressors' noise is, and its covariance with y's (learn()): constant but
+  // for the orifice regressor's, which scales with the orifice root at the sample.
+  struct RowNoise {
+    Eigen::Vector4d var2, cov2;
+    std::array<double, 2> var3_signals{};  // x2's and x3's in row 3
+    Eigen::Vector3d cov3;
+    Eigen::Vector2d var4, cov4;
+  } row_noise_{};
+  [[nodiscard]] static RowNoise row_noise(const std::array<double, 5>& noise_rms,
+                                          const NoiseGains& g);
   [[nodiscard]] static NoiseGains noise_gains(const SvfCoefficients& c, double dt_s,
                                               double lambda_rad_per_s, double spool_rate_per_s);
   void learn(const Eigen::Vector4d& phi2, double y2, const Eigen::Vector3d& phi3, double y3,
@@ -129,6 +139,7 @@ class ThetaIdentifier {
   // The orifice flow root x4's gains in x4 and in x3 at each stencil sample: computed once, as
   // the sample enters the stencil (a tanh and a sqrt each).
   struct FlowGains {
+    double root = 0.0;  // the orifice root itself, sqrt(|p_s - tanh(k_a x4) x3|)
     double per_x4 = 0.0, per_x3 = 0.0;
   };
   std::array<FlowGains, kStencil> flow_gains_{};
@@ -145,10 +156,13 @@ class ThetaIdentifier {
     [[nodiscard]] double at(int j, double t_periods, double h) const noexcept;
   };
   [[nodiscard]] Kinks kinks() const noexcept;
-  [[nodiscard]] double orifice_flow_mean(const Kinks& k) const noexcept;
+  // a: theta41 h, span: 1 - e^-a (the spool's exponential over the interval).
+  [[nodiscard]] double orifice_flow_mean(const Kinks& k, double a, double span) const noexcept;
   std::array<StateVariableFilter, 3> mean_rate_{};
   // The filters' inputs for a sample, and the valve current held before it.
   std::array<double, kSignals> inputs(const Measurement& m, double u_ma) const noexcept;
+  std::array<double, kSignals> inputs(const Measurement& m, double u_ma,
+                                      double orifice_root) const noexcept;
   double u_prev2_ = 0.0;  // u held over [t_k-2, t_k-1)
   bool started_ = false;
   bool frozen_ = false;

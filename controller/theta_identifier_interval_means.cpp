@@ -94,10 +94,10 @@ ThetaIdentifier::FlowGains ThetaIdentifier::orifice_flow_gains(const ValveConsta
   const double th = std::tanh(v.tanh_gain_per_m * x4);
   const double dp = v.supply_pressure_pa - th * x3;
   const double root = std::sqrt(std::abs(dp));
-  if (!(root > 0.0)) return {};
+  if (!(root > 0.0)) return {root, 0.0, 0.0};
   const double sign = std::copysign(1.0, dp);
   const double d_dp_dx4 = -v.tanh_gain_per_m * (1.0 - th * th) * x3;
-  return {root + x4 * sign * d_dp_dx4 / (2.0 * root), -x4 * sign * th / (2.0 * root)};
+  return {root, root + x4 * sign * d_dp_dx4 / (2.0 * root), -x4 * sign * th / (2.0 * root)};
 }
 
 ThetaIdentifier::Kinks ThetaIdentifier::kinks() const noexcept {
@@ -121,7 +121,7 @@ double ThetaIdentifier::Kinks::at(int j, double t_periods, double h) const noexc
   return h * h * (jump2[j] * ramp(t_periods - j, 2) + h * jump3[j] * ramp(t_periods - j, 3));
 }
 
-double ThetaIdentifier::orifice_flow_mean(const Kinks& k) const noexcept {
+double ThetaIdentifier::orifice_flow_mean(const Kinks& k, double a, double span) const noexcept {
   // sqrt(|p_s - tanh(k_a x4) x3|) x4 over the interval [t_kA, t_kB]. The spool answers the
   // held current as a first-order lag, so inside the interval x4 is an exponential through its
   // two samples (rate theta41, the estimate: well known): a polynomial rule across the kinks
@@ -130,7 +130,6 @@ double ThetaIdentifier::orifice_flow_mean(const Kinks& k) const noexcept {
   // kinks taken out and put back inside the interval. Three-point Gauss-Legendre.
   const auto& f = stencil_;
   const double h = s_.dt_s;
-  const double a = std::max(theta_[kT41], 1e-9) * h;
   std::array<double, kStencil> x3{};  // without the kinks
   for (int i = 0; i < kStencil; ++i) {
     x3[i] = f[i][kX3];
@@ -143,7 +142,6 @@ double ThetaIdentifier::orifice_flow_mean(const Kinks& k) const noexcept {
   const double x3a = x3[kA], x3b = x3[kB], m3a = slope(kA), m3b = slope(kB);
   static constexpr double kNode[3] = {0.5 - 0.3872983346207417, 0.5, 0.5 + 0.3872983346207417};
   static constexpr double kWeight[3] = {5.0 / 18.0, 8.0 / 18.0, 5.0 / 18.0};
-  const double span = -std::expm1(-a);  // 1 - e^-a
   double sum = 0.0;
   for (int i = 0; i < 3; ++i) {
     const double tau = kNode[i];
@@ -161,9 +159,9 @@ bool ThetaIdentifier::interval_means(const Measurement& m, double u_prev_ma) noe
   // The stencil of samples k-5..k around the interval [t_k-3, t_k-2]; u_prev_ma was held over
   // [t_k-1, t_k], the interval's current over [t_k-3, t_k-2].
   for (int j = 0; j + 1 < kStencil; ++j) stencil_[j] = stencil_[j + 1];
-  stencil_[kStencil - 1] = inputs(m, u_prev_ma);
   for (int j = 0; j + 1 < kStencil; ++j) flow_gains_[j] = flow_gains_[j + 1];
   flow_gains_[kStencil - 1] = orifice_flow_gains(s_.valve, m.load_pressure_pa, m.spool_position_m);
+  stencil_[kStencil - 1] = inputs(m, u_prev_ma, flow_gains_[kStencil - 1].root);
   for (std::size_t j = 0; j + 1 < currents_ma_.size(); ++j) currents_ma_[j] = currents_ma_[j + 1];
   currents_ma_.back() = u_prev_ma;
   stencil_n_ = std::min(stencil_n_ + 1, kStencil);
@@ -188,12 +186,17 @@ bool ThetaIdentifier::interval_means(const Measurement& m, double u_prev_ma) noe
   // The spool answers the held current as a first-order lag: inside the interval x4 is an
   // exponential through its two samples (rate theta41, well known), whose mean is exact where
   // a polynomial across the kinks at the samples puts row 4 off by -0.0036 %.
-  const double w = exponential_mean_weight(std::max(theta_[kT41], 0.0) * h);
+  // One expm1 for both: the orifice flow's exponential (theta41 at least 1e-9) and the mean
+  // weight (theta41 at least 0), the same a wherever the weight takes its expm1 (a >= 1e-3).
+  const double a = std::max(theta_[kT41], 1e-9) * h;
+  const double span = -std::expm1(-a);  // 1 - e^-a
+  const double a_w = std::max(theta_[kT41], 0.0) * h;
+  const double w = a_w == a && a >= 1e-3 ? 1.0 / span - 1.0 / a : exponential_mean_weight(a_w);
   const double spool_mean = f[kA][kX4] + (f[kB][kX4] - f[kA][kX4]) * w;
   for (int i = 0; i < kSignals; ++i) {
     // The current is held over the interval: its mean is the one value.
     filter_[i].update(svf_, i == kU      ? currents_ma_[kA]
-                            : i == kRoot ? orifice_flow_mean(k)
+                            : i == kRoot ? orifice_flow_mean(k, a, span)
                             : i == kX4   ? spool_mean
                                          : mean(i));
   }
@@ -215,16 +218,28 @@ void ThetaIdentifier::learn(const Eigen::Vector4d& phi2, double y2, const Eigen:
   // about the orifice root), and a mean rate's with its own signal's regressor (x2 in row 2,
   // x3 in row 3, x4 in row 4: each regressor is minus the signal, hence the sign).
   const auto& n = s_.sensor_noise_rms;
-  const auto var = [&](int i) { return n[i] * n[i] * gains_.mean; };
-  const auto cov = [&](int i) { return -n[i] * n[i] * gains_.rate_with_mean; };
-  const double slope = s_.valve.orifice_root(stencil_[kB][kX3], stencil_[kB][kX4]);
-  row2_.update(phi2, y2, Eigen::Vector4d(var(0), var(1), var(4), var(2)),
-               Eigen::Vector4d(0.0, cov(1), 0.0, 0.0));
+  const double slope = flow_gains_[kB].root;
+  const RowNoise& r = row_noise_;
+  row2_.update(phi2, y2, r.var2, r.cov2);
   row3_.update(phi3, y3,
-               Eigen::Vector3d(var(1), var(2), slope * slope * n[3] * n[3] * gains_.orifice),
-               Eigen::Vector3d(0.0, cov(2), 0.0));
-  row4_.update(phi4, y4, Eigen::Vector2d(n[3] * n[3] * gains_.spool_mean, 0.0),
-               Eigen::Vector2d(-n[3] * n[3] * gains_.rate_with_spool_mean, 0.0));
+               Eigen::Vector3d(r.var3_signals[0], r.var3_signals[1],
+                               slope * slope * n[3] * n[3] * gains_.orifice),
+               r.cov3);
+  row4_.update(phi4, y4, r.var4, r.cov4);
+}
+
+ThetaIdentifier::RowNoise ThetaIdentifier::row_noise(const std::array<double, 5>& n,
+                                                     const NoiseGains& g) {
+  const auto var = [&](int i) { return n[i] * n[i] * g.mean; };
+  const auto cov = [&](int i) { return -n[i] * n[i] * g.rate_with_mean; };
+  RowNoise r;
+  r.var2 = {var(0), var(1), var(4), var(2)};
+  r.cov2 = {0.0, cov(1), 0.0, 0.0};
+  r.var3_signals = {var(1), var(2)};
+  r.cov3 = {0.0, cov(2), 0.0};
+  r.var4 = {n[3] * n[3] * g.spool_mean, 0.0};
+  r.cov4 = {-n[3] * n[3] * g.rate_with_spool_mean, 0.0};
+  return r;
 }
 
 }  // namespace hil::control

@@ -56,12 +56,34 @@ static void BM_FmuPlantStep(benchmark::State& state) {
 }
 BENCHMARK(BM_FmuPlantStep)->Args({1, 16})->Args({4, 16})->Args({1, 1})->Args({4, 1});
 
+// A sine and cosine of t advanced by rotation: the harness's inputs without four libm calls a
+// step (about 50 ns, a tenth of the step it measures).
+class Phasor {
+ public:
+  Phasor(double rate_rad_per_s, double dt_s)
+      : cos_step_(std::cos(rate_rad_per_s * dt_s)), sin_step_(std::sin(rate_rad_per_s * dt_s)) {}
+  [[nodiscard]] double sin() const { return s_; }
+  [[nodiscard]] double cos() const { return c_; }
+  void advance() {
+    const double c = c_ * cos_step_ - s_ * sin_step_;
+    s_ = s_ * cos_step_ + c_ * sin_step_;
+    c_ = c;
+  }
+
+ private:
+  double cos_step_, sin_step_, c_ = 1.0, s_ = 0.0;
+};
+
 // One controller period after another: the law's update, then its learning after the command.
 static void run_controller_steps(benchmark::State& state, control::ControlLaw law) {
   double t = 0.0;
+  Phasor w1(1.0, 1e-3), w2(2.0, 1e-3), w3(3.0, 1e-3);
   for (auto _ : state) {
-    const control::Measurement m{0.01 * std::sin(t), 0.03 * std::cos(t),
-                                 2e6 + 1e5 * std::sin(3 * t), 1e-5 * std::sin(2 * t), 1000.0};
+    const control::Measurement m{0.01 * w1.sin(), 0.03 * w1.cos(), 2e6 + 1e5 * w3.sin(),
+                                 1e-5 * w2.sin(), 1000.0};
+    w1.advance();
+    w2.advance();
+    w3.advance();
     auto out = law.update(t, m, control::SensorVerdict::healthy());
     law.finish(out);
     benchmark::DoNotOptimize(out);
