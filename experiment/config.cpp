@@ -134,7 +134,6 @@ Expected<void> RigSettings::validate() const {
                "(available: " +
                available_cores_text() + "; -1: not pinned)");
   }
-  c.that(!recordings.empty(), "recordings", "at least one format (\"csv\", \"mcap\", \"hdf5\")");
   for (std::size_t i = 0; i < recordings.size(); ++i) {
     const auto& f = recordings[i];
     c.that(f == "csv" || f == "mcap" || f == "hdf5", "recordings",

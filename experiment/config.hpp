@@ -77,7 +77,8 @@ struct RigSettings {
   /// The formats of each process's record, written by its non-real-time drain: "csv"
   /// (plant.csv, controller.csv: the plots and summaries read them), "mcap" (plant.mcap,
   /// controller.mcap: Foxglove, Lichtblick, PlotJuggler), "hdf5" (plant.h5, controller.h5:
-  /// h5py, MATLAB). docs/recordings.md.
+  /// h5py, MATLAB). docs/recordings.md. None ([]): only the summaries (a sweep's cases, whose
+  /// figures come from the record in memory).
   std::vector<std::string> recordings = {"csv"};
   std::string mcap_compression = "zstd";  ///< the MCAP chunks': "zstd" or "none"
 

@@ -1,7 +1,7 @@
 # hil::rig - the process runtime both processes share around their loops: command line (CLI11,
 # private), the start-up and shut-down sequence, real-time set-up and timing, telemetry rings
 # with their writer thread, summaries, the live console and the scope's tap.
-add_library(hil_rig realtime.cpp process.cpp process_skeleton.cpp scope_tap.cpp console.cpp
+add_library(hil_rig realtime.cpp process.cpp process_skeleton.cpp scope_tap.cpp console.cpp worker.cpp
                    record_groups.cpp)
 add_library(hil::rig ALIAS hil_rig)
 target_link_libraries(hil_rig PUBLIC hil::experiment hil::recording spdlog::spdlog Threads::Threads

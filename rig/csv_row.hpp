@@ -1,8 +1,9 @@
 #pragma once
-// One CSV row built in a fixed buffer with std::to_chars, then written with one fwrite.
-// to_chars gives the same characters as printf's %.Ne / %.Nf (both round exactly), about five
-// times faster: the two telemetry files of a lock-step run are formatted in a fraction of the
-// time the run takes.
+// One CSV row built in a fixed buffer with std::to_chars, then written with one fwrite. Every
+// double is written as the shortest decimal that reads back to the same double (to_chars'
+// shortest form): the file is the loop's values bit for bit, so that figures computed from it
+// and from the record in memory (a sweep's cases) are the same. The digits a field list names
+// are its values' meaningful digits, for the reader; they cut none.
 #include <array>
 #include <charconv>
 #include <cstdint>
@@ -16,17 +17,10 @@ namespace hil::rig {
 // file's header comes from the same list as its rows.
 class CsvRow {
  public:
-  /// %.<digits>e
-  CsvRow& sci(const char* /*name*/, double v, int digits) noexcept {
-    return put([&](char* b, char* e) {
-      return std::to_chars(b, e, v, std::chars_format::scientific, digits);
-    });
-  }
-  /// %.<digits>f
-  CsvRow& fixed(const char* /*name*/, double v, int digits) noexcept {
-    return put(
-        [&](char* b, char* e) { return std::to_chars(b, e, v, std::chars_format::fixed, digits); });
-  }
+  /// A double in scientific notation's field (digits: its meaningful ones), round-trip exact.
+  CsvRow& sci(const char* /*name*/, double v, int /*digits*/) noexcept { return shortest(v); }
+  /// A double in fixed notation's field, round-trip exact.
+  CsvRow& fixed(const char* /*name*/, double v, int /*digits*/) noexcept { return shortest(v); }
   /// %d, %u, %llu
   template <typename Int>
   CsvRow& integer(const char* /*name*/, Int v) noexcept {
@@ -40,6 +34,9 @@ class CsvRow {
   }
 
  private:
+  CsvRow& shortest(double v) noexcept {
+    return put([&](char* b, char* e) { return std::to_chars(b, e, v); });
+  }
   // A field never exceeds kField characters; a row that would overflow the buffer is cut
   // (never written past its end) - rows here are a few hundred characters.
   static constexpr std::size_t kField = 48;

@@ -50,8 +50,10 @@ int parse_command_line(int argc, char** argv, const char* role, const char* desc
                        ProcessOptions& o) {
   CLI::App app{description, role};
   app.add_option("--config", o.config,
-                 "Experiment file (TOML), e.g. config/experiments/adaptive.toml")
-      ->required();
+                 "Experiment file (TOML), e.g. config/experiments/adaptive.toml");
+  app.add_flag("--worker", o.worker,
+               "Run the cases given on stdin one after another (a sweep's worker; "
+               "rig/worker.hpp), each with its own config, run folder and --set");
   app.add_option("--set", o.sets,
                  "Override a key after the file: section.key=value (TOML value; repeatable), "
                  "e.g. --set controller.pid.kp=800");
@@ -66,6 +68,7 @@ int parse_command_line(int argc, char** argv, const char* role, const char* desc
                  "Run length in seconds (overrides experiment.duration_s)");
   try {
     app.parse(argc, argv);
+    if (o.config.empty() && !o.worker) throw CLI::RequiredError("--config");
   } catch (const CLI::ParseError& e) {
     return app.exit(e);
   }
@@ -223,7 +226,9 @@ Expected<SideIo> open_side_io(const ExperimentSettings& cfg, shm::Side side,
       return fail(w.error().message + " (waited " + waited +
                   " for the plant, rig.attach_timeout_s)");
     }
-    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    // A millisecond: a sweep's worker starts each case's controller with its plant, and the
+    // plant's segment is there a millisecond or two later (a failed open costs microseconds).
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
   }
 }
 

@@ -27,17 +27,21 @@ struct ProcessOptions {
   bool strict_rt = false;
   bool lockstep = false;
   double duration_s = -1.0;  ///< < 0: from the file
+  bool worker = false;       ///< --worker: cases from stdin, one after another (rig/worker.hpp)
 };
 
 /// @nonrt Parses the command line; returns -1 to go on, or the exit code (--help, bad usage).
 int parse_command_line(int argc, char** argv, const char* role, const char* description,
                        ProcessOptions& opts);
 
+class WorkerLink;
+
 /// A started process: its configuration, run folder and event log.
 struct ProcessContext {
   ExperimentSettings cfg;
   std::string out_dir;
   std::shared_ptr<spdlog::logger> log;
+  WorkerLink* worker = nullptr;  ///< a sweep's worker: the run's record goes to it
 };
 
 /// @nonrt Loads and validates the configuration (opening what `resolve` says: the process's own

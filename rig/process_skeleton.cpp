@@ -7,6 +7,8 @@
 #include "multi_axis/multi_axis_plant.hpp"
 #include "recording/hdf5_writer.hpp"
 #include "recording/mcap_writer.hpp"
+#include "recording/memory_record.hpp"
+#include "rig/worker.hpp"
 
 namespace hil::rig {
 
@@ -15,6 +17,7 @@ int process_main(int argc, char** argv, const ProcessRole& role) {
     ProcessOptions opts;
     const int rc = parse_command_line(argc, argv, role.exe, role.description, opts);
     if (rc >= 0) return rc;
+    if (opts.worker) return run_worker(opts, role.exe, role.role, role.resolve, role.run);
     auto ctx = start_process(opts, role.role, role.resolve);
     if (!ctx) {
       std::fprintf(stderr, "%s: %s\n", role.exe, ctx.error().message.c_str());
@@ -80,10 +83,10 @@ int write_summary(const ProcessContext& ctx, const char* role, int rc, SideLoop&
 Expected<std::vector<std::unique_ptr<recording::RecordSink>>> open_recordings(
     const ProcessContext& ctx, const std::string& stream, const std::string& header,
     const std::vector<recording::ColumnType>& types,
-    std::string (*group_of)(const std::string& column)) {
+    std::string (*group_of)(const std::string& column), recording::MemoryRecord** memory) {
   std::vector<std::unique_ptr<recording::RecordSink>> sinks;
   const auto& rig = ctx.cfg.rig;
-  if (!rig.records("mcap") && !rig.records("hdf5")) return sinks;
+  if (!rig.records("mcap") && !rig.records("hdf5") && memory == nullptr) return sinks;
   // A table signal's column carries the table's unit; the others' follow from their names.
   const auto unit_of = [&ctx, &stream](const std::string& column) -> std::string {
     for (const auto* table : {&ctx.cfg.wire.sensors, &ctx.cfg.wire.command}) {
@@ -101,6 +104,11 @@ Expected<std::vector<std::unique_ptr<recording::RecordSink>>> open_recordings(
   if (!layout) return layout.error();
   const std::vector<recording::Attachment> config = {
       {"config", "config." + stream + ".toml", "application/toml", ctx.cfg.resolved_toml}};
+  if (memory != nullptr) {
+    auto m = std::make_unique<recording::MemoryRecord>(*layout);
+    *memory = m.get();
+    sinks.push_back(std::move(m));
+  }
   if (rig.records("mcap")) {
     recording::McapOptions options;
     options.compression = rig.mcap_compression == "none" ? recording::Compression::kNone
@@ -126,6 +134,15 @@ std::vector<recording::Attachment> summary_attachments(const ProcessContext& ctx
   std::stringstream text;
   text << in.rdbuf();
   return {{"summary", name, "application/json", text.str()}};
+}
+
+void tell_worker_started(const ProcessContext& ctx) {
+  if (ctx.worker != nullptr) ctx.worker->started();
+}
+
+void send_to_worker(const ProcessContext& ctx, const std::string& stream,
+                    const recording::MemoryRecord* memory) {
+  if (ctx.worker != nullptr && memory != nullptr) ctx.worker->send_records(stream, *memory);
 }
 
 void close_recordings(const ProcessContext& ctx, const std::string& stream,

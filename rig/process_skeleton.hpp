@@ -12,6 +12,7 @@
 
 #include "core/clock.hpp"
 #include "daq/analog_io.hpp"
+#include "recording/memory_record.hpp"
 #include "rig/console.hpp"
 #include "rig/json.hpp"
 #include "rig/live_inbox.hpp"
@@ -66,11 +67,18 @@ struct TelemetrySpec {
 };
 
 /// @nonrt The recordings rig.recordings asks of a side beyond its CSV (<stream>.mcap,
-/// <stream>.h5), each opened with the resolved configuration; an error names the file.
+/// <stream>.h5), each opened with the resolved configuration, and with `memory` the record in
+/// memory (*memory: it, owned by the sinks); an error names the file.
 Expected<std::vector<std::unique_ptr<recording::RecordSink>>> open_recordings(
     const ProcessContext& ctx, const std::string& stream, const std::string& header,
     const std::vector<recording::ColumnType>& types,
-    std::string (*group_of)(const std::string& column));
+    std::string (*group_of)(const std::string& column), recording::MemoryRecord** memory = nullptr);
+
+/// @nonrt A sweep's worker: the loop begins (nothing otherwise).
+void tell_worker_started(const ProcessContext& ctx);
+/// @nonrt A sweep's worker: the run's record in memory to the sweep (nothing otherwise).
+void send_to_worker(const ProcessContext& ctx, const std::string& stream,
+                    const recording::MemoryRecord* memory);
 
 /// @nonrt The run's summary (<stream>_summary.json) as an attachment.
 std::vector<recording::Attachment> summary_attachments(const ProcessContext& ctx,
@@ -125,8 +133,10 @@ int run_side(
   }
   const char* stream = plant ? "plant" : "controller";
   typename Recorder<Record>::Recordings recordings;
+  recording::MemoryRecord* memory = nullptr;  // a sweep's worker's record
   if (t.words != nullptr) {
-    auto sinks = open_recordings(ctx, stream, t.header, t.types, t.group_of);
+    auto sinks = open_recordings(ctx, stream, t.header, t.types, t.group_of,
+                                 ctx.worker != nullptr ? &memory : nullptr);
     if (!sinks) return fail_startup(ctx, sinks.error());
     recordings = {std::move(*sinks), t.words};
   }
@@ -139,6 +149,7 @@ int run_side(
     // Lock-step formats its telemetry after the loop (both periods are equal there).
     const auto records = static_cast<std::size_t>(
         std::llround(ctx.cfg.duration_s / ctx.cfg.period_s) / ctx.cfg.rig.telemetry_decimation + 2);
+    if (memory != nullptr) memory->reserve(records);
     if (!(*rec)->reserve_batch(records)) {
       ctx.log->info("telemetry of {} records formatted during the run (over the batch budget)",
                     records);
@@ -158,6 +169,7 @@ int run_side(
   }
   auto rt = enter_realtime(ctx, core);
   if (!rt) return fail_startup(ctx, rt.error());
+  tell_worker_started(ctx);
   const std::int64_t started_ns = monotonic_ns();
   const int rc = loop->run();
   const double loop_wall_s = static_cast<double>(monotonic_ns() - started_ns) * 1e-9;
@@ -169,6 +181,7 @@ int run_side(
       ctx, stream, rc, *loop, loop_wall_s, rt->report(), io->io->counters(),
       plant ? ctx.cfg.wire.command : ctx.cfg.wire.sensors,
       {(*rec)->written_records(), (*rec)->lost_records(), (*rec)->lost_events()}, io->bridge.get());
+  send_to_worker(ctx, stream, memory);
   close_recordings(ctx, stream, (*rec)->close_recordings(summary_attachments(ctx, stream)));
   return code;
 }

@@ -212,7 +212,7 @@ def score(arg, sets, folder, pairs, fresh):
 
     def run(batch):
         pending = [c for c in batch if not done_before(folder, c, results)]
-        if run_cases(pending, folder, pairs, name, [], {}, True, record):
+        if run_cases(pending, folder, pairs, [], {}, True, record):
             raise KeyboardInterrupt
 
     run(cases)

@@ -171,13 +171,16 @@ def asked_for(experiment_file, lockstep):
             "mode": "lockstep" if lockstep else mode}
 
 
-def summarize_run(run, steady_from=None, plant_exit=None, controller_exit=None, asked=None):
+def summarize_run(run, steady_from=None, plant_exit=None, controller_exit=None, asked=None,
+                  records=None):
     """Writes RUN/summary.json and events.log; returns the summary and its one-line digest.
     asked: the name and mode the launcher asked for (asked_for), used where no process resolved
-    the configuration."""
+    the configuration. records: each role's record as load_csv gives it (a sweep's workers
+    hand it over in memory), instead of reading RUN's files."""
     asked = asked or {}
     side = {r: load_json(os.path.join(run, r + "_summary.json")) for r in ROLES}
-    csv = {r: load_csv(os.path.join(run, r + ".csv")) for r in ROLES}
+    csv = ({r: records.get(r) for r in ROLES} if records is not None else
+           {r: load_csv(os.path.join(run, r + ".csv")) for r in ROLES})
     ps, cs = side["plant"], side["controller"]
     plant, ctrl = csv["plant"], csv["controller"]
     exits = {"plant": plant_exit, "controller": controller_exit}

@@ -33,7 +33,7 @@ import time
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from sweep_plan import SweepError, load_sweep, plan_cases, ROOT, DEFAULT_FIGURES  # noqa: E402
-from sweep_run import run_cases, done_before, Progress, slots  # noqa: E402
+from sweep_run import run_cases, done_before, Progress, slots, build_stamp  # noqa: E402
 from sweep_report import write_cases_csv, write_report, write_plots  # noqa: E402
 import sweep_slurm  # noqa: E402
 
@@ -95,8 +95,8 @@ def main():
             # One Slurm array task: its slice of the cases on the cores Slurm gave it.
             task_slice = sweep_slurm.task_cases(folder, a.task, cases)
             pairs = slots(None)
-            run_cases(task_slice, folder, pairs, sw["name"], figures, diverged_if, a.keep_telemetry,
-                      lambda r: None)
+            run_cases(task_slice, folder, pairs, figures, diverged_if, a.keep_telemetry,
+                      lambda r: None, build_stamp())
             return 0
         if a.slurm:
             if a.fresh:
@@ -141,8 +141,8 @@ def main():
         results[r["case"]] = r
         progress.step(r["status"] == "ok")
 
-    interrupted = run_cases(pending, folder, pairs, sw["name"], figures, diverged_if,
-                            a.keep_telemetry, record)
+    interrupted = run_cases(pending, folder, pairs, figures, diverged_if, a.keep_telemetry, record,
+                            build_stamp())
     if progress.tty:
         sys.stderr.write("\n")
     wall = time.monotonic() - t0
