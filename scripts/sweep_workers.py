@@ -9,6 +9,7 @@ import os
 import signal
 import subprocess
 import threading
+import time
 
 import numpy as np
 
@@ -122,8 +123,14 @@ class WorkerPair:
             t = threading.Thread(target=read_reply, args=(p.stdout, replies[role]), daemon=True)
             t.start()
             readers.append(t)
-        for t in readers:
-            t.join(timeout_s)
+        # Until both have answered; a worker that dies takes its peer's case down with it (in
+        # lock-step the peer would wait for it), and so does a case past its time.
+        deadline = time.monotonic() + timeout_s
+        while any(t.is_alive() for t in readers) and time.monotonic() < deadline:
+            if any(not t.is_alive() and replies[role].code is None
+                   for t, (role, _) in zip(readers, ROLES)):
+                break
+            readers[0].join(0.02)
         ended = None
         if any(t.is_alive() for t in readers) or any(r.code is None for r in replies.values()):
             ended = self.stop()  # the readers end with the pipes

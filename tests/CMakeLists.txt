@@ -35,7 +35,7 @@ hil_test(test_rig_fmus LABEL unit SOURCES test_rig_fmus.cpp
          LIBS hil::plant_fmu hil::control_fmu hil::experiment PkgConfig::LIBZIP)
 add_dependencies(test_rig_fmus ehs_cylinder_fmu pid_law_fmu faulty_plant_fmu)
 hil_test(test_laws LABEL unit SOURCES test_laws.cpp LIBS hil::rig)
-add_dependencies(test_laws faulty_none faulty_allocates faulty_throws faulty_nan faulty_no_symbol
+add_dependencies(test_laws faulty_none faulty_allocates faulty_throws faulty_nan faulty_crashes faulty_no_symbol
                  faulty_abi faulty_bad_key faulty_refuses faulty_ctor_throws sliding_mode adrc)
 
 add_executable(shm_peer shm_peer.cpp)

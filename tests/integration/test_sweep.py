@@ -1,9 +1,11 @@
 #!/usr/bin/python3
 """The sweep tool on a small sweep (a few lock-step cases of 2 s): every case is recorded, an
 interrupted sweep resumes without running the cases already done, the same sweep file gives the
-same cases.csv, a case that fails is recorded and does not stop the sweep, and a bad sweep file
-is refused naming the key."""
+same cases.csv, a case that fails is recorded and does not stop the sweep, the cases a worker
+pair runs back to back are the runs run_hil.sh makes of each alone (after a diverged case and a
+crashed one too), and a bad sweep file is refused naming the key."""
 import csv
+import json
 import os
 import shutil
 import subprocess
@@ -31,6 +33,35 @@ range = {{ from = 1, to = 2 }}
 [[vary]]
 key = "plant.load_mass_kg"
 factors = [{factors}]
+"""
+
+
+TEST_LAWS = os.path.join(os.path.dirname(rig.BIN), "lib", "test_laws")
+ZIPPED = f"""
+[sweep]
+name = "alone"
+experiment = "backstepping_table5"
+duration_s = 2
+zip = true
+figures = ["tracking.steady_rms_error_m", "command.steady_max_abs_ma"]
+set = ["experiment.steady_from_s=1.0"]
+diverged_if = {{ "tracking.steady_rms_error_m" = 0.02e-3 }}
+
+[[vary]]
+key = "experiment.seed"
+values = [1, 2, 3, 4, 5]
+
+[[vary]]
+key = "plant.load_mass_kg"
+factors = [1.0, 40.0, 1.0, 1.0, 1.0]
+
+[[vary]]
+key = "controller.mode"
+values = ["backstepping", "backstepping", "backstepping", "faulty", "backstepping"]
+
+[[vary]]
+key = "controller.law_library"
+values = ["", "", "", "{os.path.join(TEST_LAWS, 'libfaulty_crashes.so')}", ""]
 """
 
 
@@ -105,6 +136,53 @@ class Sweep(unittest.TestCase):
         self.assertIn("case 0000 failed", failed)
         self.assertIn("plant.load_mass_kg", failed)
         self.assertIn("failed or diverged", open(os.path.join(out, "report.md")).read())
+
+    def test_cases_are_the_cases_run_one_at_a_time(self):
+        # Worker pairs run case after case; each case must be the run run_hil.sh makes of it
+        # alone, also right after a case that diverged (the heavy load: its steady rms is
+        # beyond diverged_if) and after one whose law crashed the controller's worker.
+        path = self.write(ZIPPED)
+        out = os.path.join(self.tmp, "w")
+        r = self.sweep(path, out)
+        self.assertEqual(r.returncode, 0, r.stderr)
+        rows = self.rows(out)
+        self.assertEqual([x["status"] for x in rows], ["ok", "diverged", "ok", "failed", "ok"])
+        with open(os.path.join(out, "failed.txt")) as f:
+            self.assertIn("controller died (SIGSEGV)", f.read())
+        with open(os.path.join(out, "cases", "0003", "case.json")) as f:
+            crashed = json.load(f)
+        self.assertEqual(crashed["cause"], "case")  # after its first sample: the law's own
+        # An ok case keeps only its case.json; a failed or diverged one its run, to be read.
+        self.assertEqual(os.listdir(os.path.join(out, "cases", "0000")), ["case.json"])
+        self.assertIn("controller.log", os.listdir(os.path.join(out, "cases", "0001")))
+        sys.path.insert(0, os.path.join(rig.ROOT, "scripts"))
+        import sweep_plan
+        import sweep_report
+        import sweep_run
+        sw = sweep_plan.load_sweep(path)
+        keys, kinds, cases = sweep_plan.plan_cases(sw)
+        results = []
+        for c in cases:
+            run = os.path.join(self.tmp, "alone", str(c["case"]))
+            cmd = [os.path.join(rig.ROOT, "scripts", "run_hil.sh"), c["experiment_file"],
+                   "--lockstep", "--no-build", "--no-plots", "--out", run,
+                   "--set", f'rig.instance="alone-{os.getpid()}"']
+            for s in c["sets"]:
+                cmd += ["--set", s]
+            subprocess.run(cmd, capture_output=True, text=True, timeout=120)
+            with open(os.path.join(run, "summary.json")) as f:
+                summary = json.load(f)
+            figs = {k: sweep_run.figure(summary, k) for k in sw["figures"]}
+            bad = summary["exit_codes"]["controller"] != 0
+            over = any(abs(figs[k]) > lim for k, lim in sw["diverged_if"].items()
+                       if figs[k] is not None)
+            results.append({"case": c["case"], "params": c["params"], "status":
+                            "failed" if bad else "diverged" if over else "ok",
+                            "why": "", "figures": figs})
+        alone = os.path.join(self.tmp, "alone")
+        sweep_report.write_cases_csv(alone, keys, kinds, sw["figures"], results)
+        with open(os.path.join(alone, "cases.csv")) as f, open(os.path.join(out, "cases.csv")) as g:
+            self.assertEqual(g.read(), f.read())
 
     def test_bad_sweep_files(self):
         out = os.path.join(self.tmp, "x")

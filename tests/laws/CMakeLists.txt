@@ -1,7 +1,7 @@
 # Laws that break the contract on purpose (faulty_laws.cpp), each a library of its own in
 # build/lib/test_laws: libfaulty_<fault>.so, all of them naming their law "faulty".
 set(HIL_TEST_LAWS_DIR ${CMAKE_BINARY_DIR}/lib/test_laws)
-foreach(fault none allocates throws nan no_symbol abi bad_key refuses ctor_throws)
+foreach(fault none allocates throws nan crashes no_symbol abi bad_key refuses ctor_throws)
   add_library(faulty_${fault} MODULE faulty_laws.cpp)
   target_link_libraries(faulty_${fault} PRIVATE ehs_hil::control)
   string(TOUPPER ${fault} FAULT)

@@ -1,6 +1,7 @@
 // Laws that break the law contract on purpose, one per FAULT macro, for the tests: the rig
 // must refuse each at start-up or catch it in the loop, with a message that names it.
 #include <array>
+#include <csignal>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
@@ -18,7 +19,7 @@ constexpr std::array<LawKey, 1> kKeys = {
     {{"gain_ma_per_m", 1000.0, 0.0, 1e5, true, false, "proportional gain, mA/m"}}};
 constexpr std::array<const char*, 1> kSignals = {"error_m"};
 
-// A P law that goes wrong after fault_after_s (allocating, throwing, non-finite).
+// A P law that goes wrong after fault_after_s (allocating, throwing, non-finite, crashing).
 class Faulty final : public hil::control::Law {
  public:
   explicit Faulty(const LawContext& c) : gain_(c.values[0]) {
@@ -44,6 +45,8 @@ class Faulty final : public hil::control::Law {
       throw std::runtime_error("faulty law");
 #elif defined(FAULT_NAN)
       return std::numeric_limits<double>::quiet_NaN();
+#elif defined(FAULT_CRASHES)
+      std::raise(SIGSEGV);  // what no rig can catch: its process dies (a sweep goes on)
 #endif
     }
     return gain_ * signal_[0];
