@@ -1,6 +1,6 @@
 """Reading the rig's recordings for the tests, with readers the rig did not write: MCAP files
 through @mcap/core (tests/node/read_mcap.js, run by Node.js), HDF5 files through h5py. The
-comparisons with the CSV of the same run: a float the CSV printed with N digits must print to
+comparisons with the CSV of the same run: a float the CSV printed must read back to
 those same characters from the recording's double; an integer must be the same number."""
 import json
 import math
@@ -33,19 +33,21 @@ def mcap_columns(data):
 
 
 def as_csv_text(value, csv_text):
-    """The recording's value printed as the CSV printed its own: %.<N>e or %.<N>f, or an
-    integer."""
+    """The recording's value as the CSV's text when the two are the same number (bit for bit),
+    else its own text; an integer as is."""
     if isinstance(value, str):  # a 64-bit integer, exact, or a NaN or infinity by name
         return value
     if isinstance(value, float) and not math.isfinite(value):
         sign = "-" if math.copysign(1.0, value) < 0 else ""
         return sign + ("nan" if math.isnan(value) else "inf")
-    if "e" in csv_text:
-        digits = len(csv_text.split("e")[0].split(".")[1]) if "." in csv_text else 0
-        return f"{value:.{digits}e}"
-    if "." in csv_text:
-        return f"{value:.{len(csv_text.split('.')[1])}f}"
-    return str(int(value))
+    if isinstance(value, int):
+        return str(value)
+    # The CSV prints every double as the shortest decimal that reads back to it: the value
+    # agrees where the text reads back to it exactly.
+    try:
+        return csv_text if float(csv_text) == value else repr(value)
+    except ValueError:
+        return repr(value)
 
 
 def mismatches(csv_rows, columns, limit=5):

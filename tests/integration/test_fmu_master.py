@@ -127,10 +127,10 @@ class FmuUnderAnotherMaster(unittest.TestCase):
         for k, row in enumerate(rows):
             st, x = i.get(names)
             self.assertEqual(st, OK)
-            # Every printed digit (plant.csv's %.9e) while the commands fed are exact (the
-            # valve centred until the controller's first command arrives).
+            # Ten digits while the commands fed are exact (the valve centred until the
+            # controller's first command arrives).
             if all(float(r["u_applied_ma"]) == 0.0 for r in rows[:k]):
-                self.assertEqual([f"{v:.9e}" for v in x], [row[n] for n in names], k)
+                self.assertEqual([f"{v:.9e}" for v in x], [f"{float(row[n]):.9e}" for n in names], k)
                 exact_rows += 1
             worst = max([worst] + [abs(v - float(row[n])) / span[n] for n, v in zip(names, x)])
             if k + 1 == len(rows):

@@ -51,7 +51,7 @@ class Replay(RigTestCase):
         # the replayed rows carry the law's own signals, as the record has them
         rows = load_csv(os.path.join(self.path("single_rod_pressurescontroller.mcap"), "replay.csv"))
         recorded = load_csv(os.path.join(self.runs["single_rod_pressures"], "controller.csv"))
-        self.assertEqual(f'{float(rows[1000]["law_z1_m"]):.9e}', recorded[1000]["law_z1_m"])
+        self.assertEqual(float(rows[1000]["law_z1_m"]), float(recorded[1000]["law_z1_m"]))
 
     def test_a_run_folder_replays_its_mcap_with_its_recorded_configuration(self):
         out = self.path("folder")
@@ -84,10 +84,9 @@ class Replay(RigTestCase):
         u = s["commands"]["valve_current"]
         self.assertEqual(s["format"], "csv")
         self.assertEqual(u["compared"], 4000)
-        # the CSV's nine digits are not the loop's doubles: close, not equal (measured 5.3e-7 mA
-        # at most; bound 1e-5 mA, the CSV's u_ma prints six decimals)
-        self.assertLess(u["max_abs_difference"], 1e-5)
-        self.assertLess(u["identical"], 4000)
+        # the CSV prints every double to the digits that read back to it: bit for bit
+        self.assertEqual(u["identical"], 4000)
+        self.assertEqual(u["max_abs_difference"], 0.0)
 
     def test_bad_input_is_named(self):
         log = self.path("short.csv")
