@@ -28,6 +28,7 @@ import argparse
 import json
 import os
 import shutil
+import socket
 import sys
 import time
 
@@ -61,6 +62,37 @@ def collect(folder, sw, keys, kinds, figures, cases, report, plots, quiet=False)
     return ordered, missing
 
 
+def run_task(a):
+    """One Slurm array task: its slice of the cases, as the submission planned them, on one
+    worker pair per two of the cores Slurm gave it. Exits 4 (the cases stay without a result,
+    for the next submission) where this node cannot run them: another build than the one
+    submitted, a library missing, a worker that died before its first sample."""
+    folder = a.out
+    try:
+        sw = load_sweep(a.sweep)  # the sweep folder's copy: its figures and limits
+        cases, stamp = sweep_slurm.task_cases(folder, a.task)
+        missing = sweep_slurm.missing_libraries()
+        if missing:
+            raise SweepError(f"this node ({socket.gethostname()}) lacks {', '.join(missing)}: "
+                             "see the README's list of what nodes need")
+        if build_stamp() != stamp:
+            raise SweepError(f"the build here ({build_stamp()}) is not the one submitted ({stamp}): "
+                             "it changed behind the array; resubmit")
+        pairs = slots(None)
+    except SweepError as e:
+        print(f"sweep task {a.task}: {e}", file=sys.stderr)
+        return 4
+    node = []
+    run_cases([c for c in cases if done_before(folder, c) is None], folder, pairs,
+              sw.get("figures", DEFAULT_FIGURES), sw.get("diverged_if", {}), a.keep_telemetry,
+              lambda r: node.append(r) if r.get("cause") == "node" else None, stamp)
+    if node:
+        print(f"sweep task {a.task}: {len(node)} cases failed for this node "
+              f"({socket.gethostname()}): {node[0]['why']}", file=sys.stderr)
+        return 4
+    return 0
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
     ap.add_argument("sweep")
@@ -75,6 +107,8 @@ def main():
                     help="only build cases.csv, report.md and the plots from the results there")
     sweep_slurm.add_arguments(ap)
     a = ap.parse_args()
+    if a.task is not None:
+        return run_task(a)
     try:
         sw = load_sweep(a.sweep)
         figures = sw.get("figures", DEFAULT_FIGURES)
@@ -91,13 +125,6 @@ def main():
             ordered, missing = collect(folder, sw, keys, kinds, figures, cases, a.report, not a.no_plots)
             print(f"sweep {sw['name']}: {len(ordered)} of {len(cases)} cases collected: {folder}")
             return 3 if missing else 0
-        if a.task is not None:
-            # One Slurm array task: its slice of the cases on the cores Slurm gave it.
-            task_slice = sweep_slurm.task_cases(folder, a.task, cases)
-            pairs = slots(None)
-            run_cases(task_slice, folder, pairs, figures, diverged_if, a.keep_telemetry,
-                      lambda r: None, build_stamp())
-            return 0
         if a.slurm:
             if a.fresh:
                 shutil.rmtree(folder, ignore_errors=True)
@@ -105,18 +132,21 @@ def main():
             shutil.copyfile(a.sweep, os.path.join(folder, "sweep.toml"))
             pending = [c for c in cases if done_before(folder, c) is None or
                        done_before(folder, c).get("figures", {}).keys() != set(figures)]
-            job = sweep_slurm.submit(a, folder, pending)
-            if job is None:
+            jobs = sweep_slurm.submit(a, folder, pending)
+            if not jobs:
                 print(f"sweep {sw['name']}: every case has its result; collecting", file=sys.stderr)
             elif not a.wait:
                 return 0
             else:
-                sweep_slurm.follow(job, folder, len(cases), len(cases) - len(pending),
+                sweep_slurm.follow(jobs, folder, len(cases), len(cases) - len(pending),
                                    lambda: sum(done_before(folder, c) is not None for c in cases))
             ordered, missing = collect(folder, sw, keys, kinds, figures, cases, a.report, not a.no_plots)
             print(f"sweep {sw['name']}: {len(ordered)} of {len(cases)} cases: {folder}")
             return 3 if missing else 0
         pairs = slots(a.jobs)
+        if shutil.which("squeue") and sweep_slurm.active_jobs(folder):
+            raise SweepError(f"--out {folder}: an array of it is still queued or running on Slurm "
+                             "(scripts/sweep.sh SWEEP --collect shows what it has done)")
     except SweepError as e:
         print(f"sweep: {e}", file=sys.stderr)
         return 2

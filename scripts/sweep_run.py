@@ -80,7 +80,8 @@ def run_case(case, folder, pair, figures, diverged_if, keep, stamp):
     result = {"case": case["case"], "params": case["params"], "sets": case["sets"],
               "status": status, "why": why, "figures": figs,
               # case.json only (not cases.csv): not deterministic, or of the node
-              "cause": cause, "node": socket.gethostname(), "build": stamp,
+              "cause": cause, "node": os.environ.get("SLURMD_NODENAME") or socket.gethostname(),
+              "build": stamp,
               "loop_wall_s": plant_side.get("loop_wall_s")}
     if status == "ok" and not keep:
         for f in os.listdir(out):
@@ -202,7 +203,10 @@ def done_before(folder, case):
             r = json.load(f)
     except (OSError, json.JSONDecodeError):
         return None
-    # Resumed only if it is the same case (a changed sweep file runs it again).
+    # Resumed only if it is the same case (a changed sweep file runs it again), and not one
+    # that failed for its node's sake (another node, or a later try, may run it).
+    if r.get("cause") == "node":
+        return None
     return r if r.get("params") == case["params"] and r.get("sets") == case["sets"] else None
 
 

@@ -90,7 +90,7 @@ endif()
 foreach(t IN ITEMS rig_runs:integration lockstep_runs:integration faults:fault sensor_faults:fault
                 bad_input:fault daq_selftest:integration
                 sweep:integration scope:integration scope_abuse:integration console:integration dds:integration
-                laws:integration law_guide:integration scorecard:integration slurm:integration
+                laws:integration law_guide:integration scorecard:integration slurm:integration slurm_nodes:integration
                 fmi:integration fmu_master:integration signals:integration signal_laws:integration
                 recordings:integration replay:integration foxglove:integration
                 multi_axis:integration)

@@ -39,11 +39,14 @@ def free_port():
 
 
 class Cluster:
-    """munged, slurmctld and slurmd in the foreground, all state under one folder."""
+    """munged, slurmctld and slurmd in the foreground, all state under one folder. With nodes=2
+    a second slurmd ("n2") runs in a network namespace of its own (one machine, two hosts on a
+    veth pair) and a mount namespace of its own (what its node sees can differ: node_mount)."""
 
-    def __init__(self, root):
+    def __init__(self, root, nodes=1):
         self.root, self.procs, self.logs_open = root, [], []
-        for d in ("munge", "state", "spool", "log"):
+        self.nodes, self.ns = nodes, None
+        for d in ("munge", "state", "spool", "log", "spool/n1", "spool/n2"):
             os.makedirs(os.path.join(root, d), mode=0o700)
         key = os.path.join(root, "munge", "munge.key")
         with open(key, "wb") as f:
@@ -53,21 +56,34 @@ class Cluster:
         host = socket.gethostname().split(".")[0]
         node = subprocess.run(["slurmd", "-C"], capture_output=True, text=True, check=True).stdout
         node = [w for w in node.split()[:6] if not w.startswith("RealMemory")]  # NodeName .. ThreadsPerCore
+        ctl_host, node_lines, names = host, [" ".join(node) + " RealMemory=1000 State=UNKNOWN"], host
+        if nodes == 2:
+            tag = f"hs{os.getpid() % 100000}"
+            self.ns, self.addr = tag, (f"10.233.{os.getpid() % 250}.1", f"10.233.{os.getpid() % 250}.2")
+            hw = " ".join(node[1:])
+            ctl_host = f"{host}({self.addr[0]})"
+            node_lines = [f"NodeName=n{i + 1} NodeAddr={a} NodeHostname=n{i + 1} {hw} RealMemory=1000 "
+                          "State=UNKNOWN" for i, a in enumerate(self.addr)]
+            names = "n1,n2"
         self.conf = os.path.join(root, "slurm.conf")
         with open(self.conf, "w") as f:
             f.write("\n".join([
-                "ClusterName=ehshiltest", f"SlurmctldHost={host}", "SlurmUser=root", "SlurmdUser=root",
+                "ClusterName=ehshiltest", f"SlurmctldHost={ctl_host}", "SlurmUser=root", "SlurmdUser=root",
                 "AuthType=auth/munge", f"AuthInfo=socket={self.sock}", "CredType=cred/munge",
-                f"StateSaveLocation={root}/state", f"SlurmdSpoolDir={root}/spool",
-                f"SlurmctldPidFile={root}/slurmctld.pid", f"SlurmdPidFile={root}/slurmd.pid",
+                f"StateSaveLocation={root}/state", f"SlurmdSpoolDir={root}/spool/%n",
+                f"SlurmctldPidFile={root}/slurmctld.pid", f"SlurmdPidFile={root}/slurmd-%n.pid",
                 f"SlurmctldPort={free_port()}", f"SlurmdPort={free_port()}",
                 "ProctrackType=proctrack/linuxproc", "TaskPlugin=task/affinity",
                 "SelectType=select/cons_tres", "SelectTypeParameters=CR_Core", "ReturnToService=2",
                 "SchedulerType=sched/backfill", "MpiDefault=none", "JobAcctGatherType=jobacct_gather/none",
                 "AccountingStorageType=accounting_storage/none",
-                f"SlurmctldLogFile={root}/log/slurmctld.log", f"SlurmdLogFile={root}/log/slurmd.log",
-                " ".join(node) + " RealMemory=1000 State=UNKNOWN",
-                f"PartitionName=rig Nodes={host} Default=YES MaxTime=INFINITE State=UP", ""]))
+                f"SlurmctldLogFile={root}/log/slurmctld.log", f"SlurmdLogFile={root}/log/slurmd-%n.log",
+                *node_lines,
+                f"PartitionName=rig Nodes={names} Default=YES MaxTime=INFINITE State=UP",
+                # Two nodes: a partition of the second alone, and arrays of at most 3 tasks
+                *(["PartitionName=second Nodes=n2 MaxTime=INFINITE State=UP", "MaxArraySize=3"]
+                  if nodes == 2 else []),
+                ""]))
         self.env = dict(os.environ, SLURM_CONF=self.conf)
 
     def start(self):
@@ -75,9 +91,35 @@ class Cluster:
         self.spawn(["munged", "-F", "--force", f"--key-file={m}/munge.key", f"--socket={self.sock}",
                     f"--pid-file={m}/munged.pid", f"--log-file={m}/munged.log", f"--seed-file={m}/munged.seed"])
         self.wait_for(lambda: os.path.exists(self.sock), "munged's socket")
+        if self.nodes == 2:
+            ns, (a1, a2) = self.ns, self.addr
+            for cmd in (["ip", "netns", "add", ns],
+                        ["ip", "link", "add", f"{ns}a", "type", "veth", "peer", "name", f"{ns}b"],
+                        ["ip", "link", "set", f"{ns}b", "netns", ns],
+                        ["ip", "addr", "add", f"{a1}/24", "dev", f"{ns}a"],
+                        ["ip", "link", "set", f"{ns}a", "up"],
+                        ["ip", "-n", ns, "addr", "add", f"{a2}/24", "dev", f"{ns}b"],
+                        ["ip", "-n", ns, "link", "set", f"{ns}b", "up"],
+                        ["ip", "-n", ns, "link", "set", "lo", "up"]):
+                subprocess.run(cmd, check=True, capture_output=True)
         self.spawn(["slurmctld", "-D", "-i"])
-        self.spawn(["slurmd", "-D"])
-        self.wait_for(lambda: "idle" in self.run(["sinfo", "-h", "-o", "%T"]).stdout, "the node idle")
+        if self.nodes == 2:
+            self.spawn(["slurmd", "-D", "-N", "n1"])
+            # nsenter, not ip netns exec (which mounts a /sys of its own, without the cgroups)
+            self.spawn(["nsenter", f"--net=/run/netns/{self.ns}", "unshare", "--mount",
+                        "--propagation", "private", "slurmd", "-D", "-N", "n2"])
+            self.n2 = self.procs[-1].pid  # the exec chain ends in slurmd: its mount namespace
+        else:
+            self.spawn(["slurmd", "-D"])
+        self.wait_for(lambda: self.run(["sinfo", "-h", "-o", "%T"]).stdout.split().count("idle") >=
+                      (1 if self.nodes == 1 else 1) and
+                      "idle" in self.run(["sinfo", "-h", "-N", "-o", "%T"]).stdout and
+                      len([x for x in self.run(["sinfo", "-h", "-N", "-o", "%T"]).stdout.split()
+                           if x == "idle"]) >= self.nodes, "the nodes idle")
+
+    def node_mount(self, *args):
+        """mount (or umount) in the second node's mount namespace only."""
+        subprocess.run(["nsenter", "-t", str(self.n2), "-m", *args], check=True, capture_output=True)
 
     def spawn(self, cmd):
         log = open(os.path.join(self.root, "log", os.path.basename(cmd[0]) + ".out"), "w")
@@ -116,6 +158,9 @@ class Cluster:
                 p.wait()
         for log in self.logs_open:
             log.close()
+        if self.ns:
+            subprocess.run(["ip", "netns", "del", self.ns], capture_output=True)
+            subprocess.run(["ip", "link", "del", f"{self.ns}a"], capture_output=True)
 
 
 class Slurm(unittest.TestCase):
