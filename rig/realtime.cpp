@@ -52,7 +52,11 @@ Expected<RtEnvironment> RtEnvironment::apply(const RtRequest& req) {
       r.warnings.push_back("cannot pin to core " + std::to_string(req.core) + ": " + errno_text());
     }
   }
-  if (mlockall(MCL_CURRENT | MCL_FUTURE) == 0) {
+  // Once per process: MCL_FUTURE locks what is mapped later, and a second call would walk every
+  // page again (a sweep's worker starts a run per case, with the heap the cases before left).
+  static bool locked = false;
+  if (locked || mlockall(MCL_CURRENT | MCL_FUTURE) == 0) {
+    locked = true;
     r.memory_locked = true;
   } else {
     r.warnings.push_back("mlockall failed (" + errno_text() +

@@ -24,7 +24,7 @@ tmp="$(mktemp -d)"
 trap 'rm -rf "$tmp"' EXIT
 for r in $(seq "$rounds"); do
   speed="$("$root/scripts/lockstep_speed.sh" --runs 3 --no-bench | tee "$tmp/lockstep$r.txt" |
-           awk '/^lock-step speed/ {sub("x", "", $5); print $5}')"
+           awk '/^lock-step speed/ {sub("x", "", $6); print $6}')"
   grep -E "cache-line|^lock-step" "$tmp/lockstep$r.txt" | sed "s/^/round $r: /"
   "$root/scripts/sweep.sh" "$root/config/sweeps/backstepping_seeds.toml" --fresh --no-plots \
     --limit "$cases" --out "$tmp/sweep$r" >/dev/null 2>"$tmp/sweep$r.err"

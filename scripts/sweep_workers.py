@@ -130,7 +130,7 @@ class WorkerPair:
             if any(not t.is_alive() and replies[role].code is None
                    for t, (role, _) in zip(readers, ROLES)):
                 break
-            readers[0].join(0.02)
+            next(t for t in readers if t.is_alive()).join(0.02)
         ended = None
         if any(t.is_alive() for t in readers) or any(r.code is None for r in replies.values()):
             ended = self.stop()  # the readers end with the pipes
