@@ -10,6 +10,7 @@
 #include <cmath>
 
 #include "controller/identifier_settings.hpp"
+#include "controller/warm_jacobi.hpp"
 
 namespace hil::control {
 
@@ -64,6 +65,7 @@ class Rls {
   /// @nonrt theta0: initial estimate; scale: typical magnitude of each parameter (> 0).
   void reset(const Vec& theta0, const Vec& scale, const RlsSettings& s) noexcept {
     scale_ = scale;
+    eigen_.reset();
     theta_s_ = theta0.cwiseQuotient(scale);
     settings_ = s;
     p_ = Mat::Identity() * s.initial_covariance;
@@ -107,7 +109,7 @@ class Rls {
   /// there, the data cannot tell the parameters from the noise's bias: the estimate stays at
   /// anchor's (the estimate before) along it; *held counts such directions. The same prior and
   /// weights as update().
-  [[nodiscard]] Vec theta_compensated(const Vec& anchor, double min_snr, int* held) const noexcept {
+  [[nodiscard]] Vec theta_compensated(const Vec& anchor, double min_snr, int* held) noexcept {
     Mat a = info_;
     a.diagonal() += Vec::Constant(prior_weight_) - noise_;
     const Vec b = xy_ + prior_weight_ * theta0_s_ - noise_y_;
@@ -127,10 +129,16 @@ class Rls {
         return (anchor_s + ldlt_solve(l, inv_d, residual)).cwiseProduct(scale_);
       }
     }
-    const Eigen::SelfAdjointEigenSolver<Mat> es(a);
-    if (es.info() != Eigen::Success) return theta();
-    const Vec ev = es.eigenvalues();
-    const Mat& v = es.eigenvectors();
+    // Where one may be, the directions: warm from the last sample's, else from scratch.
+    Vec ev;
+    Mat v;
+    if (!eigen_.compute(a, ev, v)) {
+      eigen_.reset();
+      const Eigen::SelfAdjointEigenSolver<Mat> es(a);
+      if (es.info() != Eigen::Success) return theta();
+      ev = es.eigenvalues();
+      v = es.eigenvectors();
+    }
     Vec told = Vec::Zero();
     for (int i = 0; i < N; ++i) {
       const Vec d = v.col(i);
@@ -220,6 +228,7 @@ class Rls {
   RlsSettings settings_{};
   long samples_ = 0;
   double peak_norm_ = 0.0;
+  WarmJacobi<N> eigen_;  // theta_compensated()'s directions, from the last ones
 };
 
 }  // namespace hil::control

@@ -80,6 +80,7 @@ endif()
 hil_test(test_daq LABEL unit SOURCES test_daq.cpp LIBS hil::daq hil::dds)
 hil_test(test_closed_loop LABEL unit SOURCES test_closed_loop.cpp LIBS hil::plant hil::control hil::daq)
 hil_test(test_identification LABEL unit SOURCES test_identification.cpp LIBS hil::plant hil::control hil::daq)
+hil_test(test_rls_numerics LABEL unit SOURCES test_rls_numerics.cpp LIBS hil::control)
 
 # Integration and fault tests: the real executables over the real wire, driven by Python
 # (Debian's interpreter, which has numpy for the run summaries).
