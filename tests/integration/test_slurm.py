@@ -163,29 +163,35 @@ class Cluster:
             subprocess.run(["ip", "link", "del", f"{self.ns}a"], capture_output=True)
 
 
-class Slurm(unittest.TestCase):
+class ClusterCase(unittest.TestCase):
+    """Tests against a cluster of NODES nodes started for the class, removed after it."""
+    NODES = 1
+    TOOLS = ("munged", "slurmctld", "slurmd", "sbatch", "squeue", "scancel")
+
     @classmethod
     def setUpClass(cls):
         if os.geteuid() != 0:
             raise unittest.SkipTest("starting munged, slurmctld and slurmd needs root")
-        missing = [x for x in ("munged", "slurmctld", "slurmd", "sbatch", "squeue", "scancel")
-                   if shutil.which(x) is None]
+        missing = [x for x in cls.TOOLS if shutil.which(x) is None]
         if missing:
-            raise unittest.SkipTest(f"{', '.join(missing)} not installed (Debian packages slurm-wlm, munge)")
+            raise unittest.SkipTest(f"{', '.join(missing)} not installed (Debian packages slurm-wlm, "
+                                    "munge, iproute2, util-linux)")
         cls.tmp = tempfile.mkdtemp(prefix="hil_slurm_")
-        cls.cluster = Cluster(os.path.join(cls.tmp, "cluster"))
+        cls.cluster = Cluster(os.path.join(cls.tmp, "cluster"), nodes=cls.NODES)
         try:
             cls.cluster.start()
         except Exception as e:
             cls.cluster.stop()
             shutil.rmtree(cls.tmp, ignore_errors=True)
-            raise unittest.SkipTest(f"the one-node cluster did not come up here: {e}")
+            raise unittest.SkipTest(f"the {cls.NODES}-node cluster did not come up here: {e}")
 
     @classmethod
     def tearDownClass(cls):
         cls.cluster.stop()
         shutil.rmtree(cls.tmp, ignore_errors=True)
 
+
+class Slurm(ClusterCase):
     def sweep(self, *args, timeout=240):
         path = os.path.join(self.tmp, "small.toml")
         with open(path, "w") as f:

@@ -13,15 +13,12 @@ as a cluster's users run them:
 Without root, or without the packages, the test reports itself skipped."""
 import json
 import os
-import shutil
 import subprocess
 import sys
-import tempfile
-import unittest
 
 sys.path.insert(0, os.path.dirname(__file__))
 import hil_rig as rig  # noqa: E402
-from test_slurm import Cluster  # noqa: E402
+from test_slurm import ClusterCase  # noqa: E402
 
 SWEEP = """[sweep]
 name = "slurm_nodes"
@@ -44,28 +41,9 @@ def library_path(exe, soname):
     raise RuntimeError(f"{exe} does not load {soname}")
 
 
-class TwoNodes(unittest.TestCase):
-    @classmethod
-    def setUpClass(cls):
-        if os.geteuid() != 0:
-            raise unittest.SkipTest("starting munged, slurmctld, two slurmd and namespaces needs root")
-        missing = [x for x in ("munged", "slurmctld", "slurmd", "sbatch", "squeue", "srun",
-                               "nsenter", "unshare", "ip") if shutil.which(x) is None]
-        if missing:
-            raise unittest.SkipTest(f"{', '.join(missing)} not installed (slurm-wlm, munge, iproute2)")
-        cls.tmp = tempfile.mkdtemp(prefix="hil_slurm2_")
-        cls.cluster = Cluster(os.path.join(cls.tmp, "cluster"), nodes=2)
-        try:
-            cls.cluster.start()
-        except Exception as e:
-            cls.cluster.stop()
-            shutil.rmtree(cls.tmp, ignore_errors=True)
-            raise unittest.SkipTest(f"the two-node cluster did not come up here: {e}")
-
-    @classmethod
-    def tearDownClass(cls):
-        cls.cluster.stop()
-        shutil.rmtree(cls.tmp, ignore_errors=True)
+class TwoNodes(ClusterCase):
+    NODES = 2
+    TOOLS = ClusterCase.TOOLS + ("srun", "scontrol", "nsenter", "unshare", "ip")
 
     def sweep(self, *args, timeout=300):
         path = os.path.join(self.tmp, "nodes.toml")
