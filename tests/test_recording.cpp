@@ -12,6 +12,7 @@
 
 #include "recording/hdf5_writer.hpp"
 #include "recording/mcap_writer.hpp"
+#include "recording/memory_record.hpp"
 #include "recording/recording_reader.hpp"
 
 namespace fs = std::filesystem;
@@ -163,6 +164,23 @@ TEST(Hdf5Writer, ARecordingReadsBackBitForBit) {
   EXPECT_EQ(r->config_toml, "b = 2\n");
   std::ofstream(scratch("not.h5")) << "garbage";
   EXPECT_FALSE(read_hdf5(scratch("not.h5")).has_value());
+}
+
+TEST(MemoryRecord, ARecordInMemoryIsTheWordsAsDoubles) {
+  MemoryRecord m(layout());
+  m.reserve(20);
+  for (std::uint64_t n = 0; n < 20; ++n) m.record(row(n).data());
+  ASSERT_EQ(m.rows(), 20u);
+  ASSERT_EQ(m.values().size(), 20u * 8u);
+  for (std::uint64_t n = 0; n < 20; ++n) {
+    const auto w = row(n);
+    const double* v = m.values().data() + n * 8;
+    EXPECT_EQ(v[0], static_cast<double>(n));                                     // uint64
+    EXPECT_EQ(v[2], static_cast<double>(static_cast<std::int64_t>(w[2])));       // int64 < 0
+    for (std::size_t c : {1u, 3u, 4u, 5u, 6u, 7u}) {                             // doubles
+      EXPECT_EQ(std::bit_cast<std::uint64_t>(v[c]), w[c]) << c << " row " << n;  // NaN too
+    }
+  }
 }
 
 TEST(CsvReader, TheDocumentedLayoutWithCrLfAndItsErrors) {

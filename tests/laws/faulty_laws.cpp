@@ -1,8 +1,8 @@
 // Laws that break the law contract on purpose, one per FAULT macro, for the tests: the rig
 // must refuse each at start-up or catch it in the loop, with a message that names it.
 #include <array>
-#include <csignal>
 #include <cmath>
+#include <csignal>
 #include <limits>
 #include <stdexcept>
 #include <vector>
