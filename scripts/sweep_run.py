@@ -62,8 +62,8 @@ def run_case(case, folder, pair, figures, diverged_if, keep, stamp):
         tails = [t for r in how for t in pair.stderr_tail(r)[-1:]]
         why = "; ".join(f"{EXE[r]} {h}" for r, h in how.items()) + \
             (": " + " ".join(tails)[:300] if tails else "")
-        # Before its first sample it is the node's (a library missing, a core it cannot have):
-        # another node, or a resubmission, may run it. After, it is the case's own.
+        # Before its first sample it is the node's (a library missing or not the one built
+        # against): another node, or a resubmission, may run it. After, it is the case's own.
         cause = "case" if any(replies[r].started for r in how) else "node"
     elif any(codes):
         status, cause = "failed", "case"
@@ -96,8 +96,8 @@ EXE = dict(ROLES)
 
 
 def build_stamp():
-    """The build the cases run on: a digest of the two executables (and the FMUs' and laws'
-    sources are theirs): each case records it, a Slurm task checks it."""
+    """The build the cases run on, a digest of the two executables (an FMU's or a law
+    library's build is its own): each case records it, a Slurm task checks it."""
     h = hashlib.sha256()
     for _, exe in ROLES:
         try:
