@@ -9,10 +9,12 @@ as a cluster's users run them:
   cluster's MaxArraySize (3 here);
 - once the node is mended, the next submission runs exactly the cases without a result, and
   cases.csv is the local run's byte for byte;
+- a task on a node with another build than the one submitted runs none of its cases;
 - a sweep folder the partition's node cannot see is refused at submission by the probe job.
 Without root, or without the packages, the test reports itself skipped."""
 import json
 import os
+import shutil
 import subprocess
 import sys
 
@@ -115,6 +117,27 @@ class TwoNodes(ClusterCase):
         with open(os.path.join(local, "cases.csv")) as a, open(os.path.join(on, "cases.csv")) as b:
             self.assertEqual(a.read(), b.read())
         self.assertEqual(sorted(self.cases(on)), list(range(8)))
+
+    def test_a_task_on_another_build_runs_no_case(self):
+        # The second node's controller is another build (one byte more): its tasks refuse to
+        # run (exit 4), their cases are left to the next submission.
+        exe = os.path.join(rig.BIN, "controller")
+        other = os.path.join(self.tmp, "controller.other")
+        shutil.copyfile(exe, other)
+        with open(other, "ab") as f:
+            f.write(b"\0")
+        os.chmod(other, 0o755)
+        out = os.path.join(self.tmp, "stamp")
+        self.cluster.node_mount("mount", "--bind", other, exe)
+        try:
+            r = self.sweep("--out", out, "--slurm", "--wait", "--slice", "8", "--partition", "second")
+        finally:
+            self.cluster.node_mount("umount", exe)
+        self.assertEqual(r.returncode, 3, r.stdout + r.stderr)
+        self.assertEqual(self.cases(out), {})
+        logs = [f for f in os.listdir(os.path.join(out, "slurm")) if f.endswith(".log")]
+        with open(os.path.join(out, "slurm", logs[0])) as f:
+            self.assertIn("is not the one submitted", f.read())
 
     def test_a_folder_the_nodes_cannot_see_is_refused_at_submission(self):
         hidden = os.path.join(self.tmp, "hidden")
