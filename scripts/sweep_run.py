@@ -13,6 +13,7 @@ import sys
 import threading
 import time
 import tomllib
+import traceback
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import summarize  # noqa: E402
@@ -44,8 +45,9 @@ def run_case(case, folder, pair, figures, diverged_if, keep, stamp):
     replies, ended = pair.run(case["experiment_file"], out, sets, case_timeout_s(case))
     if STOP.is_set():
         return None
-    codes = [replies[r].code if replies[r].code is not None else
-             (ended or {}).get(r) for r in ("plant", "controller")]
+    gone = {r: e for r, e in (ended or {}).items() if isinstance(e, int)}  # exit code, -signal
+    codes = [replies[r].code if replies[r].code is not None else gone.get(r)
+             for r in ("plant", "controller")]
     summary, _ = summarize.summarize_run(
         out, plant_exit=codes[0], controller_exit=codes[1],
         records={r: replies[r].records for r in ("plant", "controller")})
@@ -56,7 +58,8 @@ def run_case(case, folder, pair, figures, diverged_if, keep, stamp):
     if ended is not None:
         # A worker died or hung: the pair was stopped and starts again for the next case.
         status = "failed"
-        how = {r: ("hung (stopped after %.0f s)" % case_timeout_s(case) if e is None else
+        how = {r: ("hung (stopped after %.0f s)" % case_timeout_s(case) if e == "hung" else
+                   "stopped with its peer" if e == "peer" else
                    f"died ({signal_name(e)})" if e < 0 else f"exited {e}")
                for r, e in ended.items() if replies[r].code is None}
         tails = [t for r in how for t in pair.stderr_tail(r)[-1:]]
@@ -64,7 +67,8 @@ def run_case(case, folder, pair, figures, diverged_if, keep, stamp):
             (": " + " ".join(tails)[:300] if tails else "")
         # Before its first sample it is the node's (a library missing or not the one built
         # against): another node, or a resubmission, may run it. After, it is the case's own.
-        cause = "case" if any(replies[r].started for r in how) else "node"
+        failing = [r for r in how if ended[r] != "peer"]
+        cause = "case" if any(replies[r].started for r in failing) else "node"
     elif any(codes):
         status, cause = "failed", "case"
         tails = [pair.stderr_tail(r)[-1] for r in ("plant", "controller") if pair.stderr_tail(r)]
@@ -172,7 +176,12 @@ def run_cases(pending, folder, pairs, figures, diverged_if, keep, on_result, sta
                     if not todo:
                         return
                     case = todo.pop(0)
-                r = run_case(case, folder, pair, figures, diverged_if, keep, stamp)
+                try:
+                    r = run_case(case, folder, pair, figures, diverged_if, keep, stamp)
+                except Exception:  # the sweep's own fault: said, the case left without a result
+                    print(f"sweep: case {case['case']}: " + traceback.format_exc(), file=sys.stderr)
+                    pair.stop()
+                    continue
                 if r is not None:
                     with lock:
                         on_result(r)

@@ -82,9 +82,7 @@ class WorkerPair:
                 del lines[:-20]
 
     def stop(self):
-        """Stops both; returns how each had ended before (its exit code, -signal, or None if it
-        was still running)."""
-        ended = {role: p.poll() for role, p in self.procs.items()}
+        """Stops both."""
         for p in self.procs.values():
             try:
                 os.killpg(p.pid, signal.SIGKILL)
@@ -98,12 +96,12 @@ class WorkerPair:
                 except OSError:
                     pass
         self.procs = {}
-        return ended
 
     def run(self, config, out, sets, timeout_s):
         """Runs one case on the pair (started if it is not); returns {role: Reply} and, where
         the pair had to be stopped (a worker died, or the case took longer than timeout_s),
-        {role: how it had ended (None: it was still running)}, else None."""
+        {role: how it ended: its exit code or -signal, "hung" (past timeout_s) or "peer"
+        (stopped because the other ended)}, else None."""
         if not self.procs or any(p.poll() is not None for p in self.procs.values()):
             self.stop()
             self.start()
@@ -133,7 +131,18 @@ class WorkerPair:
             next(t for t in readers if t.is_alive()).join(0.02)
         ended = None
         if any(t.is_alive() for t in readers) or any(r.code is None for r in replies.values()):
-            ended = self.stop()  # the readers end with the pipes
+            timed_out = time.monotonic() >= deadline
+            # A worker whose pipe closed is exiting: its status comes a moment after the pipe.
+            gone = {role for t, (role, _) in zip(readers, ROLES)
+                    if not t.is_alive() and replies[role].code is None}
+            ended = {}
+            for role, p in self.procs.items():
+                try:
+                    code = p.wait(timeout=2.0) if role in gone else p.poll()
+                except subprocess.TimeoutExpired:
+                    code = None
+                ended[role] = code if code is not None else "hung" if timed_out else "peer"
+            self.stop()  # the readers end with the pipes
             for t in readers:
                 t.join()
         return replies, ended
