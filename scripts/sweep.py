@@ -75,8 +75,9 @@ def run_task(a):
         if missing:
             raise SweepError(f"this node ({socket.gethostname()}) lacks {', '.join(missing)}: "
                              "see the README's list of what nodes need")
-        if build_stamp() != stamp:
-            raise SweepError(f"the build here ({build_stamp()}) is not the one submitted ({stamp}): "
+        here = build_stamp()
+        if here != stamp:
+            raise SweepError(f"the build here ({here}) is not the one submitted ({stamp}): "
                              "it changed behind the array; resubmit")
         pairs = slots(None)
     except SweepError as e:

@@ -165,7 +165,7 @@ STOP = threading.Event()  # Ctrl-C: the cases running now are not recorded
 def run_cases(pending, folder, pairs, figures, diverged_if, keep, on_result, stamp=None, env=None):
     """Runs the cases on one worker pair per pair of cores, calling on_result(result) for each
     finished one; returns True if interrupted (Ctrl-C)."""
-    todo = list(pending)
+    queue = list(pending)  # the cases no pair has taken yet
     lock = threading.Lock()
 
     def work(cores):
@@ -173,9 +173,9 @@ def run_cases(pending, folder, pairs, figures, diverged_if, keep, on_result, sta
         try:
             while not STOP.is_set():
                 with lock:
-                    if not todo:
+                    if not queue:
                         return
-                    case = todo.pop(0)
+                    case = queue.pop(0)
                 try:
                     r = run_case(case, folder, pair, figures, diverged_if, keep, stamp)
                 except Exception:  # the sweep's own fault: said, the case left without a result
